@@ -1,0 +1,94 @@
+#include "cli_support.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "cagebake/grids/error.h"
+
+namespace cagebake::cli {
+
+void addCommonOptions(CLI::App& app, CommonOptions& options) {
+  app.add_option("--threads", options.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
+  app.add_flag("--quiet", options.quiet, "No progress display, warnings or summary");
+  app.add_flag("--json", options.json, "Print a machine-readable summary on stdout at the end");
+}
+
+std::unique_ptr<tbb::global_control> limitThreads(const CommonOptions& options) {
+  if (options.threads <= 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, options.threads);
+}
+
+void warn(const CommonOptions& options, const std::string& file, const std::string& message) {
+  if (!options.quiet) std::cerr << "cagebake: warning: " << file << ": " << message << "\n";
+}
+
+void say(const CommonOptions& options, const std::string& message) {
+  if (!options.quiet && !options.json) std::cout << message << "\n";
+}
+
+void printJson(const CommonOptions& options, const nlohmann::json& summary) {
+  if (options.json) std::cout << summary.dump(2) << "\n";
+}
+
+std::uint64_t parseBytes(const std::string& text, const std::string& option) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  double scale = 1.0;
+  const std::string unit = text.substr(used);
+  if (unit.empty() || unit == "B") scale = 1.0;
+  else if (unit == "K" || unit == "KiB") scale = 1024.0;
+  else if (unit == "M" || unit == "MiB") scale = 1024.0 * 1024.0;
+  else if (unit == "G" || unit == "GiB") scale = 1024.0 * 1024.0 * 1024.0;
+  else if (unit == "T" || unit == "TiB") scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
+  else used = 0;
+  if (used == 0 || !(value > 0.0) || !std::isfinite(value))
+    throw Error(ExitCode::Usage, option, "'" + text + "' is not a size (examples: 800M, 2G)");
+  return static_cast<std::uint64_t>(value * scale);
+}
+
+std::uint64_t defaultMemoryLimit() {
+  const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || pageSize <= 0) return std::uint64_t(8) << 30;
+  return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize) / 4 * 3;
+}
+
+std::string formatBytes(double bytes) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
+  int u = 0;
+  while (bytes >= 1024.0 && u < 4) {
+    bytes /= 1024.0;
+    ++u;
+  }
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, u == 0 ? "%.0f %s" : "%.1f %s", bytes, units[u]);
+  return buffer;
+}
+
+Progress::Progress(const CommonOptions& options, std::string label, std::size_t total)
+    : label_(std::move(label)), total_(total) {
+  if (options.quiet || !isatty(STDERR_FILENO) || total == 0) return;
+  thread_ = std::thread([this] {
+    while (!stop_.load()) {
+      const std::size_t done = done_.load();
+      std::fprintf(stderr, "\r%s: %3.0f%% (%zu/%zu)", label_.c_str(), 100.0 * done / total_, done, total_);
+      std::fflush(stderr);
+      for (int i = 0; i < 10 && !stop_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::fprintf(stderr, "\r%s: done%*s\n", label_.c_str(), 24, "");
+  });
+}
+
+Progress::~Progress() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+}  // namespace cagebake::cli

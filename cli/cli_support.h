@@ -1,0 +1,72 @@
+// Shared CLI plumbing: common options, messages, progress display, sizes.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+
+namespace cagebake::cli {
+
+// --threads, --quiet, --json: present on every subcommand.
+struct CommonOptions {
+  int threads = 0;  // 0: all cores
+  bool quiet = false;
+  bool json = false;
+};
+void addCommonOptions(CLI::App& app, CommonOptions& options);
+// Caps TBB's worker count for the lifetime of the returned object (null: no cap).
+std::unique_ptr<tbb::global_control> limitThreads(const CommonOptions& options);
+
+// "cagebake: warning: <file>: <message>" unless quiet.
+void warn(const CommonOptions& options, const std::string& file, const std::string& message);
+// A one-line human summary on stdout, unless --quiet or --json.
+void say(const CommonOptions& options, const std::string& message);
+// The --json summary on stdout.
+void printJson(const CommonOptions& options, const nlohmann::json& summary);
+
+// Parses "4096", "512K", "64M", "1.5G", "2T" (powers of 1024) into bytes; throws Usage error.
+std::uint64_t parseBytes(const std::string& text, const std::string& option);
+std::uint64_t defaultMemoryLimit();  // 75% of physical memory
+std::string formatBytes(double bytes);
+
+// Shows "label: 45% (n/total)" on stderr while alive, only when stderr is a terminal and
+// not --quiet. The worker advances counter(); the display thread polls it.
+class Progress {
+ public:
+  Progress(const CommonOptions& options, std::string label, std::size_t total);
+  ~Progress();
+  std::atomic<std::size_t>* counter() { return &done_; }
+
+ private:
+  std::atomic<std::size_t> done_{0};
+  std::atomic<bool> stop_{false};
+  std::string label_;
+  std::size_t total_;
+  std::thread thread_;
+};
+
+// Seconds since construction.
+class Stopwatch {
+ public:
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+// Subcommand registration: each returns the exit code through the callback's result.
+void registerBind(CLI::App& app, int& exitCode);
+void registerDeform(CLI::App& app, int& exitCode);
+void registerInfo(CLI::App& app, int& exitCode);
+void registerVerify(CLI::App& app, int& exitCode);
+
+}  // namespace cagebake::cli

@@ -1,0 +1,14 @@
+# cagebake_grids: what bake and runtime share (cage model and checks, weights format).
+# No OpenMesh here: the runtime links this alone.
+add_library(cagebake_grids
+  src/atomic_file.cpp
+  src/cage.cpp
+  src/mesh.cpp
+  src/triangle_geometry.cpp
+  src/weights_checks.cpp
+  src/weights_file.cpp)
+target_include_directories(cagebake_grids PUBLIC include)
+
+# cagebake_mesh_io: mesh and point-list files through OpenMesh (CLI, bake, tests).
+add_library(cagebake_mesh_io src/mesh_io.cpp)
+target_link_libraries(cagebake_mesh_io PUBLIC cagebake_grids PRIVATE OpenMeshCore)

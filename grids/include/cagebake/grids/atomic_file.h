@@ -1,0 +1,35 @@
+// AtomicOutput: write a file completely or not at all.
+//
+// The data goes to a temporary file beside the target ("<target>.tmp-<pid>-<n>") and is
+// renamed over the target by commit(). If commit() is never reached (an exception, an
+// early return) the destructor removes the temporary file, so no partial output is left.
+// Errors are Error(ExitCode::CannotCreate, target, ...).
+#pragma once
+
+#include <string>
+
+namespace cagebake {
+
+class AtomicOutput {
+ public:
+  explicit AtomicOutput(std::string target);
+  ~AtomicOutput();
+  AtomicOutput(const AtomicOutput&) = delete;
+  AtomicOutput& operator=(const AtomicOutput&) = delete;
+
+  const std::string& target() const { return target_; }
+  const std::string& temporaryPath() const { return temporary_; }
+
+  // Renames the temporary file over the target.
+  void commit();
+
+ private:
+  std::string target_;
+  std::string temporary_;
+  bool committed_ = false;
+};
+
+// Throws CannotCreate when `target`'s directory is missing or not writable, before any work.
+void checkOutputWritable(const std::string& target);
+
+}  // namespace cagebake
