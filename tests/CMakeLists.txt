@@ -1,2 +1,41 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+# --- benchmarks ---
+add_subdirectory(bench)
+
+# --- python weights reader test ---
+# The numpy-only reader (python/cagebake_weights.py) against the real CLI. Runs with
+# Debian's /usr/bin/python3, which has numpy (another python3 on PATH may not).
+add_test(NAME python_weights_reader
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_weights_reader.py)
+set_tests_properties(python_weights_reader PROPERTIES
+  ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
+  LABELS python
+  TIMEOUT 120)
+
+# --- unit tests ---
+add_executable(cagebake_unit_tests
+  unit/test_cages.cpp
+  unit/quadrature.cpp
+  unit/cage_model_test.cpp
+  unit/mean_value_test.cpp
+  unit/green_test.cpp
+  unit/deformer_test.cpp)
+target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_runtime cagebake_grids GTest::gtest_main TBB::tbb)
+gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# --- CLI tests ---
+# cagebake_cli_tests drives the real cagebake binary (exit codes, error messages, no files
+# left behind on failure). Self-contained: owns only the target below. Label: cli.
+file(GLOB CAGEBAKE_CLI_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp")
+add_executable(cagebake_cli_tests ${CAGEBAKE_CLI_TEST_SOURCES})
+target_link_libraries(cagebake_cli_tests PRIVATE cagebake_grids nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(cagebake_cli_tests PRIVATE
+  CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
+  CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+add_dependencies(cagebake_cli_tests cagebake)
+gtest_discover_tests(cagebake_cli_tests
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS cli TIMEOUT 120)
+# --- end CLI tests ---

@@ -12,12 +12,16 @@ namespace cagebake {
 
 MeanValueCoordinates::Workspace::Workspace(const Cage& cage)
     : unit(cage.vertexCount()), distance(cage.vertexCount()), edgeMean(cage.edges.size()),
-      edgeNormal(cage.edges.size()) {}
+      edgeCross(cage.edges.size()), height(cage.triangleCount()) {}
 
 MeanValueCoordinates::MeanValueCoordinates(const Cage& cage)
-    : cage_(cage), surfaceTolerance_(kSurfaceTolerance * cage.diagonal) {}
+    : cage_(cage), surfaceTolerance_(kSurfaceTolerance * cage.diagonal) {
+  planeOffset_.reserve(cage.triangleCount());
+  for (std::size_t t = 0; t < cage.triangleCount(); ++t)
+    planeOffset_.push_back(dot(cage.normals[t], cage.vertices[cage.triangles[t][0]]));
+}
 
-bool MeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, const Workspace& ws) const {
+bool MeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const {
   const std::size_t nv = cage_.vertexCount();
   for (std::size_t j = 0; j < nv; ++j)
     if (ws.distance[j] <= surfaceTolerance_) {
@@ -28,7 +32,8 @@ bool MeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, cons
   for (std::size_t t = 0; t < cage_.triangleCount(); ++t) {
     const Triangle& tri = cage_.triangles[t];
     const Vec3& a = cage_.vertices[tri[0]];
-    if (std::abs(dot(cage_.normals[t], x - a)) > surfaceTolerance_) continue;
+    ws.height[t] = planeOffset_[t] - dot(cage_.normals[t], x);
+    if (std::abs(ws.height[t]) > surfaceTolerance_) continue;
     Vec3 bary;
     const Vec3 c = closestPointOnTriangle(x, a, cage_.vertices[tri[1]], cage_.vertices[tri[2]], bary);
     if (norm(c - x) > surfaceTolerance_) continue;
@@ -53,14 +58,14 @@ void MeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws
   if (evaluateOnSurface(x, lambda, ws)) return;
 
   // Per edge: half the spherical arc length times the unit normal of the arc's plane.
-  // theta/2 = atan2(|a - b|, |a + b|) is accurate over [0, pi].
+  // theta = atan2(|a x b|, a . b) is accurate over [0, pi].
   for (std::size_t e = 0; e < cage_.edges.size(); ++e) {
     const Vec3& a = ws.unit[cage_.edges[e][0]];
     const Vec3& b = ws.unit[cage_.edges[e][1]];
-    const double halfAngle = std::atan2(norm(a - b), norm(a + b));
-    const Vec3 n = normalized(cross(a, b));
-    ws.edgeNormal[e] = n;
-    ws.edgeMean[e] = halfAngle * n;
+    const Vec3 c = cross(a, b);
+    const double sine = norm(c);
+    ws.edgeCross[e] = c;
+    ws.edgeMean[e] = sine > 0.0 ? (0.5 * std::atan2(sine, dot(a, b)) / sine) * c : Vec3{};
   }
 
   std::fill(lambda, lambda + nv, 0.0);
@@ -68,19 +73,24 @@ void MeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws
     // A triangle whose plane contains x (but not x itself, handled above) subtends no solid
     // angle and contributes nothing.
     const Triangle& tri = cage_.triangles[t];
-    if (std::abs(dot(cage_.normals[t], x - v[tri[0]])) <= surfaceTolerance_) continue;
+    if (std::abs(ws.height[t]) <= surfaceTolerance_) continue;
     const auto& edges = cage_.triangleEdges[t];
     const auto& signs = cage_.triangleEdgeSigns[t];
     // Mean vector of the spherical triangle: sum over its arcs, oriented with the face.
     const Vec3 m = double(signs[0]) * ws.edgeMean[edges[0]] + double(signs[1]) * ws.edgeMean[edges[1]] +
                    double(signs[2]) * ws.edgeMean[edges[2]];
-    // Corner k is opposite edge (k+1, k+2), which is triangleEdges[t][(k+1) % 3]. Cramer's
-    // rule with that edge's normal: w_k = (n . m) / (n . u_k); the sign of n cancels.
+    // Split m over the corners, m = sum_k w_k u_k, by Cramer's rule: corner k is opposite
+    // edge (k+1, k+2) = triangleEdges[t][(k+1) % 3] and w_k = (m . u_{k+1} x u_{k+2}) / D
+    // with D = det(u_0, u_1, u_2). All three corners share one D, computed from the face
+    // height (det(v_0 - x, v_1 - x, v_2 - x) = 2 area h): near the face plane D is small and
+    // inexact, and a shared D only rescales the face's weights together, which keeps linear
+    // precision, where three separately rounded determinants would not.
+    const double D = 2.0 * cage_.areas[t] * ws.height[t] /
+                     (ws.distance[tri[0]] * ws.distance[tri[1]] * ws.distance[tri[2]]);
     for (int k = 0; k < 3; ++k) {
-      const Vec3& n = ws.edgeNormal[edges[(k + 1) % 3]];
-      const std::uint32_t i = tri[k];
-      const double denominator = dot(n, ws.unit[i]);
-      if (denominator != 0.0) lambda[i] += dot(n, m) / (denominator * ws.distance[i]);
+      const int opposite = (k + 1) % 3;
+      const double w = double(signs[opposite]) * dot(ws.edgeCross[edges[opposite]], m) / D;
+      lambda[tri[k]] += w / ws.distance[tri[k]];
     }
   }
   double sum = 0.0;

@@ -36,8 +36,9 @@ class MeanValueCoordinates {
     explicit Workspace(const Cage& cage);
     std::vector<Vec3> unit;         // #V (v_j - x) / |v_j - x|
     std::vector<double> distance;   // #V |v_j - x|
-    std::vector<Vec3> edgeMean;     // #E  theta_e / 2 * n_e
-    std::vector<Vec3> edgeNormal;   // #E  unit normal of the plane (x, a, b)
+    std::vector<Vec3> edgeMean;     // #E  theta_e / 2 * n_e, n_e the unit normal of plane (x, a, b)
+    std::vector<Vec3> edgeCross;    // #E  u_a x u_b (normal of that plane, not normalised)
+    std::vector<double> height;     // #T  signed distance of x below each face plane
   };
 
   // lambda(x) into lambda[0 .. #V).
@@ -50,11 +51,12 @@ class MeanValueCoordinates {
   const Cage& cage() const { return cage_; }
 
  private:
-  // True (and lambda set) when x is on a vertex or triangle of the cage.
-  bool evaluateOnSurface(const Vec3& x, double* lambda, const Workspace& ws) const;
+  // True (and lambda set) when x is on a vertex or triangle of the cage. Fills ws.height.
+  bool evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const;
 
   const Cage& cage_;
   double surfaceTolerance_;
+  std::vector<double> planeOffset_;  // #T  n_t . v0(t)
 };
 
 }  // namespace cagebake

@@ -1,6 +1,7 @@
-// The closed-form integrals behind Green coordinates (methods.md section 3), rewritten
-// without catastrophic cancellation: half-angle forms instead of (1 - cos)^2, angles from
-// atan2, and one logarithm per sub-triangle instead of two.
+// Lipman's closed-form triangle integral GCTriInt (methods.md section 3, the corrected
+// routine with the log term), rewritten without catastrophic cancellation: half-angle
+// forms instead of (1 - cos)^2, angles from atan2, one logarithm instead of two.
+// Used by the reference evaluation in green_lipman.h.
 #pragma once
 
 #include <cmath>
