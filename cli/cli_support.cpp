@@ -51,7 +51,13 @@ std::uint64_t parseBytes(const std::string& text, const std::string& option) {
   else used = 0;
   if (used == 0 || !(value > 0.0) || !std::isfinite(value))
     throw Error(ExitCode::Usage, option, "'" + text + "' is not a size (examples: 800M, 2G)");
-  return static_cast<std::uint64_t>(value * scale);
+  // Converting a double at or above 2^64 to uint64 is undefined behaviour; sizes from 2^63
+  // bytes (8 EiB) up are refused, below 1 byte too.
+  const double bytes = value * scale;
+  if (!(bytes < 9223372036854775808.0))
+    throw Error(ExitCode::Usage, option, "'" + text + "' is too large (the limit must be below 2^63 bytes, 8 EiB)");
+  if (bytes < 1.0) throw Error(ExitCode::Usage, option, "'" + text + "' is not a size (examples: 800M, 2G)");
+  return static_cast<std::uint64_t>(bytes);
 }
 
 std::uint64_t defaultMemoryLimit() {

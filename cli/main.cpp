@@ -26,7 +26,9 @@ void maybeInjectFault() {
 int main(int argc, char** argv) {
   CLI::App app{"cagebake: cage-based deformation (harmonic, mean value and Green coordinates)", "cagebake"};
   app.set_version_flag("--version", std::string("cagebake ") + CAGEBAKE_VERSION);
-  app.require_subcommand(1);
+  // The subcommand count is checked after parsing: CLI11's own check would run first and
+  // hide the name of an unknown option or subcommand.
+  app.require_subcommand(0, 1);
   int exitCode = 0;
   cagebake::cli::registerBind(app, exitCode);
   cagebake::cli::registerDeform(app, exitCode);
@@ -35,6 +37,8 @@ int main(int argc, char** argv) {
   try {
     maybeInjectFault();
     app.parse(argc, argv);
+    if (app.get_subcommands().empty())
+      throw CLI::ParseError("a subcommand is required: bind, deform, info or verify", CLI::ExitCodes::RequiredError);
     return exitCode;
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

@@ -9,6 +9,13 @@ add_library(cagebake_grids
   src/weights_file.cpp)
 target_include_directories(cagebake_grids PUBLIC include)
 
-# cagebake_mesh_io: mesh and point-list files through OpenMesh (CLI, bake, tests).
-add_library(cagebake_mesh_io src/mesh_io.cpp)
+# cagebake_mesh_io: mesh and point-list files (CLI, bake, tests). Own readers/writers for
+# .obj .off .xyz (and writers for .ply .stl); OpenMesh for reading .ply .stl .om and writing .om.
+add_library(cagebake_mesh_io
+  src/mesh_io.cpp
+  src/obj_format.cpp
+  src/off_format.cpp
+  src/openmesh_format.cpp
+  src/ply_format.cpp
+  src/stl_format.cpp)
 target_link_libraries(cagebake_mesh_io PUBLIC cagebake_grids PRIVATE OpenMeshCore)

@@ -1,8 +1,29 @@
+// Mesh and point-list files: dispatch by extension, the .xyz format, and the checks every
+// input gets.
+//
+// Who reads and writes what:
+//   .obj  .off   our own strict readers and writers (obj_format.cpp, off_format.cpp), in
+//                double precision. OpenMesh 9's OBJ and OFF readers parse coordinates as
+//                32-bit floats (0.3 becomes 0.30000001192092896) and silently drop or
+//                misread what they cannot parse: a 'v nan 0 0' line vanishes (shifting
+//                every later vertex index), a face 'f 1 2 2' loses its repeated index and
+//                then the whole face, non-finite OFF values derail the parse. Those are
+//                exactly the defects cage validation must report, so these two formats,
+//                the ones cages and models mostly come in, do not go through OpenMesh.
+//   .ply  .stl   read by OpenMesh (openmesh_format.cpp) through a raw importer that keeps
+//                vertex order and faces verbatim; OpenMesh 9's PLY and STL readers hand
+//                positions over as floats, so these inputs are rounded to single precision
+//                (even a PLY with `property double`).
+//   .om          read by OpenMesh into a real half-edge PolyMesh with double points (the OM
+//                reader rebuilds stored halfedges, which a raw importer cannot follow); it
+//                keeps the precision the file was written with, which is double for files
+//                cagebake writes.
+//   .ply         written by our ASCII writer (ply_format.cpp) with `property double`.
+//   .stl         written by our binary writer (stl_format.cpp); float32 by definition.
+//   .om          written by OpenMesh from a real PolyMesh (openmesh_format.cpp); refused
+//                (73) when the faces do not form a manifold half-edge mesh.
+//   .xyz         read and written here, double precision.
 #include "cagebake/grids/mesh_io.h"
-
-#include <OpenMesh/Core/IO/IOManager.hh>
-#include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/System/omstream.hh>
 
 #include <algorithm>
 #include <cerrno>
@@ -13,7 +34,12 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
-#include "openmesh_adapters.h"
+#include "obj_format.h"
+#include "off_format.h"
+#include "openmesh_format.h"
+#include "ply_format.h"
+#include "stl_format.h"
+#include "text_scan.h"
 
 namespace cagebake {
 namespace {
@@ -27,97 +53,79 @@ std::string extensionOf(const std::string& path) {
   return ext;
 }
 
-bool isOpenMeshExtension(const std::string& ext) {
+bool isMeshExtension(const std::string& ext) {
   return ext == "obj" || ext == "off" || ext == "ply" || ext == "stl" || ext == "om";
 }
 
-// Opens `path` for reading or throws NoInput with the system's reason.
-std::ifstream openInput(const std::string& path) {
+// Throws NoInput with the system's reason when `path` cannot be opened for reading.
+void checkReadable(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ExitCode::NoInput, path, std::string("cannot open: ") + std::strerror(errno));
-  return in;
 }
 
-void quietOpenMesh() {
-  // OpenMesh's readers print their own complaints; ours are the one-line errors.
-  static const bool once = [] {
-    omerr().disable();
-    omlog().disable();
-    omout().disable();
-    return true;
-  }();
-  (void)once;
-}
-
-PolygonMesh readPointList(const std::string& path) {
-  std::ifstream in = openInput(path);
+// One "x y z" per line; '#' comments and blank lines skipped; nothing else on a line.
+PolygonMesh readPointList(const std::string& path, const std::string& text) {
   PolygonMesh mesh;
-  std::string line;
-  std::size_t lineNumber = 0;
-  while (std::getline(in, line)) {
-    ++lineNumber;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream fields(line);
-    std::string x, y, z, extra;
-    fields >> x >> y >> z;
-    Vec3 p;
-    try {
-      std::size_t ix = 0, iy = 0, iz = 0;
-      p = {std::stod(x, &ix), std::stod(y, &iy), std::stod(z, &iz)};
-      if (ix != x.size() || iy != y.size() || iz != z.size()) throw std::invalid_argument("trailing");
-    } catch (const std::exception&) {
-      throw Error(ExitCode::DataError, path, "line " + std::to_string(lineNumber) + " is not an 'x y z' point");
-    }
-    mesh.points.push_back(p);
+  detail::LineReader lines(text);
+  std::string_view line;
+  while (lines.next(line)) {
+    detail::Tokens tokens(detail::withoutComment(line));
+    if (tokens.atEnd()) continue;
+    double v[3];
+    std::string_view token;
+    bool ok = true;
+    for (double& c : v) ok = ok && tokens.next(token) && detail::parseDouble(token, c);
+    if (!ok || !tokens.atEnd())
+      throw Error(ExitCode::DataError, path, "line " + std::to_string(lines.lineNumber()) + " is not an 'x y z' point");
+    mesh.points.push_back({v[0], v[1], v[2]});
   }
-  if (in.bad()) throw Error(ExitCode::NoInput, path, "read error");
   if (mesh.points.empty()) throw Error(ExitCode::DataError, path, "no points: empty point list");
   return mesh;
 }
 
-PolygonMesh readOpenMeshFile(const std::string& path) {
-  {
-    std::ifstream probe = openInput(path);
-    if (probe.peek() == std::ifstream::traits_type::eof())
-      throw Error(ExitCode::DataError, path, "empty file: not a mesh");
+void writePointList(std::ostream& out, const PolygonMesh& mesh) {
+  std::string chunk;
+  for (const Vec3& p : mesh.points) {
+    detail::appendDouble(chunk, p.x);
+    chunk += ' ';
+    detail::appendDouble(chunk, p.y);
+    chunk += ' ';
+    detail::appendDouble(chunk, p.z);
+    chunk += '\n';
+    detail::flushChunk(out, chunk);
   }
-  quietOpenMesh();
-  detail::RawImporter importer;
-  OpenMesh::IO::Options options;
-  bool ok = false;
-  try {
-    ok = OpenMesh::IO::IOManager().read(path, importer, options);
-  } catch (const std::exception& e) {
-    ok = false;
-  }
-  if (!ok) throw Error(ExitCode::DataError, path, "not a readable ." + extensionOf(path) + " mesh");
-  if (importer.mesh.points.empty()) throw Error(ExitCode::DataError, path, "no vertices: not a mesh");
-  if (importer.badFace != SIZE_MAX)
-    throw Error(ExitCode::DataError, path,
-                "face " + std::to_string(importer.badFace) + " references vertex " + std::to_string(importer.badIndex) +
-                    " but there are only " + std::to_string(importer.mesh.points.size()) + " vertices");
-  if (importer.shortFace != SIZE_MAX)
-    throw Error(ExitCode::DataError, path, "face " + std::to_string(importer.shortFace) + " has fewer than 3 vertices");
-  return std::move(importer.mesh);
+  detail::flushChunk(out, chunk, true);
 }
 
 }  // namespace
 
 bool isMeshPath(const std::string& path) {
   const std::string ext = extensionOf(path);
-  return ext == "xyz" || isOpenMeshExtension(ext);
+  return ext == "xyz" || isMeshExtension(ext);
 }
 
 PolygonMesh readMesh(const std::string& path) {
   const std::string ext = extensionOf(path);
   if (!isMeshPath(path)) {
-    openInput(path);  // a missing file is reported as missing, whatever its name
+    checkReadable(path);  // a missing file is reported as missing, whatever its name
     throw Error(ExitCode::DataError, path, "unsupported extension '." + ext + "'",
                 "meshes: .obj .off .ply .stl .om; point lists: .xyz");
   }
-  PolygonMesh mesh = ext == "xyz" ? readPointList(path) : readOpenMeshFile(path);
+  PolygonMesh mesh;
+  if (ext == "xyz") {
+    mesh = readPointList(path, detail::readWholeFile(path));
+  } else if (ext == "obj" || ext == "off") {
+    const std::string text = detail::readWholeFile(path);
+    if (text.empty()) throw Error(ExitCode::DataError, path, "empty file: not a mesh");
+    std::string_view body = text;
+    if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);  // a UTF-8 byte order mark
+    mesh = ext == "obj" ? detail::readObj(body, path) : detail::readOff(body, path);
+  } else {
+    checkReadable(path);
+    if (std::ifstream(path, std::ios::binary).peek() == std::ifstream::traits_type::eof())
+      throw Error(ExitCode::DataError, path, "empty file: not a mesh");
+    mesh = detail::readWithOpenMesh(path, ext);
+  }
   for (std::size_t i = 0; i < mesh.points.size(); ++i)
     if (!isFinite(mesh.points[i])) {
       std::ostringstream s;
@@ -138,19 +146,15 @@ void writeMesh(const std::string& path, const PolygonMesh& mesh) {
   {
     std::ofstream out(output.temporaryPath(), std::ios::binary);
     if (!out) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
-    bool ok = true;
-    if (ext == "xyz") {
-      out.precision(17);
-      for (const Vec3& p : mesh.points) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-    } else {
-      quietOpenMesh();
-      detail::RawExporter exporter(mesh);
-      OpenMesh::IO::Options options;
-      if (ext == "om" || ext == "stl") options += OpenMesh::IO::Options::Binary;
-      ok = OpenMesh::IO::IOManager().write(out, ext, exporter, options, 17);
-    }
+    if (ext == "xyz") writePointList(out, mesh);
+    else if (ext == "obj") detail::writeObj(out, mesh);
+    else if (ext == "off") detail::writeOff(out, mesh);
+    else if (ext == "ply") detail::writePly(out, mesh);
+    else if (ext == "stl") detail::writeStl(out, mesh, path);
+    else detail::writeOm(out, mesh, path);
     out.flush();
-    if (!ok || !out) throw Error(ExitCode::CannotCreate, path, "write failed (disk full or format error)");
+    out.close();
+    if (!out) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
   }
   output.commit();
 }

@@ -1,11 +1,11 @@
-// OpenMesh importer/exporter that bypass OpenMesh's half-edge mesh.
+// OpenMesh importer that bypasses OpenMesh's half-edge mesh (used for .ply, .stl, .om input).
 //
 // RawImporter records vertices and faces exactly as a reader reports them (vertex order,
 // polygon faces, even faces a half-edge mesh would reject as non-manifold), so that our own
-// cage checks see what the file says. RawExporter feeds a PolygonMesh to OpenMesh's writers.
+// cage checks see what the file says. (Output never goes through OpenMesh's exporter
+// interface: .om is written from a real PolyMesh, see openmesh_format.cpp.)
 #pragma once
 
-#include <OpenMesh/Core/IO/exporter/BaseExporter.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 
 #include "cagebake/grids/mesh.h"
@@ -84,77 +84,6 @@ class RawImporter : public OpenMesh::IO::BaseImporter {
   std::size_t n_vertices() const override { return mesh.points.size(); }
   std::size_t n_faces() const override { return mesh.faceCount(); }
   std::size_t n_edges() const override { return 0; }
-};
-
-class RawExporter : public OpenMesh::IO::BaseExporter {
- public:
-  using VH = OpenMesh::VertexHandle;
-  using FH = OpenMesh::FaceHandle;
-  using HH = OpenMesh::HalfedgeHandle;
-  using EH = OpenMesh::EdgeHandle;
-  using Status = OpenMesh::Attributes::StatusInfo;
-
-  explicit RawExporter(const PolygonMesh& m) : mesh_(m) {}
-
-  OpenMesh::Vec3f point(VH v) const override { return OpenMesh::Vec3f(pointd(v)); }
-  OpenMesh::Vec3d pointd(VH v) const override {
-    const Vec3& p = mesh_.points[v.idx()];
-    return {p.x, p.y, p.z};
-  }
-  bool is_point_double() const override { return true; }
-  OpenMesh::Vec3f normal(VH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec3d normald(VH) const override { return {0, 0, 0}; }
-  bool is_normal_double() const override { return true; }
-  OpenMesh::Vec3uc color(VH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4uc colorA(VH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec3ui colori(VH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4ui colorAi(VH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec3f colorf(VH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4f colorAf(VH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec2f texcoord(VH) const override { return {0, 0}; }
-  OpenMesh::Vec2f texcoord(HH) const override { return {0, 0}; }
-  Status status(VH) const override { return {}; }
-  unsigned int get_vhandles(FH f, std::vector<VH>& out) const override {
-    out.clear();
-    for (std::uint32_t k = mesh_.faceOffsets[f.idx()]; k < mesh_.faceOffsets[f.idx() + 1]; ++k)
-      out.emplace_back(static_cast<int>(mesh_.faceIndices[k]));
-    return static_cast<unsigned int>(out.size());
-  }
-  HH getHeh(FH, VH) const override { return HH(); }
-  unsigned int get_face_texcoords(std::vector<OpenMesh::Vec2f>&) const override { return 0; }
-  OpenMesh::Vec3f normal(FH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec3d normald(FH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec3uc color(FH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4uc colorA(FH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec3ui colori(FH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4ui colorAi(FH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec3f colorf(FH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4f colorAf(FH) const override { return {0, 0, 0, 0}; }
-  Status status(FH) const override { return {}; }
-  OpenMesh::Vec3uc color(EH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4uc colorA(EH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec3ui colori(EH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4ui colorAi(EH) const override { return {0, 0, 0, 0}; }
-  OpenMesh::Vec3f colorf(EH) const override { return {0, 0, 0}; }
-  OpenMesh::Vec4f colorAf(EH) const override { return {0, 0, 0, 0}; }
-  Status status(EH) const override { return {}; }
-  int get_halfedge_id(VH) override { return -1; }
-  int get_halfedge_id(FH) override { return -1; }
-  int get_next_halfedge_id(HH) override { return -1; }
-  int get_to_vertex_id(HH) override { return -1; }
-  int get_face_id(HH) override { return -1; }
-  Status status(HH) const override { return {}; }
-  std::size_t n_vertices() const override { return mesh_.points.size(); }
-  std::size_t n_faces() const override { return mesh_.faceCount(); }
-  std::size_t n_edges() const override { return 0; }
-  bool is_triangle_mesh() const override {
-    for (std::size_t f = 0; f < mesh_.faceCount(); ++f)
-      if (mesh_.faceSize(f) != 3) return false;
-    return true;
-  }
-
- private:
-  const PolygonMesh& mesh_;
 };
 
 }  // namespace cagebake::detail

@@ -20,13 +20,11 @@ TEST_F(CliUsage, UnknownOption) {
 
 TEST_F(CliUsage, UnknownTopLevelOption) { expectError(run({"--frobnicate"}), 64, "", {}); }
 
-// PRODUCT BUG (reported, minor): before a subcommand, an unknown option or word is reported
-// as "A subcommand is required" (CLI11 checks require_subcommand before extras), so the
-// message does not name what was wrong. Disabled until main.cpp names the offending argument.
-TEST_F(CliUsage, DISABLED_UnknownTopLevelOptionIsNamed) {
+// Before a subcommand, an unknown option or word is named in the message.
+TEST_F(CliUsage, UnknownTopLevelOptionIsNamed) {
   expectError(run({"--frobnicate"}), 64, "", {"--frobnicate"});
 }
-TEST_F(CliUsage, DISABLED_UnknownSubcommandIsNamed) {
+TEST_F(CliUsage, UnknownSubcommandIsNamed) {
   expectError(run({"frobnicate", cage_}), 64, "", {"frobnicate"});
 }
 
@@ -49,11 +47,6 @@ TEST_F(CliUsage, DeformMissingArguments) {
 TEST_F(CliUsage, InfoMissingFile) { expectError(run({"info"}), 64, "", {"file", "required"}); }
 
 TEST_F(CliUsage, VerifyMissingFile) { expectError(run({"verify"}), 64, "", {"file", "required"}); }
-
-TEST_F(CliUsage, UnknownSubcommand) {
-  // CLI11 reports an unknown first word as a missing subcommand.
-  expectError(run({"frobnicate", cage_}), 64, "", {"subcommand"});
-}
 
 TEST_F(CliUsage, NoSubcommand) { expectError(run({}), 64, "", {"subcommand"}); }
 

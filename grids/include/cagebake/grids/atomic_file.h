@@ -1,6 +1,7 @@
 // AtomicOutput: write a file completely or not at all.
 //
-// The data goes to a temporary file beside the target ("<target>.tmp-<pid>-<n>") and is
+// The data goes to a hidden temporary file in the target's directory, named
+// ".<name>.tmp-<pid>-<n>" (<name> the target's file name, <n> a per-process counter), and is
 // renamed over the target by commit(). If commit() is never reached (an exception, an
 // early return) the destructor removes the temporary file, so no partial output is left.
 // Errors are Error(ExitCode::CannotCreate, target, ...).

@@ -1,13 +1,19 @@
 // Mesh and point-list files.
 //
-// Reads .obj .off .ply .stl .om through OpenMesh (a raw importer keeps the file's vertex
-// order and faces verbatim, including faces OpenMesh's half-edge meshes cannot hold, so
-// validation sees exactly what the file says), and .xyz point lists (one "x y z" per
-// line, '#' starts a comment). Writes the same formats; writes are atomic.
+// Reads .obj and .off with cagebake's own strict, double-precision readers; .ply and .stl
+// through OpenMesh (a raw importer keeps the file's vertex order and faces verbatim,
+// including faces OpenMesh's half-edge meshes cannot hold; positions arrive as floats);
+// .om through OpenMesh's half-edge mesh (double points); and .xyz point lists (exactly
+// "x y z" per line, '#' starts a comment). Validation sees what the file says: no line is
+// dropped, no face changed or re-ordered (only STL, which has no shared vertices, gets its
+// equal corners merged by OpenMesh). Writes the same formats (.obj .off
+// .ply .xyz in double precision, 17 significant digits; binary .stl in float32, polygons
+// fan-triangulated; .om through OpenMesh); writes are atomic (atomic_file.h).
 //
 // Errors: NoInput (66) when the file is missing or unreadable; DataError (65) when it is
-// empty, not a mesh, has an unsupported extension, non-finite coordinates or faces that
-// reference missing vertices; CannotCreate (73) when an output cannot be written.
+// empty, not a mesh, has an unsupported extension, a line that does not parse, non-finite
+// coordinates, implausible counts or faces that reference missing vertices; CannotCreate
+// (73) when an output cannot be written (including a non-manifold model written as .om).
 #pragma once
 
 #include <string>

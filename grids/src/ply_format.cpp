@@ -1,0 +1,41 @@
+#include "ply_format.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+
+#include "text_scan.h"
+
+namespace cagebake::detail {
+
+void writePly(std::ostream& out, const PolygonMesh& mesh) {
+  std::size_t largestFace = 0;
+  for (std::size_t f = 0; f < mesh.faceCount(); ++f) largestFace = std::max(largestFace, mesh.faceSize(f));
+  std::string chunk = "ply\nformat ascii 1.0\ncomment written by cagebake\nelement vertex ";
+  appendUnsigned(chunk, mesh.points.size());
+  chunk += "\nproperty double x\nproperty double y\nproperty double z\nelement face ";
+  appendUnsigned(chunk, mesh.faceCount());
+  chunk += largestFace > 255 ? "\nproperty list uint int vertex_indices\n" : "\nproperty list uchar int vertex_indices\n";
+  chunk += "end_header\n";
+  for (const Vec3& p : mesh.points) {
+    appendDouble(chunk, p.x);
+    chunk += ' ';
+    appendDouble(chunk, p.y);
+    chunk += ' ';
+    appendDouble(chunk, p.z);
+    chunk += '\n';
+    flushChunk(out, chunk);
+  }
+  for (std::size_t f = 0; f < mesh.faceCount(); ++f) {
+    appendUnsigned(chunk, mesh.faceSize(f));
+    for (std::uint32_t k = mesh.faceOffsets[f]; k < mesh.faceOffsets[f + 1]; ++k) {
+      chunk += ' ';
+      appendUnsigned(chunk, mesh.faceIndices[k]);
+    }
+    chunk += '\n';
+    flushChunk(out, chunk);
+  }
+  flushChunk(out, chunk, true);
+}
+
+}  // namespace cagebake::detail

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package cagebake's build and tests need. Idempotent: installs
+# only what is missing, and runs apt-get update only when something is.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ccache pkg-config
+  libopenvdb-dev libopenvdb-tools libboost-iostreams-dev
+  libtbb-dev libeigen3-dev libopenmesh-dev
+  libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
+  python3 python3-numpy pybind11-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "setup: run as root or install sudo" >&2; exit 1; }
+  sudo="sudo"
+fi
+echo "setup: installing ${missing[*]}"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
