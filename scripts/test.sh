@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 if [ "${1:-}" = "--sanitize" ]; then
-  bash scripts/build.sh build-asan -DCAGEBAKE_SANITIZE=ON
+  CAGEBAKE_TARGETS="cagebake cagebake_unit_tests cagebake_cli_tests" bash scripts/build.sh build-asan -DCAGEBAKE_SANITIZE=ON
   ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir build-asan -L "unit|cli" -LE nightly --output-on-failure -j2
 else

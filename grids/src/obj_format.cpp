@@ -172,12 +172,7 @@ void writeObj(std::ostream& out, const PolygonMesh& mesh) {
   std::string chunk = "# written by cagebake\n";
   for (const Vec3& p : mesh.points) {
     chunk += "v ";
-    appendDouble(chunk, p.x);
-    chunk += ' ';
-    appendDouble(chunk, p.y);
-    chunk += ' ';
-    appendDouble(chunk, p.z);
-    chunk += '\n';
+    appendPoint(chunk, p);
     flushChunk(out, chunk);
   }
   for (std::size_t f = 0; f < mesh.faceCount(); ++f) {

@@ -17,25 +17,7 @@ void writePly(std::ostream& out, const PolygonMesh& mesh) {
   appendUnsigned(chunk, mesh.faceCount());
   chunk += largestFace > 255 ? "\nproperty list uint int vertex_indices\n" : "\nproperty list uchar int vertex_indices\n";
   chunk += "end_header\n";
-  for (const Vec3& p : mesh.points) {
-    appendDouble(chunk, p.x);
-    chunk += ' ';
-    appendDouble(chunk, p.y);
-    chunk += ' ';
-    appendDouble(chunk, p.z);
-    chunk += '\n';
-    flushChunk(out, chunk);
-  }
-  for (std::size_t f = 0; f < mesh.faceCount(); ++f) {
-    appendUnsigned(chunk, mesh.faceSize(f));
-    for (std::uint32_t k = mesh.faceOffsets[f]; k < mesh.faceOffsets[f + 1]; ++k) {
-      chunk += ' ';
-      appendUnsigned(chunk, mesh.faceIndices[k]);
-    }
-    chunk += '\n';
-    flushChunk(out, chunk);
-  }
-  flushChunk(out, chunk, true);
+  writePointAndCountedFaceLines(out, chunk, mesh);
 }
 
 }  // namespace cagebake::detail

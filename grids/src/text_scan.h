@@ -16,6 +16,7 @@
 #include <string_view>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/mesh.h"
 
 namespace cagebake::detail {
 
@@ -155,6 +156,35 @@ inline void flushChunk(std::ostream& out, std::string& chunk, bool force = false
     out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
     chunk.clear();
   }
+}
+
+// Appends "x y z\n" with appendDouble.
+inline void appendPoint(std::string& out, const Vec3& p) {
+  appendDouble(out, p.x);
+  out += ' ';
+  appendDouble(out, p.y);
+  out += ' ';
+  appendDouble(out, p.z);
+  out += '\n';
+}
+
+// The body shared by OFF and ASCII PLY: one "x y z" line per point, then one
+// "k i_1 ... i_k" line per face (0-based indices). Flushes everything.
+inline void writePointAndCountedFaceLines(std::ostream& out, std::string& chunk, const PolygonMesh& mesh) {
+  for (const Vec3& p : mesh.points) {
+    appendPoint(chunk, p);
+    flushChunk(out, chunk);
+  }
+  for (std::size_t f = 0; f < mesh.faceCount(); ++f) {
+    appendUnsigned(chunk, mesh.faceSize(f));
+    for (std::uint32_t k = mesh.faceOffsets[f]; k < mesh.faceOffsets[f + 1]; ++k) {
+      chunk += ' ';
+      appendUnsigned(chunk, mesh.faceIndices[k]);
+    }
+    chunk += '\n';
+    flushChunk(out, chunk);
+  }
+  flushChunk(out, chunk, true);
 }
 
 }  // namespace cagebake::detail

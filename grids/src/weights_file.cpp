@@ -37,6 +37,7 @@ std::uint64_t bodyBytes(const Header& h) {
 class Writer {
  public:
   void raw(const void* p, std::size_t n) {
+    if (n == 0) return;
     const auto* c = static_cast<const char*>(p);
     buffer_.insert(buffer_.end(), c, c + n);
   }
@@ -56,6 +57,7 @@ class Reader {
   Reader(const std::vector<char>& data, const std::string& path) : data_(data), path_(path) {}
   void raw(void* p, std::size_t n) {
     if (n > data_.size() - pos_) throw Error(ExitCode::DataError, path_, "truncated weights file");
+    if (n == 0) return;  // empty arrays: data() may be null, which memcpy must not see
     std::memcpy(p, data_.data() + pos_, n);
     pos_ += n;
   }
