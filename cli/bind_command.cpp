@@ -46,7 +46,7 @@ int runBind(const BindOptions& o) {
     throw Error(ExitCode::Usage, "--outside",
                 "mean value coordinates are defined everywhere and take no --outside policy");
   const std::uint64_t memoryLimit = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
-  checkOutputWritable(o.output);
+  checkOutputWritable(o.output, {o.cage, o.model});
 
   const Cage cage = loadCage(o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);

@@ -46,7 +46,7 @@ int runDeform(const DeformOptions& o) {
   if (isCsvPath(o.weights))
     throw Error(ExitCode::DataError, o.weights, "CSV weights are an export format and cannot be deformed",
                 "bind to a binary weights file (any name not ending in .csv)");
-  checkOutputWritable(o.output);
+  checkOutputWritable(o.output, {o.weights, o.posed});
   const BoundWeights bound = readWeightsFile(o.weights);
   if (cageFingerprint(bound.cageVertices, bound.cageTriangles) != bound.cageFingerprint)
     throw Error(ExitCode::DataError, o.weights, "the stored rest cage does not match its fingerprint");

@@ -27,7 +27,7 @@ std::string baseNameOf(const std::string& path) {
 
 }  // namespace
 
-void checkOutputWritable(const std::string& target) {
+void checkOutputWritable(const std::string& target, const std::vector<std::string>& inputs) {
   const std::string dir = directoryOf(target);
   struct stat st {};
   if (stat(dir.c_str(), &st) != 0)
@@ -35,8 +35,15 @@ void checkOutputWritable(const std::string& target) {
   if (!S_ISDIR(st.st_mode)) throw Error(ExitCode::CannotCreate, target, "cannot write: '" + dir + "' is not a directory");
   if (access(dir.c_str(), W_OK) != 0)
     throw Error(ExitCode::CannotCreate, target, "cannot write: directory '" + dir + "' is not writable");
-  if (stat(target.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
-    throw Error(ExitCode::CannotCreate, target, "cannot write: it is a directory");
+  if (stat(target.c_str(), &st) == 0) {
+    if (S_ISDIR(st.st_mode)) throw Error(ExitCode::CannotCreate, target, "cannot write: it is a directory");
+    for (const std::string& input : inputs) {
+      struct stat in {};
+      if (stat(input.c_str(), &in) == 0 && in.st_dev == st.st_dev && in.st_ino == st.st_ino)
+        throw Error(ExitCode::CannotCreate, target, "refusing to overwrite the input file " + input,
+                    "choose another output path");
+    }
+  }
 }
 
 AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {

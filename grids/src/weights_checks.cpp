@@ -8,12 +8,15 @@ namespace cagebake {
 WeightChecks checkWeights(const BoundWeights& w) {
   WeightChecks c;
   const auto& cage = w.cageVertices;
-  Vec3 lo = cage.empty() ? Vec3{} : cage.front(), hi = lo;
-  for (const Vec3& p : cage) {
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-  }
-  const double diagonal = norm(hi - lo);
+  // The diagonal of the referenced vertices, as Cage::diagonal (unreferenced ones are ignored).
+  Vec3 lo{HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  for (const Triangle& t : w.cageTriangles)
+    for (std::uint32_t v : t) {
+      const Vec3& p = cage[v];
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+  const double diagonal = w.cageTriangles.empty() ? 1.0 : norm(hi - lo);
   std::vector<Vec3> normals(w.cageTriangles.size());
   for (std::size_t t = 0; t < normals.size(); ++t) {
     const Triangle& tri = w.cageTriangles[t];

@@ -269,5 +269,16 @@ TEST_F(CliBadData, DeformOutputWithUnsupportedExtension) {
   expectError(run({"deform", w, path("cube.obj"), "-o", out}), 73, out, {"unsupported"});
 }
 
+TEST_F(CliBadData, OutputThatIsAnInputIsRefused) {
+  const std::string cage = cubeCage();
+  const std::string model = input("model.xyz", "0.5 0.5 0.5\n0.2 0.3 0.4\n");
+  const std::string before = readFile(model);
+  expectError(run({"bind", cage, model, "-o", model, "--method", "mvc"}), 73, model, {"overwrite the input"});
+  EXPECT_EQ(readFile(model), before);
+  const std::string cageBefore = readFile(cage);
+  expectError(run({"bind", cage, model, "-o", cage, "--method", "green"}), 73, cage, {"overwrite the input"});
+  EXPECT_EQ(readFile(cage), cageBefore);
+}
+
 }  // namespace
 }  // namespace cagebake_cli_test

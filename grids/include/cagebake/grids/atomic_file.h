@@ -8,6 +8,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace cagebake {
 
@@ -30,7 +31,8 @@ class AtomicOutput {
   bool committed_ = false;
 };
 
-// Throws CannotCreate when `target`'s directory is missing or not writable, before any work.
-void checkOutputWritable(const std::string& target);
+// Throws CannotCreate when `target`'s directory is missing or not writable, or when `target`
+// names one of `inputs` (it would be overwritten), before any work.
+void checkOutputWritable(const std::string& target, const std::vector<std::string>& inputs = {});
 
 }  // namespace cagebake
