@@ -52,11 +52,12 @@ class CliRealData : public CliTest {
       ASSERT_TRUE(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]));
     EXPECT_GT(maxDifference(moved, model_), 1e-3 * diagonal_) << "the posed cage did not move the model";
 
-    // Rest cage: the model comes back.
+    // Rest cage: the model comes back (exactly for MVC, displacement form; to linear
+    // precision for Green).
     const std::string restOut = path(method + "_rest.xyz");
     const RunResult rest = run({"deform", w, cage_, "-o", restOut});
     ASSERT_EQ(rest.exitCode, 0) << rest.describe();
-    EXPECT_LE(maxDifference(parseXyz(readFile(restOut)), model_), 1e-6 * diagonal_);
+    EXPECT_LE(maxDifference(parseXyz(readFile(restOut)), model_), (method == "mvc" ? 0.0 : 1e-10) * diagonal_);
   }
 
   std::string qmvc_, modelPath_, cage_, posed_;
