@@ -26,16 +26,19 @@ double estimateBytes(std::size_t points, std::size_t columns) {
 }
 
 // Every value is finite, or this is a bug: never write NaN weights.
-void requireFinite(const std::vector<double>& values, const std::string& what) {
+void requireFinite(const std::vector<double>& values, std::size_t columns, const std::string& what,
+                   const std::string& model) {
   for (std::size_t k = 0; k < values.size(); ++k)
     if (!std::isfinite(values[k]))
-      throw std::logic_error("non-finite " + what + " at entry " + std::to_string(k));
+      throw Error(ExitCode::Internal, model,
+                  "internal error: non-finite " + what + " at point " + std::to_string(k / columns) +
+                      " (a bug: please report it with the cage and model)");
 }
 
 int runBind(const BindOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
-  if (o.cage.size() >= 4 && o.cage.compare(o.cage.size() - 4, 4, ".vdb") == 0)
+  if (hasExtension(o.cage, "vdb"))
     throw Error(ExitCode::Usage, o.cage, "binding from a harmonic bake is not available in this version",
                 "bind to a cage mesh with --method mvc or --method green");
   if (o.method.empty())
@@ -72,8 +75,8 @@ int runBind(const BindOptions& o) {
     Progress progress(o.common, "bind", points);
     if (green) {
       const GreenCoordinates::Result r = GreenCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(r.omega, "Green coordinate");
-      requireFinite(r.psi, "Green face coordinate");
+      requireFinite(r.omega, cage.vertexCount(), "Green coordinate", o.model);
+      requireFinite(r.psi, cage.triangleCount(), "Green face coordinate", o.model);
       for (std::size_t p = 0; p < points; ++p) {
         if (r.kinds[p] == PointKind::Outside) {
           if (outside == "error")
@@ -91,12 +94,13 @@ int runBind(const BindOptions& o) {
       }
     } else {
       const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(lambda, "mean value coordinate");
+      requireFinite(lambda, cage.vertexCount(), "mean value coordinate", o.model);
       for (std::size_t p = 0; p < points; ++p) {
         bound.vertexWeights.appendDense(lambda.data() + p * cage.vertexCount(), cage.vertexCount());
         bound.faceWeights.offsets.push_back(0);
       }
     }
+    progress.finish();
   }
   const double bindSeconds = clock.seconds();
   bound.model = std::move(model);

@@ -33,6 +33,15 @@ void printJson(const CommonOptions& options, const nlohmann::json& summary) {
   if (options.json) std::cout << summary.dump(2) << "\n";
 }
 
+bool hasExtension(const std::string& path, const std::string& ext) {
+  if (path.size() <= ext.size()) return false;
+  const std::size_t start = path.size() - ext.size();
+  if (path[start - 1] != '.') return false;
+  for (std::size_t i = 0; i < ext.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(path[start + i])) != ext[i]) return false;
+  return true;
+}
+
 std::uint64_t parseBytes(const std::string& text, const std::string& option) {
   std::size_t used = 0;
   double value = 0.0;
@@ -88,7 +97,10 @@ Progress::Progress(const CommonOptions& options, std::string label, std::size_t 
       std::fflush(stderr);
       for (int i = 0; i < 10 && !stop_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    std::fprintf(stderr, "\r%s: done%*s\n", label_.c_str(), 24, "");
+    if (finished_.load())
+      std::fprintf(stderr, "\r%s: done%*s\n", label_.c_str(), 24, "");
+    else
+      std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 30, "");
   });
 }
 

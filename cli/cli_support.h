@@ -32,6 +32,9 @@ void say(const CommonOptions& options, const std::string& message);
 void printJson(const CommonOptions& options, const nlohmann::json& summary);
 
 // Parses "4096", "512K", "64M", "1.5G", "2T" (powers of 1024) into bytes; throws Usage error.
+// True when `path` ends in "." + ext (case-insensitive).
+bool hasExtension(const std::string& path, const std::string& ext);
+
 std::uint64_t parseBytes(const std::string& text, const std::string& option);
 std::uint64_t defaultMemoryLimit();  // 75% of physical memory
 std::string formatBytes(double bytes);
@@ -43,10 +46,12 @@ class Progress {
   Progress(const CommonOptions& options, std::string label, std::size_t total);
   ~Progress();
   std::atomic<std::size_t>* counter() { return &done_; }
+  // The work completed: the display ends with "done" (otherwise it is just cleared).
+  void finish() { finished_ = true; }
 
  private:
   std::atomic<std::size_t> done_{0};
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> stop_{false}, finished_{false};
   std::string label_;
   std::size_t total_;
   std::thread thread_;

@@ -51,13 +51,24 @@ int runDeform(const DeformOptions& o) {
   if (cageFingerprint(bound.cageVertices, bound.cageTriangles) != bound.cageFingerprint)
     throw Error(ExitCode::DataError, o.weights, "the stored rest cage does not match its fingerprint");
   const std::vector<Vec3> posed = loadPosedCage(o.posed, bound);
+  if (bound.method == WeightMethod::Green) {
+    // A collapsed posed face has no normal: its psi term drops out of x'.
+    std::size_t collapsed = 0;
+    for (const Triangle& t : bound.cageTriangles)
+      if (squaredNorm(cross(posed[t[1]] - posed[t[0]], posed[t[2]] - posed[t[0]])) == 0.0) ++collapsed;
+    if (collapsed)
+      warn(o.common, o.posed, std::to_string(collapsed) + " posed faces have zero area; their Green face terms vanish");
+  }
 
   Stopwatch deformClock;
   PolygonMesh out;
   Deformer(bound).deform(posed, out.points);
   const double deformSeconds = deformClock.seconds();
+  // Finite weights and a finite posed cage can still overflow (coordinates near 1e308).
   for (std::size_t p = 0; p < out.points.size(); ++p)
-    if (!isFinite(out.points[p])) throw std::logic_error("non-finite deformed point " + std::to_string(p));
+    if (!isFinite(out.points[p]))
+      throw Error(ExitCode::DataError, o.posed,
+                  "deformed point " + std::to_string(p) + " is not finite (posed cage coordinates too large?)");
   out.faceOffsets = bound.model.faceOffsets;
   out.faceIndices = bound.model.faceIndices;
   writeMesh(o.output, out);

@@ -49,10 +49,7 @@ nlohmann::json describeMesh(const std::string& path) {
   j["triangles_after_triangulation"] = triangles.triangles.size();
   j["triangulation"] = "fan from each face's first vertex: (p0, pk, pk+1)";
   try {
-    std::vector<std::uint32_t> faceOf;
-    for (std::uint32_t f = 0; f < mesh.faceCount(); ++f)
-      for (std::size_t k = 2; k < mesh.faceSize(f); ++k) faceOf.push_back(f);
-    const Cage cage = makeCage(triangles, path, faceOf);
+    const Cage cage = makeCage(triangles, path, faceOfTriangles(mesh));
     j["valid_cage"] = true;
     j["cage_fingerprint"] = cageFingerprint(cage);
     j["topology_fingerprint"] = topologyFingerprint(cage.vertexCount(), cage.triangles);

@@ -27,7 +27,7 @@ std::string scientific(double v) {
 
 int runVerify(const VerifyOptions& o) {
   const auto threads = limitThreads(o.common);
-  if (o.file.size() >= 4 && o.file.compare(o.file.size() - 4, 4, ".vdb") == 0)
+  if (hasExtension(o.file, "vdb"))
     throw Error(ExitCode::Usage, o.file, "verifying harmonic bakes is not available in this version");
   const BoundWeights w = readWeightsFile(o.file);
   const WeightChecks c = checkWeights(w);

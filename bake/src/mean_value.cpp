@@ -16,6 +16,8 @@ MeanValueCoordinates::Workspace::Workspace(const Cage& cage)
 
 MeanValueCoordinates::MeanValueCoordinates(const Cage& cage)
     : cage_(cage), surfaceTolerance_(kSurfaceTolerance * cage.diagonal) {
+  referenced_.assign(cage.vertexCount(), 1);
+  for (std::uint32_t v : cage.unreferencedVertices) referenced_[v] = 0;
   planeOffset_.reserve(cage.triangleCount());
   for (std::size_t t = 0; t < cage.triangleCount(); ++t)
     planeOffset_.push_back(dot(cage.normals[t], cage.vertices[cage.triangles[t][0]]));
@@ -24,7 +26,7 @@ MeanValueCoordinates::MeanValueCoordinates(const Cage& cage)
 bool MeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const {
   const std::size_t nv = cage_.vertexCount();
   for (std::size_t j = 0; j < nv; ++j)
-    if (ws.distance[j] <= surfaceTolerance_) {
+    if (ws.distance[j] <= surfaceTolerance_ && referenced_[j]) {  // unreferenced vertices get no weight
       std::fill(lambda, lambda + nv, 0.0);
       lambda[j] = 1.0;
       return true;

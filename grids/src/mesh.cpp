@@ -19,4 +19,11 @@ TriangleMesh triangulate(const PolygonMesh& mesh) {
   return out;
 }
 
+std::vector<std::uint32_t> faceOfTriangles(const PolygonMesh& mesh) {
+  std::vector<std::uint32_t> faceOf;
+  for (std::uint32_t f = 0; f < mesh.faceCount(); ++f)
+    for (std::size_t k = 2; k < mesh.faceSize(f); ++k) faceOf.push_back(f);
+  return faceOf;
+}
+
 }  // namespace cagebake

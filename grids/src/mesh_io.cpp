@@ -86,12 +86,7 @@ PolygonMesh readPointList(const std::string& path, const std::string& text) {
 void writePointList(std::ostream& out, const PolygonMesh& mesh) {
   std::string chunk;
   for (const Vec3& p : mesh.points) {
-    detail::appendDouble(chunk, p.x);
-    chunk += ' ';
-    detail::appendDouble(chunk, p.y);
-    chunk += ' ';
-    detail::appendDouble(chunk, p.z);
-    chunk += '\n';
+    detail::appendPoint(chunk, p);
     detail::flushChunk(out, chunk);
   }
   detail::flushChunk(out, chunk, true);
@@ -163,10 +158,7 @@ Cage loadCage(const std::string& path) {
   const PolygonMesh polygons = readMesh(path);
   if (polygons.faceCount() == 0)
     throw Error(ExitCode::DataError, path, "no faces: a cage must be a closed triangle or polygon mesh");
-  std::vector<std::uint32_t> faceOf;
-  for (std::uint32_t f = 0; f < polygons.faceCount(); ++f)
-    for (std::size_t k = 2; k < polygons.faceSize(f); ++k) faceOf.push_back(f);
-  return makeCage(triangulate(polygons), path, faceOf);
+  return makeCage(triangulate(polygons), path, faceOfTriangles(polygons));
 }
 
 }  // namespace cagebake

@@ -68,7 +68,6 @@ class Reader {
     v.resize(n);
     raw(v.data(), n * sizeof(T));
   }
-  std::size_t position() const { return pos_; }
 
  private:
   const std::vector<char>& data_;

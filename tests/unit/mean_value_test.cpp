@@ -148,6 +148,22 @@ TEST(MeanValue, AgreesWithQuadratureOnTheIcosphere) {
   }
 }
 
+TEST(MeanValue, UnreferencedVerticesGetNoWeight) {
+  // Even a point exactly on the stray vertex: it is not part of the surface.
+  TriangleMesh mesh = testing::cubeMesh();
+  mesh.points.push_back({0.5, 0.5, 0.5});
+  const Cage cage = makeCage(mesh, "cube+stray");
+  MeanValueCoordinates mvc(cage);
+  MeanValueCoordinates::Workspace ws(cage);
+  std::vector<double> l(cage.vertexCount());
+  for (const Vec3& x : {Vec3{0.5, 0.5, 0.5}, Vec3{0.2, 0.7, 0.4}}) {
+    mvc.evaluate(x, l.data(), ws);
+    EXPECT_EQ(l[8], 0.0);
+    EXPECT_LE(testing::unityError(l.data(), l.size()), kUnity);
+    EXPECT_LE(testing::linearError(cage, l.data(), nullptr, x), kLinear);
+  }
+}
+
 TEST(MeanValue, SameResultForAnyThreadCount) {
   const Cage cage = makeCage(testing::icosphereMesh(2), "ico");
   const auto points = testing::samplePoints(cage, 2000, true, 0.0, 8);

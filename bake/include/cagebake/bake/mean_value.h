@@ -57,6 +57,7 @@ class MeanValueCoordinates {
   const Cage& cage_;
   double surfaceTolerance_;
   std::vector<double> planeOffset_;  // #T  n_t . v0(t)
+  std::vector<char> referenced_;     // #V  0 for vertices no triangle uses
 };
 
 }  // namespace cagebake

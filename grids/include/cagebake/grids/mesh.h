@@ -37,4 +37,7 @@ struct TriangleMesh {
 // indices; use validateCage / the loaders, which check that, before calling.
 TriangleMesh triangulate(const PolygonMesh& mesh);
 
+// For each triangle triangulate() makes, the index of the file face it came from.
+std::vector<std::uint32_t> faceOfTriangles(const PolygonMesh& mesh);
+
 }  // namespace cagebake
