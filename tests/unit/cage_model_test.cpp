@@ -17,7 +17,7 @@ std::string rejection(TriangleMesh mesh) {
   return "accepted";
 }
 
-TEST(CageModel, AcceptsEveryTestCage) { EXPECT_EQ(testing::allCages().size(), 14u); }
+TEST(CageModel, AcceptsEveryTestCage) { EXPECT_EQ(testing::allCages().size(), 16u); }
 
 TEST(CageModel, RejectsOpenBoundary) {
   TriangleMesh m = testing::cubeMesh();

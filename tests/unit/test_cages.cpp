@@ -130,6 +130,14 @@ TriangleMesh icosphereMesh(int subdivisions) {
   return fromLists(p, t);
 }
 
+TriangleMesh blobMesh(unsigned seed) {
+  TriangleMesh m = icosphereMesh(2);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> radius(0.65, 1.35);
+  for (Vec3& p : m.points) p = radius(rng) * p;
+  return m;
+}
+
 Vec3 applyTransform(const Vec3& x, double scale, const Vec3& angles, const Vec3& translation) {
   auto rot = [](Vec3 v, int axis, double a) {
     const double c = std::cos(a), s = std::sin(a);
@@ -155,7 +163,8 @@ const std::vector<NamedCage>& allCages() {
     std::vector<Source> sources = {{"tetrahedron", tetrahedronMesh(), true}, {"cube", cubeMesh(), true},
                                    {"octahedron", octahedronMesh(), true},   {"l_prism", lPrismMesh(), false},
                                    {"u_prism", uPrismMesh(), false},         {"thin_comb", thinCombMesh(), false},
-                                   {"icosphere162", icosphereMesh(2), true}};
+                                   {"icosphere162", icosphereMesh(2), true},
+                                   {"blob162", blobMesh(3), false}};
     std::vector<NamedCage> out;
     for (auto& s : sources) {
       out.push_back({s.name, makeCage(s.mesh, s.name), s.convex});

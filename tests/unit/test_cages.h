@@ -25,6 +25,7 @@ TriangleMesh lPrismMesh();
 TriangleMesh uPrismMesh();      // limbs 0.05 apart
 TriangleMesh thinCombMesh();    // a tooth 0.004 wide
 TriangleMesh icosphereMesh(int subdivisions);  // 2 -> 162 vertices
+TriangleMesh blobMesh(unsigned seed);          // icosphere(2) with radii in [0.65, 1.35]: non-convex
 
 // Extrudes a simple counter-clockwise polygon in the xy plane from z = 0 to z = height.
 TriangleMesh extrudePolygon(const std::vector<std::array<double, 2>>& polygon, double height);
