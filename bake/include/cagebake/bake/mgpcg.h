@@ -1,0 +1,140 @@
+// Multigrid-preconditioned conjugate gradients for the harmonic Laplace system (McAdams,
+// Sifakis & Teran, SCA 2010), many right-hand sides ("lanes") at once. docs/harmonic.md.
+//
+// Data layout: every vector is #U x lanes, row-major ([unknown][lane]), double. One pass over
+// the topology serves all lanes; each lane has its own CG scalars (rho, alpha, beta), its own
+// stopping test and its own report.
+//
+// Preconditioner: one V-cycle.
+//  - Level 0 is the system itself (variable diagonal from the cuts). Level l+1 is the 2x2x2
+//    coarsening of level l's active cells (a coarse cell is active if any child is), with the
+//    plain 7-point stencil scaled to the coarse spacing (A = 4^-l (6 I - adjacency), zero
+//    Dirichlet outside), until a level has <= maxCoarsestUnknowns cells; that level is solved
+//    exactly by a dense Cholesky factorisation (no coarsening at all when #U is that small).
+//  - Transfers: cell-centred trilinear prolongation P (weights 27, 9, 3, 1 / 64 from the 8
+//    nearest coarse cells, inactive ones contribute 0) and restriction R = P^T / 8.
+//  - Smoother: damped Jacobi (omega), fullSweeps sweeps over all cells then boundarySweeps extra
+//    sweeps over the boundary cells (cells with a missing neighbour) before the coarse
+//    correction, the same steps in reverse order after it.
+//  Symmetry: each smoothing step is x += B_k (b - A x) with B_k diagonal (symmetric); the post
+//  sequence is the pre sequence reversed, the coarse correction P A_c^-1 R = P A_c^-1 P^T / 8
+//  is symmetric and the coarsest solve is exact, so the V-cycle is a fixed symmetric linear
+//  operator; it is positive definite in practice (Jacobi with omega < 1 is A-norm convergent
+//  here: the eigenvalues of D^-1 A lie in (0, 2)). CG checks r.z > 0 and p.Ap > 0 per lane and
+//  reports a breakdown (lane not converged) instead of dividing by them.
+//
+// Stopping: lane k stops when ||S r_k||_inf <= tolerance * ||S b_k||_inf (recursive residual),
+// S = D^-1 (StoppingNorm::DiagonalScaled, default) or S = I (StoppingNorm::Plain, the
+// literal rule of methods.md; see StoppingNorm for why it is not the default). The report holds the iterations taken and the true residual
+// ||S (b - A x)||_inf / ||S b||_inf computed at the end; converged means that true residual
+// meets the tolerance. The ERROR reached is larger than the tolerance: ||A^-1|| grows like the
+// squared domain size in voxels and ||b||_inf like 1/theta_min. Measured (docs/harmonic.md):
+// tol 1e-6 gives |sum u - 1| ~ 2e-6..2e-5 over 8 hat lanes on a sphere (n = 16..96), tol 1e-8
+// gives <= 1e-7 for 3-4 more iterations; choose tol from the error bar, not the residual. A lane with
+// b = 0 gets x = 0 and 0 iterations. After maxIterations the remaining lanes are reported as
+// not converged with the residual reached.
+//
+// Parallelism and determinism: TBB parallel loops over cells; every element is computed by a
+// fixed sequence of operations, and reductions (dot products) are done over fixed chunks of
+// kReductionChunk unknowns whose partial sums are then added in chunk order, so the results
+// are bitwise identical for any number of threads. No heap allocation inside the iteration
+// loop (all buffers live in a Workspace).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "cagebake/bake/laplace_system.h"
+
+namespace cagebake::harmonic {
+
+// Norm of the stopping test (see the header comment).
+enum class StoppingNorm {
+  // ||D^-1 r||_inf <= tol * ||D^-1 b||_inf, D = diag(A) (default): the largest change one
+  // Jacobi step would make, in units of the boundary data (D^-1 b is a weighted mean of
+  // boundary values), so it does not depend on the smallest cut fraction.
+  DiagonalScaled,
+  // ||r||_inf <= tol * ||b||_inf, literally methods.md's rule. ||b||_inf grows like
+  // 1/theta_min (b_i ~ g/theta), so the error reached depends on the smallest theta in the
+  // domain: measured, it misses |u - f| <= 10 tol max|f| for linear data (docs/harmonic.md).
+  Plain,
+};
+
+struct MgpcgOptions {
+  double tolerance = 1e-6;
+  StoppingNorm norm = StoppingNorm::DiagonalScaled;
+  int maxIterations = 200;
+  double omega = 2.0 / 3.0;
+  int fullSweeps = 2;
+  int boundarySweeps = 2;
+  std::int32_t maxCoarsestUnknowns = 512;
+};
+
+struct LaneReport {
+  int iterations = 0;
+  double residual = 0.0;          // ||S (b - A x)||_inf / ||S b||_inf in the stopping norm (0 when b = 0)
+  double residualAbsolute = 0.0;  // ||b - A x||_inf (unscaled)
+  bool converged = false;
+  bool breakdown = false;         // stopped because r.z <= 0 or p.Ap <= 0 (should not happen)
+};
+
+struct SolveReport {
+  std::vector<LaneReport> lanes;
+  int iterations = 0;  // CG iterations run (the maximum over lanes)
+  bool allConverged() const;
+};
+
+class Mgpcg {
+ public:
+  static constexpr std::int32_t kReductionChunk = 2048;
+
+  // Builds the multigrid hierarchy (independent of the right-hand sides). The system must
+  // outlive the solver.
+  explicit Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options = {});
+  ~Mgpcg();
+  Mgpcg(const Mgpcg&) = delete;
+  Mgpcg& operator=(const Mgpcg&) = delete;
+
+  // Buffers for solving `lanes` right-hand sides; reuse it across blocks of the same width.
+  class Workspace;
+  struct WorkspaceDeleter {
+    void operator()(Workspace* w) const;
+  };
+  using WorkspacePtr = std::unique_ptr<Workspace, WorkspaceDeleter>;
+  WorkspacePtr makeWorkspace(int lanes) const;
+
+  // Solves A x = b for lanes right-hand sides: b and x are #U x lanes row-major. x is
+  // overwritten (the initial guess is 0).
+  SolveReport solve(const double* b, double* x, int lanes) const;
+  SolveReport solve(const double* b, double* x, Workspace& ws) const;
+
+  // z = M^-1 r (one V-cycle), r and z #U x lanes (exposed for tests of symmetry).
+  void applyPreconditioner(const double* r, double* z, Workspace& ws) const;
+
+  int levelCount() const;
+  std::int32_t levelSize(int level) const;
+  std::size_t hierarchyBytes() const;
+  // Bytes of a Workspace for this hierarchy and lane count.
+  std::size_t workspaceBytes(int lanes) const;
+  // A pre-allocation estimate of hierarchy + workspace for #U unknowns and lanes (an upper
+  // bound in practice: assumes every level is 1/4 of the one below, which thin domains reach
+  // and bulky ones beat).
+  static std::size_t estimateBytes(std::int64_t unknowns, int lanes);
+
+  const MgpcgOptions& options() const { return options_; }
+
+  struct Level;
+
+ private:
+  void vcycle(int level, const double* b, Workspace& ws) const;
+  const double* precondition(const double* r, Workspace& ws) const;
+
+  const LaplaceSystem& system_;
+  MgpcgOptions options_;
+  std::vector<std::unique_ptr<Level>> levels_;
+  std::vector<double> coarseCholesky_;  // n_c x n_c lower factor, row-major
+};
+
+}  // namespace cagebake::harmonic

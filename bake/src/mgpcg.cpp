@@ -1,0 +1,670 @@
+// MGPCG with many right-hand sides (see mgpcg.h and docs/harmonic.md).
+#include "cagebake/bake/mgpcg.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+
+namespace cagebake::harmonic {
+
+namespace {
+
+constexpr int kMaxLanes = 64;
+constexpr std::int32_t kSerialBelow = 4096;  // cells; smaller loops run on the calling thread
+
+// Trilinear weight of parent k (bit a of k set: the neighbour coarse cell along axis a).
+constexpr double kParentWeight[8] = {27.0 / 64, 9.0 / 64, 9.0 / 64, 3.0 / 64, 9.0 / 64, 3.0 / 64, 3.0 / 64, 1.0 / 64};
+
+template <class F>
+void forCells(std::int32_t n, F&& f) {
+  if (n < kSerialBelow) {
+    f(0, n);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, n, 1024),
+                    [&](const tbb::blocked_range<std::int32_t>& r) { f(r.begin(), r.end()); });
+}
+
+// Calls f(std::integral_constant<int, L>) for the common lane counts (compile-time widths
+// vectorise), f(std::integral_constant<int, 0>) otherwise (runtime width).
+template <class F>
+void dispatchLanes(int lanes, F&& f) {
+  switch (lanes) {
+    case 1: f(std::integral_constant<int, 1>{}); break;
+    case 4: f(std::integral_constant<int, 4>{}); break;
+    case 8: f(std::integral_constant<int, 8>{}); break;
+    case 16: f(std::integral_constant<int, 16>{}); break;
+    default: f(std::integral_constant<int, 0>{}); break;
+  }
+}
+
+}  // namespace
+
+bool SolveReport::allConverged() const {
+  return std::all_of(lanes.begin(), lanes.end(), [](const LaneReport& l) { return l.converged; });
+}
+
+struct Mgpcg::Level {
+  std::int32_t n = 0;
+  std::int32_t dims[3] = {0, 0, 0};
+  std::vector<std::int32_t> coord;  // 3n
+  const std::int32_t* nbr = nullptr;  // 6n (level 0: the system's table)
+  const double* diag = nullptr;       // n
+  double off = 1.0;                   // A_ij = -off for coupled neighbours
+  std::vector<std::int32_t> ownNbr;
+  std::vector<double> ownDiag;
+  std::vector<double> wInvDiag;        // omega / A_ii
+  std::vector<std::int32_t> boundary;  // cells with a missing neighbour
+  // Prolongation from the next coarser level: the 8 trilinear parents (-1: inactive).
+  std::vector<std::int32_t> parent;  // 8n (empty on the coarsest level)
+  // Restriction from the next finer level, as a gather: children of cell C are the entries
+  // [childStart[C], childStart[C+1]) of (fine cell, parent slot k).
+  std::vector<std::int64_t> childStart;
+  std::vector<std::int32_t> child;
+  std::vector<std::uint8_t> childSlot;
+
+  std::size_t bytes() const {
+    return coord.size() * 4 + ownNbr.size() * 4 + ownDiag.size() * 8 + wInvDiag.size() * 8 + boundary.size() * 4 +
+           parent.size() * 4 + childStart.size() * 8 + child.size() * 4 + childSlot.size();
+  }
+};
+
+class Mgpcg::Workspace {
+ public:
+  struct LevelBuffers {
+    std::vector<double> b, x0, x1, res, tmp;
+    double* x = nullptr;  // the buffer holding the V-cycle result
+  };
+  int lanes = 0;
+  std::vector<double> r, p, q;
+  std::vector<double> partial;  // #chunks x lanes
+  std::vector<double> rho, rhoNew, alpha, beta, bnorm, rnorm, sums;
+  std::vector<char> active;
+  std::vector<LevelBuffers> level;
+  std::size_t bytes = 0;
+};
+
+namespace {
+
+// (A x)_i for lanes, into acc.
+template <int LC>
+inline void applyRow(const Mgpcg::Level& lv, const double* x, std::int32_t i, int lanes, double* acc) {
+  const int L = LC > 0 ? LC : lanes;
+  const double d = lv.diag[i];
+  const double* xi = x + std::size_t(i) * L;
+  for (int l = 0; l < L; ++l) acc[l] = d * xi[l];
+  const std::int32_t* nb = lv.nbr + std::size_t(i) * 6;
+  double s[kMaxLanes];
+  for (int l = 0; l < L; ++l) s[l] = 0.0;
+  for (int k = 0; k < 6; ++k) {
+    const std::int32_t j = nb[k];
+    if (j < 0) continue;
+    const double* xj = x + std::size_t(j) * L;
+    for (int l = 0; l < L; ++l) s[l] += xj[l];
+  }
+  for (int l = 0; l < L; ++l) acc[l] -= lv.off * s[l];
+}
+
+}  // namespace
+
+Mgpcg::~Mgpcg() = default;
+
+Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_(system), options_(options) {
+  if (!(options_.tolerance >= 0.0)) throw std::invalid_argument("Mgpcg: negative tolerance");
+  if (options_.maxIterations < 0) throw std::invalid_argument("Mgpcg: negative iteration cap");
+  if (options_.fullSweeps < 0 || options_.boundarySweeps < 0) throw std::invalid_argument("Mgpcg: negative sweep count");
+  if (!(options_.omega > 0.0 && options_.omega < 1.0)) throw std::invalid_argument("Mgpcg: omega must be in (0, 1)");
+  options_.maxCoarsestUnknowns = std::max<std::int32_t>(options_.maxCoarsestUnknowns, 1);
+
+  // Level 0: the system itself.
+  auto top = std::make_unique<Level>();
+  top->n = system.unknownCount;
+  top->dims[0] = system.nx;
+  top->dims[1] = system.ny;
+  top->dims[2] = system.nz;
+  top->nbr = system.neighbours.data();
+  top->diag = system.diagonal.data();
+  top->off = 1.0;
+  top->coord.resize(std::size_t(top->n) * 3);
+  for (std::int32_t i = 0; i < top->n; ++i)
+    system.coordinates(i, top->coord[3 * std::size_t(i)], top->coord[3 * std::size_t(i) + 1], top->coord[3 * std::size_t(i) + 2]);
+  levels_.push_back(std::move(top));
+
+  // Coarsen until small.
+  while (levels_.back()->n > options_.maxCoarsestUnknowns) {
+    Level& f = *levels_.back();
+    if (f.dims[0] == 1 && f.dims[1] == 1 && f.dims[2] == 1) break;
+    auto c = std::make_unique<Level>();
+    for (int a = 0; a < 3; ++a) c->dims[a] = (f.dims[a] + 1) / 2;
+    const std::int64_t cdx = c->dims[0], cdy = c->dims[1], cdz = c->dims[2];
+    std::vector<std::int32_t> map(std::size_t(cdx * cdy * cdz), -1);
+    auto flat = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return x + cdx * (y + cdy * z); };
+    for (std::int32_t i = 0; i < f.n; ++i) {
+      const std::int32_t* fc = &f.coord[3 * std::size_t(i)];
+      map[flat(fc[0] >> 1, fc[1] >> 1, fc[2] >> 1)] = 0;
+    }
+    for (std::int64_t s = 0; s < std::int64_t(map.size()); ++s) {
+      if (map[s] < 0) continue;
+      map[s] = c->n++;
+      c->coord.push_back(static_cast<std::int32_t>(s % cdx));
+      c->coord.push_back(static_cast<std::int32_t>((s / cdx) % cdy));
+      c->coord.push_back(static_cast<std::int32_t>(s / (cdx * cdy)));
+    }
+    auto lookup = [&](std::int64_t x, std::int64_t y, std::int64_t z) -> std::int32_t {
+      if (x < 0 || y < 0 || z < 0 || x >= cdx || y >= cdy || z >= cdz) return -1;
+      return map[flat(x, y, z)];
+    };
+    // 7-point stencil, scaled to the coarse spacing, zero Dirichlet outside.
+    c->off = f.off * 0.25;
+    c->ownNbr.resize(std::size_t(c->n) * 6);
+    c->ownDiag.assign(std::size_t(c->n), 6.0 * c->off);
+    for (std::int32_t I = 0; I < c->n; ++I) {
+      const std::int32_t* cc = &c->coord[3 * std::size_t(I)];
+      static constexpr int kStep[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+      for (int d = 0; d < 6; ++d)
+        c->ownNbr[6 * std::size_t(I) + d] = lookup(cc[0] + kStep[d][0], cc[1] + kStep[d][1], cc[2] + kStep[d][2]);
+    }
+    c->nbr = c->ownNbr.data();
+    c->diag = c->ownDiag.data();
+    // Trilinear parents of each fine cell and the transposed (gather) lists.
+    f.parent.resize(std::size_t(f.n) * 8);
+    std::vector<std::int64_t> count(std::size_t(c->n) + 1, 0);
+    for (std::int32_t i = 0; i < f.n; ++i) {
+      const std::int32_t* fc = &f.coord[3 * std::size_t(i)];
+      const int side[3] = {(fc[0] & 1) ? 1 : -1, (fc[1] & 1) ? 1 : -1, (fc[2] & 1) ? 1 : -1};
+      for (int k = 0; k < 8; ++k) {
+        const std::int32_t P = lookup((fc[0] >> 1) + ((k & 1) ? side[0] : 0), (fc[1] >> 1) + ((k & 2) ? side[1] : 0),
+                                      (fc[2] >> 1) + ((k & 4) ? side[2] : 0));
+        f.parent[8 * std::size_t(i) + k] = P;
+        if (P >= 0) ++count[std::size_t(P) + 1];
+      }
+    }
+    for (std::int32_t I = 0; I < c->n; ++I) count[std::size_t(I) + 1] += count[I];
+    c->childStart = count;
+    c->child.resize(std::size_t(count.back()));
+    c->childSlot.resize(std::size_t(count.back()));
+    for (std::int32_t i = 0; i < f.n; ++i)
+      for (int k = 0; k < 8; ++k) {
+        const std::int32_t P = f.parent[8 * std::size_t(i) + k];
+        if (P < 0) continue;
+        const std::int64_t at = count[P]++;
+        c->child[at] = i;
+        c->childSlot[at] = static_cast<std::uint8_t>(k);
+      }
+    f.coord.clear();  // not needed below the next level; keep memory down
+    f.coord.shrink_to_fit();
+    levels_.push_back(std::move(c));
+  }
+  // Per-level smoother data.
+  for (auto& lp : levels_) {
+    Level& lv = *lp;
+    lv.wInvDiag.resize(std::size_t(lv.n));
+    for (std::int32_t i = 0; i < lv.n; ++i) {
+      lv.wInvDiag[i] = options_.omega / lv.diag[i];
+      for (int d = 0; d < 6; ++d)
+        if (lv.nbr[6 * std::size_t(i) + d] < 0) {
+          lv.boundary.push_back(i);
+          break;
+        }
+    }
+  }
+  levels_.back()->coord.clear();
+  levels_.back()->coord.shrink_to_fit();
+  // Dense Cholesky of the coarsest level.
+  const Level& cl = *levels_.back();
+  const std::size_t nc = std::size_t(cl.n);
+  coarseCholesky_.assign(nc * nc, 0.0);
+  std::vector<double>& Lm = coarseCholesky_;
+  for (std::size_t i = 0; i < nc; ++i) {
+    Lm[i * nc + i] = cl.diag[i];
+    for (int d = 0; d < 6; ++d) {
+      const std::int32_t j = cl.nbr[6 * i + d];
+      if (j >= 0) Lm[i * nc + std::size_t(j)] = -cl.off;
+    }
+  }
+  for (std::size_t j = 0; j < nc; ++j) {
+    double s = Lm[j * nc + j];
+    for (std::size_t k = 0; k < j; ++k) s -= Lm[j * nc + k] * Lm[j * nc + k];
+    if (!(s > 0.0)) throw std::logic_error("Mgpcg: coarsest matrix is not positive definite");
+    const double ljj = std::sqrt(s);
+    Lm[j * nc + j] = ljj;
+    for (std::size_t i = j + 1; i < nc; ++i) {
+      double t = Lm[i * nc + j];
+      for (std::size_t k = 0; k < j; ++k) t -= Lm[i * nc + k] * Lm[j * nc + k];
+      Lm[i * nc + j] = t / ljj;
+    }
+    for (std::size_t i = 0; i < j; ++i) Lm[i * nc + j] = 0.0;  // keep only the lower triangle
+  }
+}
+
+int Mgpcg::levelCount() const { return static_cast<int>(levels_.size()); }
+std::int32_t Mgpcg::levelSize(int level) const { return levels_.at(std::size_t(level))->n; }
+
+std::size_t Mgpcg::hierarchyBytes() const {
+  std::size_t b = coarseCholesky_.size() * 8;
+  for (const auto& l : levels_) b += l->bytes();
+  return b;
+}
+
+std::size_t Mgpcg::workspaceBytes(int lanes) const {
+  const std::size_t L = std::size_t(lanes);
+  const std::size_t n0 = std::size_t(levels_[0]->n);
+  std::size_t b = 3 * n0 * L * 8;                                              // r, p, q
+  b += ((n0 + kReductionChunk - 1) / kReductionChunk) * L * 8;                 // partial sums
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    const std::size_t n = std::size_t(levels_[l]->n);
+    const bool last = l + 1 == levels_.size();
+    const std::size_t vectors = last ? (l == 0 ? 1 : 2) : (l == 0 ? 3 : 4);  // x0 [x1 res] [b]
+    b += vectors * n * L * 8 + (last ? 0 : levels_[l]->boundary.size() * L * 8);
+  }
+  return b;
+}
+
+std::size_t Mgpcg::estimateBytes(std::int64_t unknowns, int lanes) {
+  const double U = static_cast<double>(std::max<std::int64_t>(unknowns, 0));
+  const double L = static_cast<double>(lanes);
+  // Hierarchy: ~120 B per cell (diag, coord, parents, gather lists) over levels summing to 4/3.
+  // Workspace: r, p, q, x0, x1, res (+ b on coarse levels, + boundary tmp) per lane.
+  const double hierarchy = 120.0 * U * 4.0 / 3.0 + 512.0 * 512.0 * 8.0;
+  const double work = 8.0 * L * U * (6.0 + 1.0 + 7.0 / 3.0);
+  return static_cast<std::size_t>(hierarchy + work);
+}
+
+void Mgpcg::WorkspaceDeleter::operator()(Workspace* w) const { delete w; }
+
+Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
+  if (lanes < 1 || lanes > kMaxLanes)
+    throw std::invalid_argument("Mgpcg: lanes must be in [1, " + std::to_string(kMaxLanes) + "], got " + std::to_string(lanes));
+  WorkspacePtr ws(new Workspace);
+  ws->lanes = lanes;
+  const std::size_t L = std::size_t(lanes);
+  const std::size_t n0 = std::size_t(levels_[0]->n);
+  ws->r.assign(n0 * L, 0.0);
+  ws->p.assign(n0 * L, 0.0);
+  ws->q.assign(n0 * L, 0.0);
+  ws->partial.assign(((n0 + kReductionChunk - 1) / kReductionChunk) * L, 0.0);
+  for (auto* v : {&ws->rho, &ws->rhoNew, &ws->alpha, &ws->beta, &ws->bnorm, &ws->rnorm, &ws->sums}) v->assign(L, 0.0);
+  ws->active.assign(L, 0);
+  ws->level.resize(levels_.size());
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    const std::size_t n = std::size_t(levels_[l]->n);
+    const bool last = l + 1 == levels_.size();
+    auto& lb = ws->level[l];
+    if (l > 0) lb.b.assign(n * L, 0.0);
+    lb.x0.assign(n * L, 0.0);
+    if (!last) {
+      lb.x1.assign(n * L, 0.0);
+      lb.res.assign(n * L, 0.0);
+      lb.tmp.assign(levels_[l]->boundary.size() * L, 0.0);
+    }
+  }
+  ws->bytes = workspaceBytes(lanes);
+  return ws;
+}
+
+// ---------------------------------------------------------------------------------------------
+// V-cycle
+
+void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
+  const Level& lv = *levels_[std::size_t(li)];
+  auto& lb = ws.level[std::size_t(li)];
+  const int lanes = ws.lanes;
+  const std::int32_t n = lv.n;
+
+  if (li + 1 == levelCount()) {  // exact dense solve: L L^T x = b
+    const std::size_t nc = std::size_t(n);
+    const double* Lm = coarseCholesky_.data();
+    double* x = lb.x0.data();
+    const std::size_t L = std::size_t(lanes);
+    for (std::size_t i = 0; i < nc; ++i) {
+      double* xi = x + i * L;
+      for (std::size_t l = 0; l < L; ++l) xi[l] = b[i * L + l];
+      for (std::size_t j = 0; j < i; ++j) {
+        const double a = Lm[i * nc + j];
+        if (a == 0.0) continue;
+        const double* xj = x + j * L;
+        for (std::size_t l = 0; l < L; ++l) xi[l] -= a * xj[l];
+      }
+      const double inv = 1.0 / Lm[i * nc + i];
+      for (std::size_t l = 0; l < L; ++l) xi[l] *= inv;
+    }
+    for (std::size_t ii = nc; ii-- > 0;) {
+      double* xi = x + ii * L;
+      for (std::size_t j = ii + 1; j < nc; ++j) {
+        const double a = Lm[j * nc + ii];
+        if (a == 0.0) continue;
+        const double* xj = x + j * L;
+        for (std::size_t l = 0; l < L; ++l) xi[l] -= a * xj[l];
+      }
+      const double inv = 1.0 / Lm[ii * nc + ii];
+      for (std::size_t l = 0; l < L; ++l) xi[l] *= inv;
+    }
+    lb.x = x;
+    return;
+  }
+
+  double* cur = lb.x0.data();
+  double* other = lb.x1.data();
+
+  dispatchLanes(lanes, [&](auto lc) {
+    constexpr int LC = decltype(lc)::value;
+    const int L = LC > 0 ? LC : lanes;
+    // Full damped-Jacobi sweep: out = x + w D^-1 (b - A x).
+    auto sweep = [&](const double* x, double* out) {
+      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+        double acc[kMaxLanes];
+        for (std::int32_t i = i0; i < i1; ++i) {
+          applyRow<LC>(lv, x, i, L, acc);
+          const double w = lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) out[o + l] = x[o + l] + w * (b[o + l] - acc[l]);
+        }
+      });
+    };
+    auto boundarySweep = [&](double* x) {
+      const std::int32_t nb = static_cast<std::int32_t>(lv.boundary.size());
+      double* tmp = lb.tmp.data();
+      forCells(nb, [&](std::int32_t k0, std::int32_t k1) {
+        double acc[kMaxLanes];
+        for (std::int32_t k = k0; k < k1; ++k) {
+          const std::int32_t i = lv.boundary[k];
+          applyRow<LC>(lv, x, i, L, acc);
+          const double w = lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) tmp[std::size_t(k) * L + l] = w * (b[o + l] - acc[l]);
+        }
+      });
+      forCells(nb, [&](std::int32_t k0, std::int32_t k1) {
+        for (std::int32_t k = k0; k < k1; ++k) {
+          const std::size_t o = std::size_t(lv.boundary[k]) * L;
+          for (int l = 0; l < L; ++l) x[o + l] += tmp[std::size_t(k) * L + l];
+        }
+      });
+    };
+
+    // Pre-smoothing from x = 0.
+    if (options_.fullSweeps > 0) {
+      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+        for (std::int32_t i = i0; i < i1; ++i) {
+          const double w = lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
+        }
+      });
+      for (int s = 1; s < options_.fullSweeps; ++s) {
+        sweep(cur, other);
+        std::swap(cur, other);
+      }
+    } else {
+      std::fill(cur, cur + std::size_t(n) * L, 0.0);
+    }
+    for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
+
+    // Residual, restriction.
+    double* res = lb.res.data();
+    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      double acc[kMaxLanes];
+      for (std::int32_t i = i0; i < i1; ++i) {
+        applyRow<LC>(lv, cur, i, L, acc);
+        const std::size_t o = std::size_t(i) * L;
+        for (int l = 0; l < L; ++l) res[o + l] = b[o + l] - acc[l];
+      }
+    });
+    const Level& cv = *levels_[std::size_t(li) + 1];
+    auto& cb = ws.level[std::size_t(li) + 1];
+    double* bc = cb.b.data();
+    forCells(cv.n, [&](std::int32_t I0, std::int32_t I1) {
+      for (std::int32_t I = I0; I < I1; ++I) {
+        double acc[kMaxLanes];
+        for (int l = 0; l < L; ++l) acc[l] = 0.0;
+        for (std::int64_t e = cv.childStart[I]; e < cv.childStart[std::size_t(I) + 1]; ++e) {
+          const double w = kParentWeight[cv.childSlot[e]] * 0.125;
+          const double* ri = res + std::size_t(cv.child[e]) * L;
+          for (int l = 0; l < L; ++l) acc[l] += w * ri[l];
+        }
+        for (int l = 0; l < L; ++l) bc[std::size_t(I) * L + l] = acc[l];
+      }
+    });
+
+    vcycle(li + 1, bc, ws);
+
+    // Prolongation.
+    const double* xc = cb.x;
+    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      for (std::int32_t i = i0; i < i1; ++i) {
+        double acc[kMaxLanes];
+        for (int l = 0; l < L; ++l) acc[l] = 0.0;
+        for (int k = 0; k < 8; ++k) {
+          const std::int32_t P = lv.parent[8 * std::size_t(i) + k];
+          if (P < 0) continue;
+          const double w = kParentWeight[k];
+          const double* xp = xc + std::size_t(P) * L;
+          for (int l = 0; l < L; ++l) acc[l] += w * xp[l];
+        }
+        double* xi = cur + std::size_t(i) * L;
+        for (int l = 0; l < L; ++l) xi[l] += acc[l];
+      }
+    });
+
+    // Post-smoothing: the pre-smoothing steps in reverse order.
+    for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
+    for (int s = 0; s < options_.fullSweeps; ++s) {
+      sweep(cur, other);
+      std::swap(cur, other);
+    }
+  });
+  lb.x = cur;
+}
+
+const double* Mgpcg::precondition(const double* r, Workspace& ws) const {
+  vcycle(0, r, ws);
+  return ws.level[0].x;
+}
+
+void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const {
+  const double* out = precondition(r, ws);
+  std::copy(out, out + std::size_t(levels_[0]->n) * ws.lanes, z);
+}
+
+// ---------------------------------------------------------------------------------------------
+// CG
+
+SolveReport Mgpcg::solve(const double* b, double* x, int lanes) const {
+  auto ws = makeWorkspace(lanes);
+  return solve(b, x, *ws);
+}
+
+SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
+  const int lanes = ws.lanes;
+  const Level& lv = *levels_[0];
+  const std::int32_t n = lv.n;
+  const std::int32_t chunks = (n + kReductionChunk - 1) / kReductionChunk;
+  SolveReport report;
+  report.lanes.assign(std::size_t(lanes), LaneReport{});
+  if (n == 0) {
+    for (auto& l : report.lanes) l.converged = true;
+    return report;
+  }
+
+  double* r = ws.r.data();
+  double* p = ws.p.data();
+  double* q = ws.q.data();
+  double* partial = ws.partial.data();
+  const double tol = options_.tolerance;
+
+  dispatchLanes(lanes, [&](auto lc) {
+    constexpr int LC = decltype(lc)::value;
+    const int L = LC > 0 ? LC : lanes;
+    auto chunkLoop = [&](auto&& body) {
+      if (chunks == 1) {
+        body(0);
+        return;
+      }
+      tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, chunks, 1), [&](const tbb::blocked_range<std::int32_t>& rg) {
+        for (std::int32_t c = rg.begin(); c < rg.end(); ++c) body(c);
+      });
+    };
+    // Per-lane sum (or max) of the chunk partials, in chunk order.
+    auto combine = [&](double* out, bool isMax) {
+      for (int l = 0; l < L; ++l) out[l] = 0.0;
+      for (std::int32_t c = 0; c < chunks; ++c)
+        for (int l = 0; l < L; ++l) {
+          const double v = partial[std::size_t(c) * L + l];
+          out[l] = isMax ? std::max(out[l], v) : out[l] + v;
+        }
+    };
+    auto chunkRange = [&](std::int32_t c, std::int32_t& i0, std::int32_t& i1) {
+      i0 = c * kReductionChunk;
+      i1 = std::min(n, i0 + kReductionChunk);
+    };
+    const bool scaled = options_.norm == StoppingNorm::DiagonalScaled;
+    // max |S v| per lane (S = D^-1 or I).
+    auto infNorm = [&](const double* v, double* out, bool useScale) {
+      chunkLoop([&](std::int32_t c) {
+        std::int32_t i0, i1;
+        chunkRange(c, i0, i1);
+        double m[kMaxLanes];
+        for (int l = 0; l < L; ++l) m[l] = 0.0;
+        for (std::int32_t i = i0; i < i1; ++i) {
+          const double sc = useScale ? 1.0 / lv.diag[i] : 1.0;
+          for (int l = 0; l < L; ++l) m[l] = std::max(m[l], sc * std::abs(v[std::size_t(i) * L + l]));
+        }
+        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = m[l];
+      });
+      combine(out, true);
+    };
+
+    // x = 0, r = b.
+    std::fill(x, x + std::size_t(n) * L, 0.0);
+    std::copy(b, b + std::size_t(n) * L, r);
+    infNorm(b, ws.bnorm.data(), scaled);
+    int activeCount = 0;
+    for (int l = 0; l < L; ++l) {
+      ws.active[l] = ws.bnorm[l] > 0.0;
+      activeCount += ws.active[l];
+      ws.rho[l] = 0.0;
+      if (!ws.active[l]) report.lanes[l].converged = true;
+    }
+
+    for (int it = 1; it <= options_.maxIterations && activeCount > 0; ++it) {
+      report.iterations = it;
+      // z = M^-1 r, rho = r.z
+      const double* z = precondition(r, ws);
+      chunkLoop([&](std::int32_t c) {
+        std::int32_t i0, i1;
+        chunkRange(c, i0, i1);
+        double s[kMaxLanes];
+        for (int l = 0; l < L; ++l) s[l] = 0.0;
+        for (std::int32_t i = i0; i < i1; ++i)
+          for (int l = 0; l < L; ++l) s[l] += r[std::size_t(i) * L + l] * z[std::size_t(i) * L + l];
+        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = s[l];
+      });
+      combine(ws.rhoNew.data(), false);
+      for (int l = 0; l < L; ++l) {
+        ws.beta[l] = (it > 1 && ws.active[l]) ? ws.rhoNew[l] / ws.rho[l] : 0.0;
+        if (ws.active[l] && !(ws.rhoNew[l] > 0.0)) {
+          ws.active[l] = 0;
+          --activeCount;
+          report.lanes[l].breakdown = true;
+        }
+      }
+      // p = z + beta p
+      const double* beta = ws.beta.data();
+      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+        for (std::int32_t i = i0; i < i1; ++i) {
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) p[o + l] = z[o + l] + beta[l] * p[o + l];
+        }
+      });
+      // q = A p, p.q
+      chunkLoop([&](std::int32_t c) {
+        std::int32_t i0, i1;
+        chunkRange(c, i0, i1);
+        double s[kMaxLanes], acc[kMaxLanes];
+        for (int l = 0; l < L; ++l) s[l] = 0.0;
+        for (std::int32_t i = i0; i < i1; ++i) {
+          applyRow<LC>(lv, p, i, L, acc);
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) {
+            q[o + l] = acc[l];
+            s[l] += p[o + l] * acc[l];
+          }
+        }
+        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = s[l];
+      });
+      combine(ws.sums.data(), false);
+      for (int l = 0; l < L; ++l) {
+        ws.alpha[l] = 0.0;
+        if (!ws.active[l]) continue;
+        if (!(ws.sums[l] > 0.0)) {
+          ws.active[l] = 0;
+          --activeCount;
+          report.lanes[l].breakdown = true;
+          continue;
+        }
+        ws.alpha[l] = ws.rhoNew[l] / ws.sums[l];
+        ws.rho[l] = ws.rhoNew[l];
+      }
+      // x += alpha p, r -= alpha q, max |r|
+      const double* alpha = ws.alpha.data();
+      chunkLoop([&](std::int32_t c) {
+        std::int32_t i0, i1;
+        chunkRange(c, i0, i1);
+        double m[kMaxLanes];
+        for (int l = 0; l < L; ++l) m[l] = 0.0;
+        for (std::int32_t i = i0; i < i1; ++i) {
+          const std::size_t o = std::size_t(i) * L;
+          const double sc = scaled ? 1.0 / lv.diag[i] : 1.0;
+          for (int l = 0; l < L; ++l) {
+            x[o + l] += alpha[l] * p[o + l];
+            r[o + l] -= alpha[l] * q[o + l];
+            m[l] = std::max(m[l], sc * std::abs(r[o + l]));
+          }
+        }
+        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = m[l];
+      });
+      combine(ws.rnorm.data(), true);
+      for (int l = 0; l < L; ++l) {
+        if (!ws.active[l]) continue;
+        report.lanes[l].iterations = it;
+        if (ws.rnorm[l] <= tol * ws.bnorm[l]) {
+          ws.active[l] = 0;
+          --activeCount;
+        }
+      }
+    }
+
+    // True residual r = b - A x.
+    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      double acc[kMaxLanes];
+      for (std::int32_t i = i0; i < i1; ++i) {
+        applyRow<LC>(lv, x, i, L, acc);
+        const std::size_t o = std::size_t(i) * L;
+        for (int l = 0; l < L; ++l) r[o + l] = b[o + l] - acc[l];
+      }
+    });
+    infNorm(r, ws.sums.data(), false);
+    if (scaled) infNorm(r, ws.rnorm.data(), true);
+    else std::copy(ws.sums.begin(), ws.sums.end(), ws.rnorm.begin());
+    for (int l = 0; l < L; ++l) {
+      LaneReport& lr = report.lanes[l];
+      lr.residualAbsolute = ws.sums[l];
+      if (ws.bnorm[l] > 0.0) {
+        lr.residual = ws.rnorm[l] / ws.bnorm[l];
+        lr.converged = !lr.breakdown && lr.residual <= tol;
+      } else {
+        lr.residual = 0.0;
+        lr.converged = true;
+      }
+    }
+  });
+  return report;
+}
+
+}  // namespace cagebake::harmonic

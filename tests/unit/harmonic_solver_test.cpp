@@ -1,0 +1,464 @@
+// Harmonic solver core (laplace_system.h, mgpcg.h) on analytic domains, no mesh code: the
+// samples of an n^3 grid inside a sphere or a box, with exact axis-segment crossings.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "cagebake/bake/laplace_system.h"
+#include "cagebake/bake/mgpcg.h"
+
+namespace cagebake::harmonic {
+namespace {
+
+using P3 = std::array<double, 3>;
+constexpr int kStep[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+// An analytic domain in index space (sample (x, y, z) sits at the point (x, y, z)).
+struct Domain {
+  std::function<bool(const P3&)> inside;
+  // Fraction t in (0, 1] along direction d from an inside point to the boundary.
+  std::function<double(const P3&, int)> crossing;
+};
+
+Domain sphere(const P3& c, double radius) {
+  Domain d;
+  d.inside = [=](const P3& p) {
+    const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+    return dx * dx + dy * dy + dz * dz < radius * radius;
+  };
+  d.crossing = [=](const P3& p, int dir) {
+    const int a = dir / 2;
+    const double s = (dir & 1) ? 1.0 : -1.0;
+    double dd = 0.0;
+    for (int k = 0; k < 3; ++k) dd += (p[k] - c[k]) * (p[k] - c[k]);
+    const double de = s * (p[a] - c[a]);
+    return -de + std::sqrt(de * de - (dd - radius * radius));
+  };
+  return d;
+}
+
+Domain box(const P3& lo, const P3& hi) {
+  Domain d;
+  d.inside = [=](const P3& p) {
+    for (int k = 0; k < 3; ++k)
+      if (!(p[k] > lo[k] && p[k] < hi[k])) return false;
+    return true;
+  };
+  d.crossing = [=](const P3& p, int dir) {
+    const int a = dir / 2;
+    return (dir & 1) ? hi[a] - p[a] : p[a] - lo[a];
+  };
+  return d;
+}
+
+// Boundary data: values at a point, one per lane.
+using Data = std::function<void(const P3&, double*)>;
+
+struct Problem {
+  LaplaceSystemInput input;
+  BoundaryValues values;
+  std::vector<P3> rowPoint;  // crossing point of each value row
+};
+
+Problem makeProblem(int n, const Domain& dom, int lanes, const Data& data) {
+  Problem pb;
+  LaplaceSystemInput& in = pb.input;
+  in.nx = in.ny = in.nz = n;
+  in.classes.assign(std::size_t(n) * n * n, SampleClass::Outside);
+  auto flat = [&](int x, int y, int z) { return std::int64_t(x) + std::int64_t(n) * (y + std::int64_t(n) * z); };
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        if (dom.inside({double(x), double(y), double(z)})) in.classes[flat(x, y, z)] = SampleClass::Unknown;
+  pb.values.columns = lanes;
+  std::vector<std::int32_t> cols(static_cast<std::size_t>(lanes));
+  for (int l = 0; l < lanes; ++l) cols[l] = l;
+  std::vector<double> g(static_cast<std::size_t>(lanes));
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        if (in.classes[flat(x, y, z)] != SampleClass::Unknown) continue;
+        const P3 p{double(x), double(y), double(z)};
+        for (int d = 0; d < 6; ++d) {
+          const int X = x + kStep[d][0], Y = y + kStep[d][1], Z = z + kStep[d][2];
+          const bool out = X < 0 || Y < 0 || Z < 0 || X >= n || Y >= n || Z >= n ||
+                           in.classes[flat(X, Y, Z)] != SampleClass::Unknown;
+          if (!out) continue;
+          const double t = std::min(1.0, dom.crossing(p, d));
+          const P3 q{p[0] + t * kStep[d][0], p[1] + t * kStep[d][1], p[2] + t * kStep[d][2]};
+          data(q, g.data());
+          const std::int32_t row = pb.values.addRow(cols.data(), g.data(), lanes);
+          pb.rowPoint.push_back(q);
+          in.cuts.push_back({flat(x, y, z), d, t, row});
+        }
+      }
+  return pb;
+}
+
+// 8 linear functions f_k(p) = a_k + b_k . p.
+constexpr int kLinearLanes = 8;
+const double kLinA[kLinearLanes] = {1.0, 0.0, 0.0, 0.0, 2.0, -1.0, 0.5, 3.0};
+const double kLinB[kLinearLanes][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1},
+                                       {0.5, -0.3, 0.2}, {-0.1, 0.7, 0.4}, {0.9, 0.9, -0.9}, {-1, -2, 0.25}};
+void linearData(const P3& p, double* g) {
+  for (int k = 0; k < kLinearLanes; ++k) g[k] = kLinA[k] + kLinB[k][0] * p[0] + kLinB[k][1] * p[1] + kLinB[k][2] * p[2];
+}
+
+// 8 trilinear hat functions of the box [0, n-1]^3: non-negative, summing to 1 everywhere.
+Data hatData(int n) {
+  return [n](const P3& p, double* g) {
+    double u[3];
+    for (int k = 0; k < 3; ++k) u[k] = std::clamp(p[k] / double(n - 1), 0.0, 1.0);
+    for (int c = 0; c < 8; ++c) {
+      double w = 1.0;
+      for (int k = 0; k < 3; ++k) w *= (c >> k & 1) ? u[k] : 1.0 - u[k];
+      g[c] = w;
+    }
+  };
+}
+
+Domain testSphere(int n) {
+  // Off-centre so no symmetry of the grid helps.
+  return sphere({0.5 * (n - 1) + 0.137, 0.5 * (n - 1) - 0.211, 0.5 * (n - 1) + 0.073}, 0.41 * n);
+}
+
+struct Solved {
+  LaplaceSystem sys;
+  std::vector<double> b, x;
+  SolveReport report;
+  double seconds = 0.0;
+  int levels = 0;
+};
+
+Solved solveProblem(const Problem& pb, int lanes, const MgpcgOptions& opt = {}) {
+  Solved s;
+  const auto t0 = std::chrono::steady_clock::now();
+  s.sys = buildLaplaceSystem(pb.input);
+  s.b.resize(std::size_t(s.sys.unknownCount) * lanes);
+  s.x.resize(s.b.size());
+  s.sys.assembleRhs(pb.values, 0, lanes, s.b.data());
+  Mgpcg solver(s.sys, opt);
+  s.levels = solver.levelCount();
+  s.report = solver.solve(s.b.data(), s.x.data(), lanes);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+// Largest |tinyTheta * grad f| over the lanes (the error the tiny-theta rule may introduce).
+double tinyThetaBound(double tinyTheta) {
+  double m = 0.0;
+  for (int k = 0; k < kLinearLanes; ++k)
+    m = std::max(m, tinyTheta * (std::abs(kLinB[k][0]) + std::abs(kLinB[k][1]) + std::abs(kLinB[k][2])));
+  return m;
+}
+
+void expectLinearReproduced(const Problem& pb, const Solved& s, double tol, const char* what) {
+  ASSERT_TRUE(s.report.allConverged()) << what;
+  double maxF = 0.0;
+  for (std::int32_t i = 0; i < s.sys.unknownCount; ++i) {
+    std::int32_t x, y, z;
+    s.sys.coordinates(i, x, y, z);
+    double f[kLinearLanes];
+    linearData({double(x), double(y), double(z)}, f);
+    for (int k = 0; k < kLinearLanes; ++k) maxF = std::max(maxF, std::abs(f[k]));
+  }
+  // Promoted samples carry g at the crossing, at most tinyTheta away: error <= tinyTheta |grad f|
+  // there, and by the maximum principle everywhere.
+  const double bound = 10.0 * tol * maxF + (s.sys.promotedSamples.empty() ? 0.0 : tinyThetaBound(pb.input.tinyTheta));
+  double worst = 0.0;
+  for (std::int32_t i = 0; i < s.sys.unknownCount; ++i) {
+    std::int32_t x, y, z;
+    s.sys.coordinates(i, x, y, z);
+    double f[kLinearLanes];
+    linearData({double(x), double(y), double(z)}, f);
+    for (int k = 0; k < kLinearLanes; ++k) worst = std::max(worst, std::abs(s.x[std::size_t(i) * kLinearLanes + k] - f[k]));
+  }
+  EXPECT_LE(worst, bound) << what;
+  std::printf("[ harmonic ] %s: unknowns %d, promoted %zu, levels %d, max |u - f| = %.3g (bound %.3g, max|f| %.3g)\n", what,
+              s.sys.unknownCount, s.sys.promotedSamples.size(), s.levels, worst, bound, maxF);
+}
+
+TEST(HarmonicSolver, LinearFunctionsReproducedOnSphereAndIterationsFlat) {
+  // (a) with the default tiny-theta rule (the bound then adds tinyTheta |grad f|) and with the
+  // rule effectively off (1e-9: the pure 10 tol max|f| bound); (d) iteration counts.
+  const MgpcgOptions opt;
+  for (double tiny : {1e-3, 1e-9}) {
+    std::vector<int> iters;
+    for (int n : {16, 32, 64}) {
+      Problem pb = makeProblem(n, testSphere(n), kLinearLanes, linearData);
+      pb.input.tinyTheta = tiny;
+      const Solved s = solveProblem(pb, kLinearLanes, opt);
+      char what[64];
+      std::snprintf(what, sizeof what, "sphere n=%d tinyTheta=%g", n, tiny);
+      expectLinearReproduced(pb, s, opt.tolerance, what);
+      int maxIt = 0;
+      for (const auto& l : s.report.lanes) maxIt = std::max(maxIt, l.iterations);
+      iters.push_back(maxIt);
+      std::printf("[ harmonic ] %s: iterations per lane", what);
+      for (const auto& l : s.report.lanes) std::printf(" %d", l.iterations);
+      std::printf("; max residual %.2g; %.3f s (build + solve, 8 lanes)\n",
+                  std::max_element(s.report.lanes.begin(), s.report.lanes.end(),
+                                   [](const LaneReport& a, const LaneReport& b) { return a.residual < b.residual; })
+                      ->residual,
+                  s.seconds);
+    }
+    // (d) roughly flat under refinement.
+    EXPECT_LE(iters.back(), 2 * iters.front() + 2);
+    EXPECT_LE(iters.back(), 40);
+  }
+}
+
+TEST(HarmonicSolver, LinearFunctionsReproducedInBox) {
+  const int n = 24;
+  const Problem pb = makeProblem(n, box({1.3, 0.6, 2.05}, {n - 2.4, n - 1.2, n - 3.7}), kLinearLanes, linearData);
+  const Solved s = solveProblem(pb, kLinearLanes);
+  expectLinearReproduced(pb, s, MgpcgOptions{}.tolerance, "box n=24");
+}
+
+TEST(HarmonicSolver, MatrixIsSymmetricMMatrix) {
+  const int n = 32;
+  const Problem pb = makeProblem(n, testSphere(n), kLinearLanes, linearData);
+  const LaplaceSystem sys = buildLaplaceSystem(pb.input);
+  ASSERT_GT(sys.unknownCount, 1000);
+  for (std::int32_t i = 0; i < sys.unknownCount; ++i) {
+    int coupled = 0;
+    for (int d = 0; d < 6; ++d) {
+      const std::int32_t j = sys.neighbours[6 * std::size_t(i) + d];
+      if (j < 0) continue;
+      ++coupled;
+      ASSERT_EQ(sys.neighbours[6 * std::size_t(j) + (d ^ 1)], i) << "A_ij != A_ji at " << i << ", " << j;
+    }
+    // Diagonal dominance: A_ii >= sum |A_ij|, strictly where a boundary term exists.
+    ASSERT_GE(sys.diagonal[i], coupled);
+    if (sys.termStart[i + 1] > sys.termStart[i]) {
+      ASSERT_GT(sys.diagonal[i], coupled);
+    }
+  }
+}
+
+TEST(HarmonicSolver, PreconditionerIsSymmetricPositiveDefinite) {
+  const int n = 40;
+  const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
+  const LaplaceSystem sys = buildLaplaceSystem(pb.input);
+  Mgpcg solver(sys);
+  ASSERT_GE(solver.levelCount(), 3);
+  const int lanes = 4;
+  auto ws = solver.makeWorkspace(lanes);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const std::size_t m = std::size_t(sys.unknownCount) * lanes;
+  std::vector<double> u(m), v(m), Mu(m), Mv(m);
+  for (auto& a : u) a = U(rng);
+  for (auto& a : v) a = U(rng);
+  solver.applyPreconditioner(u.data(), Mu.data(), *ws);
+  solver.applyPreconditioner(v.data(), Mv.data(), *ws);
+  for (int l = 0; l < lanes; ++l) {
+    double vMu = 0, uMv = 0, uMu = 0, scale = 0;
+    for (std::int32_t i = 0; i < sys.unknownCount; ++i) {
+      const std::size_t o = std::size_t(i) * lanes + l;
+      vMu += v[o] * Mu[o];
+      uMv += u[o] * Mv[o];
+      uMu += u[o] * Mu[o];
+      scale += std::abs(v[o] * Mu[o]);
+    }
+    EXPECT_LE(std::abs(vMu - uMv), 1e-12 * scale) << "lane " << l;
+    EXPECT_GT(uMu, 0.0) << "lane " << l;
+  }
+}
+
+TEST(HarmonicSolver, HatDataGivesPartitionOfUnityInUnitInterval) {
+  // At tol 1e-8 the bars hold: |sum u - 1| <= 1e-6, u >= -1e-7 (at tol 1e-6 the sum
+  // error is ~1e-5: the error is ||A^-1|| times the residual; see docs/harmonic.md).
+  const int n = 32;
+  const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
+  MgpcgOptions opt;
+  opt.tolerance = 1e-8;
+  const Solved s = solveProblem(pb, 8, opt);
+  ASSERT_TRUE(s.report.allConverged());
+  double worstSum = 0.0, minU = 1.0, maxU = 0.0;
+  for (std::int32_t i = 0; i < s.sys.unknownCount; ++i) {
+    double sum = 0.0;
+    for (int k = 0; k < 8; ++k) {
+      const double u = s.x[std::size_t(i) * 8 + k];
+      sum += u;
+      minU = std::min(minU, u);
+      maxU = std::max(maxU, u);
+    }
+    worstSum = std::max(worstSum, std::abs(sum - 1.0));
+  }
+  EXPECT_LE(worstSum, 1e-6);
+  EXPECT_GE(minU, -1e-7);
+  EXPECT_LE(maxU, 1.0 + 1e-7);
+  std::printf("[ harmonic ] hat data n=32: |sum - 1| <= %.2g, u in [%.3g, %.3g]\n", worstSum, minU, maxU);
+
+  // The right-hand side of a block of columns equals those columns of the full one.
+  std::vector<double> part(std::size_t(s.sys.unknownCount) * 3);
+  s.sys.assembleRhs(pb.values, 5, 3, part.data());
+  for (std::int32_t i = 0; i < s.sys.unknownCount; ++i)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(part[std::size_t(i) * 3 + k], s.b[std::size_t(i) * 8 + 5 + k]);
+}
+
+TEST(HarmonicSolver, BitwiseIdenticalForAnyThreadCount) {
+  const int n = 40;
+  const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
+  std::vector<double> x1, x2;
+  SolveReport r1, r2;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    Solved s = solveProblem(pb, 8);
+    x1 = s.x;
+    r1 = s.report;
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    Solved s = solveProblem(pb, 8);
+    x2 = s.x;
+    r2 = s.report;
+  }
+  ASSERT_GT(x1.size(), 8u * 2 * Mgpcg::kReductionChunk);  // several reduction chunks
+  ASSERT_EQ(x1.size(), x2.size());
+  EXPECT_EQ(std::memcmp(x1.data(), x2.data(), x1.size() * sizeof(double)), 0);
+  for (int k = 0; k < 8; ++k) {
+    EXPECT_EQ(r1.lanes[k].iterations, r2.lanes[k].iterations);
+    EXPECT_EQ(r1.lanes[k].residual, r2.lanes[k].residual);
+  }
+}
+
+TEST(HarmonicSolver, TinyThetaMakesTheSampleDirichlet) {
+  const int n = 9;
+  Problem pb = makeProblem(n, box({1.5, 1.5, 1.5}, {7.5, 7.5, 7.5}), kLinearLanes, linearData);
+  // Move the -x crossing of sample (2, 4, 4) to theta = 1e-5.
+  const std::int64_t s = 2 + 9 * (4 + 9 * 4);
+  bool moved = false;
+  for (Cut& c : pb.input.cuts)
+    if (c.sample == s && c.direction == 0) {
+      c.theta = 1e-5;
+      const P3 q{2.0 - 1e-5, 4.0, 4.0};
+      double g[kLinearLanes];
+      linearData(q, g);
+      std::int32_t cols[kLinearLanes];
+      for (int k = 0; k < kLinearLanes; ++k) cols[k] = k;
+      c.valueRow = pb.values.addRow(cols, g, kLinearLanes);
+      moved = true;
+    }
+  ASSERT_TRUE(moved);
+  const Solved sv = solveProblem(pb, kLinearLanes);
+  const LaplaceSystem& sys = sv.sys;
+  EXPECT_EQ(sys.classes[s], SampleClass::Dirichlet);
+  EXPECT_EQ(sys.unknownOfSample[s], -1);
+  ASSERT_EQ(sys.promotedSamples.size(), 1u);
+  EXPECT_EQ(sys.promotedSamples[0], s);
+  // Its +x neighbour (3, 4, 4) sees it as a known value: weight-1 term, no coupling.
+  const std::int32_t j = sys.unknownOfSample[s + 1];
+  ASSERT_GE(j, 0);
+  EXPECT_EQ(sys.neighbours[6 * std::size_t(j) + 0], -1);
+  EXPECT_EQ(sys.diagonal[j], 6.0);
+  bool hasTerm = false;
+  for (std::int64_t t = sys.termStart[j]; t < sys.termStart[j + 1]; ++t) hasTerm |= sys.termWeight[t] == 1.0;
+  EXPECT_TRUE(hasTerm);
+  for (std::int32_t i = 0; i < sys.unknownCount; ++i)
+    for (int d = 0; d < 6; ++d) {
+      const std::int32_t k = sys.neighbours[6 * std::size_t(i) + d];
+      if (k >= 0) {
+        ASSERT_EQ(sys.neighbours[6 * std::size_t(k) + (d ^ 1)], i);
+      }
+    }
+  expectLinearReproduced(pb, sv, MgpcgOptions{}.tolerance, "box n=9 with a promoted sample");
+}
+
+TEST(HarmonicSolver, IterationCapReportsNotConverged) {
+  const int n = 32;
+  const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
+  MgpcgOptions opt;
+  opt.maxIterations = 2;
+  const Solved s = solveProblem(pb, 8, opt);
+  EXPECT_FALSE(s.report.allConverged());
+  for (const auto& l : s.report.lanes) {
+    EXPECT_FALSE(l.converged);
+    EXPECT_FALSE(l.breakdown);
+    EXPECT_EQ(l.iterations, 2);
+    EXPECT_TRUE(std::isfinite(l.residual));
+    EXPECT_GT(l.residual, opt.tolerance);
+    EXPECT_LT(l.residual, 1.0);
+  }
+}
+
+TEST(HarmonicSolver, ZeroRightHandSideAndTinySystem) {
+  // A box with 2x2x2 unknowns: solved on the coarsest (dense) level directly.
+  const int n = 4;
+  const Problem pb = makeProblem(n, box({0.5, 0.5, 0.5}, {2.5, 2.5, 2.5}), kLinearLanes, linearData);
+  const Solved s = solveProblem(pb, kLinearLanes);
+  EXPECT_EQ(s.sys.unknownCount, 8);
+  EXPECT_EQ(s.levels, 1);
+  expectLinearReproduced(pb, s, MgpcgOptions{}.tolerance, "box 2^3");
+  // Lane 1 of a zero b: x = 0, 0 iterations, converged.
+  Mgpcg solver(s.sys);
+  std::vector<double> b(s.b.size(), 0.0), x(s.b.size(), 1.0);
+  const SolveReport r = solver.solve(b.data(), x.data(), kLinearLanes);
+  EXPECT_TRUE(r.allConverged());
+  EXPECT_EQ(r.lanes[1].iterations, 0);
+  EXPECT_EQ(x[1], 0.0);
+}
+
+TEST(HarmonicSolver, InconsistentInputIsRejected) {
+  const int n = 8;
+  Problem pb = makeProblem(n, box({1.5, 1.5, 1.5}, {5.5, 5.5, 5.5}), 1, [](const P3&, double* g) { g[0] = 1.0; });
+  LaplaceSystemInput missing = pb.input;
+  missing.cuts.pop_back();
+  EXPECT_THROW(buildLaplaceSystem(missing), std::invalid_argument);
+  LaplaceSystemInput badTheta = pb.input;
+  badTheta.cuts[0].theta = 1.5;
+  EXPECT_THROW(buildLaplaceSystem(badTheta), std::invalid_argument);
+  LaplaceSystemInput oneSided = pb.input;
+  const std::int64_t s = 3 + 8 * (3 + 8 * 3);  // interior sample, +x neighbour interior too
+  oneSided.cuts.push_back({s, 1, 0.5, 0});
+  EXPECT_THROW(buildLaplaceSystem(oneSided), std::invalid_argument);
+  LaplaceSystemInput noValue = pb.input;
+  noValue.classes[s] = SampleClass::Dirichlet;
+  EXPECT_THROW(buildLaplaceSystem(noValue), std::invalid_argument);
+  noValue.dirichlet.push_back({s, 0});
+  EXPECT_NO_THROW(buildLaplaceSystem(noValue));
+}
+
+}  // namespace
+}  // namespace cagebake::harmonic
+
+namespace cagebake::harmonic {
+namespace {
+// Timing at a larger size (not part of the suite: --gtest_also_run_disabled_tests).
+TEST(HarmonicSolver, DISABLED_TimingSphere128) {
+  for (int n : {96, 128})
+  for (int sweeps : {2, 1}) {
+    MgpcgOptions opt;
+    opt.fullSweeps = opt.boundarySweeps = sweeps;
+    const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
+    const auto t0 = std::chrono::steady_clock::now();
+    const LaplaceSystem sys = buildLaplaceSystem(pb.input);
+    std::vector<double> b(std::size_t(sys.unknownCount) * 8), x(b.size());
+    sys.assembleRhs(pb.values, 0, 8, b.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    Mgpcg solver(sys, opt);
+    const auto t2 = std::chrono::steady_clock::now();
+    const SolveReport r = solver.solve(b.data(), x.data(), 8);
+    const auto t3 = std::chrono::steady_clock::now();
+    auto sec = [](auto a, auto c) { return std::chrono::duration<double>(c - a).count(); };
+    std::printf("[ harmonic ] sweeps %d+%d n=%d unknowns %d levels %d iterations %d: system %.3f s, hierarchy %.3f s, solve %.3f s "
+                "(8 lanes), hierarchy %.1f MB, workspace %.1f MB, estimate %.1f MB\n",
+                sweeps, sweeps, n, sys.unknownCount, solver.levelCount(), r.iterations, sec(t0, t1), sec(t1, t2), sec(t2, t3),
+                solver.hierarchyBytes() / 1e6, solver.workspaceBytes(8) / 1e6,
+                Mgpcg::estimateBytes(sys.unknownCount, 8) / 1e6);
+    EXPECT_TRUE(r.allConverged());
+  }
+}
+}  // namespace
+}  // namespace cagebake::harmonic
