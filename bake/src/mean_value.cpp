@@ -11,7 +11,8 @@
 namespace cagebake {
 
 MeanValueCoordinates::Workspace::Workspace(const Cage& cage)
-    : unit(cage.vertexCount()), distance(cage.vertexCount()), edgeMean(cage.edges.size()),
+    : unit(cage.vertexCount()), distance(cage.vertexCount()), inverseDistance(cage.vertexCount()),
+      edgeMean(cage.edges.size()),
       edgeCross(cage.edges.size()), height(cage.triangleCount()) {}
 
 MeanValueCoordinates::MeanValueCoordinates(const Cage& cage)
@@ -54,8 +55,10 @@ void MeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws
   for (std::size_t j = 0; j < nv; ++j) {
     const Vec3 r = v[j] - x;
     const double d = norm(r);
+    const double inverse = d > 0.0 ? 1.0 / d : 0.0;
     ws.distance[j] = d;
-    ws.unit[j] = d > 0.0 ? (1.0 / d) * r : Vec3{};
+    ws.inverseDistance[j] = inverse;
+    ws.unit[j] = inverse * r;
   }
   if (evaluateOnSurface(x, lambda, ws)) return;
 
@@ -87,12 +90,13 @@ void MeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws
     // height (det(v_0 - x, v_1 - x, v_2 - x) = 2 area h): near the face plane D is small and
     // inexact, and a shared D only rescales the face's weights together, which keeps linear
     // precision, where three separately rounded determinants would not.
-    const double D = 2.0 * cage_.areas[t] * ws.height[t] /
-                     (ws.distance[tri[0]] * ws.distance[tri[1]] * ws.distance[tri[2]]);
+    // One division per face: 1/D = d0 d1 d2 / (2 area h).
+    const double inverseD =
+        ws.distance[tri[0]] * ws.distance[tri[1]] * ws.distance[tri[2]] / (2.0 * cage_.areas[t] * ws.height[t]);
     for (int k = 0; k < 3; ++k) {
       const int opposite = (k + 1) % 3;
-      const double w = double(signs[opposite]) * dot(ws.edgeCross[edges[opposite]], m) / D;
-      lambda[tri[k]] += w / ws.distance[tri[k]];
+      const double w = double(signs[opposite]) * dot(ws.edgeCross[edges[opposite]], m) * inverseD;
+      lambda[tri[k]] += w * ws.inverseDistance[tri[k]];
     }
   }
   double sum = 0.0;

@@ -36,6 +36,7 @@ class MeanValueCoordinates {
     explicit Workspace(const Cage& cage);
     std::vector<Vec3> unit;         // #V (v_j - x) / |v_j - x|
     std::vector<double> distance;   // #V |v_j - x|
+    std::vector<double> inverseDistance;  // #V 1 / |v_j - x| (0 at a vertex)
     std::vector<Vec3> edgeMean;     // #E  theta_e / 2 * n_e, n_e the unit normal of plane (x, a, b)
     std::vector<Vec3> edgeCross;    // #E  u_a x u_b (normal of that plane, not normalised)
     std::vector<double> height;     // #T  signed distance of x below each face plane
