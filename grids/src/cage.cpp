@@ -81,16 +81,10 @@ class CageBuilder {
     referenced_.assign(mesh_.points.size(), 0);
     for (const Triangle& t : mesh_.triangles)
       for (std::uint32_t v : t) referenced_[v] = 1;
-    Vec3 lo{HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-    for (std::size_t i = 0; i < mesh_.points.size(); ++i) {
-      if (!referenced_[i]) continue;
-      const Vec3& p = mesh_.points[i];
-      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-    }
-    lo_ = lo;
-    hi_ = hi;
-    diagonal_ = norm(hi - lo);
+    const Bounds bounds = referencedBounds(mesh_.points, mesh_.triangles);
+    lo_ = bounds.lo;
+    hi_ = bounds.hi;
+    diagonal_ = bounds.diagonal();
     if (!(diagonal_ > 0.0) || !std::isfinite(diagonal_)) fail("all vertices coincide: the cage has no extent");
   }
 

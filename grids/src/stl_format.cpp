@@ -32,7 +32,7 @@ void writeStl(std::ostream& out, const PolygonMesh& mesh, const std::string& pat
   chunk.append(countBytes, 4);
   for (const Triangle& t : triangles.triangles) {
     const Vec3 &a = mesh.points[t[0]], &b = mesh.points[t[1]], &c = mesh.points[t[2]];
-    appendFloats(chunk, normalized(cross(b - a, c - a)));
+    appendFloats(chunk, triangleNormal(a, b, c));
     appendFloats(chunk, a);
     appendFloats(chunk, b);
     appendFloats(chunk, c);

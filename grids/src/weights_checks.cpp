@@ -8,20 +8,11 @@ namespace cagebake {
 WeightChecks checkWeights(const BoundWeights& w) {
   WeightChecks c;
   const auto& cage = w.cageVertices;
-  // The diagonal of the referenced vertices, as Cage::diagonal (unreferenced ones are ignored).
-  Vec3 lo{HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-  for (const Triangle& t : w.cageTriangles)
-    for (std::uint32_t v : t) {
-      const Vec3& p = cage[v];
-      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-    }
-  const double diagonal = w.cageTriangles.empty() ? 1.0 : norm(hi - lo);
-  std::vector<Vec3> normals(w.cageTriangles.size());
-  for (std::size_t t = 0; t < normals.size(); ++t) {
-    const Triangle& tri = w.cageTriangles[t];
-    normals[t] = normalized(cross(cage[tri[1]] - cage[tri[0]], cage[tri[2]] - cage[tri[0]]));
-  }
+  // The same diagonal as Cage::diagonal (unreferenced vertices are ignored).
+  const double diagonal = w.cageTriangles.empty() ? 1.0 : referencedBounds(cage, w.cageTriangles).diagonal();
+  std::vector<Vec3> normals;
+  normals.reserve(w.cageTriangles.size());
+  for (const Triangle& t : w.cageTriangles) normals.push_back(triangleNormal(cage[t[0]], cage[t[1]], cage[t[2]]));
   c.minWeight = HUGE_VAL;
   c.maxWeight = -HUGE_VAL;
   const SparseRows& vw = w.vertexWeights;

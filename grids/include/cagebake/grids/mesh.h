@@ -37,6 +37,17 @@ struct TriangleMesh {
 // indices; use validateCage / the loaders, which check that, before calling.
 TriangleMesh triangulate(const PolygonMesh& mesh);
 
+// Bounding box of the points that triangles reference (unreferenced points are ignored, as
+// for a cage's diagonal). Empty triangles: lo = +inf, hi = -inf.
+struct Bounds {
+  Vec3 lo, hi;
+  double diagonal() const;
+};
+Bounds referencedBounds(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles);
+
+// Unit normal of the triangle (a, b, c), counter-clockwise: normalize((b - a) x (c - a)).
+inline Vec3 triangleNormal(const Vec3& a, const Vec3& b, const Vec3& c) { return normalized(cross(b - a, c - a)); }
+
 // For each triangle triangulate() makes, the index of the file face it came from.
 std::vector<std::uint32_t> faceOfTriangles(const PolygonMesh& mesh);
 
