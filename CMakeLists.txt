@@ -28,6 +28,9 @@ find_package(TBB REQUIRED)
 find_package(OpenMesh REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Debian ships only OpenVDB's Find module (../shared/notes/openvdb.md); it needs Boost iostreams.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED COMPONENTS openvdb)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CAGEBAKE_VERSION "${PROJECT_VERSION}")

@@ -1,11 +1,12 @@
 # The cagebake command line: thin subcommands over the libraries.
 add_executable(cagebake
   main.cpp
+  bake_command.cpp
   cli_support.cpp
   bind_command.cpp
   deform_command.cpp
   info_command.cpp
   verify_command.cpp)
 target_compile_definitions(cagebake PRIVATE CAGEBAKE_VERSION="${CAGEBAKE_VERSION}")
-target_link_libraries(cagebake PRIVATE cagebake_bake cagebake_runtime cagebake_mesh_io
+target_link_libraries(cagebake PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_mesh_io
   CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)

@@ -87,20 +87,25 @@ std::string formatBytes(double bytes) {
   return buffer;
 }
 
-Progress::Progress(const CommonOptions& options, std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total) {
+Progress::Progress(const CommonOptions& options, std::string label, std::size_t total, std::string detailUnit)
+    : label_(std::move(label)), detailUnit_(std::move(detailUnit)), total_(total) {
   if (options.quiet || !isatty(STDERR_FILENO) || total == 0) return;
   thread_ = std::thread([this] {
     while (!stop_.load()) {
       const std::size_t done = done_.load();
-      std::fprintf(stderr, "\r%s: %3.0f%% (%zu/%zu)", label_.c_str(), 100.0 * done / total_, done, total_);
+      const long detail = detail_.load();
+      if (detail >= 0)
+        std::fprintf(stderr, "\r%s: %3.0f%% (%zu/%zu), %ld %s  ", label_.c_str(), 100.0 * done / total_, done, total_,
+                     detail, detailUnit_.c_str());
+      else
+        std::fprintf(stderr, "\r%s: %3.0f%% (%zu/%zu)", label_.c_str(), 100.0 * done / total_, done, total_);
       std::fflush(stderr);
       for (int i = 0; i < 10 && !stop_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     if (finished_.load())
-      std::fprintf(stderr, "\r%s: done%*s\n", label_.c_str(), 24, "");
+      std::fprintf(stderr, "\r%s: done%*s\n", label_.c_str(), static_cast<int>(detailUnit_.size()) + 34, "");
     else
-      std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 30, "");
+      std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size() + detailUnit_.size()) + 40, "");
   });
 }
 

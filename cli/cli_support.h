@@ -43,16 +43,20 @@ std::string formatBytes(double bytes);
 // not --quiet. The worker advances counter(); the display thread polls it.
 class Progress {
  public:
-  Progress(const CommonOptions& options, std::string label, std::size_t total);
+  // detailUnit: when set, the display also shows detail() followed by it (e.g. "iterations").
+  Progress(const CommonOptions& options, std::string label, std::size_t total, std::string detailUnit = {});
   ~Progress();
   std::atomic<std::size_t>* counter() { return &done_; }
+  std::atomic<long>* detail() { return &detail_; }
   // The work completed: the display ends with "done" (otherwise it is just cleared).
   void finish() { finished_ = true; }
 
  private:
   std::atomic<std::size_t> done_{0};
   std::atomic<bool> stop_{false}, finished_{false};
+  std::atomic<long> detail_{-1};
   std::string label_;
+  std::string detailUnit_;
   std::size_t total_;
   std::thread thread_;
 };
@@ -73,5 +77,6 @@ void registerBind(CLI::App& app, int& exitCode);
 void registerDeform(CLI::App& app, int& exitCode);
 void registerInfo(CLI::App& app, int& exitCode);
 void registerVerify(CLI::App& app, int& exitCode);
+void registerBake(CLI::App& app, int& exitCode);
 
 }  // namespace cagebake::cli

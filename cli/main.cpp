@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   cagebake::cli::registerBind(app, exitCode);
   cagebake::cli::registerDeform(app, exitCode);
   cagebake::cli::registerInfo(app, exitCode);
+  cagebake::cli::registerBake(app, exitCode);
   cagebake::cli::registerVerify(app, exitCode);
   try {
     maybeInjectFault();

@@ -19,3 +19,7 @@ add_library(cagebake_mesh_io
   src/ply_format.cpp
   src/stl_format.cpp)
 target_link_libraries(cagebake_mesh_io PUBLIC cagebake_grids PRIVATE OpenMeshCore)
+
+# cagebake_bake_file: the bake .vdb format (OpenVDB), shared by the baker and the runtime.
+add_library(cagebake_bake_file src/bake_file.cpp)
+target_link_libraries(cagebake_bake_file PUBLIC cagebake_grids OpenVDB::openvdb TBB::tbb)

@@ -1,0 +1,50 @@
+// The regular sample grid of a harmonic bake (docs/harmonic.md, "Domain").
+//
+// Samples sit at voxel centres: sample (i, j, k), 0 <= i < dims[0] etc., is at world position
+// origin + h (i, j, k), which is also OpenVDB index coordinate (i, j, k) under the bake's
+// transform (scale h, translation origin). All indices are >= 0, so a grid's index bounding
+// box never straddles the origin (one top-level node table per grid).
+//
+// h = (longest side of the cage's bounding box) / resolution. Along each axis the grid covers
+// ceil(extent / h) voxels around the box, centred on it, plus `margin` samples on each side, so
+// every sample within `margin` - 0.5 voxels of the box exists and the outermost samples are
+// always outside the cage.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "cagebake/grids/cage.h"
+#include "cagebake/grids/vec3.h"
+
+namespace cagebake {
+
+struct BakeDomain {
+  int resolution = 0;
+  int margin = 0;
+  double voxelSize = 0.0;
+  Vec3 origin;                          // world position of sample (0, 0, 0)
+  std::array<std::int32_t, 3> dims{};   // samples per axis
+
+  std::int64_t sampleCount() const { return std::int64_t(dims[0]) * dims[1] * dims[2]; }
+  std::int64_t flatIndex(std::int32_t i, std::int32_t j, std::int32_t k) const {
+    return i + std::int64_t(dims[0]) * (j + std::int64_t(dims[1]) * k);
+  }
+  void coordinates(std::int64_t s, std::int32_t& i, std::int32_t& j, std::int32_t& k) const {
+    i = std::int32_t(s % dims[0]);
+    j = std::int32_t((s / dims[0]) % dims[1]);
+    k = std::int32_t(s / (std::int64_t(dims[0]) * dims[1]));
+  }
+  // Index-space position (in voxels, samples at integers) of a world point, and back.
+  Vec3 toIndex(const Vec3& world) const { return (1.0 / voxelSize) * (world - origin); }
+  Vec3 toWorld(const Vec3& index) const { return origin + voxelSize * index; }
+};
+
+constexpr int kMinResolution = 4;
+constexpr int kMaxResolution = 4096;
+constexpr int kDefaultMargin = 4;  // >= 2 band samples + 1 for trilinear cells + 1 spare
+
+// Throws std::invalid_argument for a resolution outside [kMinResolution, kMaxResolution].
+BakeDomain makeBakeDomain(const Cage& cage, int resolution, int margin = kDefaultMargin);
+
+}  // namespace cagebake

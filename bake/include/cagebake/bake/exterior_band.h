@@ -1,0 +1,70 @@
+// The samples a bake stores values for: the interior (Unknown and Dirichlet samples of the
+// Laplace system) and an exterior band within `width` voxels (Chebyshev distance) of it, so that
+// trilinear sampling is valid up to and across the cage surface (methods.md section 1,
+// docs/harmonic.md "Exterior band").
+//
+// Band values extrapolate linearly, so a linear function's values are reproduced exactly and
+// weights that sum to 1 inside still sum to 1 on the band:
+//  - pass 1, band samples with a cut axis neighbour A inside (cut at theta from A, value g):
+//    the ghost value u_A + (g - u_A) / theta of each cut, averaged with weights theta (a cut
+//    close to A extrapolates the solver's error by 1/theta, so it counts less); used when the
+//    thetas sum to >= kMinGhostWeight;
+//  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
+//    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them.
+// Band samples with neither (rare corners) get no value: they stay inactive in the grids.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "cagebake/bake/laplace_system.h"
+
+namespace cagebake::harmonic {
+
+enum class ValuedKind : std::uint8_t { Unknown = 0, Dirichlet = 1, Band = 2 };
+
+struct ValuedSamples {
+  static constexpr double kMinGhostWeight = 0.25;
+
+  std::vector<std::int64_t> samples;  // sorted flat sample indices
+  std::vector<ValuedKind> kind;
+  // Unknown: its unknown index; Dirichlet: its boundary value row; Band: its recipe index.
+  std::vector<std::int32_t> source;
+
+  // Band recipes in evaluation order. Ghost terms are (valued index of A, theta, value row);
+  // line terms (valued index of E + d, valued index of E + 2d).
+  struct Recipe {
+    std::int32_t target;     // valued index
+    std::int32_t termBegin;  // into ghostTerms or lineTerms
+    std::int32_t termEnd;
+    bool ghost;
+  };
+  struct GhostTerm {
+    std::int32_t inside;
+    double theta;
+    std::int32_t row;
+  };
+  struct LineTerm {
+    std::int32_t near, far;
+  };
+  std::vector<Recipe> recipes;
+  std::vector<GhostTerm> ghostTerms;
+  std::vector<LineTerm> lineTerms;
+
+  std::int64_t bandSamples = 0;      // band samples with a value
+  std::int64_t unresolvedBand = 0;   // band samples left without one
+  int passes = 0;
+
+  std::size_t size() const { return samples.size(); }
+  std::size_t bytes() const;
+
+  // Values of every valued sample for the columns [firstColumn, firstColumn + lanes): x is the
+  // solution (#U x lanes, row-major), out is size() x lanes, row-major.
+  void evaluate(const LaplaceSystem& system, const BoundaryValues& values, std::int32_t firstColumn, int lanes,
+                const double* x, double* out) const;
+};
+
+// Plans the band for `system`, whose cuts (as passed to buildLaplaceSystem) are `cuts`.
+ValuedSamples planValuedSamples(const LaplaceSystem& system, const std::vector<Cut>& cuts, int width = 2);
+
+}  // namespace cagebake::harmonic

@@ -1,0 +1,80 @@
+// The harmonic bake pipeline without file output: domain -> voxelisation -> Laplace system ->
+// MGPCG over blocks of cage vertices -> exterior band (docs/harmonic.md). OpenVDB-free: the
+// caller receives each vertex's values through a sink (the CLI turns them into grids).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cagebake/bake/bake_domain.h"
+#include "cagebake/bake/exterior_band.h"
+#include "cagebake/bake/mgpcg.h"
+#include "cagebake/grids/cage.h"
+
+namespace cagebake {
+
+struct HarmonicBakeOptions {
+  int resolution = 128;
+  int margin = kDefaultMargin;
+  // Per-lane stop (docs/harmonic.md "Stopping"): ||D^-1 r||_inf <= residualFactor * tolerance *
+  // ||D^-1 b||_inf. tolerance is the accuracy asked of the weights; residualFactor converts it
+  // to a residual target (the error is larger than the residual by the condition of A).
+  double tolerance = 1e-6;
+  double residualFactor = 1e-2;
+  int maxIterations = 200;
+  int blockLanes = 16;
+  // A cut closer than this (fraction of a voxel) makes its sample Dirichlet: 1e-5 keeps the
+  // perturbation of linear data at 1e-5 voxel (1e-3 cost up to ~1e-5 x diagonal at 64, measured).
+  double tinyTheta = 1e-5;
+  // progress(vertices solved, total vertices, iterations of the last block)
+  std::function<void(int, int, int)> progress;
+};
+
+struct BakeBlock {
+  int firstVertex = 0;
+  int lanes = 0;
+  int iterations = 0;
+  double seconds = 0.0;
+};
+
+struct HarmonicBakeStats {
+  std::int64_t samples = 0;           // grid samples (dims product)
+  std::int64_t insideSamples = 0;     // classified inside
+  std::int64_t unknowns = 0;          // solved for
+  std::int64_t dirichletSamples = 0;  // inside samples on the surface (tiny-theta rule)
+  std::int64_t bandSamples = 0;       // exterior samples with extrapolated values
+  std::int64_t unresolvedBand = 0;
+  std::int64_t crossings = 0;
+  std::int64_t cuts = 0;
+  std::int64_t repairedSegments = 0;
+  int levels = 0;
+  int maxIterations = 0;              // over blocks
+  double maxResidual = 0.0;           // worst lane, stopping norm
+  double maxUnityError = 0.0;         // max |sum_i w_i - 1| over interior samples (double solution)
+  double maxLinearError = 0.0;        // max |sum_i w_i v_i - x| over interior samples, world units
+  double secondsVoxelize = 0.0, secondsSystem = 0.0, secondsSolve = 0.0, secondsBand = 0.0;
+  std::size_t estimatedBytes = 0;
+};
+
+struct HarmonicBake {
+  BakeDomain domain;
+  harmonic::ValuedSamples valued;                 // the samples every vertex has a value at
+  std::vector<harmonic::LaneReport> vertexReports;  // one per cage vertex
+  std::vector<BakeBlock> blocks;
+  HarmonicBakeStats stats;
+};
+
+// Peak bytes the bake will allocate (the pipeline, not the output grids), before it starts:
+// unknowns from the cage's volume, crossings from its projected area.
+std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain, const HarmonicBakeOptions& options);
+
+// Runs the bake. sink(vertex, values) is called once per cage vertex in vertex order, from the
+// calling thread, with bake.valued.size() values (double, valued-sample order); `bake` is
+// complete except for the reports of later vertices. Throws std::invalid_argument for bad
+// options and std::bad_alloc if memory runs out.
+HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
+                          const std::function<void(int, const double*, const HarmonicBake&)>& sink);
+
+}  // namespace cagebake

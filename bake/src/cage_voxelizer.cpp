@@ -1,0 +1,288 @@
+// Exact axis-line rasterisation of the cage, sample classification and cuts (cage_voxelizer.h).
+#include "cagebake/bake/cage_voxelizer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace cagebake {
+namespace {
+
+using Int128 = __int128;
+
+// 2^-24 voxel: a 4096-voxel grid spans 2^36 lattice units, so edge functions (products of two
+// differences) stay below 2^74, far inside 128 bits.
+constexpr int kFixedBits = 24;
+constexpr double kFixedScale = double(std::int64_t(1) << kFixedBits);
+
+struct LatticePoint {
+  std::int64_t u, v;  // the two coordinates across the rasterisation axis
+};
+
+// Twice the signed area of (a, b, p): > 0 when p is left of a -> b.
+inline Int128 edgeFunction(const LatticePoint& a, const LatticePoint& b, std::int64_t pu, std::int64_t pv) {
+  return Int128(b.u - a.u) * Int128(pv - a.v) - Int128(b.v - a.v) * Int128(pu - a.u);
+}
+
+// Sign of the edge function at p + (eps, eps^2): the tie rule shared by every triangle, so a
+// line through a shared edge or vertex is claimed by exactly one side.
+inline int perturbedSign(Int128 e, const LatticePoint& a, const LatticePoint& b) {
+  if (e > 0) return 1;
+  if (e < 0) return -1;
+  const std::int64_t du = b.u - a.u, dv = b.v - a.v;
+  if (dv != 0) return dv > 0 ? -1 : 1;
+  return (du > 0) - (du < 0);
+}
+
+inline std::int64_t floorDiv(std::int64_t x) { return x >= 0 ? x >> kFixedBits : -((-x + (1 << kFixedBits) - 1) >> kFixedBits); }
+inline std::int64_t ceilDiv(std::int64_t x) { return -floorDiv(-x); }
+
+struct LineCrossing {
+  std::int64_t line;
+  AxisCrossing crossing;
+};
+
+// Calls emit(line, crossing) for every grid line along axis a crossing triangle t.
+template <class Emit>
+void rasterizeTriangle(const Cage& cage, const std::vector<Vec3>& indexPos, const std::vector<LatticePoint>& lattice,
+                       const BakeDomain& d, int a, std::size_t t, Emit&& emit) {
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const auto& tri = cage.triangles[t];
+  const LatticePoint& p0 = lattice[tri[0]];
+  const LatticePoint& p1 = lattice[tri[1]];
+  const LatticePoint& p2 = lattice[tri[2]];
+  const Int128 area = edgeFunction(p0, p1, p2.u, p2.v);
+  if (area == 0) return;  // seen edge-on: no line crosses it (its neighbours take the lines)
+  const std::int64_t j0 = std::max<std::int64_t>(0, ceilDiv(std::min({p0.u, p1.u, p2.u})));
+  const std::int64_t j1 = std::min<std::int64_t>(d.dims[b] - 1, floorDiv(std::max({p0.u, p1.u, p2.u})));
+  const std::int64_t k0 = std::max<std::int64_t>(0, ceilDiv(std::min({p0.v, p1.v, p2.v})));
+  const std::int64_t k1 = std::min<std::int64_t>(d.dims[c] - 1, floorDiv(std::max({p0.v, p1.v, p2.v})));
+  const double invArea = 1.0 / double(area);
+  for (std::int64_t k = k0; k <= k1; ++k) {
+    const std::int64_t pv = k << kFixedBits;
+    for (std::int64_t j = j0; j <= j1; ++j) {
+      const std::int64_t pu = j << kFixedBits;
+      const Int128 e0 = edgeFunction(p1, p2, pu, pv);
+      const Int128 e1 = edgeFunction(p2, p0, pu, pv);
+      const Int128 e2 = edgeFunction(p0, p1, pu, pv);
+      const int s0 = perturbedSign(e0, p1, p2);
+      if (s0 == 0 || perturbedSign(e1, p2, p0) != s0 || perturbedSign(e2, p0, p1) != s0) continue;
+      AxisCrossing x;
+      x.triangle = std::int32_t(t);
+      x.sign = s0;  // = sign of the projected area = sign of the normal's a component
+      x.bary = {double(e0) * invArea, double(e1) * invArea, double(e2) * invArea};
+      x.position = x.bary[0] * indexPos[tri[0]][a] + x.bary[1] * indexPos[tri[1]][a] + x.bary[2] * indexPos[tri[2]][a];
+      emit(j + std::int64_t(d.dims[b]) * k, x);
+    }
+  }
+}
+
+AxisCrossings rasterizeAxis(const Cage& cage, const std::vector<Vec3>& indexPos, const BakeDomain& d, int a) {
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  std::vector<LatticePoint> lattice(indexPos.size());
+  for (std::size_t v = 0; v < indexPos.size(); ++v)
+    lattice[v] = {std::llround(indexPos[v][b] * kFixedScale), std::llround(indexPos[v][c] * kFixedScale)};
+
+  const std::size_t nt = cage.triangleCount();
+  std::vector<std::int64_t> offset(nt + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      std::int64_t n = 0;
+      rasterizeTriangle(cage, indexPos, lattice, d, a, t, [&](std::int64_t, const AxisCrossing&) { ++n; });
+      offset[t + 1] = n;
+    }
+  });
+  std::partial_sum(offset.begin(), offset.end(), offset.begin());
+  std::vector<LineCrossing> raw(static_cast<std::size_t>(offset[nt]));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      std::int64_t at = offset[t];
+      rasterizeTriangle(cage, indexPos, lattice, d, a, t,
+                        [&](std::int64_t line, const AxisCrossing& x) { raw[std::size_t(at++)] = {line, x}; });
+    }
+  });
+
+  // Counting sort by line (stable: triangle order), then each line by (position, triangle).
+  AxisCrossings out;
+  out.axis = a;
+  const std::int64_t lines = std::int64_t(d.dims[b]) * d.dims[c];
+  out.lineStart.assign(std::size_t(lines) + 1, 0);
+  for (const LineCrossing& x : raw) ++out.lineStart[std::size_t(x.line) + 1];
+  std::partial_sum(out.lineStart.begin(), out.lineStart.end(), out.lineStart.begin());
+  out.crossings.resize(raw.size());
+  {
+    std::vector<std::int64_t> fill(out.lineStart.begin(), out.lineStart.end() - 1);
+    for (const LineCrossing& x : raw) out.crossings[std::size_t(fill[std::size_t(x.line)]++)] = x.crossing;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 256), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t l = r.begin(); l != r.end(); ++l)
+      std::sort(out.crossings.begin() + out.lineStart[std::size_t(l)], out.crossings.begin() + out.lineStart[std::size_t(l) + 1],
+                [](const AxisCrossing& p, const AxisCrossing& q) {
+                  return p.position < q.position || (p.position == q.position && p.triangle < q.triangle);
+                });
+  });
+  return out;
+}
+
+// Flat sample index of position i on line `line` of axis a, and the stride along a.
+struct LineGeometry {
+  std::int64_t base, stride;
+  std::int32_t length;
+};
+
+LineGeometry lineGeometry(const BakeDomain& d, int a, std::int64_t line) {
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  std::int64_t coords[3] = {0, 0, 0};
+  coords[b] = line % d.dims[b];
+  coords[c] = line / d.dims[b];
+  const std::int64_t strides[3] = {1, d.dims[0], std::int64_t(d.dims[0]) * d.dims[1]};
+  return {coords[0] + strides[1] * coords[1] + strides[2] * coords[2], strides[a], d.dims[a]};
+}
+
+// Calls emit(cut) for every cut of the line; returns the number of repaired segments.
+template <class Emit>
+std::int64_t cutsOfLine(const CageVoxelization& vox, int a, std::int64_t line, Emit&& emit) {
+  const AxisCrossings& ax = vox.axes[std::size_t(a)];
+  const LineGeometry g = lineGeometry(vox.domain, a, line);
+  const std::int64_t begin = ax.lineStart[std::size_t(line)], end = ax.lineStart[std::size_t(line) + 1];
+  const auto& classes = vox.system.classes;
+  const auto inside = [&](std::int32_t i) { return classes[std::size_t(g.base + g.stride * i)] == harmonic::SampleClass::Unknown; };
+  const std::int32_t plus = 2 * a + 1, minus = 2 * a;
+  std::int64_t repaired = 0, lo = begin, hi = begin;
+  for (std::int32_t i = 0; i + 1 < g.length; ++i) {
+    while (lo < end && ax.crossings[std::size_t(lo)].position < i) ++lo;
+    if (hi < lo) hi = lo;
+    while (hi < end && ax.crossings[std::size_t(hi)].position <= i + 1) ++hi;
+    const bool inA = inside(i), inB = inside(i + 1);
+    if (!inA && !inB) continue;
+    const std::int64_t sA = g.base + g.stride * i, sB = sA + g.stride;
+    if (lo < hi) {
+      if (inA) emit(harmonic::Cut{sA, plus, ax.crossings[std::size_t(lo)].position - i, std::int32_t(vox.rowOf(a, lo))});
+      if (inB) emit(harmonic::Cut{sB, minus, (i + 1) - ax.crossings[std::size_t(hi - 1)].position, std::int32_t(vox.rowOf(a, hi - 1))});
+    } else if (inA != inB) {
+      // A rounding tie between axes: take the nearest crossing on the line.
+      std::int64_t best = -1;
+      double bestDistance = 0.0;
+      if (lo > begin) { best = lo - 1; bestDistance = i - ax.crossings[std::size_t(lo - 1)].position; }
+      if (hi < end) {
+        const double dist = ax.crossings[std::size_t(hi)].position - (i + 1);
+        if (best < 0 || dist < bestDistance) best = hi;
+      }
+      if (best < 0)
+        throw std::logic_error("voxelizeCage: sample " + std::to_string(inA ? sA : sB) +
+                               " is inside but its axis line " + std::to_string(a) + " never crosses the cage");
+      const double t = ax.crossings[std::size_t(best)].position;
+      const std::int32_t row = std::int32_t(vox.rowOf(a, best));
+      if (inA) emit(harmonic::Cut{sA, plus, std::clamp(t - i, 0.0, 1.0), row});
+      else emit(harmonic::Cut{sB, minus, std::clamp((i + 1) - t, 0.0, 1.0), row});
+      ++repaired;
+    }
+  }
+  return repaired;
+}
+
+}  // namespace
+
+std::int64_t CageVoxelization::rowOf(int a, std::int64_t c) const {
+  std::int64_t offset = 0;
+  for (int k = 0; k < a; ++k) offset += std::int64_t(axes[std::size_t(k)].crossings.size());
+  return offset + c;
+}
+
+std::size_t estimateVoxelizationBytes(const Cage& cage, const BakeDomain& domain) {
+  double projected = 0.0;  // sum over axes of the projected area in voxels^2 = expected crossings
+  for (std::size_t t = 0; t < cage.triangleCount(); ++t)
+    projected += cage.areas[t] * (std::fabs(cage.normals[t].x) + std::fabs(cage.normals[t].y) + std::fabs(cage.normals[t].z));
+  projected /= domain.voxelSize * domain.voxelSize;
+  // classes (1 byte per sample); per crossing: the unsorted copy and the sorted one (56 + 48),
+  // its boundary-value row (3 x 12 + 8) and up to two cuts (2 x 24).
+  const double perCrossing = 56 + 48 + 44 + 48;
+  return std::size_t(domain.sampleCount()) + std::size_t(projected * 1.1 * perCrossing + 3 * 8.0 * domain.dims[0] * domain.dims[1]);
+}
+
+CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double tinyTheta) {
+  CageVoxelization vox;
+  vox.domain = domain;
+  std::vector<Vec3> indexPos(cage.vertexCount());
+  for (std::size_t v = 0; v < indexPos.size(); ++v) indexPos[v] = domain.toIndex(cage.vertices[v]);
+  for (int a = 0; a < 3; ++a) vox.axes[std::size_t(a)] = rasterizeAxis(cage, indexPos, domain, a);
+
+  // Classification along the x lines.
+  auto& sys = vox.system;
+  sys.nx = domain.dims[0];
+  sys.ny = domain.dims[1];
+  sys.nz = domain.dims[2];
+  sys.tinyTheta = tinyTheta;
+  sys.classes.assign(std::size_t(domain.sampleCount()), harmonic::SampleClass::Outside);
+  const AxisCrossings& xs = vox.axes[0];
+  const std::int64_t xLines = std::int64_t(domain.dims[1]) * domain.dims[2];
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, xLines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t line = r.begin(); line != r.end(); ++line) {
+      const LineGeometry g = lineGeometry(domain, 0, line);
+      std::int64_t c = xs.lineStart[std::size_t(line)];
+      const std::int64_t end = xs.lineStart[std::size_t(line) + 1];
+      int winding = 0;
+      for (std::int32_t i = 0; i < g.length && (c < end || winding != 0); ++i) {
+        for (; c < end && xs.crossings[std::size_t(c)].position <= i; ++c) winding -= xs.crossings[std::size_t(c)].sign;
+        if (winding > 0) sys.classes[std::size_t(g.base + i)] = harmonic::SampleClass::Unknown;
+      }
+    }
+  });
+  vox.insideSamples = std::count(sys.classes.begin(), sys.classes.end(), harmonic::SampleClass::Unknown);
+
+  // Boundary values: one row per crossing.
+  std::int64_t rows = 0;
+  for (const auto& ax : vox.axes) rows += std::int64_t(ax.crossings.size());
+  auto& bv = vox.boundaryValues;
+  bv.columns = std::int32_t(cage.vertexCount());
+  bv.rowStart.resize(std::size_t(rows) + 1);
+  bv.column.resize(std::size_t(rows) * 3);
+  bv.value.resize(std::size_t(rows) * 3);
+  for (std::int64_t r = 0; r <= rows; ++r) bv.rowStart[std::size_t(r)] = 3 * r;
+  for (int a = 0; a < 3; ++a) {
+    const auto& cr = vox.axes[std::size_t(a)].crossings;
+    const std::int64_t base = vox.rowOf(a, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cr.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t c = r.begin(); c != r.end(); ++c) {
+        const auto& tri = cage.triangles[std::size_t(cr[c].triangle)];
+        for (int k = 0; k < 3; ++k) {
+          bv.column[std::size_t(3 * (base + std::int64_t(c)) + k)] = std::int32_t(tri[std::size_t(k)]);
+          bv.value[std::size_t(3 * (base + std::int64_t(c)) + k)] = cr[c].bary[std::size_t(k)];
+        }
+      }
+    });
+  }
+
+  // Cuts, line by line: count, then fill at fixed offsets (deterministic order).
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const std::int64_t lines = std::int64_t(domain.dims[b]) * domain.dims[c];
+    std::vector<std::int64_t> start(std::size_t(lines) + 1, 0);
+    std::vector<std::int64_t> repaired(std::size_t(lines), 0);
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
+        std::int64_t n = 0;
+        repaired[std::size_t(l)] = cutsOfLine(vox, a, l, [&](const harmonic::Cut&) { ++n; });
+        start[std::size_t(l) + 1] = n;
+      }
+    });
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    const std::size_t first = sys.cuts.size();
+    sys.cuts.resize(first + std::size_t(start[std::size_t(lines)]));
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
+        std::size_t at = first + std::size_t(start[std::size_t(l)]);
+        cutsOfLine(vox, a, l, [&](const harmonic::Cut& cut) { sys.cuts[at++] = cut; });
+      }
+    });
+    vox.repairedSegments += std::accumulate(repaired.begin(), repaired.end(), std::int64_t(0));
+  }
+  return vox;
+}
+
+}  // namespace cagebake

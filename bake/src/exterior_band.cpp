@@ -1,0 +1,229 @@
+// Valued samples and exterior-band extrapolation (exterior_band.h).
+#include "cagebake/bake/exterior_band.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace cagebake::harmonic {
+namespace {
+
+using Recipe = ValuedSamples::Recipe;
+using GhostTerm = ValuedSamples::GhostTerm;
+using LineTerm = ValuedSamples::LineTerm;
+
+// out[s] = 1 where some in[] sample within `width` along `axis` is set.
+void dilateAxis(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& out, const std::int64_t dims[3], int axis,
+                int width) {
+  const std::int64_t strides[3] = {1, dims[0], dims[0] * dims[1]};
+  const std::int64_t n = dims[axis], stride = strides[axis];
+  const std::int64_t total = dims[0] * dims[1] * dims[2];
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, total, 1 << 14), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t s = r.begin(); s != r.end(); ++s) {
+      const std::int64_t i = (s / stride) % n;
+      std::uint8_t v = 0;
+      for (std::int64_t o = std::max<std::int64_t>(-width, -i); o <= width && i + o < n && !v; ++o) v = in[std::size_t(s + o * stride)];
+      out[std::size_t(s)] = v;
+    }
+  });
+}
+
+}  // namespace
+
+std::size_t ValuedSamples::bytes() const {
+  return samples.size() * (8 + 1 + 4) + recipes.size() * sizeof(Recipe) + ghostTerms.size() * sizeof(GhostTerm) +
+         lineTerms.size() * sizeof(LineTerm);
+}
+
+ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>& cuts, int width) {
+  const std::int64_t dims[3] = {sys.nx, sys.ny, sys.nz};
+  const std::int64_t total = dims[0] * dims[1] * dims[2];
+  const auto interior = [&](std::int64_t s) { return sys.classes[std::size_t(s)] != SampleClass::Outside; };
+
+  std::vector<std::uint8_t> near(static_cast<std::size_t>(total)), tmp(static_cast<std::size_t>(total));
+  for (std::int64_t s = 0; s < total; ++s) near[std::size_t(s)] = interior(s) ? 1 : 0;
+  dilateAxis(near, tmp, dims, 0, width);
+  dilateAxis(tmp, near, dims, 1, width);
+  dilateAxis(near, tmp, dims, 2, width);
+  tmp.swap(near);
+  std::vector<std::uint8_t>().swap(tmp);
+
+  ValuedSamples v;
+  std::vector<std::int32_t> valuedOf(std::size_t(total), -1);
+  for (std::int64_t s = 0; s < total; ++s) {
+    if (!near[std::size_t(s)]) continue;
+    valuedOf[std::size_t(s)] = std::int32_t(v.samples.size());
+    v.samples.push_back(s);
+  }
+  std::vector<std::uint8_t>().swap(near);
+  const std::size_t count = v.samples.size();
+  v.kind.resize(count);
+  v.source.assign(count, -1);
+  constexpr std::uint8_t kUnset = 255;
+  std::vector<std::uint8_t> pass(count, kUnset);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::int64_t s = v.samples[i];
+    if (sys.classes[std::size_t(s)] == SampleClass::Unknown) {
+      v.kind[i] = ValuedKind::Unknown;
+      v.source[i] = sys.unknownOfSample[std::size_t(s)];
+      pass[i] = 0;
+    } else {
+      v.kind[i] = ValuedKind::Band;
+    }
+  }
+  for (const DirichletSample& d : sys.dirichlet) {
+    const std::int32_t i = valuedOf[std::size_t(d.sample)];
+    v.kind[std::size_t(i)] = ValuedKind::Dirichlet;
+    v.source[std::size_t(i)] = d.valueRow;
+    pass[std::size_t(i)] = 0;
+  }
+
+  const std::int64_t strides[6] = {-1, 1, -dims[0], dims[0], -dims[0] * dims[1], dims[0] * dims[1]};
+  // Pass 1: ghost values from the cuts whose far end is an exterior sample.
+  struct Pending {
+    std::int32_t band;
+    GhostTerm term;
+  };
+  std::vector<Pending> pending;
+  for (const Cut& c : cuts) {
+    if (!interior(c.sample)) continue;
+    const std::int64_t e = c.sample + strides[c.direction];  // in the grid: the margin keeps cuts away from its edge
+    if (interior(e)) continue;
+    const std::int32_t band = valuedOf[std::size_t(e)];
+    if (band < 0) continue;
+    pending.push_back({band, {valuedOf[std::size_t(c.sample)], c.theta, c.valueRow}});
+  }
+  std::stable_sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) { return a.band < b.band; });
+  for (std::size_t p = 0; p < pending.size();) {
+    std::size_t q = p;
+    double weight = 0.0;
+    for (; q < pending.size() && pending[q].band == pending[p].band; ++q) weight += pending[q].term.theta;
+    if (weight >= ValuedSamples::kMinGhostWeight) {
+      Recipe r{pending[p].band, std::int32_t(v.ghostTerms.size()), 0, true};
+      for (std::size_t k = p; k < q; ++k) v.ghostTerms.push_back(pending[k].term);
+      r.termEnd = std::int32_t(v.ghostTerms.size());
+      v.recipes.push_back(r);
+      pass[std::size_t(pending[p].band)] = 1;
+    }
+    p = q;
+  }
+  v.passes = 1;
+
+  // Passes 2..: linear extrapolation along the 26 directions from samples valued earlier.
+  std::int64_t remaining = 0;
+  for (std::size_t i = 0; i < count; ++i) remaining += pass[i] == kUnset;
+  for (std::uint8_t current = 2; current <= 5 && remaining > 0; ++current) {
+    bool progressed = false;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (pass[i] != kUnset) continue;
+      const std::int64_t s = v.samples[i];
+      const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
+      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, false};
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!dx && !dy && !dz) continue;
+            const std::int64_t fx = c[0] + 2 * dx, fy = c[1] + 2 * dy, fz = c[2] + 2 * dz;
+            if (fx < 0 || fy < 0 || fz < 0 || fx >= dims[0] || fy >= dims[1] || fz >= dims[2]) continue;
+            const std::int64_t step = dx + dims[0] * (dy + dims[1] * dz);
+            const std::int32_t a = valuedOf[std::size_t(s + step)], b = valuedOf[std::size_t(s + 2 * step)];
+            if (a < 0 || b < 0 || pass[std::size_t(a)] >= current || pass[std::size_t(b)] >= current) continue;
+            v.lineTerms.push_back({a, b});
+          }
+      r.termEnd = std::int32_t(v.lineTerms.size());
+      if (r.termEnd > r.termBegin) {
+        v.recipes.push_back(r);
+        pass[i] = current;
+        --remaining;
+        progressed = true;
+      }
+    }
+    if (!progressed) break;
+    v.passes = current;
+  }
+  v.unresolvedBand = remaining;
+  v.bandSamples = std::int64_t(v.recipes.size());
+  // Unresolved band samples are dropped from the valued set (they are never stored).
+  if (remaining > 0) {
+    std::vector<std::int32_t> newIndex(count, -1);
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < count; ++i)
+      if (pass[i] != kUnset) newIndex[i] = std::int32_t(n++);
+    ValuedSamples w;
+    w.samples.reserve(n);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (newIndex[i] < 0) continue;
+      w.samples.push_back(v.samples[i]);
+      w.kind.push_back(v.kind[i]);
+      w.source.push_back(v.source[i]);
+    }
+    for (Recipe r : v.recipes) {
+      r.target = newIndex[std::size_t(r.target)];
+      w.source[std::size_t(r.target)] = std::int32_t(w.recipes.size());
+      w.recipes.push_back(r);
+    }
+    for (GhostTerm g : v.ghostTerms) {
+      g.inside = newIndex[std::size_t(g.inside)];
+      w.ghostTerms.push_back(g);
+    }
+    for (LineTerm l : v.lineTerms) w.lineTerms.push_back({newIndex[std::size_t(l.near)], newIndex[std::size_t(l.far)]});
+    w.bandSamples = v.bandSamples;
+    w.unresolvedBand = v.unresolvedBand;
+    w.passes = v.passes;
+    return w;
+  }
+  for (std::size_t r = 0; r < v.recipes.size(); ++r) v.source[std::size_t(v.recipes[r].target)] = std::int32_t(r);
+  return v;
+}
+
+void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& values, std::int32_t firstColumn, int lanes,
+                             const double* x, double* out) const {
+  const std::int32_t lastColumn = firstColumn + lanes;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, samples.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      double* o = out + i * std::size_t(lanes);
+      if (kind[i] == ValuedKind::Unknown) {
+        std::memcpy(o, x + std::size_t(source[i]) * std::size_t(lanes), sizeof(double) * std::size_t(lanes));
+      } else if (kind[i] == ValuedKind::Dirichlet) {
+        std::fill(o, o + lanes, 0.0);
+        const std::int32_t row = source[i];
+        for (std::int64_t e = values.rowStart[std::size_t(row)]; e < values.rowStart[std::size_t(row) + 1]; ++e) {
+          const std::int32_t c = values.column[std::size_t(e)];
+          if (c >= firstColumn && c < lastColumn) o[c - firstColumn] += values.value[std::size_t(e)];
+        }
+      }
+    }
+  });
+  // Band recipes in order: each reads only interior samples and recipes of earlier passes.
+  for (const Recipe& rc : recipes) {
+    double* o = out + std::size_t(rc.target) * std::size_t(lanes);
+    std::fill(o, o + lanes, 0.0);
+    if (rc.ghost) {
+      double weight = 0.0;
+      for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+        const GhostTerm& g = ghostTerms[std::size_t(t)];
+        const double* a = out + std::size_t(g.inside) * std::size_t(lanes);
+        // theta * ghost = theta u_A + (g - u_A)
+        for (int l = 0; l < lanes; ++l) o[l] += (g.theta - 1.0) * a[l];
+        for (std::int64_t e = values.rowStart[std::size_t(g.row)]; e < values.rowStart[std::size_t(g.row) + 1]; ++e) {
+          const std::int32_t c = values.column[std::size_t(e)];
+          if (c >= firstColumn && c < lastColumn) o[c - firstColumn] += values.value[std::size_t(e)];
+        }
+        weight += g.theta;
+      }
+      for (int l = 0; l < lanes; ++l) o[l] /= weight;
+    } else {
+      for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+        const double* a = out + std::size_t(lineTerms[std::size_t(t)].near) * std::size_t(lanes);
+        const double* b = out + std::size_t(lineTerms[std::size_t(t)].far) * std::size_t(lanes);
+        for (int l = 0; l < lanes; ++l) o[l] += 2.0 * a[l] - b[l];
+      }
+      const double inv = 1.0 / double(rc.termEnd - rc.termBegin);
+      for (int l = 0; l < lanes; ++l) o[l] *= inv;
+    }
+  }
+}
+
+}  // namespace cagebake::harmonic

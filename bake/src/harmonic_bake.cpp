@@ -1,0 +1,154 @@
+// The harmonic bake pipeline (harmonic_bake.h).
+#include "cagebake/bake/harmonic_bake.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "cagebake/bake/cage_voxelizer.h"
+#include "cagebake/bake/laplace_system.h"
+
+namespace cagebake {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double cageVolume(const Cage& cage) {
+  double v = 0.0;
+  for (const auto& t : cage.triangles)
+    v += dot(cage.vertices[t[0]], cross(cage.vertices[t[1]], cage.vertices[t[2]]));
+  return std::fabs(v) / 6.0;
+}
+
+double cageArea(const Cage& cage) {
+  double a = 0.0;
+  for (double x : cage.areas) a += x;
+  return a;
+}
+
+}  // namespace
+
+std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain, const HarmonicBakeOptions& options) {
+  const double h = domain.voxelSize;
+  const double surface = cageArea(cage) / (h * h);
+  const double unknowns = cageVolume(cage) / (h * h * h) + surface;
+  const double samples = double(domain.sampleCount());
+  const double valued = unknowns + 3.0 * surface;
+  const int lanes = std::max(1, std::min(options.blockLanes, int(cage.vertexCount())));
+  double bytes = double(estimateVoxelizationBytes(cage, domain));
+  bytes += samples * 5 + unknowns * (8 + 24 + 8 + 8) + surface * 3 * 2 * 12;             // the system
+  bytes += double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes));         // hierarchy + workspace
+  bytes += 2.0 * unknowns * lanes * 8;                                                    // b, x
+  bytes += samples * 6 + valued * 40;                                                     // band plan
+  bytes += valued * lanes * 8 + valued * 8 + valued * 32;                                 // block values, sink, checks
+  return std::size_t(bytes);
+}
+
+HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
+                          const std::function<void(int, const double*, const HarmonicBake&)>& sink) {
+  if (!(options.tolerance > 0.0) || !(options.residualFactor > 0.0))
+    throw std::invalid_argument("tolerance must be > 0");
+  if (options.blockLanes < 1 || options.blockLanes > 64) throw std::invalid_argument("blockLanes must be in [1, 64]");
+  HarmonicBake bake;
+  bake.domain = makeBakeDomain(cage, options.resolution, options.margin);
+  bake.stats.estimatedBytes = estimateHarmonicBakeBytes(cage, bake.domain, options);
+  bake.stats.samples = bake.domain.sampleCount();
+
+  auto t0 = std::chrono::steady_clock::now();
+  CageVoxelization vox = voxelizeCage(cage, bake.domain, options.tinyTheta);
+  bake.stats.insideSamples = vox.insideSamples;
+  bake.stats.repairedSegments = vox.repairedSegments;
+  bake.stats.crossings = vox.boundaryValues.rows();
+  bake.stats.secondsVoxelize = secondsSince(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const harmonic::LaplaceSystem system = harmonic::buildLaplaceSystem(vox.system);
+  harmonic::MgpcgOptions mg;
+  mg.tolerance = options.tolerance * options.residualFactor;
+  mg.maxIterations = options.maxIterations;
+  const harmonic::Mgpcg solver(system, mg);
+  bake.valued = harmonic::planValuedSamples(system, vox.system.cuts);
+  std::vector<harmonic::Cut>().swap(vox.system.cuts);
+  std::vector<harmonic::SampleClass>().swap(vox.system.classes);
+  for (auto& ax : vox.axes) {
+    std::vector<AxisCrossing>().swap(ax.crossings);
+    std::vector<std::int64_t>().swap(ax.lineStart);
+  }
+  bake.stats.unknowns = system.unknownCount;
+  bake.stats.dirichletSamples = std::int64_t(system.dirichlet.size());
+  bake.stats.bandSamples = bake.valued.bandSamples;
+  bake.stats.unresolvedBand = bake.valued.unresolvedBand;
+  bake.stats.cuts = system.cutCount;
+  bake.stats.levels = solver.levelCount();
+  bake.stats.secondsSystem = secondsSince(t0);
+
+  const int vertices = int(cage.vertexCount());
+  const int laneWidth = std::max(1, std::min(options.blockLanes, vertices));
+  const std::size_t valuedCount = bake.valued.size();
+  auto workspace = solver.makeWorkspace(laneWidth);
+  std::vector<double> b(std::size_t(system.unknownCount) * laneWidth), x(b.size());
+  std::vector<double> values(valuedCount * std::size_t(laneWidth)), column(valuedCount);
+  // Running sums for the a-posteriori checks: sum_i w_i and sum_i w_i v_i per interior sample.
+  std::vector<double> unity(valuedCount, 0.0), linear(3 * valuedCount, 0.0);
+  bake.vertexReports.resize(std::size_t(vertices));
+
+  for (int first = 0; first < vertices; first += laneWidth) {
+    const int lanes = std::min(laneWidth, vertices - first);
+    t0 = std::chrono::steady_clock::now();
+    harmonic::SolveReport report;
+    if (lanes == laneWidth) {
+      system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
+      report = solver.solve(b.data(), x.data(), *workspace);
+    } else {  // the last, narrower block
+      system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
+      report = solver.solve(b.data(), x.data(), lanes);
+    }
+    bake.stats.secondsSolve += secondsSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    bake.valued.evaluate(system, vox.boundaryValues, first, lanes, x.data(), values.data());
+    bake.stats.secondsBand += secondsSince(t0);
+    for (int l = 0; l < lanes; ++l) {
+      bake.vertexReports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
+      bake.stats.maxResidual = std::max(bake.stats.maxResidual, report.lanes[std::size_t(l)].residual);
+    }
+    bake.blocks.push_back({first, lanes, report.iterations, 0.0});
+    bake.blocks.back().seconds = 0.0;
+    bake.stats.maxIterations = std::max(bake.stats.maxIterations, report.iterations);
+    for (int l = 0; l < lanes; ++l) {
+      const Vec3 v = cage.vertices[std::size_t(first + l)];
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const double w = values[i * std::size_t(lanes) + std::size_t(l)];
+          column[i] = w;
+          unity[i] += w;
+          linear[3 * i] += w * v.x;
+          linear[3 * i + 1] += w * v.y;
+          linear[3 * i + 2] += w * v.z;
+        }
+      });
+      sink(first + l, column.data(), bake);
+    }
+    if (options.progress) options.progress(first + lanes, vertices, report.iterations);
+  }
+
+  double unityError = 0.0, linearError = 0.0;
+  for (std::size_t i = 0; i < valuedCount; ++i) {
+    if (bake.valued.kind[i] == harmonic::ValuedKind::Band) continue;
+    std::int32_t si, sj, sk;
+    bake.domain.coordinates(bake.valued.samples[i], si, sj, sk);
+    const Vec3 p = bake.domain.toWorld(Vec3(si, sj, sk));
+    unityError = std::max(unityError, std::fabs(unity[i] - 1.0));
+    linearError = std::max(linearError, norm(Vec3(linear[3 * i], linear[3 * i + 1], linear[3 * i + 2]) - p));
+  }
+  bake.stats.maxUnityError = unityError;
+  bake.stats.maxLinearError = linearError;
+  return bake;
+}
+
+}  // namespace cagebake

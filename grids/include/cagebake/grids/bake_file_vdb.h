@@ -1,0 +1,37 @@
+// Reading and writing bake files with OpenVDB (docs/formats.md, "Bake"). Include this only
+// where OpenVDB types are needed: it pulls in <openvdb/openvdb.h>.
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <string>
+
+#include "cagebake/grids/bake_file.h"
+
+namespace cagebake {
+
+// Calls openvdb::initialize() once (thread-safe).
+void initializeOpenVdb();
+
+// Scale voxelSize, translation origin: index (i, j, k) is sample (i, j, k).
+openvdb::math::Transform::Ptr bakeTransform(const BakeGridLayout& layout);
+
+// The weight grid of one cage vertex: values at the listed samples (flat indices of the
+// layout's dims, sorted), stored as float, |value| < pruneTolerance left inactive.
+openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t vertex, std::size_t vertexCount,
+                                       const std::int64_t* samples, const double* values, std::size_t count,
+                                       double pruneTolerance);
+
+// Writes the grids and the metadata to `path` atomically (temporary file + rename).
+// Throws Error(CannotCreate, path, ...) when it cannot be written.
+void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
+
+// Reads and checks the file-level metadata (format name and version, cage, layout). Throws
+// Error(NoInput) when the file cannot be opened, Error(DataError) when it is not an OpenVDB file,
+// has no cagebake metadata, another format version, or inconsistent metadata.
+BakeMetadata readBakeMetadata(const std::string& path);
+// The same from an opened file's metadata map.
+BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta);
+
+}  // namespace cagebake

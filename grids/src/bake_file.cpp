@@ -1,0 +1,230 @@
+// Bake files (.vdb): metadata encoding, weight grids, atomic writing (bake_file_vdb.h).
+#include "cagebake/grids/bake_file_vdb.h"
+
+#include <openvdb/io/File.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+#include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/cage.h"
+#include "cagebake/grids/error.h"
+
+namespace cagebake {
+namespace {
+
+const std::string kPrefix = "cagebake.";
+
+std::string key(const char* name) { return kPrefix + name; }
+
+std::string encodeVertices(const std::vector<Vec3>& v) {
+  std::string out;
+  char buf[96];
+  for (const Vec3& p : v) {
+    std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g\n", p.x, p.y, p.z);
+    out += buf;
+  }
+  return out;
+}
+
+std::string encodeTriangles(const std::vector<Triangle>& t) {
+  std::string out;
+  char buf[64];
+  for (const Triangle& f : t) {
+    std::snprintf(buf, sizeof buf, "%u %u %u\n", f[0], f[1], f[2]);
+    out += buf;
+  }
+  return out;
+}
+
+[[noreturn]] void bad(const std::string& path, const std::string& message) {
+  throw Error(ExitCode::DataError, path, message);
+}
+
+// Strictly parses `count` whitespace-separated numbers.
+std::vector<double> decodeNumbers(const std::string& path, const std::string& what, const std::string& text,
+                                  std::size_t count) {
+  std::vector<double> out;
+  if (count > text.size()) bad(path, "metadata " + what + ": holds fewer numbers than its count says");
+  out.reserve(count);
+  const char* p = text.c_str();
+  const char* end = p + text.size();
+  while (true) {
+    while (p < end && (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r')) ++p;
+    if (p >= end) break;
+    char* next = nullptr;
+    errno = 0;
+    const double x = std::strtod(p, &next);
+    if (next == p || errno == ERANGE || !std::isfinite(x)) bad(path, "metadata " + what + ": not a finite number near '" + std::string(p, std::min<std::size_t>(12, std::size_t(end - p))) + "'");
+    out.push_back(x);
+    if (out.size() > count) bad(path, "metadata " + what + ": more numbers than its count says");
+    p = next;
+  }
+  if (out.size() != count)
+    bad(path, "metadata " + what + ": " + std::to_string(out.size()) + " numbers, expected " + std::to_string(count));
+  return out;
+}
+
+template <class MetaT>
+auto required(const std::string& path, const openvdb::MetaMap& meta, const char* name) {
+  const openvdb::Metadata::ConstPtr m = meta[key(name)];
+  if (!m) bad(path, "bake metadata '" + key(name) + "' is missing");
+  const auto typed = std::dynamic_pointer_cast<const MetaT>(m);
+  if (!typed) bad(path, "bake metadata '" + key(name) + "' has type " + m->typeName());
+  return typed->value();
+}
+
+}  // namespace
+
+std::string weightGridName(std::size_t vertex, std::size_t vertexCount) {
+  const std::size_t width = std::to_string(vertexCount > 0 ? vertexCount - 1 : 0).size();
+  std::string index = std::to_string(vertex);
+  if (index.size() < width) index.insert(0, width - index.size(), '0');
+  return "w." + index;
+}
+
+void initializeOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+openvdb::math::Transform::Ptr bakeTransform(const BakeGridLayout& layout) {
+  auto xf = openvdb::math::Transform::createLinearTransform(layout.voxelSize);
+  xf->postTranslate(openvdb::Vec3d(layout.origin.x, layout.origin.y, layout.origin.z));
+  return xf;
+}
+
+openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t vertex, std::size_t vertexCount,
+                                       const std::int64_t* samples, const double* values, std::size_t count,
+                                       double pruneTolerance) {
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setTransform(bakeTransform(layout));
+  grid->setName(weightGridName(vertex, vertexCount));
+  grid->setGridClass(openvdb::GRID_UNKNOWN);
+  grid->insertMeta(key("vertex"), openvdb::Int64Metadata(std::int64_t(vertex)));
+  auto acc = grid->getAccessor();
+  const std::int64_t nx = layout.dims[0], nxy = std::int64_t(layout.dims[0]) * layout.dims[1];
+  for (std::size_t k = 0; k < count; ++k) {
+    if (!(std::fabs(values[k]) >= pruneTolerance)) continue;
+    const std::int64_t s = samples[k];
+    acc.setValue(openvdb::Coord(int(s % nx), int((s / nx) % layout.dims[1]), int(s / nxy)), float(values[k]));
+  }
+  return grid;
+}
+
+void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids) {
+  initializeOpenVdb();
+  openvdb::MetaMap meta;
+  meta.insertMeta(key("format"), openvdb::StringMetadata(kBakeFormatName));
+  meta.insertMeta(key("format_version"), openvdb::Int32Metadata(m.formatVersion));
+  meta.insertMeta(key("tool_version"), openvdb::StringMetadata(m.toolVersion));
+  meta.insertMeta(key("method"), openvdb::StringMetadata(m.method));
+  meta.insertMeta(key("cage_vertex_count"), openvdb::Int64Metadata(std::int64_t(m.cageVertices.size())));
+  meta.insertMeta(key("cage_triangle_count"), openvdb::Int64Metadata(std::int64_t(m.cageTriangles.size())));
+  meta.insertMeta(key("cage_vertices"), openvdb::StringMetadata(encodeVertices(m.cageVertices)));
+  meta.insertMeta(key("cage_triangles"), openvdb::StringMetadata(encodeTriangles(m.cageTriangles)));
+  meta.insertMeta(key("cage_fingerprint"), openvdb::StringMetadata(m.cageFingerprint));
+  meta.insertMeta(key("resolution"), openvdb::Int32Metadata(m.layout.resolution));
+  meta.insertMeta(key("margin"), openvdb::Int32Metadata(m.layout.margin));
+  meta.insertMeta(key("voxel_size"), openvdb::DoubleMetadata(m.layout.voxelSize));
+  meta.insertMeta(key("origin"), openvdb::Vec3DMetadata(openvdb::Vec3d(m.layout.origin.x, m.layout.origin.y, m.layout.origin.z)));
+  meta.insertMeta(key("dims"), openvdb::Vec3IMetadata(openvdb::Vec3i(m.layout.dims[0], m.layout.dims[1], m.layout.dims[2])));
+  meta.insertMeta(key("tolerance"), openvdb::DoubleMetadata(m.tolerance));
+  meta.insertMeta(key("residual_target"), openvdb::DoubleMetadata(m.residualTarget));
+  meta.insertMeta(key("tiny_theta"), openvdb::DoubleMetadata(m.tinyTheta));
+  meta.insertMeta(key("prune_tolerance"), openvdb::DoubleMetadata(m.pruneTolerance));
+  meta.insertMeta(key("max_residual"), openvdb::DoubleMetadata(m.maxResidual));
+  meta.insertMeta(key("max_iterations"), openvdb::Int32Metadata(m.maxIterations));
+  meta.insertMeta(key("max_unity_error"), openvdb::DoubleMetadata(m.maxUnityError));
+  meta.insertMeta(key("max_linear_error"), openvdb::DoubleMetadata(m.maxLinearError));
+  meta.insertMeta(key("solver_stats"), openvdb::StringMetadata(m.statsJson));
+
+  AtomicOutput out(path);
+  try {
+    openvdb::io::File file(out.temporaryPath());
+    file.write(grids, meta);
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw Error(ExitCode::CannotCreate, path, std::string("cannot write the bake: ") + e.what());
+  }
+  out.commit();
+}
+
+BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta) {
+  if (!meta[key("format")]) bad(path, "an OpenVDB file without cagebake metadata (not a cagebake bake)");
+  BakeMetadata m;
+  if (required<openvdb::StringMetadata>(path, meta, "format") != kBakeFormatName)
+    bad(path, "bake metadata 'cagebake.format' is not '" + std::string(kBakeFormatName) + "'");
+  m.formatVersion = required<openvdb::Int32Metadata>(path, meta, "format_version");
+  if (m.formatVersion != kBakeFormatVersion)
+    bad(path, "bake format version " + std::to_string(m.formatVersion) + " (this build reads version " +
+                  std::to_string(kBakeFormatVersion) + ")");
+  m.toolVersion = required<openvdb::StringMetadata>(path, meta, "tool_version");
+  m.method = required<openvdb::StringMetadata>(path, meta, "method");
+  if (m.method != "harmonic") bad(path, "bake method '" + m.method + "' (expected 'harmonic')");
+  const std::int64_t nv = required<openvdb::Int64Metadata>(path, meta, "cage_vertex_count");
+  const std::int64_t nt = required<openvdb::Int64Metadata>(path, meta, "cage_triangle_count");
+  if (nv < 4 || nt < 4 || nv > (std::int64_t(1) << 26) || nt > (std::int64_t(1) << 27))
+    bad(path, "bake metadata: implausible cage size (" + std::to_string(nv) + " vertices, " + std::to_string(nt) + " triangles)");
+  const auto xyz = decodeNumbers(path, "cage_vertices", required<openvdb::StringMetadata>(path, meta, "cage_vertices"), std::size_t(3 * nv));
+  const auto tri = decodeNumbers(path, "cage_triangles", required<openvdb::StringMetadata>(path, meta, "cage_triangles"), std::size_t(3 * nt));
+  m.cageVertices.resize(std::size_t(nv));
+  for (std::int64_t v = 0; v < nv; ++v) m.cageVertices[std::size_t(v)] = {xyz[std::size_t(3 * v)], xyz[std::size_t(3 * v + 1)], xyz[std::size_t(3 * v + 2)]};
+  m.cageTriangles.resize(std::size_t(nt));
+  for (std::int64_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const double x = tri[std::size_t(3 * t + k)];
+      if (x < 0 || x >= double(nv) || x != std::floor(x)) bad(path, "bake metadata: cage triangle " + std::to_string(t) + " has a bad vertex index");
+      m.cageTriangles[std::size_t(t)][std::size_t(k)] = std::uint32_t(x);
+    }
+  m.cageFingerprint = required<openvdb::StringMetadata>(path, meta, "cage_fingerprint");
+  if (cageFingerprint(m.cageVertices, m.cageTriangles) != m.cageFingerprint)
+    bad(path, "bake metadata: the stored cage does not match its fingerprint (damaged file)");
+  m.layout.resolution = required<openvdb::Int32Metadata>(path, meta, "resolution");
+  m.layout.margin = required<openvdb::Int32Metadata>(path, meta, "margin");
+  m.layout.voxelSize = required<openvdb::DoubleMetadata>(path, meta, "voxel_size");
+  const auto o = required<openvdb::Vec3DMetadata>(path, meta, "origin");
+  const auto d = required<openvdb::Vec3IMetadata>(path, meta, "dims");
+  m.layout.origin = {o[0], o[1], o[2]};
+  m.layout.dims = {d[0], d[1], d[2]};
+  if (!(m.layout.voxelSize > 0) || !std::isfinite(m.layout.voxelSize) || !std::isfinite(o[0] + o[1] + o[2]) ||
+      d[0] < 1 || d[1] < 1 || d[2] < 1 || d[0] > 65536 || d[1] > 65536 || d[2] > 65536)
+    bad(path, "bake metadata: bad grid layout (voxel size, origin or dims)");
+  m.tolerance = required<openvdb::DoubleMetadata>(path, meta, "tolerance");
+  m.residualTarget = required<openvdb::DoubleMetadata>(path, meta, "residual_target");
+  m.tinyTheta = required<openvdb::DoubleMetadata>(path, meta, "tiny_theta");
+  m.pruneTolerance = required<openvdb::DoubleMetadata>(path, meta, "prune_tolerance");
+  m.maxResidual = required<openvdb::DoubleMetadata>(path, meta, "max_residual");
+  m.maxIterations = required<openvdb::Int32Metadata>(path, meta, "max_iterations");
+  m.maxUnityError = required<openvdb::DoubleMetadata>(path, meta, "max_unity_error");
+  m.maxLinearError = required<openvdb::DoubleMetadata>(path, meta, "max_linear_error");
+  m.statsJson = required<openvdb::StringMetadata>(path, meta, "solver_stats");
+  return m;
+}
+
+BakeMetadata readBakeMetadata(const std::string& path) {
+  initializeOpenVdb();
+  {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) throw Error(ExitCode::NoInput, path, "cannot open the file");
+  }
+  try {
+    openvdb::io::File file(path);
+    file.setCopyMaxBytes(0);
+    file.open(false);
+    const auto meta = file.getMetadata();
+    file.close();
+    return parseBakeMetadata(path, *meta);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    bad(path, std::string("not a readable OpenVDB file: ") + e.what());
+  }
+}
+
+}  // namespace cagebake
