@@ -5,10 +5,8 @@
 #include <cmath>
 #include <memory>
 
-#include "cagebake/bake/cage_sdf.h"
-#include "cagebake/bake/harmonic_bake.h"
+#include "cagebake/bake/bake_writer.h"
 #include "cagebake/grids/atomic_file.h"
-#include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
@@ -45,42 +43,6 @@ double estimateGridBytes(const Cage& cage, const BakeDomain& domain) {
   return valued * 4.0 * 1.6 * double(cage.vertexCount() + 1);
 }
 
-nlohmann::json solverJson(const HarmonicBake& bake, double sdfSeconds) {
-  const auto& s = bake.stats;
-  nlohmann::json blocks = nlohmann::json::array();
-  for (const BakeBlock& b : bake.blocks)
-    blocks.push_back({{"first_vertex", b.firstVertex}, {"lanes", b.lanes}, {"iterations", b.iterations}});
-  nlohmann::json residuals = nlohmann::json::array(), iterations = nlohmann::json::array();
-  for (const auto& r : bake.vertexReports) {
-    residuals.push_back(r.residual);
-    iterations.push_back(r.iterations);
-  }
-  return {{"voxels",
-           {{"samples", s.samples},
-            {"inside", s.insideSamples},
-            {"unknowns", s.unknowns},
-            {"dirichlet", s.dirichletSamples},
-            {"band", s.bandSamples},
-            {"band_unresolved", s.unresolvedBand}}},
-          {"crossings", s.crossings},
-          {"cuts", s.cuts},
-          {"repaired_segments", s.repairedSegments},
-          {"levels", s.levels},
-          {"blocks", blocks},
-          {"iterations_max", s.maxIterations},
-          {"iterations_per_vertex", iterations},
-          {"residual_max", s.maxResidual},
-          {"residual_per_vertex", residuals},
-          {"max_unity_error", s.maxUnityError},
-          {"max_linear_error", s.maxLinearError},
-          {"seconds",
-           {{"voxelize", s.secondsVoxelize},
-            {"system", s.secondsSystem},
-            {"solve", s.secondsSolve},
-            {"band", s.secondsBand},
-            {"sdf", sdfSeconds}}}};
-}
-
 int runBake(const BakeOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
@@ -114,80 +76,35 @@ int runBake(const BakeOptions& o) {
                     ", over the limit of " + formatBytes(double(memoryLimit)),
                 "lower --resolution (memory grows with its cube) or raise --max-memory");
 
-  BakeGridLayout layout;
-  layout.resolution = domain.resolution;
-  layout.margin = domain.margin;
-  layout.voxelSize = domain.voxelSize;
-  layout.origin = domain.origin;
-  layout.dims = domain.dims;
-
-  initializeOpenVdb();
-  openvdb::GridPtrVec grids;
-  grids.reserve(cage.vertexCount() + 1);
-  HarmonicBake bake;
+  BakeWriteOptions write;
+  write.bake = options;
+  write.pruneTolerance = o.prune;
+  write.allowInexact = o.allowInexact;
+  write.toolVersion = CAGEBAKE_VERSION;
+  BakeWriteResult result;
   {
     Progress progress(o.common, "bake: cage vertices solved", cage.vertexCount(), "iterations in the last block");
-    options.progress = [&](int done, int, int iterations) {
+    write.bake.progress = [&](int done, int, int iterations) {
       progress.counter()->store(std::size_t(done));
       progress.detail()->store(iterations);
     };
-    bake = bakeHarmonic(cage, options, [&](int vertex, const double* values, const HarmonicBake& b) {
-      for (std::size_t i = 0; i < b.valued.size(); ++i)
-        if (!std::isfinite(values[i]))
-          throw Error(ExitCode::Internal, o.cage,
-                      "internal error: non-finite weight for cage vertex " + std::to_string(vertex) +
-                          " (a bug: please report it with the cage)");
-      grids.push_back(makeWeightGrid(layout, std::size_t(vertex), cage.vertexCount(), b.valued.samples.data(), values,
-                                     b.valued.size(), o.prune));
-    });
+    result = writeHarmonicBake(cage, o.cage, o.output, write);
     progress.finish();
   }
-  int worst = -1;
-  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
-    if (!bake.vertexReports[v].converged && (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
-      worst = int(v);
-  if (worst >= 0) {
-    const auto& r = bake.vertexReports[std::size_t(worst)];
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "cage vertex %d did not converge: residual %.3g after %d iterations (target %.3g)", worst,
-                  r.residual, r.iterations, options.tolerance * options.residualFactor);
-    if (!o.allowInexact)
-      throw Error(ExitCode::CheckFailed, o.cage, buf, "raise --max-iterations or --tolerance, or pass --allow-inexact");
-    warn(o.common, o.cage, std::string(buf) + " (--allow-inexact: written anyway)");
-  }
-
-  Stopwatch sdfClock;
-  SignFixes fixes;
-  grids.push_back(makeCageSignedDistance(cage, layout, bake.valued, fixes));
-  const double sdfSeconds = sdfClock.seconds();
-
-  nlohmann::json solver = solverJson(bake, sdfSeconds);
-  solver["sdf_sign_fixes"] = {{"made_inside", fixes.madeInside}, {"made_outside", fixes.madeOutside}};
-  BakeMetadata meta;
-  meta.toolVersion = CAGEBAKE_VERSION;
-  meta.cageVertices = cage.vertices;
-  meta.cageTriangles = cage.triangles;
-  meta.cageFingerprint = cageFingerprint(cage);
-  meta.layout = layout;
-  meta.tolerance = options.tolerance;
-  meta.residualTarget = options.tolerance * options.residualFactor;
-  meta.tinyTheta = options.tinyTheta;
-  meta.pruneTolerance = o.prune;
-  meta.maxResidual = bake.stats.maxResidual;
-  meta.maxIterations = bake.stats.maxIterations;
-  meta.maxUnityError = bake.stats.maxUnityError;
-  meta.maxLinearError = bake.stats.maxLinearError;
-  meta.statsJson = solver.dump();
-  Stopwatch writeClock;
-  writeBakeFile(o.output, meta, grids);
-  const double writeSeconds = writeClock.seconds();
+  if (!result.inexactMessage.empty()) warn(o.common, o.cage, result.inexactMessage + " (--allow-inexact: written anyway)");
+  const HarmonicBake& bake = result.bake;
+  const BakeGridLayout& layout = result.metadata.layout;
   struct stat st {};
   const double fileBytes = ::stat(o.output.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
+  nlohmann::json solver = nlohmann::json::parse(result.metadata.statsJson);
+  solver["seconds"] = {{"voxelize", bake.stats.secondsVoxelize}, {"system", bake.stats.secondsSystem},
+                       {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand},
+                       {"sdf", result.secondsSdf},               {"write", result.secondsWrite}};
+  const BakeMetadata& meta = result.metadata;
 
   say(o.common, "baked " + std::to_string(cage.vertexCount()) + " harmonic coordinates on " +
                     std::to_string(bake.stats.unknowns) + " interior voxels (" + std::to_string(bake.stats.maxIterations) +
                     " iterations) in " + std::to_string(clock.seconds()) + " s -> " + o.output);
-  solver["seconds"]["write"] = writeSeconds;
   printJson(o.common, {{"command", "bake"},
                        {"cage", o.cage},
                        {"output", o.output},

@@ -3,6 +3,7 @@
 
 #include <openvdb/io/File.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -79,6 +80,39 @@ auto required(const std::string& path, const openvdb::MetaMap& meta, const char*
   return typed->value();
 }
 
+// OpenVDB writes a random UUID into every file header (bytes 21..56 of a version-224 file:
+// magic, file version, library major and minor, the grid-offsets flag, then 36 ASCII
+// characters). Replacing it with a hash of the rest of the file makes equal bakes bitwise equal
+// and keeps the UUID's purpose: files with the same tag have the same contents.
+void replaceUuidWithContentHash(const std::string& path) {
+  constexpr long kUuidOffset = 21, kUuidLength = 36;
+  std::FILE* f = std::fopen(path.c_str(), "r+b");
+  if (!f) throw Error(ExitCode::CannotCreate, path, "cannot reopen the bake to finish it");
+  char uuid[kUuidLength];
+  bool ok = std::fseek(f, kUuidOffset, SEEK_SET) == 0 && std::fread(uuid, 1, kUuidLength, f) == std::size_t(kUuidLength);
+  for (int k = 0; ok && k < kUuidLength; ++k) {
+    const bool dash = k == 8 || k == 13 || k == 18 || k == 23;
+    ok = dash ? uuid[k] == '-' : std::isxdigit(static_cast<unsigned char>(uuid[k])) != 0;
+  }
+  if (!ok) {  // not the layout this was written for: leave OpenVDB's tag
+    std::fclose(f);
+    return;
+  }
+  std::uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull * 7919;
+  unsigned char buf[1 << 16];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
+    for (std::size_t k = 0; k < n; ++k) {
+      h1 = (h1 ^ buf[k]) * 1099511628211ull;
+      h2 = (h2 ^ buf[k]) * 0x100000001b3ull + 0x9e3779b97f4a7c15ull;
+    }
+  char tag[40];
+  std::snprintf(tag, sizeof tag, "%08x-%04x-%04x-%04x-%04x%08x", unsigned(h1 >> 32), unsigned((h1 >> 16) & 0xffff),
+                unsigned(h1 & 0xffff), unsigned(h2 >> 48), unsigned((h2 >> 32) & 0xffff), unsigned(h2 & 0xffffffff));
+  ok = std::fseek(f, kUuidOffset, SEEK_SET) == 0 && std::fwrite(tag, 1, kUuidLength, f) == std::size_t(kUuidLength);
+  if (std::fclose(f) != 0 || !ok) throw Error(ExitCode::CannotCreate, path, "cannot finish the bake file");
+}
+
 }  // namespace
 
 std::string weightGridName(std::size_t vertex, std::size_t vertexCount) {
@@ -149,6 +183,7 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
     openvdb::io::File file(out.temporaryPath());
     file.write(grids, meta);
     file.close();
+    replaceUuidWithContentHash(out.temporaryPath());
   } catch (const openvdb::Exception& e) {
     throw Error(ExitCode::CannotCreate, path, std::string("cannot write the bake: ") + e.what());
   }

@@ -1,0 +1,40 @@
+// A harmonic bake written to one self-describing .vdb (docs/formats.md "Bake"): runs
+// bakeHarmonic, turns each vertex's values into a weight grid as it is solved, adds cage.sdf
+// and the metadata, and writes atomically. Deterministic: the same cage and options give a
+// bitwise-identical file for any thread count (timings stay out of the file; OpenVDB's random
+// file UUID is replaced by one derived from the file's contents).
+#pragma once
+
+#include <string>
+
+#include "cagebake/bake/cage_sdf.h"
+#include "cagebake/bake/harmonic_bake.h"
+#include "cagebake/grids/bake_file.h"
+
+namespace cagebake {
+
+struct BakeWriteOptions {
+  HarmonicBakeOptions bake;
+  double pruneTolerance = 1e-9;  // |w| below it is not stored
+  bool allowInexact = false;     // write even if a vertex misses the residual target
+  std::string toolVersion;
+};
+
+struct BakeWriteResult {
+  HarmonicBake bake;
+  BakeMetadata metadata;
+  SignFixes signFixes;
+  double secondsSdf = 0.0, secondsWrite = 0.0;
+  std::string inexactMessage;  // set when a vertex missed its target and allowInexact wrote anyway
+};
+
+// The solver statistics as JSON text (what the file's cagebake.solver_stats holds; no timings).
+std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes);
+
+// Throws Error(CheckFailed, cagePath, ...) naming the worst vertex when a vertex misses its
+// target (unless allowInexact), Error(Internal) on a non-finite weight, Error(CannotCreate) when
+// the file cannot be written. Nothing is left at `output` on any failure.
+BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,
+                                  const BakeWriteOptions& options);
+
+}  // namespace cagebake

@@ -1,0 +1,116 @@
+// Bake to .vdb (bake_writer.h).
+#include "cagebake/bake/bake_writer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "cagebake/grids/bake_file_vdb.h"
+#include "cagebake/grids/error.h"
+
+namespace cagebake {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string jsonNumber(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+}  // namespace
+
+std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes) {
+  // Written by hand (grids/ and bake/ do not depend on a JSON library); keys as in --json.
+  const auto& s = bake.stats;
+  std::string j = "{\"voxels\":{\"samples\":" + std::to_string(s.samples) + ",\"inside\":" + std::to_string(s.insideSamples) +
+                  ",\"unknowns\":" + std::to_string(s.unknowns) + ",\"dirichlet\":" + std::to_string(s.dirichletSamples) +
+                  ",\"band\":" + std::to_string(s.bandSamples) + ",\"band_unresolved\":" + std::to_string(s.unresolvedBand) +
+                  "},\"crossings\":" + std::to_string(s.crossings) + ",\"cuts\":" + std::to_string(s.cuts) +
+                  ",\"repaired_segments\":" + std::to_string(s.repairedSegments) + ",\"levels\":" + std::to_string(s.levels) +
+                  ",\"blocks\":[";
+  for (std::size_t b = 0; b < bake.blocks.size(); ++b)
+    j += std::string(b ? "," : "") + "{\"first_vertex\":" + std::to_string(bake.blocks[b].firstVertex) +
+         ",\"lanes\":" + std::to_string(bake.blocks[b].lanes) + ",\"iterations\":" + std::to_string(bake.blocks[b].iterations) + "}";
+  j += "],\"iterations_max\":" + std::to_string(s.maxIterations) + ",\"iterations_per_vertex\":[";
+  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
+    j += std::string(v ? "," : "") + std::to_string(bake.vertexReports[v].iterations);
+  j += "],\"residual_max\":" + jsonNumber(s.maxResidual) + ",\"residual_per_vertex\":[";
+  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
+    j += std::string(v ? "," : "") + jsonNumber(bake.vertexReports[v].residual);
+  j += "],\"max_unity_error\":" + jsonNumber(s.maxUnityError) + ",\"max_linear_error\":" + jsonNumber(s.maxLinearError) +
+       ",\"sdf_sign_fixes\":{\"made_inside\":" + std::to_string(fixes.madeInside) +
+       ",\"made_outside\":" + std::to_string(fixes.madeOutside) + "}}";
+  return j;
+}
+
+BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,
+                                  const BakeWriteOptions& options) {
+  initializeOpenVdb();
+  BakeWriteResult result;
+  const BakeDomain domain = makeBakeDomain(cage, options.bake.resolution, options.bake.margin);
+  BakeGridLayout& layout = result.metadata.layout;
+  layout.resolution = domain.resolution;
+  layout.margin = domain.margin;
+  layout.voxelSize = domain.voxelSize;
+  layout.origin = domain.origin;
+  layout.dims = domain.dims;
+
+  openvdb::GridPtrVec grids;
+  grids.reserve(cage.vertexCount() + 1);
+  result.bake = bakeHarmonic(cage, options.bake, [&](int vertex, const double* values, const HarmonicBake& b) {
+    for (std::size_t i = 0; i < b.valued.size(); ++i)
+      if (!std::isfinite(values[i]))
+        throw Error(ExitCode::Internal, cagePath,
+                    "internal error: non-finite weight for cage vertex " + std::to_string(vertex) +
+                        " (a bug: please report it with the cage)");
+    grids.push_back(makeWeightGrid(layout, std::size_t(vertex), cage.vertexCount(), b.valued.samples.data(), values,
+                                   b.valued.size(), options.pruneTolerance));
+  });
+  const HarmonicBake& bake = result.bake;
+  const double target = options.bake.tolerance * options.bake.residualFactor;
+
+  int worst = -1;
+  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
+    if (!bake.vertexReports[v].converged &&
+        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
+      worst = int(v);
+  if (worst >= 0) {
+    const auto& r = bake.vertexReports[std::size_t(worst)];
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "cage vertex %d did not converge: residual %.3g after %d iterations (target %.3g)",
+                  worst, r.residual, r.iterations, target);
+    if (!options.allowInexact)
+      throw Error(ExitCode::CheckFailed, cagePath, buf, "raise --max-iterations or --tolerance, or pass --allow-inexact");
+    result.inexactMessage = buf;
+  }
+
+  auto t0 = std::chrono::steady_clock::now();
+  grids.push_back(makeCageSignedDistance(cage, layout, bake.valued, result.signFixes));
+  result.secondsSdf = secondsSince(t0);
+
+  BakeMetadata& meta = result.metadata;
+  meta.toolVersion = options.toolVersion;
+  meta.cageVertices = cage.vertices;
+  meta.cageTriangles = cage.triangles;
+  meta.cageFingerprint = cageFingerprint(cage);
+  meta.tolerance = options.bake.tolerance;
+  meta.residualTarget = target;
+  meta.tinyTheta = options.bake.tinyTheta;
+  meta.pruneTolerance = options.pruneTolerance;
+  meta.maxResidual = bake.stats.maxResidual;
+  meta.maxIterations = bake.stats.maxIterations;
+  meta.maxUnityError = bake.stats.maxUnityError;
+  meta.maxLinearError = bake.stats.maxLinearError;
+  meta.statsJson = solverStatsJson(bake, result.signFixes);
+  t0 = std::chrono::steady_clock::now();
+  writeBakeFile(output, meta, grids);
+  result.secondsWrite = secondsSince(t0);
+  return result;
+}
+
+}  // namespace cagebake
