@@ -29,14 +29,21 @@ inline Int128 edgeFunction(const LatticePoint& a, const LatticePoint& b, std::in
   return Int128(b.u - a.u) * Int128(pv - a.v) - Int128(b.v - a.v) * Int128(pu - a.u);
 }
 
-// Sign of the edge function at p + (eps, eps^2): the tie rule shared by every triangle, so a
-// line through a shared edge or vertex is claimed by exactly one side.
-inline int perturbedSign(Int128 e, const LatticePoint& a, const LatticePoint& b) {
+// Sign of the edge function at the perturbed line p + (du_p, dv_p): the tie rule shared by
+// every triangle, so a line through a shared edge or vertex is claimed by exactly one side.
+// uDominant: the perturbation along u is infinitely larger than along v (it is for the x and z
+// lines, where u is the lower axis of the global order e_x >> e_y >> e_z; for y lines u = z).
+// E changes by -(b.v - a.v) du_p + (b.u - a.u) dv_p.
+inline int perturbedSign(Int128 e, const LatticePoint& a, const LatticePoint& b, bool uDominant) {
   if (e > 0) return 1;
   if (e < 0) return -1;
   const std::int64_t du = b.u - a.u, dv = b.v - a.v;
-  if (dv != 0) return dv > 0 ? -1 : 1;
-  return (du > 0) - (du < 0);
+  if (uDominant) {
+    if (dv != 0) return dv > 0 ? -1 : 1;
+    return (du > 0) - (du < 0);
+  }
+  if (du != 0) return du > 0 ? 1 : -1;
+  return (dv < 0) - (dv > 0);
 }
 
 inline std::int64_t floorDiv(std::int64_t x) { return x >= 0 ? x >> kFixedBits : -((-x + (1 << kFixedBits) - 1) >> kFixedBits); }
@@ -49,9 +56,10 @@ struct LineCrossing {
 
 // Calls emit(line, crossing) for every grid line along axis a crossing triangle t.
 template <class Emit>
-void rasterizeTriangle(const Cage& cage, const std::vector<Vec3>& indexPos, const std::vector<LatticePoint>& lattice,
+void rasterizeTriangle(const Cage& cage, const std::vector<LatticePoint>& lattice, const std::vector<std::int64_t>& along,
                        const BakeDomain& d, int a, std::size_t t, Emit&& emit) {
   const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const bool uDominant = b < c;
   const auto& tri = cage.triangles[t];
   const LatticePoint& p0 = lattice[tri[0]];
   const LatticePoint& p1 = lattice[tri[1]];
@@ -63,6 +71,9 @@ void rasterizeTriangle(const Cage& cage, const std::vector<Vec3>& indexPos, cons
   const std::int64_t k0 = std::max<std::int64_t>(0, ceilDiv(std::min({p0.v, p1.v, p2.v})));
   const std::int64_t k1 = std::min<std::int64_t>(d.dims[c] - 1, floorDiv(std::max({p0.v, p1.v, p2.v})));
   const double invArea = 1.0 / double(area);
+  const Int128 sign = area > 0 ? 1 : -1;
+  // Position along a = sum e_i X_i / (area 2^24), exactly: numerator < 2^113, denominator < 2^100.
+  const Int128 denominator = sign * area * (Int128(1) << kFixedBits);
   for (std::int64_t k = k0; k <= k1; ++k) {
     const std::int64_t pv = k << kFixedBits;
     for (std::int64_t j = j0; j <= j1; ++j) {
@@ -70,30 +81,37 @@ void rasterizeTriangle(const Cage& cage, const std::vector<Vec3>& indexPos, cons
       const Int128 e0 = edgeFunction(p1, p2, pu, pv);
       const Int128 e1 = edgeFunction(p2, p0, pu, pv);
       const Int128 e2 = edgeFunction(p0, p1, pu, pv);
-      const int s0 = perturbedSign(e0, p1, p2);
-      if (s0 == 0 || perturbedSign(e1, p2, p0) != s0 || perturbedSign(e2, p0, p1) != s0) continue;
+      const int s0 = perturbedSign(e0, p1, p2, uDominant);
+      if (s0 == 0 || perturbedSign(e1, p2, p0, uDominant) != s0 || perturbedSign(e2, p0, p1, uDominant) != s0) continue;
       AxisCrossing x;
       x.triangle = std::int32_t(t);
       x.sign = s0;  // = sign of the projected area = sign of the normal's a component
       x.bary = {double(e0) * invArea, double(e1) * invArea, double(e2) * invArea};
-      x.position = x.bary[0] * indexPos[tri[0]][a] + x.bary[1] * indexPos[tri[1]][a] + x.bary[2] * indexPos[tri[2]][a];
+      const Int128 numerator = sign * (e0 * along[tri[0]] + e1 * along[tri[1]] + e2 * along[tri[2]]);  // >= 0
+      x.floorPosition = std::int64_t(numerator / denominator);
+      x.onSample = numerator % denominator == 0;
+      x.position = double(static_cast<long double>(numerator) / static_cast<long double>(denominator));
       emit(j + std::int64_t(d.dims[b]) * k, x);
     }
   }
 }
 
-AxisCrossings rasterizeAxis(const Cage& cage, const std::vector<Vec3>& indexPos, const BakeDomain& d, int a) {
+AxisCrossings rasterizeAxis(const Cage& cage, const std::vector<std::array<std::int64_t, 3>>& snapped, const BakeDomain& d,
+                            int a) {
   const int b = (a + 1) % 3, c = (a + 2) % 3;
-  std::vector<LatticePoint> lattice(indexPos.size());
-  for (std::size_t v = 0; v < indexPos.size(); ++v)
-    lattice[v] = {std::llround(indexPos[v][b] * kFixedScale), std::llround(indexPos[v][c] * kFixedScale)};
+  std::vector<LatticePoint> lattice(snapped.size());
+  std::vector<std::int64_t> along(snapped.size());
+  for (std::size_t v = 0; v < snapped.size(); ++v) {
+    lattice[v] = {snapped[v][std::size_t(b)], snapped[v][std::size_t(c)]};
+    along[v] = snapped[v][std::size_t(a)];
+  }
 
   const std::size_t nt = cage.triangleCount();
   std::vector<std::int64_t> offset(nt + 1, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       std::int64_t n = 0;
-      rasterizeTriangle(cage, indexPos, lattice, d, a, t, [&](std::int64_t, const AxisCrossing&) { ++n; });
+      rasterizeTriangle(cage, lattice, along, d, a, t, [&](std::int64_t, const AxisCrossing&) { ++n; });
       offset[t + 1] = n;
     }
   });
@@ -102,12 +120,13 @@ AxisCrossings rasterizeAxis(const Cage& cage, const std::vector<Vec3>& indexPos,
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, 64), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       std::int64_t at = offset[t];
-      rasterizeTriangle(cage, indexPos, lattice, d, a, t,
+      rasterizeTriangle(cage, lattice, along, d, a, t,
                         [&](std::int64_t line, const AxisCrossing& x) { raw[std::size_t(at++)] = {line, x}; });
     }
   });
 
-  // Counting sort by line (stable: triangle order), then each line by (position, triangle).
+  // Counting sort by line (stable: triangle order), then each line by exact cell (crossings at a
+  // sample before those past it), rounded position, triangle.
   AxisCrossings out;
   out.axis = a;
   const std::int64_t lines = std::int64_t(d.dims[b]) * d.dims[c];
@@ -123,7 +142,10 @@ AxisCrossings rasterizeAxis(const Cage& cage, const std::vector<Vec3>& indexPos,
     for (std::int64_t l = r.begin(); l != r.end(); ++l)
       std::sort(out.crossings.begin() + out.lineStart[std::size_t(l)], out.crossings.begin() + out.lineStart[std::size_t(l) + 1],
                 [](const AxisCrossing& p, const AxisCrossing& q) {
-                  return p.position < q.position || (p.position == q.position && p.triangle < q.triangle);
+                  if (p.floorPosition != q.floorPosition) return p.floorPosition < q.floorPosition;
+                  if (p.onSample != q.onSample) return p.onSample;
+                  if (p.position != q.position) return p.position < q.position;
+                  return p.triangle < q.triangle;
                 });
   });
   return out;
@@ -155,15 +177,17 @@ std::int64_t cutsOfLine(const CageVoxelization& vox, int a, std::int64_t line, E
   const std::int32_t plus = 2 * a + 1, minus = 2 * a;
   std::int64_t repaired = 0, lo = begin, hi = begin;
   for (std::int32_t i = 0; i + 1 < g.length; ++i) {
-    while (lo < end && ax.crossings[std::size_t(lo)].position < i) ++lo;
+    while (lo < end && !ax.crossings[std::size_t(lo)].atOrAfter(i)) ++lo;
     if (hi < lo) hi = lo;
-    while (hi < end && ax.crossings[std::size_t(hi)].position <= i + 1) ++hi;
+    while (hi < end && ax.crossings[std::size_t(hi)].atOrBefore(i + 1)) ++hi;
     const bool inA = inside(i), inB = inside(i + 1);
     if (!inA && !inB) continue;
     const std::int64_t sA = g.base + g.stride * i, sB = sA + g.stride;
     if (lo < hi) {
-      if (inA) emit(harmonic::Cut{sA, plus, ax.crossings[std::size_t(lo)].position - i, std::int32_t(vox.rowOf(a, lo))});
-      if (inB) emit(harmonic::Cut{sB, minus, (i + 1) - ax.crossings[std::size_t(hi - 1)].position, std::int32_t(vox.rowOf(a, hi - 1))});
+      const double tA = std::clamp(ax.crossings[std::size_t(lo)].position - i, 0.0, 1.0);
+      const double tB = std::clamp((i + 1) - ax.crossings[std::size_t(hi - 1)].position, 0.0, 1.0);
+      if (inA) emit(harmonic::Cut{sA, plus, tA, std::int32_t(vox.rowOf(a, lo))});
+      if (inB) emit(harmonic::Cut{sB, minus, tB, std::int32_t(vox.rowOf(a, hi - 1))});
     } else if (inA != inB) {
       // A rounding tie between axes: take the nearest crossing on the line.
       std::int64_t best = -1;
@@ -208,9 +232,12 @@ std::size_t estimateVoxelizationBytes(const Cage& cage, const BakeDomain& domain
 CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double tinyTheta) {
   CageVoxelization vox;
   vox.domain = domain;
-  std::vector<Vec3> indexPos(cage.vertexCount());
-  for (std::size_t v = 0; v < indexPos.size(); ++v) indexPos[v] = domain.toIndex(cage.vertices[v]);
-  for (int a = 0; a < 3; ++a) vox.axes[std::size_t(a)] = rasterizeAxis(cage, indexPos, domain, a);
+  std::vector<std::array<std::int64_t, 3>> snapped(cage.vertexCount());
+  for (std::size_t v = 0; v < snapped.size(); ++v) {
+    const Vec3 q = domain.toIndex(cage.vertices[v]);
+    snapped[v] = {std::llround(q.x * kFixedScale), std::llround(q.y * kFixedScale), std::llround(q.z * kFixedScale)};
+  }
+  for (int a = 0; a < 3; ++a) vox.axes[std::size_t(a)] = rasterizeAxis(cage, snapped, domain, a);
 
   // Classification along the x lines.
   auto& sys = vox.system;
@@ -228,7 +255,7 @@ CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double
       const std::int64_t end = xs.lineStart[std::size_t(line) + 1];
       int winding = 0;
       for (std::int32_t i = 0; i < g.length && (c < end || winding != 0); ++i) {
-        for (; c < end && xs.crossings[std::size_t(c)].position <= i; ++c) winding -= xs.crossings[std::size_t(c)].sign;
+        for (; c < end && xs.crossings[std::size_t(c)].atOrBefore(i); ++c) winding -= xs.crossings[std::size_t(c)].sign;
         if (winding > 0) sys.classes[std::size_t(g.base + i)] = harmonic::SampleClass::Unknown;
       }
     }

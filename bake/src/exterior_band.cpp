@@ -13,6 +13,7 @@ namespace {
 using Recipe = ValuedSamples::Recipe;
 using GhostTerm = ValuedSamples::GhostTerm;
 using LineTerm = ValuedSamples::LineTerm;
+using RecipeKind = ValuedSamples::RecipeKind;
 
 // out[s] = 1 where some in[] sample within `width` along `axis` is set.
 void dilateAxis(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& out, const std::int64_t dims[3], int axis,
@@ -101,7 +102,7 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     double weight = 0.0;
     for (; q < pending.size() && pending[q].band == pending[p].band; ++q) weight += pending[q].term.theta;
     if (weight >= ValuedSamples::kMinGhostWeight) {
-      Recipe r{pending[p].band, std::int32_t(v.ghostTerms.size()), 0, true};
+      Recipe r{pending[p].band, std::int32_t(v.ghostTerms.size()), 0, ValuedSamples::RecipeKind::Ghost};
       for (std::size_t k = p; k < q; ++k) v.ghostTerms.push_back(pending[k].term);
       r.termEnd = std::int32_t(v.ghostTerms.size());
       v.recipes.push_back(r);
@@ -120,7 +121,7 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       if (pass[i] != kUnset) continue;
       const std::int64_t s = v.samples[i];
       const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
-      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, false};
+      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Line};
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
@@ -141,6 +142,32 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       }
     }
     if (!progressed) break;
+    v.passes = current;
+  }
+  // Last passes: the mean of the valued 26 neighbours.
+  const std::uint8_t firstMean = std::uint8_t(v.passes + 1);
+  for (std::uint8_t current = firstMean; current < firstMean + 2 && remaining > 0; ++current) {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (pass[i] != kUnset) continue;
+      const std::int64_t s = v.samples[i];
+      const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
+      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Mean};
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::int64_t fx = c[0] + dx, fy = c[1] + dy, fz = c[2] + dz;
+            if ((!dx && !dy && !dz) || fx < 0 || fy < 0 || fz < 0 || fx >= dims[0] || fy >= dims[1] || fz >= dims[2]) continue;
+            const std::int32_t a = valuedOf[std::size_t(s + dx + dims[0] * (dy + dims[1] * dz))];
+            if (a >= 0 && pass[std::size_t(a)] < current) v.lineTerms.push_back({a, -1});
+          }
+      r.termEnd = std::int32_t(v.lineTerms.size());
+      if (r.termEnd > r.termBegin) {
+        v.recipes.push_back(r);
+        pass[i] = current;
+        --remaining;
+        ++v.averagedBand;
+      }
+    }
     v.passes = current;
   }
   v.unresolvedBand = remaining;
@@ -168,8 +195,10 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       g.inside = newIndex[std::size_t(g.inside)];
       w.ghostTerms.push_back(g);
     }
-    for (LineTerm l : v.lineTerms) w.lineTerms.push_back({newIndex[std::size_t(l.near)], newIndex[std::size_t(l.far)]});
+    for (LineTerm l : v.lineTerms)
+      w.lineTerms.push_back({newIndex[std::size_t(l.near)], l.far < 0 ? -1 : newIndex[std::size_t(l.far)]});
     w.bandSamples = v.bandSamples;
+    w.averagedBand = v.averagedBand;
     w.unresolvedBand = v.unresolvedBand;
     w.passes = v.passes;
     return w;
@@ -200,7 +229,7 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
   for (const Recipe& rc : recipes) {
     double* o = out + std::size_t(rc.target) * std::size_t(lanes);
     std::fill(o, o + lanes, 0.0);
-    if (rc.ghost) {
+    if (rc.kind == RecipeKind::Ghost) {
       double weight = 0.0;
       for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
         const GhostTerm& g = ghostTerms[std::size_t(t)];
@@ -214,6 +243,13 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
         weight += g.theta;
       }
       for (int l = 0; l < lanes; ++l) o[l] /= weight;
+    } else if (rc.kind == RecipeKind::Mean) {
+      for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+        const double* a = out + std::size_t(lineTerms[std::size_t(t)].near) * std::size_t(lanes);
+        for (int l = 0; l < lanes; ++l) o[l] += a[l];
+      }
+      const double inv = 1.0 / double(rc.termEnd - rc.termBegin);
+      for (int l = 0; l < lanes; ++l) o[l] *= inv;
     } else {
       for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
         const double* a = out + std::size_t(lineTerms[std::size_t(t)].near) * std::size_t(lanes);

@@ -84,6 +84,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.dirichletSamples = std::int64_t(system.dirichlet.size());
   bake.stats.bandSamples = bake.valued.bandSamples;
   bake.stats.unresolvedBand = bake.valued.unresolvedBand;
+  bake.stats.averagedBand = bake.valued.averagedBand;
   bake.stats.cuts = system.cutCount;
   bake.stats.levels = solver.levelCount();
   bake.stats.secondsSystem = secondsSince(t0);

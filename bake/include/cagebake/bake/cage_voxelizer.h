@@ -3,13 +3,15 @@
 //
 // Every cage triangle is rasterised along the three axes: each grid line through its
 // footprint gives one crossing {position along the line, orientation sign, triangle,
-// barycentric coordinates}. The point-in-triangle decision is exact: cage vertices are snapped
-// to a fixed-point lattice of 2^-24 voxel (grid lines are lattice lines), the edge functions are
-// evaluated in 128-bit integers, and a zero is decided by a symbolic perturbation of the line
-// (u + eps, v + eps^2), the same for every triangle. On a watertight cage each grid line
-// therefore crosses the surface exactly as often as a line infinitesimally beside it: no gaps
-// at shared edges or vertices, no double counts. Crossing positions and barycentric coordinates
-// are computed in double from the snapped edge functions and the exact cage vertices.
+// barycentric coordinates}. All decisions are exact for the cage snapped to a fixed-point
+// lattice of 2^-24 voxel (samples are lattice points): edge functions and crossing positions
+// are evaluated in 128-bit integers, and every tie is broken by one symbolic perturbation of
+// the sample points, p + (e1, e2, e3) with e1 >> e2 >> e3 > 0, shared by all triangles and all
+// three axes. So each grid line crosses the surface exactly as often as a line infinitesimally
+// beside it (no gaps at shared edges or vertices, no double counts), and the three axes agree
+// about every sample, also samples exactly on faces, edges or vertices. The barycentric
+// coordinates (from the exact edge functions) apply to the exact cage vertices for the boundary
+// values; the snapping moves crossings by at most ~1e-7 voxel.
 //
 // Classification: a sample is inside when the winding number of the x-line through it,
 // accumulated over the crossings at positions <= its own, is > 0. A sample exactly on the
@@ -20,9 +22,9 @@
 // interval) give a cut to each inside end: theta to the nearest crossing from that end, with the
 // boundary value row of that crossing. Two inside samples with crossings between them (a gap or
 // wall thinner than a voxel) are both cut and not coupled, so nothing leaks across thin features.
-// A segment from an inside to an outside sample with no crossing in it can only come from a
-// rounding tie between axes; it takes the nearest crossing on its line, theta clamped (counted in
-// repairedSegments).
+// A segment from an inside to an outside sample always has a crossing (the perturbation makes
+// the axes consistent); should one ever lack it, it takes the nearest crossing on its line,
+// theta clamped (counted in repairedSegments, tested to stay 0).
 #pragma once
 
 #include <array>
@@ -36,10 +38,16 @@
 namespace cagebake {
 
 struct AxisCrossing {
-  double position;              // index-space coordinate along the line's axis
+  double position;              // index-space coordinate along the line's axis (rounded)
+  std::int64_t floorPosition;   // floor of the exact position (on the snapped cage)
+  bool onSample;                // the exact position is an integer (= floorPosition): a sample
   std::int32_t triangle;
   std::int32_t sign;            // +1: the outward normal points along +axis (the line leaves)
   std::array<double, 3> bary;   // barycentric coordinates on the triangle, sum 1, >= 0
+
+  // Exact comparisons with sample i (an integer position along the line).
+  bool atOrBefore(std::int64_t i) const { return onSample ? floorPosition <= i : floorPosition < i; }
+  bool atOrAfter(std::int64_t i) const { return floorPosition >= i; }
 };
 
 // Crossings of all lines along one axis a. Line (j, k) runs along a with coordinate j on axis

@@ -11,7 +11,9 @@
 //    thetas sum to >= kMinGhostWeight;
 //  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
 //    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them.
-// Band samples with neither (rare corners) get no value: they stay inactive in the grids.
+//  - last passes, band samples still without a value (around features thinner than a voxel,
+//    where an isolated inside sample has no two-sample lines): the mean of the valued 26
+//    neighbours. This keeps sum w = 1 but not linear precision (counted in averagedBand).
 #pragma once
 
 #include <cstdint>
@@ -33,11 +35,12 @@ struct ValuedSamples {
 
   // Band recipes in evaluation order. Ghost terms are (valued index of A, theta, value row);
   // line terms (valued index of E + d, valued index of E + 2d).
+  enum class RecipeKind : std::uint8_t { Ghost, Line, Mean };
   struct Recipe {
     std::int32_t target;     // valued index
-    std::int32_t termBegin;  // into ghostTerms or lineTerms
+    std::int32_t termBegin;  // into ghostTerms (Ghost) or lineTerms (Line, Mean: far = -1)
     std::int32_t termEnd;
-    bool ghost;
+    RecipeKind kind;
   };
   struct GhostTerm {
     std::int32_t inside;
@@ -52,6 +55,7 @@ struct ValuedSamples {
   std::vector<LineTerm> lineTerms;
 
   std::int64_t bandSamples = 0;      // band samples with a value
+  std::int64_t averagedBand = 0;     // of which by the neighbour mean (no linear precision)
   std::int64_t unresolvedBand = 0;   // band samples left without one
   int passes = 0;
 

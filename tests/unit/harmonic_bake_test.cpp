@@ -1,0 +1,319 @@
+// The harmonic bake pipeline (bake_domain, cage_voxelizer, exterior_band, harmonic_bake) on the
+// property-test cages: exact classification and cuts, the coordinates' defining properties at
+// every sample, barycentric coordinates on a tetrahedron, convergence, determinism.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "cagebake/bake/cage_voxelizer.h"
+#include "cagebake/bake/harmonic_bake.h"
+#include "cagebake/bake/laplace_system.h"
+#include "test_cages.h"
+
+namespace cagebake {
+namespace {
+
+using testing::allCages;
+
+// A bake with every vertex's values kept (vertex-major).
+struct Baked {
+  HarmonicBake bake;
+  std::vector<double> w;
+
+  std::size_t count() const { return bake.valued.size(); }
+  double at(std::size_t v, std::size_t i) const { return w[v * count() + i]; }
+  Vec3 position(std::size_t i) const {
+    std::int32_t x, y, z;
+    bake.domain.coordinates(bake.valued.samples[i], x, y, z);
+    return bake.domain.toWorld(Vec3(x, y, z));
+  }
+  bool interior(std::size_t i) const { return bake.valued.kind[i] != harmonic::ValuedKind::Band; }
+
+  // Trilinear interpolation of every vertex's weights at p; false if a corner has no value.
+  bool sample(const Vec3& p, std::vector<double>& out) const {
+    const Vec3 q = bake.domain.toIndex(p);
+    const double f[3] = {std::floor(q.x), std::floor(q.y), std::floor(q.z)};
+    const double t[3] = {q.x - f[0], q.y - f[1], q.z - f[2]};
+    const std::size_t nv = w.size() / count();
+    out.assign(nv, 0.0);
+    for (int c = 0; c < 8; ++c) {
+      const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
+      const std::int64_t s = bake.domain.flatIndex(std::int32_t(f[0]) + dx, std::int32_t(f[1]) + dy, std::int32_t(f[2]) + dz);
+      const auto it = std::lower_bound(bake.valued.samples.begin(), bake.valued.samples.end(), s);
+      if (it == bake.valued.samples.end() || *it != s) return false;
+      const std::size_t i = std::size_t(it - bake.valued.samples.begin());
+      const double weight = (dx ? t[0] : 1 - t[0]) * (dy ? t[1] : 1 - t[1]) * (dz ? t[2] : 1 - t[2]);
+      for (std::size_t v = 0; v < nv; ++v) out[v] += weight * at(v, i);
+    }
+    return true;
+  }
+};
+
+Baked bakeOf(const Cage& cage, int resolution, HarmonicBakeOptions options = {}) {
+  options.resolution = resolution;
+  Baked b;
+  b.bake = bakeHarmonic(cage, options, [&](int v, const double* values, const HarmonicBake& bake) {
+    if (b.w.empty()) b.w.resize(cage.vertexCount() * bake.valued.size());
+    std::copy(values, values + bake.valued.size(), b.w.begin() + std::ptrdiff_t(std::size_t(v) * bake.valued.size()));
+  });
+  return b;
+}
+
+Cage cageOf(const TriangleMesh& mesh) { return makeCage(mesh, "test"); }
+
+// Barycentric coordinates of p in the tetrahedron (a, b, c, d) (Cramer's rule).
+std::array<double, 4> tetBarycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  const double vol = dot(b - a, cross(c - a, d - a));
+  const double lb = dot(p - a, cross(c - a, d - a)) / vol;
+  const double lc = dot(b - a, cross(p - a, d - a)) / vol;
+  const double ld = dot(b - a, cross(c - a, p - a)) / vol;
+  return {1 - lb - lc - ld, lb, lc, ld};
+}
+
+// Independent segment/triangle test (Moller-Trumbore); true if [p, q] meets the closed triangle.
+bool segmentHitsTriangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 d = q - p, e1 = b - a, e2 = c - a;
+  const Vec3 h = cross(d, e2);
+  const double det = dot(e1, h);
+  if (std::fabs(det) < 1e-300) return false;
+  const double inv = 1.0 / det;
+  const Vec3 s = p - a;
+  const double u = dot(s, h) * inv;
+  if (u < 0 || u > 1) return false;
+  const Vec3 qv = cross(s, e1);
+  const double v = dot(d, qv) * inv;
+  if (v < 0 || u + v > 1) return false;
+  const double t = dot(e2, qv) * inv;
+  return t >= 0 && t <= 1;
+}
+
+Vec3 sampleWorld(const BakeDomain& d, std::int64_t s) {
+  std::int32_t x, y, z;
+  d.coordinates(s, x, y, z);
+  return d.toWorld(Vec3(x, y, z));
+}
+
+const Vec3 kDirection[6] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+TEST(CageVoxelizer, ClassificationMatchesTheWindingNumber) {
+  for (const auto& named : allCages()) {
+    for (int resolution : {13, 22}) {
+      const BakeDomain d = makeBakeDomain(named.cage, resolution);
+      const CageVoxelization vox = voxelizeCage(named.cage, d);
+      std::int64_t checked = 0, wrong = 0;
+      for (std::int64_t s = 0; s < d.sampleCount(); ++s) {
+        const Vec3 p = sampleWorld(d, s);
+        if (testing::distanceToSurface(named.cage, p) < 1e-9 * named.cage.diagonal) continue;  // a tie
+        const bool inside = testing::windingNumber(named.cage, p) > 0.5;
+        wrong += inside != (vox.system.classes[std::size_t(s)] == harmonic::SampleClass::Unknown);
+        ++checked;
+      }
+      EXPECT_EQ(wrong, 0) << named.name << " at " << resolution << " (" << checked << " samples)";
+      EXPECT_EQ(vox.repairedSegments, 0) << named.name;
+    }
+  }
+}
+
+// Every cut ends on the cage with the right boundary value; every coupled segment crosses no
+// triangle (nothing leaks through walls or gaps thinner than a voxel: the U's limbs are 0.05
+// apart, the comb's tooth is 0.004 wide, both below a voxel at these resolutions).
+TEST(CageVoxelizer, CutsEndOnTheCageAndCoupledSegmentsCrossNothing) {
+  for (const auto& named : allCages()) {
+    const Cage& cage = named.cage;
+    for (int resolution : {11, 26}) {
+      const BakeDomain d = makeBakeDomain(cage, resolution);
+      SCOPED_TRACE(named.name + " at " + std::to_string(resolution));
+      const CageVoxelization vox = voxelizeCage(cage, d, 0.0);
+      const harmonic::LaplaceSystem sys = harmonic::buildLaplaceSystem(vox.system);
+      double worstDistance = 0.0, worstValue = 0.0;
+      for (const harmonic::Cut& c : vox.system.cuts) {
+        const Vec3 p = sampleWorld(d, c.sample) + (c.theta * d.voxelSize) * kDirection[c.direction];
+        worstDistance = std::max(worstDistance, testing::distanceToSurface(cage, p));
+        Vec3 g;
+        const auto& bv = vox.boundaryValues;
+        for (std::int64_t e = bv.rowStart[std::size_t(c.valueRow)]; e < bv.rowStart[std::size_t(c.valueRow) + 1]; ++e)
+          g += bv.value[std::size_t(e)] * cage.vertices[std::size_t(bv.column[std::size_t(e)])];
+        worstValue = std::max(worstValue, norm(g - p));
+      }
+      // Crossings are exact on the 2^-24-voxel lattice the vertices are snapped to.
+      EXPECT_LE(worstDistance, 1e-6 * d.voxelSize) << named.name << " at " << resolution;
+      EXPECT_LE(worstValue, 1e-6 * d.voxelSize) << named.name << " at " << resolution;
+      std::int64_t crossingCoupled = 0;
+      for (std::int32_t i = 0; i < sys.unknownCount; ++i)
+        for (int dir = 1; dir < 6; dir += 2) {
+          const std::int32_t j = sys.neighbours[std::size_t(6 * i + dir)];
+          if (j < 0) continue;
+          const Vec3 p = sampleWorld(d, sys.sampleOfUnknown[std::size_t(i)]);
+          const Vec3 q = sampleWorld(d, sys.sampleOfUnknown[std::size_t(j)]);
+          for (const auto& t : cage.triangles)
+            crossingCoupled += segmentHitsTriangle(p, q, cage.vertices[t[0]], cage.vertices[t[1]], cage.vertices[t[2]]);
+        }
+      EXPECT_EQ(crossingCoupled, 0) << named.name << " at " << resolution;
+    }
+  }
+}
+
+TEST(HarmonicBake, TetrahedronGivesBarycentricCoordinates) {
+  const Cage cage = cageOf(testing::tetrahedronMesh());
+  const Baked b = bakeOf(cage, 40);
+  const auto& v = cage.vertices;
+  double worstSample = 0.0;
+  for (std::size_t i = 0; i < b.count(); ++i) {
+    if (!b.interior(i)) continue;
+    const auto l = tetBarycentric(b.position(i), v[0], v[1], v[2], v[3]);
+    for (int k = 0; k < 4; ++k) worstSample = std::max(worstSample, std::fabs(b.at(std::size_t(k), i) - l[std::size_t(k)]));
+  }
+  EXPECT_LE(worstSample, 1e-6);
+  // Trilinear sampling at random points inside, also within a voxel of the surface.
+  const auto points = testing::samplePoints(cage, 3000, true, 0.0, 7);
+  double worstPoint = 0.0;
+  std::size_t missing = 0;
+  std::vector<double> w;
+  for (const Vec3& p : points) {
+    if (!b.sample(p, w)) {
+      ++missing;
+      EXPECT_LT(testing::distanceToSurface(cage, p), 1.5 * b.bake.domain.voxelSize) << "deep point without a cell";
+      continue;
+    }
+    const auto l = tetBarycentric(p, v[0], v[1], v[2], v[3]);
+    for (int k = 0; k < 4; ++k) worstPoint = std::max(worstPoint, std::fabs(w[std::size_t(k)] - l[std::size_t(k)]));
+  }
+  EXPECT_LE(worstPoint, 1e-5);
+  EXPECT_LE(missing, points.size() / 100) << "points whose cell lacks a value (only near the tips)";
+  std::printf("tetrahedron @40: samples %.2e, points %.2e, %zu/%zu points without a full cell\n", worstSample, worstPoint,
+              missing, points.size());
+}
+
+// methods.md section 1: 0 <= w <= 1, sum w = 1 and sum w v = x at every interior sample, to
+// solver tolerance (the bake's a-posteriori figures agree); band samples extrapolate linearly,
+// so they keep sum w = 1 and linear precision up to the solver error times 1/theta.
+TEST(HarmonicBake, DefiningPropertiesAtEverySampleOnEveryCage) {
+  for (const auto& named : allCages()) {
+    const Cage& cage = named.cage;
+    const Baked b = bakeOf(cage, 28);
+    double unity = 0, linear = 0, minW = 1, maxW = 0, bandUnity = 0, bandLinear = 0;
+    for (std::size_t i = 0; i < b.count(); ++i) {
+      double s = 0;
+      Vec3 x;
+      for (std::size_t v = 0; v < cage.vertexCount(); ++v) {
+        const double w = b.at(v, i);
+        s += w;
+        x += w * cage.vertices[v];
+        if (b.interior(i)) minW = std::min(minW, w), maxW = std::max(maxW, w);
+      }
+      const double e = norm(x - b.position(i)) / cage.diagonal;
+      if (b.interior(i)) {
+        unity = std::max(unity, std::fabs(s - 1));
+        linear = std::max(linear, e);
+      } else {
+        bandUnity = std::max(bandUnity, std::fabs(s - 1));
+        const auto& recipe = b.bake.valued.recipes[std::size_t(b.bake.valued.source[i])];
+        if (recipe.kind != harmonic::ValuedSamples::RecipeKind::Mean) bandLinear = std::max(bandLinear, e);
+      }
+    }
+    EXPECT_LE(unity, 1e-6) << named.name;
+    EXPECT_GE(minW, -1e-7) << named.name;
+    EXPECT_LE(maxW, 1 + 1e-7) << named.name;
+    EXPECT_LE(linear, 1e-5) << named.name;
+    EXPECT_LE(bandUnity, 1e-6) << named.name;
+    EXPECT_LE(bandLinear, 1e-4) << named.name;
+    EXPECT_NEAR(b.bake.stats.maxUnityError, unity, 1e-12) << named.name;
+    EXPECT_TRUE(std::all_of(b.w.begin(), b.w.end(), [](double w) { return std::isfinite(w); })) << named.name;
+    EXPECT_EQ(b.bake.stats.unresolvedBand, 0) << named.name;
+    // Only sub-voxel features need the neighbour mean (the comb's 0.004-wide tooth).
+    if (named.name.find("thin_comb") == std::string::npos) EXPECT_EQ(b.bake.stats.averagedBand, 0) << named.name;
+    std::printf("%-24s averaged %4lld unknowns %7lld band %6lld iters %2d  unity %.1e  linear %.1e  min %.1e  band: unity %.1e linear %.1e\n",
+                named.name.c_str(), (long long)b.bake.stats.averagedBand, (long long)b.bake.stats.unknowns, (long long)b.bake.stats.bandSamples,
+                b.bake.stats.maxIterations, unity, linear, minW, bandUnity, bandLinear);
+  }
+}
+
+// Second order: on the unit cube (convex, no re-entrant edges) the weights at fixed points at
+// least 0.15 from the faces change 4x less per halving of h (first order would give 2x).
+TEST(HarmonicBake, CubeWeightsConvergeAtSecondOrder) {
+  const Cage cage = cageOf(testing::cubeMesh());
+  std::vector<Vec3> points;
+  for (const Vec3& p : testing::samplePoints(cage, 400, true, 0.0, 3))
+    if (std::min({p.x, p.y, p.z, 1 - p.x, 1 - p.y, 1 - p.z}) >= 0.15) points.push_back(p);
+  ASSERT_GE(points.size(), 50u);
+  std::vector<std::vector<double>> values;
+  std::vector<int> iterations;
+  for (int resolution : {16, 32, 64}) {
+    const Baked b = bakeOf(cage, resolution);
+    iterations.push_back(b.bake.stats.maxIterations);
+    std::vector<double> all, w;
+    for (const Vec3& p : points) {
+      ASSERT_TRUE(b.sample(p, w));
+      all.insert(all.end(), w.begin(), w.end());
+    }
+    values.push_back(all);
+  }
+  double d1 = 0, d2 = 0;
+  for (std::size_t k = 0; k < values[0].size(); ++k) {
+    d1 = std::max(d1, std::fabs(values[1][k] - values[0][k]));
+    d2 = std::max(d2, std::fabs(values[2][k] - values[1][k]));
+  }
+  std::printf("cube: max change 16->32 %.3e, 32->64 %.3e, ratio %.2f; iterations %d %d %d\n", d1, d2, d1 / d2,
+              iterations[0], iterations[1], iterations[2]);
+  EXPECT_GE(d1 / d2, 3.0);
+  EXPECT_LE(d2, 2e-3);
+}
+
+// Multigrid: iteration counts stay roughly flat as the grid is refined 4x.
+TEST(HarmonicBake, IterationCountsStayFlatUnderRefinement) {
+  const Cage cage = cageOf(testing::blobMesh(5));
+  std::vector<int> iterations;
+  for (int resolution : {16, 32, 64}) iterations.push_back(bakeOf(cage, resolution).bake.stats.maxIterations);
+  std::printf("blob: iterations %d %d %d\n", iterations[0], iterations[1], iterations[2]);
+  EXPECT_LE(iterations[2], iterations[0] + 8);
+  EXPECT_LE(iterations[2], 30);
+}
+
+TEST(HarmonicBake, UnreferencedVertexGetsZeroWeights) {
+  TriangleMesh mesh = testing::cubeMesh();
+  mesh.points.push_back({5, 5, 5});  // far away and in no triangle
+  const Cage cage = cageOf(mesh);
+  ASSERT_EQ(cage.unreferencedVertices.size(), 1u);
+  const Baked b = bakeOf(cage, 20);
+  const std::size_t extra = cage.vertexCount() - 1;
+  for (std::size_t i = 0; i < b.count(); ++i) ASSERT_EQ(b.at(extra, i), 0.0);
+  EXPECT_EQ(b.bake.vertexReports[extra].iterations, 0);
+  EXPECT_TRUE(b.bake.vertexReports[extra].converged);
+  EXPECT_LE(b.bake.stats.maxUnityError, 1e-6);
+  // The grid is sized by the referenced vertices only.
+  EXPECT_LT(b.bake.domain.dims[0], 40);
+}
+
+TEST(HarmonicBake, BitwiseIdenticalForAnyThreadCount) {
+  const Cage cage = cageOf(testing::blobMesh(2));
+  Baked one, two;
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    one = bakeOf(cage, 30);
+  }
+  {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+    two = bakeOf(cage, 30);
+  }
+  ASSERT_EQ(one.w.size(), two.w.size());
+  EXPECT_EQ(0, std::memcmp(one.w.data(), two.w.data(), one.w.size() * sizeof(double)));
+}
+
+TEST(HarmonicBake, MissedToleranceIsReported) {
+  const Cage cage = cageOf(testing::blobMesh(3));
+  HarmonicBakeOptions o;
+  o.maxIterations = 2;
+  const Baked b = bakeOf(cage, 20, o);
+  const bool anyMissed = std::any_of(b.bake.vertexReports.begin(), b.bake.vertexReports.end(),
+                                     [](const harmonic::LaneReport& r) { return !r.converged && r.residual > 1e-8; });
+  EXPECT_TRUE(anyMissed);
+}
+
+}  // namespace
+}  // namespace cagebake
