@@ -1,0 +1,127 @@
+// cagebake bake: success path and its statistics, determinism, the .vdb opening in OpenVDB's
+// own tool, and every refusal (usage, bad cage, memory, missed tolerance) leaving no file.
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "cli_fixtures.h"
+
+namespace cagebake_cli_test {
+namespace {
+
+double diagonalOf(const std::vector<Point>& v) {
+  Point lo = v.front(), hi = v.front();
+  for (const Point& p : v)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+class CliBake : public CliTest {};
+
+TEST_F(CliBake, BakesACubeAndReportsItsStatistics) {
+  const std::string cage = cubeCage(), out = path("cube.vdb");
+  const RunResult r = run({"bake", cage, "-o", out, "--resolution", "24", "--json"});
+  ASSERT_EQ(r.exitCode, 0) << r.describe();
+  EXPECT_EQ(r.err, "");  // no progress display when stderr is not a terminal
+  ASSERT_TRUE(fileExists(out));
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["command"], "bake");
+  EXPECT_EQ(j["cage_vertices"], 8);
+  const auto& s = j["solver"];
+  EXPECT_GT(s["voxels"]["unknowns"].get<long>(), 24 * 24 * 24 / 2);
+  EXPECT_GT(s["voxels"]["band"].get<long>(), 0);
+  EXPECT_EQ(s["voxels"]["band_unresolved"], 0);
+  EXPECT_LE(s["iterations_max"].get<int>(), 30);
+  EXPECT_EQ(s["iterations_per_vertex"].size(), 8u);
+  EXPECT_LE(s["residual_max"].get<double>(), 1e-8);
+  EXPECT_LE(s["max_unity_error"].get<double>(), 1e-6);
+  EXPECT_LE(s["max_linear_error"].get<double>(), 1e-5 * std::sqrt(3.0));
+  for (const char* phase : {"voxelize", "system", "solve", "band", "sdf", "write"}) EXPECT_TRUE(s["seconds"].contains(phase)) << phase;
+  EXPECT_GT(j["peak_rss_bytes"].get<double>(), 0);
+  EXPECT_GT(j["file_bytes"].get<double>(), 1000);
+}
+
+TEST_F(CliBake, FileIsBitwiseIdenticalForAnyThreadCount) {
+  const std::string cage = input("tet.obj", tetrahedron().obj());
+  const RunResult a = run({"bake", cage, "-o", path("a.vdb"), "--resolution", "30", "--threads", "1", "--quiet"});
+  const RunResult b = run({"bake", cage, "-o", path("b.vdb"), "--resolution", "30", "--threads", "2", "--quiet"});
+  ASSERT_EQ(a.exitCode, 0) << a.describe();
+  ASSERT_EQ(b.exitCode, 0) << b.describe();
+  EXPECT_EQ(a.out, "");
+  EXPECT_TRUE(readFile(path("a.vdb")) == readFile(path("b.vdb")));
+}
+
+TEST_F(CliBake, OpensInOpenVdbsOwnTool) {
+  const char* tool = "/usr/bin/vdb_print";
+  if (!fileExists(tool)) GTEST_SKIP() << "vdb_print not installed (Debian package libopenvdb-tools)";
+  const std::string out = path("cube.vdb");
+  ASSERT_EQ(run({"bake", cubeCage(), "-o", out, "--resolution", "16", "--quiet"}).exitCode, 0);
+  const std::string command = std::string(tool) + " -l '" + out + "' 2>&1";
+  std::FILE* p = popen(command.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string text;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
+  EXPECT_EQ(pclose(p), 0) << text;
+  for (const char* name : {"w.0", "w.7", "cage.sdf", "cagebake.format: cagebake-harmonic-bake", "cagebake.cage_fingerprint"})
+    EXPECT_NE(text.find(name), std::string::npos) << name << " missing in:\n" << text.substr(0, 2000);
+}
+
+TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
+  const RunResult r = run({"bake", cubeCage(), "-o", path("big.vdb"), "--resolution", "1024", "--max-memory", "64M"});
+  expectError(r, 69, "cube.obj", {"resolution 1024", "needs about", "over the limit of 64.0 MiB"});
+}
+
+TEST_F(CliBake, MissedToleranceExitsOneNamingTheVertexUnlessAllowed) {
+  const std::string cage = cubeCage();
+  const RunResult r = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "20", "--max-iterations", "1"});
+  expectError(r, 1, "cube.obj", {"cage vertex", "did not converge", "residual", "after 1 iterations"});
+  const RunResult ok = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "20", "--max-iterations", "1", "--allow-inexact"});
+  EXPECT_EQ(ok.exitCode, 0) << ok.describe();
+  EXPECT_NE(ok.err.find("did not converge"), std::string::npos) << ok.err;
+  EXPECT_TRUE(fileExists(path("x.vdb")));
+}
+
+TEST_F(CliBake, UsageErrors) {
+  const std::string cage = cubeCage();
+  expectError(run({"bake", cage, "-o", path("x.obj")}), 64, "x.obj", {".vdb"});
+  expectError(run({"bake", cage, "-o", path("x.vdb"), "--resolution", "2"}), 64, "--resolution", {"must be in"});
+  expectError(run({"bake", cage, "-o", path("x.vdb"), "--tolerance", "0"}), 64, "--tolerance", {"must be in"});
+  expectError(run({"bake", cage, "-o", path("x.vdb"), "--max-memory", "lots"}), 64, "--max-memory", {});
+}
+
+TEST_F(CliBake, BadCagesAndOutputsLeaveNoFile) {
+  TestMesh open = unitCube();
+  open.faces.pop_back();
+  expectError(run({"bake", input("open.obj", open.obj()), "-o", path("x.vdb")}), 65, "open.obj", {});
+  expectError(run({"bake", input("inward.obj", flipped(unitCube()).obj()), "-o", path("x.vdb")}), 65, "inward.obj", {});
+  expectError(run({"bake", path("missing.obj"), "-o", path("x.vdb")}), 66, "missing.obj", {});
+  const std::string cage = cubeCage();
+  expectError(run({"bake", cage, "-o", path("no/such/dir/x.vdb")}), 73, "x.vdb", {});
+  expectError(run({"bake", cage, "-o", cage + ".vdb", "--resolution", "8", "--max-memory", "1K"}), 69, "cube.obj", {});
+}
+
+// The four real cages at a small resolution: the defining properties from the bake's own
+// a-posteriori figures (double solution, every interior sample).
+TEST_F(CliBake, BakesTheQmvcCages) {
+  const std::string qmvc = std::string(sharedDataDir()) + "/qmvc";
+  for (const char* name : {"Ogre", "ManHead", "SpikyBox", "WireSphere"}) {
+    const std::string cage = qmvc + "/" + name + "_Cage.obj";
+    if (!fileExists(cage)) GTEST_SKIP() << "shared test data not found: " << cage;
+    const double diagonal = diagonalOf(parseObjVertices(readFile(cage)));
+    const RunResult r = run({"bake", cage, "-o", path(std::string(name) + ".vdb"), "--resolution", "40", "--json"});
+    ASSERT_EQ(r.exitCode, 0) << name << ": " << r.describe();
+    const auto s = nlohmann::json::parse(r.out)["solver"];
+    EXPECT_LE(s["max_unity_error"].get<double>(), 1e-6) << name;
+    EXPECT_LE(s["max_linear_error"].get<double>(), 1e-5 * diagonal) << name;
+    EXPECT_EQ(s["voxels"]["band_unresolved"], 0) << name;
+    EXPECT_EQ(s["repaired_segments"], 0) << name;
+    EXPECT_LE(s["iterations_max"].get<int>(), 30) << name;
+  }
+}
+
+}  // namespace
+}  // namespace cagebake_cli_test
