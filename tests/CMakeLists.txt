@@ -23,8 +23,9 @@ add_executable(cagebake_unit_tests
   unit/green_test.cpp
   unit/deformer_test.cpp
   unit/harmonic_solver_test.cpp
-  unit/harmonic_bake_test.cpp)
-target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_runtime cagebake_grids GTest::gtest_main TBB::tbb)
+  unit/harmonic_bake_test.cpp
+  unit/bake_file_test.cpp)
+target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids GTest::gtest_main TBB::tbb)
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # --- CLI tests ---
