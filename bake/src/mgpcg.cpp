@@ -269,10 +269,11 @@ std::size_t Mgpcg::workspaceBytes(int lanes) const {
 std::size_t Mgpcg::estimateBytes(std::int64_t unknowns, int lanes) {
   const double U = static_cast<double>(std::max<std::int64_t>(unknowns, 0));
   const double L = static_cast<double>(lanes);
-  // Hierarchy: ~120 B per cell (diag, coord, parents, gather lists) over levels summing to 4/3.
-  // Workspace: r, p, q, x0, x1, res (+ b on coarse levels, + boundary tmp) per lane.
-  const double hierarchy = 120.0 * U * 4.0 / 3.0 + 512.0 * 512.0 * 8.0;
-  const double work = 8.0 * L * U * (6.0 + 1.0 + 7.0 / 3.0);
+  // Hierarchy: ~72 B per cell (coord, omega/diag, parents, gather lists, boundary list) over
+  // levels summing to at most 4/3. Workspace: r, p, q, x0, x1, res on level 0, b, x0, x1, res
+  // on the coarser ones (levels at most 1/4 of the one below: 4/3 more vectors in all).
+  const double hierarchy = 72.0 * U * 4.0 / 3.0 + 512.0 * 512.0 * 8.0;
+  const double work = 8.0 * L * U * (6.0 + 4.0 / 3.0);
   return static_cast<std::size_t>(hierarchy + work);
 }
 
