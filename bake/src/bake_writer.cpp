@@ -90,7 +90,9 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   }
 
   auto t0 = std::chrono::steady_clock::now();
-  grids.push_back(makeCageSignedDistance(cage, layout, bake.valued, result.signFixes));
+  auto sdf = makeCageSignedDistance(cage, layout, bake.valued, result.signFixes);
+  setGridChecksum(*sdf);
+  grids.push_back(sdf);
   result.secondsSdf = secondsSince(t0);
 
   BakeMetadata& meta = result.metadata;

@@ -148,7 +148,40 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
     const std::int64_t s = samples[k];
     acc.setValue(openvdb::Coord(int(s % nx), int((s / nx) % layout.dims[1]), int(s / nxy)), float(values[k]));
   }
+  setGridChecksum(*grid);
   return grid;
+}
+
+std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
+  std::uint64_t h = 1469598103934665603ull;
+  const auto mix = [&h](const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+  };
+  std::uint64_t count = 0;
+  for (auto it = grid.tree().cbeginValueOn(); it; ++it, ++count) {
+    const openvdb::Coord c = it.getCoord();
+    const std::int32_t xyz[3] = {c.x(), c.y(), c.z()};
+    const float v = *it;
+    const std::uint64_t voxels = it.getVoxelCount();
+    mix(xyz, sizeof xyz);
+    mix(&v, sizeof v);
+    mix(&voxels, sizeof voxels);
+  }
+  mix(&count, sizeof count);
+  return h;
+}
+
+void setGridChecksum(openvdb::FloatGrid& grid) {
+  grid.insertMeta(key("checksum"), openvdb::Int64Metadata(std::int64_t(gridChecksum(grid))));
+}
+
+void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) {
+  const auto m = grid[key("checksum")];
+  const auto typed = std::dynamic_pointer_cast<const openvdb::Int64Metadata>(m);
+  if (!typed) bad(path, "grid " + grid.getName() + " has no cagebake checksum");
+  if (std::uint64_t(typed->value()) != gridChecksum(grid))
+    bad(path, "grid " + grid.getName() + " fails its checksum (damaged file)");
 }
 
 void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids) {

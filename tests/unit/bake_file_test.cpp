@@ -74,6 +74,21 @@ TEST(BakeFile, StoredGridsKeepTheDefiningProperties) {
   EXPECT_NE(b.meta.statsJson.find("\"iterations_per_vertex\""), std::string::npos);
   ASSERT_TRUE(b.sdf);
   EXPECT_EQ(b.sdf->getGridClass(), openvdb::GRID_LEVEL_SET);
+  // Checksums: every grid passes; one changed value fails.
+  EXPECT_NO_THROW(checkGridChecksum(f.path, *b.sdf));
+  for (const auto& g : b.weights) EXPECT_NO_THROW(checkGridChecksum(f.path, *g));
+  {
+    auto damaged = b.weights[3]->deepCopy();
+    auto it = damaged->tree().beginValueOn();
+    it.setValue(*it + 1e-6f);
+    try {
+      checkGridChecksum(f.path, *damaged);
+      ADD_FAILURE() << "a changed value passed the checksum";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::DataError);
+      EXPECT_NE(std::string(e.what()).find("fails its checksum"), std::string::npos) << e.what();
+    }
+  }
 
   // Every interior sample (cage.sdf < 0 there, by construction equal to the classification).
   std::int64_t interior = 0;

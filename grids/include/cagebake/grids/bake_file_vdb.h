@@ -23,6 +23,15 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
                                        const std::int64_t* samples, const double* values, std::size_t count,
                                        double pruneTolerance);
 
+// Checksum of a grid's active values (coordinates, values, tile extents, in the tree's own
+// iteration order): OpenVDB files carry none, so a flipped bit in compressed grid data would
+// otherwise go unnoticed. Stored by the writer as grid metadata "cagebake.checksum".
+std::uint64_t gridChecksum(const openvdb::FloatGrid& grid);
+void setGridChecksum(openvdb::FloatGrid& grid);
+// Throws Error(DataError, path, "grid <name> fails its checksum ...") when the stored checksum
+// is missing or differs.
+void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
+
 // Writes the grids and the metadata to `path` atomically (temporary file + rename).
 // Throws Error(CannotCreate, path, ...) when it cannot be written.
 void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
