@@ -4,6 +4,7 @@
 #include <iostream>
 #include <new>
 
+#include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/error.h"
 #include "cli_support.h"
 
@@ -24,6 +25,8 @@ void maybeInjectFault() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Ctrl-C or kill during a bake or a write leaves no temporary file behind.
+  cagebake::removeTemporariesOnSignals();
   CLI::App app{"cagebake: cage-based deformation (harmonic, mean value and Green coordinates)", "cagebake"};
   app.set_version_flag("--version", std::string("cagebake ") + CAGEBAKE_VERSION);
   // The subcommand count is checked after parsing: CLI11's own check would run first and

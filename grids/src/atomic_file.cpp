@@ -1,8 +1,12 @@
 #include "cagebake/grids/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <thread>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -25,7 +29,49 @@ std::string baseNameOf(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
+// Temporary files in flight, for the signal handler: fixed slots (no allocation in the
+// handler), a slot's path is written before its flag is raised.
+constexpr int kSlots = 32;
+constexpr std::size_t kPathBytes = 4096;
+char gPaths[kSlots][kPathBytes];
+volatile sig_atomic_t gInUse[kSlots];
+std::atomic<int> gNextSlot{0};
+
+int registerTemporary(const std::string& path) {
+  if (path.size() >= kPathBytes) return -1;
+  for (int tries = 0; tries < kSlots; ++tries) {
+    const int slot = gNextSlot.fetch_add(1) % kSlots;
+    if (gInUse[slot]) continue;
+    std::memcpy(gPaths[slot], path.c_str(), path.size() + 1);
+    std::atomic_signal_fence(std::memory_order_seq_cst);
+    gInUse[slot] = 1;
+    return slot;
+  }
+  return -1;  // more than kSlots outputs at once: that one is not cleaned up on a signal
+}
+
+void unregisterTemporary(int slot) {
+  if (slot >= 0) gInUse[slot] = 0;
+}
+
+extern "C" void removeTemporariesAndDie(int sig) {
+  for (int slot = 0; slot < kSlots; ++slot)
+    if (gInUse[slot]) unlink(gPaths[slot]);
+  signal(sig, SIG_DFL);
+  raise(sig);
+}
+
 }  // namespace
+
+void removeTemporariesOnSignals() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) {
+    struct sigaction action {};
+    action.sa_handler = removeTemporariesAndDie;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESETHAND;
+    sigaction(sig, &action, nullptr);
+  }
+}
 
 void checkOutputWritable(const std::string& target, const std::vector<std::string>& inputs) {
   const std::string dir = directoryOf(target);
@@ -50,16 +96,24 @@ AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {
   static std::atomic<unsigned> counter{0};
   temporary_ = directoryOf(target_) + "/." + baseNameOf(target_) + ".tmp-" + std::to_string(getpid()) + "-" +
                std::to_string(counter++);
+  slot_ = registerTemporary(temporary_);
 }
 
 AtomicOutput::~AtomicOutput() {
   if (!committed_) std::remove(temporary_.c_str());
+  unregisterTemporary(slot_);
 }
 
 void AtomicOutput::commit() {
+  // Testing hook (docs/cli.md "Testing hooks"): hold the finished temporary file before the
+  // rename, so a test can interrupt the process exactly then.
+  if (const char* pause = std::getenv("CAGEBAKE_TEST_PAUSE_BEFORE_COMMIT"))
+    std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(pause)));
   if (std::rename(temporary_.c_str(), target_.c_str()) != 0)
     throw Error(ExitCode::CannotCreate, target_, std::string("cannot write: ") + std::strerror(errno));
   committed_ = true;
+  unregisterTemporary(slot_);
+  slot_ = -1;
 }
 
 }  // namespace cagebake
