@@ -10,10 +10,13 @@
 //                then the whole face, non-finite OFF values derail the parse. Those are
 //                exactly the defects cage validation must report, so these two formats,
 //                the ones cages and models mostly come in, do not go through OpenMesh.
-//   .ply  .stl   read by OpenMesh (openmesh_format.cpp) through a raw importer that keeps
-//                vertex order and faces verbatim; OpenMesh 9's PLY and STL readers hand
-//                positions over as floats, so these inputs are rounded to single precision
-//                (even a PLY with `property double`).
+//   .ply         read by OpenMesh (openmesh_format.cpp) through a raw importer that keeps
+//                vertex order and faces verbatim, after our own header check (element
+//                counts against the file, finite vertices: ply_format.cpp), which OpenMesh
+//                skips; OpenMesh 9 hands positions over as floats, so PLY input is rounded
+//                to single precision (even with `property double`).
+//   .stl         our own strict reader (stl_format.cpp), binary and ASCII, float32 by
+//                definition; equal corners are merged into one vertex.
 //   .om          read by OpenMesh into a real half-edge PolyMesh with double points (the OM
 //                reader rebuilds stored halfedges, which a raw importer cannot follow); it
 //                keeps the precision the file was written with, which is double for files
@@ -109,6 +112,8 @@ PolygonMesh readMesh(const std::string& path) {
   PolygonMesh mesh;
   if (ext == "xyz") {
     mesh = readPointList(path, detail::readWholeFile(path));
+  } else if (ext == "stl") {
+    mesh = detail::readStl(detail::readWholeFile(path), path);
   } else if (ext == "obj" || ext == "off") {
     const std::string text = detail::readWholeFile(path);
     if (text.empty()) throw Error(ExitCode::DataError, path, "empty file: not a mesh");
@@ -119,6 +124,7 @@ PolygonMesh readMesh(const std::string& path) {
     checkReadable(path);
     if (std::ifstream(path, std::ios::binary).peek() == std::ifstream::traits_type::eof())
       throw Error(ExitCode::DataError, path, "empty file: not a mesh");
+    if (ext == "ply") detail::checkPlyCounts(path);
     mesh = detail::readWithOpenMesh(path, ext);
   }
   for (std::size_t i = 0; i < mesh.points.size(); ++i)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <ostream>
+#include <string>
 
 #include "cagebake/grids/mesh.h"
 
@@ -13,5 +14,16 @@ namespace cagebake::detail {
 // verbatim, 0-based); `uint` list counts instead of `uchar` when a face has more than 255
 // vertices.
 void writePly(std::ostream& out, const PolygonMesh& mesh);
+
+}  // namespace cagebake::detail
+
+namespace cagebake::detail {
+
+// Checks a .ply file before OpenMesh reads it (OpenMesh's reader neither notices a file shorter
+// than its header claims nor a 'nan' in an ASCII vertex, and misreports both): the magic and
+// header, element counts against the file size (binary) or its lines (ASCII), and finite x, y, z
+// for every vertex (ASCII and little-endian binary with fixed-size vertex records). DataError
+// naming `path`, e.g. "the header claims 10000000 faces but the file holds 1".
+void checkPlyCounts(const std::string& path);
 
 }  // namespace cagebake::detail

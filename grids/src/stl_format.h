@@ -1,9 +1,9 @@
-// STL output: cagebake's own binary STL writer. (.stl input goes through OpenMesh; see
-// openmesh_format.h.)
+// STL: cagebake's own strict reader (binary and ASCII) and binary writer.
 #pragma once
 
 #include <ostream>
 #include <string>
+#include <string_view>
 
 #include "cagebake/grids/mesh.h"
 
@@ -16,5 +16,15 @@ namespace cagebake::detail {
 // degenerate one). STL has no shared vertices: readers merge equal corners. CannotCreate (73,
 // naming `path`) when the mesh has more than 2^32 - 1 triangles.
 void writeStl(std::ostream& out, const PolygonMesh& mesh, const std::string& path);
+
+}  // namespace cagebake::detail
+
+namespace cagebake::detail {
+
+// STL input (binary or ASCII), strict: a binary file must be exactly 84 + 50 x count bytes,
+// an ASCII file must be `solid ... (facet normal n n n outer loop vertex x y z x3 endloop
+// endfacet)* endsolid`; every coordinate finite. Corners with equal coordinates become one
+// vertex (first occurrence order), as STL has no shared vertices. DataError naming `path`.
+PolygonMesh readStl(std::string_view data, const std::string& path);
 
 }  // namespace cagebake::detail
