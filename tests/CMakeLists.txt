@@ -36,7 +36,8 @@ add_executable(cagebake_cli_tests ${CAGEBAKE_CLI_TEST_SOURCES})
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_grids nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(cagebake_cli_tests PRIVATE
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
-  CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  CAGEBAKE_BAD_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/data/bad")
 add_dependencies(cagebake_cli_tests cagebake)
 gtest_discover_tests(cagebake_cli_tests
   DISCOVERY_TIMEOUT 60
