@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <type_traits>
 #include <mutex>
 #include <sstream>
 
@@ -71,14 +73,95 @@ std::vector<double> decodeNumbers(const std::string& path, const std::string& wh
   return out;
 }
 
-template <class MetaT>
-auto required(const std::string& path, const openvdb::MetaMap& meta, const char* name) {
-  const openvdb::Metadata::ConstPtr m = meta[key(name)];
-  if (!m) bad(path, "bake metadata '" + key(name) + "' is missing");
-  const auto typed = std::dynamic_pointer_cast<const MetaT>(m);
-  if (!typed) bad(path, "bake metadata '" + key(name) + "' has type " + m->typeName());
-  return typed->value();
+// Typed metadata by name from an opened OpenVDB file's MetaMap.
+struct MetaMapSource {
+  const openvdb::MetaMap& meta;
+  bool has(const std::string& name) const { return bool(meta[name]); }
+  template <class T>
+  T get(const std::string& path, const char* name) const {
+    const openvdb::Metadata::ConstPtr m = meta[key(name)];
+    if (!m) bad(path, "bake metadata '" + key(name) + "' is missing");
+    const auto typed = std::dynamic_pointer_cast<const openvdb::TypedMetadata<T>>(m);
+    if (!typed) bad(path, "bake metadata '" + key(name) + "' has type " + m->typeName());
+    return typed->value();
+  }
+};
+
+// Typed metadata by name from the raw bytes of the file's header (readRawMetadata).
+struct RawSource {
+  std::map<std::string, std::pair<std::string, std::string>> entries;  // name -> (type, bytes)
+  bool has(const std::string& name) const { return entries.count(name) != 0; }
+  template <class T>
+  T get(const std::string& path, const char* name) const {
+    const auto it = entries.find(key(name));
+    if (it == entries.end()) bad(path, "bake metadata '" + key(name) + "' is missing");
+    const std::string& type = it->second.first;
+    const std::string& bytes = it->second.second;
+    if (type != openvdb::typeNameAsString<T>()) bad(path, "bake metadata '" + key(name) + "' has type " + type);
+    if constexpr (std::is_same_v<T, std::string>) {
+      return bytes;
+    } else {
+      static_assert(std::is_trivially_copyable_v<T>);
+      if (bytes.size() != sizeof(T)) bad(path, "bake metadata '" + key(name) + "' has the wrong size");
+      T value;
+      std::memcpy(static_cast<void*>(&value), bytes.data(), sizeof(T));
+      return value;
+    }
+  }
+};
+
+// The file header and file-level metadata of an OpenVDB file (format 220..224), parsed
+// strictly with every length checked against the file: the metadata of a damaged or hostile
+// file is refused before OpenVDB itself reads anything.
+RawSource readRawMetadata(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ExitCode::NoInput, path, "cannot open the file");
+  in.seekg(0, std::ios::end);
+  const std::uint64_t size = std::uint64_t(in.tellg());
+  in.seekg(0);
+  if (size == 0) bad(path, "empty file: not an OpenVDB bake");
+  std::uint64_t at = 0;
+  const auto read = [&](void* out, std::uint64_t n, const char* what) {
+    if (n > size - at) bad(path, std::string("truncated OpenVDB file (in the ") + what + ")");
+    in.read(static_cast<char*>(out), std::streamsize(n));
+    if (!in) bad(path, std::string("read error in the ") + what);
+    at += n;
+  };
+  const auto readString = [&](std::uint64_t n, const char* what) {
+    if (n > size - at) bad(path, std::string("truncated OpenVDB file (in the ") + what + ")");
+    std::string text(std::size_t(n), '\0');
+    read(text.data(), n, what);
+    return text;
+  };
+  std::int64_t magic = 0;
+  std::uint32_t version = 0, major = 0, minor = 0;
+  char offsets = 0;
+  read(&magic, 8, "header");
+  if (magic != 0x56444220) bad(path, "not an OpenVDB file (bad magic number)");
+  read(&version, 4, "header");
+  if (version < 220 || version > 224) bad(path, "OpenVDB file format " + std::to_string(version) + " is not supported (220 to 224 are)");
+  read(&major, 4, "header");
+  read(&minor, 4, "header");
+  read(&offsets, 1, "header");
+  readString(36, "header");  // the file's UUID
+  std::int32_t count = 0;
+  read(&count, 4, "metadata");
+  if (count < 0 || count > 100000) bad(path, "damaged OpenVDB file: " + std::to_string(count) + " metadata entries");
+  RawSource raw;
+  for (std::int32_t k = 0; k < count; ++k) {
+    std::uint32_t n = 0;
+    read(&n, 4, "metadata");
+    std::string name = readString(n, "metadata");
+    read(&n, 4, "metadata");
+    std::string type = readString(n, "metadata");
+    std::int32_t bytes = 0;
+    read(&bytes, 4, "metadata");
+    if (bytes < 0) bad(path, "damaged OpenVDB file: negative metadata size");
+    raw.entries[name] = {type, readString(std::uint64_t(bytes), "metadata")};
+  }
+  return raw;
 }
+
 
 // OpenVDB writes a random UUID into every file header (bytes 21..56 of a version-224 file:
 // magic, file version, library major and minor, the grid-offsets flag, then 36 ASCII
@@ -223,24 +306,25 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   out.commit();
 }
 
-BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta) {
-  if (!meta[key("format")]) bad(path, "an OpenVDB file without cagebake metadata (not a cagebake bake)");
+template <class Source>
+BakeMetadata parseWith(const std::string& path, const Source& meta) {
+  if (!meta.has(key("format"))) bad(path, "an OpenVDB file without cagebake metadata (not a cagebake bake)");
   BakeMetadata m;
-  if (required<openvdb::StringMetadata>(path, meta, "format") != kBakeFormatName)
+  if (meta.template get<std::string>(path, "format") != kBakeFormatName)
     bad(path, "bake metadata 'cagebake.format' is not '" + std::string(kBakeFormatName) + "'");
-  m.formatVersion = required<openvdb::Int32Metadata>(path, meta, "format_version");
+  m.formatVersion = meta.template get<std::int32_t>(path, "format_version");
   if (m.formatVersion != kBakeFormatVersion)
     bad(path, "bake format version " + std::to_string(m.formatVersion) + " (this build reads version " +
                   std::to_string(kBakeFormatVersion) + ")");
-  m.toolVersion = required<openvdb::StringMetadata>(path, meta, "tool_version");
-  m.method = required<openvdb::StringMetadata>(path, meta, "method");
+  m.toolVersion = meta.template get<std::string>(path, "tool_version");
+  m.method = meta.template get<std::string>(path, "method");
   if (m.method != "harmonic") bad(path, "bake method '" + m.method + "' (expected 'harmonic')");
-  const std::int64_t nv = required<openvdb::Int64Metadata>(path, meta, "cage_vertex_count");
-  const std::int64_t nt = required<openvdb::Int64Metadata>(path, meta, "cage_triangle_count");
+  const std::int64_t nv = meta.template get<std::int64_t>(path, "cage_vertex_count");
+  const std::int64_t nt = meta.template get<std::int64_t>(path, "cage_triangle_count");
   if (nv < 4 || nt < 4 || nv > (std::int64_t(1) << 26) || nt > (std::int64_t(1) << 27))
     bad(path, "bake metadata: implausible cage size (" + std::to_string(nv) + " vertices, " + std::to_string(nt) + " triangles)");
-  const auto xyz = decodeNumbers(path, "cage_vertices", required<openvdb::StringMetadata>(path, meta, "cage_vertices"), std::size_t(3 * nv));
-  const auto tri = decodeNumbers(path, "cage_triangles", required<openvdb::StringMetadata>(path, meta, "cage_triangles"), std::size_t(3 * nt));
+  const auto xyz = decodeNumbers(path, "cage_vertices", meta.template get<std::string>(path, "cage_vertices"), std::size_t(3 * nv));
+  const auto tri = decodeNumbers(path, "cage_triangles", meta.template get<std::string>(path, "cage_triangles"), std::size_t(3 * nt));
   m.cageVertices.resize(std::size_t(nv));
   for (std::int64_t v = 0; v < nv; ++v) m.cageVertices[std::size_t(v)] = {xyz[std::size_t(3 * v)], xyz[std::size_t(3 * v + 1)], xyz[std::size_t(3 * v + 2)]};
   m.cageTriangles.resize(std::size_t(nt));
@@ -250,49 +334,35 @@ BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& 
       if (x < 0 || x >= double(nv) || x != std::floor(x)) bad(path, "bake metadata: cage triangle " + std::to_string(t) + " has a bad vertex index");
       m.cageTriangles[std::size_t(t)][std::size_t(k)] = std::uint32_t(x);
     }
-  m.cageFingerprint = required<openvdb::StringMetadata>(path, meta, "cage_fingerprint");
+  m.cageFingerprint = meta.template get<std::string>(path, "cage_fingerprint");
   if (cageFingerprint(m.cageVertices, m.cageTriangles) != m.cageFingerprint)
     bad(path, "bake metadata: the stored cage does not match its fingerprint (damaged file)");
-  m.layout.resolution = required<openvdb::Int32Metadata>(path, meta, "resolution");
-  m.layout.margin = required<openvdb::Int32Metadata>(path, meta, "margin");
-  m.layout.voxelSize = required<openvdb::DoubleMetadata>(path, meta, "voxel_size");
-  const auto o = required<openvdb::Vec3DMetadata>(path, meta, "origin");
-  const auto d = required<openvdb::Vec3IMetadata>(path, meta, "dims");
+  m.layout.resolution = meta.template get<std::int32_t>(path, "resolution");
+  m.layout.margin = meta.template get<std::int32_t>(path, "margin");
+  m.layout.voxelSize = meta.template get<double>(path, "voxel_size");
+  const auto o = meta.template get<openvdb::Vec3d>(path, "origin");
+  const auto d = meta.template get<openvdb::Vec3i>(path, "dims");
   m.layout.origin = {o[0], o[1], o[2]};
   m.layout.dims = {d[0], d[1], d[2]};
   if (!(m.layout.voxelSize > 0) || !std::isfinite(m.layout.voxelSize) || !std::isfinite(o[0] + o[1] + o[2]) ||
       d[0] < 1 || d[1] < 1 || d[2] < 1 || d[0] > 65536 || d[1] > 65536 || d[2] > 65536)
     bad(path, "bake metadata: bad grid layout (voxel size, origin or dims)");
-  m.tolerance = required<openvdb::DoubleMetadata>(path, meta, "tolerance");
-  m.residualTarget = required<openvdb::DoubleMetadata>(path, meta, "residual_target");
-  m.tinyTheta = required<openvdb::DoubleMetadata>(path, meta, "tiny_theta");
-  m.pruneTolerance = required<openvdb::DoubleMetadata>(path, meta, "prune_tolerance");
-  m.maxResidual = required<openvdb::DoubleMetadata>(path, meta, "max_residual");
-  m.maxIterations = required<openvdb::Int32Metadata>(path, meta, "max_iterations");
-  m.maxUnityError = required<openvdb::DoubleMetadata>(path, meta, "max_unity_error");
-  m.maxLinearError = required<openvdb::DoubleMetadata>(path, meta, "max_linear_error");
-  m.statsJson = required<openvdb::StringMetadata>(path, meta, "solver_stats");
+  m.tolerance = meta.template get<double>(path, "tolerance");
+  m.residualTarget = meta.template get<double>(path, "residual_target");
+  m.tinyTheta = meta.template get<double>(path, "tiny_theta");
+  m.pruneTolerance = meta.template get<double>(path, "prune_tolerance");
+  m.maxResidual = meta.template get<double>(path, "max_residual");
+  m.maxIterations = meta.template get<std::int32_t>(path, "max_iterations");
+  m.maxUnityError = meta.template get<double>(path, "max_unity_error");
+  m.maxLinearError = meta.template get<double>(path, "max_linear_error");
+  m.statsJson = meta.template get<std::string>(path, "solver_stats");
   return m;
 }
 
-BakeMetadata readBakeMetadata(const std::string& path) {
-  initializeOpenVdb();
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw Error(ExitCode::NoInput, path, "cannot open the file");
-  }
-  try {
-    openvdb::io::File file(path);
-    file.setCopyMaxBytes(0);
-    file.open(false);
-    const auto meta = file.getMetadata();
-    file.close();
-    return parseBakeMetadata(path, *meta);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    bad(path, std::string("not a readable OpenVDB file: ") + e.what());
-  }
+BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta) {
+  return parseWith(path, MetaMapSource{meta});
 }
+
+BakeMetadata readBakeMetadata(const std::string& path) { return parseWith(path, readRawMetadata(path)); }
 
 }  // namespace cagebake

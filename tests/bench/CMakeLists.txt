@@ -8,3 +8,19 @@ target_link_libraries(cagebake_bench_closed_form PRIVATE cagebake_bake cagebake_
 target_compile_definitions(cagebake_bench_closed_form PRIVATE
   CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc"
   CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
+# Harmonic bake benchmark (conventions.md "Benchmarks"): built by default, not registered with
+# ctest, not run by CI. Runs the real CLI as a subprocess for the bake rows and, in process, our
+# MGPCG against OpenVDB's PCG (openvdb_poisson_baseline.cpp, the only OpenVDB translation unit)
+# and Joshi's Jacobi iteration on the same grid. Run: build/bin/cagebake_bench_harmonic [--quick]
+add_executable(cagebake_bench_harmonic
+  harmonic_bench.cpp
+  openvdb_poisson_baseline.cpp)
+target_link_libraries(cagebake_bench_harmonic PRIVATE cagebake_bake cagebake_mesh_io OpenVDB::openvdb TBB::tbb
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(cagebake_bench_harmonic PRIVATE
+  CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
+  CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+add_dependencies(cagebake_bench_harmonic cagebake)
+

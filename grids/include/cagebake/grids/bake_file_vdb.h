@@ -36,9 +36,12 @@ void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
 // Throws Error(CannotCreate, path, ...) when it cannot be written.
 void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
 
-// Reads and checks the file-level metadata (format name and version, cage, layout). Throws
-// Error(NoInput) when the file cannot be opened, Error(DataError) when it is not an OpenVDB file,
-// has no cagebake metadata, another format version, or inconsistent metadata.
+// Reads and checks the file-level metadata (format name and version, cage, layout) with
+// cagebake's own strict parser of the OpenVDB header and metadata (every length checked against
+// the file; OpenVDB itself reads nothing), so a damaged or hostile file is refused before any
+// grid is touched. Throws Error(NoInput) when the file cannot be opened, Error(DataError) when
+// it is empty, truncated, not an OpenVDB file (220..224), has no cagebake metadata, another
+// format version, or inconsistent metadata (the cage is checked against its fingerprint).
 BakeMetadata readBakeMetadata(const std::string& path);
 // The same from an opened file's metadata map.
 BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta);
