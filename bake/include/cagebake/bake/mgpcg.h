@@ -69,7 +69,8 @@ struct MgpcgOptions {
   double omega = 2.0 / 3.0;
   int fullSweeps = 2;
   int boundarySweeps = 2;
-  std::int32_t maxCoarsestUnknowns = 512;
+  // 64: the dense coarsest solve was ~1/3 of a V-cycle at 512 cells on small grids (Ogre at 64).
+  std::int32_t maxCoarsestUnknowns = 64;
 };
 
 struct LaneReport {
