@@ -12,6 +12,7 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 option(CAGEBAKE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CAGEBAKE_BUILD_TESTS "Build the tests and benchmarks" ON)
+option(CAGEBAKE_FUZZ "Build the libFuzzer harnesses (clang; scripts/fuzz.sh)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -19,6 +20,14 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(CAGEBAKE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CAGEBAKE_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage instrumentation for every library; the harnesses link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(CAGEBAKE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -40,6 +49,10 @@ add_subdirectory(grids)
 add_subdirectory(bake)
 add_subdirectory(runtime)
 add_subdirectory(cli)
+
+if(CAGEBAKE_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 if(CAGEBAKE_BUILD_TESTS)
   enable_testing()
