@@ -227,7 +227,9 @@ TEST(HarmonicBake, DefiningPropertiesAtEverySampleOnEveryCage) {
     EXPECT_TRUE(std::all_of(b.w.begin(), b.w.end(), [](double w) { return std::isfinite(w); })) << named.name;
     EXPECT_EQ(b.bake.stats.unresolvedBand, 0) << named.name;
     // Only sub-voxel features need the neighbour mean (the comb's 0.004-wide tooth).
-    if (named.name.find("thin_comb") == std::string::npos) EXPECT_EQ(b.bake.stats.averagedBand, 0) << named.name;
+    if (named.name.find("thin_comb") == std::string::npos) {
+      EXPECT_EQ(b.bake.stats.averagedBand, 0) << named.name;
+    }
     std::printf("%-24s averaged %4lld unknowns %7lld band %6lld iters %2d  unity %.1e  linear %.1e  min %.1e  band: unity %.1e linear %.1e\n",
                 named.name.c_str(), (long long)b.bake.stats.averagedBand, (long long)b.bake.stats.unknowns, (long long)b.bake.stats.bandSamples,
                 b.bake.stats.maxIterations, unity, linear, minW, bandUnity, bandLinear);
