@@ -309,7 +309,8 @@ SolveRun solveJacobi(const Level& L, int vertexCount, const std::vector<int>& ke
   const LaplaceSystem& sys = L.system;
   const std::int32_t n = sys.unknownCount;
   run.kept.assign(std::size_t(n) * keep.size(), 0.0);
-  const int width = std::min(kBlockLanes, vertexCount);
+  // Joshi's original solves one cage vertex at a time (our blocking is part of what is measured).
+  const int width = 1;
   std::vector<double> b(std::size_t(n) * std::size_t(width)), x(b.size()), y(b.size()), part;
   int blocks = 0;
   for (int first = 0; first < vertexCount; first += width) {
@@ -679,7 +680,7 @@ int run(int argc, char** argv) {
     std::printf("  OpenVDB: setup = index tree + createISLaplacianWithBoundaryConditions (staggered) + IC factorisation "
                 "(serial); its triangular solves are serial too\n");
     std::printf("  Jacobi: x <- x + D^-1 (b - A x) on our system (the 6-neighbour average away from the cage), from 0, "
-                "16 lanes per block\n");
+                "one cage vertex at a time (Joshi's original)\n");
     for (const std::string& s : notes) std::printf("  %s\n", s.c_str());
   }
   std::printf("\nbenchmark wall time: %.1f s\n", secondsSince(tStart));
