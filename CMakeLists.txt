@@ -40,6 +40,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # Debian ships only OpenVDB's Find module (../shared/notes/openvdb.md); it needs Boost iostreams.
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED COMPONENTS openvdb)
+find_package(PNG REQUIRED)  # the verify report's pictures (Debian libpng-dev)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CAGEBAKE_VERSION "${PROJECT_VERSION}")
@@ -48,7 +49,9 @@ set(CAGEBAKE_VERSION "${PROJECT_VERSION}")
 add_subdirectory(grids)
 add_subdirectory(bake)
 add_subdirectory(runtime)
+add_subdirectory(verify)
 add_subdirectory(cli)
+add_subdirectory(python)
 
 if(CAGEBAKE_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -6,7 +6,8 @@ add_executable(cagebake
   bind_command.cpp
   deform_command.cpp
   info_command.cpp
-  verify_command.cpp)
+  verify_command.cpp
+  verify_bake_command.cpp)
 target_compile_definitions(cagebake PRIVATE CAGEBAKE_VERSION="${CAGEBAKE_VERSION}")
-target_link_libraries(cagebake PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_mesh_io
+target_link_libraries(cagebake PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_verify cagebake_mesh_io
   CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)

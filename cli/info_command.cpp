@@ -1,4 +1,4 @@
-// cagebake info FILE: what a cage, model or weights file holds.
+// cagebake info FILE: what a cage, model, weights file or harmonic bake holds.
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -7,6 +7,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
 #include "cagebake/grids/weights_file.h"
+#include "cagebake/runtime/harmonic_bake_file.h"
 #include "cli_support.h"
 
 namespace cagebake::cli {
@@ -38,6 +39,48 @@ nlohmann::json describeWeights(const std::string& path) {
           {"face_weight_nonzeros", w.faceWeights.nonZeros()}};
 }
 
+// A harmonic bake: its metadata and grids, without loading the voxels.
+nlohmann::json describeBake(const std::string& path) {
+  const BakeFileSummary b = describeBakeFile(path);
+  const BakeMetadata& m = b.metadata;
+  nlohmann::json grids = nlohmann::json::array();
+  std::int64_t weightVoxels = 0;
+  std::int64_t sdfVoxels = -1;
+  for (const auto& g : b.grids) {
+    if (g.name == "cage.sdf") sdfVoxels = g.activeVoxels;
+    else if (g.activeVoxels > 0) weightVoxels += g.activeVoxels;
+  }
+  nlohmann::json solver = nlohmann::json::parse(m.statsJson, nullptr, false);
+  nlohmann::json j = {{"kind", "bake"},
+                      {"format", kBakeFormatName},
+                      {"format_version", m.formatVersion},
+                      {"tool_version", m.toolVersion},
+                      {"method", m.method},
+                      {"cage_vertices", m.cageVertices.size()},
+                      {"cage_triangles", m.cageTriangles.size()},
+                      {"cage_fingerprint", m.cageFingerprint},
+                      {"topology_fingerprint", topologyFingerprint(m.cageVertices.size(), m.cageTriangles)},
+                      {"resolution", m.layout.resolution},
+                      {"margin", m.layout.margin},
+                      {"voxel_size", m.layout.voxelSize},
+                      {"origin", {m.layout.origin.x, m.layout.origin.y, m.layout.origin.z}},
+                      {"dims", {m.layout.dims[0], m.layout.dims[1], m.layout.dims[2]}},
+                      {"tolerance", m.tolerance},
+                      {"residual_target", m.residualTarget},
+                      {"prune_tolerance", m.pruneTolerance},
+                      {"max_residual", m.maxResidual},
+                      {"max_iterations", m.maxIterations},
+                      {"max_unity_error", m.maxUnityError},
+                      {"max_linear_error", m.maxLinearError},
+                      {"grids", b.grids.size()},
+                      {"missing_weight_grids", b.missingWeightGrids},
+                      {"has_signed_distance", b.hasSignedDistance},
+                      {"weight_active_voxels", weightVoxels},
+                      {"sdf_active_voxels", sdfVoxels}};
+  if (!solver.is_discarded()) j["solver"] = solver;
+  return j;
+}
+
 nlohmann::json describeMesh(const std::string& path) {
   const PolygonMesh mesh = readMesh(path);
   nlohmann::json j = {{"kind", mesh.faceCount() ? "mesh" : "points"},
@@ -63,7 +106,10 @@ nlohmann::json describeMesh(const std::string& path) {
 }
 
 int runInfo(const InfoOptions& o) {
-  nlohmann::json j = hasWeightsMagic(o.file) ? describeWeights(o.file) : describeMesh(o.file);
+  nlohmann::json j = hasWeightsMagic(o.file)   ? describeWeights(o.file)
+                     : hasOpenVdbMagic(o.file) ? describeBake(o.file)
+                     : hasExtension(o.file, "vdb") ? describeBake(o.file)  // names the problem (not OpenVDB)
+                                                   : describeMesh(o.file);
   j["file"] = o.file;
   if (o.common.json) {
     printJson(o.common, j);
@@ -79,7 +125,7 @@ int runInfo(const InfoOptions& o) {
 
 void registerInfo(CLI::App& app, int& exitCode) {
   auto options = std::make_shared<InfoOptions>();
-  CLI::App* sub = app.add_subcommand("info", "Describe a cage, model or weights file");
+  CLI::App* sub = app.add_subcommand("info", "Describe a cage, model, weights file or harmonic bake");
   sub->add_option("file", options->file, "File to describe")->required();
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runInfo(*options); });

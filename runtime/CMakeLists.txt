@@ -1,4 +1,10 @@
-# cagebake_runtime: deformation from bound weights. Depends on grids only (never on bake).
-add_library(cagebake_runtime src/deformer.cpp)
+# cagebake_runtime: deformation from bound weights, and binding from a harmonic bake (.vdb).
+# Depends on grids only (never on bake, OpenMesh or CLI11); OpenVDB only through
+# cagebake_bake_file, and only src/harmonic_bake_file.cpp includes its headers.
+add_library(cagebake_runtime
+  src/deformer.cpp
+  src/bake_samples.cpp
+  src/binder.cpp
+  src/harmonic_bake_file.cpp)
 target_include_directories(cagebake_runtime PUBLIC include)
-target_link_libraries(cagebake_runtime PUBLIC cagebake_grids TBB::tbb)
+target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb)

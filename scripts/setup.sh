@@ -8,7 +8,9 @@ packages=(
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev
   libtbb-dev libeigen3-dev libopenmesh-dev
   libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-  python3 python3-numpy pybind11-dev
+  python3 python3-numpy python3-dev pybind11-dev
+  libpng-dev  # verify --report's pictures
+  chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
 )
 
 missing=()

@@ -14,6 +14,18 @@ set_tests_properties(python_weights_reader PROPERTIES
   LABELS python
   TIMEOUT 120)
 
+# --- python module test ---
+# The compiled `cagebake` module (python/CMakeLists.txt) against the real CLI; only when the
+# module is built (not in sanitizer builds).
+if(TARGET cagebake_python)
+  add_test(NAME python_bindings
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_bindings.py)
+  set_tests_properties(python_bindings PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
+    LABELS python
+    TIMEOUT 120)
+endif()
+
 # --- unit tests ---
 add_executable(cagebake_unit_tests
   unit/test_cages.cpp
@@ -24,8 +36,14 @@ add_executable(cagebake_unit_tests
   unit/deformer_test.cpp
   unit/harmonic_solver_test.cpp
   unit/harmonic_bake_test.cpp
-  unit/bake_file_test.cpp)
+  unit/bake_file_test.cpp
+  unit/runtime_test_bake.cpp
+  unit/runtime_bake_file_test.cpp
+  unit/runtime_binder_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids GTest::gtest_main TBB::tbb)
+# The verify library (docs/verify.md): checks, slices, pictures.
+target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
+target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # --- CLI tests ---
@@ -34,6 +52,8 @@ gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 file(GLOB CAGEBAKE_CLI_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp")
 add_executable(cagebake_cli_tests ${CAGEBAKE_CLI_TEST_SOURCES})
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_grids nlohmann_json::nlohmann_json GTest::gtest_main)
+# verify_bake_defects.cpp plants defects in bakes with OpenVDB (the verify tests).
+target_link_libraries(cagebake_cli_tests PRIVATE cagebake_bake_file)
 target_compile_definitions(cagebake_cli_tests PRIVATE
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
   CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"

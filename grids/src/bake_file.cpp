@@ -236,22 +236,25 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
 }
 
 std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
-  std::uint64_t h = 1469598103934665603ull;
-  const auto mix = [&h](const void* data, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(data);
-    for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+  // Word-wise (two 64-bit mixing rounds per value): a byte-wise hash cost more to verify than
+  // reading the grids.
+  std::uint64_t h = 0x84222325cbf29ce4ull;
+  const auto mix = [&h](std::uint64_t word) {
+    h ^= word;
+    h *= 0x9e3779b97f4a7c15ull;
+    h ^= h >> 29;
   };
   std::uint64_t count = 0;
   for (auto it = grid.tree().cbeginValueOn(); it; ++it, ++count) {
     const openvdb::Coord c = it.getCoord();
-    const std::int32_t xyz[3] = {c.x(), c.y(), c.z()};
     const float v = *it;
-    const std::uint64_t voxels = it.getVoxelCount();
-    mix(xyz, sizeof xyz);
-    mix(&v, sizeof v);
-    mix(&voxels, sizeof voxels);
+    std::uint32_t bits;
+    std::memcpy(&bits, &v, 4);
+    mix(std::uint64_t(std::uint32_t(c.x())) | (std::uint64_t(std::uint32_t(c.y())) << 32));
+    mix(std::uint64_t(std::uint32_t(c.z())) | (std::uint64_t(bits) << 32));
+    if (it.isTileValue()) mix(it.getVoxelCount());
   }
-  mix(&count, sizeof count);
+  mix(count);
   return h;
 }
 

@@ -42,6 +42,10 @@ WeightChecks checkWeights(const BoundWeights& w) {
       c.maxLinearError = linear;
       c.worstLinearPoint = p;
     }
+    if (!(w.pointFlags[p] & kPointExtended) && !(linear <= c.maxLinearErrorUnextended)) {
+      c.maxLinearErrorUnextended = linear;
+      c.worstLinearUnextendedPoint = p;
+    }
     if (w.pointFlags[p] & kPointExtended) ++c.flaggedOutside;
     if (w.pointFlags[p] & kPointNearSurface) ++c.flaggedNearSurface;
   }

@@ -24,3 +24,18 @@ target_compile_definitions(cagebake_bench_harmonic PRIVATE
   CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 add_dependencies(cagebake_bench_harmonic cagebake)
 
+# Harmonic runtime benchmark (conventions.md "Benchmarks"): built by default, not registered
+# with ctest, not run by CI. Bakes the four QMVC cages with the CLI once (kept in
+# build/bench-bakes), binds and deforms each model, and measures the naive baseline
+# (runtime_baseline.cpp, the only OpenVDB translation unit) in the same run.
+# Run: build/bin/cagebake_bench_runtime [--repeat N] [--max-influences K]
+add_executable(cagebake_bench_runtime
+  runtime_bench.cpp
+  runtime_baseline.cpp)
+target_link_libraries(cagebake_bench_runtime PRIVATE cagebake_runtime cagebake_mesh_io TBB::tbb)
+target_compile_definitions(cagebake_bench_runtime PRIVATE
+  CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc"
+  CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
+  CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
+  CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+add_dependencies(cagebake_bench_runtime cagebake)

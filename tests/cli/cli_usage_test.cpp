@@ -136,9 +136,11 @@ TEST_F(CliUsage, VerifyBadThreshold) {
   expectError(run({"verify", path("w.cbw"), "--max-unity-error", "abc"}), 64, "", {"--max-unity-error"});
 }
 
-TEST_F(CliUsage, BindFromBakeIsNotAvailable) {
+TEST_F(CliUsage, BindFromSomethingThatIsNotABake) {
+  // Binding from a .vdb works since the runtime (cli_runtime_test.cpp); a text file named
+  // .vdb is bad input data.
   const std::string bake = input("bake.vdb", "not really a bake\n");
-  expectError(run({"bind", bake, model_, "-o", out_}), 64, bake, {"not available"});
+  expectError(run({"bind", bake, model_, "-o", out_}), 65, bake, {"not an OpenVDB file"});
 }
 
 }  // namespace

@@ -21,6 +21,10 @@ struct WeightChecks {
   std::size_t nonFinite = 0;    // weights that are NaN or infinite (must be 0)
   std::size_t flaggedOutside = 0;
   std::size_t flaggedNearSurface = 0;
+  // The linear error over the points without the kPointExtended flag (harmonic: the points
+  // inside the cage; an outside policy need not reproduce its points).
+  double maxLinearErrorUnextended = 0.0;
+  std::size_t worstLinearUnextendedPoint = 0;
 };
 
 WeightChecks checkWeights(const BoundWeights& weights);

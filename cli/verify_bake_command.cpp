@@ -1,0 +1,313 @@
+// cagebake verify BAKE.vdb [--model MODEL] [--against GOLDEN] [--json [REPORT]] [--report DIR]:
+// numerical checks of a harmonic bake (docs/verify.md).
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/error.h"
+#include "cagebake/grids/mesh_io.h"
+#include "cagebake/verify/bake_report.h"
+#include "verify_bake.h"
+
+namespace cagebake::cli {
+namespace {
+
+std::string scientific(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << std::scientific << v;
+  return s.str();
+}
+
+std::string withoutTrailingSlashes(std::string dir) {
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  return dir;
+}
+
+// The report directory must exist and be writable, or be creatable (its parent exists and is
+// writable); checked before any work.
+void checkReportDirectory(const std::string& dir) {
+  struct stat st {};
+  if (stat(dir.c_str(), &st) == 0) {
+    if (!S_ISDIR(st.st_mode)) throw Error(ExitCode::CannotCreate, dir, "cannot write the report: not a directory");
+    if (access(dir.c_str(), W_OK | X_OK) != 0)
+      throw Error(ExitCode::CannotCreate, dir, "cannot write the report: the directory is not writable");
+    return;
+  }
+  checkOutputWritable(dir);
+}
+
+std::vector<std::size_t> parseVertexList(const std::string& text, std::size_t vertexCount) {
+  std::vector<std::size_t> out;
+  std::stringstream in(text);
+  std::string item;
+  const auto badList = [&] {
+    return Error(ExitCode::Usage, "--report-vertices", "'" + text + "' is not a list of cage vertex indices (example: 0,5,9)");
+  };
+  while (std::getline(in, item, ',')) {
+    if (item.empty() || item.size() > 12 || !std::all_of(item.begin(), item.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      throw badList();
+    const std::size_t v = std::stoull(item);
+    if (v >= vertexCount)
+      throw Error(ExitCode::Usage, "--report-vertices",
+                  "cage vertex " + item + " does not exist (the bake's cage has " + std::to_string(vertexCount) + " vertices)");
+    if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
+  }
+  if (out.empty() || text.back() == ',') throw badList();
+  return out;
+}
+
+nlohmann::json checkJson(const BakeCheck& c) {
+  return {{"key", c.key},           {"name", c.name},     {"quantity", c.quantity},
+          {"value", c.value},       {"threshold", c.threshold},
+          {"bound", c.lowerBound ? "min" : "max"},       {"where", c.where}, {"passed", c.passed}};
+}
+
+nlohmann::json sampleJson(const BakeGridTable& t, std::int64_t sample) {
+  if (sample < 0) return nullptr;
+  const auto c = t.coordinates(sample);
+  return {c[0], c[1], c[2]};
+}
+
+}  // namespace
+
+void addVerifyBakeOptions(CLI::App& sub, VerifyBakeOptions& o) {
+  BakeThresholds& t = o.thresholds;
+  o.minWeight = sub.add_option("--min-weight", t.minWeight, "Bake: smallest allowed w_i at interior samples")->capture_default_str();
+  o.maxWeight = sub.add_option("--max-weight", t.maxWeight, "Bake: largest allowed w_i at interior samples")->capture_default_str();
+  o.maxResidual = sub.add_option("--max-residual", t.maxResidual,
+                                 "Bake: largest allowed solver residual (default: the file's residual_target)");
+  o.modelOption = sub.add_option("--model", o.model, "Bake: also check the bake at this model's points (mesh or .xyz)");
+  o.maxOutsideFraction = sub.add_option("--max-outside-fraction", t.maxOutsideFraction,
+                                        "Bake, with --model: largest allowed fraction of model points outside the cage")
+                             ->check(CLI::Range(0.0, 1.0))
+                             ->capture_default_str();
+  o.againstOption = sub.add_option("--against", o.against, "Bake: compare with GOLDEN, another bake of the same cage");
+  o.maxWeightDifference = sub.add_option("--max-weight-difference", t.maxWeightDifference,
+                                         "Bake, with --against: largest allowed |w_i - golden w_i|")->capture_default_str();
+  o.maxRmsWeightDifference = sub.add_option("--max-rms-weight-difference", t.maxRmsWeightDifference,
+                                            "Bake, with --against: largest allowed RMS weight difference")->capture_default_str();
+  o.maxDeformationDifference =
+      sub.add_option("--max-deformation-difference", t.maxDeformationDifference,
+                     "Bake, with --against: largest allowed deformation difference, relative to the cage diagonal")
+          ->capture_default_str();
+  o.reportOption = sub.add_option("--report", o.reportDir, "Bake: write an HTML report, DIR/index.html with its pictures");
+  o.reportVerticesOption = sub.add_option("--report-vertices", o.reportVertices,
+                                          "Bake, with --report: cage vertices to draw, e.g. 0,5,9 (default: the 4 with the "
+                                          "largest support)");
+  if (CLI::Option* flag = sub.get_option_no_throw("--json")) sub.remove_option(flag);
+  o.jsonOption = sub.add_option("--json", o.jsonReport,
+                                "Print a machine-readable summary on stdout at the end, or write it to REPORT")
+                     ->expected(0, 1);
+}
+
+void resolveVerifyArguments(std::string& file, CommonOptions& common, VerifyBakeOptions& o) {
+  if (o.jsonOption && o.jsonOption->count() > 0) {
+    std::string value = o.jsonReport;
+    if (file.empty() && !value.empty()) {  // `verify --json FILE`: the value was the file
+      file = value;
+      value.clear();
+    }
+    common.json = value.empty() || value == "-";
+    o.jsonReport = common.json ? std::string() : value;
+  } else {
+    o.jsonReport.clear();
+  }
+  if (file.empty()) throw CLI::RequiredError("file");
+}
+
+void rejectBakeOnlyOptions(const std::string& file, const VerifyBakeOptions& o) {
+  for (CLI::Option* opt : {o.modelOption, o.againstOption, o.reportOption, o.reportVerticesOption, o.minWeight, o.maxWeight,
+                           o.maxResidual, o.maxOutsideFraction, o.maxWeightDifference, o.maxRmsWeightDifference,
+                           o.maxDeformationDifference})
+    if (opt && opt->count() > 0)
+      throw Error(ExitCode::Usage, opt->get_name(), "applies to harmonic bakes (.vdb) only; " + file + " is a weights file");
+}
+
+bool isBakePath(const std::string& file) { return hasExtension(file, "vdb") || startsWithOpenVdbMagic(file); }
+
+void emitVerifyJson(const CommonOptions& common, const VerifyBakeOptions& o, const nlohmann::json& document) {
+  if (o.jsonReport.empty()) {
+    printJson(common, document);
+    return;
+  }
+  AtomicOutput out(o.jsonReport);
+  {
+    std::ofstream f(out.temporaryPath(), std::ios::binary);
+    f << document.dump(2) << "\n";
+    f.flush();
+    if (!f) throw Error(ExitCode::CannotCreate, o.jsonReport, "cannot write the JSON report");
+  }
+  out.commit();
+}
+
+int runVerifyBake(const std::string& file, const CommonOptions& common, const VerifyBakeOptions& o,
+                  std::optional<double> maxUnityError, std::optional<double> maxLinearError) {
+  const auto threads = limitThreads(common);
+  BakeThresholds th = o.thresholds;
+  if (maxUnityError) th.maxUnityError = *maxUnityError;
+  if (maxLinearError) th.maxLinearError = *maxLinearError;
+  if (o.reportVerticesOption && o.reportVerticesOption->count() > 0 && o.reportDir.empty())
+    throw Error(ExitCode::Usage, "--report-vertices", "needs --report DIR");
+  if (o.maxOutsideFraction && o.maxOutsideFraction->count() > 0 && o.model.empty())
+    throw Error(ExitCode::Usage, "--max-outside-fraction", "needs --model MODEL");
+  for (CLI::Option* opt : {o.maxWeightDifference, o.maxRmsWeightDifference, o.maxDeformationDifference})
+    if (opt && opt->count() > 0 && o.against.empty()) throw Error(ExitCode::Usage, opt->get_name(), "needs --against GOLDEN");
+  const std::string reportDir = withoutTrailingSlashes(o.reportDir);
+  std::vector<std::string> inputs = {file};
+  if (!o.model.empty()) inputs.push_back(o.model);
+  if (!o.against.empty()) inputs.push_back(o.against);
+  if (!o.jsonReport.empty()) checkOutputWritable(o.jsonReport, inputs);
+  if (!reportDir.empty()) checkReportDirectory(reportDir);
+
+  const BakeGridTable table = loadBakeGrids(file);
+  const Cage cage = cageOfBake(table);
+  std::vector<std::size_t> reportVertices;
+  if (!reportDir.empty())
+    reportVertices = o.reportVertices.empty() ? largestSupportVertices(table, 4) : parseVertexList(o.reportVertices, table.vertexCount);
+
+  const SampleFigures samples = measureSamples(table, cage);
+  const ResidualFigures residuals = measureResiduals(table, th.maxResidual);
+  std::vector<BakeCheck> checks = sampleChecks(table, samples, th);
+  for (BakeCheck& c : residualChecks(residuals)) checks.push_back(std::move(c));
+
+  std::optional<ModelFigures> model;
+  if (!o.model.empty()) {
+    const PolygonMesh mesh = readMesh(o.model);
+    model = measureModel(table, cage, o.model, mesh.points);
+    for (BakeCheck& c : modelChecks(*model, th)) checks.push_back(std::move(c));
+  }
+  std::optional<GoldenFigures> golden;
+  if (!o.against.empty()) {
+    const BakeMetadata goldenMeta = loadBakeMetadata(o.against);
+    if (goldenMeta.cageFingerprint != table.metadata.cageFingerprint)
+      throw Error(ExitCode::DataError, o.against,
+                  "the golden bake is of another cage (fingerprint " + goldenMeta.cageFingerprint + ", " + file + " has " +
+                      table.metadata.cageFingerprint + ")",
+                  "compare against a bake of the same rest cage");
+    const BakeGridTable goldenTable = loadBakeGrids(o.against);
+    golden = compareWithGolden(table, goldenTable, cage);
+    for (BakeCheck& c : goldenChecks(table, *golden, th)) checks.push_back(std::move(c));
+  }
+
+  std::vector<std::string> failures;
+  for (const BakeCheck& c : checks)
+    if (!c.passed) failures.push_back(c.failureText());
+  for (const std::string& f : failures) std::cerr << "cagebake: check failed: " << file << ": " << f << "\n";
+
+  const BakeMetadata& m = table.metadata;
+  const BakeGridLayout& L = m.layout;
+  if (!reportDir.empty()) {
+    BakeReportInput in;
+    in.file = file;
+    in.checks = checks;
+    in.vertices = reportVertices;
+    in.linearErrors = &samples.linearErrors;
+    in.linearThreshold = th.maxLinearError;
+    in.deadZone = std::abs(th.minWeight);
+    in.toolVersion = CAGEBAKE_VERSION;
+    const auto add = [&in](const std::string& k, const std::string& v) { in.figures.emplace_back(k, v); };
+    add("cage vertices / triangles", std::to_string(m.cageVertices.size()) + " / " + std::to_string(m.cageTriangles.size()));
+    add("cage fingerprint", m.cageFingerprint);
+    add("cage bounding-box diagonal", scientific(cage.diagonal));
+    add("baked by", "cagebake " + m.toolVersion);
+    add("resolution, voxel size", std::to_string(L.resolution) + ", " + scientific(L.voxelSize));
+    add("samples (dims)", std::to_string(L.dims[0]) + " x " + std::to_string(L.dims[1]) + " x " + std::to_string(L.dims[2]));
+    add("interior samples / valued samples", std::to_string(samples.interiorSamples) + " / " + std::to_string(samples.valuedSamples));
+    add("tolerance, residual target", scientific(m.tolerance) + ", " + scientific(m.residualTarget));
+    add("max residual, max iterations", scientific(m.maxResidual) + ", " + std::to_string(m.maxIterations));
+    add("bake's own max |sum w - 1|, max |sum w v - x| (metadata, double solution)",
+        scientific(m.maxUnityError) + ", " + scientific(m.maxLinearError));
+    add("stored weights: max |sum w - 1|, min w, max w", scientific(samples.maxUnityError) + ", " +
+                                                              scientific(samples.minWeight) + ", " + scientific(samples.maxWeight));
+    add("stored weights: max |sum w v - x| / diagonal", scientific(samples.maxLinearError));
+    if (model)
+      add("model " + model->file, std::to_string(model->points) + " points, " + std::to_string(model->outside) +
+                                      " outside the cage, " + std::to_string(model->withoutData) +
+                                      " without bake data; max linear error " + scientific(model->maxLinearError));
+    if (golden)
+      add("golden " + golden->file,
+          std::string(golden->sameLayout ? "same layout" : "other layout (trilinear)") + ", " +
+              std::to_string(golden->commonSamples) + " common interior samples; max |dw| " +
+              scientific(golden->maxWeightDifference) + ", rms " + scientific(golden->rmsWeightDifference) +
+              ", max deformation difference " + scientific(golden->maxDeformationDifference) + " x diagonal over " +
+              std::to_string(golden->poses) + " poses");
+    writeBakeReport(reportDir, table, cage, in);
+  }
+
+  say(common, failures.empty() ? "verify: all checks passed for " + file
+                               : "verify: " + std::to_string(failures.size()) + " checks failed for " + file);
+  if (!reportDir.empty()) say(common, "verify: report written to " + reportDir + "/index.html");
+
+  nlohmann::json j = {{"command", "verify"},
+                      {"kind", "bake"},
+                      {"file", file},
+                      {"cage_vertices", m.cageVertices.size()},
+                      {"cage_triangles", m.cageTriangles.size()},
+                      {"cage_fingerprint", m.cageFingerprint},
+                      {"resolution", L.resolution},
+                      {"voxel_size", L.voxelSize},
+                      {"dims", {L.dims[0], L.dims[1], L.dims[2]}},
+                      {"diagonal", cage.diagonal},
+                      {"interior_samples", samples.interiorSamples},
+                      {"valued_samples", samples.valuedSamples},
+                      {"interior_samples_without_weights", table.insideWithoutWeights},
+                      {"non_finite", samples.nonFinite},
+                      {"max_unity_error", samples.maxUnityError},
+                      {"worst_unity_sample", sampleJson(table, samples.worstUnitySample)},
+                      {"min_weight", samples.minWeight},
+                      {"max_weight", samples.maxWeight},
+                      {"max_linear_error_relative", samples.maxLinearError},
+                      {"worst_linear_sample", sampleJson(table, samples.worstLinearSample)},
+                      {"residual_target", residuals.residualTarget},
+                      {"residual_threshold", residuals.threshold},
+                      {"max_residual", residuals.maxResidual},
+                      {"unconverged_vertices", residuals.unconverged},
+                      {"thresholds",
+                       {{"max_unity_error", th.maxUnityError},
+                        {"min_weight", th.minWeight},
+                        {"max_weight", th.maxWeight},
+                        {"max_linear_error", th.maxLinearError},
+                        {"max_residual", residuals.threshold},
+                        {"max_outside_fraction", th.maxOutsideFraction},
+                        {"max_weight_difference", th.maxWeightDifference},
+                        {"max_rms_weight_difference", th.maxRmsWeightDifference},
+                        {"max_deformation_difference", th.maxDeformationDifference}}},
+                      {"checks", nlohmann::json::array()},
+                      {"model", nullptr},
+                      {"against", nullptr},
+                      {"report", reportDir.empty() ? nlohmann::json(nullptr) : nlohmann::json(reportDir + "/index.html")},
+                      {"passed", failures.empty()},
+                      {"failures", failures}};
+  for (const BakeCheck& c : checks) j["checks"].push_back(checkJson(c));
+  if (model)
+    j["model"] = {{"file", model->file},
+                  {"points", model->points},
+                  {"points_outside", model->outside},
+                  {"points_without_data", model->withoutData},
+                  {"outside_fraction", model->outsideFraction},
+                  {"max_linear_error_relative", model->maxLinearError},
+                  {"worst_linear_point", model->worstLinearPoint},
+                  {"max_raw_unity_error", model->maxRawUnityError}};
+  if (golden)
+    j["against"] = {{"file", golden->file},
+                    {"same_layout", golden->sameLayout},
+                    {"common_samples", golden->commonSamples},
+                    {"skipped_samples", golden->skippedSamples},
+                    {"max_weight_difference", golden->maxWeightDifference},
+                    {"worst_sample", sampleJson(table, golden->worstSample)},
+                    {"worst_vertex", golden->worstVertex},
+                    {"rms_weight_difference", golden->rmsWeightDifference},
+                    {"poses", golden->poses},
+                    {"max_deformation_difference_relative", golden->maxDeformationDifference},
+                    {"rms_deformation_difference_relative", golden->rmsDeformationDifference}};
+  emitVerifyJson(common, o, j);
+  return failures.empty() ? 0 : static_cast<int>(ExitCode::CheckFailed);
+}
+
+}  // namespace cagebake::cli

@@ -1,0 +1,386 @@
+// The `cagebake` Python module (pybind11 + numpy; docs/python.md): open a harmonic bake, bind
+// points from it, deform, read/write weights and meshes, and the closed-form mean value and
+// Green coordinates. Thin: every computation is the C++ library's, GIL released while it runs.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <tbb/global_control.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cagebake/bake/green.h"
+#include "cagebake/bake/mean_value.h"
+#include "cagebake/grids/cage.h"
+#include "cagebake/grids/error.h"
+#include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/weights_checks.h"
+#include "cagebake/grids/weights_file.h"
+#include "cagebake/runtime/binder.h"
+#include "cagebake/runtime/deformer.h"
+#include "cagebake/runtime/harmonic_bake_file.h"
+
+namespace py = pybind11;
+using namespace cagebake;
+
+namespace {
+
+using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Indices = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+
+std::unique_ptr<tbb::global_control> limitThreads(int threads) {
+  if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
+  if (threads == 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+}
+
+std::vector<Vec3> toPoints(const Doubles& a, const char* what) {
+  if (a.ndim() != 2 || a.shape(1) != 3) throw py::value_error(std::string(what) + " must have shape (N, 3)");
+  std::vector<Vec3> out(std::size_t(a.shape(0)));
+  const double* d = a.data();
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = {d[3 * i], d[3 * i + 1], d[3 * i + 2]};
+  return out;
+}
+
+py::array_t<double> fromPoints(const std::vector<Vec3>& p) {
+  py::array_t<double> out({py::ssize_t(p.size()), py::ssize_t(3)});
+  double* d = out.mutable_data();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    d[3 * i] = p[i].x;
+    d[3 * i + 1] = p[i].y;
+    d[3 * i + 2] = p[i].z;
+  }
+  return out;
+}
+
+std::vector<Triangle> toTriangles(const Indices& a, std::size_t vertexCount) {
+  if (a.ndim() != 2 || a.shape(1) != 3) throw py::value_error("triangles must have shape (T, 3)");
+  std::vector<Triangle> out(std::size_t(a.shape(0)));
+  const std::int64_t* d = a.data();
+  for (std::size_t t = 0; t < out.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const std::int64_t v = d[3 * t + std::size_t(k)];
+      if (v < 0 || std::uint64_t(v) >= vertexCount) throw py::value_error("triangle " + std::to_string(t) + " references a missing vertex");
+      out[t][std::size_t(k)] = std::uint32_t(v);
+    }
+  return out;
+}
+
+py::array_t<std::uint32_t> fromTriangles(const std::vector<Triangle>& t) {
+  py::array_t<std::uint32_t> out({py::ssize_t(t.size()), py::ssize_t(3)});
+  std::uint32_t* d = out.mutable_data();
+  for (std::size_t i = 0; i < t.size(); ++i)
+    for (int k = 0; k < 3; ++k) d[3 * i + std::size_t(k)] = t[i][std::size_t(k)];
+  return out;
+}
+
+template <class T>
+py::array_t<T> copyOf(const std::vector<T>& v) {
+  py::array_t<T> out(py::ssize_t(v.size()));
+  std::copy(v.begin(), v.end(), out.mutable_data());
+  return out;
+}
+
+// Faces: None, or a sequence of index sequences (polygons kept verbatim).
+void setFaces(PolygonMesh& mesh, const py::object& faces) {
+  mesh.faceOffsets = {0};
+  mesh.faceIndices.clear();
+  if (faces.is_none()) return;
+  for (const py::handle f : faces) {
+    std::size_t n = 0;
+    for (const py::handle i : f) {
+      const long v = py::cast<long>(i);
+      if (v < 0 || std::size_t(v) >= mesh.points.size()) throw py::value_error("a face references a missing point");
+      mesh.faceIndices.push_back(std::uint32_t(v));
+      ++n;
+    }
+    if (n < 3) throw py::value_error("a face has fewer than 3 vertices");
+    mesh.faceOffsets.push_back(std::uint32_t(mesh.faceIndices.size()));
+  }
+}
+
+py::list facesOf(const PolygonMesh& mesh) {
+  py::list out;
+  for (std::size_t f = 0; f < mesh.faceCount(); ++f) {
+    py::array_t<std::uint32_t> face(py::ssize_t(mesh.faceSize(f)));
+    std::copy(mesh.faceIndices.begin() + mesh.faceOffsets[f], mesh.faceIndices.begin() + mesh.faceOffsets[f + 1],
+              face.mutable_data());
+    out.append(face);
+  }
+  return out;
+}
+
+Cage cageOf(const Doubles& vertices, const Indices& triangles) {
+  TriangleMesh mesh;
+  mesh.points = toPoints(vertices, "cage_vertices");
+  mesh.triangles = toTriangles(triangles, mesh.points.size());
+  return makeCage(std::move(mesh), "cage");
+}
+
+struct Bake {
+  HarmonicBakeFile file;
+};
+
+struct Weights {
+  BoundWeights bound;
+  HarmonicBindReport report;  // harmonic binds only
+};
+
+py::array_t<double> dense(const SparseRows& rows, std::size_t columns) {
+  py::array_t<double> out({py::ssize_t(rows.rows()), py::ssize_t(columns)});
+  double* d = out.mutable_data();
+  std::fill(d, d + rows.rows() * columns, 0.0);
+  for (std::size_t p = 0; p < rows.rows(); ++p)
+    for (auto k = rows.offsets[p]; k < rows.offsets[p + 1]; ++k) d[p * columns + rows.columns[k]] = rows.values[k];
+  return out;
+}
+
+OutsidePolicy parsePolicy(const std::string& outside) {
+  if (outside == "nearest") return OutsidePolicy::Nearest;
+  if (outside == "error") return OutsidePolicy::Error;
+  if (outside == "mvc") return OutsidePolicy::Defer;
+  throw py::value_error("outside must be 'nearest', 'error' or 'mvc', got '" + outside + "'");
+}
+
+Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, const std::string& outside,
+             int maxInfluences, double threshold, int threads) {
+  PolygonMesh model;
+  model.points = toPoints(points, "points");
+  setFaces(model, faces);
+  HarmonicBindOptions options;
+  options.outside = parsePolicy(outside);
+  if (maxInfluences < 0) throw py::value_error("max_influences must be >= 0 (0: all)");
+  options.maxInfluences = maxInfluences;
+  options.threshold = threshold;
+  options.pointsName = "points";
+  Weights w;
+  {
+    py::gil_scoped_release release;
+    const auto limit = limitThreads(threads);
+    w.bound = bindHarmonic(bake.file, std::move(model), options, &w.report);
+    if (options.outside == OutsidePolicy::Defer && w.report.outside) {
+      // The runtime reports the points outside; mean value coordinates fill them (as the CLI).
+      std::vector<std::uint32_t> outsidePoints;
+      std::vector<Vec3> at;
+      for (std::size_t p = 0; p < w.bound.pointFlags.size(); ++p)
+        if (w.bound.pointFlags[p] & kPointExtended) {
+          outsidePoints.push_back(std::uint32_t(p));
+          at.push_back(w.bound.model.points[p]);
+        }
+      const Cage cage = makeCage(TriangleMesh{w.bound.cageVertices, w.bound.cageTriangles}, bake.file.path());
+      const std::size_t V = cage.vertexCount();
+      const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
+      SparseRows rows;
+      std::vector<std::uint32_t> scratch(V);
+      for (std::size_t k = 0; k < at.size(); ++k)
+        appendSparsifiedRow(lambda.data() + k * V, V, threshold, maxInfluences, rows, scratch.data());
+      w.bound.vertexWeights = spliceRows(w.bound.vertexWeights, outsidePoints, rows);
+    }
+  }
+  return w;
+}
+
+py::array_t<double> deform(const Weights& w, const Doubles& posed, int threads) {
+  const std::vector<Vec3> cage = toPoints(posed, "posed");
+  if (cage.size() != w.bound.cageVertices.size())
+    throw py::value_error("posed cage has " + std::to_string(cage.size()) + " vertices, the rest cage has " +
+                          std::to_string(w.bound.cageVertices.size()));
+  std::vector<Vec3> out;
+  {
+    py::gil_scoped_release release;
+    const auto limit = limitThreads(threads);
+    Deformer(w.bound).deform(cage, out);
+  }
+  return fromPoints(out);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(cagebake, m) {
+  m.doc() = "cagebake: cage-based deformation (harmonic bakes, mean value and Green coordinates). See docs/python.md.";
+  m.attr("__version__") = CAGEBAKE_VERSION;
+
+  // cagebake::Error -> Python: missing input FileNotFoundError, unwritable output OSError,
+  // everything else ValueError; the message is "<file>: <what>".
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Error& e) {
+      const std::string text = (e.file().empty() ? "" : e.file() + ": ") + e.what();
+      if (e.code() == ExitCode::NoInput) PyErr_SetString(PyExc_FileNotFoundError, text.c_str());
+      else if (e.code() == ExitCode::CannotCreate) PyErr_SetString(PyExc_OSError, text.c_str());
+      else if (e.code() == ExitCode::Resources) PyErr_SetString(PyExc_MemoryError, text.c_str());
+      else PyErr_SetString(PyExc_ValueError, text.c_str());
+    }
+  });
+
+  py::class_<Bake>(m, "Bake", "An opened harmonic bake (.vdb), its grids converted to one flat table.")
+      .def_property_readonly("path", [](const Bake& b) { return b.file.path(); })
+      .def_property_readonly("vertex_count", [](const Bake& b) { return b.file.vertexCount(); })
+      .def_property_readonly("cage_vertices", [](const Bake& b) { return fromPoints(b.file.metadata().cageVertices); })
+      .def_property_readonly("cage_triangles", [](const Bake& b) { return fromTriangles(b.file.metadata().cageTriangles); })
+      .def_property_readonly("cage_fingerprint", [](const Bake& b) { return b.file.metadata().cageFingerprint; })
+      .def_property_readonly("resolution", [](const Bake& b) { return b.file.layout().resolution; })
+      .def_property_readonly("voxel_size", [](const Bake& b) { return b.file.layout().voxelSize; })
+      .def_property_readonly("origin", [](const Bake& b) {
+        const Vec3 o = b.file.layout().origin;
+        return py::make_tuple(o.x, o.y, o.z);
+      })
+      .def_property_readonly("dims", [](const Bake& b) {
+        const auto& d = b.file.layout().dims;
+        return py::make_tuple(d[0], d[1], d[2]);
+      })
+      .def_property_readonly("valued_samples", [](const Bake& b) { return b.file.stats().valuedSamples; })
+      .def_property_readonly("inside_samples", [](const Bake& b) { return b.file.stats().insideSamples; })
+      .def_property_readonly("metadata", [](const Bake& b) {
+        const BakeMetadata& m = b.file.metadata();
+        py::dict d;
+        d["format_version"] = m.formatVersion;
+        d["tool_version"] = m.toolVersion;
+        d["method"] = m.method;
+        d["tolerance"] = m.tolerance;
+        d["residual_target"] = m.residualTarget;
+        d["prune_tolerance"] = m.pruneTolerance;
+        d["max_residual"] = m.maxResidual;
+        d["max_iterations"] = m.maxIterations;
+        d["max_unity_error"] = m.maxUnityError;
+        d["max_linear_error"] = m.maxLinearError;
+        d["solver_stats"] = m.statsJson;
+        return d;
+      })
+      .def("inside", [](const Bake& b, const Doubles& points) {
+        const std::vector<Vec3> x = toPoints(points, "points");
+        py::array_t<bool> out(py::ssize_t(x.size()));
+        bool* d = out.mutable_data();
+        for (std::size_t i = 0; i < x.size(); ++i) d[i] = insideBakeCage(b.file, x[i]);
+        return out;
+      }, py::arg("points"), "Inside the bake's cage (winding number >= 1/2), per point: bool (N,)")
+      .def("signed_distance", [](const Bake& b, const Doubles& points) {
+        const std::vector<Vec3> x = toPoints(points, "points");
+        py::array_t<double> out(py::ssize_t(x.size()));
+        double* d = out.mutable_data();
+        for (std::size_t i = 0; i < x.size(); ++i) d[i] = bakeSignedDistance(b.file.samples(), x[i]);
+        return out;
+      }, py::arg("points"), "Trilinear cage.sdf (world units, negative inside): float64 (N,)")
+      .def("sample", [](const Bake& b, const Doubles& points) {
+        const std::vector<Vec3> x = toPoints(points, "points");
+        const std::size_t V = b.file.vertexCount();
+        py::array_t<double> out({py::ssize_t(x.size()), py::ssize_t(V)});
+        double* d = out.mutable_data();
+        for (std::size_t i = 0; i < x.size(); ++i) sampleBakeWeights(b.file.samples(), x[i], d + i * V);
+        return out;
+      }, py::arg("points"), "Raw trilinear weights (not normalised, not sparsified): float64 (N, V)")
+      .def("__repr__", [](const Bake& b) {
+        return "<cagebake.Bake " + b.file.path() + ": " + std::to_string(b.file.vertexCount()) + " cage vertices, resolution " +
+               std::to_string(b.file.layout().resolution) + ">";
+      });
+
+  py::class_<Weights>(m, "Weights", "A bound model: sparse weights plus everything deform needs.")
+      .def_property_readonly("method", [](const Weights& w) { return methodName(w.bound.method); })
+      .def_property_readonly("points", [](const Weights& w) { return fromPoints(w.bound.model.points); })
+      .def_property_readonly("faces", [](const Weights& w) { return facesOf(w.bound.model); })
+      .def_property_readonly("cage_vertices", [](const Weights& w) { return fromPoints(w.bound.cageVertices); })
+      .def_property_readonly("cage_triangles", [](const Weights& w) { return fromTriangles(w.bound.cageTriangles); })
+      .def_property_readonly("cage_fingerprint", [](const Weights& w) { return w.bound.cageFingerprint; })
+      .def_property_readonly("offsets", [](const Weights& w) { return copyOf(w.bound.vertexWeights.offsets); })
+      .def_property_readonly("columns", [](const Weights& w) { return copyOf(w.bound.vertexWeights.columns); })
+      .def_property_readonly("values", [](const Weights& w) { return copyOf(w.bound.vertexWeights.values); })
+      .def_property_readonly("flags", [](const Weights& w) { return copyOf(w.bound.pointFlags); })
+      .def_property_readonly("outside", [](const Weights& w) {
+        std::vector<std::uint32_t> out;
+        for (std::size_t p = 0; p < w.bound.pointFlags.size(); ++p)
+          if (w.bound.pointFlags[p] & kPointExtended) out.push_back(std::uint32_t(p));
+        return copyOf(out);
+      }, "Indices of the points outside the cage (flag 'extended')")
+      .def_property_readonly("nonzeros", [](const Weights& w) { return w.bound.vertexWeights.nonZeros(); })
+      .def("dense", [](const Weights& w) { return dense(w.bound.vertexWeights, w.bound.cageVertices.size()); },
+           "(P, V) vertex weights")
+      .def("dense_face_weights", [](const Weights& w) { return dense(w.bound.faceWeights, w.bound.cageTriangles.size()); },
+           "(P, T) face weights (Green only; zeros otherwise)")
+      .def("checks", [](const Weights& w) {
+        const WeightChecks c = checkWeights(w.bound);
+        py::dict d;
+        d["max_unity_error"] = c.maxUnityError;
+        d["max_linear_error_relative"] = c.maxLinearError;
+        d["max_linear_error_inside_relative"] = c.maxLinearErrorUnextended;
+        d["min_weight"] = c.minWeight;
+        d["max_weight"] = c.maxWeight;
+        return d;
+      }, "Partition of unity and linear precision at the rest points (as 'cagebake verify')")
+      .def("save", [](const Weights& w, const std::string& path) {
+        if (isCsvPath(path)) writeWeightsCsv(path, w.bound);
+        else writeWeightsFile(path, w.bound);
+      }, py::arg("path"), "Writes the binary weights file (docs/formats.md), or the CSV export for a .csv name")
+      .def("__len__", [](const Weights& w) { return w.bound.model.points.size(); })
+      .def("__repr__", [](const Weights& w) {
+        return "<cagebake.Weights " + std::string(methodName(w.bound.method)) + ": " + std::to_string(w.bound.model.points.size()) +
+               " points, " + std::to_string(w.bound.vertexWeights.nonZeros()) + " weights>";
+      });
+
+  m.def("open_bake", [](const std::string& path) {
+    py::gil_scoped_release release;
+    return Bake{HarmonicBakeFile::open(path)};
+  }, py::arg("path"), "Opens a harmonic bake (.vdb) written by 'cagebake bake'.");
+
+  m.def("bind", &bind, py::arg("bake"), py::arg("points"), py::arg("faces") = py::none(), py::arg("outside") = "nearest",
+        py::arg("max_influences") = 0, py::arg("threshold") = HarmonicBindOptions::kDefaultThreshold, py::arg("threads") = 0,
+        "Harmonic weights at each point (N, 3) sampled from the bake; no solve. outside: 'nearest' (weights of the "
+        "nearest inside sample), 'mvc' (mean value coordinates) or 'error' (ValueError naming the first point). "
+        "max_influences: keep the K largest per point (0: all). faces: optional polygons, kept for save().");
+
+  m.def("deform", &deform, py::arg("weights"), py::arg("posed"), py::arg("threads") = 0,
+        "Deformed points (P, 3) for a posed cage (V, 3): x + sum_i w_i (c'_i - c_i) (harmonic, mean value), Green's "
+        "formula for Green weights.");
+
+  m.def("read_weights", [](const std::string& path) { return Weights{readWeightsFile(path), {}}; }, py::arg("path"),
+        "Reads a binary weights file (any method).");
+
+  m.def("mean_value", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
+    const Cage cage = cageOf(cageVertices, cageTriangles);
+    const std::vector<Vec3> x = toPoints(points, "points");
+    std::vector<double> lambda;
+    {
+      py::gil_scoped_release release;
+      const auto limit = limitThreads(threads);
+      lambda = MeanValueCoordinates(cage).evaluate(x);
+    }
+    py::array_t<double> out({py::ssize_t(x.size()), py::ssize_t(cage.vertexCount())});
+    std::copy(lambda.begin(), lambda.end(), out.mutable_data());
+    return out;
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("threads") = 0,
+        "Mean value coordinates (P, V) of the points for a closed triangle cage (validated as by 'cagebake bind').");
+
+  m.def("green", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
+    const Cage cage = cageOf(cageVertices, cageTriangles);
+    const std::vector<Vec3> x = toPoints(points, "points");
+    GreenCoordinates::Result r;
+    {
+      py::gil_scoped_release release;
+      const auto limit = limitThreads(threads);
+      r = GreenCoordinates(cage).evaluate(x);
+    }
+    py::array_t<double> omega({py::ssize_t(x.size()), py::ssize_t(cage.vertexCount())});
+    py::array_t<double> psi({py::ssize_t(x.size()), py::ssize_t(cage.triangleCount())});
+    py::array_t<bool> outside(py::ssize_t(x.size()));
+    std::copy(r.omega.begin(), r.omega.end(), omega.mutable_data());
+    std::copy(r.psi.begin(), r.psi.end(), psi.mutable_data());
+    for (std::size_t p = 0; p < x.size(); ++p) outside.mutable_data()[p] = r.kinds[p] == PointKind::Outside;
+    return py::make_tuple(omega, psi, outside);
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("threads") = 0,
+        "Green coordinates: (omega (P, V), psi (P, T), outside (P,) bool); outside points get Lipman's exterior "
+        "extension. Reproduction: omega @ V + psi @ unit_normals = points.");
+
+  m.def("load_mesh", [](const std::string& path) {
+    const PolygonMesh mesh = readMesh(path);
+    return py::make_tuple(fromPoints(mesh.points), facesOf(mesh));
+  }, py::arg("path"), "Reads a mesh or point list: (points (N, 3), faces as a list of index arrays).");
+
+  m.def("save_mesh", [](const std::string& path, const Doubles& points, const py::object& faces) {
+    PolygonMesh mesh;
+    mesh.points = toPoints(points, "points");
+    setFaces(mesh, faces);
+    writeMesh(path, mesh);
+  }, py::arg("path"), py::arg("points"), py::arg("faces") = py::none(), "Writes a mesh or point list (atomic).");
+}

@@ -1,0 +1,85 @@
+// BakeGridTable: every value a bake (.vdb, docs/formats.md "Bake") stores, in flat arrays,
+// for `cagebake verify` (docs/verify.md). OpenVDB-free; loadBakeGrids is the only function
+// that touches OpenVDB (src/bake_grid_table.cpp).
+//
+//   const BakeGridTable t = loadBakeGrids("cube.vdb");
+//   for (std::int64_t r = 0; r < t.rows(); ++r)
+//     if (t.rowInside[r]) { const float* w = t.row(r); ... w[0 .. V) ... }
+//
+// Index space: sample (i, j, k), 0 <= i < dims[0] etc., is at world position
+// origin + voxelSize (i, j, k) (OpenVDB index coordinate (i, j, k)); its flat index is
+// i + dims[0] (j + dims[1] k).
+//
+// Rows: one per sample that is an interior sample (cage.sdf < 0 there) or where any weight
+// grid stores a value (the exterior band), in increasing flat index. A row holds the stored w_i
+// of every cage vertex (0 where a grid stores nothing: pruned). An interior sample that no
+// grid stores gets a row of zeros (the checks then see sum w = 0 there).
+//
+// Memory: 5 bytes per grid sample (dims product) plus 4 V + 9 bytes per row.
+//
+// Errors (cagebake::Error): NoInput (66) when the file cannot be opened; DataError (65) when
+// it is not an OpenVDB file or not a cagebake bake, the metadata is inconsistent (including a
+// stored cage that does not match its fingerprint), a grid w.<i> or cage.sdf is missing or not a
+// float grid, a grid's transform is not the layout's, a grid fails its checksum, or a grid stores
+// values outside the layout's samples.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cagebake/grids/bake_file.h"
+#include "cagebake/grids/vec3.h"
+
+namespace cagebake {
+
+struct BakeGridTable {
+  std::string path;
+  BakeMetadata metadata;
+  std::size_t vertexCount = 0;  // V
+
+  std::vector<std::int32_t> rowOfSample;  // dims product: the sample's row, or -1
+  std::vector<std::int64_t> rowSample;    // rows: flat sample index, increasing
+  std::vector<std::uint8_t> rowInside;    // rows: 1 at interior samples (cage.sdf < 0)
+  std::vector<float> weights;             // rows x V: stored w_i, row-major
+  std::vector<std::size_t> activeVoxels;  // V: values stored by grid w.<i>
+  std::size_t insideSamples = 0;
+  std::size_t insideWithoutWeights = 0;   // interior samples no weight grid stores
+
+  std::int64_t rows() const { return std::int64_t(rowSample.size()); }
+  const float* row(std::int64_t r) const { return weights.data() + std::size_t(r) * vertexCount; }
+  const BakeGridLayout& layout() const { return metadata.layout; }
+
+  std::int64_t flatIndex(std::int32_t i, std::int32_t j, std::int32_t k) const {
+    const auto& d = metadata.layout.dims;
+    return i + std::int64_t(d[0]) * (j + std::int64_t(d[1]) * k);
+  }
+  // The row of sample (i, j, k); -1 off the grid or where nothing is stored.
+  std::int64_t rowAt(std::int32_t i, std::int32_t j, std::int32_t k) const {
+    const auto& d = metadata.layout.dims;
+    if (i < 0 || j < 0 || k < 0 || i >= d[0] || j >= d[1] || k >= d[2]) return -1;
+    return rowOfSample[std::size_t(flatIndex(i, j, k))];
+  }
+  std::array<std::int32_t, 3> coordinates(std::int64_t sample) const {
+    const auto& d = metadata.layout.dims;
+    return {std::int32_t(sample % d[0]), std::int32_t((sample / d[0]) % d[1]),
+            std::int32_t(sample / (std::int64_t(d[0]) * d[1]))};
+  }
+  Vec3 position(std::int64_t sample) const {
+    const auto c = coordinates(sample);
+    const auto& l = metadata.layout;
+    return {l.origin.x + l.voxelSize * c[0], l.origin.y + l.voxelSize * c[1], l.origin.z + l.voxelSize * c[2]};
+  }
+};
+
+BakeGridTable loadBakeGrids(const std::string& path);
+// Only the file-level metadata (grids/bake_file_vdb.h readBakeMetadata, without OpenVDB headers):
+// cheap, for checks before loading the grids. Same errors.
+BakeMetadata loadBakeMetadata(const std::string& path);
+
+// True when the file starts with OpenVDB's magic number (whatever its name); false when it
+// cannot be read.
+bool startsWithOpenVdbMagic(const std::string& path);
+
+}  // namespace cagebake

@@ -1,0 +1,367 @@
+// Measurements and checks of a bake (bake_checks.h, docs/verify.md).
+#include "cagebake/verify/bake_checks.h"
+
+#include <nlohmann/json.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+
+#include "cagebake/grids/error.h"
+#include "cagebake/grids/mesh.h"
+
+namespace cagebake {
+namespace {
+
+std::string scientific(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << std::scientific << v;
+  return s.str();
+}
+
+Vec3 boxCentre(const Cage& cage) { return 0.5 * (cage.boundsMin + cage.boundsMax); }
+
+// |sum_i w_i (v_i - c) - (x - c)| for one row of weights (float or double).
+template <class T>
+double linearResidual(const T* w, const std::vector<Vec3>& centred, const Vec3& xc) {
+  Vec3 s;
+  for (std::size_t i = 0; i < centred.size(); ++i) s += double(w[i]) * centred[i];
+  return norm(s - xc);
+}
+
+std::vector<Vec3> centredVertices(const Cage& cage) {
+  const Vec3 c = boxCentre(cage);
+  std::vector<Vec3> out(cage.vertices.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = cage.vertices[i] - c;
+  return out;
+}
+
+BakeCheck makeCheck(std::string key, std::string name, std::string quantity, double value, double threshold,
+                    std::string where = {}, bool lowerBound = false) {
+  BakeCheck c;
+  c.key = std::move(key);
+  c.name = std::move(name);
+  c.quantity = std::move(quantity);
+  c.value = value;
+  c.threshold = threshold;
+  c.where = std::move(where);
+  c.lowerBound = lowerBound;
+  c.passed = lowerBound ? value >= threshold : value <= threshold;  // NaN fails either way
+  return c;
+}
+
+}  // namespace
+
+std::string BakeCheck::failureText() const {
+  return name + ": " + quantity + " = " + scientific(value) + (where.empty() ? "" : " " + where) +
+         (lowerBound ? " is below " : " exceeds ") + scientific(threshold);
+}
+
+std::string sampleText(const BakeGridTable& table, std::int64_t sample) {
+  if (sample < 0) return "(none)";
+  const auto c = table.coordinates(sample);
+  return "(" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
+}
+
+Cage cageOfBake(const BakeGridTable& table) {
+  TriangleMesh mesh{table.metadata.cageVertices, table.metadata.cageTriangles};
+  return makeCage(std::move(mesh), table.path);
+}
+
+SampleFigures measureSamples(const BakeGridTable& t, const Cage& cage) {
+  SampleFigures f;
+  const std::size_t V = t.vertexCount;
+  const std::vector<Vec3> centred = centredVertices(cage);
+  const Vec3 centre = boxCentre(cage);
+  const double diagonal = cage.diagonal;
+  f.valuedSamples = std::size_t(t.rows());
+  f.minWeight = std::numeric_limits<double>::infinity();
+  f.maxWeight = -std::numeric_limits<double>::infinity();
+  for (std::int64_t r = 0; r < t.rows(); ++r) {
+    const float* w = t.row(r);
+    for (std::size_t i = 0; i < V; ++i)
+      if (!std::isfinite(w[i])) ++f.nonFinite;
+    if (!t.rowInside[std::size_t(r)]) continue;
+    ++f.interiorSamples;
+    const std::int64_t s = t.rowSample[std::size_t(r)];
+    double sum = 0.0;
+    for (std::size_t i = 0; i < V; ++i) {
+      const double x = w[i];
+      sum += x;
+      if (!(x >= f.minWeight)) f.minWeight = x, f.minWeightSample = s, f.minWeightVertex = i;
+      if (!(x <= f.maxWeight)) f.maxWeight = x, f.maxWeightSample = s, f.maxWeightVertex = i;
+    }
+    const double unity = std::abs(sum - 1.0);
+    if (!(unity <= f.maxUnityError)) f.maxUnityError = unity, f.worstUnitySample = s;
+    const double linear = linearResidual(w, centred, t.position(s) - centre) / diagonal;
+    f.linearErrors.push_back(linear);
+    if (!(linear <= f.maxLinearError)) f.maxLinearError = linear, f.worstLinearSample = s;
+  }
+  if (f.interiorSamples == 0) f.minWeight = f.maxWeight = 0.0;
+  return f;
+}
+
+ResidualFigures measureResiduals(const BakeGridTable& t, double maxResidual) {
+  ResidualFigures r;
+  r.residualTarget = t.metadata.residualTarget;
+  r.threshold = maxResidual >= 0.0 ? maxResidual : r.residualTarget;
+  r.maxResidual = t.metadata.maxResidual;
+  const nlohmann::json stats = nlohmann::json::parse(t.metadata.statsJson, nullptr, false);
+  if (stats.is_object() && stats.contains("residual_per_vertex") && stats["residual_per_vertex"].is_array() &&
+      stats["residual_per_vertex"].size() == t.vertexCount) {
+    r.perVertexKnown = true;
+    for (const auto& x : stats["residual_per_vertex"]) r.residualPerVertex.push_back(x.is_number() ? x.get<double>() : NAN);
+    for (std::size_t v = 0; v < r.residualPerVertex.size(); ++v)
+      if (!(r.residualPerVertex[v] <= r.threshold)) r.unconverged.push_back(v);
+  }
+  return r;
+}
+
+int trilinearWeights(const BakeGridTable& t, const Vec3& x, std::vector<double>& raw, std::vector<double>& normalised) {
+  const std::size_t V = t.vertexCount;
+  const BakeGridLayout& L = t.layout();
+  raw.assign(V, 0.0);
+  normalised.assign(V, 0.0);
+  const double u[3] = {(x.x - L.origin.x) / L.voxelSize, (x.y - L.origin.y) / L.voxelSize, (x.z - L.origin.z) / L.voxelSize};
+  std::int32_t base[3];
+  double frac[3];
+  for (int a = 0; a < 3; ++a) {
+    const double f = std::floor(u[a]);
+    if (!(f > -2.0 && f < double(L.dims[std::size_t(a)]) + 1.0)) return 0;  // off the grid (NaN too)
+    base[a] = std::int32_t(f);
+    frac[a] = u[a] - f;
+  }
+  int valued = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const int di = corner & 1, dj = (corner >> 1) & 1, dk = (corner >> 2) & 1;
+    const double weight = (di ? frac[0] : 1.0 - frac[0]) * (dj ? frac[1] : 1.0 - frac[1]) * (dk ? frac[2] : 1.0 - frac[2]);
+    const std::int64_t r = t.rowAt(base[0] + di, base[1] + dj, base[2] + dk);
+    if (r < 0) continue;
+    ++valued;
+    const float* w = t.row(r);
+    for (std::size_t i = 0; i < V; ++i) raw[i] += weight * double(w[i]);
+  }
+  double sum = 0.0;
+  for (double w : raw) sum += w;
+  if (valued > 0 && sum != 0.0 && std::isfinite(sum))
+    for (std::size_t i = 0; i < V; ++i) normalised[i] = raw[i] / sum;
+  return valued;
+}
+
+bool insideCage(const Cage& cage, const Vec3& x) {
+  // Van Oosterom & Strackee: the solid angle of each triangle seen from x.
+  double total = 0.0;
+  for (const Triangle& tri : cage.triangles) {
+    const Vec3 a = cage.vertices[tri[0]] - x, b = cage.vertices[tri[1]] - x, c = cage.vertices[tri[2]] - x;
+    const double la = norm(a), lb = norm(b), lc = norm(c);
+    const double numerator = det(a, b, c);
+    const double denominator = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+    total += 2.0 * std::atan2(numerator, denominator);
+  }
+  return total / (4.0 * M_PI) > 0.5;
+}
+
+ModelFigures measureModel(const BakeGridTable& t, const Cage& cage, const std::string& file, const std::vector<Vec3>& points) {
+  ModelFigures m;
+  m.file = file;
+  m.points = points.size();
+  const std::vector<Vec3> centred = centredVertices(cage);
+  const Vec3 centre = boxCentre(cage);
+  // Per point: 0 outside, 1 inside without data, 2 covered (linear error and raw unity set).
+  std::vector<std::uint8_t> state(points.size(), 0);
+  std::vector<double> linear(points.size(), 0.0), unity(points.size(), 0.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<double> raw, normalised;
+    for (std::size_t p = r.begin(); p < r.end(); ++p) {
+      if (!insideCage(cage, points[p])) continue;
+      if (trilinearWeights(t, points[p], raw, normalised) == 0) {
+        state[p] = 1;
+        continue;
+      }
+      state[p] = 2;
+      double sum = 0.0;
+      for (double w : raw) sum += w;
+      unity[p] = std::abs(sum - 1.0);
+      linear[p] = linearResidual(normalised.data(), centred, points[p] - centre) / cage.diagonal;
+    }
+  });
+  bool firstSet = false;
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    if (state[p] < 2) {
+      (state[p] == 0 ? m.outside : m.withoutData) += 1;
+      if (!firstSet) m.firstUncovered = p, firstSet = true;
+      continue;
+    }
+    if (!(linear[p] <= m.maxLinearError)) m.maxLinearError = linear[p], m.worstLinearPoint = p;
+    if (!(unity[p] <= m.maxRawUnityError)) m.maxRawUnityError = unity[p];
+  }
+  m.outsideFraction = m.points ? double(m.outside + m.withoutData) / double(m.points) : 0.0;
+  return m;
+}
+
+std::vector<Vec3> testPoseDisplacement(const Cage& cage, int pose) {
+  std::mt19937 random(20240601u + 7919u * unsigned(pose));
+  const auto uniform = [&random](double lo, double hi) { return lo + (hi - lo) * (double(random()) / 4294967296.0); };
+  Vec3 frequency[3];
+  double phase[3];
+  for (int a = 0; a < 3; ++a) {
+    Vec3 dir{uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)};
+    if (norm(dir) < 1e-3) dir = {1, 0, 0};
+    frequency[a] = uniform(0.5, 1.5) * normalized(dir);
+    phase[a] = uniform(0.0, 2.0 * M_PI);
+  }
+  const Vec3 centre = boxCentre(cage);
+  std::vector<Vec3> d(cage.vertices.size());
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const Vec3 q = (1.0 / cage.diagonal) * (cage.vertices[i] - centre);
+    double c[3];
+    for (int a = 0; a < 3; ++a) c[a] = 0.1 * cage.diagonal * std::sin(2.0 * M_PI * dot(frequency[a], q) + phase[a]);
+    d[i] = {c[0], c[1], c[2]};
+  }
+  return d;
+}
+
+GoldenFigures compareWithGolden(const BakeGridTable& t, const BakeGridTable& g, const Cage& cage) {
+  if (g.metadata.cageFingerprint != t.metadata.cageFingerprint || g.vertexCount != t.vertexCount)
+    throw Error(ExitCode::DataError, g.path,
+                "the golden bake is of another cage (fingerprint " + g.metadata.cageFingerprint + ", " + t.path +
+                    " has " + t.metadata.cageFingerprint + ")",
+                "compare against a bake of the same rest cage");
+  GoldenFigures f;
+  f.file = g.path;
+  const BakeGridLayout &a = t.layout(), &b = g.layout();
+  f.sameLayout = a.voxelSize == b.voxelSize && a.origin == b.origin && a.dims == b.dims;
+  const std::size_t V = t.vertexCount;
+  f.poses = kGoldenPoses;
+  std::vector<std::vector<Vec3>> poses;
+  for (int p = 0; p < kGoldenPoses; ++p) poses.push_back(testPoseDisplacement(cage, p));
+
+  struct RowResult {
+    bool common = false;
+    double maxDiff = 0.0, sumSquares = 0.0;
+    std::size_t worstVertex = 0;
+    double maxDeform = 0.0, deformSquares = 0.0;
+    int worstPose = 0;
+  };
+  std::vector<RowResult> results(std::size_t(t.rows()));
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, t.rows(), 256), [&](const tbb::blocked_range<std::int64_t>& range) {
+    std::vector<double> raw, normalised, golden(V);
+    for (std::int64_t r = range.begin(); r < range.end(); ++r) {
+      if (!t.rowInside[std::size_t(r)]) continue;
+      const std::int64_t s = t.rowSample[std::size_t(r)];
+      if (f.sameLayout) {
+        const std::int32_t gr = g.rowOfSample[std::size_t(s)];
+        if (gr < 0 || !g.rowInside[std::size_t(gr)]) continue;
+        const float* gw = g.row(gr);
+        for (std::size_t i = 0; i < V; ++i) golden[i] = gw[i];
+      } else {
+        if (trilinearWeights(g, t.position(s), raw, normalised) != 8) continue;
+        golden = normalised;
+      }
+      RowResult& out = results[std::size_t(r)];
+      out.common = true;
+      const float* w = t.row(r);
+      for (std::size_t i = 0; i < V; ++i) {
+        const double d = std::abs(double(w[i]) - golden[i]);
+        out.sumSquares += d * d;
+        if (!(d <= out.maxDiff)) out.maxDiff = d, out.worstVertex = i;
+      }
+      for (int p = 0; p < kGoldenPoses; ++p) {
+        Vec3 delta;
+        for (std::size_t i = 0; i < V; ++i) delta += (double(w[i]) - golden[i]) * poses[std::size_t(p)][i];
+        const double d = norm(delta) / cage.diagonal;
+        out.deformSquares += d * d;
+        if (!(d <= out.maxDeform)) out.maxDeform = d, out.worstPose = p;
+      }
+    }
+  });
+  double sumSquares = 0.0, deformSquares = 0.0;
+  for (std::int64_t r = 0; r < t.rows(); ++r) {
+    const RowResult& x = results[std::size_t(r)];
+    if (!t.rowInside[std::size_t(r)]) continue;
+    if (!x.common) {
+      ++f.skippedSamples;
+      continue;
+    }
+    ++f.commonSamples;
+    sumSquares += x.sumSquares;
+    deformSquares += x.deformSquares;
+    const std::int64_t s = t.rowSample[std::size_t(r)];
+    if (!(x.maxDiff <= f.maxWeightDifference)) f.maxWeightDifference = x.maxDiff, f.worstSample = s, f.worstVertex = x.worstVertex;
+    if (!(x.maxDeform <= f.maxDeformationDifference))
+      f.maxDeformationDifference = x.maxDeform, f.worstDeformationSample = s, f.worstPose = x.worstPose;
+  }
+  if (f.commonSamples > 0) {
+    f.rmsWeightDifference = std::sqrt(sumSquares / (double(f.commonSamples) * double(V)));
+    f.rmsDeformationDifference = std::sqrt(deformSquares / (double(f.commonSamples) * kGoldenPoses));
+  }
+  return f;
+}
+
+std::vector<BakeCheck> sampleChecks(const BakeGridTable& t, const SampleFigures& s, const BakeThresholds& th) {
+  std::vector<BakeCheck> c;
+  c.push_back(makeCheck("finite_weights", "finite weights", "stored weights that are NaN or infinite", double(s.nonFinite), 0.0));
+  c.push_back(makeCheck("partition_of_unity", "partition of unity", "max |sum w - 1|", s.maxUnityError, th.maxUnityError,
+                        "at sample " + sampleText(t, s.worstUnitySample)));
+  c.push_back(makeCheck("min_weight", "min weight", "min w_i", s.minWeight, th.minWeight,
+                        "at sample " + sampleText(t, s.minWeightSample) + " (vertex " + std::to_string(s.minWeightVertex) + ")", true));
+  c.push_back(makeCheck("max_weight", "max weight", "max w_i", s.maxWeight, th.maxWeight,
+                        "at sample " + sampleText(t, s.maxWeightSample) + " (vertex " + std::to_string(s.maxWeightVertex) + ")"));
+  c.push_back(makeCheck("linear_precision", "linear precision", "max |sum w v - x| / diagonal", s.maxLinearError,
+                        th.maxLinearError, "at sample " + sampleText(t, s.worstLinearSample)));
+  if (s.interiorSamples == 0)
+    c.push_back(makeCheck("interior_samples", "interior samples", "interior samples", 0.0, 1.0, "", true));
+  return c;
+}
+
+std::vector<BakeCheck> residualChecks(const ResidualFigures& r) {
+  std::vector<BakeCheck> c;
+  c.push_back(makeCheck("residual", "residual", "max residual", r.maxResidual, r.threshold));
+  if (!r.perVertexKnown) {
+    c.push_back(makeCheck("convergence", "convergence", "cage vertices above the residual target", NAN, 0.0,
+                          "(solver_stats.residual_per_vertex is missing)"));
+  } else {
+    std::string where;
+    for (std::size_t k = 0; k < r.unconverged.size() && k < 5; ++k)
+      where += (k ? ", " : "(vertex ") + std::to_string(r.unconverged[k]) + ": " + scientific(r.residualPerVertex[r.unconverged[k]]);
+    if (r.unconverged.size() > 5) where += ", ...";
+    if (!where.empty()) where += ")";
+    c.push_back(makeCheck("convergence", "convergence", "cage vertices above the residual target", double(r.unconverged.size()), 0.0, where));
+  }
+  return c;
+}
+
+std::vector<BakeCheck> modelChecks(const ModelFigures& m, const BakeThresholds& th) {
+  std::vector<BakeCheck> c;
+  const std::size_t uncovered = m.outside + m.withoutData;
+  c.push_back(makeCheck("model_coverage", "model coverage", "fraction of model points outside the cage or without bake data",
+                        m.outsideFraction, th.maxOutsideFraction,
+                        uncovered ? "(" + std::to_string(uncovered) + " of " + std::to_string(m.points) + " points; first: point " +
+                                        std::to_string(m.firstUncovered) + ")"
+                                  : ""));
+  c.push_back(makeCheck("model_linear_precision", "model linear precision", "max |sum w v - x| / diagonal", m.maxLinearError,
+                        th.maxLinearError, "at point " + std::to_string(m.worstLinearPoint)));
+  return c;
+}
+
+std::vector<BakeCheck> goldenChecks(const BakeGridTable& t, const GoldenFigures& g, const BakeThresholds& th) {
+  std::vector<BakeCheck> c;
+  c.push_back(makeCheck("golden_weight_difference", "golden weight difference", "max |w_i - golden w_i|", g.maxWeightDifference,
+                        th.maxWeightDifference,
+                        "at sample " + sampleText(t, g.worstSample) + " (vertex " + std::to_string(g.worstVertex) + ")"));
+  c.push_back(makeCheck("golden_rms_weight_difference", "golden rms weight difference", "rms (w_i - golden w_i)",
+                        g.rmsWeightDifference, th.maxRmsWeightDifference));
+  c.push_back(makeCheck("golden_deformation_difference", "golden deformation difference",
+                        "max |x' - golden x'| / diagonal", g.maxDeformationDifference, th.maxDeformationDifference,
+                        "at sample " + sampleText(t, g.worstDeformationSample) + " (pose " + std::to_string(g.worstPose) + ")"));
+  if (g.commonSamples == 0)
+    c.push_back(makeCheck("golden_common_samples", "golden common samples", "common interior samples", 0.0, 1.0, "", true));
+  return c;
+}
+
+}  // namespace cagebake
