@@ -79,7 +79,7 @@ nlohmann::json sampleJson(const BakeGridTable& t, std::int64_t sample) {
 void addVerifyBakeOptions(CLI::App& sub, VerifyBakeOptions& o) {
   BakeThresholds& t = o.thresholds;
   o.minWeight = sub.add_option("--min-weight", t.minWeight, "Bake: smallest allowed w_i at interior samples")->capture_default_str();
-  o.maxWeight = sub.add_option("--max-weight", t.maxWeight, "Bake: largest allowed w_i at interior samples")->capture_default_str();
+  o.maxWeight = sub.add_option("--max-weight", t.maxWeight, "Bake: largest allowed w_i at interior samples (default 1 + 1e-7)");
   o.maxResidual = sub.add_option("--max-residual", t.maxResidual,
                                  "Bake: largest allowed solver residual (default: the file's residual_target)");
   o.modelOption = sub.add_option("--model", o.model, "Bake: also check the bake at this model's points (mesh or .xyz)");

@@ -88,10 +88,10 @@ void registerVerify(CLI::App& app, int& exitCode) {
   CLI::App* sub = app.add_subcommand("verify", "Check a weights file or a harmonic bake numerically; exit 1 when a check fails");
   sub->add_option("file", options->file, "Weights file, or a harmonic bake (.vdb)");  // required: see resolveVerifyArguments
   CLI::Option* unity = sub->add_option("--max-unity-error", options->maxUnityError,
-                                       "Threshold for max |sum w - 1| (harmonic: 1e-6)")->capture_default_str();
+                                       "Threshold for max |sum w - 1| (harmonic weights and bakes: 1e-6)")->capture_default_str();
   CLI::Option* linear = sub->add_option("--max-linear-error", options->maxLinearError,
                                         "Threshold for max |sum w c - x| relative to the cage diagonal (harmonic: 1e-4, "
-                                        "over the points inside the cage)")->capture_default_str();
+                                        "over the points inside the cage; bakes: 1e-5)")->capture_default_str();
   addCommonOptions(*sub, options->common);
   addVerifyBakeOptions(*sub, options->bake);
   sub->callback([options, unity, linear, &exitCode] {

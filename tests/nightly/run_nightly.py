@@ -26,7 +26,11 @@ TOLERANCES = {
     "deformed_centroid": ("abs_diag", 1e-6),  # x diagonal
     "deformed_bbox": ("abs_diag", 1e-6),
     "mean_displacement": ("rel", 1e-5),
+    "points_outside": ("rel", 0.0),   # model points outside the cage (the real models poke out a little)
 }
+# Real models may poke out of hand-made cages: verify allows this fraction of points outside
+# (Ogre: 90 of 26,155); the exact count is compared with the reference instead.
+VERIFY_OPTIONS = ["--max-outside-fraction", "0.02"]
 # Absolute bars every bake must meet (docs/bake.md), whatever the reference says.
 BARS = {"max_unity_error": 1e-6, "max_linear_error_relative": 1e-5, "model_linear_error_relative": 1e-4}
 
@@ -153,13 +157,15 @@ def main():
             fig.update({"unknowns": s["voxels"]["unknowns"], "band": s["voxels"]["band"], "iterations_max": s["iterations_max"],
                         "max_unity_error": s["max_unity_error"], "max_linear_error_relative": s["max_linear_error"] / diag(lo, hi),
                         "bake_seconds": j["seconds_total"], "peak_rss_bytes": j["peak_rss_bytes"], "file_bytes": j["file_bytes"]})
-            vp, _ = run([a.cagebake, "verify", bake, "--model", model, "--json", os.path.join(d, "verify.json"), "--quiet"], log)
+            vp, _ = run([a.cagebake, "verify", bake, "--model", model, *VERIFY_OPTIONS, "--json", os.path.join(d, "verify.json"),
+                         "--quiet"], log)
             checks.append({"entry": name, "check": "verify exit 0", "pass": vp.returncode == 0, "value": vp.returncode})
             bp, t = run([a.cagebake, "bind", bake, model, "-o", weights, "--json", "--quiet"], log)
             checks.append({"entry": name, "check": "bind exit 0", "pass": bp.returncode == 0, "value": bp.returncode})
             if bp.returncode == 0:
                 bj = json.loads(bp.stdout)
                 fig["bind_seconds"] = bj.get("seconds")
+                fig["points_outside"] = bj.get("points_outside", 0)
                 if "max_linear_error_relative" in bj:
                     fig["model_linear_error_relative"] = bj.get("max_linear_error_inside_relative", bj["max_linear_error_relative"])
                 dp, t = run([a.cagebake, "deform", weights, pose, "-o", deformed, "--json", "--quiet"], log)
