@@ -1,5 +1,7 @@
 #include "cagebake/grids/triangle_geometry.h"
 
+#include <cmath>
+
 namespace cagebake {
 
 Vec3 planeBarycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -46,6 +48,31 @@ Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const V
   const double v = vb * denom, w = vc * denom;
   bary = {1.0 - v - w, v, w};
   return a + v * ab + w * ac;
+}
+
+double windingNumber(const std::vector<Vec3>& vertices, const std::vector<Triangle>& triangles, const Vec3& x,
+                     std::vector<std::array<double, 4>>& scratch) {
+  scratch.resize(vertices.size());
+  for (std::size_t v = 0; v < vertices.size(); ++v) {
+    const Vec3 a = vertices[v] - x;
+    scratch[v] = {a.x, a.y, a.z, norm(a)};
+  }
+  double total = 0.0;
+  for (const Triangle& t : triangles) {
+    const auto& pa = scratch[t[0]];
+    const auto& pb = scratch[t[1]];
+    const auto& pc = scratch[t[2]];
+    const Vec3 a{pa[0], pa[1], pa[2]}, b{pb[0], pb[1], pb[2]}, c{pc[0], pc[1], pc[2]};
+    const double numerator = dot(a, cross(b, c));
+    const double denominator = pa[3] * pb[3] * pc[3] + dot(a, b) * pc[3] + dot(a, c) * pb[3] + dot(b, c) * pa[3];
+    total += 2.0 * std::atan2(numerator, denominator);
+  }
+  return total / (4.0 * 3.14159265358979323846);
+}
+
+double windingNumber(const std::vector<Vec3>& vertices, const std::vector<Triangle>& triangles, const Vec3& x) {
+  std::vector<std::array<double, 4>> scratch;
+  return windingNumber(vertices, triangles, x, scratch);
 }
 
 }  // namespace cagebake

@@ -12,6 +12,7 @@
 
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/triangle_geometry.h"
 
 namespace cagebake {
 namespace {
@@ -85,27 +86,6 @@ std::size_t sparsify(const double* dense, std::size_t count, double threshold, i
   return n;
 }
 
-// Winding number of the cage around x: sum of the signed solid angles (Van Oosterom &
-// Strackee) over 4 pi; 1 inside, 0 outside. `scratch` holds v - x and |v - x| per vertex.
-double windingNumber(const std::vector<Vec3>& vertices, const std::vector<Triangle>& triangles, const Vec3& x,
-                     std::vector<std::array<double, 4>>& scratch) {
-  scratch.resize(vertices.size());
-  for (std::size_t v = 0; v < vertices.size(); ++v) {
-    const Vec3 a = vertices[v] - x;
-    scratch[v] = {a.x, a.y, a.z, norm(a)};
-  }
-  double total = 0.0;
-  for (const Triangle& t : triangles) {
-    const auto& pa = scratch[t[0]];
-    const auto& pb = scratch[t[1]];
-    const auto& pc = scratch[t[2]];
-    const Vec3 a{pa[0], pa[1], pa[2]}, b{pb[0], pb[1], pb[2]}, c{pc[0], pc[1], pc[2]};
-    const double numerator = det(a, b, c);
-    const double denominator = pa[3] * pb[3] * pc[3] + dot(a, b) * pc[3] + dot(a, c) * pb[3] + dot(b, c) * pa[3];
-    total += 2.0 * std::atan2(numerator, denominator);
-  }
-  return total / (4.0 * 3.14159265358979323846);
-}
 
 // Inside the bake's cage (winding number >= 1/2). A cell the cage surface does not touch lies
 // on one side of it, the side of its corners, whose sign in cage.sdf is the bake's exact

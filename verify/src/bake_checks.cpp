@@ -13,6 +13,7 @@
 
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh.h"
+#include "cagebake/grids/triangle_geometry.h"
 
 namespace cagebake {
 namespace {
@@ -153,18 +154,7 @@ int trilinearWeights(const BakeGridTable& t, const Vec3& x, std::vector<double>&
   return valued;
 }
 
-bool insideCage(const Cage& cage, const Vec3& x) {
-  // Van Oosterom & Strackee: the solid angle of each triangle seen from x.
-  double total = 0.0;
-  for (const Triangle& tri : cage.triangles) {
-    const Vec3 a = cage.vertices[tri[0]] - x, b = cage.vertices[tri[1]] - x, c = cage.vertices[tri[2]] - x;
-    const double la = norm(a), lb = norm(b), lc = norm(c);
-    const double numerator = det(a, b, c);
-    const double denominator = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
-    total += 2.0 * std::atan2(numerator, denominator);
-  }
-  return total / (4.0 * M_PI) > 0.5;
-}
+bool insideCage(const Cage& cage, const Vec3& x) { return windingNumber(cage.vertices, cage.triangles, x) > 0.5; }
 
 ModelFigures measureModel(const BakeGridTable& t, const Cage& cage, const std::string& file, const std::vector<Vec3>& points) {
   ModelFigures m;
