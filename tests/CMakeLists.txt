@@ -63,3 +63,12 @@ gtest_discover_tests(cagebake_cli_tests
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS cli TIMEOUT 120)
 # --- end CLI tests ---
+
+# --- nightly bake tests (docs/nightly.md) ---
+# Bakes every qmvc cage, the bar example and the synthetic cages at 128, verifies, binds and
+# deforms each, and compares with tests/nightly/reference.json. Label nightly: not in CI
+# (ctest -LE nightly); run with `ctest --test-dir build -L nightly` or scripts/nightly.sh.
+add_test(NAME nightly_bakes
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nightly/run_nightly.py
+    --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
+set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
