@@ -245,14 +245,23 @@ std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
     h ^= h >> 29;
   };
   std::uint64_t count = 0;
-  for (auto it = grid.tree().cbeginValueOn(); it; ++it, ++count) {
-    const openvdb::Coord c = it.getCoord();
-    const float v = *it;
+  const auto value = [&](const openvdb::Coord& c, float v) {
     std::uint32_t bits;
     std::memcpy(&bits, &v, 4);
     mix(std::uint64_t(std::uint32_t(c.x())) | (std::uint64_t(std::uint32_t(c.y())) << 32));
     mix(std::uint64_t(std::uint32_t(c.z())) | (std::uint64_t(bits) << 32));
-    if (it.isTileValue()) mix(it.getVoxelCount());
+    ++count;
+  };
+  if (grid.tree().activeTileCount() == 0) {
+    // Voxels only (every weight grid): leaf by leaf, the same order as the tree's value
+    // iterator, several times faster.
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
+      for (auto it = leaf->cbeginValueOn(); it; ++it) value(it.getCoord(), *it);
+  } else {
+    for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
+      value(it.getCoord(), *it);
+      if (it.isTileValue()) mix(it.getVoxelCount());
+    }
   }
   mix(count);
   return h;
