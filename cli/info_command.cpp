@@ -109,6 +109,7 @@ int runInfo(const InfoOptions& o) {
   nlohmann::json j = hasWeightsMagic(o.file)   ? describeWeights(o.file)
                      : hasOpenVdbMagic(o.file) ? describeBake(o.file)
                      : hasExtension(o.file, "vdb") ? describeBake(o.file)  // names the problem (not OpenVDB)
+                     : hasExtension(o.file, "cbw") ? describeWeights(o.file)  // names the problem (bad magic, ...)
                                                    : describeMesh(o.file);
   j["file"] = o.file;
   if (o.common.json) {
