@@ -113,6 +113,8 @@ def main():
         vflip = bytearray(b)
         vflip[len(b) - 200] ^= 0x01  # inside the last grid's compressed values
         write("bit_flipped.vdb", bytes(vflip))
+        # A valid OpenVDB file whose metadata is someone else's: every "cagebake." key renamed.
+        write("no_cagebake_metadata.vdb", b.replace(b"cagebake.", b"otherapp."))
         # A cage vertex in the metadata text changed: its fingerprint no longer matches.
         k = b.find(b"cagebake.cage_vertices")
         j = b.find(b"\n1 0 0\n", k)
