@@ -17,13 +17,6 @@
 namespace cagebake::cli {
 namespace {
 
-std::string scientific(double v) {
-  std::ostringstream s;
-  s.precision(3);
-  s << std::scientific << v;
-  return s.str();
-}
-
 std::string withoutTrailingSlashes(std::string dir) {
   while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
   return dir;

@@ -7,6 +7,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/weights_checks.h"
 #include "cagebake/grids/weights_file.h"
+#include "cagebake/verify/bake_checks.h"
 #include "cli_support.h"
 #include "verify_bake.h"
 
@@ -26,13 +27,6 @@ struct VerifyOptions {
 // normalises), linear precision to the bake's discretisation (docs/runtime.md).
 constexpr double kHarmonicUnityError = 1e-6;
 constexpr double kHarmonicLinearError = 1e-4;
-
-std::string scientific(double v) {
-  std::ostringstream s;
-  s.precision(3);
-  s << std::scientific << v;
-  return s.str();
-}
 
 int runVerify(const VerifyOptions& o) {
   const auto threads = limitThreads(o.common);

@@ -18,13 +18,6 @@
 namespace cagebake {
 namespace {
 
-std::string scientific(double v) {
-  std::ostringstream s;
-  s.precision(3);
-  s << std::scientific << v;
-  return s.str();
-}
-
 Vec3 boxCentre(const Cage& cage) { return 0.5 * (cage.boundsMin + cage.boundsMax); }
 
 // |sum_i w_i (v_i - c) - (x - c)| for one row of weights (float or double).
@@ -61,6 +54,13 @@ BakeCheck makeCheck(std::string key, std::string name, std::string quantity, dou
 std::string BakeCheck::failureText() const {
   return name + ": " + quantity + " = " + scientific(value) + (where.empty() ? "" : " " + where) +
          (lowerBound ? " is below " : " exceeds ") + scientific(threshold);
+}
+
+std::string scientific(double v, int digits) {
+  std::ostringstream s;
+  s.precision(digits);
+  s << std::scientific << v;
+  return s.str();
 }
 
 std::string sampleText(const BakeGridTable& table, std::int64_t sample) {

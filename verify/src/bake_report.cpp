@@ -42,13 +42,6 @@ Rgb ramp(const Rgb (&anchors)[N], double t) {
 constexpr Rgb kViridis[] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
 constexpr Rgb kReds[] = {{252, 187, 161}, {239, 59, 44}, {103, 0, 13}};
 
-std::string scientific(double v, int digits = 3) {
-  std::ostringstream s;
-  s.precision(digits);
-  s << std::scientific << v;
-  return s.str();
-}
-
 std::string shortNumber(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", v);

@@ -142,4 +142,8 @@ std::vector<BakeCheck> goldenChecks(const BakeGridTable& table, const GoldenFigu
 // "(i, j, k)" of a flat sample index.
 std::string sampleText(const BakeGridTable& table, std::int64_t sample);
 
+// A figure as verify's messages and report print it: scientific, `digits` after the point
+// ("1.23e-07" for 3).
+std::string scientific(double v, int digits = 3);
+
 }  // namespace cagebake
