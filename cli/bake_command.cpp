@@ -31,18 +31,6 @@ double peakRssBytes() {
   return double(usage.ru_maxrss) * 1024.0;  // Linux reports KiB
 }
 
-// The output grids: a float per valued sample per vertex, VDB leaves partly filled (x 1.6),
-// plus the signed distance grid; valued samples from the cage's volume and area.
-double estimateGridBytes(const Cage& cage, const BakeDomain& domain) {
-  double volume = 0.0, area = 0.0;
-  for (const auto& t : cage.triangles)
-    volume += dot(cage.vertices[t[0]], cross(cage.vertices[t[1]], cage.vertices[t[2]]));
-  for (double a : cage.areas) area += a;
-  const double h = domain.voxelSize;
-  const double valued = std::fabs(volume) / 6.0 / (h * h * h) + 4.0 * area / (h * h);
-  return valued * 4.0 * 1.6 * double(cage.vertexCount() + 1);
-}
-
 int runBake(const BakeOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
@@ -67,7 +55,7 @@ int runBake(const BakeOptions& o) {
   options.tolerance = o.tolerance;
   options.maxIterations = o.maxIterations;
   const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
-  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + estimateGridBytes(cage, domain);
+  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + double(estimateBakeGridBytes(cage, domain));
   if (estimate > double(memoryLimit))
     throw Error(ExitCode::Resources, o.cage,
                 "a bake at resolution " + std::to_string(o.resolution) + " (" + std::to_string(domain.dims[0]) + " x " +

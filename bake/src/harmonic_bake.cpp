@@ -34,6 +34,12 @@ double cageArea(const Cage& cage) {
 
 }  // namespace
 
+std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain) {
+  const double h = domain.voxelSize;
+  const double valued = cageVolume(cage) / (h * h * h) + 4.0 * cageArea(cage) / (h * h);
+  return std::size_t(valued * 4.0 * 1.6 * double(cage.vertexCount() + 1));
+}
+
 std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain, const HarmonicBakeOptions& options) {
   const double h = domain.voxelSize;
   const double surface = cageArea(cage) / (h * h);
@@ -102,15 +108,12 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   for (int first = 0; first < vertices; first += laneWidth) {
     const int lanes = std::min(laneWidth, vertices - first);
     t0 = std::chrono::steady_clock::now();
-    harmonic::SolveReport report;
-    if (lanes == laneWidth) {
-      system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
-      report = solver.solve(b.data(), x.data(), *workspace);
-    } else {  // the last, narrower block
-      system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
-      report = solver.solve(b.data(), x.data(), lanes);
-    }
-    bake.stats.secondsSolve += secondsSince(t0);
+    system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
+    // The last, narrower block gets a workspace of its own width.
+    const harmonic::SolveReport report =
+        lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace) : solver.solve(b.data(), x.data(), lanes);
+    const double blockSeconds = secondsSince(t0);
+    bake.stats.secondsSolve += blockSeconds;
     t0 = std::chrono::steady_clock::now();
     bake.valued.evaluate(system, vox.boundaryValues, first, lanes, x.data(), values.data());
     bake.stats.secondsBand += secondsSince(t0);
@@ -118,8 +121,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
       bake.vertexReports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
       bake.stats.maxResidual = std::max(bake.stats.maxResidual, report.lanes[std::size_t(l)].residual);
     }
-    bake.blocks.push_back({first, lanes, report.iterations, 0.0});
-    bake.blocks.back().seconds = 0.0;
+    bake.blocks.push_back({first, lanes, report.iterations, blockSeconds});
     bake.stats.maxIterations = std::max(bake.stats.maxIterations, report.iterations);
     for (int l = 0; l < lanes; ++l) {
       const Vec3 v = cage.vertices[std::size_t(first + l)];

@@ -36,7 +36,7 @@ struct BakeBlock {
   int firstVertex = 0;
   int lanes = 0;
   int iterations = 0;
-  double seconds = 0.0;
+  double seconds = 0.0;  // assembling and solving this block
 };
 
 struct HarmonicBakeStats {
@@ -70,6 +70,9 @@ struct HarmonicBake {
 // Peak bytes the bake will allocate (the pipeline, not the output grids), before it starts:
 // unknowns from the cage's volume, crossings from its projected area.
 std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain, const HarmonicBakeOptions& options);
+// Bytes of the output grids (OpenVDB): a float per stored sample per vertex, leaves partly
+// filled (x 1.6), plus cage.sdf; stored samples from the cage's volume and area.
+std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
 
 // Runs the bake. sink(vertex, values) is called once per cage vertex in vertex order, from the
 // calling thread, with bake.valued.size() values (double, valued-sample order); `bake` is
