@@ -11,6 +11,24 @@ add_library(cagebake_bake
   src/harmonic_bake.cpp)
 target_include_directories(cagebake_bake PUBLIC include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
+# Optionally compile the solver's lane loops for the building machine's vector unit
+# (docs/harmonic.md "Performance": measured 5-10% on the Ogre, within this machine's noise).
+# Off by default: such a binary stops with an illegal instruction on an older CPU.
+option(CAGEBAKE_NATIVE_SOLVER "Compile the multigrid solver for this machine's CPU (-march=native; the binary then runs only on CPUs like it)" OFF)
+if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native CAGEBAKE_HAVE_MARCH_NATIVE)
+  # GCC keeps AVX-512 code to 256-bit vectors unless told; 16 float lanes fill one 512-bit one.
+  check_cxx_compiler_flag(-mprefer-vector-width=512 CAGEBAKE_HAVE_VECTOR_WIDTH_512)
+  set(_solver_flags "")
+  if(CAGEBAKE_HAVE_MARCH_NATIVE)
+    list(APPEND _solver_flags -march=native)
+  endif()
+  if(CAGEBAKE_HAVE_VECTOR_WIDTH_512)
+    list(APPEND _solver_flags -mprefer-vector-width=512)
+  endif()
+  set_source_files_properties(src/mgpcg.cpp PROPERTIES COMPILE_OPTIONS "${_solver_flags}")
+endif()
 # cagebake_bake_vdb: the OpenVDB side of a bake (signed distance grid); kept apart so the
 # solver and the closed forms build without OpenVDB headers.
 add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp)

@@ -109,7 +109,9 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     const int lanes = std::min(laneWidth, vertices - first);
     t0 = std::chrono::steady_clock::now();
     system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
-    // The last, narrower block gets a workspace of its own width.
+    // The last, narrower block gets a workspace of its own width; the full one goes first so
+    // the two never coexist (the memory estimate counts one).
+    if (lanes != laneWidth) workspace.reset();
     const harmonic::SolveReport report =
         lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace) : solver.solve(b.data(), x.data(), lanes);
     const double blockSeconds = secondsSince(t0);

@@ -16,6 +16,10 @@ namespace cagebake::harmonic {
 namespace {
 
 constexpr int kMaxLanes = 64;
+// The V-cycle runs in single precision: it is only a preconditioner, CG and its residuals stay
+// double, and half the bytes per lane mean twice the lanes per vector instruction and half the
+// memory traffic (docs/harmonic.md "Performance").
+using VReal = Mgpcg::VReal;
 constexpr std::int32_t kSerialBelow = 4096;  // cells; smaller loops run on the calling thread
 
 // Trilinear weight of parent k (bit a of k set: the neighbour coarse cell along axis a).
@@ -59,7 +63,10 @@ struct Mgpcg::Level {
   double off = 1.0;                   // A_ij = -off for coupled neighbours
   std::vector<std::int32_t> ownNbr;
   std::vector<double> ownDiag;
-  std::vector<double> wInvDiag;        // omega / A_ii
+  // The V-cycle's copies, in its precision.
+  std::vector<VReal> diagV;            // A_ii
+  VReal offV = 1;
+  std::vector<VReal> wInvDiag;         // omega / A_ii
   std::vector<std::int32_t> boundary;  // cells with a missing neighbour
   // Prolongation from the next coarser level: the 8 trilinear parents (-1: inactive).
   std::vector<std::int32_t> parent;  // 8n (empty on the coarsest level)
@@ -70,7 +77,7 @@ struct Mgpcg::Level {
   std::vector<std::uint8_t> childSlot;
 
   std::size_t bytes() const {
-    return coord.size() * 4 + ownNbr.size() * 4 + ownDiag.size() * 8 + wInvDiag.size() * 8 + boundary.size() * 4 +
+    return coord.size() * 4 + ownNbr.size() * 4 + ownDiag.size() * 8 + (diagV.size() + wInvDiag.size()) * sizeof(VReal) + boundary.size() * 4 +
            parent.size() * 4 + childStart.size() * 8 + child.size() * 4 + childSlot.size();
   }
 };
@@ -78,9 +85,10 @@ struct Mgpcg::Level {
 class Mgpcg::Workspace {
  public:
   struct LevelBuffers {
-    std::vector<double> b, x0, x1, res, tmp;
-    double* x = nullptr;  // the buffer holding the V-cycle result
+    std::vector<VReal> b, x0, x1, res, tmp;  // level 0: b is the CG residual, rounded
+    VReal* x = nullptr;  // the buffer holding the V-cycle result
   };
+  std::vector<double> coarse;  // the coarsest solve's right-hand side and solution, in double
   int lanes = 0;
   std::vector<double> r, p, q;
   std::vector<double> partial;  // #chunks x lanes
@@ -109,6 +117,25 @@ inline void applyRow(const Mgpcg::Level& lv, const double* x, std::int32_t i, in
     for (int l = 0; l < L; ++l) s[l] += xj[l];
   }
   for (int l = 0; l < L; ++l) acc[l] -= lv.off * s[l];
+}
+
+// The same row in the V-cycle's precision.
+template <int LC>
+inline void applyRowV(const Mgpcg::Level& lv, const VReal* x, std::int32_t i, int lanes, VReal* acc) {
+  const int L = LC > 0 ? LC : lanes;
+  const VReal d = lv.diagV[i];
+  const VReal* xi = x + std::size_t(i) * L;
+  for (int l = 0; l < L; ++l) acc[l] = d * xi[l];
+  const std::int32_t* nb = lv.nbr + std::size_t(i) * 6;
+  VReal s[kMaxLanes];
+  for (int l = 0; l < L; ++l) s[l] = 0;
+  for (int k = 0; k < 6; ++k) {
+    const std::int32_t j = nb[k];
+    if (j < 0) continue;
+    const VReal* xj = x + std::size_t(j) * L;
+    for (int l = 0; l < L; ++l) s[l] += xj[l];
+  }
+  for (int l = 0; l < L; ++l) acc[l] -= lv.offV * s[l];
 }
 
 }  // namespace
@@ -205,8 +232,11 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
   for (auto& lp : levels_) {
     Level& lv = *lp;
     lv.wInvDiag.resize(std::size_t(lv.n));
+    lv.diagV.resize(std::size_t(lv.n));
+    lv.offV = static_cast<VReal>(lv.off);
     for (std::int32_t i = 0; i < lv.n; ++i) {
-      lv.wInvDiag[i] = options_.omega / lv.diag[i];
+      lv.wInvDiag[i] = static_cast<VReal>(options_.omega / lv.diag[i]);
+      lv.diagV[i] = static_cast<VReal>(lv.diag[i]);
       for (int d = 0; d < 6; ++d)
         if (lv.nbr[6 * std::size_t(i) + d] < 0) {
           lv.boundary.push_back(i);
@@ -260,8 +290,9 @@ std::size_t Mgpcg::workspaceBytes(int lanes) const {
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const std::size_t n = std::size_t(levels_[l]->n);
     const bool last = l + 1 == levels_.size();
-    const std::size_t vectors = last ? (l == 0 ? 1 : 2) : (l == 0 ? 3 : 4);  // x0 [x1 res] [b]
-    b += vectors * n * L * 8 + (last ? 0 : levels_[l]->boundary.size() * L * 8);
+    const std::size_t vectors = last ? 2 : 4;  // b x0 [x1 res]
+    b += (vectors * n * L + (last ? 0 : levels_[l]->boundary.size() * L)) * sizeof(VReal);
+    if (last) b += n * L * 8;  // the coarsest solve in double
   }
   return b;
 }
@@ -297,12 +328,14 @@ Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
     const std::size_t n = std::size_t(levels_[l]->n);
     const bool last = l + 1 == levels_.size();
     auto& lb = ws->level[l];
-    if (l > 0) lb.b.assign(n * L, 0.0);
-    lb.x0.assign(n * L, 0.0);
+    lb.b.assign(n * L, 0);
+    lb.x0.assign(n * L, 0);
     if (!last) {
-      lb.x1.assign(n * L, 0.0);
-      lb.res.assign(n * L, 0.0);
-      lb.tmp.assign(levels_[l]->boundary.size() * L, 0.0);
+      lb.x1.assign(n * L, 0);
+      lb.res.assign(n * L, 0);
+      lb.tmp.assign(levels_[l]->boundary.size() * L, 0);
+    } else {
+      ws->coarse.assign(n * L, 0.0);
     }
   }
   ws->bytes = workspaceBytes(lanes);
@@ -312,7 +345,7 @@ Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
 // ---------------------------------------------------------------------------------------------
 // V-cycle
 
-void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
+void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
   const Level& lv = *levels_[std::size_t(li)];
   auto& lb = ws.level[std::size_t(li)];
   const int lanes = ws.lanes;
@@ -321,11 +354,11 @@ void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
   if (li + 1 == levelCount()) {  // exact dense solve: L L^T x = b
     const std::size_t nc = std::size_t(n);
     const double* Lm = coarseCholesky_.data();
-    double* x = lb.x0.data();
+    double* x = ws.coarse.data();
     const std::size_t L = std::size_t(lanes);
     for (std::size_t i = 0; i < nc; ++i) {
       double* xi = x + i * L;
-      for (std::size_t l = 0; l < L; ++l) xi[l] = b[i * L + l];
+      for (std::size_t l = 0; l < L; ++l) xi[l] = static_cast<double>(b[i * L + l]);
       for (std::size_t j = 0; j < i; ++j) {
         const double a = Lm[i * nc + j];
         if (a == 0.0) continue;
@@ -346,37 +379,38 @@ void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
       const double inv = 1.0 / Lm[ii * nc + ii];
       for (std::size_t l = 0; l < L; ++l) xi[l] *= inv;
     }
-    lb.x = x;
+    for (std::size_t e = 0; e < nc * L; ++e) lb.x0[e] = static_cast<VReal>(x[e]);
+    lb.x = lb.x0.data();
     return;
   }
 
-  double* cur = lb.x0.data();
-  double* other = lb.x1.data();
+  VReal* cur = lb.x0.data();
+  VReal* other = lb.x1.data();
 
   dispatchLanes(lanes, [&](auto lc) {
     constexpr int LC = decltype(lc)::value;
     const int L = LC > 0 ? LC : lanes;
     // Full damped-Jacobi sweep: out = x + w D^-1 (b - A x).
-    auto sweep = [&](const double* x, double* out) {
+    auto sweep = [&](const VReal* x, VReal* out) {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        double acc[kMaxLanes];
+        VReal acc[kMaxLanes];
         for (std::int32_t i = i0; i < i1; ++i) {
-          applyRow<LC>(lv, x, i, L, acc);
-          const double w = lv.wInvDiag[i];
+          applyRowV<LC>(lv, x, i, L, acc);
+          const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
           for (int l = 0; l < L; ++l) out[o + l] = x[o + l] + w * (b[o + l] - acc[l]);
         }
       });
     };
-    auto boundarySweep = [&](double* x) {
+    auto boundarySweep = [&](VReal* x) {
       const std::int32_t nb = static_cast<std::int32_t>(lv.boundary.size());
-      double* tmp = lb.tmp.data();
+      VReal* tmp = lb.tmp.data();
       forCells(nb, [&](std::int32_t k0, std::int32_t k1) {
-        double acc[kMaxLanes];
+        VReal acc[kMaxLanes];
         for (std::int32_t k = k0; k < k1; ++k) {
           const std::int32_t i = lv.boundary[k];
-          applyRow<LC>(lv, x, i, L, acc);
-          const double w = lv.wInvDiag[i];
+          applyRowV<LC>(lv, x, i, L, acc);
+          const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
           for (int l = 0; l < L; ++l) tmp[std::size_t(k) * L + l] = w * (b[o + l] - acc[l]);
         }
@@ -393,7 +427,7 @@ void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
     if (options_.fullSweeps > 0) {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
         for (std::int32_t i = i0; i < i1; ++i) {
-          const double w = lv.wInvDiag[i];
+          const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
           for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
         }
@@ -403,30 +437,30 @@ void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
         std::swap(cur, other);
       }
     } else {
-      std::fill(cur, cur + std::size_t(n) * L, 0.0);
+      std::fill(cur, cur + std::size_t(n) * L, VReal(0));
     }
     for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
 
     // Residual, restriction.
-    double* res = lb.res.data();
+    VReal* res = lb.res.data();
     forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-      double acc[kMaxLanes];
+      VReal acc[kMaxLanes];
       for (std::int32_t i = i0; i < i1; ++i) {
-        applyRow<LC>(lv, cur, i, L, acc);
+        applyRowV<LC>(lv, cur, i, L, acc);
         const std::size_t o = std::size_t(i) * L;
         for (int l = 0; l < L; ++l) res[o + l] = b[o + l] - acc[l];
       }
     });
     const Level& cv = *levels_[std::size_t(li) + 1];
     auto& cb = ws.level[std::size_t(li) + 1];
-    double* bc = cb.b.data();
+    VReal* bc = cb.b.data();
     forCells(cv.n, [&](std::int32_t I0, std::int32_t I1) {
       for (std::int32_t I = I0; I < I1; ++I) {
-        double acc[kMaxLanes];
-        for (int l = 0; l < L; ++l) acc[l] = 0.0;
+        VReal acc[kMaxLanes];
+        for (int l = 0; l < L; ++l) acc[l] = 0;
         for (std::int64_t e = cv.childStart[I]; e < cv.childStart[std::size_t(I) + 1]; ++e) {
-          const double w = kParentWeight[cv.childSlot[e]] * 0.125;
-          const double* ri = res + std::size_t(cv.child[e]) * L;
+          const VReal w = kParentWeight[cv.childSlot[e]] * 0.125;
+          const VReal* ri = res + std::size_t(cv.child[e]) * L;
           for (int l = 0; l < L; ++l) acc[l] += w * ri[l];
         }
         for (int l = 0; l < L; ++l) bc[std::size_t(I) * L + l] = acc[l];
@@ -436,19 +470,19 @@ void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
     vcycle(li + 1, bc, ws);
 
     // Prolongation.
-    const double* xc = cb.x;
+    const VReal* xc = cb.x;
     forCells(n, [&](std::int32_t i0, std::int32_t i1) {
       for (std::int32_t i = i0; i < i1; ++i) {
-        double acc[kMaxLanes];
-        for (int l = 0; l < L; ++l) acc[l] = 0.0;
+        VReal acc[kMaxLanes];
+        for (int l = 0; l < L; ++l) acc[l] = 0;
         for (int k = 0; k < 8; ++k) {
           const std::int32_t P = lv.parent[8 * std::size_t(i) + k];
           if (P < 0) continue;
-          const double w = kParentWeight[k];
-          const double* xp = xc + std::size_t(P) * L;
+          const VReal w = kParentWeight[k];
+          const VReal* xp = xc + std::size_t(P) * L;
           for (int l = 0; l < L; ++l) acc[l] += w * xp[l];
         }
-        double* xi = cur + std::size_t(i) * L;
+        VReal* xi = cur + std::size_t(i) * L;
         for (int l = 0; l < L; ++l) xi[l] += acc[l];
       }
     });
@@ -463,13 +497,18 @@ void Mgpcg::vcycle(int li, const double* b, Workspace& ws) const {
   lb.x = cur;
 }
 
-const double* Mgpcg::precondition(const double* r, Workspace& ws) const {
-  vcycle(0, r, ws);
+const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
+  VReal* b = ws.level[0].b.data();
+  const std::size_t L = std::size_t(ws.lanes);
+  forCells(levels_[0]->n, [&](std::int32_t i0, std::int32_t i1) {
+    for (std::size_t e = std::size_t(i0) * L; e < std::size_t(i1) * L; ++e) b[e] = static_cast<VReal>(r[e]);
+  });
+  vcycle(0, b, ws);
   return ws.level[0].x;
 }
 
 void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const {
-  const double* out = precondition(r, ws);
+  const VReal* out = precondition(r, ws);
   std::copy(out, out + std::size_t(levels_[0]->n) * ws.lanes, z);
 }
 
@@ -477,8 +516,23 @@ void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const
 // CG
 
 SolveReport Mgpcg::solve(const double* b, double* x, int lanes) const {
-  auto ws = makeWorkspace(lanes);
-  return solve(b, x, *ws);
+  // A width without a compiled kernel (dispatchLanes) runs zero-padded to the next one: the
+  // padding lanes have b = 0, so they take no iterations and leave the others' arithmetic
+  // alone, and the compiled kernel is ~2x faster per lane than the runtime-width one.
+  const int padded = lanes <= 1 ? lanes : lanes <= 4 ? 4 : lanes <= 8 ? 8 : lanes <= 16 ? 16 : lanes;
+  if (padded == lanes) {
+    auto ws = makeWorkspace(lanes);
+    return solve(b, x, *ws);
+  }
+  const std::size_t n = std::size_t(levels_[0]->n), L = std::size_t(lanes), P = std::size_t(padded);
+  std::vector<double> bp(n * P, 0.0), xp(n * P, 0.0);
+  for (std::size_t i = 0; i < n; ++i) std::copy(b + i * L, b + (i + 1) * L, bp.begin() + std::ptrdiff_t(i * P));
+  auto ws = makeWorkspace(padded);
+  SolveReport report = solve(bp.data(), xp.data(), *ws);
+  for (std::size_t i = 0; i < n; ++i)
+    std::copy(xp.begin() + std::ptrdiff_t(i * P), xp.begin() + std::ptrdiff_t(i * P + L), x + i * L);
+  report.lanes.resize(L);
+  return report;
 }
 
 SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
@@ -556,7 +610,7 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
     for (int it = 1; it <= options_.maxIterations && activeCount > 0; ++it) {
       report.iterations = it;
       // z = M^-1 r, rho = r.z
-      const double* z = precondition(r, ws);
+      const VReal* z = precondition(r, ws);
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
         chunkRange(c, i0, i1);

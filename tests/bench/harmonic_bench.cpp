@@ -1,5 +1,5 @@
 // cagebake_bench_harmonic [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines]
-//                         [--vdb-tolerance T,...] [--data DIR]
+//                         [--ours-only] [--vdb-tolerance T,...] [--data DIR]
 //
 // The harmonic bake benchmark (conventions.md "Benchmarks": built by default, not registered
 // with ctest, not run by CI). Prints one table in two parts:
@@ -450,9 +450,10 @@ std::string fmtSeconds(double s) {
 
 int usage(const char* argv0) {
   std::fprintf(stderr,
-               "usage: %s [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines] [--vdb-tolerance T,...] [--data DIR]\n"
+               "usage: %s [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines] [--ours-only] [--vdb-tolerance T,...] [--data DIR]\n"
                "  --quick          bakes at 64 and 128 only (baselines unchanged)\n"
                "  --cages          bake rows for these cages (default Ogre,ManHead,SpikyBox,WireSphere)\n"
+               "  --ours-only      solver rows for our MGPCG only (no OpenVDB or Jacobi baselines)\n"
                "  --vdb-tolerance  OpenVDB PCG relative tolerances, ||r||_inf <= T ||b||_inf, one row each (default 1e-8,1e-10)\n"
                "  --data           data folder holding qmvc/ (default %s)\n",
                argv0, CAGEBAKE_BENCH_DATA_DIR);
@@ -462,7 +463,7 @@ int usage(const char* argv0) {
 int run(int argc, char** argv) {
   std::string dataDir = CAGEBAKE_BENCH_DATA_DIR;
   std::vector<std::string> cages = {"Ogre", "ManHead", "SpikyBox", "WireSphere"};
-  bool quick = false, bakes = true, baselines = true;
+  bool quick = false, bakes = true, baselines = true, runJacobi = true;
   std::vector<double> vdbTolerances = {1e-8, 1e-10};
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -475,6 +476,9 @@ int run(int argc, char** argv) {
       bakes = false;
     } else if (a == "--no-baselines") {
       baselines = false;
+    } else if (a == "--ours-only") {  // part (B) without the OpenVDB and Jacobi rows
+      vdbTolerances.clear();
+      runJacobi = false;
     } else if (a == "--cages" && k + 1 < argc) {
       cages.clear();
       std::stringstream ss(argv[++k]);
@@ -621,7 +625,7 @@ int run(int argc, char** argv) {
       }
       notes.push_back(vdbNote);
 
-      if (n == 64) {
+      if (n == 64 && runJacobi) {
         std::fprintf(stderr, "  Jacobi at %d...\n", n);
         const SolveRun jac = solveJacobi(L, V, keep);
         char sw[64];

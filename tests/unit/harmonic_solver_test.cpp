@@ -271,7 +271,9 @@ TEST(HarmonicSolver, PreconditionerIsSymmetricPositiveDefinite) {
       uMu += u[o] * Mu[o];
       scale += std::abs(v[o] * Mu[o]);
     }
-    EXPECT_LE(std::abs(vMu - uMv), 1e-12 * scale) << "lane " << l;
+    // The V-cycle runs in single precision, so it is symmetric to float rounding: 2^-24 = 6e-8
+    // per operation relative to the terms of the sum (measured 1.4e-9 of the scale here).
+    EXPECT_LE(std::abs(vMu - uMv), 2e-7 * scale) << "lane " << l;
     EXPECT_GT(uMu, 0.0) << "lane " << l;
   }
 }
