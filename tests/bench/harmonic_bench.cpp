@@ -18,7 +18,9 @@
 //       per relative tolerance (OpenVDB's test ||r||_inf <= T ||b||_inf; default 1e-8 and 1e-10,
 //       the latter being where its algebraic error matches ours, measured);
 //     - Joshi's scheme: Jacobi sweeps x <- x + D^-1 (b - A x) on the same system until the max
-//       change per sweep is < 1e-5, at 64, all vertices (lanes in blocks of 16).
+//       change per sweep is < 1e-5, at 64, all vertices, one at a time; and the same sweeps
+//       stopped by our rule ||D^-1 r||_inf <= 1e-8 ||D^-1 b||_inf (the change of a sweep is
+//       D^-1 r), for the speed-up at an equal stopping test.
 //     speed-up = baseline solve seconds / our solve seconds for the same vertices. Accuracy: max
 //     |w - w_256| over 16 evenly spaced vertices and the interior samples at least 2% of the cage's
 //     bounding-box diagonal from the cage, w_256 = our 256 solution interpolated trilinearly at
@@ -304,7 +306,9 @@ SolveRun solveOurs(const LaplaceSystem& sys, const BoundaryValues& values, int v
 
 // Joshi's scheme on the same system: x <- x + D^-1 (b - A x) (each unknown the average of its
 // neighbours, cut neighbours through their Gibou terms), from x = 0, until max |change| < 1e-5.
-SolveRun solveJacobi(const Level& L, int vertexCount, const std::vector<int>& keep) {
+// The change of a sweep is D^-1 r, so relativeChange > 0 instead stops at
+// ||D^-1 r||_inf < relativeChange * ||D^-1 b||_inf: our MGPCG's own stopping rule.
+SolveRun solveJacobi(const Level& L, int vertexCount, const std::vector<int>& keep, double relativeChange = 0.0) {
   SolveRun run;
   const LaplaceSystem& sys = L.system;
   const std::int32_t n = sys.unknownCount;
@@ -318,9 +322,15 @@ SolveRun solveJacobi(const Level& L, int vertexCount, const std::vector<int>& ke
     const auto t0 = std::chrono::steady_clock::now();
     sys.assembleRhs(L.values, first, lanes, b.data());
     std::fill(x.begin(), x.end(), 0.0);
+    double target = kJacobiChange;
+    if (relativeChange > 0.0) {
+      double scaledB = 0.0;
+      for (std::int32_t i = 0; i < n; ++i) scaledB = std::max(scaledB, std::abs(b[std::size_t(i)]) / sys.diagonal[std::size_t(i)]);
+      target = relativeChange * scaledB;
+    }
     int sweeps = 0;
     double change = HUGE_VAL;
-    while (change >= kJacobiChange && sweeps < kJacobiCap) {
+    while (change >= target && sweeps < kJacobiCap) {
       sys.multiply(x.data(), y.data(), lanes);
       change = tbb::parallel_reduce(
           tbb::blocked_range<std::int32_t>(0, n, 2048), 0.0,
@@ -343,7 +353,7 @@ SolveRun solveJacobi(const Level& L, int vertexCount, const std::vector<int>& ke
     run.iterations = std::max(run.iterations, sweeps);
     run.meanIterations += sweeps;
     ++blocks;
-    run.converged = run.converged && change < kJacobiChange;
+    run.converged = run.converged && change < target;
     part.assign(x.begin(), x.begin() + std::ptrdiff_t(std::size_t(n) * std::size_t(lanes)));
     for (std::size_t k = 0; k < keep.size(); ++k)
       if (keep[k] >= first && keep[k] < first + lanes) keepLane(part, lanes, keep[k] - first, run.kept, keep.size(), k);
@@ -634,6 +644,16 @@ int run(int argc, char** argv) {
                               jac.solveSeconds, ours.setupSeconds, ours.solveSeconds, false, false,
                               errorVsReference(probes, jac.kept, ref.kept, K), maxDifference(jac.kept, exact.kept)});
         if (!jac.converged) notes.push_back("WARNING: Jacobi hit its sweep cap");
+        // The same iteration stopped by our rule, for the speed-up at an equal stopping test.
+        std::fprintf(stderr, "  Jacobi at %d to our residual target...\n", n);
+        const SolveRun jacSame = solveJacobi(L, V, keep, kResidualTarget);
+        std::snprintf(sw, sizeof sw, "%d sweeps (mean %.0f)", jacSame.iterations, jacSame.meanIterations);
+        char name[64];
+        std::snprintf(name, sizeof name, "Jacobi to ours: |D^-1 r| < %.0e |D^-1 b|", kResidualTarget);
+        solverRows.push_back({name, n, L.system.unknownCount, jacSame.vertices, sw, 0.0, jacSame.solveSeconds,
+                              ours.setupSeconds, ours.solveSeconds, false, false,
+                              errorVsReference(probes, jacSame.kept, ref.kept, K), maxDifference(jacSame.kept, exact.kept)});
+        if (!jacSame.converged) notes.push_back("WARNING: Jacobi (our stopping rule) hit its sweep cap");
       }
     }
   }
@@ -684,7 +704,8 @@ int run(int argc, char** argv) {
     std::printf("  OpenVDB: setup = index tree + createISLaplacianWithBoundaryConditions (staggered) + IC factorisation "
                 "(serial); its triangular solves are serial too\n");
     std::printf("  Jacobi: x <- x + D^-1 (b - A x) on our system (the 6-neighbour average away from the cage), from 0, "
-                "one cage vertex at a time (Joshi's original)\n");
+                "one cage vertex at a time (Joshi's original); its change per sweep is D^-1 r, so the second Jacobi row stops by our "
+                "rule (the first by Joshi's, an absolute 1e-5)\n");
     for (const std::string& s : notes) std::printf("  %s\n", s.c_str());
   }
   std::printf("\nbenchmark wall time: %.1f s\n", secondsSince(tStart));
