@@ -122,7 +122,7 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("-o,--output", options->output, "Bake file (.vdb)")->required();
   sub->add_option("--resolution", options->resolution, "Voxels along the cage's longest bounding-box side (default 128)");
   sub->add_option("--tolerance", options->tolerance,
-                  "Accuracy asked of the weights; the solver stops each vertex at 1e-2 x this relative residual (default 1e-6)");
+                  "Accuracy asked of the weights; the solver stops each vertex at 1e-3 x this relative residual (default 1e-6)");
   sub->add_option("--max-iterations", options->maxIterations, "CG iteration cap per block of vertices (default 200)");
   sub->add_option("--prune", options->prune, "Weights with |w| below this are not stored (default 1e-9)");
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");

@@ -147,6 +147,7 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
   if (options_.maxIterations < 0) throw std::invalid_argument("Mgpcg: negative iteration cap");
   if (options_.fullSweeps < 0 || options_.boundarySweeps < 0) throw std::invalid_argument("Mgpcg: negative sweep count");
   if (!(options_.omega > 0.0 && options_.omega < 1.0)) throw std::invalid_argument("Mgpcg: omega must be in (0, 1)");
+  if (!(options_.coarseBoundaryWeight >= 0.0)) throw std::invalid_argument("Mgpcg: negative coarse boundary weight");
   options_.maxCoarsestUnknowns = std::max<std::int32_t>(options_.maxCoarsestUnknowns, 1);
 
   // Level 0: the system itself.
@@ -223,6 +224,18 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
         const std::int64_t at = count[P]++;
         c->child[at] = i;
         c->childSlot[at] = static_cast<std::uint8_t>(k);
+      }
+    // Boundary terms on the coarse level: E = A_f - (plain 7-point part) is diagonal and >= 0
+    // (sum over cuts of 1/theta - 1, then what coarser levels add); the coarse diagonal gets
+    // coarseBoundaryWeight x diag(R E P) = sum over children of weight x w_k^2 / 8 x E_child.
+    if (options_.coarseBoundaryWeight > 0.0)
+      for (std::int32_t I = 0; I < c->n; ++I) {
+        double excess = 0.0;
+        for (std::int64_t q = c->childStart[I]; q < c->childStart[std::size_t(I) + 1]; ++q) {
+          const double w = kParentWeight[c->childSlot[q]];
+          excess += w * w * 0.125 * (f.diag[c->child[q]] - 6.0 * f.off);
+        }
+        c->ownDiag[I] += options_.coarseBoundaryWeight * excess;
       }
     f.coord.clear();  // not needed below the next level; keep memory down
     f.coord.shrink_to_fit();

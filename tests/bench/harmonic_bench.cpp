@@ -11,7 +11,7 @@
 //
 // (B) Solvers on the Ogre cage, all on the SAME grid and boundary data (our voxelisation, Laplace
 //     system and Gibou cut rows, tiny-theta 1e-5 as in the bake), in this process:
-//     - ours: MGPCG, blocks of 16 vertices, residual target 1e-8 (the bake's default), at 64 and
+//     - ours: MGPCG, blocks of 16 vertices, residual target 1e-9 (the bake's default), at 64 and
 //       128 (all vertices) and 256 (16 vertices only: the accuracy reference);
 //     - OpenVDB's tools::poisson machinery (PCG + incomplete Cholesky, 7-point stencil,
 //       one solve per vertex; openvdb_poisson_baseline.h) at 64 and 128, all vertices, one row
@@ -19,7 +19,7 @@
 //       the latter being where its algebraic error matches ours, measured);
 //     - Joshi's scheme: Jacobi sweeps x <- x + D^-1 (b - A x) on the same system until the max
 //       change per sweep is < 1e-5, at 64, all vertices, one at a time; and the same sweeps
-//       stopped by our rule ||D^-1 r||_inf <= 1e-8 ||D^-1 b||_inf (the change of a sweep is
+//       stopped by our rule ||D^-1 r||_inf <= 1e-9 ||D^-1 b||_inf (the change of a sweep is
 //       D^-1 r), for the speed-up at an equal stopping test.
 //     speed-up = baseline solve seconds / our solve seconds for the same vertices. Accuracy: max
 //     |w - w_256| over 16 evenly spaced vertices and the interior samples at least 2% of the cage's
@@ -80,7 +80,7 @@ using harmonic::BoundaryValues;
 using harmonic::LaplaceSystem;
 
 constexpr double kTinyTheta = 1e-5;         // HarmonicBakeOptions::tinyTheta
-constexpr double kResidualTarget = 1e-8;    // tolerance 1e-6 x residualFactor 1e-2
+constexpr double kResidualTarget = 1e-9;    // tolerance 1e-6 x residualFactor 1e-3
 constexpr int kBlockLanes = 16;             // HarmonicBakeOptions::blockLanes
 constexpr int kKeptVertices = 16;           // vertices kept in memory for the accuracy column
 constexpr double kJacobiChange = 1e-5;      // Joshi: stop when the max change per sweep is below this

@@ -162,8 +162,8 @@ TEST_F(CliVerifyBake, MissedToleranceFailsResidualAndConvergence) {
   const std::string bad = defective(good, "inexact.vdb", {BakeDefect::MissedTolerance, 2, 31.0});
   const RunResult r = run({"verify", bad});
   EXPECT_EQ(r.exitCode, 1) << r.describe();
-  EXPECT_NE(failureOf(r, "residual").find("max residual = 3.100e-07 exceeds 1.000e-08"), std::string::npos) << r.describe();
-  EXPECT_NE(failureOf(r, "convergence").find("(vertex 2: 3.100e-07)"), std::string::npos) << r.describe();
+  EXPECT_NE(failureOf(r, "residual").find("max residual = 3.100e-08 exceeds 1.000e-09"), std::string::npos) << r.describe();
+  EXPECT_NE(failureOf(r, "convergence").find("(vertex 2: 3.100e-08)"), std::string::npos) << r.describe();
   EXPECT_EQ(checkFailures(r).size(), 2u) << r.describe();
   // A real one: capped iterations, written with --allow-inexact.
   const std::string real = bake("capped", 16, unitCube(), {"--max-iterations", "1", "--allow-inexact"});

@@ -22,7 +22,7 @@ struct HarmonicBakeOptions {
   // ||D^-1 b||_inf. tolerance is the accuracy asked of the weights; residualFactor converts it
   // to a residual target (the error is larger than the residual by the condition of A).
   double tolerance = 1e-6;
-  double residualFactor = 1e-2;
+  double residualFactor = 1e-3;
   int maxIterations = 200;
   int blockLanes = 16;
   // A cut closer than this (fraction of a voxel) makes its sample Dirichlet: 1e-5 keeps the

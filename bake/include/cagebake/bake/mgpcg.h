@@ -11,8 +11,12 @@
 //  - Level 0 is the system itself (variable diagonal from the cuts). Level l+1 is the 2x2x2
 //    coarsening of level l's active cells (a coarse cell is active if any child is), with the
 //    plain 7-point stencil scaled to the coarse spacing (A = 4^-l (6 I - adjacency), zero
-//    Dirichlet outside), until a level has <= maxCoarsestUnknowns cells; that level is solved
-//    exactly by a dense Cholesky factorisation (no coarsening at all when #U is that small).
+//    Dirichlet outside) plus, on the diagonal, coarseBoundaryWeight x diag(R E P), E = the
+//    finer level's diagonal minus its plain 7-point one (the cut terms 1/theta - 1 >= 0): the
+//    Galerkin product's diagonal holds ~1/4 of its row sum (sum w^2 / sum w = 0.244 for the
+//    trilinear weights), so weight 2 keeps about half of what the boundary adds per row. Until
+//    a level has <= maxCoarsestUnknowns cells; that level is solved exactly by a dense
+//    Cholesky factorisation (no coarsening at all when #U is that small).
 //  - Transfers: cell-centred trilinear prolongation P (weights 27, 9, 3, 1 / 64 from the 8
 //    nearest coarse cells, inactive ones contribute 0) and restriction R = P^T / 8.
 //  - Smoother: damped Jacobi (omega), fullSweeps sweeps over all cells then boundarySweeps extra
@@ -73,6 +77,10 @@ struct MgpcgOptions {
   int boundarySweeps = 2;
   // 64: the dense coarsest solve was ~1/3 of a V-cycle at 512 cells on small grids (Ogre at 64).
   std::int32_t maxCoarsestUnknowns = 64;
+  // How much of the fine boundary terms the coarse levels see (header comment, "Level l+1"):
+  // 0 is the plain rediscretisation. 2: measured best on the four qmvc cages at 128
+  // (docs/harmonic.md "Coarse levels"): 17/20/17/17 -> 11/16/11/12 iterations.
+  double coarseBoundaryWeight = 2.0;
 };
 
 struct LaneReport {
