@@ -15,7 +15,7 @@
 //       128 (all vertices) and 256 (16 vertices only: the accuracy reference);
 //     - OpenVDB's tools::poisson machinery (PCG + incomplete Cholesky, 7-point stencil,
 //       one solve per vertex; openvdb_poisson_baseline.h) at 64 and 128, all vertices, one row
-//       per relative tolerance (OpenVDB's test ||r||_inf <= T ||b||_inf; default 1e-8 and 1e-10,
+//       per relative tolerance (OpenVDB's test ||r||_inf <= T ||b||_inf; default 1e-8, 1e-10, 1e-11,
 //       the latter being where its algebraic error matches ours, measured);
 //     - Joshi's scheme: Jacobi sweeps x <- x + D^-1 (b - A x) on the same system until the max
 //       change per sweep is < 1e-5, at 64, all vertices, one at a time; and the same sweeps
@@ -464,7 +464,7 @@ int usage(const char* argv0) {
                "  --quick          bakes at 64 and 128 only (baselines unchanged)\n"
                "  --cages          bake rows for these cages (default Ogre,ManHead,SpikyBox,WireSphere)\n"
                "  --ours-only      solver rows for our MGPCG only (no OpenVDB or Jacobi baselines)\n"
-               "  --vdb-tolerance  OpenVDB PCG relative tolerances, ||r||_inf <= T ||b||_inf, one row each (default 1e-8,1e-10)\n"
+               "  --vdb-tolerance  OpenVDB PCG relative tolerances, ||r||_inf <= T ||b||_inf, one row each (default 1e-8,1e-10,1e-11)\n"
                "  --data           data folder holding qmvc/ (default %s)\n",
                argv0, CAGEBAKE_BENCH_DATA_DIR);
   return 64;
@@ -474,7 +474,7 @@ int run(int argc, char** argv) {
   std::string dataDir = CAGEBAKE_BENCH_DATA_DIR;
   std::vector<std::string> cages = {"Ogre", "ManHead", "SpikyBox", "WireSphere"};
   bool quick = false, bakes = true, baselines = true, runJacobi = true;
-  std::vector<double> vdbTolerances = {1e-8, 1e-10};
+  std::vector<double> vdbTolerances = {1e-8, 1e-10, 1e-11};
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--help" || a == "-h") {
