@@ -100,42 +100,31 @@ class Mgpcg::Workspace {
 
 namespace {
 
-// (A x)_i for lanes, into acc.
-template <int LC>
-inline void applyRow(const Mgpcg::Level& lv, const double* x, std::int32_t i, int lanes, double* acc) {
+// (A x)_i for lanes, into acc: T = double for CG (the level's own matrix), T = VReal for the
+// V-cycle (its rounded copy).
+template <int LC, class T>
+inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, int lanes, T* acc) {
   const int L = LC > 0 ? LC : lanes;
-  const double d = lv.diag[i];
-  const double* xi = x + std::size_t(i) * L;
-  for (int l = 0; l < L; ++l) acc[l] = d * xi[l];
-  const std::int32_t* nb = lv.nbr + std::size_t(i) * 6;
-  double s[kMaxLanes];
-  for (int l = 0; l < L; ++l) s[l] = 0.0;
-  for (int k = 0; k < 6; ++k) {
-    const std::int32_t j = nb[k];
-    if (j < 0) continue;
-    const double* xj = x + std::size_t(j) * L;
-    for (int l = 0; l < L; ++l) s[l] += xj[l];
+  T d, off;
+  if constexpr (std::is_same_v<T, double>) {
+    d = lv.diag[i];
+    off = lv.off;
+  } else {
+    d = lv.diagV[i];
+    off = lv.offV;
   }
-  for (int l = 0; l < L; ++l) acc[l] -= lv.off * s[l];
-}
-
-// The same row in the V-cycle's precision.
-template <int LC>
-inline void applyRowV(const Mgpcg::Level& lv, const VReal* x, std::int32_t i, int lanes, VReal* acc) {
-  const int L = LC > 0 ? LC : lanes;
-  const VReal d = lv.diagV[i];
-  const VReal* xi = x + std::size_t(i) * L;
+  const T* xi = x + std::size_t(i) * L;
   for (int l = 0; l < L; ++l) acc[l] = d * xi[l];
   const std::int32_t* nb = lv.nbr + std::size_t(i) * 6;
-  VReal s[kMaxLanes];
+  T s[kMaxLanes];
   for (int l = 0; l < L; ++l) s[l] = 0;
   for (int k = 0; k < 6; ++k) {
     const std::int32_t j = nb[k];
     if (j < 0) continue;
-    const VReal* xj = x + std::size_t(j) * L;
+    const T* xj = x + std::size_t(j) * L;
     for (int l = 0; l < L; ++l) s[l] += xj[l];
   }
-  for (int l = 0; l < L; ++l) acc[l] -= lv.offV * s[l];
+  for (int l = 0; l < L; ++l) acc[l] -= off * s[l];
 }
 
 }  // namespace
@@ -408,7 +397,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
         VReal acc[kMaxLanes];
         for (std::int32_t i = i0; i < i1; ++i) {
-          applyRowV<LC>(lv, x, i, L, acc);
+          applyRow<LC>(lv, x, i, L, acc);
           const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
           for (int l = 0; l < L; ++l) out[o + l] = x[o + l] + w * (b[o + l] - acc[l]);
@@ -422,7 +411,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
         VReal acc[kMaxLanes];
         for (std::int32_t k = k0; k < k1; ++k) {
           const std::int32_t i = lv.boundary[k];
-          applyRowV<LC>(lv, x, i, L, acc);
+          applyRow<LC>(lv, x, i, L, acc);
           const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
           for (int l = 0; l < L; ++l) tmp[std::size_t(k) * L + l] = w * (b[o + l] - acc[l]);
@@ -459,7 +448,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     forCells(n, [&](std::int32_t i0, std::int32_t i1) {
       VReal acc[kMaxLanes];
       for (std::int32_t i = i0; i < i1; ++i) {
-        applyRowV<LC>(lv, cur, i, L, acc);
+        applyRow<LC>(lv, cur, i, L, acc);
         const std::size_t o = std::size_t(i) * L;
         for (int l = 0; l < L; ++l) res[o + l] = b[o + l] - acc[l];
       }
