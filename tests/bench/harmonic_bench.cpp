@@ -1,5 +1,5 @@
 // cagebake_bench_harmonic [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines]
-//                         [--ours-only] [--vdb-tolerance T,...] [--data DIR]
+//                         [--ours-only] [--vdb-tolerance T,...] [--vdb-api-tolerance T] [--data DIR]
 //
 // The harmonic bake benchmark (conventions.md "Benchmarks": built by default, not registered
 // with ctest, not run by CI). Prints one table in two parts:
@@ -16,7 +16,10 @@
 //     - OpenVDB's tools::poisson machinery (PCG + incomplete Cholesky, 7-point stencil,
 //       one solve per vertex; openvdb_poisson_baseline.h) at 64 and 128, all vertices, one row
 //       per relative tolerance (OpenVDB's test ||r||_inf <= T ||b||_inf; default 1e-8, 1e-10, 1e-11,
-//       the latter being where its algebraic error matches ours, measured);
+//       the latter being where its algebraic error approaches ours, measured), matrix and
+//       factorisation built once; and one row (--vdb-api-tolerance, default 1e-10) calling the
+//       one-call API tools::poisson::solveWithBoundaryConditions per vertex, which rebuilds
+//       them every call (its setup is part of its solve time);
 //     - Joshi's scheme: Jacobi sweeps x <- x + D^-1 (b - A x) on the same system until the max
 //       change per sweep is < 1e-5, at 64, all vertices, one at a time; and the same sweeps
 //       stopped by our rule ||D^-1 r||_inf <= 1e-9 ||D^-1 b||_inf (the change of a sweep is
@@ -460,11 +463,13 @@ std::string fmtSeconds(double s) {
 
 int usage(const char* argv0) {
   std::fprintf(stderr,
-               "usage: %s [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines] [--ours-only] [--vdb-tolerance T,...] [--data DIR]\n"
+               "usage: %s [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines] [--ours-only] [--vdb-tolerance T,...] [--vdb-api-tolerance T] [--data DIR]\n"
                "  --quick          bakes at 64 and 128 only (baselines unchanged)\n"
                "  --cages          bake rows for these cages (default Ogre,ManHead,SpikyBox,WireSphere)\n"
                "  --ours-only      solver rows for our MGPCG only (no OpenVDB or Jacobi baselines)\n"
                "  --vdb-tolerance  OpenVDB PCG relative tolerances, ||r||_inf <= T ||b||_inf, one row each (default 1e-8,1e-10,1e-11)\n"
+               "  --vdb-api-tolerance  tolerance of the row calling tools::poisson::solveWithBoundaryConditions per\n"
+               "                   vertex (rebuilds matrix and factorisation each call; default 1e-10, 0: no row)\n"
                "  --data           data folder holding qmvc/ (default %s)\n",
                argv0, CAGEBAKE_BENCH_DATA_DIR);
   return 64;
@@ -475,6 +480,7 @@ int run(int argc, char** argv) {
   std::vector<std::string> cages = {"Ogre", "ManHead", "SpikyBox", "WireSphere"};
   bool quick = false, bakes = true, baselines = true, runJacobi = true;
   std::vector<double> vdbTolerances = {1e-8, 1e-10, 1e-11};
+  double vdbApiTolerance = 1e-10;  // the tools::poisson one-call row (0: none)
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--help" || a == "-h") {
@@ -488,6 +494,7 @@ int run(int argc, char** argv) {
       baselines = false;
     } else if (a == "--ours-only") {  // part (B) without the OpenVDB and Jacobi rows
       vdbTolerances.clear();
+      vdbApiTolerance = 0.0;
       runJacobi = false;
     } else if (a == "--cages" && k + 1 < argc) {
       cages.clear();
@@ -507,6 +514,10 @@ int run(int argc, char** argv) {
         vdbTolerances.push_back(t);
       }
       if (vdbTolerances.empty()) return usage(argv[0]);
+    } else if (a == "--vdb-api-tolerance" && k + 1 < argc) {
+      char* end = nullptr;
+      vdbApiTolerance = std::strtod(argv[++k], &end);
+      if (*end != '\0' || !(vdbApiTolerance >= 0.0 && vdbApiTolerance < 1.0)) return usage(argv[0]);
     } else if (a == "--data" && k + 1 < argc) {
       dataDir = argv[++k];
     } else {
@@ -595,11 +606,14 @@ int run(int argc, char** argv) {
       std::vector<int> all(static_cast<std::size_t>(V));
       for (int v = 0; v < V; ++v) all[std::size_t(v)] = v;
       std::string vdbNote;
-      for (const double vdbTolerance : vdbTolerances) {
+      // One OpenVDB row: api = false builds the matrix and factorisation once, true calls the
+      // one-call tools::poisson API per vertex (everything rebuilt each time).
+      auto runVdb = [&](double vdbTolerance, bool api) {
         bench::VdbPoissonOptions vo;
         vo.relativeTolerance = vdbTolerance;
+        vo.perVertexApi = api;
         std::vector<double> vdbKept;
-        std::fprintf(stderr, "  OpenVDB PCG at %d, tolerance %.0e...\n", n, vdbTolerance);
+        std::fprintf(stderr, "  OpenVDB %s at %d, tolerance %.0e...\n", api ? "poisson API" : "PCG", n, vdbTolerance);
         const bench::VdbPoissonResult vdb = bench::solveWithOpenVdbPoisson(L.system, L.values, all, keep, vo, vdbKept);
         int itMax = 0, failed = 0;
         double itMean = 0.0, relMax = 0.0;
@@ -613,26 +627,27 @@ int run(int argc, char** argv) {
         char its[64];
         std::snprintf(its, sizeof its, "%d (mean %.0f)", itMax, itMean);
         char workload[96];
-        std::snprintf(workload, sizeof workload, "OpenVDB PCG-IC rel %.0e, 1 vertex/solve", vdbTolerance);
+        if (api) std::snprintf(workload, sizeof workload, "poisson::solveWithBC rel %.0e per vertex", vdbTolerance);
+        else std::snprintf(workload, sizeof workload, "OpenVDB PCG-IC rel %.0e, 1 vertex/solve", vdbTolerance);
         solverRows.push_back({workload, n, vdb.unknowns, int(vdb.iterations.size()), its,
-                              vdb.setupSeconds, vdb.solveSeconds, ours.setupSeconds, ours.solveSeconds, false, false,
+                              api ? 0.0 : vdb.setupSeconds, vdb.solveSeconds, ours.setupSeconds, ours.solveSeconds, false, false,
                               errorVsReference(probes, vdbKept, ref.kept, K), maxDifference(vdbKept, exactCoupled.kept)});
-        {
-          char b[512];
-          if (vdbNote.empty()) {
-            std::snprintf(b, sizeof b,
-                          "n = %d OpenVDB: preconditioner %s; cut segments between two unknowns (coupled by OpenVDB): %lld; "
-                          "boundary functor source vs our rhs (vertex 0): max diff %.1e; functor calls without a term: %lld; "
-                          "tolerance reached:",
-                          n, vdb.incompleteCholesky ? "incomplete Cholesky" : "Jacobi (IC failed)",
-                          (long long)vdb.thinWallSegments, vdb.sourceCheck, (long long)vdb.anomalies);
-            vdbNote = b;
-          }
-          std::snprintf(b, sizeof b, " %.0e by %d/%zu vertices (worst ||r||/||b|| %.2e);", vdbTolerance,
-                        int(vdb.iterations.size()) - failed, vdb.iterations.size(), relMax);
-          vdbNote += b;
+        char b[512];
+        if (vdbNote.empty()) {
+          std::snprintf(b, sizeof b,
+                        "n = %d OpenVDB: preconditioner %s; cut segments between two unknowns (coupled by OpenVDB): %lld; "
+                        "boundary functor source vs our rhs (vertex 0): max diff %.1e; functor calls without a term: %lld; "
+                        "tolerance reached:",
+                        n, vdb.incompleteCholesky ? "incomplete Cholesky" : "Jacobi (IC failed)",
+                        (long long)vdb.thinWallSegments, vdb.sourceCheck, (long long)vdb.anomalies);
+          vdbNote = b;
         }
-      }
+        std::snprintf(b, sizeof b, " %.0e%s by %d/%zu vertices (worst ||r||/||b|| %.2e);", vdbTolerance,
+                      api ? " (API)" : "", int(vdb.iterations.size()) - failed, vdb.iterations.size(), relMax);
+        vdbNote += b;
+      };
+      for (const double vdbTolerance : vdbTolerances) runVdb(vdbTolerance, false);
+      if (vdbApiTolerance > 0.0) runVdb(vdbApiTolerance, true);
       notes.push_back(vdbNote);
 
       if (n == 64 && runJacobi) {
@@ -702,7 +717,8 @@ int run(int argc, char** argv) {
                 "multigrid hierarchy; the 256 reference solves only the %d kept vertices (one block)\n",
                 kResidualTarget, kTinyTheta, kKeptVertices);
     std::printf("  OpenVDB: setup = index tree + createISLaplacianWithBoundaryConditions (staggered) + IC factorisation "
-                "(serial); its triangular solves are serial too\n");
+                "(serial), built once; its triangular solves are serial too; the poisson::solveWithBC row calls "
+                "tools::poisson::solveWithBoundaryConditions (staggered) per vertex, which rebuilds all of that each call\n");
     std::printf("  Jacobi: x <- x + D^-1 (b - A x) on our system (the 6-neighbour average away from the cage), from 0, "
                 "one cage vertex at a time (Joshi's original); its change per sweep is D^-1 r, so the second Jacobi row stops by our "
                 "rule (the first by Joshi's, an absolute 1e-5)\n");

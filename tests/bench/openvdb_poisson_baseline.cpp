@@ -185,6 +185,39 @@ VdbPoissonResult solveWithOpenVdbPoisson(const LaplaceSystem& sys, const Boundar
   termination.relativeError = options.relativeTolerance;
   openvdb::util::NullInterrupter interrupter;
   kept.assign(std::size_t(n) * keep.size(), 0.0);
+  // The functor's source (first vertex) against our right-hand side from the same terms.
+  for (std::int64_t k = colStart[std::size_t(vertices.front())]; k < colStart[std::size_t(vertices.front()) + 1]; ++k)
+    b[pcg::SizeType(entryRow[std::size_t(k)])] += entryValue[std::size_t(k)];
+  for (std::int32_t r = 0; r < n; ++r)
+    result.sourceCheck = std::max(result.sourceCheck, std::abs(-source[pcg::SizeType(r)] - b[pcg::SizeType(r)]));
+  if (options.perVertexApi) {
+    // The user's domain: a zero source on every unknown (Laplace), built once.
+    openvdb::DoubleTree zeroSource(0.0);
+    zeroSource.topologyUnion(domain);
+    for (std::size_t v = 0; v < vertices.size(); ++v) {
+      const int column = vertices[v];
+      t0 = std::chrono::steady_clock::now();
+      pcg::State state = termination;
+      const GibouBoundaryOp columnOp{&sys, termOf.data(), &values, column, &anomalies};
+      const openvdb::DoubleTree::Ptr solution =
+          poisson::solveWithBoundaryConditions(zeroSource, columnOp, state, interrupter, /*staggered=*/true);
+      result.solveSeconds += secondsSince(t0);
+      result.iterations.push_back(state.iterations);
+      result.relativeError.push_back(state.relativeError);
+      result.success.push_back(state.success ? 1 : 0);
+      const openvdb::tree::ValueAccessor<const openvdb::DoubleTree> acc(*solution);
+      for (std::size_t k = 0; k < keep.size(); ++k) {
+        if (keep[k] != column) continue;
+        for (std::int32_t u = 0; u < n; ++u) {
+          std::int32_t cx, cy, cz;
+          sys.coordinates(u, cx, cy, cz);
+          kept[std::size_t(u) * keep.size() + k] = acc.getValue(Coord(cx, cy, cz));
+        }
+      }
+    }
+    result.anomalies = anomalies.load();
+    return result;
+  }
   for (std::size_t v = 0; v < vertices.size(); ++v) {
     const int column = vertices[v];
     t0 = std::chrono::steady_clock::now();
@@ -197,9 +230,6 @@ VdbPoissonResult solveWithOpenVdbPoisson(const LaplaceSystem& sys, const Boundar
     result.iterations.push_back(state.iterations);
     result.relativeError.push_back(state.relativeError);
     result.success.push_back(state.success ? 1 : 0);
-    if (v == 0)
-      for (std::int32_t r = 0; r < n; ++r)
-        result.sourceCheck = std::max(result.sourceCheck, std::abs(-source[pcg::SizeType(r)] - b[pcg::SizeType(r)]));
     for (std::size_t k = 0; k < keep.size(); ++k) {
       if (keep[k] != column) continue;
       for (std::int32_t r = 0; r < n; ++r)

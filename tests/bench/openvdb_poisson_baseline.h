@@ -29,6 +29,11 @@ struct VdbPoissonOptions {
   // OpenVDB's stopping test: ||r||_inf <= relativeTolerance * ||b||_inf (plain max norm).
   double relativeTolerance = 1e-8;
   int maxIterations = 20000;
+  // false: matrix and incomplete Cholesky built once, math::pcg::solve per vertex (the most
+  // favourable use). true: tools::poisson::solveWithBoundaryConditions per vertex, the
+  // library's one-call API, which rebuilds the index tree, interior mask, matrix and
+  // factorisation on every call and returns a tree (its setup then counts as solve time).
+  bool perVertexApi = false;
 };
 
 struct VdbPoissonResult {
