@@ -39,3 +39,9 @@ target_compile_definitions(cagebake_bench_runtime PRIVATE
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
   CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 add_dependencies(cagebake_bench_runtime cagebake)
+
+# Walk-on-spheres reference for harmonic coordinates at a few points (docs/bake.md "Accuracy"):
+# built by default, not registered with ctest, not run by CI.
+# Run: build/bin/cagebake_wos CAGE X,Y,Z [X,Y,Z ...] [--walks N] [--epsilon E]
+add_executable(cagebake_wos harmonic_wos.cpp)
+target_link_libraries(cagebake_wos PRIVATE cagebake_mesh_io TBB::tbb nlohmann_json::nlohmann_json)

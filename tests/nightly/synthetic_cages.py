@@ -17,7 +17,9 @@ def extrude(poly, h):
         return (poly[b][0] - poly[a][0]) * (poly[c][1] - poly[a][1]) - (poly[b][1] - poly[a][1]) * (poly[c][0] - poly[a][0])
 
     def inside(p, a, b, c):
-        return area2(a, b, p) > 0 and area2(b, c, p) > 0 and area2(c, a, p) > 0
+        # inclusive: a vertex on the ear's edge blocks it (the L's (1, 1) lies on the diagonal
+        # (0, 2)-(2, 0); clipping that ear gave cap triangles that overlap, i.e. a folded cage)
+        return area2(a, b, p) >= 0 and area2(b, c, p) >= 0 and area2(c, a, p) >= 0
 
     tris = []
     while len(idx) > 3:
