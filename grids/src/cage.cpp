@@ -39,6 +39,7 @@ class CageBuilder {
     checkDegenerate();
     collectEdges();
     checkEdges();
+    checkFolds();
     checkVertexFans();
     checkOrientation();
     return finish();
@@ -146,6 +147,33 @@ class CageBuilder {
         fail("inconsistent orientation: " + triangleName(uses_[i].triangle) + " and " +
                  triangleName(uses_[i + 1].triangle) + " run " + edgeName(i) + " in the same direction",
              "reverse the vertex order of one of them so that all faces are counter-clockwise seen from outside");
+    });
+  }
+
+  // Two triangles sharing an edge that lie in one plane on the same side of it overlap: the
+  // surface folds back onto itself there (e.g. a face triangulated with overlapping triangles),
+  // so the boundary data is two-valued and no interior is bounded by it. Checked per edge
+  // (every edge has exactly two triangles by now): the far vertex of the second triangle is in
+  // the first one's plane (|height| <= 1e-9 of its distance from the edge) and on its side.
+  void checkFolds() const {
+    forEachEdgeGroup([&](std::size_t i, std::size_t) {
+      const std::uint32_t t1 = uses_[i].triangle, t2 = uses_[i + 1].triangle;
+      const Vec3& a = mesh_.points[uses_[i].lo];
+      const Vec3 edge = mesh_.points[uses_[i].hi] - a;
+      auto farVertex = [&](std::uint32_t t) {
+        for (std::uint32_t v : mesh_.triangles[t])
+          if (v != uses_[i].lo && v != uses_[i].hi) return mesh_.points[v];
+        return a;
+      };
+      // Offsets of the far vertices from the edge line, perpendicular to it.
+      auto offset = [&](const Vec3& c) { return (c - a) - (dot(c - a, edge) / dot(edge, edge)) * edge; };
+      const Vec3 u1 = offset(farVertex(t1)), u2 = offset(farVertex(t2));
+      const Vec3 normal = cross(edge, u1);
+      const double height = dot(normal, u2) / norm(normal);
+      if (std::abs(height) <= 1e-9 * norm(u2) && dot(u1, u2) > 0.0)
+        fail("the surface folds onto itself at edge (" + std::to_string(uses_[i].lo) + ", " + std::to_string(uses_[i].hi) +
+                 "): " + triangleName(t1) + " and " + triangleName(t2) + " overlap in one plane",
+             "re-triangulate that face so that its triangles do not overlap");
     });
   }
 

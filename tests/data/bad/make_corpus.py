@@ -56,6 +56,13 @@ def main():
     twisted[3] = (twisted[3][0], twisted[3][2], twisted[3][1])
     write("twisted.obj", obj(CUBE_V, twisted))
     write("inward.obj", obj(CUBE_V, [(a, c, b) for (a, b, c) in CUBE_F]))
+    # An L prism whose caps were ear-clipped through the re-entrant vertex (1, 1): cap triangles
+    # (5, 2, 1) and (2, 5, 3) overlap in z = 0 (closed, manifold, oriented, but folded).
+    l_v = [(x, y, z) for z in (0.0, 0.8) for (x, y) in [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]]
+    l_cap = [(5, 1, 0), (5, 2, 1), (3, 5, 4), (2, 5, 3)]
+    l_f = l_cap + [(a + 6, c + 6, b + 6) for (a, b, c) in l_cap]
+    l_f += [t for i in range(6) for t in ((i, (i + 1) % 6, (i + 1) % 6 + 6), (i, (i + 1) % 6 + 6, i + 6))]
+    write("folded_cap.obj", obj(l_v, l_f))
     write("sliver.obj", obj(TET_V + [(2, 0, 0)], [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3), (0, 1, 4)]))
     write("repeated_index.off", off(TET_V, [(0, 2, 1), (0, 1, 3), (0, 3, 3), (1, 2, 3)]))
     write("two_vertex_face.obj", obj(TET_V, [(0, 2, 1), (0, 1, 3), (0, 3), (1, 2, 3)]))
