@@ -37,6 +37,22 @@ TEST(CageModel, RejectsInwardOrientation) {
   EXPECT_NE(rejection(m).find("oriented inward"), std::string::npos);
 }
 
+TEST(CageModel, RejectsAFoldedSurface) {
+  // The L prism with its bottom cap ear-clipped through the re-entrant vertex 3 = (1, 1):
+  // triangles {5, 2, 1} and {2, 5, 3} share edge (2, 5) and overlap in z = 0.
+  TriangleMesh m = testing::lPrismMesh();
+  const std::vector<Triangle> foldedBottom = {{5, 1, 0}, {5, 2, 1}, {3, 5, 4}, {2, 5, 3}};
+  std::vector<Triangle> t = foldedBottom;
+  for (const Triangle& b : foldedBottom) t.push_back({b[0] + 6, b[2] + 6, b[1] + 6});
+  for (const Triangle& side : m.triangles)
+    if (!(side[0] < 6 && side[1] < 6 && side[2] < 6) && !(side[0] >= 6 && side[1] >= 6 && side[2] >= 6)) t.push_back(side);
+  m.triangles = t;
+  EXPECT_NE(rejection(m).find("folds onto itself at edge (2, 5)"), std::string::npos) << rejection(m);
+  // The same prism with a valid cap triangulation (coplanar neighbours on opposite sides of
+  // their shared edges): accepted.
+  EXPECT_EQ(rejection(testing::lPrismMesh()), "accepted");
+}
+
 TEST(CageModel, RejectsNonManifoldVertex) {
   TriangleMesh a = testing::tetrahedronMesh();
   TriangleMesh b = testing::transformed(testing::tetrahedronMesh(), 1.0, {0, 0, 0}, {-1, -1, -1});
