@@ -26,6 +26,7 @@
 
 #include "baseline_green.h"
 #include "baseline_mvc.h"
+#include "bench_main.h"
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/grids/error.h"
@@ -256,14 +257,4 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const cagebake::Error& e) {
-    std::fprintf(stderr, "cagebake_bench_closed_form: error: %s: %s\n", e.file().c_str(), e.what());
-    return int(e.code());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cagebake_bench_closed_form: error: %s\n", e.what());
-    return 70;
-  }
-}
+int main(int argc, char** argv) { return cagebake::bench::guardedMain("cagebake_bench_closed_form", run, argc, argv); }

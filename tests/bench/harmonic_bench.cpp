@@ -57,6 +57,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_main.h"
 #include "cagebake/bake/bake_domain.h"
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/laplace_system.h"
@@ -733,14 +734,4 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const cagebake::Error& e) {
-    std::fprintf(stderr, "cagebake_bench_harmonic: %s\n", e.what());
-    return int(e.code());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cagebake_bench_harmonic: %s\n", e.what());
-    return 70;
-  }
-}
+int main(int argc, char** argv) { return cagebake::bench::guardedMain("cagebake_bench_harmonic", run, argc, argv); }

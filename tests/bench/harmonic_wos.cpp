@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_main.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
@@ -198,14 +199,4 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const cagebake::Error& e) {
-    std::fprintf(stderr, "cagebake_wos: error: %s: %s\n", e.file().c_str(), e.what());
-    return int(e.code());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cagebake_wos: error: %s\n", e.what());
-    return 70;
-  }
-}
+int main(int argc, char** argv) { return cagebake::bench::guardedMain("cagebake_wos", run, argc, argv); }
