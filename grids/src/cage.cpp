@@ -8,6 +8,7 @@
 
 #include "cagebake/grids/error.h"
 #include "fnv_hash.h"
+#include "self_intersection.h"
 
 namespace cagebake {
 namespace {
@@ -41,6 +42,7 @@ class CageBuilder {
     checkEdges();
     checkFolds();
     checkVertexFans();
+    checkSelfIntersection();
     checkOrientation();
     return finish();
   }
@@ -175,6 +177,12 @@ class CageBuilder {
                  "): " + triangleName(t1) + " and " + triangleName(t2) + " overlap in one plane",
              "re-triangulate that face so that its triangles do not overlap");
     });
+  }
+
+  void checkSelfIntersection() const {
+    if (const auto pair = findCrossingTriangles(mesh_.points, mesh_.triangles, diagonal_))
+      fail("the surface intersects itself: " + triangleName(pair->first) + " and " + triangleName(pair->second) + " cross",
+           "move the faces apart: a cage must be a simple closed surface");
   }
 
   void checkVertexFans() const {

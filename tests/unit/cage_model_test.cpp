@@ -53,6 +53,23 @@ TEST(CageModel, RejectsAFoldedSurface) {
   EXPECT_EQ(rejection(testing::lPrismMesh()), "accepted");
 }
 
+TEST(CageModel, RejectsCrossingFaces) {
+  // Two closed, outward tetrahedra, the second moved so that it pokes through the first's faces.
+  TriangleMesh m = testing::tetrahedronMesh();
+  const std::size_t n = m.points.size();
+  const std::size_t nt = m.triangles.size();
+  for (std::size_t v = 0; v < n; ++v) m.points.push_back(m.points[v] + Vec3{0.3, 0.25, 0.2});
+  for (std::size_t t = 0; t < nt; ++t) {
+    Triangle tri = m.triangles[t];
+    for (auto& v : tri) v += static_cast<std::uint32_t>(n);
+    m.triangles.push_back(tri);
+  }
+  EXPECT_NE(rejection(m).find("intersects itself"), std::string::npos) << rejection(m);
+  // Moved clear of the first (and of its bounding box): two disjoint shells, accepted.
+  for (std::size_t v = n; v < 2 * n; ++v) m.points[v] += Vec3{3, 0, 0};
+  EXPECT_EQ(rejection(m), "accepted");
+}
+
 TEST(CageModel, RejectsNonManifoldVertex) {
   TriangleMesh a = testing::tetrahedronMesh();
   TriangleMesh b = testing::transformed(testing::tetrahedronMesh(), 1.0, {0, 0, 0}, {-1, -1, -1});

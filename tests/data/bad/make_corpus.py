@@ -63,6 +63,9 @@ def main():
     l_f = l_cap + [(a + 6, c + 6, b + 6) for (a, b, c) in l_cap]
     l_f += [t for i in range(6) for t in ((i, (i + 1) % 6, (i + 1) % 6 + 6), (i, (i + 1) % 6 + 6, i + 6))]
     write("folded_cap.obj", obj(l_v, l_f))
+    # Two closed, outward cubes, the second shifted by half an edge: their faces cross.
+    write("crossing_shells.obj", obj(CUBE_V + [(x + 0.5, y + 0.5, z + 0.5) for (x, y, z) in CUBE_V],
+                                     CUBE_F + [(a + 8, b + 8, c + 8) for (a, b, c) in CUBE_F]))
     write("sliver.obj", obj(TET_V + [(2, 0, 0)], [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3), (0, 1, 4)]))
     write("repeated_index.off", off(TET_V, [(0, 2, 1), (0, 1, 3), (0, 3, 3), (1, 2, 3)]))
     write("two_vertex_face.obj", obj(TET_V, [(0, 2, 1), (0, 1, 3), (0, 3), (1, 2, 3)]))
