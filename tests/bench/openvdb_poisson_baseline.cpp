@@ -140,10 +140,14 @@ VdbPoissonResult solveWithOpenVdbPoisson(const LaplaceSystem& sys, const Boundar
   poisson::LaplacianMatrix::Ptr laplacian =
       poisson::createISLaplacianWithBoundaryConditions(*index, interior, op, source, /*staggered=*/true);
   laplacian->scale(-1.0);  // negative definite as built: solve -L x = -source
-  pcg::Preconditioner<double>::Ptr precond(new pcg::IncompleteCholeskyPreconditioner<poisson::LaplacianMatrix>(*laplacian));
-  if (!precond->isValid()) {
-    result.incompleteCholesky = false;
-    precond.reset(new pcg::JacobiPreconditioner<poisson::LaplacianMatrix>(*laplacian));
+  // The factorisation serves only the build-once path (the one-call API makes its own).
+  pcg::Preconditioner<double>::Ptr precond;
+  if (!options.perVertexApi) {
+    precond.reset(new pcg::IncompleteCholeskyPreconditioner<poisson::LaplacianMatrix>(*laplacian));
+    if (!precond->isValid()) {
+      result.incompleteCholesky = false;
+      precond.reset(new pcg::JacobiPreconditioner<poisson::LaplacianMatrix>(*laplacian));
+    }
   }
   result.setupSeconds = secondsSince(t0);
   result.anomalies = anomalies.load();

@@ -79,7 +79,8 @@ struct MgpcgOptions {
   std::int32_t maxCoarsestUnknowns = 64;
   // How much of the fine boundary terms the coarse levels see (header comment, "Level l+1"):
   // 0 is the plain rediscretisation. 2: measured best on the four qmvc cages at 128
-  // (docs/harmonic.md "Coarse levels"): 17/20/17/17 -> 11/16/11/12 iterations.
+  // (docs/harmonic.md "Coarse levels"): 17/20/17/17 -> 11/16/11/12 iterations at a 1e-8
+  // residual target (13/18/12/13 at the bake's 1e-9).
   double coarseBoundaryWeight = 2.0;
 };
 
