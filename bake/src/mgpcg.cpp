@@ -66,8 +66,10 @@ struct Mgpcg::Level {
   // The V-cycle's copies, in its precision.
   std::vector<VReal> diagV;            // A_ii
   VReal offV = 1;
-  std::vector<VReal> wInvDiag;         // omega / A_ii
+  std::vector<VReal> wInvDiag;         // omega / A_ii (Jacobi), 1 / A_ii (Gauss-Seidel)
   std::vector<std::int32_t> boundary;  // cells with a missing neighbour
+  // Cells (and boundary cells) by colour: coordinate sum even (0) or odd (1).
+  std::vector<std::int32_t> colour[2], boundaryColour[2];
   // Prolongation from the next coarser level: the 8 trilinear parents (-1: inactive).
   std::vector<std::int32_t> parent;  // 8n (empty on the coarsest level)
   // Restriction from the next finer level, as a gather: children of cell C are the entries
@@ -77,8 +79,8 @@ struct Mgpcg::Level {
   std::vector<std::uint8_t> childSlot;
 
   std::size_t bytes() const {
-    return coord.size() * 4 + ownNbr.size() * 4 + ownDiag.size() * 8 + (diagV.size() + wInvDiag.size()) * sizeof(VReal) + boundary.size() * 4 +
-           parent.size() * 4 + childStart.size() * 8 + child.size() * 4 + childSlot.size();
+    return coord.size() * 4 + ownNbr.size() * 4 + ownDiag.size() * 8 + (diagV.size() + wInvDiag.size()) * sizeof(VReal) + boundary.size() * 8 +
+           std::size_t(n) * 4 + parent.size() * 4 + childStart.size() * 8 + child.size() * 4 + childSlot.size();
   }
 };
 
@@ -125,6 +127,21 @@ inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, int lan
     for (int l = 0; l < L; ++l) s[l] += xj[l];
   }
   for (int l = 0; l < L; ++l) acc[l] -= off * s[l];
+}
+
+// The boundary cells (a missing neighbour) and the colour classes of a level (needs coord).
+void classifyCells(Mgpcg::Level& lv) {
+  for (std::int32_t i = 0; i < lv.n; ++i) {
+    const std::int32_t* c = &lv.coord[3 * std::size_t(i)];
+    const int colour = (c[0] + c[1] + c[2]) & 1;
+    lv.colour[colour].push_back(i);
+    for (int d = 0; d < 6; ++d)
+      if (lv.nbr[6 * std::size_t(i) + d] < 0) {
+        lv.boundary.push_back(i);
+        lv.boundaryColour[colour].push_back(i);
+        break;
+      }
+  }
 }
 
 }  // namespace
@@ -226,24 +243,22 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
         }
         c->ownDiag[I] += options_.coarseBoundaryWeight * excess;
       }
+    classifyCells(f);
     f.coord.clear();  // not needed below the next level; keep memory down
     f.coord.shrink_to_fit();
     levels_.push_back(std::move(c));
   }
+  classifyCells(*levels_.back());
   // Per-level smoother data.
+  const double relaxation = options_.smoother == Smoother::Jacobi ? options_.omega : 1.0;
   for (auto& lp : levels_) {
     Level& lv = *lp;
     lv.wInvDiag.resize(std::size_t(lv.n));
     lv.diagV.resize(std::size_t(lv.n));
     lv.offV = static_cast<VReal>(lv.off);
     for (std::int32_t i = 0; i < lv.n; ++i) {
-      lv.wInvDiag[i] = static_cast<VReal>(options_.omega / lv.diag[i]);
+      lv.wInvDiag[i] = static_cast<VReal>(relaxation / lv.diag[i]);
       lv.diagV[i] = static_cast<VReal>(lv.diag[i]);
-      for (int d = 0; d < 6; ++d)
-        if (lv.nbr[6 * std::size_t(i) + d] < 0) {
-          lv.boundary.push_back(i);
-          break;
-        }
     }
   }
   levels_.back()->coord.clear();
@@ -425,8 +440,43 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
       });
     };
 
+    // Gauss-Seidel on one colour, in place: its cells' neighbours all have the other colour.
+    auto halfSweep = [&](const std::vector<std::int32_t>& cells, VReal* x) {
+      forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
+        VReal acc[kMaxLanes];
+        for (std::int32_t k = k0; k < k1; ++k) {
+          const std::int32_t i = cells[std::size_t(k)];
+          applyRow<LC>(lv, x, i, L, acc);
+          const VReal w = lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) x[o + l] += w * (b[o + l] - acc[l]);
+        }
+      });
+    };
+    const bool gaussSeidel = options_.smoother == Smoother::RedBlackGaussSeidel;
+
     // Pre-smoothing from x = 0.
-    if (options_.fullSweeps > 0) {
+    if (gaussSeidel && options_.fullSweeps > 0) {
+      // The first colour's first half sweep sees only zeros: x = D^-1 b there, 0 elsewhere.
+      for (int c = 0; c < 2; ++c) {
+        const std::vector<std::int32_t>& cells = lv.colour[c];
+        forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
+          for (std::int32_t k = k0; k < k1; ++k) {
+            const std::int32_t i = cells[std::size_t(k)];
+            const VReal w = c == 0 ? lv.wInvDiag[i] : VReal(0);
+            const std::size_t o = std::size_t(i) * L;
+            for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
+          }
+        });
+      }
+      halfSweep(lv.colour[1], cur);
+      for (int s = 1; s < options_.fullSweeps; ++s) {
+        halfSweep(lv.colour[0], cur);
+        halfSweep(lv.colour[1], cur);
+      }
+    } else if (gaussSeidel) {
+      std::fill(cur, cur + std::size_t(n) * L, VReal(0));
+    } else if (options_.fullSweeps > 0) {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
         for (std::int32_t i = i0; i < i1; ++i) {
           const VReal w = lv.wInvDiag[i];
@@ -441,7 +491,14 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     } else {
       std::fill(cur, cur + std::size_t(n) * L, VReal(0));
     }
-    for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
+    for (int s = 0; s < options_.boundarySweeps; ++s) {
+      if (gaussSeidel) {
+        halfSweep(lv.boundaryColour[0], cur);
+        halfSweep(lv.boundaryColour[1], cur);
+      } else {
+        boundarySweep(cur);
+      }
+    }
 
     // Residual, restriction.
     VReal* res = lb.res.data();
@@ -489,11 +546,23 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
       }
     });
 
-    // Post-smoothing: the pre-smoothing steps in reverse order.
-    for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
+    // Post-smoothing: the pre-smoothing steps in reverse order (the adjoint).
+    for (int s = 0; s < options_.boundarySweeps; ++s) {
+      if (gaussSeidel) {
+        halfSweep(lv.boundaryColour[1], cur);
+        halfSweep(lv.boundaryColour[0], cur);
+      } else {
+        boundarySweep(cur);
+      }
+    }
     for (int s = 0; s < options_.fullSweeps; ++s) {
-      sweep(cur, other);
-      std::swap(cur, other);
+      if (gaussSeidel) {
+        halfSweep(lv.colour[1], cur);
+        halfSweep(lv.colour[0], cur);
+      } else {
+        sweep(cur, other);
+        std::swap(cur, other);
+      }
     }
   });
   lb.x = cur;

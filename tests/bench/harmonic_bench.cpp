@@ -12,7 +12,8 @@
 // (B) Solvers on the Ogre cage, all on the SAME grid and boundary data (our voxelisation, Laplace
 //     system and Gibou cut rows, tiny-theta 1e-5 as in the bake), in this process:
 //     - ours: MGPCG, blocks of 16 vertices, residual target 1e-9 (the bake's default), at 64 and
-//       128 (all vertices) and 256 (16 vertices only: the accuracy reference);
+//       128 (all vertices) and 256 (16 vertices only: the accuracy reference); and, at 64 and
+//       128, the same solver with the damped-Jacobi smoother instead of red-black Gauss-Seidel;
 //     - OpenVDB's tools::poisson machinery (PCG + incomplete Cholesky, 7-point stencil,
 //       one solve per vertex; openvdb_poisson_baseline.h) at 64 and 128, all vertices, one row
 //       per relative tolerance (OpenVDB's test ||r||_inf <= T ||b||_inf; default 1e-8, 1e-10, 1e-11,
@@ -260,10 +261,13 @@ void keepLane(const std::vector<double>& x, int lanes, int l, std::vector<double
 // Ours. all = false: only the kept vertices, as one block.
 // tolerance: the residual target (the bake's by default; tighter for the "exact" solutions).
 SolveRun solveOurs(const LaplaceSystem& sys, const BoundaryValues& values, int vertexCount, const std::vector<int>& keep,
-                   bool all, double tolerance = kResidualTarget, int maxIterations = 200) {
+                   bool all, double tolerance = kResidualTarget, int maxIterations = 200,
+                   harmonic::Smoother smoother = harmonic::MgpcgOptions{}.smoother) {
   SolveRun run;
   auto t0 = std::chrono::steady_clock::now();
   harmonic::MgpcgOptions mg;
+  mg.smoother = smoother;
+  if (smoother == harmonic::Smoother::Jacobi) mg.boundarySweeps = 2;  // its best setting (docs/harmonic.md)
   mg.tolerance = tolerance;
   mg.maxIterations = maxIterations;
   const harmonic::Mgpcg solver(sys, mg);
@@ -595,6 +599,16 @@ int run(int argc, char** argv) {
                   errorVsReference(probes, ours.kept, ref.kept, K), maxDifference(ours.kept, exact.kept)};
       solverRows.push_back(o);
       if (!ours.converged) notes.push_back("WARNING: ours at " + std::to_string(n) + " did not converge");
+      // Ablation: the same solver with the damped-Jacobi smoother (the default before red-black
+      // Gauss-Seidel); its speed-up column is what the smoother change gained.
+      std::fprintf(stderr, "  ours with the Jacobi smoother at %d...\n", n);
+      const SolveRun oursJacobi =
+          solveOurs(L.system, L.values, V, keep, /*all=*/true, kResidualTarget, 200, harmonic::Smoother::Jacobi);
+      solverRows.push_back({"ours, damped-Jacobi smoother", n, L.system.unknownCount, oursJacobi.vertices,
+                            std::to_string(oursJacobi.iterations), oursJacobi.setupSeconds, oursJacobi.solveSeconds,
+                            ours.setupSeconds, ours.solveSeconds, false, false,
+                            errorVsReference(probes, oursJacobi.kept, ref.kept, K), maxDifference(oursJacobi.kept, exact.kept)});
+      if (!oursJacobi.converged) notes.push_back("WARNING: ours (Jacobi smoother) at " + std::to_string(n) + " did not converge");
       {
         char b[256];
         std::snprintf(b, sizeof b,

@@ -68,13 +68,24 @@ enum class StoppingNorm {
   Plain,
 };
 
+// The V-cycle's smoother (docs/harmonic.md "Smoother").
+enum class Smoother {
+  // Gauss-Seidel over the cells with even, then odd coordinate sum (x + y + z); the post
+  // sweeps take the colours in the opposite order. The 7-point stencil couples only cells of
+  // opposite colour, so each half sweep is parallel and its result independent of the order.
+  RedBlackGaussSeidel,
+  // Damped Jacobi with omega.
+  Jacobi,
+};
+
 struct MgpcgOptions {
   double tolerance = 1e-6;
   StoppingNorm norm = StoppingNorm::DiagonalScaled;
   int maxIterations = 200;
-  double omega = 2.0 / 3.0;
+  Smoother smoother = Smoother::RedBlackGaussSeidel;
+  double omega = 2.0 / 3.0;  // Jacobi only
   int fullSweeps = 2;
-  int boundarySweeps = 2;
+  int boundarySweeps = 0;
   // 64: the dense coarsest solve was ~1/3 of a V-cycle at 512 cells on small grids (Ogre at 64).
   std::int32_t maxCoarsestUnknowns = 64;
   // How much of the fine boundary terms the coarse levels see (header comment, "Level l+1"):
