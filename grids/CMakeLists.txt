@@ -3,6 +3,7 @@
 add_library(cagebake_grids
   src/atomic_file.cpp
   src/cage.cpp
+  src/input_file.cpp
   src/self_intersection.cpp
   src/mesh.cpp
   src/triangle_geometry.cpp

@@ -53,6 +53,13 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   initializeOpenVdb();
   BakeWriteResult result;
   const BakeDomain domain = makeBakeDomain(cage, options.bake.resolution, options.bake.margin);
+  if (!(domain.voxelSize >= kMinBakeVoxelSize)) {
+    char size[96];
+    std::snprintf(size, sizeof size, "the voxel size %.3g at resolution %d is below OpenVDB's smallest, %.3g", domain.voxelSize,
+                  domain.resolution, kMinBakeVoxelSize);
+    throw Error(ExitCode::DataError, cagePath, std::string(size) + " world units (the cage is too small)",
+                "scale the cage up (and the model with it) or lower --resolution");
+  }
   BakeGridLayout& layout = result.metadata.layout;
   layout.resolution = domain.resolution;
   layout.margin = domain.margin;

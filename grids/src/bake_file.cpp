@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <type_traits>
@@ -17,6 +18,7 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
+#include "text_scan.h"
 
 namespace cagebake {
 namespace {
@@ -63,7 +65,7 @@ std::vector<double> decodeNumbers(const std::string& path, const std::string& wh
     char* next = nullptr;
     errno = 0;
     const double x = std::strtod(p, &next);
-    if (next == p || errno == ERANGE || !std::isfinite(x)) bad(path, "metadata " + what + ": not a finite number near '" + std::string(p, std::min<std::size_t>(12, std::size_t(end - p))) + "'");
+    if (next == p || errno == ERANGE || !std::isfinite(x)) bad(path, "metadata " + what + ": not a finite number near " + detail::quoteLine(std::string_view(p, std::min<std::size_t>(12, std::size_t(end - p)))));
     out.push_back(x);
     if (out.size() > count) bad(path, "metadata " + what + ": more numbers than its count says");
     p = next;
@@ -159,6 +161,36 @@ RawSource readRawMetadata(const std::string& path) {
     if (bytes < 0) bad(path, "damaged OpenVDB file: negative metadata size");
     raw.entries[name] = {type, readString(std::uint64_t(bytes), "metadata")};
   }
+  // The grid table (files with grid offsets, as cagebake writes them): each grid descriptor
+  // (unique name, type, instance parent, then its grid, block and end offsets) is followed by
+  // the grid, and the next descriptor starts at the end offset. Checked here so that a
+  // truncated file is refused before OpenVDB reads garbage lengths from it.
+  if (offsets) {
+    std::int32_t grids = 0;
+    read(&grids, 4, "grid table");
+    if (grids < 0 || grids > 10000000) bad(path, "damaged OpenVDB file: " + std::to_string(grids) + " grids");
+    for (std::int32_t g = 0; g < grids; ++g) {
+      std::string gridName;
+      for (int field = 0; field < (version >= 216 ? 3 : 2); ++field) {
+        std::uint32_t n = 0;
+        read(&n, 4, "grid table");
+        if (n > 4096) bad(path, "damaged OpenVDB file: grid " + std::to_string(g) + " has a name or type of " + std::to_string(n) + " bytes");
+        std::string text = readString(n, "grid table");
+        if (field == 0) gridName = detail::quoteLine(text);
+      }
+      std::int64_t gridPos = 0, blockPos = 0, endPos = 0;
+      read(&gridPos, 8, "grid table");
+      read(&blockPos, 8, "grid table");
+      read(&endPos, 8, "grid table");
+      if (endPos > std::int64_t(size))
+        bad(path, "truncated OpenVDB file: grid " + gridName + " ends at byte " + std::to_string(endPos) + ", the file has " +
+                      std::to_string(size));
+      if (!(std::int64_t(at) <= gridPos && gridPos <= blockPos && blockPos <= endPos))
+        bad(path, "damaged OpenVDB file: inconsistent offsets of grid " + gridName);
+      in.seekg(std::streamoff(endPos));
+      at = std::uint64_t(endPos);
+    }
+  }
   return raw;
 }
 
@@ -195,6 +227,24 @@ void replaceUuidWithContentHash(const std::string& path) {
   ok = std::fseek(f, kUuidOffset, SEEK_SET) == 0 && std::fwrite(tag, 1, kUuidLength, f) == std::size_t(kUuidLength);
   if (std::fclose(f) != 0 || !ok) throw Error(ExitCode::CannotCreate, path, "cannot finish the bake file");
 }
+
+// io::File::write ignores the stream's state, so a full disk leaves a truncated file behind a
+// successful call. The same archive writer (Archive::write with seekable = true, what
+// io::File uses) into a stream we check after closing it.
+class CheckedArchiveWriter : public openvdb::io::Archive {
+ public:
+  void writeFile(const std::string& path, const std::string& target, const openvdb::GridPtrVec& grids,
+                 const openvdb::MetaMap& meta) const {
+    std::ofstream os(path, std::ios::out | std::ios::binary | std::ios::trunc);
+    if (!os) throw Error(ExitCode::CannotCreate, target, std::string("cannot write: ") + std::strerror(errno));
+    Archive::write(os, grids, /*seekable=*/true, meta);
+    os.close();
+    if (os.fail())
+      throw Error(ExitCode::CannotCreate, target,
+                  std::string("cannot write the bake (") + (errno ? std::strerror(errno) : "write error") +
+                      "): no file written");
+  }
+};
 
 }  // namespace
 
@@ -308,9 +358,8 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
 
   AtomicOutput out(path);
   try {
-    openvdb::io::File file(out.temporaryPath());
-    file.write(grids, meta);
-    file.close();
+    errno = 0;
+    CheckedArchiveWriter().writeFile(out.temporaryPath(), path, grids, meta);
     replaceUuidWithContentHash(out.temporaryPath());
   } catch (const openvdb::Exception& e) {
     throw Error(ExitCode::CannotCreate, path, std::string("cannot write the bake: ") + e.what());
@@ -376,5 +425,12 @@ BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& 
 }
 
 BakeMetadata readBakeMetadata(const std::string& path) { return parseWith(path, readRawMetadata(path)); }
+
+std::string describeReadFailure(const std::exception& e) {
+  if (dynamic_cast<const std::bad_alloc*>(&e))
+    return "an allocation failed while decoding it (a damaged size field, or more data than free memory)";
+  std::string text = detail::quoteLine(e.what(), 200);
+  return text.substr(1, text.size() - 2);  // without the quotes
+}
 
 }  // namespace cagebake

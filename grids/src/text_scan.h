@@ -5,23 +5,27 @@
 #pragma once
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <string_view>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/input_file.h"
 #include "cagebake/grids/mesh.h"
 
 namespace cagebake::detail {
 
-// The whole file as bytes; NoInput (66) when it cannot be opened or read.
+// The whole file as bytes; NoInput (66) when it cannot be opened or read (or is a directory).
 inline std::string readWholeFile(const std::string& path) {
+  checkInputFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ExitCode::NoInput, path, std::string("cannot open: ") + std::strerror(errno));
   std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -100,6 +104,10 @@ inline bool parseDouble(std::string_view token, double& value) {
   return end == buffer + token.size();
 }
 
+// True when `v` is finite once rounded to float (PLY and STL coordinates are single precision):
+// 1e39 parses as a finite double but overflows a float.
+inline bool isFiniteAsFloat(double v) { return std::fabs(v) <= double(std::numeric_limits<float>::max()); }
+
 // A decimal integer (optional sign) from the whole token; magnitudes above 2^62 are refused
 // as unparsable (no file can hold that many vertices).
 inline bool parseInteger(std::string_view token, std::int64_t& value) {
@@ -118,12 +126,12 @@ inline bool parseInteger(std::string_view token, std::int64_t& value) {
   return true;
 }
 
-// `line` as it can appear in a one-line message: at most 60 characters, bytes outside
+// `line` as it can appear in a one-line message: at most `limit` characters, bytes outside
 // printable ASCII written as \xNN, "..." when cut.
-inline std::string quoteLine(std::string_view line) {
+inline std::string quoteLine(std::string_view line, std::size_t limit = 60) {
   std::string out;
   std::size_t i = 0;
-  for (; i < line.size() && out.size() < 60; ++i) {
+  for (; i < line.size() && out.size() < limit; ++i) {
     const unsigned char c = static_cast<unsigned char>(line[i]);
     if (c >= 0x20 && c < 0x7f && c != '\'') {
       out.push_back(static_cast<char>(c));

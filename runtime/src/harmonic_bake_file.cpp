@@ -18,6 +18,7 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/input_file.h"
 #include "cagebake/grids/vec3.h"
 
 namespace cagebake {
@@ -284,10 +285,7 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
 
 HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptions& options) {
   initializeOpenVdb();
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw Error(ExitCode::NoInput, path, "cannot open the file");
-  }
+  checkInputFile(path);
   auto impl = std::make_shared<Impl>();
   impl->path = path;
   const auto start = std::chrono::steady_clock::now();
@@ -345,10 +343,8 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
     for (double t : checksumSeconds) impl->stats.secondsChecksum += t;
   } catch (const Error&) {
     throw;
-  } catch (const std::bad_alloc&) {
-    throw;
   } catch (const std::exception& e) {
-    bad(path, std::string("not a readable OpenVDB file: ") + e.what());
+    bad(path, "not a readable OpenVDB file: " + describeReadFailure(e));
   }
   impl->stats.weightGrids = weights.size();
   impl->stats.secondsRead = seconds(start);
@@ -377,7 +373,10 @@ const std::vector<openvdb::FloatGrid::ConstPtr>& bakeWeightGrids(const HarmonicB
 }
 openvdb::FloatGrid::ConstPtr bakeSignedDistanceGrid(const HarmonicBakeFile& bake) { return bake.impl().sdfGrid; }
 
-BakeMetadata readHarmonicBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
+BakeMetadata readHarmonicBakeMetadata(const std::string& path) {
+  checkInputFile(path);
+  return readBakeMetadata(path);
+}
 
 bool hasOpenVdbMagic(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -388,10 +387,7 @@ bool hasOpenVdbMagic(const std::string& path) {
 
 BakeFileSummary describeBakeFile(const std::string& path) {
   initializeOpenVdb();
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw Error(ExitCode::NoInput, path, "cannot open the file");
-  }
+  checkInputFile(path);
   BakeFileSummary out;
   out.metadata = readBakeMetadata(path);  // strict, before OpenVDB reads anything
   try {
@@ -418,7 +414,7 @@ BakeFileSummary describeBakeFile(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    bad(path, std::string("not a readable OpenVDB file: ") + e.what());
+    bad(path, "not a readable OpenVDB file: " + describeReadFailure(e));
   }
   return out;
 }

@@ -2,7 +2,10 @@
 // own tool, and every refusal (usage, bad cage, memory, missed tolerance) leaving no file.
 #include <nlohmann/json.hpp>
 
+#include <sys/resource.h>
+
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 
@@ -102,6 +105,33 @@ TEST_F(CliBake, BadCagesAndOutputsLeaveNoFile) {
   const std::string cage = cubeCage();
   expectError(run({"bake", cage, "-o", path("no/such/dir/x.vdb")}), 73, "x.vdb", {});
   expectError(run({"bake", cage, "-o", cage + ".vdb", "--resolution", "8", "--max-memory", "1K"}), 69, "cube.obj", {});
+}
+
+// A write that fails part way (here a file-size limit, as a full disk would) must not leave a
+// truncated bake behind an exit status of 0: io::File::write does not check its stream.
+TEST_F(CliBake, FailedWriteExitsCannotCreateAndLeavesNoFile) {
+  const std::string cage = cubeCage();
+  struct rlimit old {};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+  struct rlimit small = old;
+  small.rlim_cur = 64 * 1024;  // a bake of the cube at 16 is ~350 KB
+  void (*previous)(int) = std::signal(SIGXFSZ, SIG_IGN);  // inherited: the write fails with EFBIG instead
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  const RunResult r = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "16"});
+  setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+  expectError(r, 73, "x.vdb", {"cannot write the bake"});
+}
+
+// A cage whose voxels would be smaller than OpenVDB's transform allows (h^3 >= 3e-15).
+TEST_F(CliBake, RefusesACageTooSmallForOpenVdbsTransform) {
+  TestMesh tiny = unitCube();
+  for (Point& v : tiny.vertices)
+    for (double& c : v) c *= 1e-4;
+  const std::string cage = input("tiny.obj", tiny.obj());
+  expectError(run({"bake", cage, "-o", path("x.vdb"), "--resolution", "16"}), 65, "tiny.obj", {"below OpenVDB's smallest"});
+  const RunResult ok = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "6", "--quiet"});  // h = 1.7e-5
+  EXPECT_EQ(ok.exitCode, 0) << ok.describe();
 }
 
 // The four real cages at a small resolution: the defining properties from the bake's own

@@ -119,6 +119,10 @@ void CliTest::expectError(const RunResult& r, int code, const std::string& file,
   ASSERT_GE(lines.size(), 1u) << "no error message on stderr\n" << r.describe();
   EXPECT_LE(lines.size(), 2u) << "stderr must be one error line plus at most one hint line\n" << r.describe();
   EXPECT_TRUE(startsWith(lines[0], "cagebake: error: ")) << r.describe();
+  // A message is for reading: a long one means raw data (a damaged length field) leaked into it.
+  EXPECT_LE(lines[0].size(), 600u) << "error line of " << lines[0].size() << " characters\n" << lines[0].substr(0, 600);
+  const bool printable = std::all_of(lines[0].begin(), lines[0].end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+  EXPECT_TRUE(printable) << "error line has bytes outside printable ASCII: " << lines[0].substr(0, 600);
   if (!file.empty()) {
     EXPECT_NE(lines[0].find(file), std::string::npos) << "error does not name " << file << "\n" << r.describe();
   }

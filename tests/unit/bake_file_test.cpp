@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <new>
+#include <stdexcept>
 #include <string>
 
 #include "cagebake/bake/bake_writer.h"
@@ -176,6 +178,18 @@ TEST(BakeFile, RefusesFilesThatAreNotBakes) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ExitCode::NoInput);
   }
+}
+
+// OpenVDB's exception texts go into one-line messages: raw bytes escaped, length bounded, and a
+// bad_alloc (a damaged length field) said in words.
+TEST(BakeFile, ReadFailuresAreDescribedOnOneShortLine) {
+  const std::string raw = "KeyError: Map " + std::string(100000, ' ') + "\n\x01\xff is not registered";
+  const std::string text = describeReadFailure(std::runtime_error(raw));
+  EXPECT_LE(text.size(), 210u);
+  EXPECT_EQ(text.find('\n'), std::string::npos);
+  EXPECT_EQ(text.rfind("...") + 3, text.size()) << text;  // cut, and says so
+  EXPECT_EQ(describeReadFailure(std::runtime_error("a\nb\x01")), "a\\x0ab\\x01");
+  EXPECT_NE(describeReadFailure(std::bad_alloc()).find("allocation failed"), std::string::npos);
 }
 
 }  // namespace

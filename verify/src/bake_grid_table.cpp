@@ -13,6 +13,7 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/input_file.h"
 
 namespace cagebake {
 namespace {
@@ -62,12 +63,16 @@ bool startsWithOpenVdbMagic(const std::string& path) {
   return in.gcount() == sizeof magic && magic == openvdb::OPENVDB_MAGIC;
 }
 
-BakeMetadata loadBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
+BakeMetadata loadBakeMetadata(const std::string& path) {
+  checkInputFile(path);
+  return readBakeMetadata(path);
+}
 
 BakeGridTable loadBakeGrids(const std::string& path) {
   BakeGridTable t;
   t.path = path;
   initializeOpenVdb();
+  checkInputFile(path);
   t.metadata = readBakeMetadata(path);  // NoInput / DataError, fingerprint checked
   const BakeGridLayout& L = t.metadata.layout;
   const std::size_t V = t.metadata.cageVertices.size();
@@ -89,7 +94,7 @@ BakeGridTable loadBakeGrids(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    bad(path, std::string("cannot read the bake's grids: ") + e.what());
+    bad(path, "cannot read the bake's grids: " + describeReadFailure(e));
   }
 
   // 1. Interior samples (cage.sdf < 0, tiles included) and valued samples (any weight stored).

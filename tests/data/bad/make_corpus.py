@@ -72,6 +72,8 @@ def main():
     write("dangling_index.obj", obj(TET_V, [(0, 2, 1), (0, 1, 3), (0, 3, 9), (1, 2, 3)]))
     write("three_vertices.obj", obj(TET_V[:3], [(0, 1, 2), (0, 2, 1)]))
     write("coincident.obj", obj([(1, 1, 1)] * 4, TET_F))
+    # A valid cage too small to bake: voxels below OpenVDB's smallest transform scale.
+    write("tiny_cube.obj", obj([tuple(1e-5 * c for c in v) for v in CUBE_V], CUBE_F))
     write("nan_vertex.obj", obj(TET_V, TET_F).replace("v 0.0 1.0 0.0", "v 0.0 nan 0.0"))
     write("inf_vertex.off", off(TET_V, TET_F).replace("0.0 0.0 1.0", "0.0 0.0 inf"))
     write("ten_million_faces.off", "OFF\n8 10000000 0\n" + "".join("%d %d %d\n" % v for v in CUBE_V) + "3 0 2 1\n")
@@ -133,6 +135,10 @@ def main():
         wrong = bytearray(b)
         wrong[j + 1] = ord("7")
         write("wrong_cage.vdb", bytes(wrong))
+        # The same vertex's first byte made non-ASCII: the message must escape it.
+        binary_byte = bytearray(b)
+        binary_byte[j + 1] = 0xB0
+        write("non_ascii_metadata.vdb", bytes(binary_byte))
     finally:
         shutil.rmtree(tmp)
 

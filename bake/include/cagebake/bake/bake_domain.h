@@ -19,6 +19,10 @@
 
 namespace cagebake {
 
+// OpenVDB refuses a scale transform whose determinant h^3 is below 3e-15 (math/Maps.h), i.e.
+// voxels smaller than 1.44e-5 world units; a bake needs h >= this (with a little margin).
+constexpr double kMinBakeVoxelSize = 1.5e-5;
+
 struct BakeDomain {
   int resolution = 0;
   int margin = 0;

@@ -5,6 +5,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <exception>
 #include <string>
 
 #include "cagebake/grids/bake_file.h"
@@ -45,5 +46,10 @@ void writeBakeFile(const std::string& path, const BakeMetadata& meta, const open
 BakeMetadata readBakeMetadata(const std::string& path);
 // The same from an opened file's metadata map.
 BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta);
+
+// Why OpenVDB could not read a file, for a one-line message: its exception text with bytes
+// outside printable ASCII escaped and cut at 200 characters; std::bad_alloc (a damaged length
+// field makes OpenVDB allocate gigabytes) said in words.
+std::string describeReadFailure(const std::exception& e);
 
 }  // namespace cagebake
