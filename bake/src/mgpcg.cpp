@@ -307,8 +307,10 @@ std::size_t Mgpcg::workspaceBytes(int lanes) const {
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const std::size_t n = std::size_t(levels_[l]->n);
     const bool last = l + 1 == levels_.size();
-    const std::size_t vectors = last ? 2 : 4;  // b x0 [x1 res]
-    b += (vectors * n * L + (last ? 0 : levels_[l]->boundary.size() * L)) * sizeof(VReal);
+    // b x0 [res], and for Jacobi (not in place) [x1 and the boundary sweeps' tmp]
+    const bool jacobi = options_.smoother == Smoother::Jacobi && !last;
+    const std::size_t vectors = last ? 2 : jacobi ? 4 : 3;
+    b += (vectors * n * L + (jacobi ? levels_[l]->boundary.size() * L : 0)) * sizeof(VReal);
     if (last) b += n * L * 8;  // the coarsest solve in double
   }
   return b;
@@ -317,10 +319,11 @@ std::size_t Mgpcg::workspaceBytes(int lanes) const {
 std::size_t Mgpcg::estimateBytes(std::int64_t unknowns, int lanes) {
   const double U = static_cast<double>(std::max<std::int64_t>(unknowns, 0));
   const double L = static_cast<double>(lanes);
-  // Hierarchy: ~72 B per cell (coord, omega/diag, parents, gather lists, boundary list) over
-  // levels summing to at most 4/3. Workspace: r, p, q, x0, x1, res on level 0, b, x0, x1, res
-  // on the coarser ones (levels at most 1/4 of the one below: 4/3 more vectors in all).
-  const double hierarchy = 72.0 * U * 4.0 / 3.0 + 512.0 * 512.0 * 8.0;
+  // Hierarchy: ~80 B per cell (coord, omega/diag, parents, gather lists, boundary and colour
+  // lists) over levels summing to at most 4/3. Workspace: r, p, q, x0, x1, res on level 0, b,
+  // x0, x1, res on the coarser ones (levels at most 1/4 of the one below: 4/3 more vectors in
+  // all; x1 only for the Jacobi smoother, so an upper bound).
+  const double hierarchy = 80.0 * U * 4.0 / 3.0 + 512.0 * 512.0 * 8.0;
   const double work = 8.0 * L * U * (6.0 + 4.0 / 3.0);
   return static_cast<std::size_t>(hierarchy + work);
 }
@@ -348,9 +351,11 @@ Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
     lb.b.assign(n * L, 0);
     lb.x0.assign(n * L, 0);
     if (!last) {
-      lb.x1.assign(n * L, 0);
       lb.res.assign(n * L, 0);
-      lb.tmp.assign(levels_[l]->boundary.size() * L, 0);
+      if (options_.smoother == Smoother::Jacobi) {  // Gauss-Seidel works in place
+        lb.x1.assign(n * L, 0);
+        lb.tmp.assign(levels_[l]->boundary.size() * L, 0);
+      }
     } else {
       ws->coarse.assign(n * L, 0.0);
     }

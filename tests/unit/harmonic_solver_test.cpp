@@ -250,7 +250,13 @@ TEST(HarmonicSolver, PreconditionerIsSymmetricPositiveDefinite) {
   const int n = 40;
   const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
   const LaplaceSystem sys = buildLaplaceSystem(pb.input);
-  Mgpcg solver(sys);
+  // The default (Gauss-Seidel, no boundary sweeps), Gauss-Seidel with boundary sweeps, Jacobi.
+  for (const auto& [smoother, boundarySweeps] :
+       {std::pair{Smoother::RedBlackGaussSeidel, 0}, std::pair{Smoother::RedBlackGaussSeidel, 2}, std::pair{Smoother::Jacobi, 2}}) {
+  MgpcgOptions options;
+  options.smoother = smoother;
+  options.boundarySweeps = boundarySweeps;
+  Mgpcg solver(sys, options);
   ASSERT_GE(solver.levelCount(), 3);
   const int lanes = 4;
   auto ws = solver.makeWorkspace(lanes);
@@ -272,9 +278,12 @@ TEST(HarmonicSolver, PreconditionerIsSymmetricPositiveDefinite) {
       scale += std::abs(v[o] * Mu[o]);
     }
     // The V-cycle runs in single precision, so it is symmetric to float rounding: 2^-24 = 6e-8
-    // per operation relative to the terms of the sum (measured 1.4e-9 of the scale here).
-    EXPECT_LE(std::abs(vMu - uMv), 2e-7 * scale) << "lane " << l;
+    // per operation relative to the terms of the sum (measured up to 2.1e-9 of the scale here).
+    EXPECT_LE(std::abs(vMu - uMv), 2e-7 * scale) << "lane " << l << ", smoother " << int(smoother);
     EXPECT_GT(uMu, 0.0) << "lane " << l;
+    std::printf("[ harmonic ] smoother %d + %d boundary sweeps: |v.Mu - u.Mv| = %.1e of sum |v_i (Mu)_i|\n", int(smoother),
+                boundarySweeps, std::abs(vMu - uMv) / scale);
+  }
   }
 }
 
@@ -440,9 +449,10 @@ namespace {
 // Timing at a larger size (not part of the suite: --gtest_also_run_disabled_tests).
 TEST(HarmonicSolver, DISABLED_TimingSphere128) {
   for (int n : {96, 128})
-  for (int sweeps : {2, 1}) {
+  for (const Smoother smoother : {Smoother::RedBlackGaussSeidel, Smoother::Jacobi}) {
     MgpcgOptions opt;
-    opt.fullSweeps = opt.boundarySweeps = sweeps;
+    opt.smoother = smoother;
+    if (smoother == Smoother::Jacobi) opt.boundarySweeps = 2;  // its best setting
     const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));
     const auto t0 = std::chrono::steady_clock::now();
     const LaplaceSystem sys = buildLaplaceSystem(pb.input);
@@ -454,9 +464,9 @@ TEST(HarmonicSolver, DISABLED_TimingSphere128) {
     const SolveReport r = solver.solve(b.data(), x.data(), 8);
     const auto t3 = std::chrono::steady_clock::now();
     auto sec = [](auto a, auto c) { return std::chrono::duration<double>(c - a).count(); };
-    std::printf("[ harmonic ] sweeps %d+%d n=%d unknowns %d levels %d iterations %d: system %.3f s, hierarchy %.3f s, solve %.3f s "
+    std::printf("[ harmonic ] %s, sweeps %d+%d n=%d unknowns %d levels %d iterations %d: system %.3f s, hierarchy %.3f s, solve %.3f s "
                 "(8 lanes), hierarchy %.1f MB, workspace %.1f MB, estimate %.1f MB\n",
-                sweeps, sweeps, n, sys.unknownCount, solver.levelCount(), r.iterations, sec(t0, t1), sec(t1, t2), sec(t2, t3),
+                smoother == Smoother::Jacobi ? "Jacobi" : "Gauss-Seidel", opt.fullSweeps, opt.boundarySweeps, n, sys.unknownCount, solver.levelCount(), r.iterations, sec(t0, t1), sec(t1, t2), sec(t2, t3),
                 solver.hierarchyBytes() / 1e6, solver.workspaceBytes(8) / 1e6,
                 Mgpcg::estimateBytes(sys.unknownCount, 8) / 1e6);
     EXPECT_TRUE(r.allConverged());

@@ -19,15 +19,18 @@
 //    Cholesky factorisation (no coarsening at all when #U is that small).
 //  - Transfers: cell-centred trilinear prolongation P (weights 27, 9, 3, 1 / 64 from the 8
 //    nearest coarse cells, inactive ones contribute 0) and restriction R = P^T / 8.
-//  - Smoother: damped Jacobi (omega), fullSweeps sweeps over all cells then boundarySweeps extra
-//    sweeps over the boundary cells (cells with a missing neighbour) before the coarse
-//    correction, the same steps in reverse order after it.
-//  Symmetry: each smoothing step is x += B_k (b - A x) with B_k diagonal (symmetric); the post
-//  sequence is the pre sequence reversed, the coarse correction P A_c^-1 R = P A_c^-1 P^T / 8
-//  is symmetric and the coarsest solve is exact, so the V-cycle is a fixed symmetric linear
-//  operator (up to float rounding, ~1e-9 relative measured: CG in double is unaffected); it is positive definite in practice (Jacobi with omega < 1 is A-norm convergent
-//  here: the eigenvalues of D^-1 A lie in (0, 2)). CG checks r.z > 0 and p.Ap > 0 per lane and
-//  reports a breakdown (lane not converged) instead of dividing by them.
+//  - Smoother (Smoother): red-black Gauss-Seidel by default, fullSweeps sweeps (each: the even
+//    cells, then the odd ones, in place) before the coarse correction and the same half sweeps
+//    in reverse order after it; optionally boundarySweeps extra sweeps over the boundary cells
+//    (a missing neighbour), 0 by default. Or damped Jacobi (omega), the former default.
+//  Symmetry: each smoothing step is x += B_k (b - A x) with B_k diagonal (symmetric; for a
+//  Gauss-Seidel half sweep D^-1 on one colour, 0 on the other, exact because a colour's cells
+//  are never neighbours); the post sequence is the pre sequence reversed, the coarse correction
+//  P A_c^-1 R = P A_c^-1 P^T / 8 is symmetric and the coarsest solve is exact, so the V-cycle is
+//  a fixed symmetric linear operator (up to float rounding, ~1e-9 relative measured: CG in
+//  double is unaffected). It is positive definite in practice (each half sweep and Jacobi with
+//  omega < 1 are A-norm convergent). CG checks r.z > 0 and p.Ap > 0 per lane and reports a
+//  breakdown (lane not converged) instead of dividing by them.
 //
 // Stopping: lane k stops when ||S r_k||_inf <= tolerance * ||S b_k||_inf (recursive residual),
 // S = D^-1 (StoppingNorm::DiagonalScaled, default) or S = I (StoppingNorm::Plain, the
@@ -85,13 +88,16 @@ struct MgpcgOptions {
   Smoother smoother = Smoother::RedBlackGaussSeidel;
   double omega = 2.0 / 3.0;  // Jacobi only
   int fullSweeps = 2;
+  // Extra sweeps over the boundary cells: 0 with Gauss-Seidel (the bakes at 128 took as many
+  // iterations with 1 or 2, docs/harmonic.md "Smoother"); the Jacobi smoother needed 2.
   int boundarySweeps = 0;
   // 64: the dense coarsest solve was ~1/3 of a V-cycle at 512 cells on small grids (Ogre at 64).
   std::int32_t maxCoarsestUnknowns = 64;
   // How much of the fine boundary terms the coarse levels see (header comment, "Level l+1"):
   // 0 is the plain rediscretisation. 2: measured best on the four qmvc cages at 128
-  // (docs/harmonic.md "Coarse levels"): 17/20/17/17 -> 11/16/11/12 iterations at a 1e-8
-  // residual target (13/18/12/13 at the bake's 1e-9).
+  // (docs/harmonic.md "Coarse levels"), with Jacobi: 17/20/17/17 -> 11/16/11/12 iterations at a
+  // 1e-8 residual target; with Gauss-Seidel on the Ogre at 128 (the bake's 1e-9): 15 / 12 / 11 /
+  // 10 for weights 0 / 0.5 / 1 / 2.
   double coarseBoundaryWeight = 2.0;
 };
 
