@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "cagebake/bake/green.h"
@@ -23,7 +24,8 @@ namespace {
 struct BindOptions {
   CommonOptions common;
   std::string cage, model, output, method, outside, maxMemory;
-  int maxInfluences = -1;  // -1: not given
+  int maxInfluences = 0;
+  bool maxInfluencesGiven = false;
 };
 
 // A loaded bake: the grids while they are read, then the flat table (measured peak of the whole
@@ -36,14 +38,34 @@ double estimateBytes(std::size_t points, std::size_t columns) {
   return double(points) * double(columns) * (8.0 + 8.0 + 4.0) * 1.1 + double(points) * 64.0;
 }
 
-// Every value is finite, or this is a bug: never write NaN weights.
+// Beyond this many cage diagonals from the cage's centre, a point's directions to the cage
+// vertices round to one another and closed-form coordinates can come out non-finite.
+constexpr double kFarDiagonals = 1e6;
+
+// Every value is finite, or this is a bug: never write NaN weights. With the cage and the
+// points (`at`, named by `ids` when given, else by position), a non-finite value at a point
+// more than kFarDiagonals from the cage is bad input (65) rather than a bug.
 void requireFinite(const std::vector<double>& values, std::size_t columns, const std::string& what,
-                   const std::string& model) {
+                   const std::string& model, const Cage* cage = nullptr, const std::vector<Vec3>* at = nullptr,
+                   const std::vector<std::uint32_t>* ids = nullptr) {
   for (std::size_t k = 0; k < values.size(); ++k)
-    if (!std::isfinite(values[k]))
+    if (!std::isfinite(values[k])) {
+      const std::size_t p = k / columns;
+      const std::size_t id = ids ? (*ids)[p] : p;
+      if (cage && at) {
+        const double away = norm((*at)[p] - 0.5 * (cage->boundsMin + cage->boundsMax)) / cage->diagonal;
+        if (away > kFarDiagonals) {
+          char text[240];
+          std::snprintf(text, sizeof text,
+                        "model point %zu (%g, %g, %g) is %.3g cage diagonals from the cage, too far for %ss", id,
+                        (*at)[p].x, (*at)[p].y, (*at)[p].z, away, what.c_str());
+          throw Error(ExitCode::DataError, model, text, "bind a model that lies near its cage");
+        }
+      }
       throw Error(ExitCode::Internal, model,
-                  "internal error: non-finite " + what + " at point " + std::to_string(k / columns) +
+                  "internal error: non-finite " + what + " at point " + std::to_string(id) +
                       " (a bug: please report it with the cage and model)");
+    }
 }
 
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
@@ -63,7 +85,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   if (outside == "extend")
     throw Error(ExitCode::Usage, "--outside",
                 "--outside extend is for Green coordinates; a harmonic bake takes error, nearest or mvc");
-  if (o.maxInfluences == 0 || o.maxInfluences < -1)
+  if (o.maxInfluencesGiven && o.maxInfluences < 1)
     throw Error(ExitCode::Usage, "--max-influences", "must be at least 1, got " + std::to_string(o.maxInfluences));
   const std::uint64_t memoryLimit = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage, o.model});
@@ -108,7 +130,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
     at.reserve(outsidePoints.size());
     for (std::uint32_t p : outsidePoints) at.push_back(bound.model.points[p]);
     const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
-    requireFinite(lambda, vertices, "mean value coordinate", o.model);
+    requireFinite(lambda, vertices, "mean value coordinate", o.model, &cage, &at, &outsidePoints);
     SparseRows rows;
     std::vector<std::uint32_t> scratch(vertices);
     for (std::size_t k = 0; k < at.size(); ++k)
@@ -173,7 +195,7 @@ int runBind(const BindOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
   if (isBake(o.cage)) return runBindFromBake(o, clock);
-  if (o.maxInfluences != -1)
+  if (o.maxInfluencesGiven)
     throw Error(ExitCode::Usage, "--max-influences", "--max-influences applies to binding from a harmonic bake (.vdb)");
   if (o.outside == "nearest" || o.outside == "mvc")
     throw Error(ExitCode::Usage, "--outside",
@@ -212,8 +234,8 @@ int runBind(const BindOptions& o) {
     Progress progress(o.common, "bind", points);
     if (green) {
       const GreenCoordinates::Result r = GreenCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(r.omega, cage.vertexCount(), "Green coordinate", o.model);
-      requireFinite(r.psi, cage.triangleCount(), "Green face coordinate", o.model);
+      requireFinite(r.omega, cage.vertexCount(), "Green coordinate", o.model, &cage, &model.points);
+      requireFinite(r.psi, cage.triangleCount(), "Green face coordinate", o.model, &cage, &model.points);
       for (std::size_t p = 0; p < points; ++p) {
         if (r.kinds[p] == PointKind::Outside) {
           if (outside == "error")
@@ -231,7 +253,7 @@ int runBind(const BindOptions& o) {
       }
     } else {
       const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(lambda, cage.vertexCount(), "mean value coordinate", o.model);
+      requireFinite(lambda, cage.vertexCount(), "mean value coordinate", o.model, &cage, &model.points);
       for (std::size_t p = 0; p < points; ++p) {
         bound.vertexWeights.appendDense(lambda.data() + p * cage.vertexCount(), cage.vertexCount());
         bound.faceWeights.offsets.push_back(0);
@@ -283,11 +305,14 @@ void registerBind(CLI::App& app, int& exitCode) {
   sub->add_option("--outside", options->outside,
                   "Points outside the cage. Green: extend (default) or error; bake: nearest (default), mvc or error")
       ->check(CLI::IsMember({"extend", "error", "nearest", "mvc"}));
-  sub->add_option("--max-influences", options->maxInfluences,
-                  "Bake: keep the K largest weights per point, renormalised (default: all)");
+  CLI::Option* influences = sub->add_option("--max-influences", options->maxInfluences,
+                                            "Bake: keep the K largest weights per point, renormalised (default: all)");
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
   addCommonOptions(*sub, options->common);
-  sub->callback([options, &exitCode] { exitCode = runBind(*options); });
+  sub->callback([options, influences, &exitCode] {
+    options->maxInfluencesGiven = influences->count() > 0;
+    exitCode = runBind(*options);
+  });
 }
 
 }  // namespace cagebake::cli

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "cagebake/grids/error.h"
@@ -14,6 +15,21 @@ void addCommonOptions(CLI::App& app, CommonOptions& options) {
   app.add_option("--threads", options.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
   app.add_flag("--quiet", options.quiet, "No progress display, warnings or summary");
   app.add_flag("--json", options.json, "Print a machine-readable summary on stdout at the end");
+}
+
+CLI::Validator finiteNumber(double lowest) {
+  char bound[32] = "";
+  if (std::isfinite(lowest)) std::snprintf(bound, sizeof bound, " >= %g", lowest);
+  const std::string rule = std::string("a finite number") + bound;
+  return CLI::Validator(
+      [lowest, rule](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || !std::isfinite(value) || value < lowest)
+          return "must be " + rule + ", got '" + text + "'";
+        return {};
+      },
+      std::string("FINITE") + bound);
 }
 
 std::unique_ptr<tbb::global_control> limitThreads(const CommonOptions& options) {

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -21,6 +22,11 @@ struct CommonOptions {
   bool json = false;
 };
 void addCommonOptions(CLI::App& app, CommonOptions& options);
+
+// A check for floating-point options: the value must be a finite number >= lowest (CLI11's
+// Range lets NaN through, and infinity passes an unbounded one). Usage error (64) otherwise:
+// "--max-unity-error: must be a finite number >= 0, got 'nan'".
+CLI::Validator finiteNumber(double lowest = -HUGE_VAL);
 // Caps TBB's worker count for the lifetime of the returned object (null: no cap).
 std::unique_ptr<tbb::global_control> limitThreads(const CommonOptions& options);
 

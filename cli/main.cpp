@@ -1,6 +1,8 @@
 // cagebake: one command line, one subcommand per job (docs/cli.md).
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <iostream>
 #include <new>
 
@@ -15,6 +17,40 @@ int report(const cagebake::Error& e) {
   if (!e.hint().empty()) std::cerr << "hint: " << e.hint() << "\n";
   return static_cast<int>(e.code());
 }
+
+constexpr const char* kOutOfMemory =
+    "cagebake: error: out of memory\nhint: lower --max-memory to get an estimate before allocating\n";
+
+// No allocation here: memory may be short.
+[[noreturn]] void internal(const char* what) {
+  std::fprintf(stderr, "cagebake: error: internal error: %s (a bug: please report it)\n", what);
+  std::_Exit(static_cast<int>(cagebake::ExitCode::Internal));
+}
+
+[[noreturn]] void outOfMemory() {
+  std::fputs(kOutOfMemory, stderr);
+  std::_Exit(static_cast<int>(cagebake::ExitCode::Resources));
+}
+
+// Exceptions no try block sees: one thrown by a library's start-up code before main (OpenVDB's
+// logger, log4cplus, starts its threads there) or escaping a worker thread. Reported like the
+// ones main catches, then exit (69 or 70) instead of abort(); temporaries are removed first.
+[[noreturn]] void terminateHandler() {
+  cagebake::removeTemporariesNow();
+  try {
+    if (const std::exception_ptr e = std::current_exception()) std::rethrow_exception(e);
+  } catch (const std::exception& e) {
+    if (cagebake::isOutOfResources(e)) outOfMemory();
+    internal(e.what());
+  } catch (...) {
+  }
+  internal("unexpected termination");
+}
+
+void installTerminateHandler() { std::set_terminate(terminateHandler); }
+
+// Runs before any shared library's initialisers (.preinit_array), so it covers theirs too.
+__attribute__((section(".preinit_array"), used)) void (*const kInstallTerminateHandler)() = installTerminateHandler;
 
 // A deliberate internal failure for testing exit code 70 (docs/cli.md, "Testing hooks").
 void maybeInjectFault() {
@@ -56,10 +92,11 @@ int main(int argc, char** argv) {
     return static_cast<int>(cagebake::ExitCode::Usage);
   } catch (const cagebake::Error& e) {
     return report(e);
-  } catch (const std::bad_alloc&) {
-    std::cerr << "cagebake: error: out of memory\nhint: lower --max-memory to get an estimate before allocating\n";
-    return static_cast<int>(cagebake::ExitCode::Resources);
   } catch (const std::exception& e) {
+    if (cagebake::isOutOfResources(e)) {  // memory, or a thread that could not start
+      std::cerr << kOutOfMemory;
+      return static_cast<int>(cagebake::ExitCode::Resources);
+    }
     std::cerr << "cagebake: error: internal error: " << e.what() << " (a bug: please report it)\n";
     return static_cast<int>(cagebake::ExitCode::Internal);
   }

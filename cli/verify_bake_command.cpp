@@ -71,23 +71,33 @@ nlohmann::json sampleJson(const BakeGridTable& t, std::int64_t sample) {
 
 void addVerifyBakeOptions(CLI::App& sub, VerifyBakeOptions& o) {
   BakeThresholds& t = o.thresholds;
-  o.minWeight = sub.add_option("--min-weight", t.minWeight, "Bake: smallest allowed w_i at interior samples")->capture_default_str();
-  o.maxWeight = sub.add_option("--max-weight", t.maxWeight, "Bake: largest allowed w_i at interior samples (default 1 + 1e-7)");
+  o.minWeight = sub.add_option("--min-weight", t.minWeight, "Bake: smallest allowed w_i at interior samples")
+                     ->check(finiteNumber())
+                     ->capture_default_str();
+  o.maxWeight = sub.add_option("--max-weight", t.maxWeight, "Bake: largest allowed w_i at interior samples (default 1 + 1e-7)")
+                     ->check(finiteNumber());
   o.maxResidual = sub.add_option("--max-residual", t.maxResidual,
-                                 "Bake: largest allowed solver residual (default: the file's residual_target)");
+                                 "Bake: largest allowed solver residual (default: the file's residual_target)")
+                       ->check(finiteNumber(0.0));
   o.modelOption = sub.add_option("--model", o.model, "Bake: also check the bake at this model's points (mesh or .xyz)");
   o.maxOutsideFraction = sub.add_option("--max-outside-fraction", t.maxOutsideFraction,
                                         "Bake, with --model: largest allowed fraction of model points outside the cage")
+                             ->check(finiteNumber(0.0))
                              ->check(CLI::Range(0.0, 1.0))
                              ->capture_default_str();
   o.againstOption = sub.add_option("--against", o.against, "Bake: compare with GOLDEN, another bake of the same cage");
   o.maxWeightDifference = sub.add_option("--max-weight-difference", t.maxWeightDifference,
-                                         "Bake, with --against: largest allowed |w_i - golden w_i|")->capture_default_str();
+                                         "Bake, with --against: largest allowed |w_i - golden w_i|")
+                                ->check(finiteNumber(0.0))
+                                ->capture_default_str();
   o.maxRmsWeightDifference = sub.add_option("--max-rms-weight-difference", t.maxRmsWeightDifference,
-                                            "Bake, with --against: largest allowed RMS weight difference")->capture_default_str();
+                                            "Bake, with --against: largest allowed RMS weight difference")
+                                   ->check(finiteNumber(0.0))
+                                   ->capture_default_str();
   o.maxDeformationDifference =
       sub.add_option("--max-deformation-difference", t.maxDeformationDifference,
                      "Bake, with --against: largest allowed deformation difference, relative to the cage diagonal")
+          ->check(finiteNumber(0.0))
           ->capture_default_str();
   o.reportOption = sub.add_option("--report", o.reportDir, "Bake: write an HTML report, DIR/index.html with its pictures");
   o.reportVerticesOption = sub.add_option("--report-vertices", o.reportVertices,
@@ -233,10 +243,6 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
     writeBakeReport(reportDir, table, cage, in);
   }
 
-  say(common, failures.empty() ? "verify: all checks passed for " + file
-                               : "verify: " + std::to_string(failures.size()) + " checks failed for " + file);
-  if (!reportDir.empty()) say(common, "verify: report written to " + reportDir + "/index.html");
-
   nlohmann::json j = {{"command", "verify"},
                       {"kind", "bake"},
                       {"file", file},
@@ -300,6 +306,10 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                     {"max_deformation_difference_relative", golden->maxDeformationDifference},
                     {"rms_deformation_difference_relative", golden->rmsDeformationDifference}};
   emitVerifyJson(common, o, j);
+  // After the --json REPORT file: a failed write must not follow a success line.
+  say(common, failures.empty() ? "verify: all checks passed for " + file
+                               : "verify: " + std::to_string(failures.size()) + " checks failed for " + file);
+  if (!reportDir.empty()) say(common, "verify: report written to " + reportDir + "/index.html");
   return failures.empty() ? 0 : static_cast<int>(ExitCode::CheckFailed);
 }
 

@@ -55,8 +55,6 @@ int runVerify(const VerifyOptions& o) {
                        std::to_string(linearPoint) + (harmonic ? " (points inside the cage)" : "") + " exceeds " +
                        scientific(maxLinearError));
   for (const std::string& f : failures) std::cerr << "cagebake: check failed: " << o.file << ": " << f << "\n";
-  say(o.common, failures.empty() ? "verify: all checks passed for " + o.file
-                                 : "verify: " + std::to_string(failures.size()) + " checks failed for " + o.file);
   emitVerifyJson(o.common, o.bake, {{"command", "verify"},
                        {"file", o.file},
                        {"method", methodName(w.method)},
@@ -72,6 +70,9 @@ int runVerify(const VerifyOptions& o) {
                        {"points_extended", c.flaggedOutside},
                        {"passed", failures.empty()},
                        {"failures", failures}});
+  // After the --json REPORT file: a failed write must not follow a success line.
+  say(o.common, failures.empty() ? "verify: all checks passed for " + o.file
+                                 : "verify: " + std::to_string(failures.size()) + " checks failed for " + o.file);
   return failures.empty() ? 0 : static_cast<int>(ExitCode::CheckFailed);
 }
 
@@ -82,10 +83,14 @@ void registerVerify(CLI::App& app, int& exitCode) {
   CLI::App* sub = app.add_subcommand("verify", "Check a weights file or a harmonic bake numerically; exit 1 when a check fails");
   sub->add_option("file", options->file, "Weights file, or a harmonic bake (.vdb)");  // required: see resolveVerifyArguments
   CLI::Option* unity = sub->add_option("--max-unity-error", options->maxUnityError,
-                                       "Threshold for max |sum w - 1| (harmonic weights and bakes: 1e-6)")->capture_default_str();
+                                       "Threshold for max |sum w - 1| (harmonic weights and bakes: 1e-6)")
+                            ->check(finiteNumber(0.0))
+                            ->capture_default_str();
   CLI::Option* linear = sub->add_option("--max-linear-error", options->maxLinearError,
                                         "Threshold for max |sum w c - x| relative to the cage diagonal (harmonic: 1e-4, "
-                                        "over the points inside the cage; bakes: 1e-5)")->capture_default_str();
+                                        "over the points inside the cage; bakes: 1e-5)")
+                             ->check(finiteNumber(0.0))
+                             ->capture_default_str();
   addCommonOptions(*sub, options->common);
   addVerifyBakeOptions(*sub, options->bake);
   sub->callback([options, unity, linear, &exitCode] {

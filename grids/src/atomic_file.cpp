@@ -29,22 +29,24 @@ std::string baseNameOf(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-// Temporary files in flight, for the signal handler: fixed slots (no allocation in the
-// handler), a slot's path is written before its flag is raised.
+// Temporary files in flight (and directories created for outputs), for the signal handler:
+// fixed slots (no allocation in the handler), a slot's path is written before its flag is
+// raised: kFile or kDirectory.
 constexpr int kSlots = 32;
 constexpr std::size_t kPathBytes = 4096;
+constexpr sig_atomic_t kFile = 1, kDirectory = 2;
 char gPaths[kSlots][kPathBytes];
 volatile sig_atomic_t gInUse[kSlots];
 std::atomic<int> gNextSlot{0};
 
-int registerTemporary(const std::string& path) {
+int registerTemporary(const std::string& path, sig_atomic_t kind = kFile) {
   if (path.size() >= kPathBytes) return -1;
   for (int tries = 0; tries < kSlots; ++tries) {
     const int slot = gNextSlot.fetch_add(1) % kSlots;
     if (gInUse[slot]) continue;
     std::memcpy(gPaths[slot], path.c_str(), path.size() + 1);
     std::atomic_signal_fence(std::memory_order_seq_cst);
-    gInUse[slot] = 1;
+    gInUse[slot] = kind;
     return slot;
   }
   return -1;  // more than kSlots outputs at once: that one is not cleaned up on a signal
@@ -54,9 +56,16 @@ void unregisterTemporary(int slot) {
   if (slot >= 0) gInUse[slot] = 0;
 }
 
-extern "C" void removeTemporariesAndDie(int sig) {
+// Async-signal-safe: unlink and rmdir only (directories last, and only when empty).
+void removeRegistered() {
   for (int slot = 0; slot < kSlots; ++slot)
-    if (gInUse[slot]) unlink(gPaths[slot]);
+    if (gInUse[slot] == kFile) unlink(gPaths[slot]);
+  for (int slot = 0; slot < kSlots; ++slot)
+    if (gInUse[slot] == kDirectory) rmdir(gPaths[slot]);
+}
+
+extern "C" void removeTemporariesAndDie(int sig) {
+  removeRegistered();
   signal(sig, SIG_DFL);
   raise(sig);
 }
@@ -72,6 +81,8 @@ void removeTemporariesOnSignals() {
     sigaction(sig, &action, nullptr);
   }
 }
+
+void removeTemporariesNow() { removeRegistered(); }
 
 void checkOutputWritable(const std::string& target, const std::vector<std::string>& inputs) {
   const std::string dir = directoryOf(target);
@@ -112,6 +123,23 @@ void AtomicOutput::commit() {
   if (std::rename(temporary_.c_str(), target_.c_str()) != 0)
     throw Error(ExitCode::CannotCreate, target_, std::string("cannot write: ") + std::strerror(errno));
   committed_ = true;
+  unregisterTemporary(slot_);
+  slot_ = -1;
+}
+
+CreatedDirectory::CreatedDirectory(std::string path) : path_(std::move(path)) {
+  slot_ = registerTemporary(path_, kDirectory);
+}
+
+CreatedDirectory::~CreatedDirectory() {
+  unregisterTemporary(slot_);
+  if (kept_) return;
+  for (const std::string& file : files_) std::remove(file.c_str());
+  rmdir(path_.c_str());
+}
+
+void CreatedDirectory::keep() {
+  kept_ = true;
   unregisterTemporary(slot_);
   slot_ = -1;
 }

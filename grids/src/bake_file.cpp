@@ -18,6 +18,7 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/input_file.h"
 #include "text_scan.h"
 
 namespace cagebake {
@@ -116,6 +117,7 @@ struct RawSource {
 // strictly with every length checked against the file: the metadata of a damaged or hostile
 // file is refused before OpenVDB itself reads anything.
 RawSource readRawMetadata(const std::string& path) {
+  checkInputFile(path);  // a directory opens, then fails on the first read
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ExitCode::NoInput, path, "cannot open the file");
   in.seekg(0, std::ios::end);

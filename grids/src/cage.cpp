@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <sstream>
 #include <tuple>
@@ -87,8 +88,18 @@ class CageBuilder {
     const Bounds bounds = referencedBounds(mesh_.points, mesh_.triangles);
     lo_ = bounds.lo;
     hi_ = bounds.hi;
+    // hypot: neither overflows nor underflows where the squares would (a cage scaled by 1e200
+    // or 1e-200), so the size check below names the size.
+    const Vec3 size = hi_ - lo_;
+    const double extent = std::hypot(size.x, size.y, size.z);
+    if (!(extent > 0.0)) fail("all vertices coincide: the cage has no extent");
+    if (!(extent >= CageTolerances::minDiagonal && extent <= CageTolerances::maxDiagonal)) {
+      char text[160];  // the range as CageTolerances states it
+      std::snprintf(text, sizeof text, "the cage's bounding-box diagonal %.3g is outside the supported range [1e-30, 1e30]",
+                    extent);
+      fail(text, "rescale the cage (and its model) into that range");
+    }
     diagonal_ = bounds.diagonal();
-    if (!(diagonal_ > 0.0) || !std::isfinite(diagonal_)) fail("all vertices coincide: the cage has no extent");
   }
 
   void checkDegenerate() const {

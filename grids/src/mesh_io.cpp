@@ -30,6 +30,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -37,6 +38,7 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/input_file.h"
 #include "obj_format.h"
 #include "off_format.h"
 #include "openmesh_format.h"
@@ -58,12 +60,6 @@ std::string extensionOf(const std::string& path) {
 
 bool isMeshExtension(const std::string& ext) {
   return ext == "obj" || ext == "off" || ext == "ply" || ext == "stl" || ext == "om";
-}
-
-// Throws NoInput with the system's reason when `path` cannot be opened for reading.
-void checkReadable(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ExitCode::NoInput, path, std::string("cannot open: ") + std::strerror(errno));
 }
 
 // One "x y z" per line; '#' comments and blank lines skipped; nothing else on a line.
@@ -105,7 +101,7 @@ bool isMeshPath(const std::string& path) {
 PolygonMesh readMesh(const std::string& path) {
   const std::string ext = extensionOf(path);
   if (!isMeshPath(path)) {
-    checkReadable(path);  // a missing file is reported as missing, whatever its name
+    checkInputFile(path);  // a missing file is reported as missing, whatever its name
     throw Error(ExitCode::DataError, path, "unsupported extension '." + ext + "'",
                 "meshes: .obj .off .ply .stl .om; point lists: .xyz");
   }
@@ -121,19 +117,23 @@ PolygonMesh readMesh(const std::string& path) {
     if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);  // a UTF-8 byte order mark
     mesh = ext == "obj" ? detail::readObj(body, path) : detail::readOff(body, path);
   } else {
-    checkReadable(path);
+    checkInputFile(path);
     if (std::ifstream(path, std::ios::binary).peek() == std::ifstream::traits_type::eof())
       throw Error(ExitCode::DataError, path, "empty file: not a mesh");
     if (ext == "ply") detail::checkPlyCounts(path);
     mesh = detail::readWithOpenMesh(path, ext);
   }
-  for (std::size_t i = 0; i < mesh.points.size(); ++i)
-    if (!isFinite(mesh.points[i])) {
+  for (std::size_t i = 0; i < mesh.points.size(); ++i) {
+    const Vec3& p = mesh.points[i];
+    const bool finite = isFinite(p);
+    if (!finite || std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) > kMaxCoordinate) {
       std::ostringstream s;
-      s << "vertex " << i << " has a non-finite coordinate (" << mesh.points[i].x << ", " << mesh.points[i].y << ", "
-        << mesh.points[i].z << ")";
-      throw Error(ExitCode::DataError, path, s.str());
+      s << "vertex " << i << (finite ? " has a coordinate outside the supported range [-1e30, 1e30] ("
+                                     : " has a non-finite coordinate (")
+        << p.x << ", " << p.y << ", " << p.z << ")";
+      throw Error(ExitCode::DataError, path, s.str(), finite ? "rescale the mesh into that range" : "");
     }
+  }
   return mesh;
 }
 

@@ -126,8 +126,11 @@ void checkPlyCounts(const std::string& path) {
         for (std::size_t k = 0; k < e.properties.size(); ++k) {
           double v = 0;
           if (!t.next(token) || !parseDouble(token, v)) bad("vertex " + std::to_string(r) + " is not a row of numbers");
-          if ((int(k) == xyz[0] || int(k) == xyz[1] || int(k) == xyz[2]) && !std::isfinite(v))
-            bad("vertex " + std::to_string(r) + " has a non-finite coordinate (" + std::string(token) + ")");
+          // OpenMesh reads every coordinate as a float: one that overflows it is non-finite (and
+          // derails OpenMesh's parse of the rest of the file).
+          if ((int(k) == xyz[0] || int(k) == xyz[1] || int(k) == xyz[2]) && !isFiniteAsFloat(v))
+            bad("vertex " + std::to_string(r) + " has a non-finite coordinate (" + std::string(token) +
+                (std::isfinite(v) ? " overflows single precision)" : ")"));
         }
       }
     }
@@ -156,7 +159,7 @@ void checkPlyCounts(const std::string& path) {
           } else if (plyTypeSize(type) == 8) {
             std::memcpy(&v, p, 8);
           }
-          if (!std::isfinite(v)) bad("vertex " + std::to_string(r) + " has a non-finite coordinate");
+          if (!isFiniteAsFloat(v)) bad("vertex " + std::to_string(r) + " has a non-finite coordinate");
         }
     }
   } else {

@@ -61,7 +61,7 @@ class StlBuilder {
  public:
   explicit StlBuilder(const std::string& path) : path_(path) {}
   void corner(double x, double y, double z, std::size_t triangle) {
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+    if (!isFiniteAsFloat(x) || !isFiniteAsFloat(y) || !isFiniteAsFloat(z))  // 1e39 overflows the float
       throw Error(ExitCode::DataError, path_, "triangle " + std::to_string(triangle) + " has a non-finite coordinate");
     const CornerKey key{float(x), float(y), float(z)};
     auto it = index_.find(key);

@@ -9,6 +9,7 @@
 
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/input_file.h"
 #include "crc32.h"
 
 namespace cagebake {
@@ -164,6 +165,7 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
 }
 
 BoundWeights readWeightsFile(const std::string& path) {
+  checkInputFile(path);
   std::ifstream file(path, std::ios::binary | std::ios::ate);
   if (!file) throw Error(ExitCode::NoInput, path, std::string("cannot open: ") + std::strerror(errno));
   const std::streamoff size = file.tellg();

@@ -344,6 +344,7 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
+    if (isThreadStartFailure(e)) throw;  // out of resources (exit 69), not a damaged file
     bad(path, "not a readable OpenVDB file: " + describeReadFailure(e));
   }
   impl->stats.weightGrids = weights.size();
@@ -414,6 +415,7 @@ BakeFileSummary describeBakeFile(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
+    if (isThreadStartFailure(e)) throw;  // out of resources (exit 69), not a damaged file
     bad(path, "not a readable OpenVDB file: " + describeReadFailure(e));
   }
   return out;

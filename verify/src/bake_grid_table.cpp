@@ -94,6 +94,7 @@ BakeGridTable loadBakeGrids(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
+    if (isThreadStartFailure(e)) throw;  // out of resources (exit 69), not a damaged file
     bad(path, "cannot read the bake's grids: " + describeReadFailure(e));
   }
 

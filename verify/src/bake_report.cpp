@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "cagebake/bake/mean_value.h"
@@ -190,14 +191,16 @@ RgbImage drawHistogram(const std::vector<double>& errors, double threshold, int&
   return img;
 }
 
-void makeDirectory(const std::string& dir) {
+// True when it created the directory.
+bool makeDirectory(const std::string& dir) {
   struct stat st {};
   if (stat(dir.c_str(), &st) == 0) {
     if (!S_ISDIR(st.st_mode)) throw Error(ExitCode::CannotCreate, dir, "cannot write the report: not a directory");
-    return;
+    return false;
   }
   if (mkdir(dir.c_str(), 0777) != 0)
     throw Error(ExitCode::CannotCreate, dir, std::string("cannot create the report directory: ") + std::strerror(errno));
+  return true;
 }
 
 void writeText(const std::string& path, const std::string& text) {
@@ -341,8 +344,14 @@ std::vector<std::size_t> largestSupportVertices(const BakeGridTable& t, std::siz
 }
 
 void writeBakeReport(const std::string& dir, const BakeGridTable& t, const Cage& cage, const BakeReportInput& in) {
-  makeDirectory(dir);
-  const std::string prefix = dir + "/";
+  // A directory this run created goes again, with what was written into it, on a failure or
+  // an interrupt.
+  std::optional<CreatedDirectory> created;
+  if (makeDirectory(dir)) created.emplace(dir);
+  const auto output = [&](const std::string& name) {
+    if (created) created->add(dir + "/" + name);
+    return dir + "/" + name;
+  };
 
   // Slices, with one colour scale for all of them.
   std::vector<WeightSlice> slices;
@@ -356,16 +365,16 @@ void writeBakeReport(const std::string& dir, const BakeGridTable& t, const Cage&
       }
   const double negativeScale = niceCeiling(std::max(mostNegative, 1e-2));
   for (const WeightSlice& s : slices) {
-    writePng(prefix + "slice_" + vertexName(s.vertex) + "_bake.png", drawSlice(s, s.bake, negativeScale, in.deadZone, t, cage));
-    writePng(prefix + "slice_" + vertexName(s.vertex) + "_mvc.png", drawSlice(s, s.mvc, negativeScale, in.deadZone, t, cage));
+    writePng(output("slice_" + vertexName(s.vertex) + "_bake.png"), drawSlice(s, s.bake, negativeScale, in.deadZone, t, cage));
+    writePng(output("slice_" + vertexName(s.vertex) + "_mvc.png"), drawSlice(s, s.mvc, negativeScale, in.deadZone, t, cage));
   }
-  writePng(prefix + "colorbar.png", drawColourBar(negativeScale, in.deadZone));
+  writePng(output("colorbar.png"), drawColourBar(negativeScale, in.deadZone));
   int zeros = 0, firstDecade = 0, lastDecade = 0;
   std::size_t tallest = 0;
   static const std::vector<double> kNone;
   const std::vector<double>& errors = in.linearErrors ? *in.linearErrors : kNone;
   const RgbImage histogram = drawHistogram(errors, in.linearThreshold, zeros, firstDecade, lastDecade, tallest);
-  writePng(prefix + "linear_error_histogram.png", histogram);
+  writePng(output("linear_error_histogram.png"), histogram);
 
   std::size_t failed = 0;
   for (const BakeCheck& c : in.checks) failed += !c.passed;
@@ -442,7 +451,8 @@ void writeBakeReport(const std::string& dir, const BakeGridTable& t, const Cage&
     << "<script>window.addEventListener('load',function(){var b=0,n=0;document.querySelectorAll('img').forEach("
        "function(i){n++;if(!(i.complete&&i.naturalWidth>0))b++;});document.body.setAttribute('data-images',n+' '+b);});"
        "</script>\n</body>\n</html>\n";
-  writeText(prefix + "index.html", h.str());
+  writeText(output("index.html"), h.str());
+  if (created) created->keep();
 }
 
 }  // namespace cagebake

@@ -33,10 +33,33 @@ class AtomicOutput {
   int slot_ = -1;  // in the signal handler's table of temporaries
 };
 
+// A directory this run created for its outputs (verify --report DIR). Unless keep() is called,
+// the destructor removes the files committed into it (add()) and then the directory; the signal
+// handlers below remove it too when it is still empty. So a failed or interrupted run leaves no
+// directory it created behind.
+class CreatedDirectory {
+ public:
+  explicit CreatedDirectory(std::string path);
+  ~CreatedDirectory();
+  CreatedDirectory(const CreatedDirectory&) = delete;
+  CreatedDirectory& operator=(const CreatedDirectory&) = delete;
+
+  void add(std::string file) { files_.push_back(std::move(file)); }
+  void keep();  // the outputs are complete
+
+ private:
+  std::string path_;
+  std::vector<std::string> files_;
+  bool kept_ = false;
+  int slot_ = -1;
+};
+
 // Installs handlers for SIGINT, SIGTERM, SIGHUP and SIGQUIT that remove every AtomicOutput
-// temporary file still in flight and then die from the signal as before (exit status
-// 128 + signal). Call once, early in main().
+// temporary file still in flight (and every empty CreatedDirectory) and then die from the
+// signal as before (exit status 128 + signal). Call once, early in main().
 void removeTemporariesOnSignals();
+// The same removal, now, for a process about to end abnormally (std::terminate). Async-signal-safe.
+void removeTemporariesNow();
 
 // Throws CannotCreate when `target`'s directory is missing or not writable, or when `target`
 // names one of `inputs` (it would be overwritten), before any work.

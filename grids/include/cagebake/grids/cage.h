@@ -41,6 +41,10 @@ struct Cage {
 struct CageTolerances {
   // A triangle is degenerate when twice its area is <= this times diagonal^2.
   static constexpr double degenerateArea = 1e-12;
+  // The supported sizes: the bounding-box diagonal must lie in [minDiagonal, maxDiagonal]
+  // (outside it the tolerances and the coordinates' products underflow or overflow).
+  static constexpr double minDiagonal = 1e-30;
+  static constexpr double maxDiagonal = 1e30;
 };
 
 // Validates `mesh` as a cage and derives its geometry. `file` is used in messages.

@@ -7,8 +7,11 @@
 //   hint: <hint>
 #pragma once
 
+#include <cstring>
+#include <new>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 namespace cagebake {
 
@@ -37,5 +40,19 @@ class Error : public std::runtime_error {
   std::string file_;
   std::string hint_;
 };
+
+// True when a thread could not be started: std::system_error EAGAIN or ENOMEM (std::thread),
+// or oneTBB's std::runtime_error "pthread_create has failed: ..." for a worker (under a tight
+// address-space limit, `ulimit -v`). Readers pass it on rather than calling the file damaged.
+inline bool isThreadStartFailure(const std::exception& e) {
+  if (const auto* s = dynamic_cast<const std::system_error*>(&e))
+    return s->code() == std::errc::resource_unavailable_try_again || s->code() == std::errc::not_enough_memory;
+  return std::strstr(e.what(), "pthread_create") != nullptr;
+}
+
+// Out of memory or threads: the CLI's exit 69 ("out of memory"), not an internal error.
+inline bool isOutOfResources(const std::exception& e) {
+  return dynamic_cast<const std::bad_alloc*>(&e) != nullptr || isThreadStartFailure(e);
+}
 
 }  // namespace cagebake

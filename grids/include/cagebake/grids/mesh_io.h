@@ -12,7 +12,7 @@
 //
 // Errors: NoInput (66) when the file is missing or unreadable; DataError (65) when it is
 // empty, not a mesh, has an unsupported extension, a line that does not parse, non-finite
-// coordinates, implausible counts or faces that reference missing vertices; CannotCreate
+// coordinates or ones beyond +-1e30, implausible counts or faces that reference missing vertices; CannotCreate
 // (73) when an output cannot be written (including a non-manifold model written as .om).
 #pragma once
 
@@ -22,6 +22,10 @@
 #include "cagebake/grids/mesh.h"
 
 namespace cagebake {
+
+// Every coordinate read must be finite and within +-kMaxCoordinate (docs/formats.md#reading):
+// the supported range of positions, as CageTolerances bounds a cage's size.
+constexpr double kMaxCoordinate = 1e30;
 
 // Reads any supported mesh or point list. Point lists have no faces.
 PolygonMesh readMesh(const std::string& path);
