@@ -496,14 +496,18 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     } else {
       std::fill(cur, cur + std::size_t(n) * L, VReal(0));
     }
-    for (int s = 0; s < options_.boundarySweeps; ++s) {
-      if (gaussSeidel) {
-        halfSweep(lv.boundaryColour[0], cur);
-        halfSweep(lv.boundaryColour[1], cur);
-      } else {
-        boundarySweep(cur);
+    // The extra sweeps over the boundary cells; reversed: the colours in the opposite order.
+    auto boundarySweeps = [&](bool reversed) {
+      for (int s = 0; s < options_.boundarySweeps; ++s) {
+        if (gaussSeidel) {
+          halfSweep(lv.boundaryColour[reversed ? 1 : 0], cur);
+          halfSweep(lv.boundaryColour[reversed ? 0 : 1], cur);
+        } else {
+          boundarySweep(cur);
+        }
       }
-    }
+    };
+    boundarySweeps(false);
 
     // Residual, restriction.
     VReal* res = lb.res.data();
@@ -552,14 +556,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     });
 
     // Post-smoothing: the pre-smoothing steps in reverse order (the adjoint).
-    for (int s = 0; s < options_.boundarySweeps; ++s) {
-      if (gaussSeidel) {
-        halfSweep(lv.boundaryColour[1], cur);
-        halfSweep(lv.boundaryColour[0], cur);
-      } else {
-        boundarySweep(cur);
-      }
-    }
+    boundarySweeps(true);
     for (int s = 0; s < options_.fullSweeps; ++s) {
       if (gaussSeidel) {
         halfSweep(lv.colour[1], cur);

@@ -2,10 +2,7 @@
 // own tool, and every refusal (usage, bad cage, memory, missed tolerance) leaving no file.
 #include <nlohmann/json.hpp>
 
-#include <sys/resource.h>
-
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 
@@ -111,15 +108,8 @@ TEST_F(CliBake, BadCagesAndOutputsLeaveNoFile) {
 // truncated bake behind an exit status of 0: io::File::write does not check its stream.
 TEST_F(CliBake, FailedWriteExitsCannotCreateAndLeavesNoFile) {
   const std::string cage = cubeCage();
-  struct rlimit old {};
-  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
-  struct rlimit small = old;
-  small.rlim_cur = 64 * 1024;  // a bake of the cube at 16 is ~350 KB
-  void (*previous)(int) = std::signal(SIGXFSZ, SIG_IGN);  // inherited: the write fails with EFBIG instead
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
-  const RunResult r = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "16"});
-  setrlimit(RLIMIT_FSIZE, &old);
-  std::signal(SIGXFSZ, previous);
+  // 64 KiB: a bake of the cube at 16 is ~350 KB.
+  const RunResult r = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "16"}, {}, {RLIMIT_FSIZE, 64 * 1024});
   expectError(r, 73, "x.vdb", {"cannot write the bake"});
 }
 

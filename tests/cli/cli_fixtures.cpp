@@ -1,9 +1,16 @@
 #include "cli_fixtures.h"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <thread>
 
 namespace cagebake_cli_test {
 
@@ -95,9 +102,39 @@ std::string CliTest::input(const std::string& name, const std::string& contents)
   return p;
 }
 
-RunResult CliTest::run(const std::vector<std::string>& args, const std::vector<std::string>& env) {
+RunResult CliTest::run(const std::vector<std::string>& args, const std::vector<std::string>& env, ChildLimit limit) {
   before_ = dir_.entries();
-  return runCagebake(args, env);
+  return runCagebake(args, env, limit);
+}
+
+pid_t CliTest::startPausedBeforeCommit(const std::vector<std::string>& args, const std::string& prefix) {
+  std::vector<std::string> storage = {cagebakeBinary()};
+  storage.insert(storage.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : storage) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    ADD_FAILURE() << "fork failed";
+    return -1;
+  }
+  if (pid == 0) {
+    setenv("CAGEBAKE_TEST_PAUSE_BEFORE_COMMIT", "30", 1);
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, STDOUT_FILENO);
+    dup2(null, STDERR_FILENO);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  for (int i = 0; i < 600; ++i) {
+    for (const std::string& e : dir_.entries())
+      if (e.rfind(prefix, 0) == 0) return pid;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ADD_FAILURE() << "no entry starting with '" << prefix << "' appeared (the command never reached its write)";
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
 }
 
 std::string CliTest::cubeCage() { return input("cube.obj", unitCube().obj()); }

@@ -47,7 +47,13 @@ class CliTest : public ::testing::Test {
   std::string path(const std::string& name) const { return dir_.file(name); }
 
   // Runs cagebake; remembers the directory's entries before the run for expectNoNewFiles().
-  RunResult run(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
+  RunResult run(const std::vector<std::string>& args, const std::vector<std::string>& env = {}, ChildLimit limit = {});
+
+  // Starts cagebake in the background with CAGEBAKE_TEST_PAUSE_BEFORE_COMMIT=30 (stdout and
+  // stderr to /dev/null) and waits until an entry of the test directory starts with `prefix`
+  // (its finished temporary file, waiting for the rename). Returns the pid, or -1 after a test
+  // failure when no such entry appeared within 30 s; the caller signals and reaps it.
+  pid_t startPausedBeforeCommit(const std::vector<std::string>& args, const std::string& prefix);
 
   // The common inputs: the unit cube cage, inside points, and good weights bound to them.
   std::string cubeCage();            // cube.obj

@@ -18,37 +18,6 @@
 namespace cagebake_cli_test {
 namespace {
 
-// Runs the binary with one resource limit (setrlimit in the child) and SIGXFSZ ignored, so an
-// over-long write fails with EFBIG as on a full disk.
-RunResult runLimited(const std::vector<std::string>& args, int resource, rlim_t limit,
-                     const std::vector<std::string>& env = {}) {
-  TempDir streams;
-  const std::string out = streams.file("out"), err = streams.file("err");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644), e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(o, 1);
-    dup2(e, 2);
-    for (const std::string& v : env) putenv(const_cast<char*>(v.c_str()));
-    signal(SIGXFSZ, SIG_IGN);
-    const rlimit r{limit, limit};
-    setrlimit(resource, &r);
-    std::vector<char*> argv = {const_cast<char*>(cagebakeBinary())};
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(cagebakeBinary(), argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  RunResult r;
-  r.signaled = WIFSIGNALED(status);
-  r.exitCode = r.signaled ? 128 + WTERMSIG(status) : WEXITSTATUS(status);
-  r.out = readFile(out);
-  r.err = readFile(err);
-  return r;
-}
-
 TestMesh scaled(TestMesh mesh, double s) {
   for (Point& p : mesh.vertices)
     for (double& c : p) c *= s;
@@ -139,7 +108,7 @@ TEST_F(CliRobustness, TightAddressSpaceIsOutOfMemoryNeverACrash) {
       {"bake", cage, "-o", path("b.vdb"), "--resolution", "16", "--quiet"}};
   for (rlim_t kib = 60000; kib <= 200000; kib += 10000)
     for (const auto& args : commands) {
-      const RunResult r = runLimited(args, RLIMIT_AS, kib * 1024);
+      const RunResult r = runCagebake(args, {}, {RLIMIT_AS, kib * 1024});
       EXPECT_FALSE(r.signaled) << kib << " KiB: " << r.describe();
       if (r.exitCode == 127) continue;  // the loader could not map a library: not ours to report
       EXPECT_TRUE(r.exitCode == 0 || r.exitCode == 69) << kib << " KiB: " << r.describe();
@@ -184,32 +153,16 @@ TEST_F(CliRobustness, FailedOrInterruptedReportLeavesNoDirectory) {
   const std::string cage = cubeCage(), bake = path("cube.vdb");
   ASSERT_EQ(run({"bake", cage, "-o", bake, "--resolution", "8", "--quiet"}).exitCode, 0);
   // A write that fails (file-size limit: EFBIG, as on a full disk): exit 73, no success line.
-  RunResult r = runLimited({"verify", bake, "--json", path("r.json")}, RLIMIT_FSIZE, 64);
+  RunResult r = run({"verify", bake, "--json", path("r.json")}, {}, {RLIMIT_FSIZE, 64});
   EXPECT_EQ(r.exitCode, 73) << r.describe();
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_FALSE(fileExists(path("r.json")));
-  r = runLimited({"verify", bake, "--report", path("report")}, RLIMIT_FSIZE, 64);
+  r = run({"verify", bake, "--report", path("report")}, {}, {RLIMIT_FSIZE, 64});
   EXPECT_EQ(r.exitCode, 73) << r.describe();
   EXPECT_FALSE(fileExists(path("report")));
   // An interrupt while the first picture waits for its rename.
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    setenv("CAGEBAKE_TEST_PAUSE_BEFORE_COMMIT", "30", 1);
-    const int null = open("/dev/null", 1);
-    dup2(null, 1);
-    dup2(null, 2);
-    execl(cagebakeBinary(), cagebakeBinary(), "verify", bake.c_str(), "--report", path("report").c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  bool pending = false;
-  for (int i = 0; i < 600 && !pending; ++i) {
-    for (const std::string& e : dir_.entries())
-      if (e.find("report/.") == 0) pending = true;
-    if (!pending) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(pending) << "the report was never written";
+  const pid_t pid = startPausedBeforeCommit({"verify", bake, "--report", path("report")}, "report/.");
+  ASSERT_GT(pid, 0);
   kill(pid, SIGINT);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);

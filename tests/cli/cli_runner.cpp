@@ -1,6 +1,7 @@
 #include "cli_runner.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -66,7 +67,7 @@ std::string RunResult::describe() const {
   return s.str();
 }
 
-RunResult runCagebake(const std::vector<std::string>& args, const std::vector<std::string>& env) {
+RunResult runCagebake(const std::vector<std::string>& args, const std::vector<std::string>& env, ChildLimit limit) {
   RunResult result;
   std::string outPath, errPath;
   const int outFd = makeCaptureFile(outPath);
@@ -109,6 +110,11 @@ RunResult runCagebake(const std::vector<std::string>& args, const std::vector<st
     if (devNull >= 0) dup2(devNull, STDIN_FILENO);
     dup2(outFd, STDOUT_FILENO);
     dup2(errFd, STDERR_FILENO);
+    if (limit.resource >= 0) {
+      signal(SIGXFSZ, SIG_IGN);  // an ignored disposition survives execve
+      const rlimit r{limit.value, limit.value};
+      setrlimit(limit.resource, &r);
+    }
     execve(argv[0], argv.data(), envp.data());
     const char msg[] = "cli_runner: execve failed\n";
     (void)!write(STDERR_FILENO, msg, sizeof msg - 1);

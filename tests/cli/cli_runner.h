@@ -7,6 +7,9 @@
 //  - Small file and text helpers (write/read files, split lines, parse .xyz / OBJ 'v' lines).
 #pragma once
 
+#include <sys/resource.h>
+#include <sys/types.h>
+
 #include <array>
 #include <set>
 #include <string>
@@ -24,9 +27,17 @@ struct RunResult {
   std::string describe() const;
 };
 
+// A resource limit the child sets on itself before exec (setrlimit, soft = hard = value), with
+// SIGXFSZ ignored so that a write over RLIMIT_FSIZE fails with EFBIG, as on a full disk.
+struct ChildLimit {
+  int resource = -1;  // -1: none; else RLIMIT_FSIZE, RLIMIT_AS, ...
+  rlim_t value = 0;
+};
+
 // Runs CAGEBAKE_BIN with `args` (argv[1..]). `env` entries ("NAME=value") are added to the
 // inherited environment. Never throws for a non-zero exit; aborts the test on fork failure.
-RunResult runCagebake(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
+RunResult runCagebake(const std::vector<std::string>& args, const std::vector<std::string>& env = {},
+                      ChildLimit limit = {});
 
 // Path of the binary under test.
 const char* cagebakeBinary();
