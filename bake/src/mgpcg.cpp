@@ -66,7 +66,7 @@ struct Mgpcg::Level {
   // The V-cycle's copies, in its precision.
   std::vector<VReal> diagV;            // A_ii
   VReal offV = 1;
-  std::vector<VReal> wInvDiag;         // omega / A_ii (Jacobi), 1 / A_ii (Gauss-Seidel)
+  std::vector<VReal> wInvDiag;         // omega / A_ii (Jacobi), sorOmega / A_ii (Gauss-Seidel)
   std::vector<std::int32_t> boundary;  // cells with a missing neighbour
   // Cells (and boundary cells) by colour: coordinate sum even (0) or odd (1).
   std::vector<std::int32_t> colour[2], boundaryColour[2];
@@ -153,6 +153,7 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
   if (options_.maxIterations < 0) throw std::invalid_argument("Mgpcg: negative iteration cap");
   if (options_.fullSweeps < 0 || options_.boundarySweeps < 0) throw std::invalid_argument("Mgpcg: negative sweep count");
   if (!(options_.omega > 0.0 && options_.omega < 1.0)) throw std::invalid_argument("Mgpcg: omega must be in (0, 1)");
+  if (!(options_.sorOmega > 0.0 && options_.sorOmega < 2.0)) throw std::invalid_argument("Mgpcg: sorOmega must be in (0, 2)");
   if (!(options_.coarseBoundaryWeight >= 0.0)) throw std::invalid_argument("Mgpcg: negative coarse boundary weight");
   options_.maxCoarsestUnknowns = std::max<std::int32_t>(options_.maxCoarsestUnknowns, 1);
 
@@ -250,7 +251,7 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
   }
   classifyCells(*levels_.back());
   // Per-level smoother data.
-  const double relaxation = options_.smoother == Smoother::Jacobi ? options_.omega : 1.0;
+  const double relaxation = options_.smoother == Smoother::Jacobi ? options_.omega : options_.sorOmega;
   for (auto& lp : levels_) {
     Level& lv = *lp;
     lv.wInvDiag.resize(std::size_t(lv.n));
@@ -445,7 +446,8 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
       });
     };
 
-    // Gauss-Seidel on one colour, in place: its cells' neighbours all have the other colour.
+    // (Over-relaxed) Gauss-Seidel on one colour, in place: its cells' neighbours all have the
+    // other colour.
     auto halfSweep = [&](const std::vector<std::int32_t>& cells, VReal* x) {
       forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
         VReal acc[kMaxLanes];
@@ -462,7 +464,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
 
     // Pre-smoothing from x = 0.
     if (gaussSeidel && options_.fullSweeps > 0) {
-      // The first colour's first half sweep sees only zeros: x = D^-1 b there, 0 elsewhere.
+      // The first colour's first half sweep sees only zeros: x = w D^-1 b there, 0 elsewhere.
       for (int c = 0; c < 2; ++c) {
         const std::vector<std::int32_t>& cells = lv.colour[c];
         forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {

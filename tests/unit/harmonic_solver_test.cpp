@@ -439,6 +439,16 @@ TEST(HarmonicSolver, InconsistentInputIsRejected) {
   EXPECT_THROW(buildLaplaceSystem(noValue), std::invalid_argument);
   noValue.dirichlet.push_back({s, 0});
   EXPECT_NO_THROW(buildLaplaceSystem(noValue));
+  // Smoother weights outside their convergent ranges.
+  const LaplaceSystem sys = buildLaplaceSystem(pb.input);
+  for (const double w : {0.0, 2.0, -1.0}) {
+    MgpcgOptions o;
+    o.sorOmega = w;
+    EXPECT_THROW(Mgpcg(sys, o), std::invalid_argument) << "sorOmega " << w;
+  }
+  MgpcgOptions jacobi;
+  jacobi.omega = 1.0;
+  EXPECT_THROW(Mgpcg(sys, jacobi), std::invalid_argument);
 }
 
 }  // namespace

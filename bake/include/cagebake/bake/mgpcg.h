@@ -19,12 +19,12 @@
 //    Cholesky factorisation (no coarsening at all when #U is that small).
 //  - Transfers: cell-centred trilinear prolongation P (weights 27, 9, 3, 1 / 64 from the 8
 //    nearest coarse cells, inactive ones contribute 0) and restriction R = P^T / 8.
-//  - Smoother (Smoother): red-black Gauss-Seidel by default, fullSweeps sweeps (each: the even
-//    cells, then the odd ones, in place) before the coarse correction and the same half sweeps
-//    in reverse order after it; optionally boundarySweeps extra sweeps over the boundary cells
+//  - Smoother (Smoother): red-black Gauss-Seidel by default, over-relaxed (sorOmega), fullSweeps
+//    sweeps (each: the even cells, then the odd ones, in place) before the coarse correction and
+//    the same half sweeps in reverse order after it; optionally boundarySweeps extra sweeps over the boundary cells
 //    (a missing neighbour), 0 by default. Or damped Jacobi (omega), the former default.
 //  Symmetry: each smoothing step is x += B_k (b - A x) with B_k diagonal (symmetric; for a
-//  Gauss-Seidel half sweep D^-1 on one colour, 0 on the other, exact because a colour's cells
+//  Gauss-Seidel half sweep sorOmega D^-1 on one colour, 0 on the other, exact because a colour's cells
 //  are never neighbours); the post sequence is the pre sequence reversed, the coarse correction
 //  P A_c^-1 R = P A_c^-1 P^T / 8 is symmetric and the coarsest solve is exact, so the V-cycle is
 //  a fixed symmetric linear operator (up to float rounding, ~1e-9 relative measured: CG in
@@ -87,6 +87,11 @@ struct MgpcgOptions {
   int maxIterations = 200;
   Smoother smoother = Smoother::RedBlackGaussSeidel;
   double omega = 2.0 / 3.0;  // Jacobi only
+  // Gauss-Seidel only: each half sweep is x += sorOmega D^-1 (b - A x) on its colour (symmetric
+  // SOR; A-norm convergent for any value in (0, 2)). 1.3: bakes at 128 (Ogre / ManHead / SpikyBox
+  // / WireSphere) took 10 / 13 / 10 / 11 iterations at 1, 9 / 12 / 9 / 10 at 1.2, 9 / 11 / 9 / 9
+  // at 1.3, 10 / 11 / 10 / 9 at 1.4 (docs/harmonic.md "Smoother").
+  double sorOmega = 1.3;
   int fullSweeps = 2;
   // Extra sweeps over the boundary cells: 0 with Gauss-Seidel (the bakes at 128 took as many
   // iterations with 1 or 2, docs/harmonic.md "Smoother"); the Jacobi smoother needed 2.
