@@ -68,6 +68,28 @@ void requireFinite(const std::vector<double>& values, std::size_t columns, const
     }
 }
 
+// Closed-form coordinates far outside a cage are an extrapolation that cancels badly: measured
+// on the unit cube, mean value linear precision 3.5e-12 x diagonal at 1e2 diagonals from its
+// centre, 3.1e-6 at 1e4, 0.29 at 1e6; Green (extended) unity error 1.0 at 1e20. Points beyond
+// kClosedFormReach diagonals are refused (65: most likely a model in other units) instead of
+// being bound to silently wrong weights.
+constexpr double kClosedFormReach = 1e3;
+
+void requireWithinReach(const Cage& cage, const std::vector<Vec3>& at, const std::string& model, const char* method,
+                        const std::vector<std::uint32_t>* ids = nullptr) {
+  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
+  for (std::size_t p = 0; p < at.size(); ++p) {
+    const double away = norm(at[p] - centre) / cage.diagonal;
+    if (!(away > kClosedFormReach)) continue;
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "model point %zu (%g, %g, %g) is %.3g cage diagonals from the cage's centre: %s lose precision "
+                  "beyond %g",
+                  ids ? std::size_t((*ids)[p]) : p, at[p].x, at[p].y, at[p].z, away, method, kClosedFormReach);
+    throw Error(ExitCode::DataError, model, text, "check the model's units and placement against the cage");
+  }
+}
+
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
 bool isBake(const std::string& path) { return hasExtension(path, "vdb") || hasOpenVdbMagic(path); }
 
@@ -129,6 +151,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
     std::vector<Vec3> at;
     at.reserve(outsidePoints.size());
     for (std::uint32_t p : outsidePoints) at.push_back(bound.model.points[p]);
+    requireWithinReach(cage, at, o.model, "mean value coordinates", &outsidePoints);
     const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
     requireFinite(lambda, vertices, "mean value coordinate", o.model, &cage, &at, &outsidePoints);
     SparseRows rows;
@@ -213,6 +236,7 @@ int runBind(const BindOptions& o) {
   const Cage cage = loadCage(o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
   PolygonMesh model = readMesh(o.model);
+  requireWithinReach(cage, model.points, o.model, green ? "Green coordinates" : "mean value coordinates");
   const std::size_t points = model.points.size();
   const std::size_t columns = cage.vertexCount() + (green ? cage.triangleCount() : 0);
   const double needed = estimateBytes(points, columns);

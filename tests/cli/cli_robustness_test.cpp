@@ -13,6 +13,8 @@
 #include <cstdlib>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "cli_fixtures.h"
 
 namespace cagebake_cli_test {
@@ -146,7 +148,19 @@ TEST_F(CliRobustness, ModelPointsFarFromTheCageAreBadInput) {
               {"vertex 1 has a coordinate outside the supported range"});
   const std::string far = input("far.xyz", "0.5 0.5 0.5\n1e20 1e20 1e20\n");
   expectError(run({"bind", cage, far, "-o", path("w.cbw"), "--method", "mvc"}), 65, far,
-              {"model point 1", "too far for mean value coordinates"});
+              {"model point 1", "cage diagonals from the cage's centre", "mean value coordinates lose precision"});
+  // The reach is 1e3 diagonals (the cube's is 1.73): refused just beyond, bound accurately within.
+  const std::string beyondReach = input("beyond_reach.xyz", "0.5 0.5 0.5\n1800 0.5 0.5\n");
+  for (const char* method : {"mvc", "green"})
+    expectError(run({"bind", cage, beyondReach, "-o", path("w.cbw"), "--method", method}), 65, beyondReach,
+                {"model point 1", "beyond 1000"});
+  const std::string withinReach = input("within_reach.xyz", "0.5 0.5 0.5\n1700 0.5 0.5\n");
+  for (const char* method : {"mvc", "green"}) {
+    const RunResult r = run({"bind", cage, withinReach, "-o", path("w.cbw"), "--method", method, "--json", "--quiet"});
+    ASSERT_EQ(r.exitCode, 0) << r.describe();
+    const double linear = nlohmann::json::parse(r.out).at("max_linear_error_relative").get<double>();
+    EXPECT_LE(linear, 1e-6) << method;  // measured 3.5e-12 at 1e2 diagonals, 3.1e-6 at 1e4
+  }
 }
 
 TEST_F(CliRobustness, FailedOrInterruptedReportLeavesNoDirectory) {
