@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cagebake/bake/closed_form_reach.h"
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/grids/atomic_file.h"
@@ -38,56 +39,31 @@ double estimateBytes(std::size_t points, std::size_t columns) {
   return double(points) * double(columns) * (8.0 + 8.0 + 4.0) * 1.1 + double(points) * 64.0;
 }
 
-// Beyond this many cage diagonals from the cage's centre, a point's directions to the cage
-// vertices round to one another and closed-form coordinates can come out non-finite.
-constexpr double kFarDiagonals = 1e6;
-
-// Every value is finite, or this is a bug: never write NaN weights. With the cage and the
-// points (`at`, named by `ids` when given, else by position), a non-finite value at a point
-// more than kFarDiagonals from the cage is bad input (65) rather than a bug.
+// Every value is finite, or this is a bug: never write NaN weights (points beyond the reach
+// of the closed forms are refused before they are computed).
 void requireFinite(const std::vector<double>& values, std::size_t columns, const std::string& what,
-                   const std::string& model, const Cage* cage = nullptr, const std::vector<Vec3>* at = nullptr,
-                   const std::vector<std::uint32_t>* ids = nullptr) {
+                   const std::string& model, const std::vector<std::uint32_t>* ids = nullptr) {
   for (std::size_t k = 0; k < values.size(); ++k)
     if (!std::isfinite(values[k])) {
       const std::size_t p = k / columns;
-      const std::size_t id = ids ? (*ids)[p] : p;
-      if (cage && at) {
-        const double away = norm((*at)[p] - 0.5 * (cage->boundsMin + cage->boundsMax)) / cage->diagonal;
-        if (away > kFarDiagonals) {
-          char text[240];
-          std::snprintf(text, sizeof text,
-                        "model point %zu (%g, %g, %g) is %.3g cage diagonals from the cage, too far for %ss", id,
-                        (*at)[p].x, (*at)[p].y, (*at)[p].z, away, what.c_str());
-          throw Error(ExitCode::DataError, model, text, "bind a model that lies near its cage");
-        }
-      }
       throw Error(ExitCode::Internal, model,
-                  "internal error: non-finite " + what + " at point " + std::to_string(id) +
+                  "internal error: non-finite " + what + " at point " + std::to_string(ids ? (*ids)[p] : p) +
                       " (a bug: please report it with the cage and model)");
     }
 }
 
-// Closed-form coordinates far outside a cage are an extrapolation that cancels badly: measured
-// on the unit cube, mean value linear precision 3.5e-12 x diagonal at 1e2 diagonals from its
-// centre, 3.1e-6 at 1e4, 0.29 at 1e6; Green (extended) unity error 1.0 at 1e20. Points beyond
-// kClosedFormReach diagonals are refused (65: most likely a model in other units) instead of
-// being bound to silently wrong weights.
-constexpr double kClosedFormReach = 1e3;
-
+// Exit 65 for the first point beyond `reach` (closed_form_reach.h).
 void requireWithinReach(const Cage& cage, const std::vector<Vec3>& at, const std::string& model, const char* method,
-                        const std::vector<std::uint32_t>* ids = nullptr) {
-  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
-  for (std::size_t p = 0; p < at.size(); ++p) {
-    const double away = norm(at[p] - centre) / cage.diagonal;
-    if (!(away > kClosedFormReach)) continue;
-    char text[320];
-    std::snprintf(text, sizeof text,
-                  "model point %zu (%g, %g, %g) is %.3g cage diagonals from the cage's centre: %s lose precision "
-                  "beyond %g",
-                  ids ? std::size_t((*ids)[p]) : p, at[p].x, at[p].y, at[p].z, away, method, kClosedFormReach);
-    throw Error(ExitCode::DataError, model, text, "check the model's units and placement against the cage");
-  }
+                        double reach, const std::vector<std::uint32_t>* ids = nullptr) {
+  double away = 0.0;
+  const std::int64_t p = firstPointBeyondReach(cage, at, reach, &away);
+  if (p < 0) return;
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "model point %zu (%g, %g, %g) is %.4g cage diagonals from the cage's centre: %s lose precision beyond %g",
+                ids ? std::size_t((*ids)[std::size_t(p)]) : std::size_t(p), at[std::size_t(p)].x, at[std::size_t(p)].y,
+                at[std::size_t(p)].z, away, method, reach);
+  throw Error(ExitCode::DataError, model, text, "check the model's units and placement against the cage");
 }
 
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
@@ -151,9 +127,9 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
     std::vector<Vec3> at;
     at.reserve(outsidePoints.size());
     for (std::uint32_t p : outsidePoints) at.push_back(bound.model.points[p]);
-    requireWithinReach(cage, at, o.model, "mean value coordinates", &outsidePoints);
+    requireWithinReach(cage, at, o.model, "mean value coordinates", kMeanValueReach, &outsidePoints);
     const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
-    requireFinite(lambda, vertices, "mean value coordinate", o.model, &cage, &at, &outsidePoints);
+    requireFinite(lambda, vertices, "mean value coordinate", o.model, &outsidePoints);
     SparseRows rows;
     std::vector<std::uint32_t> scratch(vertices);
     for (std::size_t k = 0; k < at.size(); ++k)
@@ -236,7 +212,8 @@ int runBind(const BindOptions& o) {
   const Cage cage = loadCage(o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
   PolygonMesh model = readMesh(o.model);
-  requireWithinReach(cage, model.points, o.model, green ? "Green coordinates" : "mean value coordinates");
+  if (green) requireWithinReach(cage, model.points, o.model, "Green coordinates", kGreenReach);
+  else requireWithinReach(cage, model.points, o.model, "mean value coordinates", kMeanValueReach);
   const std::size_t points = model.points.size();
   const std::size_t columns = cage.vertexCount() + (green ? cage.triangleCount() : 0);
   const double needed = estimateBytes(points, columns);
@@ -258,8 +235,8 @@ int runBind(const BindOptions& o) {
     Progress progress(o.common, "bind", points);
     if (green) {
       const GreenCoordinates::Result r = GreenCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(r.omega, cage.vertexCount(), "Green coordinate", o.model, &cage, &model.points);
-      requireFinite(r.psi, cage.triangleCount(), "Green face coordinate", o.model, &cage, &model.points);
+      requireFinite(r.omega, cage.vertexCount(), "Green coordinate", o.model);
+      requireFinite(r.psi, cage.triangleCount(), "Green face coordinate", o.model);
       for (std::size_t p = 0; p < points; ++p) {
         if (r.kinds[p] == PointKind::Outside) {
           if (outside == "error")
@@ -277,7 +254,7 @@ int runBind(const BindOptions& o) {
       }
     } else {
       const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(lambda, cage.vertexCount(), "mean value coordinate", o.model, &cage, &model.points);
+      requireFinite(lambda, cage.vertexCount(), "mean value coordinate", o.model);
       for (std::size_t p = 0; p < points; ++p) {
         bound.vertexWeights.appendDense(lambda.data() + p * cage.vertexCount(), cage.vertexCount());
         bound.faceWeights.offsets.push_back(0);

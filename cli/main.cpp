@@ -1,4 +1,5 @@
 // cagebake: one command line, one subcommand per job (docs/cli.md).
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -23,7 +24,10 @@ constexpr const char* kOutOfMemory =
 
 // No allocation here: memory may be short.
 [[noreturn]] void internal(const char* what) {
-  std::fprintf(stderr, "cagebake: error: internal error: %s (a bug: please report it)\n", what);
+  std::fputs("cagebake: error: internal error: ", stderr);
+  for (const char* c = what; *c; ++c)  // one line: control bytes shown as '?'
+    std::fputc(static_cast<unsigned char>(*c) < 0x20 ? '?' : *c, stderr);
+  std::fputs(" (a bug: please report it)\n", stderr);
   std::_Exit(static_cast<int>(cagebake::ExitCode::Internal));
 }
 
@@ -63,6 +67,9 @@ void maybeInjectFault() {
 int main(int argc, char** argv) {
   // Ctrl-C or kill during a bake or a write leaves no temporary file behind.
   cagebake::removeTemporariesOnSignals();
+  // A write over the file-size limit (ulimit -f) fails with EFBIG, which every writer reports as
+  // exit 73 with its temporary removed, instead of SIGXFSZ killing the process mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"cagebake: cage-based deformation (harmonic, mean value and Green coordinates)", "cagebake"};
   app.set_version_flag("--version", std::string("cagebake ") + CAGEBAKE_VERSION);
   // The subcommand count is checked after parsing: CLI11's own check would run first and

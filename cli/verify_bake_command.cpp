@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "cagebake/grids/atomic_file.h"
@@ -143,8 +144,8 @@ void emitVerifyJson(const CommonOptions& common, const VerifyBakeOptions& o, con
   {
     std::ofstream f(out.temporaryPath(), std::ios::binary);
     f << document.dump(2) << "\n";
-    f.flush();
-    if (!f) throw Error(ExitCode::CannotCreate, o.jsonReport, "cannot write the JSON report");
+    f.close();
+    if (f.fail()) throw Error(ExitCode::CannotCreate, o.jsonReport, "cannot write the JSON report");
   }
   out.commit();
 }
@@ -205,6 +206,7 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
 
   const BakeMetadata& m = table.metadata;
   const BakeGridLayout& L = m.layout;
+  std::unique_ptr<CreatedDirectory> reportGuard;  // a report dir this run created, until all is written
   if (!reportDir.empty()) {
     BakeReportInput in;
     in.file = file;
@@ -240,7 +242,7 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
               scientific(golden->maxWeightDifference) + ", rms " + scientific(golden->rmsWeightDifference) +
               ", max deformation difference " + scientific(golden->maxDeformationDifference) + " x diagonal over " +
               std::to_string(golden->poses) + " poses");
-    writeBakeReport(reportDir, table, cage, in);
+    reportGuard = writeBakeReport(reportDir, table, cage, in);
   }
 
   nlohmann::json j = {{"command", "verify"},
@@ -306,6 +308,7 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                     {"max_deformation_difference_relative", golden->maxDeformationDifference},
                     {"rms_deformation_difference_relative", golden->rmsDeformationDifference}};
   emitVerifyJson(common, o, j);
+  if (reportGuard) reportGuard->keep();  // every output written: a created report dir stays
   // After the --json REPORT file: a failed write must not follow a success line.
   say(common, failures.empty() ? "verify: all checks passed for " + file
                                : "verify: " + std::to_string(failures.size()) + " checks failed for " + file);

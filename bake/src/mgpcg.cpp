@@ -572,7 +572,17 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
   lb.x = cur;
 }
 
+// A workspace from makeWorkspace of a solver with this hierarchy and smoother (Gauss-Seidel
+// ones lack the Jacobi buffers): anything else is a caller's bug, refused before any write.
+void Mgpcg::checkWorkspace(const Workspace& ws) const {
+  const std::size_t n0 = std::size_t(levels_[0]->n), L = std::size_t(ws.lanes);
+  bool ok = ws.level.size() == levels_.size() && ws.r.size() == n0 * L && ws.level[0].b.size() == n0 * L;
+  if (ok && options_.smoother == Smoother::Jacobi && levels_.size() > 1) ok = ws.level[0].x1.size() == n0 * L;
+  if (!ok) throw std::invalid_argument("Mgpcg: workspace made by another solver");
+}
+
 const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
+  checkWorkspace(ws);
   VReal* b = ws.level[0].b.data();
   const std::size_t L = std::size_t(ws.lanes);
   forCells(levels_[0]->n, [&](std::int32_t i0, std::int32_t i1) {
@@ -611,6 +621,7 @@ SolveReport Mgpcg::solve(const double* b, double* x, int lanes) const {
 }
 
 SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
+  checkWorkspace(ws);
   const int lanes = ws.lanes;
   const Level& lv = *levels_[0];
   const std::int32_t n = lv.n;

@@ -113,7 +113,7 @@ struct RawSource {
   }
 };
 
-// The file header and file-level metadata of an OpenVDB file (format 220..224), parsed
+// The file header and file-level metadata of an OpenVDB file (format 222..224), parsed
 // strictly with every length checked against the file: the metadata of a damaged or hostile
 // file is refused before OpenVDB itself reads anything.
 RawSource readRawMetadata(const std::string& path) {
@@ -143,7 +143,9 @@ RawSource readRawMetadata(const std::string& path) {
   read(&magic, 8, "header");
   if (magic != 0x56444220) bad(path, "not an OpenVDB file (bad magic number)");
   read(&version, 4, "header");
-  if (version < 220 || version > 224) bad(path, "OpenVDB file format " + std::to_string(version) + " is not supported (220 to 224 are)");
+  // 220 and 221 have one more header byte (a compression flag) before the UUID; cagebake has
+  // only ever written 224 (OpenVDB 10), so those are not parsed.
+  if (version < 222 || version > 224) bad(path, "OpenVDB file format " + std::to_string(version) + " is not supported (222 to 224 are)");
   read(&major, 4, "header");
   read(&minor, 4, "header");
   read(&offsets, 1, "header");
@@ -239,6 +241,7 @@ class CheckedArchiveWriter : public openvdb::io::Archive {
                  const openvdb::MetaMap& meta) const {
     std::ofstream os(path, std::ios::out | std::ios::binary | std::ios::trunc);
     if (!os) throw Error(ExitCode::CannotCreate, target, std::string("cannot write: ") + std::strerror(errno));
+    errno = 0;  // what a failed write leaves here is the reason
     Archive::write(os, grids, /*seekable=*/true, meta);
     os.close();
     if (os.fail())
@@ -360,7 +363,6 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
 
   AtomicOutput out(path);
   try {
-    errno = 0;
     CheckedArchiveWriter().writeFile(out.temporaryPath(), path, grids, meta);
     replaceUuidWithContentHash(out.temporaryPath());
   } catch (const openvdb::Exception& e) {

@@ -158,8 +158,8 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
     std::ofstream file(output.temporaryPath(), std::ios::binary);
     if (!file) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
     file.write(out.buffer().data(), static_cast<std::streamsize>(out.buffer().size()));
-    file.flush();
-    if (!file) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
+    file.close();
+    if (file.fail()) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
   }
   output.commit();
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cagebake/bake/closed_form_reach.h"
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/grids/cage.h"
@@ -196,6 +197,17 @@ py::array_t<double> deform(const Weights& w, const Doubles& posed, int threads) 
   return fromPoints(out);
 }
 
+// ValueError for the first point beyond the closed form's reach (closed_form_reach.h), as the
+// CLI refuses it with exit 65.
+void requireWithinReach(const Cage& cage, const std::vector<Vec3>& x, double reach, const char* method) {
+  double away = 0.0;
+  const std::int64_t p = firstPointBeyondReach(cage, x, reach, &away);
+  if (p >= 0)
+    throw py::value_error("point " + std::to_string(p) + " is " + std::to_string(away) +
+                          " cage diagonals from the cage's centre: " + method + " lose precision beyond " +
+                          std::to_string(static_cast<long long>(reach)));
+}
+
 }  // namespace
 
 PYBIND11_MODULE(cagebake, m) {
@@ -340,6 +352,7 @@ PYBIND11_MODULE(cagebake, m) {
   m.def("mean_value", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
     const Cage cage = cageOf(cageVertices, cageTriangles);
     const std::vector<Vec3> x = toPoints(points, "points");
+    requireWithinReach(cage, x, kMeanValueReach, "mean value coordinates");
     std::vector<double> lambda;
     {
       py::gil_scoped_release release;
@@ -355,6 +368,7 @@ PYBIND11_MODULE(cagebake, m) {
   m.def("green", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
     const Cage cage = cageOf(cageVertices, cageTriangles);
     const std::vector<Vec3> x = toPoints(points, "points");
+    requireWithinReach(cage, x, kGreenReach, "Green coordinates");
     GreenCoordinates::Result r;
     {
       py::gil_scoped_release release;

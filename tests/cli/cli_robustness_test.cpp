@@ -149,17 +149,26 @@ TEST_F(CliRobustness, ModelPointsFarFromTheCageAreBadInput) {
   const std::string far = input("far.xyz", "0.5 0.5 0.5\n1e20 1e20 1e20\n");
   expectError(run({"bind", cage, far, "-o", path("w.cbw"), "--method", "mvc"}), 65, far,
               {"model point 1", "cage diagonals from the cage's centre", "mean value coordinates lose precision"});
-  // The reach is 1e3 diagonals (the cube's is 1.73): refused just beyond, bound accurately within.
-  const std::string beyondReach = input("beyond_reach.xyz", "0.5 0.5 0.5\n1800 0.5 0.5\n");
-  for (const char* method : {"mvc", "green"})
-    expectError(run({"bind", cage, beyondReach, "-o", path("w.cbw"), "--method", method}), 65, beyondReach,
-                {"model point 1", "beyond 1000"});
-  const std::string withinReach = input("within_reach.xyz", "0.5 0.5 0.5\n1700 0.5 0.5\n");
-  for (const char* method : {"mvc", "green"}) {
-    const RunResult r = run({"bind", cage, withinReach, "-o", path("w.cbw"), "--method", method, "--json", "--quiet"});
+  // The reach (the cube's diagonal is 1.73): 1e3 diagonals for mean value, 1e8 for Green;
+  // refused just beyond, bound accurately within.
+  const struct {
+    const char* method;
+    const char* within;
+    const char* beyond;
+    const char* phrase;
+  } reach[] = {{"mvc", "1700", "1800", "mean value coordinates lose precision beyond 1000"},
+               {"green", "1.7e8", "1.8e8", "Green coordinates lose precision beyond 1e+08"}};
+  for (const auto& c : reach) {
+    const std::string beyondReach = input("beyond_reach.xyz", std::string("0.5 0.5 0.5\n") + c.beyond + " 0.5 0.5\n");
+    expectError(run({"bind", cage, beyondReach, "-o", path("w.cbw"), "--method", c.method}), 65, beyondReach,
+                {"model point 1", c.phrase});
+    const std::string withinReach = input("within_reach.xyz", std::string("0.5 0.5 0.5\n") + c.within + " 0.5 0.5\n");
+    const RunResult r = run({"bind", cage, withinReach, "-o", path("w.cbw"), "--method", c.method, "--json", "--quiet"});
     ASSERT_EQ(r.exitCode, 0) << r.describe();
-    const double linear = nlohmann::json::parse(r.out).at("max_linear_error_relative").get<double>();
-    EXPECT_LE(linear, 1e-6) << method;  // measured 3.5e-12 at 1e2 diagonals, 3.1e-6 at 1e4
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    // Measured: mean value 4.2e-9 x diagonal at 980 diagonals; Green unity 7.4e-10 at 1e8.
+    EXPECT_LE(j.at("max_linear_error_relative").get<double>(), 1e-6) << c.method;
+    EXPECT_LE(j.at("max_unity_error").get<double>(), 1e-8) << c.method;
   }
 }
 

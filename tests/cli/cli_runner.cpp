@@ -111,7 +111,7 @@ RunResult runCagebake(const std::vector<std::string>& args, const std::vector<st
     dup2(outFd, STDOUT_FILENO);
     dup2(errFd, STDERR_FILENO);
     if (limit.resource >= 0) {
-      signal(SIGXFSZ, SIG_IGN);  // an ignored disposition survives execve
+      signal(SIGXFSZ, SIG_DFL);  // as from a shell: cagebake itself must cope with the limit
       const rlimit r{limit.value, limit.value};
       setrlimit(limit.resource, &r);
     }

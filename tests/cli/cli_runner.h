@@ -28,7 +28,8 @@ struct RunResult {
 };
 
 // A resource limit the child sets on itself before exec (setrlimit, soft = hard = value), with
-// SIGXFSZ ignored so that a write over RLIMIT_FSIZE fails with EFBIG, as on a full disk.
+// SIGXFSZ at its default (kill), as a shell's `ulimit -f` leaves it: cagebake ignores it itself
+// so that a write over RLIMIT_FSIZE fails with EFBIG, as on a full disk.
 struct ChildLimit {
   int resource = -1;  // -1: none; else RLIMIT_FSIZE, RLIMIT_AS, ...
   rlim_t value = 0;

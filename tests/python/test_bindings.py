@@ -185,6 +185,20 @@ class Bindings(unittest.TestCase):
             self.assertEqual(g.method, method)
             np.testing.assert_allclose(cagebake.deform(g, BOX), x, atol=1e-10)
 
+    def test_closed_forms_refuse_points_beyond_their_reach(self):
+        # Reach: 1e3 cage diagonals (mean value), 1e8 (Green), as `cagebake bind` (exit 65).
+        diag = np.linalg.norm(BOX.max(axis=0) - BOX.min(axis=0))
+        centre = 0.5 * (BOX.max(axis=0) + BOX.min(axis=0))
+        near = np.array([centre + [900 * diag, 0, 0]])
+        lam = cagebake.mean_value(BOX, BOX_TRIANGLES, near)
+        self.assertLess(np.abs(lam @ BOX - near).max() / diag, 1e-6)
+        with self.assertRaisesRegex(ValueError, "mean value coordinates lose precision beyond 1000"):
+            cagebake.mean_value(BOX, BOX_TRIANGLES, np.array([centre + [1100 * diag, 0, 0]]))
+        omega, psi, outside = cagebake.green(BOX, BOX_TRIANGLES, np.array([centre + [1e7 * diag, 0, 0]]))
+        self.assertLess(abs(omega.sum() - 1.0), 1e-8)
+        with self.assertRaisesRegex(ValueError, "Green coordinates lose precision beyond 100000000"):
+            cagebake.green(BOX, BOX_TRIANGLES, np.array([centre + [2e8 * diag, 0, 0]]))
+
     def test_meshes_and_errors(self):
         points, faces = cagebake.load_mesh(self.cage)
         np.testing.assert_array_equal(points, BOX)

@@ -449,6 +449,16 @@ TEST(HarmonicSolver, InconsistentInputIsRejected) {
   MgpcgOptions jacobi;
   jacobi.omega = 1.0;
   EXPECT_THROW(Mgpcg(sys, jacobi), std::invalid_argument);
+  // A Gauss-Seidel workspace has no Jacobi buffers: a Jacobi solver refuses it.
+  jacobi.omega = 2.0 / 3.0;
+  jacobi.smoother = Smoother::Jacobi;
+  jacobi.maxCoarsestUnknowns = 1;  // keep a V-cycle even on this small system
+  const Mgpcg gaussSeidelSolver(sys, MgpcgOptions{}), jacobiSolver(sys, jacobi);
+  ASSERT_GT(jacobiSolver.levelCount(), 1);
+  auto ws = gaussSeidelSolver.makeWorkspace(1);
+  std::vector<double> rhs(std::size_t(sys.unknownCount), 1.0), sol(rhs.size());
+  EXPECT_THROW(jacobiSolver.solve(rhs.data(), sol.data(), *ws), std::invalid_argument);
+  EXPECT_NO_THROW(gaussSeidelSolver.solve(rhs.data(), sol.data(), *ws));
 }
 
 }  // namespace

@@ -208,8 +208,8 @@ void writeText(const std::string& path, const std::string& text) {
   {
     std::ofstream f(out.temporaryPath(), std::ios::binary);
     f << text;
-    f.flush();
-    if (!f) throw Error(ExitCode::CannotCreate, path, "cannot write the report");
+    f.close();
+    if (f.fail()) throw Error(ExitCode::CannotCreate, path, "cannot write the report");
   }
   out.commit();
 }
@@ -343,11 +343,12 @@ std::vector<std::size_t> largestSupportVertices(const BakeGridTable& t, std::siz
   return order;
 }
 
-void writeBakeReport(const std::string& dir, const BakeGridTable& t, const Cage& cage, const BakeReportInput& in) {
+std::unique_ptr<CreatedDirectory> writeBakeReport(const std::string& dir, const BakeGridTable& t, const Cage& cage,
+                                                  const BakeReportInput& in) {
   // A directory this run created goes again, with what was written into it, on a failure or
   // an interrupt.
-  std::optional<CreatedDirectory> created;
-  if (makeDirectory(dir)) created.emplace(dir);
+  std::unique_ptr<CreatedDirectory> created;
+  if (makeDirectory(dir)) created = std::make_unique<CreatedDirectory>(dir);
   const auto output = [&](const std::string& name) {
     if (created) created->add(dir + "/" + name);
     return dir + "/" + name;
@@ -452,7 +453,7 @@ void writeBakeReport(const std::string& dir, const BakeGridTable& t, const Cage&
        "function(i){n++;if(!(i.complete&&i.naturalWidth>0))b++;});document.body.setAttribute('data-images',n+' '+b);});"
        "</script>\n</body>\n</html>\n";
   writeText(output("index.html"), h.str());
-  if (created) created->keep();
+  return created;
 }
 
 }  // namespace cagebake

@@ -28,8 +28,9 @@
 //  are never neighbours); the post sequence is the pre sequence reversed, the coarse correction
 //  P A_c^-1 R = P A_c^-1 P^T / 8 is symmetric and the coarsest solve is exact, so the V-cycle is
 //  a fixed symmetric linear operator (up to float rounding, ~1e-9 relative measured: CG in
-//  double is unaffected). It is positive definite in practice (each half sweep and Jacobi with
-//  omega < 1 are A-norm convergent). CG checks r.z > 0 and p.Ap > 0 per lane and reports a
+//  double is unaffected). It is positive definite in practice (a forward-then-backward pair of
+//  SOR half sweeps with sorOmega in (0, 2), and Jacobi with omega < 1, are A-norm convergent; a
+//  single half sweep is only non-expansive). CG checks r.z > 0 and p.Ap > 0 per lane and reports a
 //  breakdown (lane not converged) instead of dividing by them.
 //
 // Stopping: lane k stops when ||S r_k||_inf <= tolerance * ||S b_k||_inf (recursive residual),
@@ -164,6 +165,7 @@ class Mgpcg {
   using VReal = float;
 
  private:
+  void checkWorkspace(const Workspace& ws) const;
   void vcycle(int level, const VReal* b, Workspace& ws) const;
   const VReal* precondition(const double* r, Workspace& ws) const;
 

@@ -41,7 +41,7 @@ void writeBakeFile(const std::string& path, const BakeMetadata& meta, const open
 // cagebake's own strict parser of the OpenVDB header and metadata (every length checked against
 // the file; OpenVDB itself reads nothing), so a damaged or hostile file is refused before any
 // grid is touched. Throws Error(NoInput) when the file cannot be opened, Error(DataError) when
-// it is empty, truncated, not an OpenVDB file (220..224), has no cagebake metadata, another
+// it is empty, truncated, not an OpenVDB file (222..224), has no cagebake metadata, another
 // format version, or inconsistent metadata (the cage is checked against its fingerprint).
 BakeMetadata readBakeMetadata(const std::string& path);
 // The same from an opened file's metadata map.

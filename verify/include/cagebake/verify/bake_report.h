@@ -16,10 +16,12 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/verify/bake_checks.h"
 #include "cagebake/verify/bake_grid_table.h"
@@ -66,8 +68,11 @@ struct BakeReportInput {
 };
 
 // Writes the pictures, then index.html (atomically each, so index.html only appears once the
-// pictures are there). DIR is created when missing (its parent must exist). Throws
+// pictures are there). DIR is created when missing (its parent must exist); then the returned
+// guard removes DIR and what was written into it when it is destroyed before keep(): call
+// keep() once the command's other outputs are written too (null when DIR existed). Throws
 // Error(CannotCreate, DIR, ...) when it cannot be written.
-void writeBakeReport(const std::string& dir, const BakeGridTable& table, const Cage& cage, const BakeReportInput& input);
+std::unique_ptr<CreatedDirectory> writeBakeReport(const std::string& dir, const BakeGridTable& table, const Cage& cage,
+                                                  const BakeReportInput& input);
 
 }  // namespace cagebake
