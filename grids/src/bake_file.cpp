@@ -117,7 +117,7 @@ struct RawSource {
 // strictly with every length checked against the file: the metadata of a damaged or hostile
 // file is refused before OpenVDB itself reads anything.
 RawSource readRawMetadata(const std::string& path) {
-  checkInputFile(path);  // a directory opens, then fails on the first read
+  checkInputFile(path);  // missing, unreadable or a directory (which opens, then fails on the first read): 66
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ExitCode::NoInput, path, "cannot open the file");
   in.seekg(0, std::ios::end);

@@ -18,7 +18,6 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
-#include "cagebake/grids/input_file.h"
 #include "cagebake/grids/vec3.h"
 
 namespace cagebake {
@@ -285,7 +284,6 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
 
 HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptions& options) {
   initializeOpenVdb();
-  checkInputFile(path);
   auto impl = std::make_shared<Impl>();
   impl->path = path;
   const auto start = std::chrono::steady_clock::now();
@@ -374,10 +372,7 @@ const std::vector<openvdb::FloatGrid::ConstPtr>& bakeWeightGrids(const HarmonicB
 }
 openvdb::FloatGrid::ConstPtr bakeSignedDistanceGrid(const HarmonicBakeFile& bake) { return bake.impl().sdfGrid; }
 
-BakeMetadata readHarmonicBakeMetadata(const std::string& path) {
-  checkInputFile(path);
-  return readBakeMetadata(path);
-}
+BakeMetadata readHarmonicBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
 
 bool hasOpenVdbMagic(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -388,7 +383,6 @@ bool hasOpenVdbMagic(const std::string& path) {
 
 BakeFileSummary describeBakeFile(const std::string& path) {
   initializeOpenVdb();
-  checkInputFile(path);
   BakeFileSummary out;
   out.metadata = readBakeMetadata(path);  // strict, before OpenVDB reads anything
   try {

@@ -13,7 +13,6 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
-#include "cagebake/grids/input_file.h"
 
 namespace cagebake {
 namespace {
@@ -63,16 +62,12 @@ bool startsWithOpenVdbMagic(const std::string& path) {
   return in.gcount() == sizeof magic && magic == openvdb::OPENVDB_MAGIC;
 }
 
-BakeMetadata loadBakeMetadata(const std::string& path) {
-  checkInputFile(path);
-  return readBakeMetadata(path);
-}
+BakeMetadata loadBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
 
 BakeGridTable loadBakeGrids(const std::string& path) {
   BakeGridTable t;
   t.path = path;
   initializeOpenVdb();
-  checkInputFile(path);
   t.metadata = readBakeMetadata(path);  // NoInput / DataError, fingerprint checked
   const BakeGridLayout& L = t.metadata.layout;
   const std::size_t V = t.metadata.cageVertices.size();

@@ -10,7 +10,6 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <optional>
 #include <sstream>
 
 #include "cagebake/bake/mean_value.h"
