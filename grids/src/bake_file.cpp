@@ -437,4 +437,9 @@ std::string describeReadFailure(const std::exception& e) {
   return text.substr(1, text.size() - 2);  // without the quotes
 }
 
+void throwReadFailure(const std::string& path, const std::string& what, const std::exception& e) {
+  if (isThreadStartFailure(e)) throw;  // called from the handler of e: rethrows it
+  throw Error(ExitCode::DataError, path, what + ": " + describeReadFailure(e));
+}
+
 }  // namespace cagebake

@@ -342,8 +342,7 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    if (isThreadStartFailure(e)) throw;  // out of resources (exit 69), not a damaged file
-    bad(path, "not a readable OpenVDB file: " + describeReadFailure(e));
+    throwReadFailure(path, "not a readable OpenVDB file", e);
   }
   impl->stats.weightGrids = weights.size();
   impl->stats.secondsRead = seconds(start);
@@ -409,8 +408,7 @@ BakeFileSummary describeBakeFile(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    if (isThreadStartFailure(e)) throw;  // out of resources (exit 69), not a damaged file
-    bad(path, "not a readable OpenVDB file: " + describeReadFailure(e));
+    throwReadFailure(path, "not a readable OpenVDB file", e);
   }
   return out;
 }

@@ -89,8 +89,7 @@ BakeGridTable loadBakeGrids(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    if (isThreadStartFailure(e)) throw;  // out of resources (exit 69), not a damaged file
-    bad(path, "cannot read the bake's grids: " + describeReadFailure(e));
+    throwReadFailure(path, "cannot read the bake's grids", e);
   }
 
   // 1. Interior samples (cage.sdf < 0, tiles included) and valued samples (any weight stored).

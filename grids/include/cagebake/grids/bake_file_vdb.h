@@ -51,5 +51,9 @@ BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& 
 // outside printable ASCII escaped and cut at 200 characters; std::bad_alloc (a damaged length
 // field makes OpenVDB allocate gigabytes) said in words.
 std::string describeReadFailure(const std::exception& e);
+// For a catch block around OpenVDB's reading of `path`: rethrows the current exception when a
+// thread could not start (out of resources, exit 69, not a damaged file), else throws
+// Error(DataError, path, what + ": " + describeReadFailure(e)).
+[[noreturn]] void throwReadFailure(const std::string& path, const std::string& what, const std::exception& e);
 
 }  // namespace cagebake
