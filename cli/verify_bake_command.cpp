@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -140,14 +139,7 @@ void emitVerifyJson(const CommonOptions& common, const VerifyBakeOptions& o, con
     printJson(common, document);
     return;
   }
-  AtomicOutput out(o.jsonReport);
-  {
-    std::ofstream f(out.temporaryPath(), std::ios::binary);
-    f << document.dump(2) << "\n";
-    f.close();
-    if (f.fail()) throw Error(ExitCode::CannotCreate, o.jsonReport, "cannot write the JSON report");
-  }
-  out.commit();
+  writeFileAtomically(o.jsonReport, document.dump(2) + "\n", "cannot write the JSON report");
 }
 
 int runVerifyBake(const std::string& file, const CommonOptions& common, const VerifyBakeOptions& o,

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <sys/stat.h>
 
 #include "cagebake/grids/error.h"
@@ -125,6 +126,18 @@ void AtomicOutput::commit() {
   committed_ = true;
   unregisterTemporary(slot_);
   slot_ = -1;
+}
+
+void writeFileAtomically(const std::string& path, std::string_view bytes, const std::string& failure) {
+  AtomicOutput output(path);
+  {
+    std::ofstream file(output.temporaryPath(), std::ios::binary);
+    if (!file) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
+    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    file.close();
+    if (file.fail()) throw Error(ExitCode::CannotCreate, path, failure);
+  }
+  output.commit();
 }
 
 CreatedDirectory::CreatedDirectory(std::string path) : path_(std::move(path)) {

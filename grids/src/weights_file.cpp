@@ -153,15 +153,7 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
   crc.update(out.buffer().data(), out.buffer().size());
   out.u32(crc.value());
 
-  AtomicOutput output(path);
-  {
-    std::ofstream file(output.temporaryPath(), std::ios::binary);
-    if (!file) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
-    file.write(out.buffer().data(), static_cast<std::streamsize>(out.buffer().size()));
-    file.close();
-    if (file.fail()) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
-  }
-  output.commit();
+  writeFileAtomically(path, std::string_view(out.buffer().data(), out.buffer().size()), "write failed (disk full?)");
 }
 
 BoundWeights readWeightsFile(const std::string& path) {

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -203,14 +202,7 @@ bool makeDirectory(const std::string& dir) {
 }
 
 void writeText(const std::string& path, const std::string& text) {
-  AtomicOutput out(path);
-  {
-    std::ofstream f(out.temporaryPath(), std::ios::binary);
-    f << text;
-    f.close();
-    if (f.fail()) throw Error(ExitCode::CannotCreate, path, "cannot write the report");
-  }
-  out.commit();
+  writeFileAtomically(path, text, "cannot write the report");
 }
 
 std::string vertexName(std::size_t v) {

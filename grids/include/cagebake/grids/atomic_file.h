@@ -9,6 +9,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace cagebake {
@@ -32,6 +33,11 @@ class AtomicOutput {
   bool committed_ = false;
   int slot_ = -1;  // in the signal handler's table of temporaries
 };
+
+// Writes `bytes` to `path` through an AtomicOutput, checking the stream after closing it:
+// CannotCreate "cannot create: <reason>" when the temporary cannot be opened, `failure` when
+// the write or the close fails (a full disk, a file-size limit); nothing is left behind.
+void writeFileAtomically(const std::string& path, std::string_view bytes, const std::string& failure);
 
 // A directory this run created for its outputs (verify --report DIR). Unless keep() is called,
 // the destructor removes the files committed into it (add()) and then the directory; the signal
