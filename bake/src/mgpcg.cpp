@@ -36,7 +36,9 @@ void forCells(std::int32_t n, F&& f) {
 }
 
 // Calls f(std::integral_constant<int, L>) for the common lane counts (compile-time widths
-// vectorise), f(std::integral_constant<int, 0>) otherwise (runtime width).
+// vectorise), f(std::integral_constant<int, 0>) otherwise (runtime width). compiledWidth: the
+// smallest of those widths >= lanes (lanes itself above 16).
+constexpr int compiledWidth(int lanes) { return lanes <= 1 ? lanes : lanes <= 4 ? 4 : lanes <= 8 ? 8 : lanes <= 16 ? 16 : lanes; }
 template <class F>
 void dispatchLanes(int lanes, F&& f) {
   switch (lanes) {
@@ -582,7 +584,6 @@ void Mgpcg::checkWorkspace(const Workspace& ws) const {
 }
 
 const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
-  checkWorkspace(ws);
   VReal* b = ws.level[0].b.data();
   const std::size_t L = std::size_t(ws.lanes);
   forCells(levels_[0]->n, [&](std::int32_t i0, std::int32_t i1) {
@@ -593,6 +594,7 @@ const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
 }
 
 void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const {
+  checkWorkspace(ws);
   const VReal* out = precondition(r, ws);
   std::copy(out, out + std::size_t(levels_[0]->n) * ws.lanes, z);
 }
@@ -604,7 +606,7 @@ SolveReport Mgpcg::solve(const double* b, double* x, int lanes) const {
   // A width without a compiled kernel (dispatchLanes) runs zero-padded to the next one: the
   // padding lanes have b = 0, so they take no iterations and leave the others' arithmetic
   // alone, and the compiled kernel is ~2x faster per lane than the runtime-width one.
-  const int padded = lanes <= 1 ? lanes : lanes <= 4 ? 4 : lanes <= 8 ? 8 : lanes <= 16 ? 16 : lanes;
+  const int padded = compiledWidth(lanes);
   if (padded == lanes) {
     auto ws = makeWorkspace(lanes);
     return solve(b, x, *ws);
