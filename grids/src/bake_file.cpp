@@ -175,7 +175,7 @@ RawSource readRawMetadata(const std::string& path) {
     if (grids < 0 || grids > 10000000) bad(path, "damaged OpenVDB file: " + std::to_string(grids) + " grids");
     for (std::int32_t g = 0; g < grids; ++g) {
       std::string gridName;
-      for (int field = 0; field < (version >= 216 ? 3 : 2); ++field) {
+      for (int field = 0; field < 3; ++field) {  // name, type, instance parent (all versions read here)
         std::uint32_t n = 0;
         read(&n, 4, "grid table");
         if (n > 4096) bad(path, "damaged OpenVDB file: grid " + std::to_string(g) + " has a name or type of " + std::to_string(n) + " bytes");

@@ -145,6 +145,19 @@ OutsidePolicy parsePolicy(const std::string& outside) {
   throw py::value_error("outside must be 'nearest', 'error' or 'mvc', got '" + outside + "'");
 }
 
+// ValueError for the first point beyond the closed form's reach (closed_form_reach.h), as the
+// CLI refuses it with exit 65. ids: the points' numbers when x is a subset.
+void requireWithinReach(const Cage& cage, const std::vector<Vec3>& x, double reach, const char* method,
+                        const std::vector<std::uint32_t>* ids = nullptr) {
+  double away = 0.0;
+  const std::int64_t p = firstPointBeyondReach(cage, x, reach, &away);
+  if (p >= 0)
+    throw py::value_error("point " + std::to_string(ids ? std::int64_t((*ids)[std::size_t(p)]) : p) + " is " +
+                          std::to_string(away) +
+                          " cage diagonals from the cage's centre: " + method + " lose precision beyond " +
+                          std::to_string(static_cast<long long>(reach)));
+}
+
 Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, const std::string& outside,
              int maxInfluences, double threshold, int threads) {
   PolygonMesh model;
@@ -172,6 +185,7 @@ Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, c
         }
       const Cage cage = makeCage(TriangleMesh{w.bound.cageVertices, w.bound.cageTriangles}, bake.file.path());
       const std::size_t V = cage.vertexCount();
+      requireWithinReach(cage, at, kMeanValueReach, "mean value coordinates", &outsidePoints);
       const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
       SparseRows rows;
       std::vector<std::uint32_t> scratch(V);
@@ -195,17 +209,6 @@ py::array_t<double> deform(const Weights& w, const Doubles& posed, int threads) 
     Deformer(w.bound).deform(cage, out);
   }
   return fromPoints(out);
-}
-
-// ValueError for the first point beyond the closed form's reach (closed_form_reach.h), as the
-// CLI refuses it with exit 65.
-void requireWithinReach(const Cage& cage, const std::vector<Vec3>& x, double reach, const char* method) {
-  double away = 0.0;
-  const std::int64_t p = firstPointBeyondReach(cage, x, reach, &away);
-  if (p >= 0)
-    throw py::value_error("point " + std::to_string(p) + " is " + std::to_string(away) +
-                          " cage diagonals from the cage's centre: " + method + " lose precision beyond " +
-                          std::to_string(static_cast<long long>(reach)));
 }
 
 }  // namespace

@@ -154,6 +154,12 @@ class Bindings(unittest.TestCase):
         np.testing.assert_allclose(m.dense()[20:], lam, atol=1e-14)
         with self.assertRaises(ValueError):
             cagebake.bind(self.bake, x, outside="extend")
+        # Beyond the mean value reach (1e3 cage diagonals), as `cagebake bind --outside mvc`.
+        diag = np.linalg.norm(BOX.max(axis=0) - BOX.min(axis=0))
+        far = np.vstack([x[:20], [[2000 * diag, 0.5, 0.5]]])
+        self.assertEqual(cagebake.bind(self.bake, far).outside.tolist(), [20])  # nearest: fine
+        with self.assertRaisesRegex(ValueError, "point 20 .*mean value coordinates lose precision beyond 1000"):
+            cagebake.bind(self.bake, far, outside="mvc")
 
     def test_max_influences(self):
         w = cagebake.bind(self.bake, inside_points(100, 6), max_influences=3)
