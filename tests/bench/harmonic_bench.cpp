@@ -663,7 +663,7 @@ int run(int argc, char** argv) {
       };
       for (const double vdbTolerance : vdbTolerances) runVdb(vdbTolerance, false);
       if (vdbApiTolerance > 0.0) runVdb(vdbApiTolerance, true);
-      notes.push_back(vdbNote);
+      if (!vdbNote.empty()) notes.push_back(vdbNote);  // --ours-only: no OpenVDB rows
 
       if (n == 64 && runJacobi) {
         std::fprintf(stderr, "  Jacobi at %d...\n", n);
