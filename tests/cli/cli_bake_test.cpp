@@ -115,10 +115,7 @@ TEST_F(CliBake, FailedWriteExitsCannotCreateAndLeavesNoFile) {
 
 // A cage whose voxels would be smaller than OpenVDB's transform allows (h^3 >= 3e-15).
 TEST_F(CliBake, RefusesACageTooSmallForOpenVdbsTransform) {
-  TestMesh tiny = unitCube();
-  for (Point& v : tiny.vertices)
-    for (double& c : v) c *= 1e-4;
-  const std::string cage = input("tiny.obj", tiny.obj());
+  const std::string cage = input("tiny.obj", scaled(unitCube(), 1e-4).obj());
   expectError(run({"bake", cage, "-o", path("x.vdb"), "--resolution", "16"}), 65, "tiny.obj", {"below OpenVDB's smallest"});
   const RunResult ok = run({"bake", cage, "-o", path("x.vdb"), "--resolution", "6", "--quiet"});  // h = 1.7e-5
   EXPECT_EQ(ok.exitCode, 0) << ok.describe();

@@ -65,6 +65,12 @@ TestMesh flipped(TestMesh mesh) {
   return mesh;
 }
 
+TestMesh scaled(TestMesh mesh, double s) {
+  for (Point& p : mesh.vertices)
+    for (double& c : p) c *= s;
+  return mesh;
+}
+
 std::vector<Point> insideCubePoints() {
   return {{0.5, 0.5, 0.5}, {0.3, 0.7, 0.1}, {0.9, 0.2, 0.6}, {0.1, 0.1, 0.9}, {0.7, 0.35, 0.45}};
 }

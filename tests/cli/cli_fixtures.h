@@ -29,6 +29,8 @@ TestMesh unitCube();
 TestMesh tetrahedron();
 // `mesh` with the vertex order of every face reversed.
 TestMesh flipped(TestMesh mesh);
+// `mesh` with every coordinate multiplied by s.
+TestMesh scaled(TestMesh mesh, double s);
 
 // Points strictly inside the unit cube, with coordinates that are not binary fractions
 // (so any single-precision round trip shows up at 1e-9).

@@ -20,12 +20,6 @@
 namespace cagebake_cli_test {
 namespace {
 
-TestMesh scaled(TestMesh mesh, double s) {
-  for (Point& p : mesh.vertices)
-    for (double& c : p) c *= s;
-  return mesh;
-}
-
 std::string scaledPoints(double s) {
   std::vector<Point> points = insideCubePoints();
   for (Point& p : points)
