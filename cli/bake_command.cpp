@@ -55,14 +55,30 @@ int runBake(const BakeOptions& o) {
   options.tolerance = o.tolerance;
   options.maxIterations = o.maxIterations;
   const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
-  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + double(estimateBakeGridBytes(cage, domain));
-  if (estimate > double(memoryLimit))
+  // Blocks of fewer cage vertices need less memory (the weights do not change): take the widest
+  // that fits the limit, and refuse only when one vertex at a time does not.
+  const double gridBytes = double(estimateBakeGridBytes(cage, domain));
+  const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + gridBytes;
+  const int lanes = widestBlockWithin(cage, domain, options, gridBytes, double(memoryLimit));
+  if (lanes == 0) {
+    HarmonicBakeOptions single = options;
+    single.blockLanes = 1;
+    const double least = double(estimateHarmonicBakeBytes(cage, domain, single)) + gridBytes;
     throw Error(ExitCode::Resources, o.cage,
                 "a bake at resolution " + std::to_string(o.resolution) + " (" + std::to_string(domain.dims[0]) + " x " +
                     std::to_string(domain.dims[1]) + " x " + std::to_string(domain.dims[2]) + " samples, " +
-                    std::to_string(cage.vertexCount()) + " weight grids) needs about " + formatBytes(estimate) +
-                    ", over the limit of " + formatBytes(double(memoryLimit)),
+                    std::to_string(cage.vertexCount()) + " weight grids) needs about " + formatBytes(least) +
+                    " even solving one cage vertex at a time, over the limit of " + formatBytes(double(memoryLimit)),
                 "lower --resolution (memory grows with its cube) or raise --max-memory");
+  }
+  const int requested = std::min(options.blockLanes, int(cage.vertexCount()));
+  if (lanes < requested)
+    say(o.common, "memory: solving " + (lanes == 1 ? std::string("one cage vertex") : std::to_string(lanes) + " cage vertices") +
+                      " at a time (blocks of " +
+                      std::to_string(requested) + " would need about " + formatBytes(widest) + ", over the limit of " +
+                      formatBytes(double(memoryLimit)) + ")");
+  options.blockLanes = lanes;
+  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + gridBytes;
 
   BakeWriteOptions write;
   write.bake = options;
@@ -106,6 +122,7 @@ int runBake(const BakeOptions& o) {
                        {"residual_target", meta.residualTarget},
                        {"prune_tolerance", o.prune},
                        {"solver", solver},
+                       {"block_lanes", lanes},
                        {"estimated_bytes", estimate},
                        {"peak_rss_bytes", peakRssBytes()},
                        {"file_bytes", fileBytes},

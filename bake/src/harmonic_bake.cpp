@@ -56,6 +56,18 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   return std::size_t(bytes);
 }
 
+int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,
+                      double limitBytes) {
+  const int requested = std::max(1, std::min(options.blockLanes, int(cage.vertexCount())));
+  const int candidates[] = {requested, 8, 4, 1};
+  for (int k = 0; k < 4; ++k) {
+    if (k > 0 && candidates[k] >= requested) continue;  // after the request, only narrower widths
+    options.blockLanes = candidates[k];
+    if (double(estimateHarmonicBakeBytes(cage, domain, options)) + extraBytes <= limitBytes) return candidates[k];
+  }
+  return 0;
+}
+
 HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
                           const std::function<void(int, const double*, const HarmonicBake&)>& sink) {
   if (!(options.tolerance > 0.0) || !(options.residualFactor > 0.0))

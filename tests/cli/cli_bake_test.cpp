@@ -72,7 +72,28 @@ TEST_F(CliBake, OpensInOpenVdbsOwnTool) {
 
 TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
   const RunResult r = run({"bake", cubeCage(), "-o", path("big.vdb"), "--resolution", "1024", "--max-memory", "64M"});
-  expectError(r, 69, "cube.obj", {"resolution 1024", "needs about", "over the limit of 64.0 MiB"});
+  expectError(r, 69, "cube.obj", {"resolution 1024", "needs about", "even solving one cage vertex at a time", "over the limit of 64.0 MiB"});
+}
+
+// A limit below the default block's estimate but above one vertex at a time's: the bake goes
+// ahead in narrower blocks (saying so, and in --json) instead of refusing.
+TEST_F(CliBake, TightMemoryLimitSolvesFewerVerticesAtATime) {
+  const std::string cage = cubeCage();
+  const RunResult wide = run({"bake", cage, "-o", path("wide.vdb"), "--resolution", "48", "--json"});
+  ASSERT_EQ(wide.exitCode, 0) << wide.describe();
+  const auto w = nlohmann::json::parse(wide.out);
+  EXPECT_EQ(w["block_lanes"], 8);  // min(16, vertices)
+  const double widest = w["estimated_bytes"].get<double>();
+  const std::string limit = std::to_string(long(0.9 * widest / 1024)) + "K";
+  const RunResult tight = run({"bake", cage, "-o", path("tight.vdb"), "--resolution", "48", "--max-memory", limit, "--json"});
+  ASSERT_EQ(tight.exitCode, 0) << tight.describe();
+  const auto t = nlohmann::json::parse(tight.out);
+  EXPECT_LT(t["block_lanes"].get<int>(), 8);
+  EXPECT_LE(t["estimated_bytes"].get<double>(), 0.9 * widest);
+  EXPECT_EQ(t["solver"]["iterations_per_vertex"], w["solver"]["iterations_per_vertex"]);
+  const RunResult said = run({"bake", cage, "-o", path("said.vdb"), "--resolution", "48", "--max-memory", limit});
+  ASSERT_EQ(said.exitCode, 0) << said.describe();
+  EXPECT_NE(said.out.find("at a time (blocks of 8 would need about"), std::string::npos) << said.out;
 }
 
 TEST_F(CliBake, MissedToleranceExitsOneNamingTheVertexUnlessAllowed) {

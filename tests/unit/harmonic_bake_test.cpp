@@ -307,6 +307,46 @@ TEST(HarmonicBake, BitwiseIdenticalForAnyThreadCount) {
   EXPECT_EQ(0, std::memcmp(one.w.data(), two.w.data(), one.w.size() * sizeof(double)));
 }
 
+// Blocks of any width (compiled 16/8/4/1, a padded 3) give the same bits: each lane's
+// arithmetic is its own, so the memory fallback (widestBlockWithin) cannot change a bake.
+TEST(HarmonicBake, BlockWidthDoesNotChangeTheWeights) {
+  const Cage cage = cageOf(testing::blobMesh(4));
+  ASSERT_GT(cage.vertexCount(), 16u);
+  HarmonicBakeOptions o;
+  const Baked reference = bakeOf(cage, 24, o);
+  for (int lanes : {8, 4, 3, 1}) {
+    o.blockLanes = lanes;
+    const Baked b = bakeOf(cage, 24, o);
+    ASSERT_EQ(b.w.size(), reference.w.size());
+    EXPECT_EQ(0, std::memcmp(b.w.data(), reference.w.data(), b.w.size() * sizeof(double))) << lanes << " lanes";
+    for (std::size_t v = 0; v < cage.vertexCount(); ++v)
+      EXPECT_EQ(b.bake.vertexReports[v].iterations, reference.bake.vertexReports[v].iterations) << v;
+  }
+}
+
+TEST(HarmonicBake, WidestBlockWithinPicksTheWidestThatFits) {
+  const Cage cage = cageOf(testing::blobMesh(4));
+  const BakeDomain domain = makeBakeDomain(cage, 64, kDefaultMargin);
+  HarmonicBakeOptions o;
+  auto estimate = [&](int lanes) {
+    HarmonicBakeOptions w = o;
+    w.blockLanes = lanes;
+    return double(estimateHarmonicBakeBytes(cage, domain, w));
+  };
+  const double extra = 1e6;
+  ASSERT_LT(estimate(1), estimate(4));
+  ASSERT_LT(estimate(8), estimate(16));
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, 1e15), 16);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(16) + extra), 16);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(16) + extra - 1), 8);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(4) + extra), 4);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(4) + extra - 1), 1);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(1) + extra - 1), 0);
+  o.blockLanes = 12;  // a requested width is tried first, then the compiled ones below it
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(12)), 12);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(12) - 1), 8);
+}
+
 TEST(HarmonicBake, MissedToleranceIsReported) {
   const Cage cage = cageOf(testing::blobMesh(3));
   HarmonicBakeOptions o;

@@ -74,6 +74,13 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
 // filled (x 1.6), plus cage.sdf; stored samples from the cage's volume and area.
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
 
+// The widest block of cage vertices to solve together (options.blockLanes capped at the vertex
+// count, else the narrower compiled widths 8, 4, 1) whose estimateHarmonicBakeBytes plus
+// extraBytes is at most limitBytes; 0 when even one vertex at a time is over. The width changes
+// memory and speed, not the weights: every lane's arithmetic is its own (tested bitwise).
+int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,
+                      double limitBytes);
+
 // Runs the bake. sink(vertex, values) is called once per cage vertex in vertex order, from the
 // calling thread, with bake.valued.size() values (double, valued-sample order); `bake` is
 // complete except for the reports of later vertices. Throws std::invalid_argument for bad
