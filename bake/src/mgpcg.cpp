@@ -683,9 +683,14 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
       combine(out, true);
     };
 
-    // x = 0, r = b.
+    // x = 0, r = b; rounded holds r in the V-cycle's precision (kept up to date by the x/r
+    // update below, so the preconditioner needs no pass of its own to convert r).
+    VReal* rounded = ws.level[0].b.data();
     std::fill(x, x + std::size_t(n) * L, 0.0);
     std::copy(b, b + std::size_t(n) * L, r);
+    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      for (std::size_t e = std::size_t(i0) * L; e < std::size_t(i1) * L; ++e) rounded[e] = static_cast<VReal>(r[e]);
+    });
     infNorm(b, ws.bnorm.data(), scaled);
     int activeCount = 0;
     for (int l = 0; l < L; ++l) {
@@ -698,7 +703,8 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
     for (int it = 1; it <= options_.maxIterations && activeCount > 0; ++it) {
       report.iterations = it;
       // z = M^-1 r, rho = r.z
-      const VReal* z = precondition(r, ws);
+      vcycle(0, rounded, ws);
+      const VReal* z = ws.level[0].x;
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
         chunkRange(c, i0, i1);
@@ -754,7 +760,7 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
         ws.alpha[l] = ws.rhoNew[l] / ws.sums[l];
         ws.rho[l] = ws.rhoNew[l];
       }
-      // x += alpha p, r -= alpha q, max |r|
+      // x += alpha p, r -= alpha q, max |r|, r rounded for the next preconditioning
       const double* alpha = ws.alpha.data();
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
@@ -767,6 +773,7 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
           for (int l = 0; l < L; ++l) {
             x[o + l] += alpha[l] * p[o + l];
             r[o + l] -= alpha[l] * q[o + l];
+            rounded[o + l] = static_cast<VReal>(r[o + l]);
             m[l] = std::max(m[l], sc * std::abs(r[o + l]));
           }
         }
