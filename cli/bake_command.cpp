@@ -103,6 +103,7 @@ int runBake(const BakeOptions& o) {
   nlohmann::json solver = nlohmann::json::parse(result.metadata.statsJson);
   solver["seconds"] = {{"voxelize", bake.stats.secondsVoxelize}, {"system", bake.stats.secondsSystem},
                        {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand},
+                       {"grids", result.secondsGrids},
                        {"sdf", result.secondsSdf},               {"write", result.secondsWrite}};
   const BakeMetadata& meta = result.metadata;
 

@@ -70,6 +70,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   openvdb::GridPtrVec grids;
   grids.reserve(cage.vertexCount() + 1);
   result.bake = bakeHarmonic(cage, options.bake, [&](int vertex, const double* values, const HarmonicBake& b) {
+    const auto start = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < b.valued.size(); ++i)
       if (!std::isfinite(values[i]))
         throw Error(ExitCode::Internal, cagePath,
@@ -77,6 +78,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                         " (a bug: please report it with the cage)");
     grids.push_back(makeWeightGrid(layout, std::size_t(vertex), cage.vertexCount(), b.valued.samples.data(), values,
                                    b.valued.size(), options.pruneTolerance));
+    result.secondsGrids += secondsSince(start);
   });
   const HarmonicBake& bake = result.bake;
   const double target = options.bake.tolerance * options.bake.residualFactor;

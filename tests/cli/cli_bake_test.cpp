@@ -38,7 +38,7 @@ TEST_F(CliBake, BakesACubeAndReportsItsStatistics) {
   EXPECT_LE(s["residual_max"].get<double>(), 1e-8);
   EXPECT_LE(s["max_unity_error"].get<double>(), 1e-6);
   EXPECT_LE(s["max_linear_error"].get<double>(), 1e-5 * std::sqrt(3.0));
-  for (const char* phase : {"voxelize", "system", "solve", "band", "sdf", "write"}) EXPECT_TRUE(s["seconds"].contains(phase)) << phase;
+  for (const char* phase : {"voxelize", "system", "solve", "band", "grids", "sdf", "write"}) EXPECT_TRUE(s["seconds"].contains(phase)) << phase;
   EXPECT_GT(j["peak_rss_bytes"].get<double>(), 0);
   EXPECT_GT(j["file_bytes"].get<double>(), 1000);
 }

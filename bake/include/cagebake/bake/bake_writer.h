@@ -24,6 +24,7 @@ struct BakeWriteResult {
   HarmonicBake bake;
   BakeMetadata metadata;
   SignFixes signFixes;
+  double secondsGrids = 0.0;  // building the weight grids from the solved values
   double secondsSdf = 0.0, secondsWrite = 0.0;
   std::string inexactMessage;  // set when a vertex missed its target and allowInexact wrote anyway
 };
