@@ -64,12 +64,14 @@ int runBake(const BakeOptions& o) {
     HarmonicBakeOptions single = options;
     single.blockLanes = 1;
     const double least = double(estimateHarmonicBakeBytes(cage, domain, single)) + gridBytes;
+    const int fitting = highestResolutionWithin(cage, options, double(memoryLimit));
     throw Error(ExitCode::Resources, o.cage,
                 "a bake at resolution " + std::to_string(o.resolution) + " (" + std::to_string(domain.dims[0]) + " x " +
                     std::to_string(domain.dims[1]) + " x " + std::to_string(domain.dims[2]) + " samples, " +
                     std::to_string(cage.vertexCount()) + " weight grids) needs about " + formatBytes(least) +
                     " even solving one cage vertex at a time, over the limit of " + formatBytes(double(memoryLimit)),
-                "lower --resolution (memory grows with its cube) or raise --max-memory");
+                fitting > 0 ? "--resolution " + std::to_string(fitting) + " fits (memory grows with the cube of the resolution), or raise --max-memory"
+                            : std::string("raise --max-memory: not even --resolution " + std::to_string(kMinResolution) + " fits"));
   }
   const int requested = std::min(options.blockLanes, int(cage.vertexCount()));
   if (lanes < requested)

@@ -68,6 +68,21 @@ int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOp
   return 0;
 }
 
+int highestResolutionWithin(const Cage& cage, const HarmonicBakeOptions& options, double limitBytes) {
+  auto fits = [&](int resolution) {
+    const BakeDomain domain = makeBakeDomain(cage, resolution, options.margin);
+    return widestBlockWithin(cage, domain, options, double(estimateBakeGridBytes(cage, domain)), limitBytes) > 0;
+  };
+  int lo = kMinResolution, hi = std::max(options.resolution, kMinResolution);
+  if (!fits(lo)) return 0;
+  if (fits(hi)) return hi;
+  while (hi - lo > 1) {  // fits(lo), !fits(hi): the estimate grows with the resolution
+    const int mid = lo + (hi - lo) / 2;
+    (fits(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
 HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
                           const std::function<void(int, const double*, const HarmonicBake&)>& sink) {
   if (!(options.tolerance > 0.0) || !(options.residualFactor > 0.0))

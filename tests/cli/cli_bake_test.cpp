@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 
 #include "cli_fixtures.h"
 
@@ -73,6 +74,19 @@ TEST_F(CliBake, OpensInOpenVdbsOwnTool) {
 TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
   const RunResult r = run({"bake", cubeCage(), "-o", path("big.vdb"), "--resolution", "1024", "--max-memory", "64M"});
   expectError(r, 69, "cube.obj", {"resolution 1024", "needs about", "even solving one cage vertex at a time", "over the limit of 64.0 MiB"});
+  // The hint names the highest resolution that fits the same limit: it bakes, one more does not.
+  const std::string::size_type at = r.err.find("hint: --resolution ");
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const int fits = std::atoi(r.err.c_str() + at + std::strlen("hint: --resolution "));
+  ASSERT_GT(fits, 16);
+  ASSERT_LT(fits, 1024);
+  EXPECT_EQ(run({"bake", cubeCage(), "-o", path("fits.vdb"), "--resolution", std::to_string(fits), "--max-memory", "64M", "--quiet"}).exitCode, 0);
+  const RunResult over = run({"bake", cubeCage(), "-o", path("over.vdb"), "--resolution", std::to_string(fits + 1), "--max-memory", "64M"});
+  expectError(over, 69, "cube.obj", {"needs about"});
+  EXPECT_NE(over.err.find("hint: --resolution " + std::to_string(fits) + " fits"), std::string::npos) << over.err;
+  const RunResult tiny = run({"bake", cubeCage(), "-o", path("tiny.vdb"), "--max-memory", "1K"});
+  expectError(tiny, 69, "cube.obj", {"needs about"});
+  EXPECT_NE(tiny.err.find("hint: raise --max-memory: not even --resolution 4 fits"), std::string::npos) << tiny.err;
 }
 
 // A limit below the default block's estimate but above one vertex at a time's: the bake goes

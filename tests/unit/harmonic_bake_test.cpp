@@ -347,6 +347,26 @@ TEST(HarmonicBake, WidestBlockWithinPicksTheWidestThatFits) {
   EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(12) - 1), 8);
 }
 
+TEST(HarmonicBake, HighestResolutionWithinIsTheLastThatFits) {
+  const Cage cage = cageOf(testing::blobMesh(4));
+  HarmonicBakeOptions o;
+  o.resolution = 400;
+  auto least = [&](int resolution) {  // the narrowest plan's estimate at that resolution
+    const BakeDomain d = makeBakeDomain(cage, resolution, o.margin);
+    HarmonicBakeOptions w = o;
+    w.blockLanes = 1;
+    return double(estimateHarmonicBakeBytes(cage, d, w)) + double(estimateBakeGridBytes(cage, d));
+  };
+  const double limit = least(150);
+  const int r = highestResolutionWithin(cage, o, limit);
+  EXPECT_GE(r, 150);
+  EXPECT_LT(r, 400);
+  EXPECT_LE(least(r), limit);
+  EXPECT_GT(least(r + 1), limit);
+  EXPECT_EQ(highestResolutionWithin(cage, o, 1e18), 400);
+  EXPECT_EQ(highestResolutionWithin(cage, o, 1e3), 0);
+}
+
 TEST(HarmonicBake, MissedToleranceIsReported) {
   const Cage cage = cageOf(testing::blobMesh(3));
   HarmonicBakeOptions o;

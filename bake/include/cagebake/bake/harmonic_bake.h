@@ -81,6 +81,10 @@ std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
 int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,
                       double limitBytes);
 
+// The highest resolution <= options.resolution whose bake (some block width, plus the output
+// grids) fits limitBytes; 0 when not even kMinResolution does. What a refused bake can ask for.
+int highestResolutionWithin(const Cage& cage, const HarmonicBakeOptions& options, double limitBytes);
+
 // Runs the bake. sink(vertex, values) is called once per cage vertex in vertex order, from the
 // calling thread, with bake.valued.size() values (double, valued-sample order); `bake` is
 // complete except for the reports of later vertices. Throws std::invalid_argument for bad
