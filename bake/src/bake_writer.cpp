@@ -81,6 +81,16 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
     result.secondsGrids += secondsSince(start);
   });
   const HarmonicBake& bake = result.bake;
+  // A cage thinner than a voxel everywhere leaves no sample inside it: such a bake could never
+  // be bound (bind and verify refuse it), so it is not written.
+  if (bake.stats.unknowns == 0 && bake.stats.dirichletSamples == 0) {
+    char size[64];
+    std::snprintf(size, sizeof size, "%.3g", domain.voxelSize);
+    throw Error(ExitCode::DataError, cagePath,
+                "no grid sample lies inside the cage at resolution " + std::to_string(domain.resolution) +
+                    " (it is thinner than a voxel, " + size + " world units, everywhere)",
+                "raise --resolution");
+  }
   const double target = options.bake.tolerance * options.bake.residualFactor;
 
   int worst = -1;

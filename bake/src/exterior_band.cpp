@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
 
 namespace cagebake::harmonic {
 namespace {
@@ -38,7 +39,8 @@ std::size_t ValuedSamples::bytes() const {
          lineTerms.size() * sizeof(LineTerm);
 }
 
-ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>& cuts, int width) {
+ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>& cuts, int width,
+                                const std::vector<std::uint8_t>* alsoValued) {
   const std::int64_t dims[3] = {sys.nx, sys.ny, sys.nz};
   const std::int64_t total = dims[0] * dims[1] * dims[2];
   const auto interior = [&](std::int64_t s) { return sys.classes[std::size_t(s)] != SampleClass::Outside; };
@@ -50,6 +52,10 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
   dilateAxis(near, tmp, dims, 2, width);
   tmp.swap(near);
   std::vector<std::uint8_t>().swap(tmp);
+  if (alsoValued) {
+    if (alsoValued->size() != near.size()) throw std::invalid_argument("planValuedSamples: alsoValued has the wrong size");
+    for (std::size_t s = 0; s < near.size(); ++s) near[s] |= (*alsoValued)[s];
+  }
 
   ValuedSamples v;
   std::vector<std::int32_t> valuedOf(std::size_t(total), -1);
@@ -115,7 +121,7 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
   // Passes 2..: linear extrapolation along the 26 directions from samples valued earlier.
   std::int64_t remaining = 0;
   for (std::size_t i = 0; i < count; ++i) remaining += pass[i] == kUnset;
-  for (std::uint8_t current = 2; current <= 5 && remaining > 0; ++current) {
+  for (std::uint8_t current = 2; current <= 1 + ValuedSamples::kMaxLinePasses && remaining > 0; ++current) {
     bool progressed = false;
     for (std::size_t i = 0; i < count; ++i) {
       if (pass[i] != kUnset) continue;

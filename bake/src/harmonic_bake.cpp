@@ -11,6 +11,7 @@
 
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/laplace_system.h"
+#include "cagebake/bake/surface_cells.h"
 
 namespace cagebake {
 namespace {
@@ -51,7 +52,7 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   bytes += samples * 5 + unknowns * (8 + 24 + 8 + 8) + surface * 3 * 2 * 12;             // the system
   bytes += double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes));         // hierarchy + workspace
   bytes += 2.0 * unknowns * lanes * 8;                                                    // b, x
-  bytes += samples * 6 + valued * 40;                                                     // band plan
+  bytes += samples * 7 + valued * 40;                                                     // band plan, clipped cells
   bytes += valued * lanes * 8 + valued * 8 + valued * 32;                                 // block values, sink, checks
   return std::size_t(bytes);
 }
@@ -106,7 +107,10 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   mg.tolerance = options.tolerance * options.residualFactor;
   mg.maxIterations = options.maxIterations;
   const harmonic::Mgpcg solver(system, mg);
-  bake.valued = harmonic::planValuedSamples(system, vox.system.cuts);
+  {
+    const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, bake.domain);
+    bake.valued = harmonic::planValuedSamples(system, vox.system.cuts, 2, &clipped);
+  }
   std::vector<harmonic::Cut>().swap(vox.system.cuts);
   std::vector<harmonic::SampleClass>().swap(vox.system.classes);
   for (auto& ax : vox.axes) {

@@ -139,6 +139,17 @@ TEST_F(CliBake, BadCagesAndOutputsLeaveNoFile) {
   expectError(run({"bake", cage, "-o", cage + ".vdb", "--resolution", "8", "--max-memory", "1K"}), 69, "cube.obj", {});
 }
 
+// A valid cage thinner than a voxel everywhere (a unit square 1e-10 thick) has no sample
+// inside: the bake is refused (bind and verify could never use it) and nothing is written.
+TEST_F(CliBake, CageWithNoInsideSampleIsRefused) {
+  TestMesh plate = unitCube();
+  for (auto& p : plate.vertices) p[2] *= 1e-10;
+  const std::string cage = input("plate.obj", plate.obj());
+  const RunResult r = run({"bake", cage, "-o", path("plate.vdb"), "--resolution", "32"});
+  expectError(r, 65, "plate.obj", {"no grid sample lies inside the cage at resolution 32", "thinner than a voxel"});
+  EXPECT_NE(r.err.find("hint: raise --resolution"), std::string::npos) << r.err;
+}
+
 // A write that fails part way (here a file-size limit, as a full disk would) must not leave a
 // truncated bake behind an exit status of 0: io::File::write does not check its stream.
 TEST_F(CliBake, FailedWriteExitsCannotCreateAndLeavesNoFile) {

@@ -9,9 +9,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <vector>
 
 #include "cagebake/bake/cage_voxelizer.h"
+#include "cagebake/bake/surface_cells.h"
 #include "cagebake/bake/harmonic_bake.h"
 #include "cagebake/bake/laplace_system.h"
 #include "test_cages.h"
@@ -178,16 +180,68 @@ TEST(HarmonicBake, TetrahedronGivesBarycentricCoordinates) {
   for (const Vec3& p : points) {
     if (!b.sample(p, w)) {
       ++missing;
-      EXPECT_LT(testing::distanceToSurface(cage, p), 1.5 * b.bake.domain.voxelSize) << "deep point without a cell";
       continue;
     }
     const auto l = tetBarycentric(p, v[0], v[1], v[2], v[3]);
     for (int k = 0; k < 4; ++k) worstPoint = std::max(worstPoint, std::fabs(w[std::size_t(k)] - l[std::size_t(k)]));
   }
   EXPECT_LE(worstPoint, 1e-5);
-  EXPECT_LE(missing, points.size() / 100) << "points whose cell lacks a value (only near the tips)";
+  EXPECT_EQ(missing, 0u) << "points inside whose trilinear cell lacks a value";
   std::printf("tetrahedron @40: samples %.2e, points %.2e, %zu/%zu points without a full cell\n", worstSample, worstPoint,
               missing, points.size());
+}
+
+TEST(SurfaceCells, TriangleBoxTouchIsExactOnTheSeparatingAxes) {
+  const double h = 0.5;
+  EXPECT_TRUE(triangleTouchesBox({-2, -2, 0}, {2, -2, 0}, {0, 2, 0}, h));           // through the middle
+  EXPECT_TRUE(triangleTouchesBox({0.5, 0, 0}, {3, 0, 0}, {3, 1, 0}, h));            // a vertex on a face
+  EXPECT_FALSE(triangleTouchesBox({0.6, -1, -1}, {0.6, 1, -1}, {0.6, 0, 2}, h));    // beyond a face
+  EXPECT_FALSE(triangleTouchesBox({-3, 0, 0.7}, {3, 0, 0.7}, {0, 3, 0.7}, h));      // parallel, above
+  // Bounding boxes overlap, the plane crosses the box, yet an edge-axis cross separates them:
+  // a thin triangle passing beside the box's corner (x + y = 1.2 > 1, the corner's x + y).
+  EXPECT_FALSE(triangleTouchesBox({1.2, 0, -1}, {0, 1.2, -1}, {0.6, 0.6, 1}, h));
+  EXPECT_TRUE(triangleTouchesBox({0.9, 0, -1}, {0, 0.9, -1}, {0.45, 0.45, 1}, h));  // x + y = 0.9 < 1
+}
+
+// A skewed tetrahedron's sharp tips: points inside within a voxel of a tip fall in cells whose
+// 8 corners are all outside, several samples beyond the last inside one. Those corners are in
+// the band (surfaceCellCorners) with linear extrapolated values, so trilinear sampling there
+// still gives the barycentric coordinates (without them: errors up to 0.76 at 64).
+TEST(HarmonicBake, SharpTetrahedronTipsSampleBarycentric) {
+  TriangleMesh mesh;
+  mesh.points = {{-0.95342066, 0.12769528, -1.83915864}, {-0.78532366, -0.48714037, 0.62428106},
+                 {2.54053474, -1.21137648, -1.57960447}, {-2.54053474, 1.21137648, 1.83915864}};
+  mesh.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  const Cage cage = cageOf(mesh);
+  const auto& v = cage.vertices;
+  for (int resolution : {32, 64}) {
+    const Baked b = bakeOf(cage, resolution);
+    EXPECT_EQ(b.bake.stats.unresolvedBand, 0);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    double worst = 0.0;
+    std::size_t missing = 0;
+    std::vector<double> w;
+    for (int n = 0; n < 20000; ++n) {
+      // Barycentric weights with one vertex dominant: the point lies within ~5% of that tip.
+      double l[4];
+      const int tip = n % 4;
+      const double rest = 0.05 * std::pow(unit(rng), 2.0);
+      double spread[3] = {unit(rng), unit(rng), unit(rng)};
+      const double total = spread[0] + spread[1] + spread[2] + 1e-300;
+      for (int k = 0, j = 0; k < 4; ++k) l[k] = k == tip ? 1.0 - rest : rest * spread[j++] / total;
+      const Vec3 p = l[0] * v[0] + l[1] * v[1] + l[2] * v[2] + l[3] * v[3];
+      if (!b.sample(p, w)) {
+        ++missing;
+        continue;
+      }
+      const auto exact = tetBarycentric(p, v[0], v[1], v[2], v[3]);
+      for (int k = 0; k < 4; ++k) worst = std::max(worst, std::fabs(w[std::size_t(k)] - exact[std::size_t(k)]));
+    }
+    EXPECT_EQ(missing, 0u) << "resolution " << resolution;
+    EXPECT_LE(worst, 1e-5) << "resolution " << resolution;
+    std::printf("sharp tetrahedron @%d: max |w - barycentric| %.2e near the tips\n", resolution, worst);
+  }
 }
 
 // methods.md section 1: 0 <= w <= 1, sum w = 1 and sum w v = x at every interior sample, to

@@ -10,7 +10,9 @@
 //    close to A extrapolates the solver's error by 1/theta, so it counts less); used when the
 //    thetas sum to >= kMinGhostWeight;
 //  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
-//    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them.
+//    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them
+//    (up to kMaxLinePasses rounds: the corners of clipped cells near a sharp tip can lie
+//    several samples beyond the last inside one).
 //  - last passes, band samples still without a value (around features thinner than a voxel,
 //    where an isolated inside sample has no two-sample lines): the mean of the valued 26
 //    neighbours. This keeps sum w = 1 but not linear precision (counted in averagedBand).
@@ -27,6 +29,7 @@ enum class ValuedKind : std::uint8_t { Unknown = 0, Dirichlet = 1, Band = 2 };
 
 struct ValuedSamples {
   static constexpr double kMinGhostWeight = 0.25;
+  static constexpr int kMaxLinePasses = 32;
 
   std::vector<std::int64_t> samples;  // sorted flat sample indices
   std::vector<ValuedKind> kind;
@@ -68,7 +71,11 @@ struct ValuedSamples {
                 const double* x, double* out) const;
 };
 
-// Plans the band for `system`, whose cuts (as passed to buildLaplaceSystem) are `cuts`.
-ValuedSamples planValuedSamples(const LaplaceSystem& system, const std::vector<Cut>& cuts, int width = 2);
+// Plans the band for `system`, whose cuts (as passed to buildLaplaceSystem) are `cuts`. The
+// band is every exterior sample within `width` of an inside one plus, when given, every sample
+// marked in `alsoValued` (one byte per sample: surfaceCellCorners, the corners of the cells the
+// cage clips, which trilinear sampling inside the cage reads even far from any inside sample).
+ValuedSamples planValuedSamples(const LaplaceSystem& system, const std::vector<Cut>& cuts, int width = 2,
+                                const std::vector<std::uint8_t>* alsoValued = nullptr);
 
 }  // namespace cagebake::harmonic
