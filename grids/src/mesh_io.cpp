@@ -102,7 +102,8 @@ PolygonMesh readMesh(const std::string& path) {
   const std::string ext = extensionOf(path);
   if (!isMeshPath(path)) {
     checkInputFile(path);  // a missing file is reported as missing, whatever its name
-    throw Error(ExitCode::DataError, path, "unsupported extension '." + ext + "'",
+    throw Error(ExitCode::DataError, path, ext.empty() ? std::string("no file extension to tell its format")
+                                                       : "unsupported extension '." + ext + "'",
                 "meshes: .obj .off .ply .stl .om; point lists: .xyz");
   }
   PolygonMesh mesh;

@@ -49,6 +49,12 @@ TEST_F(CliBadData, ModelWithUnsupportedExtension) {
               {"unsupported extension"});
 }
 
+TEST_F(CliBadData, ModelWithoutExtensionSaysSo) {
+  const std::string cage = cubeCage();
+  const std::string model = input("model", xyzText(insideCubePoints()));
+  expectError(run({"bind", cage, model, "-o", path("w.cbw"), "--method", "mvc"}), 65, model, {"no file extension"});
+}
+
 // Green with --outside error names the first model point outside the cage.
 TEST_F(CliBadData, GreenOutsideErrorNamesPoint) {
   const std::string cage = cubeCage();
