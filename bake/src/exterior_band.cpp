@@ -150,6 +150,46 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     if (!progressed) break;
     v.passes = current;
   }
+  // Reach pass: linear extrapolation from the first two consecutive samples valued above, along
+  // each direction, however far (up to kMaxReach); only the nearest directions count.
+  if (remaining > 0) {
+    const std::uint8_t reach = std::uint8_t(v.passes + 1);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (pass[i] != kUnset) continue;
+      const std::int64_t s = v.samples[i];
+      const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
+      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Line};
+      int best = ValuedSamples::kMaxReach + 1;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!dx && !dy && !dz) continue;
+            const std::int64_t step = dx + dims[0] * (dy + dims[1] * dz);
+            for (int m = 1; m <= std::min(best, ValuedSamples::kMaxReach); ++m) {
+              const std::int64_t fx = c[0] + (m + 1) * dx, fy = c[1] + (m + 1) * dy, fz = c[2] + (m + 1) * dz;
+              if (fx < 0 || fy < 0 || fz < 0 || fx >= dims[0] || fy >= dims[1] || fz >= dims[2]) break;
+              const std::int32_t a = valuedOf[std::size_t(s + m * step)];
+              if (a < 0 || pass[std::size_t(a)] >= reach) continue;  // walk on to the first early sample
+              const std::int32_t b = valuedOf[std::size_t(s + (m + 1) * step)];
+              if (b >= 0 && pass[std::size_t(b)] < reach) {
+                if (m < best) {  // a nearer direction: drop the farther ones found so far
+                  best = m;
+                  v.lineTerms.resize(std::size_t(r.termBegin));
+                }
+                v.lineTerms.push_back({a, b, m});
+              }
+              break;
+            }
+          }
+      r.termEnd = std::int32_t(v.lineTerms.size());
+      if (r.termEnd > r.termBegin) {
+        v.recipes.push_back(r);
+        pass[i] = reach;
+        --remaining;
+      }
+    }
+    v.passes = reach;
+  }
   // Last passes: the mean of the valued 26 neighbours.
   const std::uint8_t firstMean = std::uint8_t(v.passes + 1);
   for (std::uint8_t current = firstMean; current < firstMean + 2 && remaining > 0; ++current) {
@@ -202,7 +242,7 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       w.ghostTerms.push_back(g);
     }
     for (LineTerm l : v.lineTerms)
-      w.lineTerms.push_back({newIndex[std::size_t(l.near)], l.far < 0 ? -1 : newIndex[std::size_t(l.far)]});
+      w.lineTerms.push_back({newIndex[std::size_t(l.near)], l.far < 0 ? -1 : newIndex[std::size_t(l.far)], l.steps});
     w.bandSamples = v.bandSamples;
     w.averagedBand = v.averagedBand;
     w.unresolvedBand = v.unresolvedBand;
@@ -258,9 +298,11 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
       for (int l = 0; l < lanes; ++l) o[l] *= inv;
     } else {
       for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
-        const double* a = out + std::size_t(lineTerms[std::size_t(t)].near) * std::size_t(lanes);
-        const double* b = out + std::size_t(lineTerms[std::size_t(t)].far) * std::size_t(lanes);
-        for (int l = 0; l < lanes; ++l) o[l] += 2.0 * a[l] - b[l];
+        const LineTerm& term = lineTerms[std::size_t(t)];
+        const double* a = out + std::size_t(term.near) * std::size_t(lanes);
+        const double* b = out + std::size_t(term.far) * std::size_t(lanes);
+        const double m = double(term.steps);
+        for (int l = 0; l < lanes; ++l) o[l] += (m + 1.0) * a[l] - m * b[l];
       }
       const double inv = 1.0 / double(rc.termEnd - rc.termBegin);
       for (int l = 0; l < lanes; ++l) o[l] *= inv;

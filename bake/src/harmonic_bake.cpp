@@ -50,8 +50,14 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   const int lanes = std::max(1, std::min(options.blockLanes, int(cage.vertexCount())));
   double bytes = double(estimateVoxelizationBytes(cage, domain));
   bytes += samples * 5 + unknowns * (8 + 24 + 8 + 8) + surface * 3 * 2 * 12;             // the system
-  bytes += double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes));         // hierarchy + workspace
-  bytes += 2.0 * unknowns * lanes * 8;                                                    // b, x
+  // The last block, when narrower, gets its own workspace (after the full one is freed) at
+  // its padded width, plus padded copies of b and x when that width is not its own.
+  const int vertices = int(cage.vertexCount());
+  const int last = vertices % lanes == 0 ? lanes : vertices % lanes;
+  const int lastWidth = last == lanes ? lanes : harmonic::Mgpcg::paddedWidth(last);
+  const double copies = lastWidth != last ? 2.0 * unknowns * lastWidth * 8 : 0.0;
+  bytes += double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), std::max(lanes, lastWidth)));  // hierarchy + workspace
+  bytes += 2.0 * unknowns * lanes * 8 + copies;                                                        // b, x, padded copies
   bytes += samples * 7 + valued * 40;                                                     // band plan, clipped cells
   bytes += valued * lanes * 8 + valued * 8 + valued * 32;                                 // block values, sink, checks
   return std::size_t(bytes);
@@ -60,8 +66,8 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
 int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,
                       double limitBytes) {
   const int requested = std::max(1, std::min(options.blockLanes, int(cage.vertexCount())));
-  const int candidates[] = {requested, 8, 4, 1};
-  for (int k = 0; k < 4; ++k) {
+  const int candidates[] = {requested, 16, 8, 4, 1};
+  for (int k = 0; k < 5; ++k) {
     if (k > 0 && candidates[k] >= requested) continue;  // after the request, only narrower widths
     options.blockLanes = candidates[k];
     if (double(estimateHarmonicBakeBytes(cage, domain, options)) + extraBytes <= limitBytes) return candidates[k];
@@ -140,8 +146,9 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     const int lanes = std::min(laneWidth, vertices - first);
     t0 = std::chrono::steady_clock::now();
     system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
-    // The last, narrower block gets a workspace of its own width; the full one goes first so
-    // the two never coexist (the memory estimate counts one).
+    // The last, narrower block gets a workspace of its own (zero-padded to a compiled width,
+    // with padded copies of b and x); the full one goes first so the two never coexist (the
+    // memory estimate counts one workspace at the padded width, and the copies).
     if (lanes != laneWidth) workspace.reset();
     const harmonic::SolveReport report =
         lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace) : solver.solve(b.data(), x.data(), lanes);

@@ -331,6 +331,8 @@ std::size_t Mgpcg::estimateBytes(std::int64_t unknowns, int lanes) {
   return static_cast<std::size_t>(hierarchy + work);
 }
 
+int Mgpcg::paddedWidth(int lanes) { return compiledWidth(lanes); }
+
 void Mgpcg::WorkspaceDeleter::operator()(Workspace* w) const { delete w; }
 
 Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {

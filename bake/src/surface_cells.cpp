@@ -31,6 +31,7 @@ bool triangleTouchesBox(const Vec3& a, const Vec3& b, const Vec3& c, double half
 std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain& domain) {
   const std::int64_t dims[3] = {domain.dims[0], domain.dims[1], domain.dims[2]};
   std::vector<std::uint8_t> mark(std::size_t(domain.sampleCount()), 0);
+  if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2) return mark;  // no cells (never for a real domain)
   // A hair over half a voxel: a triangle exactly on a cell face touches both cells.
   constexpr double kHalf = 0.5 + 1e-9;
   for (const Triangle& t : cage.triangles) {
@@ -47,6 +48,8 @@ std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain&
     const int a = std::fabs(n.x) >= std::fabs(n.y) && std::fabs(n.x) >= std::fabs(n.z) ? 0 : (std::fabs(n.y) >= std::fabs(n.z) ? 1 : 2);
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     const double d = dot(n, p[0]);
+    // Rounding puts p[1], p[2] slightly off the plane n.x = d (more for slivers): widen by it.
+    const double slack = n[a] != 0.0 ? std::max(std::fabs(dot(n, p[1]) - d), std::fabs(dot(n, p[2]) - d)) / std::fabs(n[a]) + 1e-7 : 0.0;
     std::int64_t cell[3];
     for (cell[b] = lo[b]; cell[b] <= hi[b]; ++cell[b])
       for (cell[c] = lo[c]; cell[c] <= hi[c]; ++cell[c]) {
@@ -59,8 +62,8 @@ std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain&
             tmin = std::min(tmin, ta);
             tmax = std::max(tmax, ta);
           }
-          from = std::max(from, std::int64_t(std::floor(tmin - 1e-7)));
-          to = std::min(to, std::int64_t(std::floor(tmax + 1e-7)));
+          from = std::max(from, std::int64_t(std::floor(tmin - slack)));
+          to = std::min(to, std::int64_t(std::floor(tmax + slack)));
         }
         for (cell[a] = from; cell[a] <= to; ++cell[a]) {
           const Vec3 centre(double(cell[0]) + 0.5, double(cell[1]) + 0.5, double(cell[2]) + 0.5);

@@ -244,6 +244,35 @@ TEST(HarmonicBake, SharpTetrahedronTipsSampleBarycentric) {
   }
 }
 
+// A 2-degree wedge: its clipped cells reach far beyond the last inside sample, where the reach
+// pass extrapolates from two early samples per line (bounded by construction: error x (2m + 1),
+// no compounding). Checks the values it gives: sum w = 1 and within a few units everywhere.
+// (A smooth front like this one does not show the compounding of chained averages: 32 chained
+// passes gave [-0.91, 1.89] here too; the reach pass is the design that cannot compound.)
+TEST(HarmonicBake, ThinWedgeBandStaysBounded) {
+  const double t = std::tan(M_PI / 180.0);  // half-angle 1 degree
+  TriangleMesh mesh;
+  mesh.points = {{0, 0, 0}, {1, -t, 0}, {1, t, 0}, {0, 0, 0.5}, {1, -t, 0.5}, {1, t, 0.5}};
+  mesh.triangles = {{0, 2, 1}, {3, 4, 5}, {0, 1, 4}, {0, 4, 3}, {1, 2, 5}, {1, 5, 4}, {2, 0, 3}, {2, 3, 5}};
+  const Cage cage = cageOf(mesh);
+  const Baked b = bakeOf(cage, 64);
+  EXPECT_EQ(b.bake.stats.unresolvedBand, 0);
+  double lo = 0.0, hi = 0.0, unity = 0.0;
+  for (std::size_t i = 0; i < b.count(); ++i) {
+    double sum = 0.0;
+    for (std::size_t v = 0; v < cage.vertexCount(); ++v) {
+      lo = std::min(lo, b.at(v, i));
+      hi = std::max(hi, b.at(v, i));
+      sum += b.at(v, i);
+    }
+    unity = std::max(unity, std::fabs(sum - 1.0));
+  }
+  EXPECT_LE(unity, 1e-6);
+  EXPECT_GE(lo, -4.0);
+  EXPECT_LE(hi, 5.0);
+  std::printf("2-degree wedge @64: band values in [%.3g, %.3g], max |sum w - 1| %.2e\n", lo, hi, unity);
+}
+
 // methods.md section 1: 0 <= w <= 1, sum w = 1 and sum w v = x at every interior sample, to
 // solver tolerance (the bake's a-posteriori figures agree); band samples extrapolate linearly,
 // so they keep sum w = 1 and linear precision up to the solver error times 1/theta.

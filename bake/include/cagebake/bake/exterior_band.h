@@ -11,8 +11,12 @@
 //    thetas sum to >= kMinGhostWeight;
 //  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
 //    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them
-//    (up to kMaxLinePasses rounds: the corners of clipped cells near a sharp tip can lie
-//    several samples beyond the last inside one).
+//    (kMaxLinePasses rounds: chained averages amplify errors across a front, ~x1.4 per round);
+//  - then one reach pass for samples further out (the corners of cells the cage clips near a
+//    sharp tip can lie many samples beyond the last inside one): along each direction, the
+//    first two consecutive samples A = E + m d, B = E + (m + 1) d valued by the passes above,
+//    (m + 1) u(A) - m u(B), averaged over the directions with the smallest m. Reading only
+//    earlier passes, it amplifies their errors by at most 2m + 1, never compounding.
 //  - last passes, band samples still without a value (around features thinner than a voxel,
 //    where an isolated inside sample has no two-sample lines): the mean of the valued 26
 //    neighbours. This keeps sum w = 1 but not linear precision (counted in averagedBand).
@@ -29,7 +33,8 @@ enum class ValuedKind : std::uint8_t { Unknown = 0, Dirichlet = 1, Band = 2 };
 
 struct ValuedSamples {
   static constexpr double kMinGhostWeight = 0.25;
-  static constexpr int kMaxLinePasses = 32;
+  static constexpr int kMaxLinePasses = 4;
+  static constexpr int kMaxReach = 32;  // samples walked along a direction in the reach pass
 
   std::vector<std::int64_t> samples;  // sorted flat sample indices
   std::vector<ValuedKind> kind;
@@ -37,7 +42,8 @@ struct ValuedSamples {
   std::vector<std::int32_t> source;
 
   // Band recipes in evaluation order. Ghost terms are (valued index of A, theta, value row);
-  // line terms (valued index of E + d, valued index of E + 2d).
+  // line terms (valued index of A = E + m d, valued index of E + (m + 1) d, m): value
+  // (m + 1) u(A) - m u(B), m = 1 in the line passes.
   enum class RecipeKind : std::uint8_t { Ghost, Line, Mean };
   struct Recipe {
     std::int32_t target;     // valued index
@@ -52,6 +58,7 @@ struct ValuedSamples {
   };
   struct LineTerm {
     std::int32_t near, far;
+    std::int32_t steps = 1;  // m
   };
   std::vector<Recipe> recipes;
   std::vector<GhostTerm> ghostTerms;

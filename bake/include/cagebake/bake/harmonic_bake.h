@@ -75,7 +75,7 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
 
 // The widest block of cage vertices to solve together (options.blockLanes capped at the vertex
-// count, else the narrower compiled widths 8, 4, 1) whose estimateHarmonicBakeBytes plus
+// count, else the narrower compiled widths 16, 8, 4, 1) whose estimateHarmonicBakeBytes plus
 // extraBytes is at most limitBytes; 0 when even one vertex at a time is over. The width changes
 // memory and speed, not the weights: every lane's arithmetic is its own (tested bitwise).
 int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,

@@ -157,6 +157,9 @@ class Mgpcg {
   // bound in practice: assumes every level is 1/4 of the one below, which thin domains reach
   // and bulky ones beat).
   static std::size_t estimateBytes(std::int64_t unknowns, int lanes);
+  // The width solve(b, x, lanes) runs at: the smallest compiled width (1, 4, 8, 16) >= lanes,
+  // lanes itself above 16. Other widths are zero-padded to it (a copy of b and x at that width).
+  static int paddedWidth(int lanes);
 
   const MgpcgOptions& options() const { return options_; }
 
