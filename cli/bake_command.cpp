@@ -56,15 +56,19 @@ int runBake(const BakeOptions& o) {
   options.maxIterations = o.maxIterations;
   const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
   // Blocks of fewer cage vertices need less memory (the weights do not change): take the widest
-  // that fits the limit, and refuse only when one vertex at a time does not.
-  const double gridBytes = double(estimateBakeGridBytes(cage, domain));
-  const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + gridBytes;
-  const int lanes = widestBlockWithin(cage, domain, options, gridBytes, double(memoryLimit));
+  // that fits the limit, and refuse only when one vertex at a time does not. The limit is on the
+  // whole process: the bake gets what the process itself (libraries, OpenVDB's and TBB's
+  // start-up: 42-46 MB measured) leaves of it.
+  constexpr double kProcessBytes = 48.0 * 1024 * 1024;
+  const double budget = double(memoryLimit) - kProcessBytes;
+  const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;  // grids + process
+  const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
+  const int lanes = widestBlockWithin(cage, domain, options, fixedBytes, double(memoryLimit));
   if (lanes == 0) {
     HarmonicBakeOptions single = options;
     single.blockLanes = 1;
-    const double least = double(estimateHarmonicBakeBytes(cage, domain, single)) + gridBytes;
-    const int fitting = highestResolutionWithin(cage, options, double(memoryLimit));
+    const double least = double(estimateHarmonicBakeBytes(cage, domain, single)) + fixedBytes;
+    const int fitting = budget > 0.0 ? highestResolutionWithin(cage, options, budget) : 0;
     throw Error(ExitCode::Resources, o.cage,
                 "a bake at resolution " + std::to_string(o.resolution) + " (" + std::to_string(domain.dims[0]) + " x " +
                     std::to_string(domain.dims[1]) + " x " + std::to_string(domain.dims[2]) + " samples, " +
@@ -80,7 +84,7 @@ int runBake(const BakeOptions& o) {
                       std::to_string(requested) + " would need about " + formatBytes(widest) + ", over the limit of " +
                       formatBytes(double(memoryLimit)) + ")");
   options.blockLanes = lanes;
-  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + gridBytes;
+  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
 
   BakeWriteOptions write;
   write.bake = options;

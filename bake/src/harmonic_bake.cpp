@@ -36,9 +36,22 @@ double cageArea(const Cage& cage) {
 }  // namespace
 
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain) {
+  // Per grid (one per cage vertex, and cage.sdf): OpenVDB leaves (8^3 floats and masks, ~2.2 KB)
+  // over the valued region (the cage's volume, plus 1.7 leaves per 8 x 8 voxels of surface for
+  // the band: measured 0.64-1.67 on six cages at 32-128), at most every leaf of the box; and the internal nodes a grid allocates whatever it
+  // holds: a 32^3 one (32768 slots of 8 bytes and two masks, ~274 KB) per 4096^3 span and a
+  // 16^3 one (~34 KB) per 128^3 span of the box. The nodes dominate for many-vertex cages at low
+  // resolution (642 vertices at 32: ~0.3 MB of the ~0.55 MB per grid).
   const double h = domain.voxelSize;
-  const double valued = cageVolume(cage) / (h * h * h) + 4.0 * cageArea(cage) / (h * h);
-  return std::size_t(valued * 4.0 * 1.6 * double(cage.vertexCount() + 1));
+  double boxLeaves = 1.0, spans128 = 1.0, spans4096 = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    boxLeaves *= std::ceil(double(domain.dims[std::size_t(k)]) / 8.0);
+    spans128 *= std::ceil(double(domain.dims[std::size_t(k)]) / 128.0);
+    spans4096 *= std::ceil(double(domain.dims[std::size_t(k)]) / 4096.0);
+  }
+  const double leaves = std::min(boxLeaves, cageVolume(cage) / (h * h * h * 512.0) + 1.7 * cageArea(cage) / (h * h * 64.0));
+  const double perGrid = leaves * 2200.0 + spans128 * 33800.0 + spans4096 * 274500.0;
+  return std::size_t(perGrid * double(cage.vertexCount() + 1));
 }
 
 std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain, const HarmonicBakeOptions& options) {

@@ -89,6 +89,41 @@ TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
   EXPECT_NE(tiny.err.find("hint: raise --max-memory: not even --resolution 4 fits"), std::string::npos) << tiny.err;
 }
 
+// A UV sphere with many vertices: at a low resolution its weight grids are mostly OpenVDB's
+// fixed internal nodes (~0.3 MB each), which an estimate per stored value missed (a 642-vertex
+// cage at 32 peaked at 374 MiB against an estimate of ~110 MB).
+static TestMesh uvSphere(int rings, int segments) {
+  TestMesh m;
+  const double pi = 3.14159265358979323846;
+  m.vertices.push_back({0, 0, 1});
+  for (int r = 1; r < rings; ++r)
+    for (int s = 0; s < segments; ++s) {
+      const double theta = pi * r / rings, phi = 2 * pi * s / segments;
+      m.vertices.push_back({std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)});
+    }
+  m.vertices.push_back({0, 0, -1});
+  const int south = int(m.vertices.size()) - 1;
+  auto at = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
+  for (int s = 0; s < segments; ++s) {
+    m.faces.push_back({0, at(1, s), at(1, s + 1)});
+    for (int r = 1; r + 1 < rings; ++r) {
+      m.faces.push_back({at(r, s), at(r + 1, s), at(r + 1, s + 1)});
+      m.faces.push_back({at(r, s), at(r + 1, s + 1), at(r, s + 1)});
+    }
+    m.faces.push_back({at(rings - 1, s), south, at(rings - 1, s + 1)});
+  }
+  return m;
+}
+
+TEST_F(CliBake, MemoryEstimateBoundsThePeakOfAManyVertexBake) {
+  const std::string cage = input("sphere.obj", uvSphere(16, 32).obj());  // 482 vertices
+  const RunResult r = run({"bake", cage, "-o", path("sphere.vdb"), "--resolution", "24", "--json"});
+  ASSERT_EQ(r.exitCode, 0) << r.describe();
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["cage_vertices"], 482);
+  EXPECT_LE(j["peak_rss_bytes"].get<double>(), j["estimated_bytes"].get<double>());
+}
+
 // A limit below the default block's estimate but above one vertex at a time's: the bake goes
 // ahead in narrower blocks (saying so, and in --json) instead of refusing.
 TEST_F(CliBake, TightMemoryLimitSolvesFewerVerticesAtATime) {

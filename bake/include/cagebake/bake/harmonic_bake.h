@@ -70,8 +70,8 @@ struct HarmonicBake {
 // Peak bytes the bake will allocate (the pipeline, not the output grids), before it starts:
 // unknowns from the cage's volume, crossings from its projected area.
 std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain, const HarmonicBakeOptions& options);
-// Bytes of the output grids (OpenVDB): a float per stored sample per vertex, leaves partly
-// filled (x 1.6), plus cage.sdf; stored samples from the cage's volume and area.
+// Bytes of the output grids (OpenVDB), one per vertex plus cage.sdf: leaves over the cage's
+// volume and surface band, and the internal nodes every grid allocates (see the definition).
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
 
 // The widest block of cage vertices to solve together (options.blockLanes capped at the vertex
