@@ -116,6 +116,9 @@ static TestMesh uvSphere(int rings, int segments) {
 }
 
 TEST_F(CliBake, MemoryEstimateBoundsThePeakOfAManyVertexBake) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "ASan's shadow memory and quarantine are not in the estimate (peak 2.6x it measured)";
+#endif
   const std::string cage = input("sphere.obj", uvSphere(16, 32).obj());  // 482 vertices
   const RunResult r = run({"bake", cage, "-o", path("sphere.vdb"), "--resolution", "24", "--json"});
   ASSERT_EQ(r.exitCode, 0) << r.describe();
