@@ -1,5 +1,6 @@
 #include "cagebake/grids/atomic_file.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -93,6 +94,22 @@ void checkOutputWritable(const std::string& target, const std::vector<std::strin
   if (!S_ISDIR(st.st_mode)) throw Error(ExitCode::CannotCreate, target, "cannot write: '" + dir + "' is not a directory");
   if (access(dir.c_str(), W_OK) != 0)
     throw Error(ExitCode::CannotCreate, target, "cannot write: directory '" + dir + "' is not writable");
+  // access() answers for permissions only (always yes for root): a read-only file system, or a
+  // pseudo one like /proc, refuses the file itself. Create (and remove) one there before any
+  // long work, so such an output fails at once rather than after the bake.
+  {
+    const std::string probe = dir + "/." + baseNameOf(target) + ".probe-" + std::to_string(getpid());
+    const int slot = registerTemporary(probe);
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+    const int err = errno;
+    if (fd >= 0) {
+      ::close(fd);
+      ::unlink(probe.c_str());
+    }
+    unregisterTemporary(slot);
+    if (fd < 0 && err != EEXIST)
+      throw Error(ExitCode::CannotCreate, target, std::string("cannot write in '") + dir + "': " + std::strerror(err));
+  }
   if (stat(target.c_str(), &st) == 0) {
     if (S_ISDIR(st.st_mode)) throw Error(ExitCode::CannotCreate, target, "cannot write: it is a directory");
     for (const std::string& input : inputs) {

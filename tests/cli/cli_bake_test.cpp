@@ -174,6 +174,8 @@ TEST_F(CliBake, BadCagesAndOutputsLeaveNoFile) {
   expectError(run({"bake", path("missing.obj"), "-o", path("x.vdb")}), 66, "missing.obj", {});
   const std::string cage = cubeCage();
   expectError(run({"bake", cage, "-o", path("no/such/dir/x.vdb")}), 73, "x.vdb", {});
+  // /proc passes access(W_OK) for root but refuses any new file: found before the bake runs.
+  expectError(run({"bake", cage, "-o", "/proc/cagebake-test.vdb"}), 73, "/proc/cagebake-test.vdb", {"cannot write"});
   expectError(run({"bake", cage, "-o", cage + ".vdb", "--resolution", "8", "--max-memory", "1K"}), 69, "cube.obj", {});
 }
 
