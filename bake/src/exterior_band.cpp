@@ -32,6 +32,15 @@ void dilateAxis(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& 
   });
 }
 
+// Calls f(dx, dy, dz) for the 26 neighbour directions, z slowest (the order recipes list them).
+template <class F>
+void forEachDirection(F&& f) {
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (dx || dy || dz) f(dx, dy, dz);
+}
+
 }  // namespace
 
 std::size_t ValuedSamples::bytes() const {
@@ -87,6 +96,17 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     pass[std::size_t(i)] = 0;
   }
 
+  // Sample coordinates, and whether c + k d is still in the grid.
+  const auto coordinatesOf = [&](std::int64_t s, std::int64_t c[3]) {
+    c[0] = s % dims[0];
+    c[1] = (s / dims[0]) % dims[1];
+    c[2] = s / (dims[0] * dims[1]);
+  };
+  const auto inGrid = [&](const std::int64_t c[3], std::int64_t k, int dx, int dy, int dz) {
+    const std::int64_t x = c[0] + k * dx, y = c[1] + k * dy, z = c[2] + k * dz;
+    return x >= 0 && y >= 0 && z >= 0 && x < dims[0] && y < dims[1] && z < dims[2];
+  };
+  const auto stepOf = [&](int dx, int dy, int dz) { return dx + dims[0] * (dy + dims[1] * dz); };
   const std::int64_t strides[6] = {-1, 1, -dims[0], dims[0], -dims[0] * dims[1], dims[0] * dims[1]};
   // Pass 1: ghost values from the cuts whose far end is an exterior sample.
   struct Pending {
@@ -126,19 +146,16 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     for (std::size_t i = 0; i < count; ++i) {
       if (pass[i] != kUnset) continue;
       const std::int64_t s = v.samples[i];
-      const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
+      std::int64_t c[3];
+      coordinatesOf(s, c);
       Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Line};
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            if (!dx && !dy && !dz) continue;
-            const std::int64_t fx = c[0] + 2 * dx, fy = c[1] + 2 * dy, fz = c[2] + 2 * dz;
-            if (fx < 0 || fy < 0 || fz < 0 || fx >= dims[0] || fy >= dims[1] || fz >= dims[2]) continue;
-            const std::int64_t step = dx + dims[0] * (dy + dims[1] * dz);
-            const std::int32_t a = valuedOf[std::size_t(s + step)], b = valuedOf[std::size_t(s + 2 * step)];
-            if (a < 0 || b < 0 || pass[std::size_t(a)] >= current || pass[std::size_t(b)] >= current) continue;
-            v.lineTerms.push_back({a, b});
-          }
+      forEachDirection([&](int dx, int dy, int dz) {
+        if (!inGrid(c, 2, dx, dy, dz)) return;
+        const std::int64_t step = stepOf(dx, dy, dz);
+        const std::int32_t a = valuedOf[std::size_t(s + step)], b = valuedOf[std::size_t(s + 2 * step)];
+        if (a < 0 || b < 0 || pass[std::size_t(a)] >= current || pass[std::size_t(b)] >= current) return;
+        v.lineTerms.push_back({a, b});
+      });
       r.termEnd = std::int32_t(v.lineTerms.size());
       if (r.termEnd > r.termBegin) {
         v.recipes.push_back(r);
@@ -157,30 +174,26 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     for (std::size_t i = 0; i < count; ++i) {
       if (pass[i] != kUnset) continue;
       const std::int64_t s = v.samples[i];
-      const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
+      std::int64_t c[3];
+      coordinatesOf(s, c);
       Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Line};
       int best = ValuedSamples::kMaxReach + 1;
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            if (!dx && !dy && !dz) continue;
-            const std::int64_t step = dx + dims[0] * (dy + dims[1] * dz);
-            for (int m = 1; m <= std::min(best, ValuedSamples::kMaxReach); ++m) {
-              const std::int64_t fx = c[0] + (m + 1) * dx, fy = c[1] + (m + 1) * dy, fz = c[2] + (m + 1) * dz;
-              if (fx < 0 || fy < 0 || fz < 0 || fx >= dims[0] || fy >= dims[1] || fz >= dims[2]) break;
-              const std::int32_t a = valuedOf[std::size_t(s + m * step)];
-              if (a < 0 || pass[std::size_t(a)] >= reach) continue;  // walk on to the first early sample
-              const std::int32_t b = valuedOf[std::size_t(s + (m + 1) * step)];
-              if (b >= 0 && pass[std::size_t(b)] < reach) {
-                if (m < best) {  // a nearer direction: drop the farther ones found so far
-                  best = m;
-                  v.lineTerms.resize(std::size_t(r.termBegin));
-                }
-                v.lineTerms.push_back({a, b, m});
-              }
-              break;
+      forEachDirection([&](int dx, int dy, int dz) {
+        const std::int64_t step = stepOf(dx, dy, dz);
+        for (int m = 1; m <= std::min(best, ValuedSamples::kMaxReach) && inGrid(c, m + 1, dx, dy, dz); ++m) {
+          const std::int32_t a = valuedOf[std::size_t(s + m * step)];
+          if (a < 0 || pass[std::size_t(a)] >= reach) continue;  // walk on to the first early sample
+          const std::int32_t b = valuedOf[std::size_t(s + (m + 1) * step)];
+          if (b >= 0 && pass[std::size_t(b)] < reach) {
+            if (m < best) {  // a nearer direction: drop the farther ones found so far
+              best = m;
+              v.lineTerms.resize(std::size_t(r.termBegin));
             }
+            v.lineTerms.push_back({a, b, m});
           }
+          return;
+        }
+      });
       r.termEnd = std::int32_t(v.lineTerms.size());
       if (r.termEnd > r.termBegin) {
         v.recipes.push_back(r);
@@ -196,16 +209,14 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     for (std::size_t i = 0; i < count; ++i) {
       if (pass[i] != kUnset) continue;
       const std::int64_t s = v.samples[i];
-      const std::int64_t c[3] = {s % dims[0], (s / dims[0]) % dims[1], s / (dims[0] * dims[1])};
+      std::int64_t c[3];
+      coordinatesOf(s, c);
       Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Mean};
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const std::int64_t fx = c[0] + dx, fy = c[1] + dy, fz = c[2] + dz;
-            if ((!dx && !dy && !dz) || fx < 0 || fy < 0 || fz < 0 || fx >= dims[0] || fy >= dims[1] || fz >= dims[2]) continue;
-            const std::int32_t a = valuedOf[std::size_t(s + dx + dims[0] * (dy + dims[1] * dz))];
-            if (a >= 0 && pass[std::size_t(a)] < current) v.lineTerms.push_back({a, -1});
-          }
+      forEachDirection([&](int dx, int dy, int dz) {
+        if (!inGrid(c, 1, dx, dy, dz)) return;
+        const std::int32_t a = valuedOf[std::size_t(s + stepOf(dx, dy, dz))];
+        if (a >= 0 && pass[std::size_t(a)] < current) v.lineTerms.push_back({a, -1});
+      });
       r.termEnd = std::int32_t(v.lineTerms.size());
       if (r.termEnd > r.termBegin) {
         v.recipes.push_back(r);

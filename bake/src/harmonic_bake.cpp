@@ -38,9 +38,9 @@ double cageArea(const Cage& cage) {
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain) {
   // Per grid (one per cage vertex, and cage.sdf): OpenVDB leaves (8^3 floats and masks, ~2.2 KB)
   // over the valued region (the cage's volume, plus 1.7 leaves per 8 x 8 voxels of surface for
-  // the band: measured 0.64-1.67 on six cages at 32-128), at most every leaf of the box; and the internal nodes a grid allocates whatever it
-  // holds: a 32^3 one (32768 slots of 8 bytes and two masks, ~274 KB) per 4096^3 span and a
-  // 16^3 one (~34 KB) per 128^3 span of the box. The nodes dominate for many-vertex cages at low
+  // the band: measured 0.64-1.67 on six cages at 32-128), at most every leaf of the box; and
+  // the internal nodes a grid allocates whatever it holds: a 32^3 one (32768 slots of 8 bytes
+  // and two masks, ~274 KB) per 4096^3 span and a 16^3 one (~34 KB) per 128^3 span of the box. The nodes dominate for many-vertex cages at low
   // resolution (642 vertices at 32: ~0.3 MB of the ~0.55 MB per grid).
   const double h = domain.voxelSize;
   double boxLeaves = 1.0, spans128 = 1.0, spans4096 = 1.0;

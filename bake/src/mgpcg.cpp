@@ -585,13 +585,17 @@ void Mgpcg::checkWorkspace(const Workspace& ws) const {
   if (!ok) throw std::invalid_argument("Mgpcg: workspace made by another solver");
 }
 
-const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
+VReal* Mgpcg::roundResidual(const double* r, Workspace& ws) const {
   VReal* b = ws.level[0].b.data();
   const std::size_t L = std::size_t(ws.lanes);
   forCells(levels_[0]->n, [&](std::int32_t i0, std::int32_t i1) {
     for (std::size_t e = std::size_t(i0) * L; e < std::size_t(i1) * L; ++e) b[e] = static_cast<VReal>(r[e]);
   });
-  vcycle(0, b, ws);
+  return b;
+}
+
+const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
+  vcycle(0, roundResidual(r, ws), ws);
   return ws.level[0].x;
 }
 
@@ -687,12 +691,9 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
 
     // x = 0, r = b; rounded holds r in the V-cycle's precision (kept up to date by the x/r
     // update below, so the preconditioner needs no pass of its own to convert r).
-    VReal* rounded = ws.level[0].b.data();
     std::fill(x, x + std::size_t(n) * L, 0.0);
     std::copy(b, b + std::size_t(n) * L, r);
-    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-      for (std::size_t e = std::size_t(i0) * L; e < std::size_t(i1) * L; ++e) rounded[e] = static_cast<VReal>(r[e]);
-    });
+    VReal* rounded = roundResidual(r, ws);
     infNorm(b, ws.bnorm.data(), scaled);
     int activeCount = 0;
     for (int l = 0; l < L; ++l) {

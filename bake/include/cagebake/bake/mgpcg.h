@@ -170,6 +170,8 @@ class Mgpcg {
  private:
   void checkWorkspace(const Workspace& ws) const;
   void vcycle(int level, const VReal* b, Workspace& ws) const;
+  // r rounded to VReal into the level-0 right-hand side (returned), which vcycle(0) reads.
+  VReal* roundResidual(const double* r, Workspace& ws) const;
   const VReal* precondition(const double* r, Workspace& ws) const;
 
   const LaplaceSystem& system_;
