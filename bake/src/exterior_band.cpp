@@ -138,17 +138,34 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
   }
   v.passes = 1;
 
-  // Passes 2..: linear extrapolation along the 26 directions from samples valued earlier.
+  // One pass over the samples still without a value: termsFor(s, c, termBegin) appends line
+  // terms for sample s at coordinates c; a sample that got any becomes a recipe of `kind`,
+  // valued in pass `value` (so later samples of the same pass do not read it). Returns how many.
   std::int64_t remaining = 0;
   for (std::size_t i = 0; i < count; ++i) remaining += pass[i] == kUnset;
-  for (std::uint8_t current = 2; current <= 1 + ValuedSamples::kMaxLinePasses && remaining > 0; ++current) {
-    bool progressed = false;
+  const auto valuePass = [&](RecipeKind kind, std::uint8_t value, auto&& termsFor) {
+    std::int64_t valued = 0;
     for (std::size_t i = 0; i < count; ++i) {
       if (pass[i] != kUnset) continue;
       const std::int64_t s = v.samples[i];
       std::int64_t c[3];
       coordinatesOf(s, c);
-      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Line};
+      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, kind};
+      termsFor(s, c, r.termBegin);
+      r.termEnd = std::int32_t(v.lineTerms.size());
+      if (r.termEnd > r.termBegin) {
+        v.recipes.push_back(r);
+        pass[i] = value;
+        --remaining;
+        ++valued;
+      }
+    }
+    return valued;
+  };
+
+  // Passes 2..: linear extrapolation along the 26 directions from samples valued earlier.
+  for (std::uint8_t current = 2; current <= 1 + ValuedSamples::kMaxLinePasses && remaining > 0; ++current) {
+    const std::int64_t valued = valuePass(RecipeKind::Line, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
       forEachDirection([&](int dx, int dy, int dz) {
         if (!inGrid(c, 2, dx, dy, dz)) return;
         const std::int64_t step = stepOf(dx, dy, dz);
@@ -156,27 +173,15 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
         if (a < 0 || b < 0 || pass[std::size_t(a)] >= current || pass[std::size_t(b)] >= current) return;
         v.lineTerms.push_back({a, b});
       });
-      r.termEnd = std::int32_t(v.lineTerms.size());
-      if (r.termEnd > r.termBegin) {
-        v.recipes.push_back(r);
-        pass[i] = current;
-        --remaining;
-        progressed = true;
-      }
-    }
-    if (!progressed) break;
+    });
+    if (valued == 0) break;
     v.passes = current;
   }
   // Reach pass: linear extrapolation from the first two consecutive samples valued above, along
   // each direction, however far (up to kMaxReach); only the nearest directions count.
   if (remaining > 0) {
     const std::uint8_t reach = std::uint8_t(v.passes + 1);
-    for (std::size_t i = 0; i < count; ++i) {
-      if (pass[i] != kUnset) continue;
-      const std::int64_t s = v.samples[i];
-      std::int64_t c[3];
-      coordinatesOf(s, c);
-      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Line};
+    valuePass(RecipeKind::Line, reach, [&](std::int64_t s, const std::int64_t* c, std::int32_t termBegin) {
       int best = ValuedSamples::kMaxReach + 1;
       forEachDirection([&](int dx, int dy, int dz) {
         const std::int64_t step = stepOf(dx, dy, dz);
@@ -187,44 +192,26 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
           if (b >= 0 && pass[std::size_t(b)] < reach) {
             if (m < best) {  // a nearer direction: drop the farther ones found so far
               best = m;
-              v.lineTerms.resize(std::size_t(r.termBegin));
+              v.lineTerms.resize(std::size_t(termBegin));
             }
             v.lineTerms.push_back({a, b, m});
           }
           return;
         }
       });
-      r.termEnd = std::int32_t(v.lineTerms.size());
-      if (r.termEnd > r.termBegin) {
-        v.recipes.push_back(r);
-        pass[i] = reach;
-        --remaining;
-      }
-    }
+    });
     v.passes = reach;
   }
   // Last passes: the mean of the valued 26 neighbours.
   const std::uint8_t firstMean = std::uint8_t(v.passes + 1);
   for (std::uint8_t current = firstMean; current < firstMean + 2 && remaining > 0; ++current) {
-    for (std::size_t i = 0; i < count; ++i) {
-      if (pass[i] != kUnset) continue;
-      const std::int64_t s = v.samples[i];
-      std::int64_t c[3];
-      coordinatesOf(s, c);
-      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, ValuedSamples::RecipeKind::Mean};
+    v.averagedBand += valuePass(RecipeKind::Mean, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
       forEachDirection([&](int dx, int dy, int dz) {
         if (!inGrid(c, 1, dx, dy, dz)) return;
         const std::int32_t a = valuedOf[std::size_t(s + stepOf(dx, dy, dz))];
         if (a >= 0 && pass[std::size_t(a)] < current) v.lineTerms.push_back({a, -1});
       });
-      r.termEnd = std::int32_t(v.lineTerms.size());
-      if (r.termEnd > r.termBegin) {
-        v.recipes.push_back(r);
-        pass[i] = current;
-        --remaining;
-        ++v.averagedBand;
-      }
-    }
+    });
     v.passes = current;
   }
   v.unresolvedBand = remaining;
