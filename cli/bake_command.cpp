@@ -108,7 +108,7 @@ int runBake(const BakeOptions& o) {
   const double fileBytes = ::stat(o.output.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
   nlohmann::json solver = nlohmann::json::parse(result.metadata.statsJson);
   solver["seconds"] = {{"voxelize", bake.stats.secondsVoxelize}, {"system", bake.stats.secondsSystem},
-                       {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand},
+                       {"buffers", bake.stats.secondsBuffers}, {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand},
                        {"grids", result.secondsGrids},
                        {"sdf", result.secondsSdf},               {"write", result.secondsWrite}};
   const BakeMetadata& meta = result.metadata;
@@ -150,7 +150,7 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--max-iterations", options->maxIterations, "CG iteration cap per block of vertices (default 200)");
   sub->add_option("--prune", options->prune, "Weights with |w| below this are not stored (default 1e-9)");
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
-  sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its tolerance");
+  sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runBake(*options); });
 }

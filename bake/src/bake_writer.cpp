@@ -107,6 +107,23 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
       throw Error(ExitCode::CheckFailed, cagePath, buf, "raise --max-iterations or --tolerance, or pass --allow-inexact");
     result.inexactMessage = buf;
   }
+  // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
+  // file promises at every interior sample of the double solution, |sum w - 1| <= tolerance and
+  // |sum w v - x| <= 10 tolerance x diagonal (1e-6 and 1e-5 x diagonal by default), before it
+  // is written. The shipped cages at 128 reach |sum w - 1| = 3.5e-9 (WireSphere) to 3.1e-8
+  // (Ogre), so this only catches a defect or an ill-conditioned cage the residual target misses.
+  const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
+  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
+  if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "the weights miss their accuracy check: max |sum w - 1| = %.3g (allowed %.3g), max |sum w v - x| = %.3g x "
+                  "diagonal (allowed %.3g)",
+                  bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+    if (!options.allowInexact)
+      throw Error(ExitCode::CheckFailed, cagePath, buf, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+    result.inexactMessage += (result.inexactMessage.empty() ? "" : "; ") + std::string(buf);
+  }
 
   auto t0 = std::chrono::steady_clock::now();
   auto sdf = makeCageSignedDistance(cage, layout, bake.valued, result.signFixes);

@@ -12,6 +12,7 @@
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/laplace_system.h"
 #include "cagebake/bake/surface_cells.h"
+#include "parallel_buffer.h"
 
 namespace cagebake {
 namespace {
@@ -148,12 +149,19 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   const int vertices = int(cage.vertexCount());
   const int laneWidth = std::max(1, std::min(options.blockLanes, vertices));
   const std::size_t valuedCount = bake.valued.size();
+  // The solve's buffers, first touched in parallel (parallel_buffer.h).
+  t0 = std::chrono::steady_clock::now();
   auto workspace = solver.makeWorkspace(laneWidth);
-  std::vector<double> b(std::size_t(system.unknownCount) * laneWidth), x(b.size());
-  std::vector<double> values(valuedCount * std::size_t(laneWidth)), column(valuedCount);
+  detail::Buffer<double> b, x, values, column, unity, linear;
+  detail::parallelAssign(b, std::size_t(system.unknownCount) * laneWidth, 0.0);
+  detail::parallelAssign(x, b.size(), 0.0);
+  detail::parallelAssign(values, valuedCount * std::size_t(laneWidth), 0.0);
+  detail::parallelAssign(column, valuedCount, 0.0);
   // Running sums for the a-posteriori checks: sum_i w_i and sum_i w_i v_i per interior sample.
-  std::vector<double> unity(valuedCount, 0.0), linear(3 * valuedCount, 0.0);
+  detail::parallelAssign(unity, valuedCount, 0.0);
+  detail::parallelAssign(linear, 3 * valuedCount, 0.0);
   bake.vertexReports.resize(std::size_t(vertices));
+  bake.stats.secondsBuffers = secondsSince(t0);
 
   for (int first = 0; first < vertices; first += laneWidth) {
     const int lanes = std::min(laneWidth, vertices - first);

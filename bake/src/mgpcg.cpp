@@ -1,6 +1,8 @@
 // MGPCG with many right-hand sides (see mgpcg.h and docs/harmonic.md).
 #include "cagebake/bake/mgpcg.h"
 
+#include "parallel_buffer.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -89,12 +91,12 @@ struct Mgpcg::Level {
 class Mgpcg::Workspace {
  public:
   struct LevelBuffers {
-    std::vector<VReal> b, x0, x1, res, tmp;  // level 0: b is the CG residual, rounded
+    detail::Buffer<VReal> b, x0, x1, res, tmp;  // level 0: b is the CG residual, rounded
     VReal* x = nullptr;  // the buffer holding the V-cycle result
   };
   std::vector<double> coarse;  // the coarsest solve's right-hand side and solution, in double
   int lanes = 0;
-  std::vector<double> r, p, q;
+  detail::Buffer<double> r, p, q;
   std::vector<double> partial;  // #chunks x lanes
   std::vector<double> rho, rhoNew, alpha, beta, bnorm, rnorm, sums;
   std::vector<char> active;
@@ -342,9 +344,9 @@ Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
   ws->lanes = lanes;
   const std::size_t L = std::size_t(lanes);
   const std::size_t n0 = std::size_t(levels_[0]->n);
-  ws->r.assign(n0 * L, 0.0);
-  ws->p.assign(n0 * L, 0.0);
-  ws->q.assign(n0 * L, 0.0);
+  detail::parallelAssign(ws->r, n0 * L, 0.0);
+  detail::parallelAssign(ws->p, n0 * L, 0.0);
+  detail::parallelAssign(ws->q, n0 * L, 0.0);
   ws->partial.assign(((n0 + kReductionChunk - 1) / kReductionChunk) * L, 0.0);
   for (auto* v : {&ws->rho, &ws->rhoNew, &ws->alpha, &ws->beta, &ws->bnorm, &ws->rnorm, &ws->sums}) v->assign(L, 0.0);
   ws->active.assign(L, 0);
@@ -353,13 +355,13 @@ Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
     const std::size_t n = std::size_t(levels_[l]->n);
     const bool last = l + 1 == levels_.size();
     auto& lb = ws->level[l];
-    lb.b.assign(n * L, 0);
-    lb.x0.assign(n * L, 0);
+    detail::parallelAssign(lb.b, n * L, VReal(0));
+    detail::parallelAssign(lb.x0, n * L, VReal(0));
     if (!last) {
-      lb.res.assign(n * L, 0);
+      detail::parallelAssign(lb.res, n * L, VReal(0));
       if (options_.smoother == Smoother::Jacobi) {  // Gauss-Seidel works in place
-        lb.x1.assign(n * L, 0);
-        lb.tmp.assign(levels_[l]->boundary.size() * L, 0);
+        detail::parallelAssign(lb.x1, n * L, VReal(0));
+        detail::parallelAssign(lb.tmp, levels_[l]->boundary.size() * L, VReal(0));
       }
     } else {
       ws->coarse.assign(n * L, 0.0);

@@ -147,6 +147,39 @@ TEST(BakeFile, StoredGridsKeepTheDefiningProperties) {
   EXPECT_LE(pointLinearDeep, 1e-5);
 }
 
+// A solve stopped far above the accuracy the file promises (residual target 1e-2 for weights
+// asked to 1e-6) fails the a-posteriori check: exit code CheckFailed, no file; with allowInexact
+// it is written and the message says why.
+TEST(BakeFile, WeightsMissingTheirAccuracyAreNotWritten) {
+  initializeOpenVdb();
+  const Cage cage = makeCage(testing::blobMesh(11), "blob");
+  TempFile f("loose.vdb");
+  BakeWriteOptions o;
+  o.bake.resolution = 24;
+  o.bake.residualFactor = 1e4;  // stops each vertex at a relative residual of 1e-2
+  try {
+    writeHarmonicBake(cage, "blob", f.path, o);
+    ADD_FAILURE() << "a bake missing its accuracy was written";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::CheckFailed);
+    EXPECT_NE(std::string(e.what()).find("miss their accuracy check"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(access(f.path.c_str(), F_OK), 0) << "a file was left behind";
+
+  o.allowInexact = true;
+  const BakeWriteResult written = writeHarmonicBake(cage, "blob", f.path, o);
+  EXPECT_GT(written.bake.stats.maxUnityError, 1e-6);
+  EXPECT_NE(written.inexactMessage.find("miss their accuracy check"), std::string::npos) << written.inexactMessage;
+  EXPECT_EQ(access(f.path.c_str(), F_OK), 0);
+
+  // The default target passes with a wide margin (1.8e-8 measured here).
+  o.allowInexact = false;
+  o.bake.residualFactor = BakeWriteOptions{}.bake.residualFactor;
+  const BakeWriteResult strict = writeHarmonicBake(cage, "blob", f.path, o);
+  EXPECT_LT(strict.bake.stats.maxUnityError, 1e-7);
+  EXPECT_TRUE(strict.inexactMessage.empty());
+}
+
 TEST(BakeFile, RefusesFilesThatAreNotBakes) {
   initializeOpenVdb();
   TempFile plain("plain.vdb");

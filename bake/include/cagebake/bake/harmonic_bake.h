@@ -56,6 +56,7 @@ struct HarmonicBakeStats {
   double maxUnityError = 0.0;         // max |sum_i w_i - 1| over interior samples (double solution)
   double maxLinearError = 0.0;        // max |sum_i w_i v_i - x| over interior samples, world units
   double secondsVoxelize = 0.0, secondsSystem = 0.0, secondsSolve = 0.0, secondsBand = 0.0;
+  double secondsBuffers = 0.0;  // allocating the solve's workspace and block buffers
   std::size_t estimatedBytes = 0;
 };
 
