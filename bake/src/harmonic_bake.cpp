@@ -21,10 +21,14 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// About the bounding-box centre: with the origin far away (a cage of size 1e-3 at 1e4) the
+// terms v0 . (v1 x v2) are ~1e12 and cancel to ~1e-9, so their rounding (~1e-4) would swamp the
+// volume and the memory estimate with it (a 4-vertex cage was refused as needing 52 GiB).
 double cageVolume(const Cage& cage) {
+  const Vec3 c = 0.5 * (cage.boundsMin + cage.boundsMax);
   double v = 0.0;
   for (const auto& t : cage.triangles)
-    v += dot(cage.vertices[t[0]], cross(cage.vertices[t[1]], cage.vertices[t[2]]));
+    v += dot(cage.vertices[t[0]] - c, cross(cage.vertices[t[1]] - c, cage.vertices[t[2]] - c));
   return std::fabs(v) / 6.0;
 }
 
@@ -157,7 +161,10 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   detail::parallelAssign(x, b.size(), 0.0);
   detail::parallelAssign(values, valuedCount * std::size_t(laneWidth), 0.0);
   detail::parallelAssign(column, valuedCount, 0.0);
-  // Running sums for the a-posteriori checks: sum_i w_i and sum_i w_i v_i per interior sample.
+  // Running sums for the a-posteriori checks: sum_i w_i and sum_i w_i v_i per interior sample,
+  // about the bounding-box centre (linear precision is translation invariant; in absolute
+  // coordinates a cage at 1e6 would show ~1e6 x |sum w - 1|, ~1e-3, instead of its ~1e-8).
+  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   detail::parallelAssign(unity, valuedCount, 0.0);
   detail::parallelAssign(linear, 3 * valuedCount, 0.0);
   bake.vertexReports.resize(std::size_t(vertices));
@@ -185,7 +192,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     bake.blocks.push_back({first, lanes, report.iterations, blockSeconds});
     bake.stats.maxIterations = std::max(bake.stats.maxIterations, report.iterations);
     for (int l = 0; l < lanes; ++l) {
-      const Vec3 v = cage.vertices[std::size_t(first + l)];
+      const Vec3 v = cage.vertices[std::size_t(first + l)] - centre;
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const double w = values[i * std::size_t(lanes) + std::size_t(l)];
@@ -206,7 +213,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     if (bake.valued.kind[i] == harmonic::ValuedKind::Band) continue;
     std::int32_t si, sj, sk;
     bake.domain.coordinates(bake.valued.samples[i], si, sj, sk);
-    const Vec3 p = bake.domain.toWorld(Vec3(si, sj, sk));
+    const Vec3 p = bake.domain.toWorld(Vec3(si, sj, sk)) - centre;
     unityError = std::max(unityError, std::fabs(unity[i] - 1.0));
     linearError = std::max(linearError, norm(Vec3(linear[3 * i], linear[3 * i + 1], linear[3 * i + 2]) - p));
   }

@@ -461,4 +461,27 @@ TEST(HarmonicBake, MissedToleranceIsReported) {
 }
 
 }  // namespace
+// A small cage far from the origin: the memory estimate (its volume) and the a-posteriori
+// linear-precision figure are translation invariant. A 1e-3 tetrahedron at 1e4 was estimated at
+// 52 GiB (v0 . (v1 x v2) terms of ~1e12 cancelling to ~1e-9) and refused; a cube at 1e6 reported
+// max |sum w v - x| = 2e-3 x diagonal for weights exact to 1e-8.
+TEST(HarmonicBake, FarFromTheOriginEstimatesAndChecksAsAtTheOrigin) {
+  const double scale = 1e-3;
+  HarmonicBakeOptions o;
+  o.resolution = 24;
+  const Cage here = cageOf(testing::transformed(testing::tetrahedronMesh(), scale, Vec3(0.3, 0.2, 0.1), Vec3(0, 0, 0)));
+  const double estimateHere = double(estimateHarmonicBakeBytes(here, makeBakeDomain(here, o.resolution, o.margin), o));
+  const HarmonicBake atOrigin = bakeHarmonic(here, o, [](int, const double*, const HarmonicBake&) {});
+  for (double offset : {1e4, 1e6}) {
+    const Cage far = cageOf(testing::transformed(testing::tetrahedronMesh(), scale, Vec3(0.3, 0.2, 0.1), Vec3(offset, -offset, offset)));
+    const double estimateFar = double(estimateHarmonicBakeBytes(far, makeBakeDomain(far, o.resolution, o.margin), o));
+    EXPECT_NEAR(estimateFar / estimateHere, 1.0, 0.01) << offset;
+    const HarmonicBake b = bakeHarmonic(far, o, [](int, const double*, const HarmonicBake&) {});
+    EXPECT_EQ(b.stats.unknowns, atOrigin.stats.unknowns) << offset;
+    EXPECT_LE(b.stats.maxUnityError, 1e-8) << offset;
+    // Rounding the vertices at 1e6 to doubles moves them by ~1e-10, 1e-7 of this cage.
+    EXPECT_LE(b.stats.maxLinearError / far.diagonal, 1e-6) << offset;
+  }
+}
+
 }  // namespace cagebake

@@ -54,7 +54,8 @@ struct HarmonicBakeStats {
   int maxIterations = 0;              // over blocks
   double maxResidual = 0.0;           // worst lane, stopping norm
   double maxUnityError = 0.0;         // max |sum_i w_i - 1| over interior samples (double solution)
-  double maxLinearError = 0.0;        // max |sum_i w_i v_i - x| over interior samples, world units
+  double maxLinearError = 0.0;        // max |sum_i w_i (v_i - c) - (x - c)| over interior samples,
+                                      // world units, c the bounding-box centre
   double secondsVoxelize = 0.0, secondsSystem = 0.0, secondsSolve = 0.0, secondsBand = 0.0;
   double secondsBuffers = 0.0;  // allocating the solve's workspace and block buffers
   std::size_t estimatedBytes = 0;
