@@ -271,5 +271,36 @@ TEST_F(CliRuntime, OgreFromASmallBake) {
   EXPECT_EQ(maxDifference(parseXyz(readFile(path("rest.xyz"))), model), 0.0);
 }
 
+// A flat bipyramid (200 rim vertices, radius 0.5, apexes at +-0.01: 0.64 voxel thick at its
+// centre at resolution 64, much less towards the rim): near the rim the band's extrapolation
+// gives weights far outside [0, 1] (the stress review measured -26.8 .. 25.1 at this point,
+// walk on spheres 0 .. 0.6), and bind says so; a resolved point of the same bake does not warn.
+TEST_F(CliRuntime, BindWarnsAboutWeightsFarOutsideTheUnitInterval) {
+  TestMesh m;
+  const int n = 200;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2.0 * 3.14159265358979323846 * k / n;
+    m.vertices.push_back({0.5 * std::cos(a), 0.5 * std::sin(a), 0.0});
+  }
+  m.vertices.push_back({0.0, 0.0, 0.01});
+  m.vertices.push_back({0.0, 0.0, -0.01});
+  for (int k = 0; k < n; ++k) {
+    const int next = (k + 1) % n;
+    m.faces.push_back({k, next, n});
+    m.faces.push_back({next, k, n + 1});
+  }
+  const std::string cage = input("bipyramid.obj", m.obj()), bake = path("bipyramid.vdb");
+  ASSERT_EQ(run({"bake", cage, "-o", bake, "--resolution", "64", "--quiet"}).exitCode, 0);
+  const std::string nearRim = input("rim.xyz", "0.4284634 -0.1752263 0.0001582\n");
+  const RunResult wild = run({"bind", bake, nearRim, "-o", path("rim.cbw")});
+  ASSERT_EQ(wild.exitCode, 0) << wild.describe();
+  EXPECT_NE(wild.err.find("1 points inside the cage got weights outside [-0.5, 1.5]"), std::string::npos) << wild.err;
+  EXPECT_NE(wild.err.find("rebake with a higher --resolution"), std::string::npos) << wild.err;
+  const std::string centre = input("centre.xyz", "0.01 0.02 0.001\n");
+  const RunResult tame = run({"bind", bake, centre, "-o", path("centre.cbw")});
+  ASSERT_EQ(tame.exitCode, 0) << tame.describe();
+  EXPECT_EQ(tame.err.find("outside [-0.5, 1.5]"), std::string::npos) << tame.err;
+}
+
 }  // namespace
 }  // namespace cagebake_cli_test
