@@ -55,7 +55,10 @@ std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain) {
     spans4096 *= std::ceil(double(domain.dims[std::size_t(k)]) / 4096.0);
   }
   const double leaves = std::min(boxLeaves, cageVolume(cage) / (h * h * h * 512.0) + 1.7 * cageArea(cage) / (h * h * 64.0));
-  const double perGrid = leaves * 2200.0 + spans128 * 33800.0 + spans4096 * 274500.0;
+  // Plus ~4 KB per grid for the grid, its tree root, transform and metadata, and 5% for the
+  // allocator: a 2562-vertex icosphere at 32 (box-limited leaves) peaked at 1448 MiB against
+  // 1478 without them.
+  const double perGrid = 1.05 * (leaves * 2200.0 + spans128 * 33800.0 + spans4096 * 274500.0 + 4096.0);
   return std::size_t(perGrid * double(cage.vertexCount() + 1));
 }
 

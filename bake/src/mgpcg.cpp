@@ -37,18 +37,6 @@ void forCells(std::int32_t n, F&& f) {
                     [&](const tbb::blocked_range<std::int32_t>& r) { f(r.begin(), r.end()); });
 }
 
-// f(k) for k in [begin, end), in parallel chunks when there are many.
-template <class F>
-void forRange(std::int32_t begin, std::int32_t end, F&& f) {
-  if (end - begin < kSerialBelow) {
-    for (std::int32_t k = begin; k < end; ++k) f(k);
-    return;
-  }
-  tbb::parallel_for(tbb::blocked_range<std::int32_t>(begin, end, 1024), [&](const tbb::blocked_range<std::int32_t>& r) {
-    for (std::int32_t k = r.begin(); k < r.end(); ++k) f(k);
-  });
-}
-
 // Calls f(std::integral_constant<int, L>) for the common lane counts (compile-time widths
 // vectorise), f(std::integral_constant<int, 0>) otherwise (runtime width). compiledWidth: the
 // smallest of those widths >= lanes (lanes itself above 16).
@@ -86,12 +74,6 @@ struct Mgpcg::Level {
   std::vector<std::int32_t> boundary;  // cells with a missing neighbour
   // Cells (and boundary cells) by colour: coordinate sum even (0) or odd (1).
   std::vector<std::int32_t> colour[2], boundaryColour[2];
-  // Slabs: runs of whole z planes (cells are in (z, y, x) order), [slabStart[k], slabStart[k+1])
-  // with >= kSlabCells cells each; and where each slab begins in the lists above (so that
-  // slabs of colour c are colour[c][colourSlab[c][k] .. colourSlab[c][k+1])). The Gauss-Seidel
-  // smoother streams through them (vcycle, "stages").
-  std::vector<std::int32_t> slabStart;
-  std::vector<std::int32_t> colourSlab[2], boundaryColourSlab[2];
   // Prolongation from the next coarser level: the 8 trilinear parents (-1: inactive).
   std::vector<std::int32_t> parent;  // 8n (empty on the coarsest level)
   // Restriction from the next finer level, as a gather: children of cell C are the entries
@@ -102,8 +84,7 @@ struct Mgpcg::Level {
 
   std::size_t bytes() const {
     return coord.size() * 4 + ownNbr.size() * 4 + ownDiag.size() * 8 + (diagV.size() + wInvDiag.size()) * sizeof(VReal) + boundary.size() * 8 +
-           std::size_t(n) * 4 + parent.size() * 4 + childStart.size() * 8 + child.size() * 4 + childSlot.size() +
-           slabStart.size() * 4 * 5;
+           std::size_t(n) * 4 + parent.size() * 4 + childStart.size() * 8 + child.size() * 4 + childSlot.size();
   }
 };
 
@@ -153,19 +134,9 @@ inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, int lan
 }
 
 // The boundary cells (a missing neighbour) and the colour classes of a level (needs coord).
-// Cells per slab at least (whole planes are added until a slab has this many): small enough
-// that the ~2 K + 2 slabs a K-stage pipeline touches stay in cache, large enough for the
-// parallel loops over one slab's cells to be worth starting.
-constexpr std::int32_t kSlabCells = 2048;
-
 void classifyCells(Mgpcg::Level& lv) {
-  lv.slabStart.assign(1, 0);
-  std::int32_t slabZ = lv.n > 0 ? lv.coord[2] : 0;
   for (std::int32_t i = 0; i < lv.n; ++i) {
     const std::int32_t* c = &lv.coord[3 * std::size_t(i)];
-    if (c[2] < slabZ) throw std::logic_error("Mgpcg: cells are not in z order");
-    if (c[2] != slabZ && i - lv.slabStart.back() >= kSlabCells) lv.slabStart.push_back(i);
-    slabZ = c[2];
     const int colour = (c[0] + c[1] + c[2]) & 1;
     lv.colour[colour].push_back(i);
     for (int d = 0; d < 6; ++d)
@@ -174,17 +145,6 @@ void classifyCells(Mgpcg::Level& lv) {
         lv.boundaryColour[colour].push_back(i);
         break;
       }
-  }
-  lv.slabStart.push_back(lv.n);
-  // Where each slab begins in a sorted cell list.
-  auto slabPositions = [&](const std::vector<std::int32_t>& cells, std::vector<std::int32_t>& out) {
-    out.resize(lv.slabStart.size());
-    for (std::size_t k = 0; k < lv.slabStart.size(); ++k)
-      out[k] = static_cast<std::int32_t>(std::lower_bound(cells.begin(), cells.end(), lv.slabStart[k]) - cells.begin());
-  };
-  for (int c = 0; c < 2; ++c) {
-    slabPositions(lv.colour[c], lv.colourSlab[c]);
-    slabPositions(lv.boundaryColour[c], lv.boundaryColourSlab[c]);
   }
 }
 
@@ -294,30 +254,6 @@ Mgpcg::Mgpcg(const LaplaceSystem& system, const MgpcgOptions& options) : system_
     levels_.push_back(std::move(c));
   }
   classifyCells(*levels_.back());
-  // The Gauss-Seidel steps (the same on every level).
-  using St = SmoothingStage;
-  if (options_.fullSweeps > 0) {
-    preStages_.push_back({St::First, St::Colour0});  // the first half sweep sees only zeros
-    preStages_.push_back({St::Relax, St::Colour1});
-    for (int s = 1; s < options_.fullSweeps; ++s) {
-      preStages_.push_back({St::Relax, St::Colour0});
-      preStages_.push_back({St::Relax, St::Colour1});
-    }
-  }
-  for (int s = 0; s < options_.boundarySweeps; ++s) {
-    preStages_.push_back({St::Relax, St::BoundaryColour0});
-    preStages_.push_back({St::Relax, St::BoundaryColour1});
-  }
-  preStages_.push_back({St::Residual, St::Colour0});
-  postStages_.push_back({St::Prolong, St::Colour0});
-  for (int s = 0; s < options_.boundarySweeps; ++s) {
-    postStages_.push_back({St::Relax, St::BoundaryColour1});
-    postStages_.push_back({St::Relax, St::BoundaryColour0});
-  }
-  for (int s = 0; s < options_.fullSweeps; ++s) {
-    postStages_.push_back({St::Relax, St::Colour1});
-    postStages_.push_back({St::Relax, St::Colour0});
-  }
   // Per-level smoother data.
   const double relaxation = options_.smoother == Smoother::Jacobi ? options_.omega : options_.sorOmega;
   for (auto& lp : levels_) {
@@ -516,113 +452,83 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
       });
     };
 
-    // Rows of the steps below, shared by the Gauss-Seidel stages and the Jacobi passes.
-    // (Over-relaxed) Gauss-Seidel update of cell i in place: its neighbours have the other colour.
-    auto relaxRow = [&](std::int32_t i) {
-      VReal acc[kMaxLanes];
-      applyRow<LC>(lv, cur, i, L, acc);
-      const VReal w = lv.wInvDiag[i];
-      const std::size_t o = std::size_t(i) * L;
-      for (int l = 0; l < L; ++l) cur[o + l] += w * (b[o + l] - acc[l]);
-    };
-    auto firstRow = [&](std::int32_t i, VReal w) {
-      const std::size_t o = std::size_t(i) * L;
-      for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
-    };
-    VReal* res = lb.res.data();
-    auto residualRow = [&](std::int32_t i) {
-      VReal acc[kMaxLanes];
-      applyRow<LC>(lv, cur, i, L, acc);
-      const std::size_t o = std::size_t(i) * L;
-      for (int l = 0; l < L; ++l) res[o + l] = b[o + l] - acc[l];
-    };
-    const Level& cv = *levels_[std::size_t(li) + 1];
-    auto& cb = ws.level[std::size_t(li) + 1];
-    auto prolongRow = [&](std::int32_t i) {
-      const VReal* xc = cb.x;
-      VReal acc[kMaxLanes];
-      for (int l = 0; l < L; ++l) acc[l] = 0;
-      for (int k = 0; k < 8; ++k) {
-        const std::int32_t P = lv.parent[8 * std::size_t(i) + k];
-        if (P < 0) continue;
-        const VReal w = kParentWeight[k];
-        const VReal* xp = xc + std::size_t(P) * L;
-        for (int l = 0; l < L; ++l) acc[l] += w * xp[l];
-      }
-      VReal* xi = cur + std::size_t(i) * L;
-      for (int l = 0; l < L; ++l) xi[l] += acc[l];
-    };
-
-    // Gauss-Seidel: the smoothing steps and the residual run as a pipeline of stages over the
-    // slabs (runs of z planes) instead of one pass over the level each, so a slab is still in
-    // cache for its next stage. Stage k works on slab t - 2k at step t. Every stage writes only
-    // its own slab's cells and reads only its slab and the two beside it, so stages of one step
-    // (two or more slabs apart) run in parallel, and each cell sees exactly the values it would
-    // see with whole-level passes: its neighbours' earlier stages are done (slab s + 1 reached
-    // stage k - 1 at step t - 1), their later ones are not (slab s - 1 reaches stage k + 1 at
-    // step t + 1). The results are bitwise those of the passes, for any slab size.
-    auto runOnSlab = [&](const SmoothingStage& stage, std::size_t k) {
-      const bool boundaryList = stage.list == SmoothingStage::BoundaryColour0 || stage.list == SmoothingStage::BoundaryColour1;
-      const int c = stage.list == SmoothingStage::Colour1 || stage.list == SmoothingStage::BoundaryColour1 ? 1 : 0;
-      switch (stage.step) {
-        case SmoothingStage::First:  // from x = 0: w D^-1 b on colour 0, 0 on colour 1
-          for (int colour = 0; colour < 2; ++colour) {
-            const std::vector<std::int32_t>& cells = lv.colour[colour];
-            forRange(lv.colourSlab[colour][k], lv.colourSlab[colour][k + 1], [&](std::int32_t p) {
-              const std::int32_t i = cells[std::size_t(p)];
-              firstRow(i, colour == 0 ? lv.wInvDiag[i] : VReal(0));
-            });
-          }
-          break;
-        case SmoothingStage::Relax: {
-          const std::vector<std::int32_t>& cells = boundaryList ? lv.boundaryColour[c] : lv.colour[c];
-          const std::vector<std::int32_t>& at = boundaryList ? lv.boundaryColourSlab[c] : lv.colourSlab[c];
-          forRange(at[k], at[k + 1], [&](std::int32_t p) { relaxRow(cells[std::size_t(p)]); });
-          break;
+    // (Over-relaxed) Gauss-Seidel on one colour, in place: its cells' neighbours all have the
+    // other colour.
+    auto halfSweep = [&](const std::vector<std::int32_t>& cells, VReal* x) {
+      forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
+        VReal acc[kMaxLanes];
+        for (std::int32_t k = k0; k < k1; ++k) {
+          const std::int32_t i = cells[std::size_t(k)];
+          applyRow<LC>(lv, x, i, L, acc);
+          const VReal w = lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) x[o + l] += w * (b[o + l] - acc[l]);
         }
-        case SmoothingStage::Residual: forRange(lv.slabStart[k], lv.slabStart[k + 1], residualRow); break;
-        case SmoothingStage::Prolong: forRange(lv.slabStart[k], lv.slabStart[k + 1], prolongRow); break;
-      }
-    };
-    auto runStages = [&](const std::vector<SmoothingStage>& stages) {
-      const std::int64_t K = static_cast<std::int64_t>(stages.size());
-      const std::int64_t S = static_cast<std::int64_t>(lv.slabStart.size()) - 1;
-      for (std::int64_t t = 0; t < S + 2 * (K - 1); ++t) {
-        const std::int64_t kLo = t >= S ? (t - S) / 2 + 1 : 0, kHi = std::min(K - 1, t / 2);
-        if (kLo == kHi) {
-          runOnSlab(stages[std::size_t(kLo)], std::size_t(t - 2 * kLo));
-          continue;
-        }
-        tbb::parallel_for(tbb::blocked_range<std::int64_t>(kLo, kHi + 1, 1), [&](const tbb::blocked_range<std::int64_t>& r) {
-          for (std::int64_t k = r.begin(); k < r.end(); ++k) runOnSlab(stages[std::size_t(k)], std::size_t(t - 2 * k));
-        });
-      }
+      });
     };
     const bool gaussSeidel = options_.smoother == Smoother::RedBlackGaussSeidel;
 
-    // Pre-smoothing from x = 0, then the residual.
-    if (gaussSeidel) {
-      if (options_.fullSweeps == 0) std::fill(cur, cur + std::size_t(n) * L, VReal(0));
-      runStages(preStages_);
-    } else {
-      if (options_.fullSweeps > 0) {
-        forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-          for (std::int32_t i = i0; i < i1; ++i) firstRow(i, lv.wInvDiag[i]);
+    // Pre-smoothing from x = 0.
+    if (gaussSeidel && options_.fullSweeps > 0) {
+      // The first colour's first half sweep sees only zeros: x = w D^-1 b there, 0 elsewhere.
+      for (int c = 0; c < 2; ++c) {
+        const std::vector<std::int32_t>& cells = lv.colour[c];
+        forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
+          for (std::int32_t k = k0; k < k1; ++k) {
+            const std::int32_t i = cells[std::size_t(k)];
+            const VReal w = c == 0 ? lv.wInvDiag[i] : VReal(0);
+            const std::size_t o = std::size_t(i) * L;
+            for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
+          }
         });
-        for (int s = 1; s < options_.fullSweeps; ++s) {
-          sweep(cur, other);
-          std::swap(cur, other);
-        }
-      } else {
-        std::fill(cur, cur + std::size_t(n) * L, VReal(0));
       }
-      for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
+      halfSweep(lv.colour[1], cur);
+      for (int s = 1; s < options_.fullSweeps; ++s) {
+        halfSweep(lv.colour[0], cur);
+        halfSweep(lv.colour[1], cur);
+      }
+    } else if (gaussSeidel) {
+      std::fill(cur, cur + std::size_t(n) * L, VReal(0));
+    } else if (options_.fullSweeps > 0) {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        for (std::int32_t i = i0; i < i1; ++i) residualRow(i);
+        for (std::int32_t i = i0; i < i1; ++i) {
+          const VReal w = lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
+        }
       });
+      for (int s = 1; s < options_.fullSweeps; ++s) {
+        sweep(cur, other);
+        std::swap(cur, other);
+      }
+    } else {
+      std::fill(cur, cur + std::size_t(n) * L, VReal(0));
     }
+    // The extra sweeps over the boundary cells; reversed: the colours in the opposite order.
+    auto boundarySweeps = [&](bool reversed) {
+      for (int s = 0; s < options_.boundarySweeps; ++s) {
+        if (gaussSeidel) {
+          halfSweep(lv.boundaryColour[reversed ? 1 : 0], cur);
+          halfSweep(lv.boundaryColour[reversed ? 0 : 1], cur);
+        } else {
+          boundarySweep(cur);
+        }
+      }
+    };
+    boundarySweeps(false);
 
-    // Restriction.
+    // Residual, restriction.
+    VReal* res = lb.res.data();
+    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      VReal acc[kMaxLanes];
+      for (std::int32_t i = i0; i < i1; ++i) {
+        applyRow<LC>(lv, cur, i, L, acc);
+        const std::size_t o = std::size_t(i) * L;
+        for (int l = 0; l < L; ++l) res[o + l] = b[o + l] - acc[l];
+      }
+    });
+    const Level& cv = *levels_[std::size_t(li) + 1];
+    auto& cb = ws.level[std::size_t(li) + 1];
     VReal* bc = cb.b.data();
     forCells(cv.n, [&](std::int32_t I0, std::int32_t I1) {
       for (std::int32_t I = I0; I < I1; ++I) {
@@ -639,15 +545,31 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
 
     vcycle(li + 1, bc, ws);
 
-    // Prolongation, then post-smoothing: the pre-smoothing steps in reverse order (the adjoint).
-    if (gaussSeidel) {
-      runStages(postStages_);
-    } else {
-      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        for (std::int32_t i = i0; i < i1; ++i) prolongRow(i);
-      });
-      for (int s = 0; s < options_.boundarySweeps; ++s) boundarySweep(cur);
-      for (int s = 0; s < options_.fullSweeps; ++s) {
+    // Prolongation.
+    const VReal* xc = cb.x;
+    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      for (std::int32_t i = i0; i < i1; ++i) {
+        VReal acc[kMaxLanes];
+        for (int l = 0; l < L; ++l) acc[l] = 0;
+        for (int k = 0; k < 8; ++k) {
+          const std::int32_t P = lv.parent[8 * std::size_t(i) + k];
+          if (P < 0) continue;
+          const VReal w = kParentWeight[k];
+          const VReal* xp = xc + std::size_t(P) * L;
+          for (int l = 0; l < L; ++l) acc[l] += w * xp[l];
+        }
+        VReal* xi = cur + std::size_t(i) * L;
+        for (int l = 0; l < L; ++l) xi[l] += acc[l];
+      }
+    });
+
+    // Post-smoothing: the pre-smoothing steps in reverse order (the adjoint).
+    boundarySweeps(true);
+    for (int s = 0; s < options_.fullSweeps; ++s) {
+      if (gaussSeidel) {
+        halfSweep(lv.colour[1], cur);
+        halfSweep(lv.colour[0], cur);
+      } else {
         sweep(cur, other);
         std::swap(cur, other);
       }

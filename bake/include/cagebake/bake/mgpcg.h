@@ -178,14 +178,6 @@ class Mgpcg {
   MgpcgOptions options_;
   std::vector<std::unique_ptr<Level>> levels_;
   std::vector<double> coarseCholesky_;  // n_c x n_c lower factor, row-major
-  // The Gauss-Seidel V-cycle's steps on a level, in order (run as a slab pipeline, mgpcg.cpp):
-  // before the coarse correction (smoothing from x = 0, then the residual) and after it
-  // (prolongation, then the same smoothing steps reversed).
-  struct SmoothingStage {
-    enum Step { First, Relax, Residual, Prolong } step;
-    enum List { Colour0, Colour1, BoundaryColour0, BoundaryColour1 } list;  // cells of a Relax step
-  };
-  std::vector<SmoothingStage> preStages_, postStages_;
 };
 
 }  // namespace cagebake::harmonic
