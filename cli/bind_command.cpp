@@ -37,6 +37,31 @@ constexpr double kBakeBytesPerFileByte = 5.0;
 // How far outside [0, 1] a bound harmonic weight may go before bind warns (resolved cages: ~0.1).
 constexpr double kWildWeightMargin = 0.5;
 
+// Harmonic weights far outside [0, 1] at points inside the cage come from the band's linear
+// extrapolation across a feature thinner than about half a voxel (docs/harmonic.md "Exterior
+// band"); say so, with the cure.
+void warnAboutWildWeights(const BindOptions& o, const BoundWeights& bound) {
+  std::size_t wild = 0;
+  double lo = 0.0, hi = 1.0;
+  const SparseRows& w = bound.vertexWeights;
+  for (std::size_t p = 0; p < w.rows(); ++p) {
+    if (bound.pointFlags[p] & kPointExtended) continue;
+    bool out = false;
+    for (std::uint64_t e = w.offsets[p]; e < w.offsets[p + 1]; ++e) {
+      lo = std::min(lo, w.values[e]);
+      hi = std::max(hi, w.values[e]);
+      out = out || w.values[e] < -kWildWeightMargin || w.values[e] > 1.0 + kWildWeightMargin;
+    }
+    wild += out;
+  }
+  if (!wild) return;
+  char range[96];
+  std::snprintf(range, sizeof range, "%.3g to %.3g", lo, hi);
+  warn(o.common, o.model,
+       std::to_string(wild) + " points inside the cage got weights outside [-0.5, 1.5] (" + range +
+           "): the cage is thinner than a voxel of the bake near them; rebake with a higher --resolution");
+}
+
 // Dense rows while computing plus the sparse copy in the file image.
 double estimateBytes(std::size_t points, std::size_t columns) {
   return double(points) * double(columns) * (8.0 + 8.0 + 4.0) * 1.1 + double(points) * 64.0;
@@ -152,31 +177,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
          std::to_string(report.missingCorners) + " points inside the cage had a cell corner without weights in the bake "
                                                  "(renormalised over the other corners)");
 
-  // Weights far outside [0, 1] at points inside the cage: the band's linear extrapolation
-  // across a feature thinner than a voxel (docs/harmonic.md "Exterior band"); resolved ones stay
-  // within ~0.1 of [0, 1].
-  {
-    std::size_t wild = 0;
-    double lo = 0.0, hi = 1.0;
-    const SparseRows& w = bound.vertexWeights;
-    for (std::size_t p = 0; p < w.rows(); ++p) {
-      if (bound.pointFlags[p] & kPointExtended) continue;
-      bool out = false;
-      for (std::uint64_t e = w.offsets[p]; e < w.offsets[p + 1]; ++e) {
-        lo = std::min(lo, w.values[e]);
-        hi = std::max(hi, w.values[e]);
-        out = out || w.values[e] < -kWildWeightMargin || w.values[e] > 1.0 + kWildWeightMargin;
-      }
-      wild += out;
-    }
-    if (wild) {
-      char range[96];
-      std::snprintf(range, sizeof range, "%.3g to %.3g", lo, hi);
-      warn(o.common, o.model,
-           std::to_string(wild) + " points inside the cage got weights outside [-0.5, 1.5] (" + range +
-               "): the cage is thinner than a voxel of the bake near them; rebake with a higher --resolution");
-    }
-  }
+  warnAboutWildWeights(o, bound);
   if (isCsvPath(o.output)) writeWeightsCsv(o.output, bound);
   else writeWeightsFile(o.output, bound);
 
@@ -294,31 +295,6 @@ int runBind(const BindOptions& o) {
   bound.model = std::move(model);
   if (extended) warn(o.common, o.model, std::to_string(extended) + " points outside the cage were extended (--outside extend)");
 
-  // Weights far outside [0, 1] at points inside the cage: the band's linear extrapolation
-  // across a feature thinner than a voxel (docs/harmonic.md "Exterior band"); resolved ones stay
-  // within ~0.1 of [0, 1].
-  {
-    std::size_t wild = 0;
-    double lo = 0.0, hi = 1.0;
-    const SparseRows& w = bound.vertexWeights;
-    for (std::size_t p = 0; p < w.rows(); ++p) {
-      if (bound.pointFlags[p] & kPointExtended) continue;
-      bool out = false;
-      for (std::uint64_t e = w.offsets[p]; e < w.offsets[p + 1]; ++e) {
-        lo = std::min(lo, w.values[e]);
-        hi = std::max(hi, w.values[e]);
-        out = out || w.values[e] < -kWildWeightMargin || w.values[e] > 1.0 + kWildWeightMargin;
-      }
-      wild += out;
-    }
-    if (wild) {
-      char range[96];
-      std::snprintf(range, sizeof range, "%.3g to %.3g", lo, hi);
-      warn(o.common, o.model,
-           std::to_string(wild) + " points inside the cage got weights outside [-0.5, 1.5] (" + range +
-               "): the cage is thinner than a voxel of the bake near them; rebake with a higher --resolution");
-    }
-  }
   if (isCsvPath(o.output)) writeWeightsCsv(o.output, bound);
   else writeWeightsFile(o.output, bound);
 
