@@ -14,6 +14,7 @@ namespace {
 using Recipe = ValuedSamples::Recipe;
 using GhostTerm = ValuedSamples::GhostTerm;
 using LineTerm = ValuedSamples::LineTerm;
+using PlaneTerm = ValuedSamples::PlaneTerm;
 using RecipeKind = ValuedSamples::RecipeKind;
 
 // out[s] = 1 where some in[] sample within `width` along `axis` is set.
@@ -45,7 +46,7 @@ void forEachDirection(F&& f) {
 
 std::size_t ValuedSamples::bytes() const {
   return samples.size() * (8 + 1 + 4) + recipes.size() * sizeof(Recipe) + ghostTerms.size() * sizeof(GhostTerm) +
-         lineTerms.size() * sizeof(LineTerm);
+         lineTerms.size() * sizeof(LineTerm) + planeTerms.size() * sizeof(PlaneTerm);
 }
 
 ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>& cuts, int width,
@@ -123,17 +124,22 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     pending.push_back({band, {valuedOf[std::size_t(c.sample)], c.theta, c.valueRow}});
   }
   std::stable_sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) { return a.band < b.band; });
+  // Groups of ghost terms per band sample, [begin, end) in pending; those with too little
+  // weight wait for the thin-ghost pass below.
+  std::vector<std::pair<std::size_t, std::size_t>> lightGhosts;
+  const auto addGhost = [&](std::size_t p, std::size_t q, std::uint8_t value) {
+    Recipe r{pending[p].band, std::int32_t(v.ghostTerms.size()), 0, ValuedSamples::RecipeKind::Ghost};
+    for (std::size_t k = p; k < q; ++k) v.ghostTerms.push_back(pending[k].term);
+    r.termEnd = std::int32_t(v.ghostTerms.size());
+    v.recipes.push_back(r);
+    pass[std::size_t(pending[p].band)] = value;
+  };
   for (std::size_t p = 0; p < pending.size();) {
     std::size_t q = p;
     double weight = 0.0;
     for (; q < pending.size() && pending[q].band == pending[p].band; ++q) weight += pending[q].term.theta;
-    if (weight >= ValuedSamples::kMinGhostWeight) {
-      Recipe r{pending[p].band, std::int32_t(v.ghostTerms.size()), 0, ValuedSamples::RecipeKind::Ghost};
-      for (std::size_t k = p; k < q; ++k) v.ghostTerms.push_back(pending[k].term);
-      r.termEnd = std::int32_t(v.ghostTerms.size());
-      v.recipes.push_back(r);
-      pass[std::size_t(pending[p].band)] = 1;
-    }
+    if (weight >= ValuedSamples::kMinGhostWeight) addGhost(p, q, 1);
+    else lightGhosts.push_back({p, q});
     p = q;
   }
   v.passes = 1;
@@ -143,6 +149,9 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
   // valued in pass `value` (so later samples of the same pass do not read it). Returns how many.
   std::int64_t remaining = 0;
   for (std::size_t i = 0; i < count; ++i) remaining += pass[i] == kUnset;
+  const auto termCount = [&](RecipeKind kind) {
+    return std::int32_t(kind == RecipeKind::Plane ? v.planeTerms.size() : v.lineTerms.size());
+  };
   const auto valuePass = [&](RecipeKind kind, std::uint8_t value, auto&& termsFor) {
     std::int64_t valued = 0;
     for (std::size_t i = 0; i < count; ++i) {
@@ -150,9 +159,9 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       const std::int64_t s = v.samples[i];
       std::int64_t c[3];
       coordinatesOf(s, c);
-      Recipe r{std::int32_t(i), std::int32_t(v.lineTerms.size()), 0, kind};
+      Recipe r{std::int32_t(i), termCount(kind), 0, kind};
       termsFor(s, c, r.termBegin);
-      r.termEnd = std::int32_t(v.lineTerms.size());
+      r.termEnd = termCount(kind);
       if (r.termEnd > r.termBegin) {
         v.recipes.push_back(r);
         pass[i] = value;
@@ -202,6 +211,47 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     });
     v.passes = reach;
   }
+  // Thin-ghost pass: the ghost values left out of pass 1 for their small thetas, for the samples
+  // nothing above reached (beside a feature thinner than half a voxel, whose inside samples are
+  // all within ~0.25 voxel of its faces). A cut at theta from A amplifies A's error by 1/theta
+  // at E, but a point inside the cage between A and the cut gives E a trilinear weight <= theta.
+  if (remaining > 0 && !lightGhosts.empty()) {
+    const std::uint8_t current = std::uint8_t(v.passes + 1);
+    std::int64_t valued = 0;
+    for (const auto& [p, q] : lightGhosts) {
+      if (pass[std::size_t(pending[p].band)] != kUnset) continue;
+      addGhost(p, q, current);
+      --remaining;
+      ++valued;
+    }
+    v.thinGhostBand = valued;
+    if (valued > 0) v.passes = current;
+  }
+  // Plane passes: parallelogram completions over perpendicular axis pairs.
+  static constexpr int kAxisStep[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+  for (int round = 0; round < ValuedSamples::kMaxPlanePasses && remaining > 0; ++round) {
+    const std::uint8_t current = std::uint8_t(v.passes + 1);
+    const std::int64_t valued = valuePass(RecipeKind::Plane, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
+      const auto earlier = [&](int dx, int dy, int dz) -> std::int32_t {
+        const std::int64_t x = c[0] + dx, y = c[1] + dy, z = c[2] + dz;
+        if (x < 0 || y < 0 || z < 0 || x >= dims[0] || y >= dims[1] || z >= dims[2]) return -1;
+        const std::int32_t k = valuedOf[std::size_t(s + stepOf(dx, dy, dz))];
+        return k >= 0 && pass[std::size_t(k)] < current ? k : -1;
+      };
+      for (int d1 = 0; d1 < 6; ++d1)
+        for (int d2 = d1 + 1; d2 < 6; ++d2) {
+          if (d1 / 2 == d2 / 2) continue;  // the same axis
+          const int* p = kAxisStep[d1];
+          const int* q = kAxisStep[d2];
+          const std::int32_t a = earlier(p[0], p[1], p[2]), b = earlier(q[0], q[1], q[2]);
+          const std::int32_t ab = earlier(p[0] + q[0], p[1] + q[1], p[2] + q[2]);
+          if (a >= 0 && b >= 0 && ab >= 0) v.planeTerms.push_back({a, b, ab});
+        }
+    });
+    v.planeBand += valued;
+    if (valued == 0) break;
+    v.passes = current;
+  }
   // Last passes: the mean of the valued 26 neighbours.
   const std::uint8_t firstMean = std::uint8_t(v.passes + 1);
   for (std::uint8_t current = firstMean; current < firstMean + 2 && remaining > 0; ++current) {
@@ -241,6 +291,10 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     }
     for (LineTerm l : v.lineTerms)
       w.lineTerms.push_back({newIndex[std::size_t(l.near)], l.far < 0 ? -1 : newIndex[std::size_t(l.far)], l.steps});
+    for (PlaneTerm t : v.planeTerms)
+      w.planeTerms.push_back({newIndex[std::size_t(t.a)], newIndex[std::size_t(t.b)], newIndex[std::size_t(t.c)]});
+    w.planeBand = v.planeBand;
+    w.thinGhostBand = v.thinGhostBand;
     w.bandSamples = v.bandSamples;
     w.averagedBand = v.averagedBand;
     w.unresolvedBand = v.unresolvedBand;
@@ -287,6 +341,16 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
         weight += g.theta;
       }
       for (int l = 0; l < lanes; ++l) o[l] /= weight;
+    } else if (rc.kind == RecipeKind::Plane) {
+      for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+        const PlaneTerm& term = planeTerms[std::size_t(t)];
+        const double* a = out + std::size_t(term.a) * std::size_t(lanes);
+        const double* b = out + std::size_t(term.b) * std::size_t(lanes);
+        const double* c = out + std::size_t(term.c) * std::size_t(lanes);
+        for (int l = 0; l < lanes; ++l) o[l] += a[l] + b[l] - c[l];
+      }
+      const double inv = 1.0 / double(rc.termEnd - rc.termBegin);
+      for (int l = 0; l < lanes; ++l) o[l] *= inv;
     } else if (rc.kind == RecipeKind::Mean) {
       for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
         const double* a = out + std::size_t(lineTerms[std::size_t(t)].near) * std::size_t(lanes);

@@ -149,6 +149,8 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.bandSamples = bake.valued.bandSamples;
   bake.stats.unresolvedBand = bake.valued.unresolvedBand;
   bake.stats.averagedBand = bake.valued.averagedBand;
+  bake.stats.thinGhostBand = bake.valued.thinGhostBand;
+  bake.stats.planeBand = bake.valued.planeBand;
   bake.stats.cuts = system.cutCount;
   bake.stats.levels = solver.levelCount();
   bake.stats.secondsSystem = secondsSince(t0);

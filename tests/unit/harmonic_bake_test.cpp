@@ -244,6 +244,52 @@ TEST(HarmonicBake, SharpTetrahedronTipsSampleBarycentric) {
   }
 }
 
+// Features thinner than half a voxel: a box 150 x 1 x 1 (0.43 voxel thick at 64) has a single
+// line of inside samples, and a plate 1 x 1 x 0.006 (0.38 voxel) a single layer; their cuts are
+// all within ~0.25 voxel of them, below the ghost weight of pass 1. The thin-ghost and plane
+// passes give the ring around them linear-exact values: before them it fell to the neighbour
+// mean and trilinear linear precision at inside points was 4.7e-3 / 2.1e-3 x diagonal.
+TEST(HarmonicBake, SubHalfVoxelFeaturesKeepLinearPrecisionWhenSampled) {
+  struct Case {
+    const char* name;
+    double sx, sy, sz;
+  };
+  for (const Case& c : {Case{"box 150:1:1", 150.0, 1.0, 1.0}, Case{"plate 1:1:0.006", 1.0, 1.0, 0.006}}) {
+    TriangleMesh mesh = testing::cubeMesh();
+    for (auto& p : mesh.points) p = Vec3(p.x * c.sx, p.y * c.sy, p.z * c.sz);
+    const Cage cage = cageOf(mesh);
+    const Baked b = bakeOf(cage, 64);
+    EXPECT_EQ(b.bake.stats.unresolvedBand, 0) << c.name;
+    EXPECT_GT(b.bake.stats.thinGhostBand + b.bake.stats.planeBand, 0) << c.name;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> unit(0.02, 0.98);
+    double unity = 0.0, linear = 0.0;
+    std::size_t missing = 0;
+    std::vector<double> w;
+    for (int n = 0; n < 4000; ++n) {
+      const Vec3 p(unit(rng) * c.sx, unit(rng) * c.sy, unit(rng) * c.sz);
+      if (!b.sample(p, w)) {
+        ++missing;
+        continue;
+      }
+      double sum = 0.0;
+      Vec3 x(0, 0, 0);
+      for (std::size_t v = 0; v < cage.vertexCount(); ++v) {
+        sum += w[v];
+        x = x + w[v] * cage.vertices[v];
+      }
+      unity = std::max(unity, std::fabs(sum - 1.0));
+      linear = std::max(linear, norm(x - p) / cage.diagonal);
+    }
+    EXPECT_EQ(missing, 0u) << c.name;
+    EXPECT_LE(unity, 1e-6) << c.name;
+    EXPECT_LE(linear, 1e-5) << c.name;
+    std::printf("%s @64: thin-ghost %lld, plane %lld, averaged %lld band samples; trilinear |sum w - 1| %.2e, linear %.2e x diagonal\n",
+                c.name, (long long)b.bake.stats.thinGhostBand, (long long)b.bake.stats.planeBand,
+                (long long)b.bake.stats.averagedBand, unity, linear);
+  }
+}
+
 // A 2-degree wedge: its clipped cells reach far beyond the last inside sample, where the reach
 // pass extrapolates from two early samples per line (bounded by construction: error x (2m + 1),
 // no compounding). Checks the values it gives: sum w = 1 and within a few units everywhere.

@@ -17,9 +17,18 @@
 //    first two consecutive samples A = E + m d, B = E + (m + 1) d valued by the passes above,
 //    (m + 1) u(A) - m u(B), averaged over the directions with the smallest m. Reading only
 //    earlier passes, it amplifies their errors by at most 2m + 1, never compounding.
-//  - last passes, band samples still without a value (around features thinner than a voxel,
-//    where an isolated inside sample has no two-sample lines): the mean of the valued 26
-//    neighbours. This keeps sum w = 1 but not linear precision (counted in averagedBand).
+//  - then, for samples still without a value, the pass-1 ghost values whose thetas summed below
+//    kMinGhostWeight (beside a feature thinner than half a voxel every cut is close to its
+//    inside sample; a point inside the cage between A and the cut weights E by <= theta, which
+//    offsets the 1 / theta);
+//  - then plane passes (kMaxPlanePasses): over the pairs of perpendicular axis directions d1, d2
+//    with E + d1, E + d2 and E + d1 + d2 valued earlier, u(E + d1) + u(E + d2) - u(E + d1 + d2)
+//    (a parallelogram's fourth corner: linear-exact, errors x3), averaged: the diagonal corners
+//    beside a single line or layer of inside samples, in a feature thinner than half a voxel,
+//    that no two-sample line reaches;
+//  - last passes, band samples still without a value (the ring two samples out of a feature
+//    thinner than half a voxel): the mean of the valued 26 neighbours. This keeps sum w = 1 but
+//    not linear precision (counted in averagedBand).
 #pragma once
 
 #include <cstdint>
@@ -35,6 +44,7 @@ struct ValuedSamples {
   static constexpr double kMinGhostWeight = 0.25;
   static constexpr int kMaxLinePasses = 4;
   static constexpr int kMaxReach = 32;  // samples walked along a direction in the reach pass
+  static constexpr int kMaxPlanePasses = 2;
 
   std::vector<std::int64_t> samples;  // sorted flat sample indices
   std::vector<ValuedKind> kind;
@@ -44,10 +54,11 @@ struct ValuedSamples {
   // Band recipes in evaluation order. Ghost terms are (valued index of A, theta, value row);
   // line terms (valued index of A = E + m d, valued index of E + (m + 1) d, m): value
   // (m + 1) u(A) - m u(B), m = 1 in the line passes.
-  enum class RecipeKind : std::uint8_t { Ghost, Line, Mean };
+  // Plane terms (valued indices of E + d1, E + d2, E + d1 + d2): u(a) + u(b) - u(c).
+  enum class RecipeKind : std::uint8_t { Ghost, Line, Mean, Plane };
   struct Recipe {
     std::int32_t target;     // valued index
-    std::int32_t termBegin;  // into ghostTerms (Ghost) or lineTerms (Line, Mean: far = -1)
+    std::int32_t termBegin;  // into ghostTerms (Ghost), lineTerms (Line, Mean: far = -1) or planeTerms
     std::int32_t termEnd;
     RecipeKind kind;
   };
@@ -63,8 +74,14 @@ struct ValuedSamples {
   std::vector<Recipe> recipes;
   std::vector<GhostTerm> ghostTerms;
   std::vector<LineTerm> lineTerms;
+  struct PlaneTerm {
+    std::int32_t a, b, c;
+  };
+  std::vector<PlaneTerm> planeTerms;
 
   std::int64_t bandSamples = 0;      // band samples with a value
+  std::int64_t thinGhostBand = 0;    // of which by ghost values with thetas summing below kMinGhostWeight
+  std::int64_t planeBand = 0;        // of which by parallelogram completion
   std::int64_t averagedBand = 0;     // of which by the neighbour mean (no linear precision)
   std::int64_t unresolvedBand = 0;   // band samples left without one
   int passes = 0;
