@@ -139,7 +139,7 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     double weight = 0.0;
     for (; q < pending.size() && pending[q].band == pending[p].band; ++q) weight += pending[q].term.theta;
     if (weight >= ValuedSamples::kMinGhostWeight) addGhost(p, q, 1);
-    else lightGhosts.push_back({p, q});
+    else if (weight >= ValuedSamples::kMinThinGhostWeight) lightGhosts.push_back({p, q});
     p = q;
   }
   v.passes = 1;

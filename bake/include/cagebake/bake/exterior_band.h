@@ -18,7 +18,7 @@
 //    (m + 1) u(A) - m u(B), averaged over the directions with the smallest m. Reading only
 //    earlier passes, it amplifies their errors by at most 2m + 1, never compounding.
 //  - then, for samples still without a value, the pass-1 ghost values whose thetas summed below
-//    kMinGhostWeight (beside a feature thinner than half a voxel every cut is close to its
+//    kMinGhostWeight (but >= kMinThinGhostWeight) (beside a feature thinner than half a voxel every cut is close to its
 //    inside sample; a point inside the cage between A and the cut weights E by <= theta, which
 //    offsets the 1 / theta);
 //  - then plane passes (kMaxPlanePasses): over the pairs of perpendicular axis directions d1, d2
@@ -42,6 +42,9 @@ enum class ValuedKind : std::uint8_t { Unknown = 0, Dirichlet = 1, Band = 2 };
 
 struct ValuedSamples {
   static constexpr double kMinGhostWeight = 0.25;
+  // The thin-ghost pass's floor: its values carry A's error x 1 / theta (<= 100 here), which a
+  // point of a cell the cage surface cuts obliquely need not offset.
+  static constexpr double kMinThinGhostWeight = 0.01;
   static constexpr int kMaxLinePasses = 4;
   static constexpr int kMaxReach = 32;  // samples walked along a direction in the reach pass
   static constexpr int kMaxPlanePasses = 2;
