@@ -29,7 +29,7 @@ std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes) {
   const auto& s = bake.stats;
   std::string j = "{\"voxels\":{\"samples\":" + std::to_string(s.samples) + ",\"inside\":" + std::to_string(s.insideSamples) +
                   ",\"unknowns\":" + std::to_string(s.unknowns) + ",\"dirichlet\":" + std::to_string(s.dirichletSamples) +
-                  ",\"band\":" + std::to_string(s.bandSamples) + ",\"band_thin_ghost\":" + std::to_string(s.thinGhostBand) + ",\"band_plane\":" + std::to_string(s.planeBand) + ",\"band_averaged\":" + std::to_string(s.averagedBand) + ",\"band_unresolved\":" + std::to_string(s.unresolvedBand) +
+                  ",\"band\":" + std::to_string(s.bandSamples) + ",\"band_wall\":" + std::to_string(s.wallBand) + ",\"band_thin_ghost\":" + std::to_string(s.thinGhostBand) + ",\"band_plane\":" + std::to_string(s.planeBand) + ",\"band_averaged\":" + std::to_string(s.averagedBand) + ",\"band_unresolved\":" + std::to_string(s.unresolvedBand) +
                   "},\"crossings\":" + std::to_string(s.crossings) + ",\"cuts\":" + std::to_string(s.cuts) +
                   ",\"repaired_segments\":" + std::to_string(s.repairedSegments) + ",\"levels\":" + std::to_string(s.levels) +
                   ",\"blocks\":[";

@@ -212,6 +212,36 @@ std::int64_t cutsOfLine(const CageVoxelization& vox, int a, std::int64_t line, E
 
 }  // namespace
 
+std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox) {
+  std::vector<harmonic::WallCut> walls;
+  const auto& classes = vox.system.classes;
+  for (int a = 0; a < 3; ++a) {
+    const AxisCrossings& ax = vox.axes[std::size_t(a)];
+    const std::int64_t lines = std::int64_t(ax.lineStart.size()) - 1;
+    for (std::int64_t line = 0; line < lines; ++line) {
+      const std::int64_t begin = ax.lineStart[std::size_t(line)], end = ax.lineStart[std::size_t(line) + 1];
+      if (end - begin < 2) continue;
+      const LineGeometry g = lineGeometry(vox.domain, a, line);
+      std::int64_t lo = begin, hi = begin;
+      for (std::int32_t i = 0; i + 1 < g.length; ++i) {
+        while (lo < end && !ax.crossings[std::size_t(lo)].atOrAfter(i)) ++lo;
+        if (hi < lo) hi = lo;
+        while (hi < end && ax.crossings[std::size_t(hi)].atOrBefore(i + 1)) ++hi;
+        if (hi - lo < 2) continue;
+        const std::int64_t sA = g.base + g.stride * i, sB = sA + g.stride;
+        if (classes[std::size_t(sA)] != harmonic::SampleClass::Outside || classes[std::size_t(sB)] != harmonic::SampleClass::Outside)
+          continue;
+        const auto& X = ax.crossings;
+        walls.push_back({sA, X[std::size_t(lo)].position - i, X[std::size_t(lo) + 1].position - i, std::int32_t(vox.rowOf(a, lo)),
+                         std::int32_t(vox.rowOf(a, lo + 1))});
+        walls.push_back({sB, (i + 1) - X[std::size_t(hi) - 1].position, (i + 1) - X[std::size_t(hi) - 2].position,
+                         std::int32_t(vox.rowOf(a, hi - 1)), std::int32_t(vox.rowOf(a, hi - 2))});
+      }
+    }
+  }
+  return walls;
+}
+
 std::int64_t CageVoxelization::rowOf(int a, std::int64_t c) const {
   std::int64_t offset = 0;
   for (int k = 0; k < a; ++k) offset += std::int64_t(axes[std::size_t(k)].crossings.size());

@@ -15,6 +15,7 @@ using Recipe = ValuedSamples::Recipe;
 using GhostTerm = ValuedSamples::GhostTerm;
 using LineTerm = ValuedSamples::LineTerm;
 using PlaneTerm = ValuedSamples::PlaneTerm;
+using WallTerm = ValuedSamples::WallTerm;
 using RecipeKind = ValuedSamples::RecipeKind;
 
 // out[s] = 1 where some in[] sample within `width` along `axis` is set.
@@ -46,11 +47,11 @@ void forEachDirection(F&& f) {
 
 std::size_t ValuedSamples::bytes() const {
   return samples.size() * (8 + 1 + 4) + recipes.size() * sizeof(Recipe) + ghostTerms.size() * sizeof(GhostTerm) +
-         lineTerms.size() * sizeof(LineTerm) + planeTerms.size() * sizeof(PlaneTerm);
+         lineTerms.size() * sizeof(LineTerm) + planeTerms.size() * sizeof(PlaneTerm) + wallTerms.size() * sizeof(WallTerm);
 }
 
 ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>& cuts, int width,
-                                const std::vector<std::uint8_t>* alsoValued) {
+                                const std::vector<std::uint8_t>* alsoValued, const std::vector<WallCut>* walls) {
   const std::int64_t dims[3] = {sys.nx, sys.ny, sys.nz};
   const std::int64_t total = dims[0] * dims[1] * dims[2];
   const auto interior = [&](std::int64_t s) { return sys.classes[std::size_t(s)] != SampleClass::Outside; };
@@ -186,19 +187,45 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     if (valued == 0) break;
     v.passes = current;
   }
+  // Wall pass: exact boundary values of two crossings on one axis segment, extended to E (the
+  // reach pass below may extrapolate from them).
+  if (remaining > 0 && walls && !walls->empty()) {
+    std::vector<std::pair<std::int32_t, ValuedSamples::WallTerm>> found;
+    for (const WallCut& w : *walls) {
+      const std::int32_t i = valuedOf[std::size_t(w.sample)];
+      if (i < 0 || pass[std::size_t(i)] != kUnset || !(w.theta2 > w.theta1)) continue;
+      const double a = w.theta1 / (w.theta2 - w.theta1);
+      if (a <= ValuedSamples::kMaxWallAmplification) found.push_back({i, {w.row1, w.row2, a}});
+    }
+    std::stable_sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    const std::uint8_t current = std::uint8_t(v.passes + 1);
+    for (std::size_t p = 0; p < found.size();) {
+      Recipe r{found[p].first, std::int32_t(v.wallTerms.size()), 0, RecipeKind::Wall};
+      std::size_t q = p;
+      for (; q < found.size() && found[q].first == found[p].first; ++q) v.wallTerms.push_back(found[q].second);
+      r.termEnd = std::int32_t(v.wallTerms.size());
+      v.recipes.push_back(r);
+      pass[std::size_t(r.target)] = current;
+      --remaining;
+      ++v.wallBand;
+      p = q;
+    }
+    if (v.wallBand > 0) v.passes = current;
+  }
   // Reach pass: linear extrapolation from the first two consecutive samples valued above, along
   // each direction, however far (up to kMaxReach); only the nearest directions count.
   if (remaining > 0) {
     const std::uint8_t reach = std::uint8_t(v.passes + 1);
+    const auto early = [&](std::int32_t k) { return k >= 0 && pass[std::size_t(k)] < reach; };
     valuePass(RecipeKind::Line, reach, [&](std::int64_t s, const std::int64_t* c, std::int32_t termBegin) {
       int best = ValuedSamples::kMaxReach + 1;
       forEachDirection([&](int dx, int dy, int dz) {
         const std::int64_t step = stepOf(dx, dy, dz);
         for (int m = 1; m <= std::min(best, ValuedSamples::kMaxReach) && inGrid(c, m + 1, dx, dy, dz); ++m) {
           const std::int32_t a = valuedOf[std::size_t(s + m * step)];
-          if (a < 0 || pass[std::size_t(a)] >= reach) continue;  // walk on to the first early sample
+          if (!early(a)) continue;  // walk on to the first early sample
           const std::int32_t b = valuedOf[std::size_t(s + (m + 1) * step)];
-          if (b >= 0 && pass[std::size_t(b)] < reach) {
+          if (early(b)) {
             if (m < best) {  // a nearer direction: drop the farther ones found so far
               best = m;
               v.lineTerms.resize(std::size_t(termBegin));
@@ -295,6 +322,8 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       w.planeTerms.push_back({newIndex[std::size_t(t.a)], newIndex[std::size_t(t.b)], newIndex[std::size_t(t.c)]});
     w.planeBand = v.planeBand;
     w.thinGhostBand = v.thinGhostBand;
+    w.wallTerms = v.wallTerms;
+    w.wallBand = v.wallBand;
     w.bandSamples = v.bandSamples;
     w.averagedBand = v.averagedBand;
     w.unresolvedBand = v.unresolvedBand;
@@ -341,6 +370,20 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
         weight += g.theta;
       }
       for (int l = 0; l < lanes; ++l) o[l] /= weight;
+    } else if (rc.kind == RecipeKind::Wall) {
+      const auto addRow = [&](std::int32_t row, double c) {
+        for (std::int64_t e = values.rowStart[std::size_t(row)]; e < values.rowStart[std::size_t(row) + 1]; ++e) {
+          const std::int32_t col = values.column[std::size_t(e)];
+          if (col >= firstColumn && col < lastColumn) o[col - firstColumn] += c * values.value[std::size_t(e)];
+        }
+      };
+      for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+        const WallTerm& term = wallTerms[std::size_t(t)];
+        addRow(term.row1, 1.0 + term.a);
+        addRow(term.row2, -term.a);
+      }
+      const double inv = 1.0 / double(rc.termEnd - rc.termBegin);
+      for (int l = 0; l < lanes; ++l) o[l] *= inv;
     } else if (rc.kind == RecipeKind::Plane) {
       for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
         const PlaneTerm& term = planeTerms[std::size_t(t)];

@@ -136,7 +136,8 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   const harmonic::Mgpcg solver(system, mg);
   {
     const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, bake.domain);
-    bake.valued = harmonic::planValuedSamples(system, vox.system.cuts, 2, &clipped);
+    const std::vector<harmonic::WallCut> walls = wallCuts(vox);
+    bake.valued = harmonic::planValuedSamples(system, vox.system.cuts, 2, &clipped, &walls);
   }
   std::vector<harmonic::Cut>().swap(vox.system.cuts);
   std::vector<harmonic::SampleClass>().swap(vox.system.classes);
@@ -150,6 +151,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.unresolvedBand = bake.valued.unresolvedBand;
   bake.stats.averagedBand = bake.valued.averagedBand;
   bake.stats.thinGhostBand = bake.valued.thinGhostBand;
+  bake.stats.wallBand = bake.valued.wallBand;
   bake.stats.planeBand = bake.valued.planeBand;
   bake.stats.cuts = system.cutCount;
   bake.stats.levels = solver.levelCount();

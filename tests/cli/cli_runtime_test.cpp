@@ -271,35 +271,50 @@ TEST_F(CliRuntime, OgreFromASmallBake) {
   EXPECT_EQ(maxDifference(parseXyz(readFile(path("rest.xyz"))), model), 0.0);
 }
 
-// A flat bipyramid (200 rim vertices, radius 0.5, apexes at +-0.01: 0.64 voxel thick at its
-// centre at resolution 64, much less towards the rim): near the rim the band's extrapolation
-// gives weights far outside [0, 1] (the stress review measured -26.8 .. 25.1 at this point,
-// walk on spheres 0 .. 0.6), and bind says so; a resolved point of the same bake does not warn.
+// Flat bipyramids, 200 rim vertices of radius 0.5, apexes at +-h. With h = 0.05 at resolution 32
+// the band's reach pass still extrapolates over many samples near the rim: weights of -3.1 .. 6.4
+// at this point, and bind says so. With h = 0.01 at 64 the same happened (-26.8 .. 25.1, walk on
+// spheres 0 .. 0.6) until the wall pass: the weights there are now 0.045 / 0.029 on the apexes,
+// as walk on spheres gives, and bind does not warn.
 TEST_F(CliRuntime, BindWarnsAboutWeightsFarOutsideTheUnitInterval) {
-  TestMesh m;
-  const int n = 200;
-  for (int k = 0; k < n; ++k) {
-    const double a = 2.0 * 3.14159265358979323846 * k / n;
-    m.vertices.push_back({0.5 * std::cos(a), 0.5 * std::sin(a), 0.0});
-  }
-  m.vertices.push_back({0.0, 0.0, 0.01});
-  m.vertices.push_back({0.0, 0.0, -0.01});
-  for (int k = 0; k < n; ++k) {
-    const int next = (k + 1) % n;
-    m.faces.push_back({k, next, n});
-    m.faces.push_back({next, k, n + 1});
-  }
-  const std::string cage = input("bipyramid.obj", m.obj()), bake = path("bipyramid.vdb");
-  ASSERT_EQ(run({"bake", cage, "-o", bake, "--resolution", "64", "--quiet"}).exitCode, 0);
-  const std::string nearRim = input("rim.xyz", "0.4284634 -0.1752263 0.0001582\n");
-  const RunResult wild = run({"bind", bake, nearRim, "-o", path("rim.cbw")});
+  const auto bipyramid = [](double h) {
+    TestMesh m;
+    const int n = 200;
+    m.vertices.push_back({0.0, 0.0, h});
+    m.vertices.push_back({0.0, 0.0, -h});
+    for (int k = 0; k < n; ++k) {
+      const double a = 2.0 * 3.14159265358979323846 * k / n;
+      m.vertices.push_back({0.5 * std::cos(a), 0.5 * std::sin(a), 0.0});
+    }
+    for (int k = 0; k < n; ++k) {
+      const int p = 2 + k, q = 2 + (k + 1) % n;
+      m.faces.push_back({0, p, q});
+      m.faces.push_back({1, q, p});
+    }
+    return m;
+  };
+  const std::string flat = input("flat.obj", bipyramid(0.05).obj()), flatBake = path("flat.vdb");
+  ASSERT_EQ(run({"bake", flat, "-o", flatBake, "--resolution", "32", "--quiet"}).exitCode, 0);
+  const std::string nearRim = input("rim.xyz", "0.45168427974909608 -0.20154694456244837 -0.00040704489151449641\n");
+  const RunResult wild = run({"bind", flatBake, nearRim, "-o", path("rim.cbw")});
   ASSERT_EQ(wild.exitCode, 0) << wild.describe();
   EXPECT_NE(wild.err.find("1 points inside the cage got weights outside [-0.5, 1.5]"), std::string::npos) << wild.err;
   EXPECT_NE(wild.err.find("rebake with a higher --resolution"), std::string::npos) << wild.err;
-  const std::string centre = input("centre.xyz", "0.01 0.02 0.001\n");
-  const RunResult tame = run({"bind", bake, centre, "-o", path("centre.cbw")});
+
+  const std::string thin = input("thin.obj", bipyramid(0.01).obj()), thinBake = path("thin.vdb");
+  ASSERT_EQ(run({"bake", thin, "-o", thinBake, "--resolution", "64", "--quiet"}).exitCode, 0);
+  const std::string point = input("point.xyz", "0.4284634 -0.1752263 0.0001582\n"), csv = path("point.csv");
+  const RunResult tame = run({"bind", thinBake, point, "-o", csv});
   ASSERT_EQ(tame.exitCode, 0) << tame.describe();
   EXPECT_EQ(tame.err.find("outside [-0.5, 1.5]"), std::string::npos) << tame.err;
+  // Walk on spheres (1e5 walks, standard error <= 7e-4): 0.045 and 0.029 on the two apexes.
+  const std::string rows = readFile(csv);
+  const std::size_t line = rows.find('\n');
+  ASSERT_NE(line, std::string::npos);
+  double w0 = 0.0, w1 = 0.0;
+  ASSERT_EQ(std::sscanf(rows.c_str() + line + 1, "%lf,%lf", &w0, &w1), 2) << rows.substr(0, 200);
+  EXPECT_NEAR(w0, 0.045, 5e-3);
+  EXPECT_NEAR(w1, 0.029, 5e-3);
 }
 
 }  // namespace

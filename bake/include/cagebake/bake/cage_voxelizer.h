@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "cagebake/bake/bake_domain.h"
+#include "cagebake/bake/exterior_band.h"
 #include "cagebake/bake/laplace_system.h"
 #include "cagebake/grids/cage.h"
 
@@ -80,5 +81,9 @@ struct CageVoxelization {
 std::size_t estimateVoxelizationBytes(const Cage& cage, const BakeDomain& domain);
 
 CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double tinyTheta = 1e-3);
+
+// The axis segments between two exterior samples that cross the cage at least twice (walls
+// thinner than a voxel), one WallCut per end (exterior_band.h). Needs vox.axes and the classes.
+std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox);
 
 }  // namespace cagebake

@@ -12,6 +12,10 @@
 //  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
 //    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them
 //    (kMaxLinePasses rounds: chained averages amplify errors across a front, ~x1.4 per round);
+//  - then, for samples beside a wall thinner than a voxel (an axis segment to an exterior
+//    neighbour crossing the cage twice), the line through the two crossings' exact boundary
+//    values extended to E (no solver error; amplification <= kMaxWallAmplification): near a
+//    thin plate's rim the reach below extrapolated over 10-20 samples into weights of +-27;
 //  - then one reach pass for samples further out (the corners of cells the cage clips near a
 //    sharp tip can lie many samples beyond the last inside one): along each direction, the
 //    first two consecutive samples A = E + m d, B = E + (m + 1) d valued by the passes above,
@@ -40,6 +44,15 @@ namespace cagebake::harmonic {
 
 enum class ValuedKind : std::uint8_t { Unknown = 0, Dirichlet = 1, Band = 2 };
 
+// An axis segment from an exterior sample to its exterior neighbour that crosses the cage at
+// least twice (a wall thinner than a voxel): the two crossings nearest the sample, at theta1 <
+// theta2 from it, with their boundary value rows (cage_voxelizer.h, wallCuts).
+struct WallCut {
+  std::int64_t sample;
+  double theta1, theta2;
+  std::int32_t row1, row2;
+};
+
 struct ValuedSamples {
   static constexpr double kMinGhostWeight = 0.25;
   // The thin-ghost pass's floor: its values carry A's error x 1 / theta (<= 100 here), which a
@@ -48,6 +61,8 @@ struct ValuedSamples {
   static constexpr int kMaxLinePasses = 4;
   static constexpr int kMaxReach = 32;  // samples walked along a direction in the reach pass
   static constexpr int kMaxPlanePasses = 2;
+  // Wall terms extrapolate exact boundary values by this factor at most (see WallTerm).
+  static constexpr double kMaxWallAmplification = 16.0;
 
   std::vector<std::int64_t> samples;  // sorted flat sample indices
   std::vector<ValuedKind> kind;
@@ -58,7 +73,9 @@ struct ValuedSamples {
   // line terms (valued index of A = E + m d, valued index of E + (m + 1) d, m): value
   // (m + 1) u(A) - m u(B), m = 1 in the line passes.
   // Plane terms (valued indices of E + d1, E + d2, E + d1 + d2): u(a) + u(b) - u(c).
-  enum class RecipeKind : std::uint8_t { Ghost, Line, Mean, Plane };
+  // Wall terms (boundary rows of the two crossings, a = theta1 / (theta2 - theta1)):
+  // (1 + a) g1 - a g2, the line through the two surface points extended to E.
+  enum class RecipeKind : std::uint8_t { Ghost, Line, Mean, Plane, Wall };
   struct Recipe {
     std::int32_t target;     // valued index
     std::int32_t termBegin;  // into ghostTerms (Ghost), lineTerms (Line, Mean: far = -1) or planeTerms
@@ -81,8 +98,14 @@ struct ValuedSamples {
     std::int32_t a, b, c;
   };
   std::vector<PlaneTerm> planeTerms;
+  struct WallTerm {
+    std::int32_t row1, row2;
+    double a;
+  };
+  std::vector<WallTerm> wallTerms;
 
   std::int64_t bandSamples = 0;      // band samples with a value
+  std::int64_t wallBand = 0;         // of which from two crossings of a sub-voxel wall
   std::int64_t thinGhostBand = 0;    // of which by ghost values with thetas summing below kMinGhostWeight
   std::int64_t planeBand = 0;        // of which by parallelogram completion
   std::int64_t averagedBand = 0;     // of which by the neighbour mean (no linear precision)
@@ -102,7 +125,9 @@ struct ValuedSamples {
 // band is every exterior sample within `width` of an inside one plus, when given, every sample
 // marked in `alsoValued` (one byte per sample: surfaceCellCorners, the corners of the cells the
 // cage clips, which trilinear sampling inside the cage reads even far from any inside sample).
+// `walls` (optional): the sub-voxel walls beside exterior samples, for the wall pass.
 ValuedSamples planValuedSamples(const LaplaceSystem& system, const std::vector<Cut>& cuts, int width = 2,
-                                const std::vector<std::uint8_t>* alsoValued = nullptr);
+                                const std::vector<std::uint8_t>* alsoValued = nullptr,
+                                const std::vector<WallCut>* walls = nullptr);
 
 }  // namespace cagebake::harmonic

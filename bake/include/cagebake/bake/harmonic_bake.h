@@ -45,6 +45,7 @@ struct HarmonicBakeStats {
   std::int64_t unknowns = 0;          // solved for
   std::int64_t dirichletSamples = 0;  // inside samples on the surface (tiny-theta rule)
   std::int64_t bandSamples = 0;       // exterior samples with extrapolated values
+  std::int64_t wallBand = 0;          // band samples from the two crossings of a sub-voxel wall
   std::int64_t thinGhostBand = 0;     // band samples by small-theta ghost values (thin features)
   std::int64_t planeBand = 0;         // band samples by parallelogram completion (thin features)
   std::int64_t averagedBand = 0;      // band samples by the neighbour mean (thin features)
