@@ -271,12 +271,31 @@ TEST_F(CliRuntime, OgreFromASmallBake) {
   EXPECT_EQ(maxDifference(parseXyz(readFile(path("rest.xyz"))), model), 0.0);
 }
 
-// Flat bipyramids, 200 rim vertices of radius 0.5, apexes at +-h. With h = 0.05 at resolution 32
-// the band's reach pass still extrapolates over many samples near the rim: weights of -3.1 .. 6.4
-// at this point, and bind says so. With h = 0.01 at 64 the same happened (-26.8 .. 25.1, walk on
-// spheres 0 .. 0.6) until the wall pass: the weights there are now 0.045 / 0.029 on the apexes,
-// as walk on spheres gives, and bind does not warn.
+// A box 1000 x 1 x 1 turned off the axes (0.064 voxel thick at 64): its band still extrapolates
+// far near the inside points (weights -1.14 .. 1.15 at this point), and bind says so. A flat
+// bipyramid (200 rim vertices of radius 0.5, apexes +-0.01) at 64 did the same (-26.8 .. 25.1,
+// walk on spheres 0 .. 0.6) until the wall pass: the weights there are now 0.045 / 0.029 on the
+// apexes, as walk on spheres gives, and bind does not warn.
 TEST_F(CliRuntime, BindWarnsAboutWeightsFarOutsideTheUnitInterval) {
+  TestMesh box;
+  box.vertices = {{0, 0, 0},
+                  {0.58475076390053959, -0.70587894221168512, 0.39975175179084343},
+                  {-0.13514279415585051, -0.93027643551669581, 1.0565614883716425},
+                  {-0.7198935580563901, -0.22439749330501069, 0.65680973658079911},
+                  {-373.9248710458379, -671.84870613891951, -639.37430889332211},
+                  {-373.34012028193735, -672.55458508113122, -638.97455714153125},
+                  {-374.06001383999376, -672.77898257443621, -638.31774740495041},
+                  {-374.64476460389432, -672.0731036322245, -638.71749915674127}};
+  box.faces = {{3, 2, 1}, {3, 1, 0}, {4, 5, 6}, {4, 6, 7}, {0, 4, 7}, {0, 7, 3},
+               {2, 6, 5}, {2, 5, 1}, {1, 5, 4}, {1, 4, 0}, {3, 7, 6}, {3, 6, 2}};
+  const std::string rod = input("rod.obj", box.obj()), rodBake = path("rod.vdb");
+  ASSERT_EQ(run({"bake", rod, "-o", rodBake, "--resolution", "64", "--quiet"}).exitCode, 0);
+  const std::string inRod = input("in_rod.xyz", "-370.73063549079262 -665.0876387261842 -632.04176567476134\n");
+  const RunResult wild = run({"bind", rodBake, inRod, "-o", path("in_rod.cbw")});
+  ASSERT_EQ(wild.exitCode, 0) << wild.describe();
+  EXPECT_NE(wild.err.find("1 points inside the cage got weights outside [-0.5, 1.5]"), std::string::npos) << wild.err;
+  EXPECT_NE(wild.err.find("rebake with a higher --resolution"), std::string::npos) << wild.err;
+
   const auto bipyramid = [](double h) {
     TestMesh m;
     const int n = 200;
@@ -293,14 +312,6 @@ TEST_F(CliRuntime, BindWarnsAboutWeightsFarOutsideTheUnitInterval) {
     }
     return m;
   };
-  const std::string flat = input("flat.obj", bipyramid(0.05).obj()), flatBake = path("flat.vdb");
-  ASSERT_EQ(run({"bake", flat, "-o", flatBake, "--resolution", "32", "--quiet"}).exitCode, 0);
-  const std::string nearRim = input("rim.xyz", "0.45168427974909608 -0.20154694456244837 -0.00040704489151449641\n");
-  const RunResult wild = run({"bind", flatBake, nearRim, "-o", path("rim.cbw")});
-  ASSERT_EQ(wild.exitCode, 0) << wild.describe();
-  EXPECT_NE(wild.err.find("1 points inside the cage got weights outside [-0.5, 1.5]"), std::string::npos) << wild.err;
-  EXPECT_NE(wild.err.find("rebake with a higher --resolution"), std::string::npos) << wild.err;
-
   const std::string thin = input("thin.obj", bipyramid(0.01).obj()), thinBake = path("thin.vdb");
   ASSERT_EQ(run({"bake", thin, "-o", thinBake, "--resolution", "64", "--quiet"}).exitCode, 0);
   const std::string point = input("point.xyz", "0.4284634 -0.1752263 0.0001582\n"), csv = path("point.csv");
