@@ -9,13 +9,13 @@
 //    the ghost value u_A + (g - u_A) / theta of each cut, averaged with weights theta (a cut
 //    close to A extrapolates the solver's error by 1/theta, so it counts less); used when the
 //    thetas sum to >= kMinGhostWeight;
-//  - then, for samples beside a wall thinner than a voxel (an axis segment to an exterior
-//    neighbour crossing the cage twice), the line through the two crossings' exact boundary
-//    values extended to E (no solver error; amplification <= kMaxWallAmplification): near a
-//    thin plate's rim the extrapolation below had reached weights of +-27;
 //  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
 //    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them
 //    (kMaxLinePasses rounds: chained averages amplify errors across a front, ~x1.4 per round);
+//  - then, for samples beside a wall thinner than a voxel (an axis segment to an exterior
+//    neighbour crossing the cage twice), the line through the two crossings' exact boundary
+//    values extended to E (no solver error; amplification <= kMaxWallAmplification): near a
+//    thin plate's rim the reach below extrapolated over 10-20 samples into weights of +-27;
 //  - then one reach pass for samples further out (the corners of cells the cage clips near a
 //    sharp tip can lie many samples beyond the last inside one): along each direction, the
 //    first two consecutive samples A = E + m d, B = E + (m + 1) d valued by the passes above,
