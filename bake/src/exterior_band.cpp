@@ -34,6 +34,16 @@ void dilateAxis(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>& 
   });
 }
 
+// out[c - firstColumn] += coefficient x the value of boundary row `row` in column c, for its
+// columns c in [firstColumn, firstColumn + lanes): Dirichlet samples, ghost and wall terms.
+void addBoundaryRow(const BoundaryValues& values, std::int32_t row, double coefficient, std::int32_t firstColumn, int lanes,
+                    double* out) {
+  for (std::int64_t e = values.rowStart[std::size_t(row)]; e < values.rowStart[std::size_t(row) + 1]; ++e) {
+    const std::int32_t c = values.column[std::size_t(e)];
+    if (c >= firstColumn && c < firstColumn + lanes) out[c - firstColumn] += coefficient * values.value[std::size_t(e)];
+  }
+}
+
 // Calls f(dx, dy, dz) for the 26 neighbour directions, z slowest (the order recipes list them).
 template <class F>
 void forEachDirection(F&& f) {
@@ -260,8 +270,7 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     const std::uint8_t current = std::uint8_t(v.passes + 1);
     const std::int64_t valued = valuePass(RecipeKind::Plane, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
       const auto earlier = [&](int dx, int dy, int dz) -> std::int32_t {
-        const std::int64_t x = c[0] + dx, y = c[1] + dy, z = c[2] + dz;
-        if (x < 0 || y < 0 || z < 0 || x >= dims[0] || y >= dims[1] || z >= dims[2]) return -1;
+        if (!inGrid(c, 1, dx, dy, dz)) return -1;
         const std::int32_t k = valuedOf[std::size_t(s + stepOf(dx, dy, dz))];
         return k >= 0 && pass[std::size_t(k)] < current ? k : -1;
       };
@@ -336,7 +345,6 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
 
 void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& values, std::int32_t firstColumn, int lanes,
                              const double* x, double* out) const {
-  const std::int32_t lastColumn = firstColumn + lanes;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, samples.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       double* o = out + i * std::size_t(lanes);
@@ -344,11 +352,7 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
         std::memcpy(o, x + std::size_t(source[i]) * std::size_t(lanes), sizeof(double) * std::size_t(lanes));
       } else if (kind[i] == ValuedKind::Dirichlet) {
         std::fill(o, o + lanes, 0.0);
-        const std::int32_t row = source[i];
-        for (std::int64_t e = values.rowStart[std::size_t(row)]; e < values.rowStart[std::size_t(row) + 1]; ++e) {
-          const std::int32_t c = values.column[std::size_t(e)];
-          if (c >= firstColumn && c < lastColumn) o[c - firstColumn] += values.value[std::size_t(e)];
-        }
+        addBoundaryRow(values, source[i], 1.0, firstColumn, lanes, o);
       }
     }
   });
@@ -363,24 +367,15 @@ void ValuedSamples::evaluate(const LaplaceSystem& sys, const BoundaryValues& val
         const double* a = out + std::size_t(g.inside) * std::size_t(lanes);
         // theta * ghost = theta u_A + (g - u_A)
         for (int l = 0; l < lanes; ++l) o[l] += (g.theta - 1.0) * a[l];
-        for (std::int64_t e = values.rowStart[std::size_t(g.row)]; e < values.rowStart[std::size_t(g.row) + 1]; ++e) {
-          const std::int32_t c = values.column[std::size_t(e)];
-          if (c >= firstColumn && c < lastColumn) o[c - firstColumn] += values.value[std::size_t(e)];
-        }
+        addBoundaryRow(values, g.row, 1.0, firstColumn, lanes, o);
         weight += g.theta;
       }
       for (int l = 0; l < lanes; ++l) o[l] /= weight;
     } else if (rc.kind == RecipeKind::Wall) {
-      const auto addRow = [&](std::int32_t row, double c) {
-        for (std::int64_t e = values.rowStart[std::size_t(row)]; e < values.rowStart[std::size_t(row) + 1]; ++e) {
-          const std::int32_t col = values.column[std::size_t(e)];
-          if (col >= firstColumn && col < lastColumn) o[col - firstColumn] += c * values.value[std::size_t(e)];
-        }
-      };
       for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
         const WallTerm& term = wallTerms[std::size_t(t)];
-        addRow(term.row1, 1.0 + term.a);
-        addRow(term.row2, -term.a);
+        addBoundaryRow(values, term.row1, 1.0 + term.a, firstColumn, lanes, o);
+        addBoundaryRow(values, term.row2, -term.a, firstColumn, lanes, o);
       }
       const double inv = 1.0 / double(rc.termEnd - rc.termBegin);
       for (int l = 0; l < lanes; ++l) o[l] *= inv;

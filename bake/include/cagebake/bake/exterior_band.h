@@ -21,10 +21,10 @@
 //    first two consecutive samples A = E + m d, B = E + (m + 1) d valued by the passes above,
 //    (m + 1) u(A) - m u(B), averaged over the directions with the smallest m. Reading only
 //    earlier passes, it amplifies their errors by at most 2m + 1, never compounding.
-//  - then, for samples still without a value, the pass-1 ghost values whose thetas summed below
-//    kMinGhostWeight (but >= kMinThinGhostWeight) (beside a feature thinner than half a voxel every cut is close to its
-//    inside sample; a point inside the cage between A and the cut weights E by <= theta, which
-//    offsets the 1 / theta);
+//  - then, for samples still without a value, the pass-1 ghost values whose thetas summed to
+//    [kMinThinGhostWeight, kMinGhostWeight) (beside a feature thinner than half a voxel every
+//    cut is close to its inside sample; a point inside the cage between A and the cut weights E
+//    by <= theta, which offsets the 1 / theta);
 //  - then plane passes (kMaxPlanePasses): over the pairs of perpendicular axis directions d1, d2
 //    with E + d1, E + d2 and E + d1 + d2 valued earlier, u(E + d1) + u(E + d2) - u(E + d1 + d2)
 //    (a parallelogram's fourth corner: linear-exact, errors x3), averaged: the diagonal corners
@@ -78,7 +78,7 @@ struct ValuedSamples {
   enum class RecipeKind : std::uint8_t { Ghost, Line, Mean, Plane, Wall };
   struct Recipe {
     std::int32_t target;     // valued index
-    std::int32_t termBegin;  // into ghostTerms (Ghost), lineTerms (Line, Mean: far = -1) or planeTerms
+    std::int32_t termBegin;  // into ghostTerms (Ghost), lineTerms (Line, Mean: far = -1), planeTerms or wallTerms
     std::int32_t termEnd;
     RecipeKind kind;
   };
