@@ -212,8 +212,11 @@ std::int64_t cutsOfLine(const CageVoxelization& vox, int a, std::int64_t line, E
 
 }  // namespace
 
-std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox) {
+std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox, const Cage& cage) {
   std::vector<harmonic::WallCut> walls;
+  const auto opposite = [&](const AxisCrossing& c1, const AxisCrossing& c2) {
+    return dot(cage.normals[std::size_t(c1.triangle)], cage.normals[std::size_t(c2.triangle)]) < harmonic::kMaxOppositeWallCosine;
+  };
   const auto& classes = vox.system.classes;
   for (int a = 0; a < 3; ++a) {
     const AxisCrossings& ax = vox.axes[std::size_t(a)];
@@ -233,9 +236,10 @@ std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox) {
           continue;
         const auto& X = ax.crossings;
         walls.push_back({sA, X[std::size_t(lo)].position - i, X[std::size_t(lo) + 1].position - i, std::int32_t(vox.rowOf(a, lo)),
-                         std::int32_t(vox.rowOf(a, lo + 1))});
+                         std::int32_t(vox.rowOf(a, lo + 1)), opposite(X[std::size_t(lo)], X[std::size_t(lo) + 1])});
         walls.push_back({sB, (i + 1) - X[std::size_t(hi) - 1].position, (i + 1) - X[std::size_t(hi) - 2].position,
-                         std::int32_t(vox.rowOf(a, hi - 1)), std::int32_t(vox.rowOf(a, hi - 2))});
+                         std::int32_t(vox.rowOf(a, hi - 1)), std::int32_t(vox.rowOf(a, hi - 2)),
+                         opposite(X[std::size_t(hi) - 1], X[std::size_t(hi) - 2])});
       }
     }
   }

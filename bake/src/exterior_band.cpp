@@ -183,25 +183,12 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
     return valued;
   };
 
-  // Passes 2..: linear extrapolation along the 26 directions from samples valued earlier.
-  for (std::uint8_t current = 2; current <= 1 + ValuedSamples::kMaxLinePasses && remaining > 0; ++current) {
-    const std::int64_t valued = valuePass(RecipeKind::Line, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
-      forEachDirection([&](int dx, int dy, int dz) {
-        if (!inGrid(c, 2, dx, dy, dz)) return;
-        const std::int64_t step = stepOf(dx, dy, dz);
-        const std::int32_t a = valuedOf[std::size_t(s + step)], b = valuedOf[std::size_t(s + 2 * step)];
-        if (a < 0 || b < 0 || pass[std::size_t(a)] >= current || pass[std::size_t(b)] >= current) return;
-        v.lineTerms.push_back({a, b});
-      });
-    });
-    if (valued == 0) break;
-    v.passes = current;
-  }
-  // Wall pass: exact boundary values of two crossings on one axis segment, extended to E (the
-  // reach pass below may extrapolate from them).
-  if (remaining > 0 && walls && !walls->empty()) {
+  // Wall passes: exact boundary values of two crossings on one axis segment, extended to E.
+  const auto wallPass = [&](bool oppositeOnly) {
+    if (remaining == 0 || !walls || walls->empty()) return;
     std::vector<std::pair<std::int32_t, ValuedSamples::WallTerm>> found;
     for (const WallCut& w : *walls) {
+      if (oppositeOnly && !w.opposite) continue;
       const std::int32_t i = valuedOf[std::size_t(w.sample)];
       if (i < 0 || pass[std::size_t(i)] != kUnset || !(w.theta2 > w.theta1)) continue;
       const double a = w.theta1 / (w.theta2 - w.theta1);
@@ -220,8 +207,28 @@ ValuedSamples planValuedSamples(const LaplaceSystem& sys, const std::vector<Cut>
       ++v.wallBand;
       p = q;
     }
-    if (v.wallBand > 0) v.passes = current;
+    if (!found.empty()) v.passes = current;
+  };
+  // Opposite-sided walls first: the line passes then extrapolate from their exact values.
+  wallPass(true);
+
+  // Line passes: linear extrapolation along the 26 directions from samples valued earlier.
+  const std::uint8_t firstLine = std::uint8_t(v.passes + 1);
+  for (std::uint8_t current = firstLine; current < firstLine + ValuedSamples::kMaxLinePasses && remaining > 0; ++current) {
+    const std::int64_t valued = valuePass(RecipeKind::Line, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
+      forEachDirection([&](int dx, int dy, int dz) {
+        if (!inGrid(c, 2, dx, dy, dz)) return;
+        const std::int64_t step = stepOf(dx, dy, dz);
+        const std::int32_t a = valuedOf[std::size_t(s + step)], b = valuedOf[std::size_t(s + 2 * step)];
+        if (a < 0 || b < 0 || pass[std::size_t(a)] >= current || pass[std::size_t(b)] >= current) return;
+        v.lineTerms.push_back({a, b});
+      });
+    });
+    if (valued == 0) break;
+    v.passes = current;
   }
+  // The other walls (clipped corners among them) only where the line passes reach nothing.
+  wallPass(false);
   // Reach pass: linear extrapolation from the first two consecutive samples valued above, along
   // each direction, however far (up to kMaxReach); only the nearest directions count.
   if (remaining > 0) {

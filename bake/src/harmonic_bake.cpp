@@ -136,7 +136,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   const harmonic::Mgpcg solver(system, mg);
   {
     const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, bake.domain);
-    const std::vector<harmonic::WallCut> walls = wallCuts(vox);
+    const std::vector<harmonic::WallCut> walls = wallCuts(vox, cage);
     bake.valued = harmonic::planValuedSamples(system, vox.system.cuts, 2, &clipped, &walls);
   }
   std::vector<harmonic::Cut>().swap(vox.system.cuts);

@@ -290,6 +290,76 @@ TEST(HarmonicBake, SubHalfVoxelFeaturesKeepLinearPrecisionWhenSampled) {
   }
 }
 
+// Oblique plates thinner than a voxel (toward a flat bipyramid's rim, a rotated 0.005 plate):
+// the inside samples, where there are any, lie on one side of the plate, and the line passes
+// extrapolated them across it. At these points the weights were -0.33 ... 1.42 and -1.03 ... 1.30
+// before the wall pass for opposite-sided walls ran ahead of the line passes (it takes both
+// faces' exact boundary values), -0.02 ... 0.93 and -0.13 ... 1.00 after. Harmonic coordinates
+// lie in [0, 1]; sampled trilinearly inside a feature the grid does not resolve they may leave it
+// (an axis-aligned 0.005 plate at 32 reaches -0.17, before and after), hence the bound 0.25.
+TEST(HarmonicBake, ObliqueSubVoxelPlatesKeepSampledWeightsNearTheUnitInterval) {
+  TriangleMesh bipyramid;
+  const int rim = 12;
+  const double apex = 0.05, radius = 0.5;
+  bipyramid.points = {{0, 0, apex}, {0, 0, -apex}};
+  for (int k = 0; k < rim; ++k)
+    bipyramid.points.push_back({radius * std::cos(2 * M_PI * k / rim), radius * std::sin(2 * M_PI * k / rim), 0.0});
+  for (int k = 0; k < rim; ++k) {
+    const std::uint32_t p = std::uint32_t(2 + k), q = std::uint32_t(2 + (k + 1) % rim);
+    bipyramid.triangles.push_back({0, p, q});
+    bipyramid.triangles.push_back({1, q, p});
+  }
+  // The unit cube squashed to 0.005 in z and rotated about (1, 2, 3) by 0.7 radians.
+  TriangleMesh plate = testing::cubeMesh();
+  const Vec3 axis = (1.0 / std::sqrt(14.0)) * Vec3(1, 2, 3);
+  const auto rotate = [&](const Vec3& p) {
+    const double c = std::cos(0.7), s = std::sin(0.7);
+    return c * p + s * cross(axis, p) + (1 - c) * dot(axis, p) * axis;
+  };
+  for (auto& p : plate.points) p = rotate(Vec3(p.x, p.y, 0.005 * p.z));
+
+  struct Case {
+    const char* name;
+    const TriangleMesh* mesh;
+  };
+  for (const Case& c : {Case{"flat bipyramid", &bipyramid}, Case{"rotated plate", &plate}}) {
+    const Cage cage = cageOf(*c.mesh);
+    const Baked b = bakeOf(cage, 32);
+    EXPECT_GT(b.bake.stats.wallBand, 0) << c.name;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0), fraction(0.0, 1.0);
+    double lo = 0.0, hi = 0.0;
+    int sampled = 0, missing = 0;
+    std::vector<double> w;
+    while (sampled + missing < 3000) {
+      Vec3 p;
+      if (c.mesh == &bipyramid) {  // inside the cone over the rim's inscribed circle
+        const double inscribed = radius * std::cos(M_PI / rim);
+        p = Vec3(inscribed * unit(rng), inscribed * unit(rng), 0.0);
+        const double rho = std::sqrt(p.x * p.x + p.y * p.y);
+        if (rho >= inscribed) continue;
+        p.z = apex * (1.0 - rho / inscribed) * unit(rng);
+      } else {
+        p = rotate(Vec3(fraction(rng), fraction(rng), 0.005 * fraction(rng)));
+      }
+      if (!b.sample(p, w)) {
+        ++missing;
+        continue;
+      }
+      ++sampled;
+      for (double x : w) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+    }
+    EXPECT_EQ(missing, 0) << c.name;
+    EXPECT_GE(lo, -0.25) << c.name;
+    EXPECT_LE(hi, 1.25) << c.name;
+    std::printf("%s @32: %lld wall band samples; trilinear weights %.3f ... %.3f at %d inside points\n", c.name,
+                (long long)b.bake.stats.wallBand, lo, hi, sampled);
+  }
+}
+
 // A 2-degree wedge: its clipped cells reach far beyond the last inside sample, where the reach
 // pass extrapolates from two early samples per line (bounded by construction: error x (2m + 1),
 // no compounding). Checks the values it gives: sum w = 1 and within a few units everywhere.

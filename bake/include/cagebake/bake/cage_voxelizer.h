@@ -83,7 +83,8 @@ std::size_t estimateVoxelizationBytes(const Cage& cage, const BakeDomain& domain
 CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double tinyTheta = 1e-3);
 
 // The axis segments between two exterior samples that cross the cage at least twice (walls
-// thinner than a voxel), one WallCut per end (exterior_band.h). Needs vox.axes and the classes.
-std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox);
+// thinner than a voxel), one WallCut per end (exterior_band.h), `opposite` from the crossings'
+// face normals in `cage` (the cage vox was made from). Needs vox.axes and the classes.
+std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox, const Cage& cage);
 
 }  // namespace cagebake

@@ -9,11 +9,16 @@
 //    the ghost value u_A + (g - u_A) / theta of each cut, averaged with weights theta (a cut
 //    close to A extrapolates the solver's error by 1/theta, so it counts less); used when the
 //    thetas sum to >= kMinGhostWeight;
+//  - pass 2, samples beside a wall thinner than a voxel whose two sides face opposite ways
+//    (WallCut::opposite: a thin plate, spike or sliver): the wall value described below, first,
+//    so that the line passes extrapolate from it instead of from the inside samples, which lie
+//    on one side of the wall or nowhere near it (weights -3 ... 6 at points inside oblique
+//    sub-voxel plates);
 //  - passes 2.., the rest: along each of the 26 directions d with the two samples E + d and
 //    E + 2d already valued, 2 u(E + d) - u(E + 2d), averaged over the directions that have them
 //    (kMaxLinePasses rounds: chained averages amplify errors across a front, ~x1.4 per round);
-//  - then, for samples beside a wall thinner than a voxel (an axis segment to an exterior
-//    neighbour crossing the cage twice), the line through the two crossings' exact boundary
+//  - then, for the other samples beside a wall thinner than a voxel (an axis segment to an
+//    exterior neighbour crossing the cage twice, e.g. clipping a convex corner), the line through the two crossings' exact boundary
 //    values extended to E (no solver error; amplification <= kMaxWallAmplification): near a
 //    thin plate's rim the reach below extrapolated over 10-20 samples into weights of +-27;
 //  - then one reach pass for samples further out (the corners of cells the cage clips near a
@@ -51,7 +56,13 @@ struct WallCut {
   std::int64_t sample;
   double theta1, theta2;
   std::int32_t row1, row2;
+  // The two crossings' faces point roughly opposite ways (normals' cosine below
+  // kMaxOppositeWallCosine): the two sides of one thin plate or spike, not two faces of a convex
+  // corner that the segment clips.
+  bool opposite = false;
 };
+
+constexpr double kMaxOppositeWallCosine = -0.5;
 
 struct ValuedSamples {
   static constexpr double kMinGhostWeight = 0.25;
