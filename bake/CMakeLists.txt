@@ -9,6 +9,7 @@ add_library(cagebake_bake
   src/cage_voxelizer.cpp
   src/exterior_band.cpp
   src/surface_cells.cpp
+  src/reentrant_patch.cpp
   src/harmonic_bake.cpp)
 target_include_directories(cagebake_bake PUBLIC include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)

@@ -23,6 +23,7 @@ struct BakeOptions {
   int maxIterations = 200;
   double prune = 1e-9;
   bool allowInexact = false;
+  bool noEdgeRefinement = false;
 };
 
 double peakRssBytes() {
@@ -54,6 +55,7 @@ int runBake(const BakeOptions& o) {
   options.resolution = o.resolution;
   options.tolerance = o.tolerance;
   options.maxIterations = o.maxIterations;
+  options.refineReentrant = !o.noEdgeRefinement;
   const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
   // Blocks of fewer cage vertices need less memory (the weights do not change): take the widest
   // that fits the limit, and refuse only when one vertex at a time does not. The limit is on the
@@ -62,6 +64,13 @@ int runBake(const BakeOptions& o) {
   constexpr double kProcessBytes = 48.0 * 1024 * 1024;
   const double budget = double(memoryLimit) - kProcessBytes;
   const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;  // grids + process
+  // The re-entrant-edge patch only improves accuracy: it is the first thing given up for memory.
+  if (options.refineReentrant && double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes > double(memoryLimit)) {
+    say(o.common, "memory: no refined patch around re-entrant edges (with it the bake would need about " +
+                      formatBytes(double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes) + ", over the limit of " +
+                      formatBytes(double(memoryLimit)) + ")");
+    options.refineReentrant = false;
+  }
   const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
   const int lanes = widestBlockWithin(cage, domain, options, fixedBytes, double(memoryLimit));
   if (lanes == 0) {
@@ -103,12 +112,15 @@ int runBake(const BakeOptions& o) {
   }
   if (!result.inexactMessage.empty()) warn(o.common, o.cage, result.inexactMessage + " (--allow-inexact: written anyway)");
   const HarmonicBake& bake = result.bake;
+  if (!bake.stats.refinementError.empty())
+    warn(o.common, o.cage, "the refined patch around re-entrant edges could not be built (" + bake.stats.refinementError +
+                               "); baked on the plain grid");
   const BakeGridLayout& layout = result.metadata.layout;
   struct stat st {};
   const double fileBytes = ::stat(o.output.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
   nlohmann::json solver = nlohmann::json::parse(result.metadata.statsJson);
   solver["seconds"] = {{"voxelize", bake.stats.secondsVoxelize}, {"system", bake.stats.secondsSystem},
-                       {"buffers", bake.stats.secondsBuffers}, {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand},
+                       {"buffers", bake.stats.secondsBuffers}, {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand}, {"refine", bake.stats.secondsRefine},
                        {"grids", result.secondsGrids},
                        {"sdf", result.secondsSdf},               {"write", result.secondsWrite}};
   const BakeMetadata& meta = result.metadata;
@@ -150,6 +162,8 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--max-iterations", options->maxIterations, "CG iteration cap per block of vertices (default 200)");
   sub->add_option("--prune", options->prune, "Weights with |w| below this are not stored (default 1e-9)");
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
+  sub->add_flag("--no-edge-refinement", options->noEdgeRefinement,
+                "Solve on the plain grid only, without the 2x patch around re-entrant edges (faster, less accurate near them)");
   sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runBake(*options); });

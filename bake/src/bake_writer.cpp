@@ -30,7 +30,9 @@ std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes) {
   std::string j = "{\"voxels\":{\"samples\":" + std::to_string(s.samples) + ",\"inside\":" + std::to_string(s.insideSamples) +
                   ",\"unknowns\":" + std::to_string(s.unknowns) + ",\"dirichlet\":" + std::to_string(s.dirichletSamples) +
                   ",\"band\":" + std::to_string(s.bandSamples) + ",\"band_wall\":" + std::to_string(s.wallBand) + ",\"band_thin_ghost\":" + std::to_string(s.thinGhostBand) + ",\"band_plane\":" + std::to_string(s.planeBand) + ",\"band_averaged\":" + std::to_string(s.averagedBand) + ",\"band_unresolved\":" + std::to_string(s.unresolvedBand) +
-                  "},\"crossings\":" + std::to_string(s.crossings) + ",\"cuts\":" + std::to_string(s.cuts) +
+                  "},\"refined\":{\"unknowns\":" + std::to_string(s.refinedUnknowns) + ",\"samples\":" + std::to_string(s.refinedSamples) +
+                  ",\"over_budget\":" + (s.refinementOverBudget ? "true" : "false") + "}" +
+                  ",\"crossings\":" + std::to_string(s.crossings) + ",\"cuts\":" + std::to_string(s.cuts) +
                   ",\"repaired_segments\":" + std::to_string(s.repairedSegments) + ",\"levels\":" + std::to_string(s.levels) +
                   ",\"blocks\":[";
   for (std::size_t b = 0; b < bake.blocks.size(); ++b)

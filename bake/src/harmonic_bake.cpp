@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 #include "cagebake/bake/cage_voxelizer.h"
@@ -81,6 +82,19 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   bytes += 2.0 * unknowns * lanes * 8 + copies;                                                        // b, x, padded copies
   bytes += samples * 7 + valued * 40;                                                     // band plan, clipped cells
   bytes += valued * lanes * 8 + valued * 8 + valued * 32;                                 // block values, sink, checks
+  if (options.refineReentrant && !reentrantEdges(cage, options.reentrant.minDihedralDegrees).empty()) {
+    // The refined patch (reentrant_patch.h), at most: the coarse system again with its inputs,
+    // hierarchy, per-solve workspace and vectors (the outer solve); the fine patch, whose unknowns
+    // the budget caps at maxFineUnknownsRatio x the coarse ones, as much per unknown; the fine
+    // voxelisation (8 x the samples, 4 x the crossings) with its distance and cut masks.
+    const double solve = samples * 6 + unknowns * 48 + surface * 3 * 2 * 36 +
+                         double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes)) + 2.0 * unknowns * lanes * 8;
+    BakeDomain fine = domain;
+    fine.voxelSize *= 0.5;
+    for (auto& d : fine.dims) d = 2 * d - 1;
+    bytes += solve * (1.0 + options.reentrant.maxFineUnknownsRatio) + double(estimateVoxelizationBytes(cage, fine)) +
+             double(fine.sampleCount()) * 11;
+  }
   return std::size_t(bytes);
 }
 
@@ -139,6 +153,25 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     const std::vector<harmonic::WallCut> walls = wallCuts(vox, cage);
     bake.valued = harmonic::planValuedSamples(system, vox.system.cuts, 2, &clipped, &walls);
   }
+  // The refined patch around re-entrant edges (reentrant_patch.h). It only improves the
+  // accuracy, so a patch that cannot be built (memory) leaves the plain solution.
+  std::unique_ptr<ReentrantPatch> patch;
+  if (options.refineReentrant) {
+    const auto tr = std::chrono::steady_clock::now();
+    try {
+      patch = std::make_unique<ReentrantPatch>(cage, bake.domain, vox.system, system, vox.boundaryValues, bake.valued, mg,
+                                               options.reentrant);
+      bake.stats.refinedUnknowns = patch->fineUnknowns();
+      bake.stats.refinedSamples = patch->innerCount();
+      bake.stats.refinementOverBudget = patch->overBudget();
+      if (patch->empty()) patch.reset();
+    } catch (const std::exception& e) {  // bad_alloc, or a patch system that fails its checks
+      patch.reset();
+      bake.stats.refinedUnknowns = bake.stats.refinedSamples = 0;
+      bake.stats.refinementError = e.what();
+    }
+    bake.stats.secondsRefine += secondsSince(tr);
+  }
   std::vector<harmonic::Cut>().swap(vox.system.cuts);
   std::vector<harmonic::SampleClass>().swap(vox.system.classes);
   for (auto& ax : vox.axes) {
@@ -185,10 +218,23 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     // with padded copies of b and x); the full one goes first so the two never coexist (the
     // memory estimate counts one workspace at the padded width, and the copies).
     if (lanes != laneWidth) workspace.reset();
-    const harmonic::SolveReport report =
+    harmonic::SolveReport report =
         lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace) : solver.solve(b.data(), x.data(), lanes);
     const double blockSeconds = secondsSince(t0);
     bake.stats.secondsSolve += blockSeconds;
+    if (patch) {
+      t0 = std::chrono::steady_clock::now();
+      const harmonic::SolveReport refined = patch->improve(first, lanes, x.data(), values.data());
+      // The reported residual is the worse of the plain solve's and the refined solves'.
+      for (int l = 0; l < lanes; ++l) {
+        harmonic::LaneReport& lane = report.lanes[std::size_t(l)];
+        const harmonic::LaneReport& r = refined.lanes[std::size_t(l)];
+        lane.converged = lane.converged && r.converged;
+        lane.breakdown = lane.breakdown || r.breakdown;
+        lane.residual = std::max(lane.residual, r.residual);
+      }
+      bake.stats.secondsRefine += secondsSince(t0);
+    }
     t0 = std::chrono::steady_clock::now();
     bake.valued.evaluate(system, vox.boundaryValues, first, lanes, x.data(), values.data());
     bake.stats.secondsBand += secondsSince(t0);

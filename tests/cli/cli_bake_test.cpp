@@ -127,6 +127,49 @@ TEST_F(CliBake, MemoryEstimateBoundsThePeakOfAManyVertexBake) {
   EXPECT_LE(j["peak_rss_bytes"].get<double>(), j["estimated_bytes"].get<double>());
 }
 
+// The L prism's 270-degree edge gets the refined patch (docs/harmonic.md "Re-entrant edges");
+// --no-edge-refinement turns it off, and a memory limit that the patch would break drops the
+// patch (saying so) before it narrows the blocks.
+TEST_F(CliBake, ReentrantEdgesAreRefinedUnlessTurnedOffOrOverTheMemoryLimit) {
+  TestMesh l;
+  const double profile[6][2] = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
+  for (double z : {0.0, 0.5})
+    for (const auto& p : profile) l.vertices.push_back({p[0], p[1], z});
+  for (const auto& t : std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}}) {
+    l.faces.push_back({t[0], t[2], t[1]});
+    l.faces.push_back({t[0] + 6, t[1] + 6, t[2] + 6});
+  }
+  for (int i = 0; i < 6; ++i) {
+    const int j = (i + 1) % 6;
+    l.faces.push_back({i, j, j + 6});
+    l.faces.push_back({i, j + 6, i + 6});
+  }
+  const std::string cage = input("l.obj", l.obj());
+  const RunResult refined = run({"bake", cage, "-o", path("refined.vdb"), "--resolution", "32", "--json"});
+  ASSERT_EQ(refined.exitCode, 0) << refined.describe();
+  const auto r = nlohmann::json::parse(refined.out);
+  EXPECT_GT(r["solver"]["refined"]["unknowns"].get<long>(), 0);
+  EXPECT_GT(r["solver"]["refined"]["samples"].get<long>(), 0);
+  EXPECT_EQ(r["solver"]["refined"]["over_budget"], false);
+
+  const RunResult plain = run({"bake", cage, "-o", path("plain.vdb"), "--resolution", "32", "--json", "--no-edge-refinement"});
+  ASSERT_EQ(plain.exitCode, 0) << plain.describe();
+  const auto p = nlohmann::json::parse(plain.out);
+  EXPECT_EQ(p["solver"]["refined"]["unknowns"], 0);
+  const double withPatch = r["estimated_bytes"].get<double>(), without = p["estimated_bytes"].get<double>();
+  ASSERT_LT(without, withPatch);
+
+  const std::string limit = std::to_string(long(0.5 * (withPatch + without) / 1024)) + "K";
+  const RunResult tight = run({"bake", cage, "-o", path("tight.vdb"), "--resolution", "32", "--max-memory", limit, "--json"});
+  ASSERT_EQ(tight.exitCode, 0) << tight.describe();
+  const auto t = nlohmann::json::parse(tight.out);
+  EXPECT_EQ(t["solver"]["refined"]["unknowns"], 0);
+  EXPECT_EQ(t["block_lanes"], p["block_lanes"]);
+  const RunResult said = run({"bake", cage, "-o", path("said.vdb"), "--resolution", "32", "--max-memory", limit});
+  ASSERT_EQ(said.exitCode, 0) << said.describe();
+  EXPECT_NE(said.out.find("memory: no refined patch around re-entrant edges"), std::string::npos) << said.out;
+}
+
 // A limit below the default block's estimate but above one vertex at a time's: the bake goes
 // ahead in narrower blocks (saying so, and in --json) instead of refusing.
 TEST_F(CliBake, TightMemoryLimitSolvesFewerVerticesAtATime) {

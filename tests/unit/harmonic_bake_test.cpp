@@ -360,6 +360,62 @@ TEST(HarmonicBake, ObliqueSubVoxelPlatesKeepSampledWeightsNearTheUnitInterval) {
   }
 }
 
+// The refined patch around a re-entrant edge (docs/harmonic.md "Re-entrant edges"): the L
+// prism's 270-degree edge. Against a refined bake at 3x the resolution, at points 0.1 ... 0.3
+// from the edge (1.6 ... 4.8 voxels at 32) and >= 0.06 from every face, the refined bake at 32
+// must be clearly closer than the plain one, and keep the defining properties at every interior
+// sample. Measured: plain 9.1e-3, refined 5.5e-3 (ratio 0.60; against a plain 96 reference, whose
+// own error near the edge is ~1/4 of the plain 32 bake's, 7.4e-3 and 5.9e-3; at 48 against 144:
+// 0.50 / 0.69; at 128 against walk on spheres 2.4e-3 -> 5.1e-4, docs).
+TEST(HarmonicBake, ReentrantEdgePatchBringsTheWeightsCloserNearTheEdge) {
+  const Cage cage = cageOf(testing::lPrismMesh());
+  HarmonicBakeOptions plainOptions;
+  plainOptions.refineReentrant = false;
+  const Baked plain = bakeOf(cage, 32, plainOptions), refined = bakeOf(cage, 32), reference = bakeOf(cage, 96);
+  EXPECT_EQ(plain.bake.stats.refinedUnknowns, 0);
+  EXPECT_GT(refined.bake.stats.refinedUnknowns, 0);
+  EXPECT_GT(refined.bake.stats.refinedSamples, 0);
+  EXPECT_EQ(reentrantEdges(cage, 210.0).size(), 1u);
+
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> radius(0.1, 0.3), angle(0.0, 1.5 * M_PI), height(0.06, 0.74);
+  double plainError = 0.0, refinedError = 0.0;
+  std::vector<double> wp, wr, wref;
+  for (int n = 0; n < 2000; ++n) {
+    // Around the edge x = y = 1 through the inside wedge (angles measured from +x, clockwise... the
+    // 270 degrees that are not the missing quadrant x > 1, y > 1).
+    const double r = radius(rng), a = angle(rng) + 0.5 * M_PI;
+    const Vec3 p(1.0 + r * std::cos(a), 1.0 + r * std::sin(a), height(rng));
+    if ((p.x > 1.0 && p.y > 1.0) || std::min({p.x, p.y, 2.0 - std::max(p.x, p.y)}) < 0.06) continue;
+    if ((p.x > 1.0 && 1.0 - p.y < 0.06) || (p.y > 1.0 && 1.0 - p.x < 0.06)) continue;
+    ASSERT_TRUE(plain.sample(p, wp) && refined.sample(p, wr) && reference.sample(p, wref));
+    for (std::size_t v = 0; v < cage.vertexCount(); ++v) {
+      plainError = std::max(plainError, std::fabs(wp[v] - wref[v]));
+      refinedError = std::max(refinedError, std::fabs(wr[v] - wref[v]));
+    }
+  }
+  std::printf("L prism @32 near the re-entrant edge, against a refined bake @96: plain %.2e, refined %.2e (%lld patch unknowns, %lld samples)\n",
+              plainError, refinedError, (long long)refined.bake.stats.refinedUnknowns, (long long)refined.bake.stats.refinedSamples);
+  EXPECT_LT(refinedError, 0.75 * plainError);
+
+  double unity = 0.0, minimum = 0.0, linear = 0.0;
+  for (std::size_t i = 0; i < refined.count(); ++i) {
+    if (!refined.interior(i)) continue;
+    double sum = 0.0;
+    Vec3 x(0, 0, 0);
+    for (std::size_t v = 0; v < cage.vertexCount(); ++v) {
+      sum += refined.at(v, i);
+      minimum = std::min(minimum, refined.at(v, i));
+      x = x + refined.at(v, i) * cage.vertices[v];
+    }
+    unity = std::max(unity, std::fabs(sum - 1.0));
+    linear = std::max(linear, norm(x - refined.position(i)) / cage.diagonal);
+  }
+  EXPECT_LE(unity, 1e-6);
+  EXPECT_GE(minimum, -1e-7);
+  EXPECT_LE(linear, 1e-5);
+}
+
 // A 2-degree wedge: its clipped cells reach far beyond the last inside sample, where the reach
 // pass extrapolates from two early samples per line (bounded by construction: error x (2m + 1),
 // no compounding). Checks the values it gives: sum w = 1 and within a few units everywhere.

@@ -11,6 +11,7 @@
 #include "cagebake/bake/bake_domain.h"
 #include "cagebake/bake/exterior_band.h"
 #include "cagebake/bake/mgpcg.h"
+#include "cagebake/bake/reentrant_patch.h"
 #include "cagebake/grids/cage.h"
 
 namespace cagebake {
@@ -28,6 +29,9 @@ struct HarmonicBakeOptions {
   // A cut closer than this (fraction of a voxel) makes its sample Dirichlet: 1e-5 keeps the
   // perturbation of linear data at 1e-5 voxel (1e-3 cost up to ~1e-5 x diagonal at 64, measured).
   double tinyTheta = 1e-5;
+  // A 2x finer patch around re-entrant edges (reentrant_patch.h); off: the plain grid.
+  bool refineReentrant = true;
+  ReentrantPatchOptions reentrant;
   // progress(vertices solved, total vertices, iterations of the last block)
   std::function<void(int, int, int)> progress;
 };
@@ -53,13 +57,17 @@ struct HarmonicBakeStats {
   std::int64_t crossings = 0;
   std::int64_t cuts = 0;
   std::int64_t repairedSegments = 0;
+  std::int64_t refinedUnknowns = 0;   // unknowns of the re-entrant patch (2x finer)
+  std::int64_t refinedSamples = 0;    // bake samples that take the patch's values
+  bool refinementOverBudget = false;  // re-entrant edges, but a patch too large to refine
+  std::string refinementError;        // why the patch could not be built (then the plain grid)
   int levels = 0;
   int maxIterations = 0;              // over blocks
   double maxResidual = 0.0;           // worst lane, stopping norm
   double maxUnityError = 0.0;         // max |sum_i w_i - 1| over interior samples (double solution)
   double maxLinearError = 0.0;        // max |sum_i w_i (v_i - c) - (x - c)| over interior samples,
                                       // world units, c the bounding-box centre
-  double secondsVoxelize = 0.0, secondsSystem = 0.0, secondsSolve = 0.0, secondsBand = 0.0;
+  double secondsVoxelize = 0.0, secondsSystem = 0.0, secondsSolve = 0.0, secondsBand = 0.0, secondsRefine = 0.0;
   double secondsBuffers = 0.0;  // allocating the solve's workspace and block buffers
   std::size_t estimatedBytes = 0;
 };

@@ -1,0 +1,92 @@
+// A 2x finer grid patch around the cage's re-entrant edges, coupled to the bake grid by
+// alternating (multiplicative, overlapping) Schwarz iterations (docs/harmonic.md "Re-entrant
+// edges"). Harmonic functions are singular at an edge whose interior dihedral exceeds 180 degrees
+// (r^(pi/alpha)), and the grid's error there pollutes the whole solution; solving the patch at
+// h/2 and copying its values onto the coarse samples inside it removes most of that error.
+//
+// One iteration, per block of lanes: the patch's outer ring of fine samples takes the coarse
+// solution's trilinear values (interior and band samples, linear-exact), the patch is solved,
+// its values at the coarse samples well inside it ("inner" samples) replace the coarse ones,
+// and the coarse system is solved again with the inner samples as Dirichlet samples. Every
+// sub-problem is a symmetric M-matrix with linear-exact data, so every iterate keeps sum w = 1
+// and linear precision to solver accuracy, and w >= 0 wherever the ring values are >= 0.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "cagebake/bake/bake_domain.h"
+#include "cagebake/bake/exterior_band.h"
+#include "cagebake/bake/laplace_system.h"
+#include "cagebake/bake/mgpcg.h"
+#include "cagebake/grids/cage.h"
+
+namespace cagebake {
+
+struct ReentrantPatchOptions {
+  double minDihedralDegrees = 210.0;  // edges with a larger interior dihedral are refined
+  double radius = 6.0;                // coarse voxels around each edge
+  double overlap = 2.0;               // coarse voxels between the inner samples and the ring
+  int iterations = 1;                 // Schwarz iterations (more did not help, docs/harmonic.md)
+  // The patch is skipped when its fine unknowns would exceed this many times the coarse ones.
+  double maxFineUnknownsRatio = 1.0;
+};
+
+struct Segment {
+  Vec3 a, b;
+};
+
+// Edges whose interior dihedral angle exceeds minDihedralDegrees, as world segments.
+std::vector<Segment> reentrantEdges(const Cage& cage, double minDihedralDegrees);
+
+class ReentrantPatch {
+ public:
+  // coarseInput and coarseValues: what the coarse system was built from (coarse.classes, cuts).
+  ReentrantPatch(const Cage& cage, const BakeDomain& coarse, const harmonic::LaplaceSystemInput& coarseInput,
+                 const harmonic::LaplaceSystem& coarseSystem, const harmonic::BoundaryValues& coarseValues,
+                 const harmonic::ValuedSamples& valued, const harmonic::MgpcgOptions& solverOptions,
+                 const ReentrantPatchOptions& options);
+  ~ReentrantPatch();
+
+  bool empty() const { return innerCount() == 0; }
+  std::int64_t fineUnknowns() const;
+  std::int64_t innerCount() const { return std::int64_t(inner_.size()); }
+  std::int64_t ringCount() const { return std::int64_t(ringStart_.size()) - 1; }
+  // 8 x the coarse unknowns within the radius (0 without re-entrant edges), and whether that
+  // was over the budget (then the patch is empty).
+  std::int64_t estimatedFineUnknowns() const { return estimatedFineUnknowns_; }
+  bool overBudget() const { return overBudget_; }
+
+  // Improves x (coarse unknowns x lanes, the coarse solution of columns [first, first + lanes))
+  // in place. `values` is scratch of valued.size() x lanes. Returns the last coarse solve's
+  // report, each lane's merged with its patch solve's (converged only if both are, the larger
+  // residual and iteration count).
+  harmonic::SolveReport improve(std::int32_t first, int lanes, double* x, double* values) const;
+
+ private:
+  const harmonic::LaplaceSystem& coarseSystem_;
+  const harmonic::BoundaryValues& coarseValues_;
+  const harmonic::ValuedSamples& valued_;
+  ReentrantPatchOptions options_;
+  std::int64_t estimatedFineUnknowns_ = 0;
+  bool overBudget_ = false;
+  // The fine patch: its system (crossing rows first, then one empty row per ring sample) and
+  // each ring sample's trilinear corners (valued index, weight), CSR.
+  harmonic::BoundaryValues fineValues_;
+  std::unique_ptr<harmonic::LaplaceSystem> fine_;
+  std::unique_ptr<harmonic::Mgpcg> fineSolver_;
+  std::int32_t ringRowBase_ = 0;
+  std::vector<std::int64_t> ringStart_{0};
+  std::vector<std::int32_t> ringCorner_;
+  std::vector<double> ringWeight_;
+  // The coarse system with the inner samples as Dirichlet samples (rows after the coarse ones).
+  harmonic::BoundaryValues innerValues_;
+  std::unique_ptr<harmonic::LaplaceSystem> outer_;
+  std::unique_ptr<harmonic::Mgpcg> outerSolver_;
+  std::int32_t innerRowBase_ = 0;
+  // Inner sample k: coarse unknown inner_[k], fine unknown innerFine_[k].
+  std::vector<std::int32_t> inner_, innerFine_;
+};
+
+}  // namespace cagebake
