@@ -218,21 +218,21 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     // with padded copies of b and x); the full one goes first so the two never coexist (the
     // memory estimate counts one workspace at the padded width, and the copies).
     if (lanes != laneWidth) workspace.reset();
-    harmonic::SolveReport report =
-        lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace) : solver.solve(b.data(), x.data(), lanes);
+    // With a patch, this solve only gives the patch's ring values and the final coarse solve's
+    // starting point, so it stops kRingResidualScale earlier (docs/harmonic.md "Re-entrant edges").
+    harmonic::SolveControl control;
+    if (patch) control.toleranceScale = ReentrantPatch::kRingResidualScale;
+    harmonic::SolveReport report = lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace, control)
+                                                      : solver.solve(b.data(), x.data(), lanes, control);
     const double blockSeconds = secondsSince(t0);
     bake.stats.secondsSolve += blockSeconds;
     if (patch) {
       t0 = std::chrono::steady_clock::now();
-      const harmonic::SolveReport refined = patch->improve(first, lanes, x.data(), values.data());
-      // The reported residual is the worse of the plain solve's and the refined solves'.
-      for (int l = 0; l < lanes; ++l) {
-        harmonic::LaneReport& lane = report.lanes[std::size_t(l)];
-        const harmonic::LaneReport& r = refined.lanes[std::size_t(l)];
-        lane.converged = lane.converged && r.converged;
-        lane.breakdown = lane.breakdown || r.breakdown;
-        lane.residual = std::max(lane.residual, r.residual);
-      }
+      harmonic::SolveReport refined = patch->improve(first, lanes, x.data(), values.data());
+      // The final solution's report, with the bake-grid iterations of both coarse solves.
+      for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
+      refined.iterations += report.iterations;
+      report = std::move(refined);
       bake.stats.secondsRefine += secondsSince(t0);
     }
     t0 = std::chrono::steady_clock::now();

@@ -54,6 +54,13 @@ void dispatchLanes(int lanes, F&& f) {
 
 }  // namespace
 
+void keepWorse(LaneReport& lane, const LaneReport& other) {
+  lane.converged = lane.converged && other.converged;
+  lane.breakdown = lane.breakdown || other.breakdown;
+  lane.residual = std::max(lane.residual, other.residual);
+  lane.residualAbsolute = std::max(lane.residualAbsolute, other.residualAbsolute);
+}
+
 bool SolveReport::allConverged() const {
   return std::all_of(lanes.begin(), lanes.end(), [](const LaneReport& l) { return l.converged; });
 }
@@ -610,27 +617,29 @@ void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const
 // ---------------------------------------------------------------------------------------------
 // CG
 
-SolveReport Mgpcg::solve(const double* b, double* x, int lanes) const {
+SolveReport Mgpcg::solve(const double* b, double* x, int lanes, const SolveControl& control) const {
   // A width without a compiled kernel (dispatchLanes) runs zero-padded to the next one: the
   // padding lanes have b = 0, so they take no iterations and leave the others' arithmetic
   // alone, and the compiled kernel is ~2x faster per lane than the runtime-width one.
   const int padded = compiledWidth(lanes);
   if (padded == lanes) {
     auto ws = makeWorkspace(lanes);
-    return solve(b, x, *ws);
+    return solve(b, x, *ws, control);
   }
   const std::size_t n = std::size_t(levels_[0]->n), L = std::size_t(lanes), P = std::size_t(padded);
   std::vector<double> bp(n * P, 0.0), xp(n * P, 0.0);
   for (std::size_t i = 0; i < n; ++i) std::copy(b + i * L, b + (i + 1) * L, bp.begin() + std::ptrdiff_t(i * P));
+  if (control.initialGuess)
+    for (std::size_t i = 0; i < n; ++i) std::copy(x + i * L, x + (i + 1) * L, xp.begin() + std::ptrdiff_t(i * P));
   auto ws = makeWorkspace(padded);
-  SolveReport report = solve(bp.data(), xp.data(), *ws);
+  SolveReport report = solve(bp.data(), xp.data(), *ws, control);
   for (std::size_t i = 0; i < n; ++i)
     std::copy(xp.begin() + std::ptrdiff_t(i * P), xp.begin() + std::ptrdiff_t(i * P + L), x + i * L);
   report.lanes.resize(L);
   return report;
 }
 
-SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
+SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
   checkWorkspace(ws);
   const int lanes = ws.lanes;
   const Level& lv = *levels_[0];
@@ -647,7 +656,7 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
   double* p = ws.p.data();
   double* q = ws.q.data();
   double* partial = ws.partial.data();
-  const double tol = options_.tolerance;
+  const double tol = options_.tolerance * control.toleranceScale;
 
   dispatchLanes(lanes, [&](auto lc) {
     constexpr int LC = decltype(lc)::value;
@@ -691,10 +700,21 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
       combine(out, true);
     };
 
-    // x = 0, r = b; rounded holds r in the V-cycle's precision (kept up to date by the x/r
-    // update below, so the preconditioner needs no pass of its own to convert r).
-    std::fill(x, x + std::size_t(n) * L, 0.0);
-    std::copy(b, b + std::size_t(n) * L, r);
+    // x = 0, r = b (or r = b - A x from the guess); rounded holds r in the V-cycle's precision
+    // (kept up to date by the x/r update below, so the preconditioner needs no pass of its own).
+    if (control.initialGuess) {
+      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+        double acc[kMaxLanes];
+        for (std::int32_t i = i0; i < i1; ++i) {
+          applyRow<LC>(lv, x, i, L, acc);
+          const std::size_t o = std::size_t(i) * L;
+          for (int l = 0; l < L; ++l) r[o + l] = b[o + l] - acc[l];
+        }
+      });
+    } else {
+      std::fill(x, x + std::size_t(n) * L, 0.0);
+      std::copy(b, b + std::size_t(n) * L, r);
+    }
     VReal* rounded = roundResidual(r, ws);
     infNorm(b, ws.bnorm.data(), scaled);
     int activeCount = 0;
@@ -703,6 +723,14 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws) const {
       activeCount += ws.active[l];
       ws.rho[l] = 0.0;
       if (!ws.active[l]) report.lanes[l].converged = true;
+    }
+    if (control.initialGuess) {  // lanes the guess already solves take no iteration
+      infNorm(r, ws.rnorm.data(), scaled);
+      for (int l = 0; l < L; ++l)
+        if (ws.active[l] && ws.rnorm[l] <= tol * ws.bnorm[l]) {
+          ws.active[l] = 0;
+          --activeCount;
+        }
     }
 
     for (int it = 1; it <= options_.maxIterations && activeCount > 0; ++it) {

@@ -270,16 +270,18 @@ harmonic::SolveReport ReentrantPatch::improve(std::int32_t first, int lanes, dou
       std::copy_n(xFine.data() + std::size_t(innerFine_[k]) * L, L, innerSolution.data() + k * L);
     outer_->assembleRhs(innerValues_, first, lanes, bOuter.data());
     addExtraTerms(*outer_, innerRowBase_, innerSolution, lanes, bOuter.data());
-    report = outerSolver_->solve(bOuter.data(), xOuter.data(), lanes);
+    // Start from the current coarse solution: only the change near the patch is left to solve.
+    tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, coarseSystem_.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
+      for (std::int32_t i = r.begin(); i != r.end(); ++i) {
+        const std::int32_t o = outer_->unknownOfSample[std::size_t(coarseSystem_.sampleOfUnknown[std::size_t(i)])];
+        if (o >= 0) std::copy_n(x + std::size_t(i) * L, L, xOuter.data() + std::size_t(o) * L);
+      }
+    });
+    harmonic::SolveControl warm;
+    warm.initialGuess = true;
+    report = outerSolver_->solve(bOuter.data(), xOuter.data(), lanes, warm);
     // A lane is as converged as the worse of its two solves (the bake reports the outer one's).
-    for (int l = 0; l < lanes; ++l) {
-      harmonic::LaneReport& lane = report.lanes[std::size_t(l)];
-      const harmonic::LaneReport& f = fineReport.lanes[std::size_t(l)];
-      lane.converged = lane.converged && f.converged;
-      lane.breakdown = lane.breakdown || f.breakdown;
-      lane.residual = std::max(lane.residual, f.residual);
-      lane.iterations = std::max(lane.iterations, f.iterations);
-    }
+    for (int l = 0; l < lanes; ++l) harmonic::keepWorse(report.lanes[std::size_t(l)], fineReport.lanes[std::size_t(l)]);
     report.iterations = std::max(report.iterations, fineReport.iterations);
     tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, coarseSystem_.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
       for (std::int32_t i = r.begin(); i != r.end(); ++i) {

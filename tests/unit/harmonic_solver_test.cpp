@@ -387,6 +387,48 @@ TEST(HarmonicSolver, TinyThetaMakesTheSampleDirichlet) {
   expectLinearReproduced(pb, sv, MgpcgOptions{}.tolerance, "box n=9 with a promoted sample");
 }
 
+// SolveControl: a looser scale stops earlier, within the scaled target; a starting guess is
+// used (the exact solution takes no iteration, a slightly perturbed one fewer than from zero)
+// and the result meets the unscaled target. The bake's refined blocks rely on both.
+TEST(HarmonicSolver, SolveControlScalesTheTargetAndStartsFromAGuess) {
+  const int n = 32, lanes = 8;
+  const Problem pb = makeProblem(n, testSphere(n), lanes, hatData(n));
+  MgpcgOptions opt;
+  opt.tolerance = 1e-9;
+  const Solved s = solveProblem(pb, lanes, opt);
+  ASSERT_TRUE(s.report.allConverged());
+  const Mgpcg solver(s.sys, opt);
+
+  std::vector<double> x(s.x.size());
+  SolveControl loose;
+  loose.toleranceScale = 1e3;
+  const SolveReport early = solver.solve(s.b.data(), x.data(), lanes, loose);
+  EXPECT_TRUE(early.allConverged());
+  EXPECT_LT(early.iterations, s.report.iterations);
+  for (const LaneReport& l : early.lanes) EXPECT_LE(l.residual, 1e-6);
+
+  SolveControl warm;
+  warm.initialGuess = true;
+  x = s.x;
+  const SolveReport exact = solver.solve(s.b.data(), x.data(), lanes, warm);
+  EXPECT_EQ(exact.iterations, 0);
+  EXPECT_TRUE(exact.allConverged());
+  EXPECT_EQ(x, s.x);  // left as it was
+
+  std::vector<double> guess = s.x;
+  for (std::size_t e = 0; e < guess.size(); ++e) guess[e] += 1e-4 * std::sin(0.37 * double(e));
+  x = guess;
+  const SolveReport fromGuess = solver.solve(s.b.data(), x.data(), lanes, warm);
+  EXPECT_TRUE(fromGuess.allConverged());
+  EXPECT_LT(fromGuess.iterations, s.report.iterations);
+  for (const LaneReport& l : fromGuess.lanes) EXPECT_LE(l.residual, 1e-9);
+  double change = 0.0;
+  for (std::size_t e = 0; e < x.size(); ++e) change = std::max(change, std::fabs(x[e] - guess[e]));
+  EXPECT_GT(change, 1e-5);  // it did move from the perturbed guess
+  std::printf("[ harmonic ] n=%d: %d iterations from 0, %d at scale 1e3, %d from a 1e-4 perturbation of the solution\n", n,
+              s.report.iterations, early.iterations, fromGuess.iterations);
+}
+
 TEST(HarmonicSolver, IterationCapReportsNotConverged) {
   const int n = 32;
   const Problem pb = makeProblem(n, testSphere(n), 8, hatData(n));

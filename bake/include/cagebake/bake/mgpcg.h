@@ -115,10 +115,22 @@ struct LaneReport {
   bool breakdown = false;         // stopped because r.z <= 0 or p.Ap <= 0 (should not happen)
 };
 
+// Folds `other` (a second solve of the same lane) into `lane`: converged only if both are, a
+// breakdown if either had one, the larger residual; iterations stay lane's.
+void keepWorse(LaneReport& lane, const LaneReport& other);
+
 struct SolveReport {
   std::vector<LaneReport> lanes;
   int iterations = 0;  // CG iterations run (the maximum over lanes)
   bool allConverged() const;
+};
+
+// Per-call variations of a solve: the stopping tolerance times toleranceScale; with
+// initialGuess, x on entry is the starting point (else 0). The stopping test is still relative
+// to b, so a good guess saves iterations; a lane already within it takes none.
+struct SolveControl {
+  double toleranceScale = 1.0;
+  bool initialGuess = false;
 };
 
 class Mgpcg {
@@ -141,9 +153,9 @@ class Mgpcg {
   WorkspacePtr makeWorkspace(int lanes) const;
 
   // Solves A x = b for lanes right-hand sides: b and x are #U x lanes row-major. x is
-  // overwritten (the initial guess is 0).
-  SolveReport solve(const double* b, double* x, int lanes) const;
-  SolveReport solve(const double* b, double* x, Workspace& ws) const;
+  // overwritten (the initial guess is 0 unless control.initialGuess).
+  SolveReport solve(const double* b, double* x, int lanes, const SolveControl& control = {}) const;
+  SolveReport solve(const double* b, double* x, Workspace& ws, const SolveControl& control = {}) const;
 
   // z = M^-1 r (one V-cycle), r and z #U x lanes (exposed for tests of symmetry).
   void applyPreconditioner(const double* r, double* z, Workspace& ws) const;

@@ -42,6 +42,14 @@ std::vector<Segment> reentrantEdges(const Cage& cage, double minDihedralDegrees)
 
 class ReentrantPatch {
  public:
+  // The first coarse solve of a refined block stops at this times the bake's residual target:
+  // its error only enters the ring values and the final coarse solve, which starts from it and
+  // runs to the full target.
+  // (10: the ring values' sum over vertices is off by the first solve's error, and the inner
+  // samples keep it: max |sum w - 1| on an L prism at 128 3.6e-9 / 8.0e-9 / 4.8e-8 / 4.2e-7 for
+  // 1 / 10 / 100 / 1000.)
+  static constexpr double kRingResidualScale = 10.0;
+
   // coarseInput and coarseValues: what the coarse system was built from (coarse.classes, cuts).
   ReentrantPatch(const Cage& cage, const BakeDomain& coarse, const harmonic::LaplaceSystemInput& coarseInput,
                  const harmonic::LaplaceSystem& coarseSystem, const harmonic::BoundaryValues& coarseValues,
@@ -58,10 +66,9 @@ class ReentrantPatch {
   std::int64_t estimatedFineUnknowns() const { return estimatedFineUnknowns_; }
   bool overBudget() const { return overBudget_; }
 
-  // Improves x (coarse unknowns x lanes, the coarse solution of columns [first, first + lanes))
-  // in place. `values` is scratch of valued.size() x lanes. Returns the last coarse solve's
-  // report, each lane's merged with its patch solve's (converged only if both are, the larger
-  // residual and iteration count).
+  // Improves x (coarse unknowns x lanes, a coarse solution of columns [first, first + lanes),
+  // to kRingResidualScale x the target) in place: the result meets the full target. `values` is scratch of valued.size() x lanes. Returns the last coarse solve's
+  // report, each lane's merged with its patch solve's (harmonic::keepWorse).
   harmonic::SolveReport improve(std::int32_t first, int lanes, double* x, double* values) const;
 
  private:
