@@ -56,6 +56,8 @@ int runBake(const BakeOptions& o) {
   options.tolerance = o.tolerance;
   options.maxIterations = o.maxIterations;
   options.refineReentrant = !o.noEdgeRefinement;
+  // What became of the re-entrant-edge patch, for --json (solver.refined says what it did).
+  std::string edgeRefinement = o.noEdgeRefinement ? "off" : "on";
   const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
   // Blocks of fewer cage vertices need less memory (the weights do not change): take the widest
   // that fits the limit, and refuse only when one vertex at a time does not. The limit is on the
@@ -70,6 +72,7 @@ int runBake(const BakeOptions& o) {
                       formatBytes(double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes) + ", over the limit of " +
                       formatBytes(double(memoryLimit)) + ")");
     options.refineReentrant = false;
+    edgeRefinement = "dropped for memory";
   }
   const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
   const int lanes = widestBlockWithin(cage, domain, options, fixedBytes, double(memoryLimit));
@@ -142,6 +145,7 @@ int runBake(const BakeOptions& o) {
                        {"prune_tolerance", o.prune},
                        {"solver", solver},
                        {"block_lanes", lanes},
+                       {"edge_refinement", edgeRefinement},
                        {"estimated_bytes", estimate},
                        {"peak_rss_bytes", peakRssBytes()},
                        {"file_bytes", fileBytes},

@@ -164,6 +164,9 @@ TEST_F(CliBake, ReentrantEdgesAreRefinedUnlessTurnedOffOrOverTheMemoryLimit) {
   ASSERT_EQ(tight.exitCode, 0) << tight.describe();
   const auto t = nlohmann::json::parse(tight.out);
   EXPECT_EQ(t["solver"]["refined"]["unknowns"], 0);
+  EXPECT_EQ(t["edge_refinement"], "dropped for memory");
+  EXPECT_EQ(r["edge_refinement"], "on");
+  EXPECT_EQ(p["edge_refinement"], "off");
   EXPECT_EQ(t["block_lanes"], p["block_lanes"]);
   const RunResult said = run({"bake", cage, "-o", path("said.vdb"), "--resolution", "32", "--max-memory", limit});
   ASSERT_EQ(said.exitCode, 0) << said.describe();
