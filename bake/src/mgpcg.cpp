@@ -700,9 +700,8 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
       combine(out, true);
     };
 
-    // x = 0, r = b (or r = b - A x from the guess); rounded holds r in the V-cycle's precision
-    // (kept up to date by the x/r update below, so the preconditioner needs no pass of its own).
-    if (control.initialGuess) {
+    // r = b - A x, in double.
+    auto trueResidual = [&]() {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
         double acc[kMaxLanes];
         for (std::int32_t i = i0; i < i1; ++i) {
@@ -711,6 +710,12 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
           for (int l = 0; l < L; ++l) r[o + l] = b[o + l] - acc[l];
         }
       });
+    };
+
+    // x = 0, r = b (or r = b - A x from the guess); rounded holds r in the V-cycle's precision
+    // (kept up to date by the x/r update below, so the preconditioner needs no pass of its own).
+    if (control.initialGuess) {
+      trueResidual();
     } else {
       std::fill(x, x + std::size_t(n) * L, 0.0);
       std::copy(b, b + std::size_t(n) * L, r);
@@ -823,15 +828,8 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
       }
     }
 
-    // True residual r = b - A x.
-    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-      double acc[kMaxLanes];
-      for (std::int32_t i = i0; i < i1; ++i) {
-        applyRow<LC>(lv, x, i, L, acc);
-        const std::size_t o = std::size_t(i) * L;
-        for (int l = 0; l < L; ++l) r[o + l] = b[o + l] - acc[l];
-      }
-    });
+    // The true residual, for the report.
+    trueResidual();
     infNorm(r, ws.sums.data(), false);
     if (scaled) infNorm(r, ws.rnorm.data(), true);
     else std::copy(ws.sums.begin(), ws.sums.end(), ws.rnorm.begin());
