@@ -67,10 +67,10 @@ int runBake(const BakeOptions& o) {
   const double budget = double(memoryLimit) - kProcessBytes;
   const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;  // grids + process
   // The re-entrant-edge patch only improves accuracy: it is the first thing given up for memory.
-  if (options.refineReentrant && double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes > double(memoryLimit)) {
-    say(o.common, "memory: no refined patch around re-entrant edges (with it the bake would need about " +
-                      formatBytes(double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes) + ", over the limit of " +
-                      formatBytes(double(memoryLimit)) + ")");
+  const double withPatch = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
+  if (options.refineReentrant && withPatch > double(memoryLimit)) {
+    say(o.common, "memory: no refined patch around re-entrant edges (with it the bake would need about " + formatBytes(withPatch) +
+                      ", over the limit of " + formatBytes(double(memoryLimit)) + ")");
     options.refineReentrant = false;
     edgeRefinement = "dropped for memory";
   }

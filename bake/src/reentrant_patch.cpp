@@ -240,6 +240,9 @@ ReentrantPatch::ReentrantPatch(const Cage& cage, const BakeDomain& coarse, const
   for (const auto& d : innerDirichlet) outerInput.classes[std::size_t(d.sample)] = harmonic::SampleClass::Dirichlet;
   outerInput.dirichlet.insert(outerInput.dirichlet.end(), innerDirichlet.begin(), innerDirichlet.end());
   outer_ = std::make_unique<harmonic::LaplaceSystem>(harmonic::buildLaplaceSystem(outerInput));
+  outerOfCoarse_.resize(std::size_t(coarseSystem.unknownCount));
+  for (std::int32_t i = 0; i < coarseSystem.unknownCount; ++i)
+    outerOfCoarse_[std::size_t(i)] = outer_->unknownOfSample[std::size_t(coarseSystem.sampleOfUnknown[std::size_t(i)])];
   fineSolver_ = std::make_unique<harmonic::Mgpcg>(*fine_, solverOptions);
   outerSolver_ = std::make_unique<harmonic::Mgpcg>(*outer_, solverOptions);
 }
@@ -251,6 +254,19 @@ harmonic::SolveReport ReentrantPatch::improve(std::int32_t first, int lanes, dou
   std::vector<double> ringValues(std::size_t(ringCount()) * L), innerSolution(inner_.size() * L);
   std::vector<double> bFine(std::size_t(fine_->unknownCount) * L), xFine(bFine.size());
   std::vector<double> bOuter(std::size_t(outer_->unknownCount) * L), xOuter(bOuter.size());
+  // Coarse unknowns <-> outer unknowns (the inner samples have no outer unknown).
+  const auto copyOuter = [&](double* coarse, double* outer, bool toOuter) {
+    tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, coarseSystem_.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
+      for (std::int32_t i = r.begin(); i != r.end(); ++i) {
+        const std::int32_t o = outerOfCoarse_[std::size_t(i)];
+        if (o < 0) continue;
+        double* c = coarse + std::size_t(i) * L;
+        double* u = outer + std::size_t(o) * L;
+        if (toOuter) std::copy_n(c, L, u);
+        else std::copy_n(u, L, c);
+      }
+    });
+  };
   for (int it = 0; it < options_.iterations; ++it) {
     valued_.evaluate(coarseSystem_, coarseValues_, first, lanes, x, values);
     tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, ringCount(), 4096), [&](const tbb::blocked_range<std::int64_t>& r) {
@@ -271,24 +287,14 @@ harmonic::SolveReport ReentrantPatch::improve(std::int32_t first, int lanes, dou
     outer_->assembleRhs(innerValues_, first, lanes, bOuter.data());
     addExtraTerms(*outer_, innerRowBase_, innerSolution, lanes, bOuter.data());
     // Start from the current coarse solution: only the change near the patch is left to solve.
-    tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, coarseSystem_.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
-      for (std::int32_t i = r.begin(); i != r.end(); ++i) {
-        const std::int32_t o = outer_->unknownOfSample[std::size_t(coarseSystem_.sampleOfUnknown[std::size_t(i)])];
-        if (o >= 0) std::copy_n(x + std::size_t(i) * L, L, xOuter.data() + std::size_t(o) * L);
-      }
-    });
+    copyOuter(x, xOuter.data(), true);
     harmonic::SolveControl warm;
     warm.initialGuess = true;
     report = outerSolver_->solve(bOuter.data(), xOuter.data(), lanes, warm);
     // A lane is as converged as the worse of its two solves (the bake reports the outer one's).
     for (int l = 0; l < lanes; ++l) harmonic::keepWorse(report.lanes[std::size_t(l)], fineReport.lanes[std::size_t(l)]);
     report.iterations = std::max(report.iterations, fineReport.iterations);
-    tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, coarseSystem_.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
-      for (std::int32_t i = r.begin(); i != r.end(); ++i) {
-        const std::int32_t o = outer_->unknownOfSample[std::size_t(coarseSystem_.sampleOfUnknown[std::size_t(i)])];
-        if (o >= 0) std::copy_n(xOuter.data() + std::size_t(o) * L, L, x + std::size_t(i) * L);
-      }
-    });
+    copyOuter(x, xOuter.data(), false);
     for (std::size_t k = 0; k < inner_.size(); ++k)
       std::copy_n(innerSolution.data() + k * L, L, x + std::size_t(inner_[k]) * L);
   }

@@ -94,6 +94,7 @@ class ReentrantPatch {
   std::int32_t innerRowBase_ = 0;
   // Inner sample k: coarse unknown inner_[k], fine unknown innerFine_[k].
   std::vector<std::int32_t> inner_, innerFine_;
+  std::vector<std::int32_t> outerOfCoarse_;  // per coarse unknown: its outer unknown, -1 if inner
 };
 
 }  // namespace cagebake
