@@ -293,7 +293,6 @@ harmonic::SolveReport ReentrantPatch::improve(std::int32_t first, int lanes, dou
     report = outerSolver_->solve(bOuter.data(), xOuter.data(), lanes, warm);
     // A lane is as converged as the worse of its two solves (the bake reports the outer one's).
     for (int l = 0; l < lanes; ++l) harmonic::keepWorse(report.lanes[std::size_t(l)], fineReport.lanes[std::size_t(l)]);
-    report.iterations = std::max(report.iterations, fineReport.iterations);
     copyOuter(x, xOuter.data(), false);
     for (std::size_t k = 0; k < inner_.size(); ++k)
       std::copy_n(innerSolution.data() + k * L, L, x + std::size_t(inner_[k]) * L);

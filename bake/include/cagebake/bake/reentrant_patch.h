@@ -67,8 +67,9 @@ class ReentrantPatch {
   bool overBudget() const { return overBudget_; }
 
   // Improves x (coarse unknowns x lanes, a coarse solution of columns [first, first + lanes),
-  // to kRingResidualScale x the target) in place: the result meets the full target. `values` is scratch of valued.size() x lanes. Returns the last coarse solve's
-  // report, each lane's merged with its patch solve's (harmonic::keepWorse).
+  // to kRingResidualScale x the target) in place: the result meets the full target. `values`
+  // is scratch of valued.size() x lanes. Returns the last coarse solve's report (its iterations
+  // are the coarse solve's), each lane merged with its patch solve's (harmonic::keepWorse).
   harmonic::SolveReport improve(std::int32_t first, int lanes, double* x, double* values) const;
 
  private:
