@@ -89,7 +89,7 @@ int runBake(const BakeOptions& o) {
                 fitting > 0 ? "--resolution " + std::to_string(fitting) + " fits (memory grows with the cube of the resolution), or raise --max-memory"
                             : std::string("raise --max-memory: not even --resolution " + std::to_string(kMinResolution) + " fits"));
   }
-  const int requested = std::min(options.blockLanes, int(cage.vertexCount()));
+  const int requested = harmonicBlockWidth(cage, options);
   if (lanes < requested)
     say(o.common, "memory: solving " + (lanes == 1 ? std::string("one cage vertex") : std::to_string(lanes) + " cage vertices") +
                       " at a time (blocks of " +

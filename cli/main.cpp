@@ -48,6 +48,11 @@ constexpr const char* kOutOfMemory =
     internal(e.what());
   } catch (...) {
   }
+  // No exception in flight: the runtime may have failed to allocate one (__cxa_allocate_exception
+  // terminates when memory is exhausted, as in a library's start-up under a tight address-space
+  // limit). If a 1 MiB allocation fails too, that is what happened.
+  if (void* probe = std::malloc(std::size_t(1) << 20)) std::free(probe);
+  else outOfMemory();
   internal("unexpected termination");
 }
 

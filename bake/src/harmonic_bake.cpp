@@ -41,6 +41,10 @@ double cageArea(const Cage& cage) {
 
 }  // namespace
 
+int harmonicBlockWidth(const Cage& cage, const HarmonicBakeOptions& options) {
+  return harmonic::Mgpcg::kernelWidthAtMost(std::max(1, std::min(options.blockLanes, int(cage.vertexCount()))));
+}
+
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain) {
   // Per grid (one per cage vertex, and cage.sdf): OpenVDB leaves (8^3 floats and masks, ~2.2 KB)
   // over the valued region (the cage's volume, plus 1.7 leaves per 8 x 8 voxels of surface for
@@ -69,17 +73,17 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   const double unknowns = cageVolume(cage) / (h * h * h) + surface;
   const double samples = double(domain.sampleCount());
   const double valued = unknowns + 3.0 * surface;
-  const int lanes = std::max(1, std::min(options.blockLanes, int(cage.vertexCount())));
+  const int lanes = harmonicBlockWidth(cage, options);
   double bytes = double(estimateVoxelizationBytes(cage, domain));
   bytes += samples * 5 + unknowns * (8 + 24 + 8 + 8) + surface * 3 * 2 * 12;             // the system
-  // The last block, when narrower, gets its own workspace (after the full one is freed) at
-  // its padded width, plus padded copies of b and x when that width is not its own.
+  // The last block, when narrower, gets its own workspace (after the full one is freed); each
+  // runs at its compiled width, with padded copies of b and x when that is not its own width
+  // (both in estimateBytes).
   const int vertices = int(cage.vertexCount());
   const int last = vertices % lanes == 0 ? lanes : vertices % lanes;
-  const int lastWidth = last == lanes ? lanes : harmonic::Mgpcg::paddedWidth(last);
-  const double copies = lastWidth != last ? 2.0 * unknowns * lastWidth * 8 : 0.0;
-  bytes += double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), std::max(lanes, lastWidth)));  // hierarchy + workspace
-  bytes += 2.0 * unknowns * lanes * 8 + copies;                                                        // b, x, padded copies
+  bytes += double(std::max(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes),
+                           harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), last)));  // hierarchy + workspace
+  bytes += 2.0 * unknowns * lanes * 8;                                                      // b, x
   bytes += samples * 7 + valued * 40;                                                     // band plan, clipped cells
   bytes += valued * lanes * 8 + valued * 8 + valued * 32;                                 // block values, sink, checks
   if (options.refineReentrant && !reentrantEdges(cage, options.reentrant.minDihedralDegrees).empty()) {
@@ -100,7 +104,7 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
 
 int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,
                       double limitBytes) {
-  const int requested = std::max(1, std::min(options.blockLanes, int(cage.vertexCount())));
+  const int requested = harmonicBlockWidth(cage, options);
   const int candidates[] = {requested, 16, 8, 4, 1};
   for (int k = 0; k < 5; ++k) {
     if (k > 0 && candidates[k] >= requested) continue;  // after the request, only narrower widths
@@ -191,7 +195,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.secondsSystem = secondsSince(t0);
 
   const int vertices = int(cage.vertexCount());
-  const int laneWidth = std::max(1, std::min(options.blockLanes, vertices));
+  const int laneWidth = harmonicBlockWidth(cage, options);
   const std::size_t valuedCount = bake.valued.size();
   // The solve's buffers, first touched in parallel (parallel_buffer.h).
   t0 = std::chrono::steady_clock::now();

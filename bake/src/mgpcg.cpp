@@ -1,6 +1,7 @@
 // MGPCG with many right-hand sides (see mgpcg.h and docs/harmonic.md).
 #include "cagebake/bake/mgpcg.h"
 
+#include "lane_vector.h"
 #include "parallel_buffer.h"
 
 #include <tbb/blocked_range.h>
@@ -37,10 +38,12 @@ void forCells(std::int32_t n, F&& f) {
                     [&](const tbb::blocked_range<std::int32_t>& r) { f(r.begin(), r.end()); });
 }
 
-// Calls f(std::integral_constant<int, L>) for the common lane counts (compile-time widths
-// vectorise), f(std::integral_constant<int, 0>) otherwise (runtime width). compiledWidth: the
-// smallest of those widths >= lanes (lanes itself above 16).
-constexpr int compiledWidth(int lanes) { return lanes <= 1 ? lanes : lanes <= 4 ? 4 : lanes <= 8 ? 8 : lanes <= 16 ? 16 : lanes; }
+// Calls f(std::integral_constant<int, L>) for the compiled lane widths (1, 4, 8, 16, 32, 64:
+// vector kernels, lane_vector.h); compiledWidth: the smallest of them >= lanes. Workspaces are
+// always of a compiled width (other widths are zero-padded to one, see Mgpcg::solve).
+constexpr int compiledWidth(int lanes) {
+  return lanes <= 1 ? 1 : lanes <= 4 ? 4 : lanes <= 8 ? 8 : lanes <= 16 ? 16 : lanes <= 32 ? 32 : 64;
+}
 template <class F>
 void dispatchLanes(int lanes, F&& f) {
   switch (lanes) {
@@ -48,7 +51,18 @@ void dispatchLanes(int lanes, F&& f) {
     case 4: f(std::integral_constant<int, 4>{}); break;
     case 8: f(std::integral_constant<int, 8>{}); break;
     case 16: f(std::integral_constant<int, 16>{}); break;
-    default: f(std::integral_constant<int, 0>{}); break;
+    case 32: f(std::integral_constant<int, 32>{}); break;
+    case 64: f(std::integral_constant<int, 64>{}); break;
+    default: throw std::logic_error("Mgpcg: no kernel for " + std::to_string(lanes) + " lanes");
+  }
+}
+
+// Rows of `from` lanes copied into rows of `to` lanes (the first min of the two; zeros after).
+void copyRows(const double* src, std::size_t from, double* dst, std::size_t to, std::size_t n) {
+  const std::size_t m = std::min(from, to);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::copy(src + i * from, src + i * from + m, dst + i * to);
+    std::fill(dst + i * to + m, dst + (i + 1) * to, 0.0);
   }
 }
 
@@ -102,7 +116,8 @@ class Mgpcg::Workspace {
     VReal* x = nullptr;  // the buffer holding the V-cycle result
   };
   std::vector<double> coarse;  // the coarsest solve's right-hand side and solution, in double
-  int lanes = 0;
+  int lanes = 0;      // the kernels' width (a compiled one)
+  int requested = 0;  // the caller's: its b and x are zero-padded to lanes when narrower
   detail::Buffer<double> r, p, q;
   std::vector<double> partial;  // #chunks x lanes
   std::vector<double> rho, rhoNew, alpha, beta, bnorm, rnorm, sums;
@@ -113,11 +128,13 @@ class Mgpcg::Workspace {
 
 namespace {
 
-// (A x)_i for lanes, into acc: T = double for CG (the level's own matrix), T = VReal for the
-// V-cycle (its rounded copy).
-template <int LC, class T>
-inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, int lanes, T* acc) {
-  const int L = LC > 0 ? LC : lanes;
+template <int L, class T>
+using Lanes = detail::LaneVector<T, L>;
+
+// (A x)_i for the L lanes, into ax: T = double for CG (the level's own matrix), T = VReal for
+// the V-cycle (its rounded copy).
+template <int L, class T>
+inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, Lanes<L, T>& ax) {
   T d, off;
   if constexpr (std::is_same_v<T, double>) {
     d = lv.diag[i];
@@ -126,18 +143,39 @@ inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, int lan
     d = lv.diagV[i];
     off = lv.offV;
   }
-  const T* xi = x + std::size_t(i) * L;
-  for (int l = 0; l < L; ++l) acc[l] = d * xi[l];
   const std::int32_t* nb = lv.nbr + std::size_t(i) * 6;
-  T s[kMaxLanes];
-  for (int l = 0; l < L; ++l) s[l] = 0;
+  Lanes<L, T> s = {}, xj;
+  detail::loadLanes(ax, x + std::size_t(i) * L);
+  ax = d * ax;
   for (int k = 0; k < 6; ++k) {
     const std::int32_t j = nb[k];
     if (j < 0) continue;
-    const T* xj = x + std::size_t(j) * L;
-    for (int l = 0; l < L; ++l) s[l] += xj[l];
+    detail::loadLanes(xj, x + std::size_t(j) * L);
+    s += xj;
   }
-  for (int l = 0; l < L; ++l) acc[l] -= off * s[l];
+  ax -= off * s;
+}
+
+// Lane-wise helpers for both vector and one-lane (scalar) Lanes, computed as the scalar code
+// did: m = std::max(m, sc |v|) (the new value only where m < it), and the conversions between
+// precisions. (Out-parameters: see lane_vector.h.)
+template <class V>
+inline void maxScaledAbsInto(V& m, double sc, const V& v) {
+  if constexpr (std::is_arithmetic_v<V>) {
+    m = std::max(m, sc * std::abs(v));
+  } else {
+    const V t = sc * (v < 0 ? -v : v);
+    m = m < t ? t : m;
+  }
+}
+template <class From, class To>
+inline void widen(const From& f, To& t) {
+  if constexpr (std::is_arithmetic_v<From>) t = static_cast<To>(f);
+  else t = __builtin_convertvector(f, To);
+}
+template <class From, class To>
+inline void narrow(const From& f, To& t) {
+  widen(f, t);
 }
 
 // The boundary cells (a missing neighbour) and the colour classes of a level (needs coord).
@@ -312,9 +350,10 @@ std::size_t Mgpcg::hierarchyBytes() const {
 }
 
 std::size_t Mgpcg::workspaceBytes(int lanes) const {
-  const std::size_t L = std::size_t(lanes);
+  const std::size_t L = std::size_t(compiledWidth(lanes));
   const std::size_t n0 = std::size_t(levels_[0]->n);
   std::size_t b = 3 * n0 * L * 8;                                              // r, p, q
+  if (L != std::size_t(lanes)) b += 2 * n0 * L * 8;                            // padded b, x
   b += ((n0 + kReductionChunk - 1) / kReductionChunk) * L * 8;                 // partial sums
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     const std::size_t n = std::size_t(levels_[l]->n);
@@ -330,17 +369,24 @@ std::size_t Mgpcg::workspaceBytes(int lanes) const {
 
 std::size_t Mgpcg::estimateBytes(std::int64_t unknowns, int lanes) {
   const double U = static_cast<double>(std::max<std::int64_t>(unknowns, 0));
-  const double L = static_cast<double>(lanes);
+  const double L = static_cast<double>(compiledWidth(lanes));
+  const double padded = compiledWidth(lanes) != lanes ? 2.0 * 8.0 * L * U : 0.0;  // b and x at the compiled width
   // Hierarchy: ~80 B per cell (coord, omega/diag, parents, gather lists, boundary and colour
   // lists) over levels summing to at most 4/3. Workspace: r, p, q, x0, x1, res on level 0, b,
   // x0, x1, res on the coarser ones (levels at most 1/4 of the one below: 4/3 more vectors in
   // all; x1 only for the Jacobi smoother, so an upper bound).
   const double hierarchy = 80.0 * U * 4.0 / 3.0 + 512.0 * 512.0 * 8.0;
   const double work = 8.0 * L * U * (6.0 + 4.0 / 3.0);
-  return static_cast<std::size_t>(hierarchy + work);
+  return static_cast<std::size_t>(hierarchy + work + padded);
 }
 
 int Mgpcg::paddedWidth(int lanes) { return compiledWidth(lanes); }
+int Mgpcg::kernelWidthAtMost(int lanes) {
+  int w = 1;
+  for (int c : {4, 8, 16, 32, 64})
+    if (c <= lanes) w = c;
+  return w;
+}
 
 void Mgpcg::WorkspaceDeleter::operator()(Workspace* w) const { delete w; }
 
@@ -348,8 +394,9 @@ Mgpcg::WorkspacePtr Mgpcg::makeWorkspace(int lanes) const {
   if (lanes < 1 || lanes > kMaxLanes)
     throw std::invalid_argument("Mgpcg: lanes must be in [1, " + std::to_string(kMaxLanes) + "], got " + std::to_string(lanes));
   WorkspacePtr ws(new Workspace);
-  ws->lanes = lanes;
-  const std::size_t L = std::size_t(lanes);
+  ws->requested = lanes;
+  ws->lanes = compiledWidth(lanes);
+  const std::size_t L = std::size_t(ws->lanes);
   const std::size_t n0 = std::size_t(levels_[0]->n);
   detail::parallelAssign(ws->r, n0 * L, 0.0);
   detail::parallelAssign(ws->p, n0 * L, 0.0);
@@ -424,17 +471,20 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
   VReal* other = lb.x1.data();
 
   dispatchLanes(lanes, [&](auto lc) {
-    constexpr int LC = decltype(lc)::value;
-    const int L = LC > 0 ? LC : lanes;
+    constexpr int L = decltype(lc)::value;
+    using V = Lanes<L, VReal>;
     // Full damped-Jacobi sweep: out = x + w D^-1 (b - A x).
     auto sweep = [&](const VReal* x, VReal* out) {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        VReal acc[kMaxLanes];
+        V ax, xi, bi;
         for (std::int32_t i = i0; i < i1; ++i) {
-          applyRow<LC>(lv, x, i, L, acc);
+          applyRow<L>(lv, x, i, ax);
           const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) out[o + l] = x[o + l] + w * (b[o + l] - acc[l]);
+          detail::loadLanes(xi, x + o);
+          detail::loadLanes(bi, b + o);
+          xi += w * (bi - ax);
+          detail::storeLanes(out + o, xi);
         }
       });
     };
@@ -442,19 +492,23 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
       const std::int32_t nb = static_cast<std::int32_t>(lv.boundary.size());
       VReal* tmp = lb.tmp.data();
       forCells(nb, [&](std::int32_t k0, std::int32_t k1) {
-        VReal acc[kMaxLanes];
+        V ax, bi;
         for (std::int32_t k = k0; k < k1; ++k) {
           const std::int32_t i = lv.boundary[k];
-          applyRow<LC>(lv, x, i, L, acc);
+          applyRow<L>(lv, x, i, ax);
           const VReal w = lv.wInvDiag[i];
-          const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) tmp[std::size_t(k) * L + l] = w * (b[o + l] - acc[l]);
+          detail::loadLanes(bi, b + std::size_t(i) * L);
+          detail::storeLanes(tmp + std::size_t(k) * L, V(w * (bi - ax)));
         }
       });
       forCells(nb, [&](std::int32_t k0, std::int32_t k1) {
+        V xi, t;
         for (std::int32_t k = k0; k < k1; ++k) {
           const std::size_t o = std::size_t(lv.boundary[k]) * L;
-          for (int l = 0; l < L; ++l) x[o + l] += tmp[std::size_t(k) * L + l];
+          detail::loadLanes(xi, x + o);
+          detail::loadLanes(t, tmp + std::size_t(k) * L);
+          xi += t;
+          detail::storeLanes(x + o, xi);
         }
       });
     };
@@ -463,13 +517,29 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     // other colour.
     auto halfSweep = [&](const std::vector<std::int32_t>& cells, VReal* x) {
       forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
-        VReal acc[kMaxLanes];
+        V ax, xi, bi;
         for (std::int32_t k = k0; k < k1; ++k) {
           const std::int32_t i = cells[std::size_t(k)];
-          applyRow<LC>(lv, x, i, L, acc);
+          applyRow<L>(lv, x, i, ax);
           const VReal w = lv.wInvDiag[i];
           const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) x[o + l] += w * (b[o + l] - acc[l]);
+          detail::loadLanes(xi, x + o);
+          detail::loadLanes(bi, b + o);
+          xi += w * (bi - ax);
+          detail::storeLanes(x + o, xi);
+        }
+      });
+    };
+    // x = w D^-1 b on the given cells (w = 0: zero).
+    auto scaledCopy = [&](const std::int32_t* cells, std::int32_t count, bool zero) {
+      forCells(count, [&](std::int32_t k0, std::int32_t k1) {
+        V bi;
+        for (std::int32_t k = k0; k < k1; ++k) {
+          const std::int32_t i = cells ? cells[k] : k;
+          const VReal w = zero ? VReal(0) : lv.wInvDiag[i];
+          const std::size_t o = std::size_t(i) * L;
+          detail::loadLanes(bi, b + o);
+          detail::storeLanes(cur + o, V(w * bi));
         }
       });
     };
@@ -478,17 +548,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     // Pre-smoothing from x = 0.
     if (gaussSeidel && options_.fullSweeps > 0) {
       // The first colour's first half sweep sees only zeros: x = w D^-1 b there, 0 elsewhere.
-      for (int c = 0; c < 2; ++c) {
-        const std::vector<std::int32_t>& cells = lv.colour[c];
-        forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
-          for (std::int32_t k = k0; k < k1; ++k) {
-            const std::int32_t i = cells[std::size_t(k)];
-            const VReal w = c == 0 ? lv.wInvDiag[i] : VReal(0);
-            const std::size_t o = std::size_t(i) * L;
-            for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
-          }
-        });
-      }
+      for (int c = 0; c < 2; ++c) scaledCopy(lv.colour[c].data(), static_cast<std::int32_t>(lv.colour[c].size()), c != 0);
       halfSweep(lv.colour[1], cur);
       for (int s = 1; s < options_.fullSweeps; ++s) {
         halfSweep(lv.colour[0], cur);
@@ -497,13 +557,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     } else if (gaussSeidel) {
       std::fill(cur, cur + std::size_t(n) * L, VReal(0));
     } else if (options_.fullSweeps > 0) {
-      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        for (std::int32_t i = i0; i < i1; ++i) {
-          const VReal w = lv.wInvDiag[i];
-          const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) cur[o + l] = w * b[o + l];
-        }
-      });
+      scaledCopy(nullptr, n, false);
       for (int s = 1; s < options_.fullSweeps; ++s) {
         sweep(cur, other);
         std::swap(cur, other);
@@ -527,26 +581,27 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     // Residual, restriction.
     VReal* res = lb.res.data();
     forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-      VReal acc[kMaxLanes];
+      V ax, bi;
       for (std::int32_t i = i0; i < i1; ++i) {
-        applyRow<LC>(lv, cur, i, L, acc);
+        applyRow<L>(lv, cur, i, ax);
         const std::size_t o = std::size_t(i) * L;
-        for (int l = 0; l < L; ++l) res[o + l] = b[o + l] - acc[l];
+        detail::loadLanes(bi, b + o);
+        detail::storeLanes(res + o, V(bi - ax));
       }
     });
     const Level& cv = *levels_[std::size_t(li) + 1];
     auto& cb = ws.level[std::size_t(li) + 1];
     VReal* bc = cb.b.data();
     forCells(cv.n, [&](std::int32_t I0, std::int32_t I1) {
+      V ri;
       for (std::int32_t I = I0; I < I1; ++I) {
-        VReal acc[kMaxLanes];
-        for (int l = 0; l < L; ++l) acc[l] = 0;
+        V acc = {};
         for (std::int64_t e = cv.childStart[I]; e < cv.childStart[std::size_t(I) + 1]; ++e) {
           const VReal w = kParentWeight[cv.childSlot[e]] * 0.125;
-          const VReal* ri = res + std::size_t(cv.child[e]) * L;
-          for (int l = 0; l < L; ++l) acc[l] += w * ri[l];
+          detail::loadLanes(ri, res + std::size_t(cv.child[e]) * L);
+          acc += w * ri;
         }
-        for (int l = 0; l < L; ++l) bc[std::size_t(I) * L + l] = acc[l];
+        detail::storeLanes(bc + std::size_t(I) * L, acc);
       }
     });
 
@@ -555,18 +610,19 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
     // Prolongation.
     const VReal* xc = cb.x;
     forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+      V xp, xi;
       for (std::int32_t i = i0; i < i1; ++i) {
-        VReal acc[kMaxLanes];
-        for (int l = 0; l < L; ++l) acc[l] = 0;
+        V acc = {};
         for (int k = 0; k < 8; ++k) {
           const std::int32_t P = lv.parent[8 * std::size_t(i) + k];
           if (P < 0) continue;
           const VReal w = kParentWeight[k];
-          const VReal* xp = xc + std::size_t(P) * L;
-          for (int l = 0; l < L; ++l) acc[l] += w * xp[l];
+          detail::loadLanes(xp, xc + std::size_t(P) * L);
+          acc += w * xp;
         }
-        VReal* xi = cur + std::size_t(i) * L;
-        for (int l = 0; l < L; ++l) xi[l] += acc[l];
+        detail::loadLanes(xi, cur + std::size_t(i) * L);
+        xi += acc;
+        detail::storeLanes(cur + std::size_t(i) * L, xi);
       }
     });
 
@@ -610,37 +666,41 @@ const VReal* Mgpcg::precondition(const double* r, Workspace& ws) const {
 
 void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const {
   checkWorkspace(ws);
+  const std::size_t n = std::size_t(levels_[0]->n), L = std::size_t(ws.requested), P = std::size_t(ws.lanes);
+  std::vector<double> padded;
+  if (L != P) {
+    padded.resize(n * P);
+    copyRows(r, L, padded.data(), P, n);
+    r = padded.data();
+  }
   const VReal* out = precondition(r, ws);
-  std::copy(out, out + std::size_t(levels_[0]->n) * ws.lanes, z);
+  for (std::size_t i = 0; i < n; ++i) std::copy(out + i * P, out + i * P + L, z + i * L);
 }
 
 // ---------------------------------------------------------------------------------------------
 // CG
 
 SolveReport Mgpcg::solve(const double* b, double* x, int lanes, const SolveControl& control) const {
-  // A width without a compiled kernel (dispatchLanes) runs zero-padded to the next one: the
-  // padding lanes have b = 0, so they take no iterations and leave the others' arithmetic
-  // alone, and the compiled kernel is ~2x faster per lane than the runtime-width one.
-  const int padded = compiledWidth(lanes);
-  if (padded == lanes) {
-    auto ws = makeWorkspace(lanes);
-    return solve(b, x, *ws, control);
-  }
-  const std::size_t n = std::size_t(levels_[0]->n), L = std::size_t(lanes), P = std::size_t(padded);
-  std::vector<double> bp(n * P, 0.0), xp(n * P, 0.0);
-  for (std::size_t i = 0; i < n; ++i) std::copy(b + i * L, b + (i + 1) * L, bp.begin() + std::ptrdiff_t(i * P));
-  if (control.initialGuess)
-    for (std::size_t i = 0; i < n; ++i) std::copy(x + i * L, x + (i + 1) * L, xp.begin() + std::ptrdiff_t(i * P));
-  auto ws = makeWorkspace(padded);
-  SolveReport report = solve(bp.data(), xp.data(), *ws, control);
-  for (std::size_t i = 0; i < n; ++i)
-    std::copy(xp.begin() + std::ptrdiff_t(i * P), xp.begin() + std::ptrdiff_t(i * P + L), x + i * L);
-  report.lanes.resize(L);
-  return report;
+  auto ws = makeWorkspace(lanes);
+  return solve(b, x, *ws, control);
 }
 
 SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
   checkWorkspace(ws);
+  if (ws.requested == ws.lanes) return solveCompiled(b, x, ws, control);
+  // A width without a kernel runs zero-padded to the next compiled one: the padding lanes have
+  // b = 0, so they take no iterations and leave the others' arithmetic alone.
+  const std::size_t n = std::size_t(levels_[0]->n), L = std::size_t(ws.requested), P = std::size_t(ws.lanes);
+  std::vector<double> bp(n * P), xp(n * P, 0.0);
+  copyRows(b, L, bp.data(), P, n);
+  if (control.initialGuess) copyRows(x, L, xp.data(), P, n);
+  SolveReport report = solveCompiled(bp.data(), xp.data(), ws, control);
+  copyRows(xp.data(), P, x, L, n);
+  report.lanes.resize(L);
+  return report;
+}
+
+SolveReport Mgpcg::solveCompiled(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
   const int lanes = ws.lanes;
   const Level& lv = *levels_[0];
   const std::int32_t n = lv.n;
@@ -659,8 +719,9 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
   const double tol = options_.tolerance * control.toleranceScale;
 
   dispatchLanes(lanes, [&](auto lc) {
-    constexpr int LC = decltype(lc)::value;
-    const int L = LC > 0 ? LC : lanes;
+    constexpr int L = decltype(lc)::value;
+    using D = Lanes<L, double>;
+    using F = Lanes<L, VReal>;
     auto chunkLoop = [&](auto&& body) {
       if (chunks == 1) {
         body(0);
@@ -689,13 +750,13 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
         chunkRange(c, i0, i1);
-        double m[kMaxLanes];
-        for (int l = 0; l < L; ++l) m[l] = 0.0;
+        D m = {}, vi;
         for (std::int32_t i = i0; i < i1; ++i) {
           const double sc = useScale ? 1.0 / lv.diag[i] : 1.0;
-          for (int l = 0; l < L; ++l) m[l] = std::max(m[l], sc * std::abs(v[std::size_t(i) * L + l]));
+          detail::loadLanes(vi, v + std::size_t(i) * L);
+          maxScaledAbsInto(m, sc, vi);
         }
-        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = m[l];
+        detail::storeLanes(partial + std::size_t(c) * L, m);
       });
       combine(out, true);
     };
@@ -703,11 +764,12 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
     // r = b - A x, in double.
     auto trueResidual = [&]() {
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        double acc[kMaxLanes];
+        D ax, bi;
         for (std::int32_t i = i0; i < i1; ++i) {
-          applyRow<LC>(lv, x, i, L, acc);
+          applyRow<L>(lv, x, i, ax);
           const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) r[o + l] = b[o + l] - acc[l];
+          detail::loadLanes(bi, b + o);
+          detail::storeLanes(r + o, D(bi - ax));
         }
       });
     };
@@ -746,11 +808,15 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
         chunkRange(c, i0, i1);
-        double s[kMaxLanes];
-        for (int l = 0; l < L; ++l) s[l] = 0.0;
-        for (std::int32_t i = i0; i < i1; ++i)
-          for (int l = 0; l < L; ++l) s[l] += r[std::size_t(i) * L + l] * z[std::size_t(i) * L + l];
-        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = s[l];
+        D s = {}, ri, zi;
+        F zf;
+        for (std::int32_t i = i0; i < i1; ++i) {
+          detail::loadLanes(ri, r + std::size_t(i) * L);
+          detail::loadLanes(zf, z + std::size_t(i) * L);
+          widen(zf, zi);
+          s += ri * zi;
+        }
+        detail::storeLanes(partial + std::size_t(c) * L, s);
       });
       combine(ws.rhoNew.data(), false);
       for (int l = 0; l < L; ++l) {
@@ -762,28 +828,32 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
         }
       }
       // p = z + beta p
-      const double* beta = ws.beta.data();
+      D beta;
+      detail::loadLanes(beta, ws.beta.data());
       forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+        D pi, zi;
+        F zf;
         for (std::int32_t i = i0; i < i1; ++i) {
           const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) p[o + l] = z[o + l] + beta[l] * p[o + l];
+          detail::loadLanes(zf, z + o);
+          detail::loadLanes(pi, p + o);
+          widen(zf, zi);
+          detail::storeLanes(p + o, D(zi + beta * pi));
         }
       });
       // q = A p, p.q
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
         chunkRange(c, i0, i1);
-        double s[kMaxLanes], acc[kMaxLanes];
-        for (int l = 0; l < L; ++l) s[l] = 0.0;
+        D s = {}, ap, pi;
         for (std::int32_t i = i0; i < i1; ++i) {
-          applyRow<LC>(lv, p, i, L, acc);
+          applyRow<L>(lv, p, i, ap);
           const std::size_t o = std::size_t(i) * L;
-          for (int l = 0; l < L; ++l) {
-            q[o + l] = acc[l];
-            s[l] += p[o + l] * acc[l];
-          }
+          detail::storeLanes(q + o, ap);
+          detail::loadLanes(pi, p + o);
+          s += pi * ap;
         }
-        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = s[l];
+        detail::storeLanes(partial + std::size_t(c) * L, s);
       });
       combine(ws.sums.data(), false);
       for (int l = 0; l < L; ++l) {
@@ -799,23 +869,29 @@ SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveC
         ws.rho[l] = ws.rhoNew[l];
       }
       // x += alpha p, r -= alpha q, max |r|, r rounded for the next preconditioning
-      const double* alpha = ws.alpha.data();
+      D alpha;
+      detail::loadLanes(alpha, ws.alpha.data());
       chunkLoop([&](std::int32_t c) {
         std::int32_t i0, i1;
         chunkRange(c, i0, i1);
-        double m[kMaxLanes];
-        for (int l = 0; l < L; ++l) m[l] = 0.0;
+        D m = {}, xi, pi, ri, qi;
+        F rf;
         for (std::int32_t i = i0; i < i1; ++i) {
           const std::size_t o = std::size_t(i) * L;
           const double sc = scaled ? 1.0 / lv.diag[i] : 1.0;
-          for (int l = 0; l < L; ++l) {
-            x[o + l] += alpha[l] * p[o + l];
-            r[o + l] -= alpha[l] * q[o + l];
-            rounded[o + l] = static_cast<VReal>(r[o + l]);
-            m[l] = std::max(m[l], sc * std::abs(r[o + l]));
-          }
+          detail::loadLanes(xi, x + o);
+          detail::loadLanes(pi, p + o);
+          detail::loadLanes(ri, r + o);
+          detail::loadLanes(qi, q + o);
+          xi += alpha * pi;
+          ri -= alpha * qi;
+          detail::storeLanes(x + o, xi);
+          detail::storeLanes(r + o, ri);
+          narrow(ri, rf);
+          detail::storeLanes(rounded + o, rf);
+          maxScaledAbsInto(m, sc, ri);
         }
-        for (int l = 0; l < L; ++l) partial[std::size_t(c) * L + l] = m[l];
+        detail::storeLanes(partial + std::size_t(c) * L, m);
       });
       combine(ws.rnorm.data(), true);
       for (int l = 0; l < L; ++l) {

@@ -569,7 +569,7 @@ TEST(HarmonicBake, BlockWidthDoesNotChangeTheWeights) {
   ASSERT_GT(cage.vertexCount(), 16u);
   HarmonicBakeOptions o;
   const Baked reference = bakeOf(cage, 24, o);
-  for (int lanes : {8, 4, 3, 1}) {
+  for (int lanes : {32, 8, 4, 3, 1}) {
     o.blockLanes = lanes;
     const Baked b = bakeOf(cage, 24, o);
     ASSERT_EQ(b.w.size(), reference.w.size());
@@ -597,9 +597,13 @@ TEST(HarmonicBake, WidestBlockWithinPicksTheWidestThatFits) {
   EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(4) + extra), 4);
   EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(4) + extra - 1), 1);
   EXPECT_EQ(widestBlockWithin(cage, domain, o, extra, estimate(1) + extra - 1), 0);
-  o.blockLanes = 12;  // a requested width is tried first, then the compiled ones below it
-  EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(12)), 12);
-  EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(12) - 1), 8);
+  // A requested width is rounded down to a compiled one (no padded block but the last), then
+  // the narrower ones are tried.
+  o.blockLanes = 12;
+  EXPECT_EQ(harmonicBlockWidth(cage, o), 8);
+  EXPECT_EQ(estimate(12), estimate(8));
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(8)), 8);
+  EXPECT_EQ(widestBlockWithin(cage, domain, o, 0, estimate(8) - 1), 4);
 }
 
 TEST(HarmonicBake, HighestResolutionWithinIsTheLastThatFits) {

@@ -345,6 +345,66 @@ TEST(HarmonicSolver, BitwiseIdenticalForAnyThreadCount) {
   }
 }
 
+// Each lane's arithmetic is its own, in every kernel width (the compiled vector widths 1, 4, 8,
+// 16, 32, 64, and the widths zero-padded up to them): 8 hat lanes solved as one block, one at a
+// time, as 5 + 3 (padded to 8 and 4) and inside 20 and 40 columns (padded to 32 and 64) give the
+// same bits, iterations and residuals; so does the preconditioner with a padded workspace.
+TEST(HarmonicSolver, EveryLaneWidthGivesTheSameBits) {
+  const int n = 20, lanes = 8;
+  const Problem pb = makeProblem(n, testSphere(n), lanes, hatData(n));
+  const LaplaceSystem sys = buildLaplaceSystem(pb.input);
+  const std::size_t U = std::size_t(sys.unknownCount);
+  std::vector<double> b(U * lanes), x(U * lanes);
+  sys.assembleRhs(pb.values, 0, lanes, b.data());
+  Mgpcg solver(sys);
+  const SolveReport reference = solver.solve(b.data(), x.data(), lanes);
+  ASSERT_TRUE(reference.allConverged());
+  // Columns [first, first + count) of b solved inside a block of `width` columns (zeros after).
+  auto solveColumns = [&](int first, int count, int width, std::vector<double>& out, std::vector<LaneReport>& reports) {
+    std::vector<double> bw(U * width, 0.0), xw(U * width, 0.0);
+    for (std::size_t i = 0; i < U; ++i)
+      for (int l = 0; l < count; ++l) bw[i * width + l] = b[i * lanes + first + l];
+    const SolveReport r = solver.solve(bw.data(), xw.data(), width);
+    for (std::size_t i = 0; i < U; ++i)
+      for (int l = 0; l < count; ++l) out[i * lanes + first + l] = xw[i * width + l];
+    for (int l = 0; l < count; ++l) reports[std::size_t(first + l)] = r.lanes[std::size_t(l)];
+    for (int l = count; l < width; ++l) EXPECT_EQ(r.lanes[std::size_t(l)].iterations, 0) << "zero lane " << l << " of " << width;
+  };
+  const std::vector<std::vector<std::pair<int, int>>> plans = {
+      {{0, 1}, {1, 1}, {2, 1}, {3, 1}, {4, 1}, {5, 1}, {6, 1}, {7, 1}},  // width 1
+      {{0, 4}, {4, 4}},                                                   // 4
+      {{0, 5}, {5, 3}},                                                   // 5 -> 8, 3 -> 4
+      {{0, 8}}};
+  for (const auto& plan : plans)
+    for (int extra : {0, 12, 32}) {  // the last block also padded with zero columns: 20 -> 32, 40 -> 64
+      std::vector<double> out(U * lanes, -1.0);
+      std::vector<LaneReport> reports(lanes);
+      for (const auto& [first, count] : plan) solveColumns(first, count, count + (first + count == lanes ? extra : 0), out, reports);
+      EXPECT_EQ(0, std::memcmp(out.data(), x.data(), out.size() * sizeof(double))) << plan.size() << " blocks, " << extra << " extra";
+      for (int l = 0; l < lanes; ++l) {
+        EXPECT_EQ(reports[std::size_t(l)].iterations, reference.lanes[std::size_t(l)].iterations) << l;
+        EXPECT_EQ(reports[std::size_t(l)].residual, reference.lanes[std::size_t(l)].residual) << l;
+      }
+    }
+  // The preconditioner through a workspace of 5 (padded to 8) equals the first 5 lanes of 8.
+  auto ws5 = solver.makeWorkspace(5);
+  auto ws8 = solver.makeWorkspace(8);
+  std::vector<double> r5(U * 5), z5(U * 5), z8(U * 8);
+  for (std::size_t i = 0; i < U; ++i)
+    for (int l = 0; l < 5; ++l) r5[i * 5 + l] = b[i * lanes + l];
+  std::vector<double> r8(U * 8, 0.0);
+  for (std::size_t i = 0; i < U; ++i)
+    for (int l = 0; l < 5; ++l) r8[i * 8 + l] = r5[i * 5 + l];
+  solver.applyPreconditioner(r5.data(), z5.data(), *ws5);
+  solver.applyPreconditioner(r8.data(), z8.data(), *ws8);
+  for (std::size_t i = 0; i < U; ++i)
+    for (int l = 0; l < 5; ++l) ASSERT_EQ(z5[i * 5 + l], z8[i * 8 + l]) << i << " " << l;
+  EXPECT_EQ(Mgpcg::paddedWidth(5), 8);
+  EXPECT_EQ(Mgpcg::paddedWidth(40), 64);
+  EXPECT_EQ(Mgpcg::kernelWidthAtMost(12), 8);
+  EXPECT_EQ(Mgpcg::kernelWidthAtMost(3), 1);
+}
+
 TEST(HarmonicSolver, TinyThetaMakesTheSampleDirichlet) {
   const int n = 9;
   Problem pb = makeProblem(n, box({1.5, 1.5, 1.5}, {7.5, 7.5, 7.5}), kLinearLanes, linearData);

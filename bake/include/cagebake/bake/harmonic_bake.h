@@ -87,8 +87,13 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
 // volume and surface band, and the internal nodes every grid allocates (see the definition).
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
 
-// The widest block of cage vertices to solve together (options.blockLanes capped at the vertex
-// count, else the narrower compiled widths 16, 8, 4, 1) whose estimateHarmonicBakeBytes plus
+// Vertices solved together when memory allows: options.blockLanes capped at the vertex count,
+// rounded down to a width with a compiled solver kernel (1, 4, 8, 16, 32, 64), so that only the
+// last block is zero-padded (Mgpcg pads other widths; padding ManHead's 12 lanes to 16 cost a
+// third more solver memory at 128, blocks of 8 + 4 cost none and solve as fast).
+int harmonicBlockWidth(const Cage& cage, const HarmonicBakeOptions& options);
+
+// The widest block of cage vertices to solve together (harmonicBlockWidth, else the narrower compiled widths 16, 8, 4, 1) whose estimateHarmonicBakeBytes plus
 // extraBytes is at most limitBytes; 0 when even one vertex at a time is over. The width changes
 // memory and speed, not the weights: every lane's arithmetic is its own (tested bitwise).
 int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOptions options, double extraBytes,

@@ -5,7 +5,8 @@
 // V-cycle's float (VReal: it only preconditions, and half the bytes is half the memory traffic
 // and twice the lanes per vector instruction). One pass over the topology serves all lanes;
 // each lane has its own CG scalars (rho, alpha, beta), its own stopping test and its own report.
-// Widths 1, 4, 8 and 16 have compiled kernels; solve(b, x, lanes) pads other widths up to one.
+// Widths 1, 4, 8, 16, 32 and 64 have compiled (vector) kernels; other widths are zero-padded up
+// to one (solve, applyPreconditioner).
 //
 // Preconditioner: one V-cycle.
 //  - Level 0 is the system itself (variable diagonal from the cuts). Level l+1 is the 2x2x2
@@ -169,9 +170,11 @@ class Mgpcg {
   // bound in practice: assumes every level is 1/4 of the one below, which thin domains reach
   // and bulky ones beat).
   static std::size_t estimateBytes(std::int64_t unknowns, int lanes);
-  // The width solve(b, x, lanes) runs at: the smallest compiled width (1, 4, 8, 16) >= lanes,
-  // lanes itself above 16. Other widths are zero-padded to it (a copy of b and x at that width).
+  // The width solve(b, x, lanes) runs at: the smallest compiled width (1, 4, 8, 16, 32, 64)
+  // >= lanes. Other widths are zero-padded to it (a copy of b and x at that width).
   static int paddedWidth(int lanes);
+  // The widest compiled width <= lanes (>= 1): blocks of this width need no padding.
+  static int kernelWidthAtMost(int lanes);
 
   const MgpcgOptions& options() const { return options_; }
 
@@ -181,6 +184,8 @@ class Mgpcg {
 
  private:
   void checkWorkspace(const Workspace& ws) const;
+  // solve() at the workspace's compiled width (b and x of that width).
+  SolveReport solveCompiled(const double* b, double* x, Workspace& ws, const SolveControl& control) const;
   void vcycle(int level, const VReal* b, Workspace& ws) const;
   // r rounded to VReal into the level-0 right-hand side (returned), which vcycle(0) reads.
   VReal* roundResidual(const double* r, Workspace& ws) const;
