@@ -169,13 +169,9 @@ inline void maxScaledAbsInto(V& m, double sc, const V& v) {
   }
 }
 template <class From, class To>
-inline void widen(const From& f, To& t) {
+inline void convertLanes(const From& f, To& t) {
   if constexpr (std::is_arithmetic_v<From>) t = static_cast<To>(f);
   else t = __builtin_convertvector(f, To);
-}
-template <class From, class To>
-inline void narrow(const From& f, To& t) {
-  widen(f, t);
 }
 
 // The boundary cells (a missing neighbour) and the colour classes of a level (needs coord).
@@ -813,7 +809,7 @@ SolveReport Mgpcg::solveCompiled(const double* b, double* x, Workspace& ws, cons
         for (std::int32_t i = i0; i < i1; ++i) {
           detail::loadLanes(ri, r + std::size_t(i) * L);
           detail::loadLanes(zf, z + std::size_t(i) * L);
-          widen(zf, zi);
+          convertLanes(zf, zi);
           s += ri * zi;
         }
         detail::storeLanes(partial + std::size_t(c) * L, s);
@@ -837,7 +833,7 @@ SolveReport Mgpcg::solveCompiled(const double* b, double* x, Workspace& ws, cons
           const std::size_t o = std::size_t(i) * L;
           detail::loadLanes(zf, z + o);
           detail::loadLanes(pi, p + o);
-          widen(zf, zi);
+          convertLanes(zf, zi);
           detail::storeLanes(p + o, D(zi + beta * pi));
         }
       });
@@ -887,7 +883,7 @@ SolveReport Mgpcg::solveCompiled(const double* b, double* x, Workspace& ws, cons
           ri -= alpha * qi;
           detail::storeLanes(x + o, xi);
           detail::storeLanes(r + o, ri);
-          narrow(ri, rf);
+          convertLanes(ri, rf);
           detail::storeLanes(rounded + o, rf);
           maxScaledAbsInto(m, sc, ri);
         }
