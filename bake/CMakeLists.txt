@@ -14,8 +14,9 @@ add_library(cagebake_bake
 target_include_directories(cagebake_bake PUBLIC include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
 # Optionally compile the solver's lane loops for the building machine's vector unit
-# (docs/harmonic.md "Performance": measured 5-10% on the Ogre, within this machine's noise).
-# Off by default: such a binary stops with an illegal instruction on an older CPU.
+# (docs/harmonic.md "Performance": Ogre at 128 0.73 s against 0.87-0.96 s with AVX-512 here).
+# Off by default: such a binary stops with an illegal instruction on an older CPU. No fused
+# multiply-adds (-ffp-contract=off), so its files are bitwise the portable build's.
 option(CAGEBAKE_NATIVE_SOLVER "Compile the multigrid solver for this machine's CPU (-march=native; the binary then runs only on CPUs like it)" OFF)
 if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
   include(CheckCXXCompilerFlag)
@@ -24,7 +25,7 @@ if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
   check_cxx_compiler_flag(-mprefer-vector-width=512 CAGEBAKE_HAVE_VECTOR_WIDTH_512)
   set(_solver_flags "")
   if(CAGEBAKE_HAVE_MARCH_NATIVE)
-    list(APPEND _solver_flags -march=native)
+    list(APPEND _solver_flags -march=native -ffp-contract=off)
   endif()
   if(CAGEBAKE_HAVE_VECTOR_WIDTH_512)
     list(APPEND _solver_flags -mprefer-vector-width=512)

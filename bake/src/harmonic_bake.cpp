@@ -222,6 +222,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     // with padded copies of b and x); the full one goes first so the two never coexist (the
     // memory estimate counts one workspace at the padded width, and the copies).
     if (lanes != laneWidth) workspace.reset();
+    else if (!workspace) workspace = solver.makeWorkspace(laneWidth);  // freed for the last patch
     // With a patch, this solve only gives the patch's ring values and the final coarse solve's
     // starting point, so it stops kRingResidualScale earlier (docs/harmonic.md "Re-entrant edges").
     harmonic::SolveControl control;
@@ -232,6 +233,9 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     bake.stats.secondsSolve += blockSeconds;
     if (patch) {
       t0 = std::chrono::steady_clock::now();
+      // The patch's solves have workspaces of their own: this one is idle until the next block,
+      // so it is freed now and made again then (peak: one of them at a time, not both).
+      workspace.reset();
       harmonic::SolveReport refined = patch->improve(first, lanes, x.data(), values.data());
       // The final solution's report, with the bake-grid iterations of both coarse solves.
       for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
