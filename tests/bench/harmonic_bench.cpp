@@ -1,5 +1,6 @@
 // cagebake_bench_harmonic [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines]
-//                         [--ours-only] [--vdb-tolerance T,...] [--vdb-api-tolerance T] [--data DIR]
+//                         [--ours-only] [--vdb-tolerance T,...] [--vdb-api-tolerance T] [--jacobi-128]
+//                         [--data DIR]
 //
 // The harmonic bake benchmark (conventions.md "Benchmarks": built by default, not registered
 // with ctest, not run by CI). Prints one table in two parts:
@@ -24,7 +25,8 @@
 //     - Joshi's scheme: Jacobi sweeps x <- x + D^-1 (b - A x) on the same system until the max
 //       change per sweep is < 1e-5, at 64, all vertices, one at a time; and the same sweeps
 //       stopped by our rule ||D^-1 r||_inf <= 1e-9 ||D^-1 b||_inf (the change of a sweep is
-//       D^-1 r), for the speed-up at an equal stopping test.
+//       D^-1 r), for the speed-up at an equal stopping test. --jacobi-128: both at 128 too
+//       (the second takes minutes).
 //     speed-up = baseline solve seconds / our solve seconds for the same vertices. Accuracy: max
 //     |w - w_256| over 16 evenly spaced vertices and the interior samples at least 2% of the cage's
 //     bounding-box diagonal from the cage, w_256 = our 256 solution interpolated trilinearly at
@@ -468,13 +470,14 @@ std::string fmtSeconds(double s) {
 
 int usage(const char* argv0) {
   std::fprintf(stderr,
-               "usage: %s [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines] [--ours-only] [--vdb-tolerance T,...] [--vdb-api-tolerance T] [--data DIR]\n"
+               "usage: %s [--quick] [--cages NAME,...] [--no-bakes] [--no-baselines] [--ours-only] [--vdb-tolerance T,...] [--vdb-api-tolerance T] [--jacobi-128] [--data DIR]\n"
                "  --quick          bakes at 64 and 128 only (baselines unchanged)\n"
                "  --cages          bake rows for these cages (default Ogre,ManHead,SpikyBox,WireSphere)\n"
                "  --ours-only      solver rows for our MGPCG only (no OpenVDB or Jacobi baselines)\n"
                "  --vdb-tolerance  OpenVDB PCG relative tolerances, ||r||_inf <= T ||b||_inf, one row each (default 1e-8,1e-10,1e-11)\n"
                "  --vdb-api-tolerance  tolerance of the row calling tools::poisson::solveWithBoundaryConditions per\n"
                "                   vertex (rebuilds matrix and factorisation each call; default 1e-10, 0: no row)\n"
+               "  --jacobi-128     the two Jacobi rows at 128 as well (minutes)\n"
                "  --data           data folder holding qmvc/ (default %s)\n",
                argv0, CAGEBAKE_BENCH_DATA_DIR);
   return 64;
@@ -483,7 +486,7 @@ int usage(const char* argv0) {
 int run(int argc, char** argv) {
   std::string dataDir = CAGEBAKE_BENCH_DATA_DIR;
   std::vector<std::string> cages = {"Ogre", "ManHead", "SpikyBox", "WireSphere"};
-  bool quick = false, bakes = true, baselines = true, runJacobi = true;
+  bool quick = false, bakes = true, baselines = true, runJacobi = true, jacobiAt128 = false;
   std::vector<double> vdbTolerances = {1e-8, 1e-10, 1e-11};
   double vdbApiTolerance = 1e-10;  // the tools::poisson one-call row (0: none)
   for (int k = 1; k < argc; ++k) {
@@ -497,6 +500,8 @@ int run(int argc, char** argv) {
       bakes = false;
     } else if (a == "--no-baselines") {
       baselines = false;
+    } else if (a == "--jacobi-128") {
+      jacobiAt128 = true;
     } else if (a == "--ours-only") {  // part (B) without the OpenVDB and Jacobi rows
       vdbTolerances.clear();
       vdbApiTolerance = 0.0;
@@ -665,7 +670,7 @@ int run(int argc, char** argv) {
       if (vdbApiTolerance > 0.0) runVdb(vdbApiTolerance, true);
       if (!vdbNote.empty()) notes.push_back(vdbNote);  // --ours-only: no OpenVDB rows
 
-      if (n == 64 && runJacobi) {
+      if ((n == 64 || (n == 128 && jacobiAt128)) && runJacobi) {
         std::fprintf(stderr, "  Jacobi at %d...\n", n);
         const SolveRun jac = solveJacobi(L, V, keep);
         char sw[64];
