@@ -156,6 +156,21 @@ inline void applyRow(const Mgpcg::Level& lv, const T* x, std::int32_t i, Lanes<L
   ax -= off * s;
 }
 
+// out = b - A x on every cell of the level: T = double for CG's true residual, T = VReal for the
+// V-cycle's.
+template <int L, class T>
+void residual(const Mgpcg::Level& lv, const T* x, const T* b, T* out) {
+  forCells(lv.n, [&](std::int32_t i0, std::int32_t i1) {
+    Lanes<L, T> ax, bi;
+    for (std::int32_t i = i0; i < i1; ++i) {
+      applyRow<L>(lv, x, i, ax);
+      const std::size_t o = std::size_t(i) * L;
+      detail::loadLanes(bi, b + o);
+      detail::storeLanes(out + o, Lanes<L, T>(bi - ax));
+    }
+  });
+}
+
 // Lane-wise helpers for both vector and one-lane (scalar) Lanes, computed as the scalar code
 // did: m = std::max(m, sc |v|) (the new value only where m < it), and the conversions between
 // precisions. (Out-parameters: see lane_vector.h.)
@@ -576,15 +591,7 @@ void Mgpcg::vcycle(int li, const VReal* b, Workspace& ws) const {
 
     // Residual, restriction.
     VReal* res = lb.res.data();
-    forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-      V ax, bi;
-      for (std::int32_t i = i0; i < i1; ++i) {
-        applyRow<L>(lv, cur, i, ax);
-        const std::size_t o = std::size_t(i) * L;
-        detail::loadLanes(bi, b + o);
-        detail::storeLanes(res + o, V(bi - ax));
-      }
-    });
+    residual<L>(lv, cur, b, res);
     const Level& cv = *levels_[std::size_t(li) + 1];
     auto& cb = ws.level[std::size_t(li) + 1];
     VReal* bc = cb.b.data();
@@ -758,17 +765,7 @@ SolveReport Mgpcg::solveCompiled(const double* b, double* x, Workspace& ws, cons
     };
 
     // r = b - A x, in double.
-    auto trueResidual = [&]() {
-      forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-        D ax, bi;
-        for (std::int32_t i = i0; i < i1; ++i) {
-          applyRow<L>(lv, x, i, ax);
-          const std::size_t o = std::size_t(i) * L;
-          detail::loadLanes(bi, b + o);
-          detail::storeLanes(r + o, D(bi - ax));
-        }
-      });
-    };
+    auto trueResidual = [&]() { residual<L>(lv, static_cast<const double*>(x), b, r); };
 
     // x = 0, r = b (or r = b - A x from the guess); rounded holds r in the V-cycle's precision
     // (kept up to date by the x/r update below, so the preconditioner needs no pass of its own).
