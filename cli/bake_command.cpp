@@ -48,7 +48,7 @@ int runBake(const BakeOptions& o) {
   const std::uint64_t memoryLimit = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 
-  const Cage cage = loadCage(o.cage);
+  const Cage cage = loadCageAndWarn(o.common, o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
 
   HarmonicBakeOptions options;

@@ -14,6 +14,7 @@
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/number_text.h"
 #include "cagebake/grids/weights_checks.h"
 #include "cagebake/grids/weights_file.h"
 #include "cagebake/runtime/binder.h"
@@ -55,8 +56,7 @@ void warnAboutWildWeights(const BindOptions& o, const BoundWeights& bound) {
     wild += out;
   }
   if (!wild) return;
-  char range[96];
-  std::snprintf(range, sizeof range, "%.3g to %.3g", lo, hi);
+  const std::string range = formatDouble(lo, 3) + " to " + formatDouble(hi, 3);
   warn(o.common, o.model,
        std::to_string(wild) + " points inside the cage got weights outside [-0.5, 1.5] (" + range +
            "): the cage is thinner than a voxel of the bake near them; rebake with a higher --resolution");
@@ -88,9 +88,10 @@ void requireWithinReach(const Cage& cage, const std::vector<Vec3>& at, const std
   if (p < 0) return;
   char text[320];
   std::snprintf(text, sizeof text,
-                "model point %zu (%g, %g, %g) is %.4g cage diagonals from the cage's centre: %s lose precision beyond %g",
-                ids ? std::size_t((*ids)[std::size_t(p)]) : std::size_t(p), at[std::size_t(p)].x, at[std::size_t(p)].y,
-                at[std::size_t(p)].z, away, method, reach);
+                "model point %zu (%s, %s, %s) is %s cage diagonals from the cage's centre: %s lose precision beyond %s",
+                ids ? std::size_t((*ids)[std::size_t(p)]) : std::size_t(p), formatDouble(at[std::size_t(p)].x, 6).c_str(),
+                formatDouble(at[std::size_t(p)].y, 6).c_str(), formatDouble(at[std::size_t(p)].z, 6).c_str(),
+                formatDouble(away, 4).c_str(), method, formatDouble(reach, 6).c_str());
   throw Error(ExitCode::DataError, model, text, "check the model's units and placement against the cage");
 }
 
@@ -118,7 +119,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
 
   // Cheap checks first: the metadata (format, version, cage), then the model.
   const BakeMetadata meta = readHarmonicBakeMetadata(o.cage);
-  PolygonMesh model = readMesh(o.model);
+  PolygonMesh model = readMeshAndWarn(o.common, o.model);
   const std::size_t points = model.points.size(), vertices = meta.cageVertices.size();
   const std::size_t columns = o.maxInfluences > 0 ? std::min<std::size_t>(vertices, std::size_t(o.maxInfluences)) : vertices;
   const double needed = kBakeBytesPerFileByte * fileBytes(o.cage) + estimateBytes(points, columns);
@@ -238,9 +239,9 @@ int runBind(const BindOptions& o) {
   const std::uint64_t memoryLimit = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage, o.model});
 
-  const Cage cage = loadCage(o.cage);
+  const Cage cage = loadCageAndWarn(o.common, o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
-  PolygonMesh model = readMesh(o.model);
+  PolygonMesh model = readMeshAndWarn(o.common, o.model);
   if (green) requireWithinReach(cage, model.points, o.model, "Green coordinates", kGreenReach);
   else requireWithinReach(cage, model.points, o.model, "mean value coordinates", kMeanValueReach);
   const std::size_t points = model.points.size();

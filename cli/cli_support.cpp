@@ -8,6 +8,8 @@
 #include <iostream>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/number_text.h"
 
 namespace cagebake::cli {
 
@@ -18,14 +20,12 @@ void addCommonOptions(CLI::App& app, CommonOptions& options) {
 }
 
 CLI::Validator finiteNumber(double lowest) {
-  char bound[32] = "";
-  if (std::isfinite(lowest)) std::snprintf(bound, sizeof bound, " >= %g", lowest);
+  const std::string bound = std::isfinite(lowest) ? " >= " + formatDouble(lowest, 6) : std::string();
   const std::string rule = std::string("a finite number") + bound;
   return CLI::Validator(
       [lowest, rule](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double value = std::strtod(text.c_str(), &end);
-        if (text.empty() || *end != '\0' || !std::isfinite(value) || value < lowest)
+        double value = 0.0;  // C-locale syntax whatever the process locale (number_text.h)
+        if (!parseDouble(text, value) || !std::isfinite(value) || value < lowest)
           return "must be " + rule + ", got '" + text + "'";
         return {};
       },
@@ -39,6 +39,20 @@ std::unique_ptr<tbb::global_control> limitThreads(const CommonOptions& options) 
 
 void warn(const CommonOptions& options, const std::string& file, const std::string& message) {
   if (!options.quiet) std::cerr << "cagebake: warning: " << file << ": " << message << "\n";
+}
+
+PolygonMesh readMeshAndWarn(const CommonOptions& options, const std::string& path) {
+  MeshReadReport report;
+  PolygonMesh mesh = readMesh(path, &report);
+  for (const std::string& w : report.warnings) warn(options, path, w);
+  return mesh;
+}
+
+Cage loadCageAndWarn(const CommonOptions& options, const std::string& path) {
+  MeshReadReport report;
+  Cage cage = loadCage(path, &report);
+  for (const std::string& w : report.warnings) warn(options, path, w);
+  return cage;
 }
 
 void say(const CommonOptions& options, const std::string& message) {
@@ -59,13 +73,11 @@ bool hasExtension(const std::string& path, const std::string& ext) {
 }
 
 std::uint64_t parseBytes(const std::string& text, const std::string& option) {
+  // The longest prefix that is a number (as std::stod took it), in the C locale's syntax.
   std::size_t used = 0;
   double value = 0.0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
+  for (std::size_t n = std::min<std::size_t>(text.size(), 64); n > 0 && used == 0; --n)
+    if (parseDouble(std::string_view(text).substr(0, n), value)) used = n;
   double scale = 1.0;
   const std::string unit = text.substr(used);
   if (unit.empty() || unit == "B") scale = 1.0;

@@ -13,6 +13,9 @@
 #include <string>
 #include <thread>
 
+#include "cagebake/grids/cage.h"
+#include "cagebake/grids/mesh.h"
+
 namespace cagebake::cli {
 
 // --threads, --quiet, --json: present on every subcommand.
@@ -32,6 +35,10 @@ std::unique_ptr<tbb::global_control> limitThreads(const CommonOptions& options);
 
 // "cagebake: warning: <file>: <message>" unless quiet.
 void warn(const CommonOptions& options, const std::string& file, const std::string& message);
+// readMesh / loadCage (mesh_io.h) that print what the read skipped (an OBJ's statements
+// cagebake does not use) as "cagebake: warning: <file>: ..." unless quiet.
+PolygonMesh readMeshAndWarn(const CommonOptions& options, const std::string& path);
+Cage loadCageAndWarn(const CommonOptions& options, const std::string& path);
 // A one-line human summary on stdout, unless --quiet or --json.
 void say(const CommonOptions& options, const std::string& message);
 // The --json summary on stdout.

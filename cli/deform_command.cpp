@@ -6,6 +6,7 @@
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/posed_cage.h"
 #include "cagebake/grids/weights_file.h"
 #include "cagebake/runtime/deformer.h"
 #include "cli_support.h"
@@ -18,10 +19,13 @@ struct DeformOptions {
   std::string weights, posed, output;
 };
 
-// The posed cage must have the rest cage's topology (same vertex count; same triangles
-// when it has faces). A point list supplies positions only.
-std::vector<Vec3> loadPosedCage(const std::string& path, const BoundWeights& bound) {
-  const PolygonMesh posed = readMesh(path);
+// The posed cage must have the rest cage's topology (same vertex count; when it has faces,
+// the same oriented triangles, its polygons in any order and each starting at any of its
+// vertices: posed_cage.h). A point list supplies positions only. Deformation uses the rest
+// triangles with the posed positions, so a reordered posed cage deforms bitwise as the rest
+// order does.
+std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound) {
+  const PolygonMesh posed = readMeshAndWarn(common, path);
   const std::size_t nv = bound.cageVertices.size();
   if (posed.points.size() != nv)
     throw Error(ExitCode::DataError, path,
@@ -29,13 +33,13 @@ std::vector<Vec3> loadPosedCage(const std::string& path, const BoundWeights& bou
                     std::to_string(nv),
                 "pose the cage the weights were bound to");
   if (posed.faceCount() > 0) {
-    const TriangleMesh triangles = triangulate(posed);
-    if (topologyFingerprint(nv, triangles.triangles) != topologyFingerprint(nv, bound.cageTriangles))
+    if (!samePosedTopology(posed, nv, bound.cageTriangles))
       throw Error(ExitCode::DataError, path,
                   "posed cage topology differs from the rest cage (fingerprint " +
-                      topologyFingerprint(nv, triangles.triangles) + ", expected " +
+                      topologyFingerprint(nv, triangulate(posed).triangles) + ", expected " +
                       topologyFingerprint(nv, bound.cageTriangles) + ")",
-                  "pose the cage the weights were bound to, moving vertices only");
+                  "pose the cage the weights were bound to, moving vertices only (its polygons may be listed in "
+                  "any order, each from any of its vertices)");
   }
   return posed.points;
 }
@@ -50,7 +54,7 @@ int runDeform(const DeformOptions& o) {
   const BoundWeights bound = readWeightsFile(o.weights);
   if (cageFingerprint(bound.cageVertices, bound.cageTriangles) != bound.cageFingerprint)
     throw Error(ExitCode::DataError, o.weights, "the stored rest cage does not match its fingerprint");
-  const std::vector<Vec3> posed = loadPosedCage(o.posed, bound);
+  const std::vector<Vec3> posed = loadPosedCage(o.common, o.posed, bound);
   if (bound.method == WeightMethod::Green) {
     // A collapsed posed face has no normal: its psi term drops out of x'.
     std::size_t collapsed = 0;

@@ -81,8 +81,8 @@ nlohmann::json describeBake(const std::string& path) {
   return j;
 }
 
-nlohmann::json describeMesh(const std::string& path) {
-  const PolygonMesh mesh = readMesh(path);
+nlohmann::json describeMesh(const CommonOptions& common, const std::string& path) {
+  const PolygonMesh mesh = readMeshAndWarn(common, path);
   nlohmann::json j = {{"kind", mesh.faceCount() ? "mesh" : "points"},
                       {"vertices", mesh.points.size()},
                       {"faces", mesh.faceCount()},
@@ -110,7 +110,7 @@ int runInfo(const InfoOptions& o) {
                      : hasOpenVdbMagic(o.file) ? describeBake(o.file)
                      : hasExtension(o.file, "vdb") ? describeBake(o.file)  // names the problem (not OpenVDB)
                      : hasExtension(o.file, "cbw") ? describeWeights(o.file)  // names the problem (bad magic, ...)
-                                                   : describeMesh(o.file);
+                                                   : describeMesh(o.common, o.file);
   j["file"] = o.file;
   if (o.common.json) {
     printJson(o.common, j);

@@ -174,7 +174,7 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
 
   std::optional<ModelFigures> model;
   if (!o.model.empty()) {
-    const PolygonMesh mesh = readMesh(o.model);
+    const PolygonMesh mesh = readMeshAndWarn(common, o.model);
     model = measureModel(table, cage, o.model, mesh.points);
     for (BakeCheck& c : modelChecks(*model, th)) checks.push_back(std::move(c));
   }

@@ -6,6 +6,8 @@ add_library(cagebake_grids
   src/input_file.cpp
   src/self_intersection.cpp
   src/mesh.cpp
+  src/number_text.cpp
+  src/posed_cage.cpp
   src/triangle_geometry.cpp
   src/weights_checks.cpp
   src/weights_file.cpp)

@@ -8,10 +8,22 @@ packages=(
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev
   libtbb-dev libeigen3-dev libopenmesh-dev
   libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
+  libfast-float-dev  # number parsing in the mesh readers (number_text.cpp)
+  locales            # de_DE.UTF-8 for the locale-independence tests (generated below)
   python3 python3-numpy python3-dev pybind11-dev
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
 )
+
+# The German locale the locale-independence tests set (tests/unit/locale_test.cpp,
+# tests/python/test_locale.py); generated once, when `locale -a` lacks it.
+ensure_german_locale() {
+  if locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then return 0; fi
+  local sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  echo "setup: generating the de_DE.UTF-8 locale"
+  $sudo localedef -i de_DE -f UTF-8 de_DE.UTF-8 || echo "setup: warning: could not generate de_DE.UTF-8" >&2
+}
 
 missing=()
 for p in "${packages[@]}"; do
@@ -19,6 +31,7 @@ for p in "${packages[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
+  ensure_german_locale
   exit 0
 fi
 
@@ -30,3 +43,4 @@ fi
 echo "setup: installing ${missing[*]}"
 $sudo apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+ensure_german_locale

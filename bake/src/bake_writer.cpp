@@ -8,6 +8,7 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 
 namespace cagebake {
 namespace {
@@ -17,9 +18,7 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 }
 
 std::string jsonNumber(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
+  return formatDouble(x, 17);  // %.17g in the C locale, whatever the process's
 }
 
 }  // namespace
@@ -57,8 +56,8 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   const BakeDomain domain = makeBakeDomain(cage, options.bake.resolution, options.bake.margin);
   if (!(domain.voxelSize >= kMinBakeVoxelSize)) {
     char size[96];
-    std::snprintf(size, sizeof size, "the voxel size %.3g at resolution %d is below OpenVDB's smallest, %.3g", domain.voxelSize,
-                  domain.resolution, kMinBakeVoxelSize);
+    std::snprintf(size, sizeof size, "the voxel size %s at resolution %d is below OpenVDB's smallest, %s",
+                  formatDouble(domain.voxelSize, 3).c_str(), domain.resolution, formatDouble(kMinBakeVoxelSize, 3).c_str());
     throw Error(ExitCode::DataError, cagePath, std::string(size) + " world units (the cage is too small)",
                 "scale the cage up (and the model with it) or lower --resolution");
   }
@@ -86,8 +85,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   // A cage thinner than a voxel everywhere leaves no sample inside it: such a bake could never
   // be bound (bind and verify refuse it), so it is not written.
   if (bake.stats.unknowns == 0 && bake.stats.dirichletSamples == 0) {
-    char size[64];
-    std::snprintf(size, sizeof size, "%.3g", domain.voxelSize);
+    const std::string size = formatDouble(domain.voxelSize, 3);
     throw Error(ExitCode::DataError, cagePath,
                 "no grid sample lies inside the cage at resolution " + std::to_string(domain.resolution) +
                     " (it is thinner than a voxel, " + size + " world units, everywhere)",
@@ -103,8 +101,8 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   if (worst >= 0) {
     const auto& r = bake.vertexReports[std::size_t(worst)];
     char buf[256];
-    std::snprintf(buf, sizeof buf, "cage vertex %d did not converge: residual %.3g after %d iterations (target %.3g)",
-                  worst, r.residual, r.iterations, target);
+    std::snprintf(buf, sizeof buf, "cage vertex %d did not converge: residual %s after %d iterations (target %s)",
+                  worst, formatDouble(r.residual, 3).c_str(), r.iterations, formatDouble(target, 3).c_str());
     if (!options.allowInexact)
       throw Error(ExitCode::CheckFailed, cagePath, buf, "raise --max-iterations or --tolerance, or pass --allow-inexact");
     result.inexactMessage = buf;
@@ -119,9 +117,10 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
-                  "the weights miss their accuracy check: max |sum w - 1| = %.3g (allowed %.3g), max |sum w v - x| = %.3g x "
-                  "diagonal (allowed %.3g)",
-                  bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+                  "the weights miss their accuracy check: max |sum w - 1| = %s (allowed %s), max |sum w v - x| = %s x "
+                  "diagonal (allowed %s)",
+                  formatDouble(bake.stats.maxUnityError, 3).c_str(), formatDouble(unityAllowed, 3).c_str(),
+                  formatDouble(linearRelative, 3).c_str(), formatDouble(linearAllowed, 3).c_str());
     if (!options.allowInexact)
       throw Error(ExitCode::CheckFailed, cagePath, buf, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
     result.inexactMessage += (result.inexactMessage.empty() ? "" : "; ") + std::string(buf);

@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 
 namespace cagebake {
 namespace {
@@ -136,8 +137,9 @@ AtomicOutput::~AtomicOutput() {
 void AtomicOutput::commit() {
   // Testing hook (docs/cli.md "Testing hooks"): hold the finished temporary file before the
   // rename, so a test can interrupt the process exactly then.
-  if (const char* pause = std::getenv("CAGEBAKE_TEST_PAUSE_BEFORE_COMMIT"))
-    std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(pause)));
+  double seconds = 0.0;
+  if (const char* pause = std::getenv("CAGEBAKE_TEST_PAUSE_BEFORE_COMMIT"); pause && parseDouble(pause, seconds))
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   if (std::rename(temporary_.c_str(), target_.c_str()) != 0)
     throw Error(ExitCode::CannotCreate, target_, std::string("cannot write: ") + std::strerror(errno));
   committed_ = true;

@@ -19,6 +19,7 @@
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/input_file.h"
+#include "cagebake/grids/number_text.h"
 #include "text_scan.h"
 
 namespace cagebake {
@@ -29,11 +30,14 @@ const std::string kPrefix = "cagebake.";
 std::string key(const char* name) { return kPrefix + name; }
 
 std::string encodeVertices(const std::vector<Vec3>& v) {
-  std::string out;
-  char buf[96];
+  std::string out;  // "%.17g %.17g %.17g\n" per vertex, in the C locale whatever the process's
   for (const Vec3& p : v) {
-    std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g\n", p.x, p.y, p.z);
-    out += buf;
+    appendDouble(out, p.x, 17);
+    out += ' ';
+    appendDouble(out, p.y, 17);
+    out += ' ';
+    appendDouble(out, p.z, 17);
+    out += '\n';
   }
   return out;
 }
@@ -52,6 +56,17 @@ std::string encodeTriangles(const std::vector<Triangle>& t) {
   throw Error(ExitCode::DataError, path, message);
 }
 
+// True when `token` spells zero (only '0' digits before any exponent): a number that parses
+// to 0 otherwise underflowed, which strtod reported as ERANGE.
+bool isZeroLiteral(std::string_view token) {
+  for (char c : token) {
+    if (c == 'e' || c == 'E' || c == 'p' || c == 'P') break;
+    if (c >= '1' && c <= '9') return false;
+    if (c == 'x' || c == 'X') continue;
+  }
+  return true;
+}
+
 // Strictly parses `count` whitespace-separated numbers.
 std::vector<double> decodeNumbers(const std::string& path, const std::string& what, const std::string& text,
                                   std::size_t count) {
@@ -63,10 +78,14 @@ std::vector<double> decodeNumbers(const std::string& path, const std::string& wh
   while (true) {
     while (p < end && (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r')) ++p;
     if (p >= end) break;
-    char* next = nullptr;
-    errno = 0;
-    const double x = std::strtod(p, &next);
-    if (next == p || errno == ERANGE || !std::isfinite(x)) bad(path, "metadata " + what + ": not a finite number near " + detail::quoteLine(std::string_view(p, std::min<std::size_t>(12, std::size_t(end - p)))));
+    // One whitespace-delimited token, parsed in the C locale's syntax (number_text.h); like
+    // strtod's ERANGE, a value that overflows or underflows to zero from non-zero digits is refused.
+    const char* next = p;
+    while (next < end && !(*next == ' ' || *next == '\n' || *next == '\t' || *next == '\r')) ++next;
+    const std::string_view token(p, std::size_t(next - p));
+    double x = 0;
+    if (!parseDouble(token, x) || !std::isfinite(x) || (x == 0 && !isZeroLiteral(token)))
+      bad(path, "metadata " + what + ": not a finite number near " + detail::quoteLine(std::string_view(p, std::min<std::size_t>(12, std::size_t(end - p)))));
     out.push_back(x);
     if (out.size() > count) bad(path, "metadata " + what + ": more numbers than its count says");
     p = next;

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 #include "fnv_hash.h"
 #include "self_intersection.h"
 
@@ -22,10 +23,7 @@ struct EdgeUse {
 };
 
 std::string formatVec(const Vec3& v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "(" << v.x << ", " << v.y << ", " << v.z << ")";
-  return s.str();
+  return "(" + formatDouble(v.x, 17) + ", " + formatDouble(v.y, 17) + ", " + formatDouble(v.z, 17) + ")";
 }
 
 class CageBuilder {
@@ -94,10 +92,9 @@ class CageBuilder {
     const double extent = std::hypot(size.x, size.y, size.z);
     if (!(extent > 0.0)) fail("all vertices coincide: the cage has no extent");
     if (!(extent >= CageTolerances::minDiagonal && extent <= CageTolerances::maxDiagonal)) {
-      char text[160];  // the range as CageTolerances states it
-      std::snprintf(text, sizeof text, "the cage's bounding-box diagonal %.3g is outside the supported range [1e-30, 1e30]",
-                    extent);
-      fail(text, "rescale the cage (and its model) into that range");
+      // the range as CageTolerances states it
+      fail("the cage's bounding-box diagonal " + formatDouble(extent, 3) + " is outside the supported range [1e-30, 1e30]",
+           "rescale the cage (and its model) into that range");
     }
     diagonal_ = bounds.diagonal();
   }
@@ -268,14 +265,12 @@ class CageBuilder {
     const double flat = 1e-12 * diagonal_ * diagonal_ * diagonal_;
     for (std::uint32_t t = 0; t < nt; ++t) {
       if (find(t) != t) continue;
-      std::ostringstream v;
-      v.precision(6);
-      v << volume[t];
+      const std::string v = formatDouble(volume[t], 6);
       if (std::abs(volume[t]) <= flat)
-        fail("the surface containing " + triangleName(t) + " encloses no volume (signed volume " + v.str() + ")");
+        fail("the surface containing " + triangleName(t) + " encloses no volume (signed volume " + v + ")");
       if (volume[t] < 0.0)
         fail("the cage is oriented inward: the surface containing " + triangleName(t) +
-                 " has negative signed volume " + v.str(),
+                 " has negative signed volume " + v,
              "reverse the vertex order of every face (flip the normals) so that faces are counter-clockwise "
              "seen from outside");
     }

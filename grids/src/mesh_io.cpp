@@ -33,12 +33,12 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/input_file.h"
+#include "cagebake/grids/number_text.h"
 #include "obj_format.h"
 #include "off_format.h"
 #include "openmesh_format.h"
@@ -63,12 +63,12 @@ bool isMeshExtension(const std::string& ext) {
 }
 
 // One "x y z" per line; '#' comments and blank lines skipped; nothing else on a line.
-PolygonMesh readPointList(const std::string& path, const std::string& text) {
+PolygonMesh readPointList(const std::string& path, std::string_view text) {
   PolygonMesh mesh;
   detail::LineReader lines(text);
   std::string_view line;
   while (lines.next(line)) {
-    detail::Tokens tokens(detail::withoutComment(line));
+    detail::Tokens tokens(line, true);  // '#' starts a comment
     if (tokens.atEnd()) continue;
     double v[3];
     std::string_view token;
@@ -98,7 +98,8 @@ bool isMeshPath(const std::string& path) {
   return ext == "xyz" || isMeshExtension(ext);
 }
 
-PolygonMesh readMesh(const std::string& path) {
+PolygonMesh readMesh(const std::string& path, MeshReadReport* report) {
+  if (report) *report = MeshReadReport{};
   const std::string ext = extensionOf(path);
   if (!isMeshPath(path)) {
     checkInputFile(path);  // a missing file is reported as missing, whatever its name
@@ -108,15 +109,27 @@ PolygonMesh readMesh(const std::string& path) {
   }
   PolygonMesh mesh;
   if (ext == "xyz") {
-    mesh = readPointList(path, detail::readWholeFile(path));
+    mesh = readPointList(path, detail::FileBytes(path).view());
   } else if (ext == "stl") {
-    mesh = detail::readStl(detail::readWholeFile(path), path);
+    mesh = detail::readStl(detail::FileBytes(path).view(), path);
   } else if (ext == "obj" || ext == "off") {
-    const std::string text = detail::readWholeFile(path);
+    const detail::FileBytes file(path);
+    const std::string_view text = file.view();
     if (text.empty()) throw Error(ExitCode::DataError, path, "empty file: not a mesh");
     std::string_view body = text;
     if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);  // a UTF-8 byte order mark
-    mesh = ext == "obj" ? detail::readObj(body, path) : detail::readOff(body, path);
+    if (ext == "off") {
+      mesh = detail::readOff(body, path);
+    } else {
+      detail::ObjSkipped skipped;
+      mesh = detail::readObj(body, path, &skipped);
+      if (report && skipped.count != 0) {
+        report->skippedStatements = skipped.count;
+        report->firstSkippedLine = skipped.firstLine;
+        report->firstSkippedText = skipped.firstText;
+        report->warnings.push_back(detail::describeSkipped(skipped));
+      }
+    }
   } else {
     checkInputFile(path);
     if (std::ifstream(path, std::ios::binary).peek() == std::ifstream::traits_type::eof())
@@ -128,11 +141,13 @@ PolygonMesh readMesh(const std::string& path) {
     const Vec3& p = mesh.points[i];
     const bool finite = isFinite(p);
     if (!finite || std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) > kMaxCoordinate) {
-      std::ostringstream s;
-      s << "vertex " << i << (finite ? " has a coordinate outside the supported range [-1e30, 1e30] ("
-                                     : " has a non-finite coordinate (")
-        << p.x << ", " << p.y << ", " << p.z << ")";
-      throw Error(ExitCode::DataError, path, s.str(), finite ? "rescale the mesh into that range" : "");
+      // Coordinates as an ostream's default (6 significant digits) wrote them, in the C locale.
+      const std::string where = "(" + formatDouble(p.x, 6) + ", " + formatDouble(p.y, 6) + ", " + formatDouble(p.z, 6) + ")";
+      throw Error(ExitCode::DataError, path,
+                  "vertex " + std::to_string(i) +
+                      (finite ? " has a coordinate outside the supported range [-1e30, 1e30] " : " has a non-finite coordinate ") +
+                      where,
+                  finite ? "rescale the mesh into that range" : "");
     }
   }
   return mesh;
@@ -161,8 +176,8 @@ void writeMesh(const std::string& path, const PolygonMesh& mesh) {
   output.commit();
 }
 
-Cage loadCage(const std::string& path) {
-  const PolygonMesh polygons = readMesh(path);
+Cage loadCage(const std::string& path, MeshReadReport* report) {
+  const PolygonMesh polygons = readMesh(path, report);
   if (polygons.faceCount() == 0)
     throw Error(ExitCode::DataError, path, "no faces: a cage must be a closed triangle or polygon mesh");
   return makeCage(triangulate(polygons), path, faceOfTriangles(polygons));

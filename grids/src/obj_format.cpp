@@ -1,6 +1,9 @@
 #include "obj_format.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -12,15 +15,61 @@ namespace {
 
 constexpr std::uint64_t kMaxIndex = std::numeric_limits<std::uint32_t>::max() - 1;
 
-// Statements that carry nothing cagebake uses: texture and normal data, grouping, materials,
-// display attributes, and line and point elements.
+// Statements skipped silently: texture and normal data, grouping, materials, display
+// attributes, and line and point elements. They carry nothing cagebake uses and lose nothing
+// it could.
 bool isIgnoredKeyword(std::string_view k) {
-  static const char* const ignored[] = {"vt", "vn", "vp", "o", "g", "s", "mg", "usemtl", "mtllib", "usemap", "maplib",
+  static const char* const ignored[] = {"vt", "vn", "o", "g", "s", "mg", "usemtl", "mtllib", "usemap", "maplib",
                                          "l", "p", "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj",
                                          "ctech", "stech"};
   for (const char* name : ignored)
     if (k == name) return true;
   return false;
+}
+
+// A keyword as OBJ spells them: a letter, then letters, digits or '_'.
+bool isKeywordLike(std::string_view k) {
+  if (k.empty() || !std::isalpha(static_cast<unsigned char>(k[0]))) return false;
+  for (char c : k)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') return false;
+  return true;
+}
+
+// True when every byte of `line` is printable ASCII, a tab or part of a well-formed UTF-8
+// sequence: a statement of text, not binary data (which stays an error).
+bool isTextLine(std::string_view line) {
+  for (std::size_t i = 0; i < line.size();) {
+    const unsigned char c = static_cast<unsigned char>(line[i]);
+    if (c < 0x80) {
+      if ((c < 0x20 && c != '\t') || c == 0x7f) return false;
+      ++i;
+      continue;
+    }
+    const std::size_t n = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+    if (n == 0 || i + n > line.size()) return false;
+    for (std::size_t k = 1; k < n; ++k)
+      if ((static_cast<unsigned char>(line[i + k]) & 0xc0) != 0x80) return false;
+    i += n;
+  }
+  return true;
+}
+
+// True when every token of the statement is a number: a stray line of numbers, such as an
+// OFF-style count line "28388 56772 0" some exporters write after the first comment.
+bool isNumberLine(std::string_view keyword, Tokens tokens) {
+  double ignored = 0;
+  if (!parseDouble(keyword, ignored)) return false;
+  std::string_view token;
+  while (tokens.next(token))
+    if (!parseDouble(token, ignored)) return false;
+  return true;
+}
+
+// A statement cagebake does not use and may skip with a warning: an unknown keyword
+// (free-form geometry: vp cstype deg bmat step curv curv2 surf parm trim hole scrv sp end
+// con; or any other) on a line of text, or a line of numbers.
+bool isSkippable(std::string_view keyword, const Tokens& rest, std::string_view line) {
+  return isTextLine(line) && (isKeywordLike(keyword) || isNumberLine(keyword, rest));
 }
 
 // 'x y z', 'x y z w' or 'x y z r g b' after the 'v'.
@@ -37,18 +86,39 @@ bool parseVertex(Tokens& tokens, Vec3& p) {
   return true;
 }
 
+// A decimal integer (optional sign) at the start of `s`; advances past it. The token
+// grammar of parseInteger, without a second scan for the '/'.
+bool parseLeadingInteger(const char*& p, const char* end, std::int64_t& value) {
+  const char* q = p;
+  while (q < end && *q != '/') ++q;
+  if (!parseInteger(std::string_view(p, std::size_t(q - p)), value)) return false;
+  p = q;
+  return true;
+}
+
 // One face corner: 'i', 'i/t', 'i//n' or 'i/t/n'; returns the vertex index as written.
 bool parseCorner(std::string_view token, std::int64_t& index) {
-  const std::size_t slash1 = token.find('/');
-  if (!parseInteger(token.substr(0, slash1), index)) return false;
-  if (slash1 == std::string_view::npos) return true;
+  const char* p = token.data();
+  const char* const end = p + token.size();
+  if (!parseLeadingInteger(p, end, index)) return false;
+  if (p == end) return true;  // i
+  ++p;                        // the first '/'
   std::int64_t ignored = 0;
-  const std::string_view rest = token.substr(slash1 + 1);
-  const std::size_t slash2 = rest.find('/');
-  if (slash2 == std::string_view::npos) return parseInteger(rest, ignored);                  // i/t
-  const std::string_view texture = rest.substr(0, slash2), normal = rest.substr(slash2 + 1);
-  if (!texture.empty() && !parseInteger(texture, ignored)) return false;                     // i/t/n
-  return parseInteger(normal, ignored);                                                       // i//n
+  if (p < end && *p == '/') return ++p, parseLeadingInteger(p, end, ignored) && p == end;  // i//n
+  if (!parseLeadingInteger(p, end, ignored)) return false;                                  // i/t...
+  if (p == end) return true;                                                                // i/t
+  ++p;
+  return parseLeadingInteger(p, end, ignored) && p == end;                                  // i/t/n
+}
+
+// Reserves for as many vertices and faces as the text has lines (std::count: a vectorised
+// pass), so that the arrays are allocated once, not grown by copying. Capacity never
+// touched stays virtual memory: no page is faulted in for it.
+void reserveFor(std::string_view text, PolygonMesh& mesh) {
+  const std::size_t lines = std::size_t(std::count(text.begin(), text.end(), '\n')) + 1;
+  mesh.points.reserve(lines);
+  mesh.faceOffsets.reserve(lines + 1);
+  mesh.faceIndices.reserve(3 * lines);
 }
 
 struct FaceProblem {
@@ -59,8 +129,10 @@ struct FaceProblem {
 
 }  // namespace
 
-PolygonMesh readObj(std::string_view text, const std::string& path) {
+PolygonMesh readObj(std::string_view text, const std::string& path, ObjSkipped* skippedOut) {
   PolygonMesh mesh;
+  reserveFor(text, mesh);
+  ObjSkipped skipped;
   LineReader lines(text);
   std::string_view raw;
   std::string joined;  // a line with '\' continuations
@@ -83,7 +155,7 @@ PolygonMesh readObj(std::string_view text, const std::string& path) {
       }
       line = joined;
     }
-    Tokens tokens(withoutComment(line));
+    Tokens tokens(line, true);  // '#' starts a comment
     std::string_view keyword;
     if (!tokens.next(keyword)) continue;  // blank or comment
 
@@ -131,7 +203,11 @@ PolygonMesh readObj(std::string_view text, const std::string& path) {
         mesh.faceIndices.resize(first);
       }
     } else if (!isIgnoredKeyword(keyword)) {
-      ok = false;
+      ok = isSkippable(keyword, tokens, withoutComment(line));
+      if (ok && skipped.count++ == 0) {
+        skipped.firstLine = lineNumber;
+        skipped.firstText = quoteLine(line);
+      }
     }
     if (!ok && badLine == 0) {
       badLine = lineNumber;
@@ -145,7 +221,10 @@ PolygonMesh readObj(std::string_view text, const std::string& path) {
     if (mesh.points.empty()) throw Error(ExitCode::DataError, path, "no vertices: not a mesh (" + what + ")");
     throw Error(ExitCode::DataError, path, what);
   }
-  if (mesh.points.empty()) throw Error(ExitCode::DataError, path, "no vertices: not a mesh");
+  if (mesh.points.empty())
+    throw Error(ExitCode::DataError, path,
+                skipped.count == 0 ? std::string("no vertices: not a mesh")
+                                   : "no vertices: not a mesh (" + describeSkipped(skipped) + ")");
 
   // Positive indices may point forward; check them now that every vertex is known. The
   // first face with a problem, in file order, is reported.
@@ -165,7 +244,14 @@ PolygonMesh readObj(std::string_view text, const std::string& path) {
                 "face " + std::to_string(problem.face) + " references vertex " + std::to_string(problem.vertex) +
                     " but there are only " + std::to_string(n) + " vertices");
   }
+  if (skippedOut) *skippedOut = std::move(skipped);
   return mesh;
+}
+
+std::string describeSkipped(const ObjSkipped& s) {
+  return "skipped " + std::to_string(s.count) + (s.count == 1 ? " statement" : " statements") +
+         " cagebake does not use (" + (s.count == 1 ? "line " : "the first on line ") + std::to_string(s.firstLine) +
+         ": " + s.firstText + ")";
 }
 
 void writeObj(std::ostream& out, const PolygonMesh& mesh) {

@@ -33,8 +33,8 @@ bool endsWith(std::string_view s, std::string_view suffix) {
 // The next line with content (comments removed), or false at the end.
 bool nextContentLine(LineReader& lines, std::string_view& raw, std::string_view& content) {
   while (lines.next(raw)) {
-    content = withoutComment(raw);
-    if (!Tokens(content).atEnd()) return true;
+    content = raw;  // tokenised with hashEndsLine: the '#' comment is dropped there
+    if (!Tokens(content, true).atEnd()) return true;
   }
   return false;
 }
@@ -53,7 +53,7 @@ PolygonMesh readOff(std::string_view text, const std::string& path) {
     throw Error(ExitCode::DataError, path, "not a readable .off mesh (no 'OFF' header)");
 
   // Header.
-  Tokens header(content);
+  Tokens header(content, true);
   std::string_view keyword;
   header.next(keyword);
   const Variant* variant = nullptr;
@@ -73,7 +73,7 @@ PolygonMesh readOff(std::string_view text, const std::string& path) {
   if (counts.atEnd()) {
     if (!nextContentLine(lines, raw, content))
       throw Error(ExitCode::DataError, path, "truncated: the file ends before the 'nv nf ne' counts");
-    counts = Tokens(content);
+    counts = Tokens(content, true);
   } else {
     Tokens probe = header;
     std::string_view word;
@@ -116,7 +116,7 @@ PolygonMesh readOff(std::string_view text, const std::string& path) {
       throw Error(ExitCode::DataError, path,
                   "truncated: header claims " + std::to_string(nv) + " vertices but the file ends after " +
                       std::to_string(mesh.points.size()));
-    Tokens tokens(content);
+    Tokens tokens(content, true);
     std::string_view token;
     double v[10];
     int n = 0;
@@ -135,15 +135,16 @@ PolygonMesh readOff(std::string_view text, const std::string& path) {
       throw Error(ExitCode::DataError, path,
                   "truncated: header claims " + std::to_string(nf) + " faces but the file ends after " +
                       std::to_string(face));
-    Tokens tokens(content);
+    Tokens tokens(content, true);
     std::string_view token;
     std::int64_t k = 0;
-    const std::string expected = "expected face " + std::to_string(face) + " as 'k i1 .. ik'";
-    if (!tokens.next(token) || !parseInteger(token, k) || k < 0) throw lineError(path, lines, raw, expected);
+    // The message is built only when needed: no allocation per face.
+    const auto expected = [face] { return "expected face " + std::to_string(face) + " as 'k i1 .. ik'"; };
+    if (!tokens.next(token) || !parseInteger(token, k) || k < 0) throw lineError(path, lines, raw, expected());
     if (k < 3) throw Error(ExitCode::DataError, path, "face " + std::to_string(face) + " has fewer than 3 vertices");
     for (std::int64_t i = 0; i < k; ++i) {
       std::int64_t index = 0;
-      if (!tokens.next(token) || !parseInteger(token, index)) throw lineError(path, lines, raw, expected);
+      if (!tokens.next(token) || !parseInteger(token, index)) throw lineError(path, lines, raw, expected());
       if (index < 0 || static_cast<std::uint64_t>(index) >= nv)
         throw Error(ExitCode::DataError, path,
                     "face " + std::to_string(face) + " references vertex " + std::to_string(index) +
@@ -153,7 +154,7 @@ PolygonMesh readOff(std::string_view text, const std::string& path) {
     int colours = 0;
     double ignored = 0;
     while (tokens.next(token))
-      if (++colours > 4 || !parseDouble(token, ignored)) throw lineError(path, lines, raw, expected + ", then a colour");
+      if (++colours > 4 || !parseDouble(token, ignored)) throw lineError(path, lines, raw, expected() + ", then a colour");
     if (mesh.faceIndices.size() >= kMaxIndex)
       throw Error(ExitCode::DataError, path, "too many face indices (at most " + std::to_string(kMaxIndex) + ")");
     mesh.faceOffsets.push_back(static_cast<std::uint32_t>(mesh.faceIndices.size()));

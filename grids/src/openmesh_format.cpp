@@ -15,6 +15,8 @@
 
 #include <algorithm>
 #include <exception>
+#include <fstream>
+#include <locale>
 #include <vector>
 
 #include "cagebake/grids/error.h"
@@ -81,7 +83,12 @@ PolygonMesh readWithOpenMesh(const std::string& path, const std::string& ext) {
     OpenMesh::IO::Options options;
     bool ok = false;
     try {
-      ok = OpenMesh::IO::IOManager().read(path, importer, options);
+      // From a stream in the classic locale: OpenMesh's ASCII PLY reader parses with
+      // operator>>, which would follow a host process's global C++ locale ("0.5" misread
+      // under a German one). Binary mode, as OpenMesh opens files itself.
+      std::ifstream in(path, std::ios::in | std::ios::binary);
+      in.imbue(std::locale::classic());
+      ok = in && OpenMesh::IO::IOManager().read(in, ext, importer, options);
     } catch (const std::exception&) {
       ok = false;
     }

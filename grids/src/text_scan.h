@@ -1,17 +1,23 @@
 // Small helpers shared by the text mesh formats (.obj, .off, .xyz): reading a whole file,
 // walking its lines, splitting them into whitespace-separated tokens, parsing numbers
 // strictly, quoting a line for an error message, and formatting doubles with 17
-// significant digits. Internal to cagebake_mesh_io.
+// significant digits, all independent of the process locale (number_text.h). Internal to cagebake_mesh_io.
 #pragma once
 
+#include <fcntl.h>
+#include <fast_float/fast_float.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <ostream>
 #include <string>
@@ -20,18 +26,67 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/input_file.h"
 #include "cagebake/grids/mesh.h"
+#include "cagebake/grids/number_text.h"
 
 namespace cagebake::detail {
 
-// The whole file as bytes; NoInput (66) when it cannot be opened or read (or is a directory).
-inline std::string readWholeFile(const std::string& path) {
-  checkInputFile(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ExitCode::NoInput, path, std::string("cannot open: ") + std::strerror(errno));
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error(ExitCode::NoInput, path, "read error");
-  return data;
-}
+// The whole file's bytes, read-only; NoInput (66) when it cannot be opened or read (or is a
+// directory). A regular file is mapped (mmap, MAP_POPULATE: the page cache's pages, no copy);
+// anything else, or a file mmap refuses, is read with read() into a buffer. Copying through
+// an istreambuf_iterator into a zero-filled string, as before, cost more than the parse on
+// this machine's page faults (docs/formats.md "Reading speed").
+class FileBytes {
+ public:
+  explicit FileBytes(const std::string& path) {
+    checkInputFile(path);
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw Error(ExitCode::NoInput, path, std::string("cannot open: ") + std::strerror(errno));
+    struct Closer {
+      int fd;
+      ~Closer() { ::close(fd); }
+    } closer{fd};
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      void* p = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (p != MAP_FAILED) {
+        map_ = p;
+        size_ = static_cast<std::size_t>(st.st_size);
+        return;
+      }
+    }
+    readAll(fd, path);
+  }
+  ~FileBytes() {
+    if (map_) ::munmap(map_, size_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+
+  std::string_view view() const {
+    return map_ ? std::string_view(static_cast<const char*>(map_), size_) : std::string_view(buffer_);
+  }
+
+ private:
+  void readAll(int fd, const std::string& path) {
+    std::size_t used = 0;
+    while (true) {
+      if (used == buffer_.size()) buffer_.resize(std::max<std::size_t>(2 * buffer_.size(), 1 << 16));
+      const ssize_t n = ::read(fd, &buffer_[used], buffer_.size() - used);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) throw Error(ExitCode::NoInput, path, std::string("read error: ") + std::strerror(errno));
+      if (n == 0) break;
+      used += static_cast<std::size_t>(n);
+    }
+    buffer_.resize(used);
+  }
+
+  void* map_ = nullptr;
+  std::size_t size_ = 0;
+  std::string buffer_;
+};
+
+// The whole file as a string (for callers that keep it).
+inline std::string readWholeFile(const std::string& path) { return std::string(FileBytes(path).view()); }
 
 inline bool isBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
@@ -67,61 +122,61 @@ inline std::string_view withoutComment(std::string_view line) {
   return hash == std::string_view::npos ? line : line.substr(0, hash);
 }
 
-// Whitespace-separated tokens of one line.
+// Whitespace-separated tokens of one line. With `hashEndsLine`, a '#' ends the line (the
+// tokens of withoutComment(line), without a second pass over it).
 class Tokens {
  public:
-  explicit Tokens(std::string_view line) : line_(line) {}
+  explicit Tokens(std::string_view line, bool hashEndsLine = false) : line_(line), hash_(hashEndsLine) {}
   bool next(std::string_view& token) {
-    while (pos_ < line_.size() && isBlank(line_[pos_])) ++pos_;
-    if (pos_ >= line_.size()) return false;
+    if (!skipBlanks()) return false;
     const std::size_t start = pos_;
-    while (pos_ < line_.size() && !isBlank(line_[pos_])) ++pos_;
+    while (pos_ < line_.size() && !isBlank(line_[pos_]) && !(hash_ && line_[pos_] == '#')) ++pos_;
     token = line_.substr(start, pos_ - start);
     return true;
   }
-  bool atEnd() {
-    while (pos_ < line_.size() && isBlank(line_[pos_])) ++pos_;
-    return pos_ >= line_.size();
-  }
+  bool atEnd() { return !skipBlanks(); }
 
  private:
+  // Skips blanks; false at the end of the line (or at a '#' with hash_, which then ends it).
+  bool skipBlanks() {
+    while (pos_ < line_.size() && isBlank(line_[pos_])) ++pos_;
+    if (hash_ && pos_ < line_.size() && line_[pos_] == '#') line_ = line_.substr(0, pos_);
+    return pos_ < line_.size();
+  }
+
   std::string_view line_;
+  bool hash_;
   std::size_t pos_ = 0;
 };
 
-// A double from the whole token (std::strtod in the C locale's syntax: decimal, exponent,
-// hexadecimal, "nan", "inf", "infinity"). Out-of-range values come back as +-inf or as the
-// underflowed value, as strtod returns them, so that overflow is reported as a non-finite
-// coordinate rather than as unparsable. False when the token is not entirely a number.
+// A double from the whole token, in strtod's C-locale syntax whatever the process locale
+// (number_text.h: decimal, exponent, hexadecimal, "nan", "inf", "infinity"). Out-of-range
+// values come back as +-inf or as the underflowed value, as strtod returns them, so that
+// overflow is reported as a non-finite coordinate rather than as unparsable. False when the
+// token is not entirely a number.
+// The common case (decimal digits) inline; anything fast_float does not take whole goes to
+// cagebake::parseDouble, which has the same fast path and then strtod_l's C syntax.
 inline bool parseDouble(std::string_view token, double& value) {
-  if (token.empty() || token.size() > 400) return false;
-  char buffer[401];
-  std::memcpy(buffer, token.data(), token.size());
-  buffer[token.size()] = '\0';
-  char* end = nullptr;
-  errno = 0;
-  value = std::strtod(buffer, &end);
-  return end == buffer + token.size();
+  const char* last = token.data() + token.size();
+  const fast_float::from_chars_result r = fast_float::from_chars(token.data(), last, value);
+  if (r.ec == std::errc() && r.ptr == last && !token.empty()) return true;
+  return cagebake::parseDouble(token, value);
 }
 
 // True when `v` is finite once rounded to float (PLY and STL coordinates are single precision):
 // 1e39 parses as a finite double but overflows a float.
 inline bool isFiniteAsFloat(double v) { return std::fabs(v) <= double(std::numeric_limits<float>::max()); }
 
-// A decimal integer (optional sign) from the whole token; magnitudes above 2^62 are refused
-// as unparsable (no file can hold that many vertices).
+// A decimal integer (optional sign) from the whole token (std::from_chars: no locale);
+// magnitudes above 2^62 are refused as unparsable (no file can hold that many vertices).
 inline bool parseInteger(std::string_view token, std::int64_t& value) {
-  std::size_t i = 0;
+  const char* p = token.data();
+  const char* const end = p + token.size();
   bool negative = false;
-  if (i < token.size() && (token[i] == '+' || token[i] == '-')) negative = token[i++] == '-';
-  if (i >= token.size()) return false;
+  if (p < end && (*p == '+' || *p == '-')) negative = *p++ == '-';
   std::uint64_t v = 0;
-  for (; i < token.size(); ++i) {
-    const char c = token[i];
-    if (c < '0' || c > '9') return false;
-    v = v * 10 + static_cast<unsigned>(c - '0');
-    if (v > (std::uint64_t(1) << 62)) return false;
-  }
+  const std::from_chars_result r = std::from_chars(p, end, v);  // unsigned: no second sign
+  if (p == end || r.ec != std::errc() || r.ptr != end || v > (std::uint64_t(1) << 62)) return false;
   value = negative ? -static_cast<std::int64_t>(v) : static_cast<std::int64_t>(v);
   return true;
 }
@@ -145,18 +200,11 @@ inline std::string quoteLine(std::string_view line, std::size_t limit = 60) {
   return "'" + out + "'";
 }
 
-// Appends `v` with 17 significant digits (%.17g: every double round-trips exactly).
-inline void appendDouble(std::string& out, double v) {
-  char buffer[32];
-  const int n = std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  out.append(buffer, static_cast<std::size_t>(n));
-}
+// Appends `v` with 17 significant digits (%.17g in the C locale: every double round-trips
+// exactly), whatever the process locale.
+inline void appendDouble(std::string& out, double v) { cagebake::appendDouble(out, v, 17); }
 
-inline void appendUnsigned(std::string& out, std::uint64_t v) {
-  char buffer[24];
-  const int n = std::snprintf(buffer, sizeof buffer, "%llu", static_cast<unsigned long long>(v));
-  out.append(buffer, static_cast<std::size_t>(n));
-}
+inline void appendUnsigned(std::string& out, std::uint64_t v) { cagebake::appendUnsigned(out, v); }
 
 // Writes `chunk` to `out` once it holds about 1 MiB, then clears it.
 inline void flushChunk(std::ostream& out, std::string& chunk, bool force = false) {

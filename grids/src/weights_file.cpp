@@ -10,6 +10,7 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/input_file.h"
+#include "cagebake/grids/number_text.h"
 #include "crc32.h"
 
 namespace cagebake {
@@ -252,14 +253,23 @@ void writeWeightsCsv(const std::string& path, const BoundWeights& w) {
   checkOutputWritable(path);
   AtomicOutput output(path);
   {
-    std::ofstream out(output.temporaryPath());
+    std::ofstream out(output.temporaryPath(), std::ios::binary);
     if (!out) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
     const std::size_t nv = w.cageVertices.size();
     const std::size_t nt = w.method == WeightMethod::Green ? w.cageTriangles.size() : 0;
-    for (std::size_t i = 0; i < nv; ++i) out << (i ? "," : "") << 'w' << i;
-    for (std::size_t j = 0; j < nt; ++j) out << ",psi" << j;
-    out << '\n';
-    out.precision(17);
+    // Text built in a buffer with number_text.h (%.17g in the C locale, whatever the process
+    // locale: an ostream would write "0,5" under a German global locale) and written in
+    // chunks of about 1 MiB.
+    std::string chunk;
+    for (std::size_t i = 0; i < nv; ++i) {
+      chunk += i ? ",w" : "w";
+      appendUnsigned(chunk, i);
+    }
+    for (std::size_t j = 0; j < nt; ++j) {
+      chunk += ",psi";
+      appendUnsigned(chunk, j);
+    }
+    chunk += '\n';
     std::vector<double> row(nv + nt);
     for (std::size_t p = 0; p < w.model.points.size(); ++p) {
       std::fill(row.begin(), row.end(), 0.0);
@@ -267,9 +277,17 @@ void writeWeightsCsv(const std::string& path, const BoundWeights& w) {
         row[w.vertexWeights.columns[k]] = w.vertexWeights.values[k];
       for (auto k = w.faceWeights.offsets[p]; k < w.faceWeights.offsets[p + 1]; ++k)
         row[nv + w.faceWeights.columns[k]] = w.faceWeights.values[k];
-      for (std::size_t c = 0; c < row.size(); ++c) out << (c ? "," : "") << row[c];
-      out << '\n';
+      for (std::size_t c = 0; c < row.size(); ++c) {
+        if (c) chunk += ',';
+        appendDouble(chunk, row[c], 17);
+      }
+      chunk += '\n';
+      if (chunk.size() >= (1u << 20)) {
+        out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+        chunk.clear();
+      }
     }
+    out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
     out.flush();
     if (!out) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
   }

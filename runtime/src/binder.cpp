@@ -12,6 +12,7 @@
 
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 #include "cagebake/grids/triangle_geometry.h"
 
 namespace cagebake {
@@ -103,9 +104,7 @@ bool classifyInside(const HarmonicBakeFile& bake, bool onGrid, const Cell& cell,
 }
 
 std::string formatPoint(const Vec3& x) {
-  char buf[128];
-  std::snprintf(buf, sizeof buf, "(%.9g, %.9g, %.9g)", x.x, x.y, x.z);
-  return buf;
+  return "(" + formatDouble(x.x, 9) + ", " + formatDouble(x.y, 9) + ", " + formatDouble(x.z, 9) + ")";
 }
 
 struct ChunkOut {

@@ -45,3 +45,14 @@ add_dependencies(cagebake_bench_runtime cagebake)
 # Run: build/bin/cagebake_wos CAGE X,Y,Z [X,Y,Z ...] [--walks N] [--epsilon E]
 add_executable(cagebake_wos harmonic_wos.cpp)
 target_link_libraries(cagebake_wos PRIVATE cagebake_mesh_io TBB::tbb nlohmann_json::nlohmann_json)
+
+# Mesh reading benchmark (docs/formats.md "Reading speed"): built by default, not registered with
+# ctest, not run by CI. readMesh on Ogre.obj and on the big grid meshes that make_big_mesh.py
+# writes (build/bench-meshes), against OpenMesh's reader measured in the same run.
+# Run: /usr/bin/python3 tests/bench/make_big_mesh.py build/bench-meshes && build/bin/cagebake_bench_mesh_read
+add_executable(cagebake_bench_mesh_read mesh_read_bench.cpp)
+target_link_libraries(cagebake_bench_mesh_read PRIVATE cagebake_mesh_io OpenMeshCore)
+target_compile_definitions(cagebake_bench_mesh_read PRIVATE
+  CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc"
+  CAGEBAKE_BENCH_MESH_DIR="${CMAKE_BINARY_DIR}/bench-meshes"
+  CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")

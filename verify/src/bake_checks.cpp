@@ -13,6 +13,7 @@
 
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh.h"
+#include "cagebake/grids/number_text.h"
 #include "cagebake/grids/triangle_geometry.h"
 
 namespace cagebake {
@@ -57,10 +58,7 @@ std::string BakeCheck::failureText() const {
 }
 
 std::string scientific(double v, int digits) {
-  std::ostringstream s;
-  s.precision(digits);
-  s << std::scientific << v;
-  return s.str();
+  return formatScientific(v, digits);  // std::scientific in the C locale, whatever the process's
 }
 
 std::string sampleText(const BakeGridTable& table, std::int64_t sample) {

@@ -9,11 +9,13 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <locale>
 #include <sstream>
 
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 
 namespace cagebake {
 namespace {
@@ -42,9 +44,7 @@ constexpr Rgb kViridis[] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201
 constexpr Rgb kReds[] = {{252, 187, 161}, {239, 59, 44}, {103, 0, 13}};
 
 std::string shortNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
+  return formatDouble(v, 3);  // %.3g in the C locale, whatever the process's
 }
 
 std::string html(const std::string& s) {
@@ -371,6 +371,7 @@ std::unique_ptr<CreatedDirectory> writeBakeReport(const std::string& dir, const 
   std::size_t failed = 0;
   for (const BakeCheck& c : in.checks) failed += !c.passed;
   std::ostringstream h;
+  h.imbue(std::locale::classic());  // integers (widths, counts) without a host locale's grouping
   h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
     << "<title>cagebake verify: " << html(in.file) << "</title>\n"
     << "<style>\n"

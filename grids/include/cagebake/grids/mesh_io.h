@@ -16,7 +16,9 @@
 // (73) when an output cannot be written (including a non-manifold model written as .om).
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/mesh.h"
@@ -27,14 +29,28 @@ namespace cagebake {
 // the supported range of positions, as CageTolerances bounds a cage's size.
 constexpr double kMaxCoordinate = 1e30;
 
-// Reads any supported mesh or point list. Point lists have no faces.
-PolygonMesh readMesh(const std::string& path);
+// What a read skipped without refusing the file. Today only OBJ skips anything
+// (docs/formats.md "What the OBJ reader skips"): statements cagebake does not use, counted,
+// the first one named. `warnings` holds them as one-line messages without the file name
+// (the CLI prints "cagebake: warning: <file>: <message>"); empty when nothing was skipped.
+struct MeshReadReport {
+  std::size_t skippedStatements = 0;  // OBJ statements skipped with a warning
+  std::size_t firstSkippedLine = 0;   // 1-based line of the first one; 0 when none
+  std::string firstSkippedText;       // that line, quoted as in messages
+  std::vector<std::string> warnings;
+};
+
+// Reads any supported mesh or point list. Point lists have no faces. `report`, when given,
+// is overwritten with what the read skipped. Numbers are read in the C locale's syntax
+// whatever the process's locale (number_text.h); so are they written by writeMesh.
+PolygonMesh readMesh(const std::string& path, MeshReadReport* report = nullptr);
 
 // Writes points and faces (faces ignored for .xyz) to `path` atomically.
 void writeMesh(const std::string& path, const PolygonMesh& mesh);
 
-// Reads a polygon mesh, triangulates it (mesh.h) and validates it as a cage (cage.h).
-Cage loadCage(const std::string& path);
+// Reads a polygon mesh, triangulates it (mesh.h) and validates it as a cage (cage.h);
+// `report` as for readMesh.
+Cage loadCage(const std::string& path, MeshReadReport* report = nullptr);
 
 // True when the extension is one readMesh/writeMesh understand.
 bool isMeshPath(const std::string& path);

@@ -1,0 +1,144 @@
+// cagebake_bench_mesh_read [FILE ...] [--repeat N] [--no-baseline]
+//
+// Times cagebake::readMesh (reading the file, parsing, the finiteness and range checks) on each
+// FILE (default: the QMVC Ogre.obj, 1.8 MB, and the big grid meshes that
+// tests/bench/make_big_mesh.py writes into build/bench-meshes when they are there) and prints
+// one table: file, MB, vertices, faces, best wall seconds of N repeats, MB/s of wall time and
+// of CPU time (the process's user + system time; equal to wall on an idle machine, since
+// reading is single-threaded), and the baseline
+// measured in the same run on the same file: OpenMesh 9's own reader (IO::read_mesh into a
+// PolyMesh, floats) for .obj/.off, a std::ifstream >> x >> y >> z loop for .xyz.
+//
+// Generate the big meshes first (about 20 s):
+//   /usr/bin/python3 tests/bench/make_big_mesh.py build/bench-meshes
+// Not registered with ctest (conventions.md, "Benchmarks").
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <functional>
+#include <locale>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include "bench_main.h"
+#include "cagebake/grids/error.h"
+#include "cagebake/grids/mesh_io.h"
+
+#ifndef CAGEBAKE_BENCH_DATA_DIR
+#define CAGEBAKE_BENCH_DATA_DIR "."
+#endif
+#ifndef CAGEBAKE_BENCH_MESH_DIR
+#define CAGEBAKE_BENCH_MESH_DIR "bench-meshes"
+#endif
+#ifndef CAGEBAKE_BENCH_BUILD_TYPE
+#define CAGEBAKE_BENCH_BUILD_TYPE "unknown"
+#endif
+
+namespace {
+
+using namespace cagebake;
+
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Best wall time of `repeat` calls of f, in seconds; `cpu` gets the best CPU time (user +
+// system of this process: on a shared machine the wall time includes waiting for a core).
+double bestOf(int repeat, const std::function<void()>& f, double* cpu = nullptr) {
+  double best = HUGE_VAL, bestCpu = HUGE_VAL;
+  for (int r = 0; r < repeat; ++r) {
+    const double c0 = cpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    bestCpu = std::min(bestCpu, cpuSeconds() - c0);
+  }
+  if (cpu) *cpu = bestCpu;
+  return best;
+}
+
+bool exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+double fileBytes(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
+}
+
+std::string extension(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  return dot == std::string::npos ? "" : path.substr(dot + 1);
+}
+
+struct OpenMeshTraits : OpenMesh::DefaultTraits {};
+using OMPolyMesh = OpenMesh::PolyMesh_ArrayKernelT<OpenMeshTraits>;
+
+// The baseline reader; returns the number of vertices it read (so nothing is optimised away).
+std::size_t baselineRead(const std::string& path) {
+  if (extension(path) == "xyz") {
+    std::ifstream in(path);
+    in.imbue(std::locale::classic());
+    std::size_t n = 0;
+    double x, y, z;
+    while (in >> x >> y >> z) ++n;
+    return n;
+  }
+  OMPolyMesh mesh;
+  if (!OpenMesh::IO::read_mesh(mesh, path)) return 0;
+  return mesh.n_vertices();
+}
+
+int run(int argc, char** argv) {
+  int repeat = 3;
+  bool baseline = true;
+  std::vector<std::string> files;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--no-baseline")) baseline = false;
+    else files.push_back(argv[i]);
+  }
+  if (files.empty()) {
+    files.push_back(std::string(CAGEBAKE_BENCH_DATA_DIR) + "/Ogre.obj");
+    for (const char* name : {"big.obj", "big.off", "big.xyz"}) {
+      const std::string p = std::string(CAGEBAKE_BENCH_MESH_DIR) + "/" + name;
+      if (exists(p)) files.push_back(p);
+      else std::printf("(%s missing: run tests/bench/make_big_mesh.py %s)\n", p.c_str(), CAGEBAKE_BENCH_MESH_DIR);
+    }
+  }
+  std::printf("cagebake_bench_mesh_read (%s build), best of %d\n", CAGEBAKE_BENCH_BUILD_TYPE, repeat);
+  std::printf("%-40s %8s %10s %10s %8s %8s %8s | %-22s %8s %8s %7s\n", "file", "MB", "vertices", "faces", "seconds",
+              "MB/s", "MB/cpu-s", "baseline", "MB/s", "MB/cpu-s", "speedup");
+  for (const std::string& path : files) {
+    const double mb = fileBytes(path) / 1e6;
+    PolygonMesh mesh;
+    double c = NAN, cb = NAN;
+    const double t = bestOf(repeat, [&] { mesh = readMesh(path); }, &c);
+    double tb = NAN;
+    std::size_t nb = 0;
+    if (baseline) tb = bestOf(repeat, [&] { nb = baselineRead(path); }, &cb);
+    const std::string name = path.size() > 40 ? "..." + path.substr(path.size() - 37) : path;
+    const char* base = extension(path) == "xyz" ? "ifstream >> double" : "OpenMesh IO::read_mesh";
+    std::printf("%-40s %8.2f %10zu %10zu %8.4f %8.1f %8.1f | %-22s %8.1f %8.1f %6.1fx\n", name.c_str(), mb,
+                mesh.points.size(), mesh.faceCount(), t, mb / t, mb / c, base, mb / tb, mb / cb, tb / t);
+    if (baseline && nb != mesh.points.size())
+      std::printf("  (baseline read %zu vertices, cagebake %zu)\n", nb, mesh.points.size());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return cagebake::bench::guardedMain("cagebake_bench_mesh_read", run, argc, argv); }
