@@ -270,9 +270,75 @@ TEST_F(CliMeshIo, ObjUnparsableLineIsNamed) {
   expectError(run({"info", cage}), 65, cage, {"line 9", "cannot parse", "'v 1 2'"});
 }
 
-TEST_F(CliMeshIo, ObjUnknownStatementIsRefused) {
-  const std::string cage = input("curve.obj", unitCube().obj() + "curv 0 1 1 2\n");
-  expectError(run({"info", cage}), 65, cage, {"line 21", "cannot parse", "curv"});
+// The lines of stderr that are cagebake warnings.
+std::vector<std::string> warningLines(const std::string& err) {
+  std::vector<std::string> out;
+  for (const std::string& line : splitLines(err))
+    if (line.rfind("cagebake: warning: ", 0) == 0) out.push_back(line);
+  return out;
+}
+
+// Statements cagebake does not use (free-form geometry, unknown keywords) are skipped with one
+// warning that counts them and names the first (docs/formats.md "What the OBJ reader skips").
+TEST_F(CliMeshIo, ObjUnknownStatementsAreSkippedWithOneWarning) {
+  const std::string cage =
+      input("curve.obj", unitCube().obj() + "curv 0 1 1 2\nvp 0.5 0.5\ncstype bspline\ndeg 3\nparm u 0 1\nend\nfoo bar\n");
+  const RunResult r = run({"info", cage});
+  ASSERT_EQ(r.exitCode, 0) << r.describe();
+  const auto warnings = warningLines(r.err);
+  ASSERT_EQ(warnings.size(), 1u) << r.err;
+  EXPECT_NE(warnings[0].find(cage + ": skipped 7 statements cagebake does not use (the first on line 21: 'curv 0 1 1 2')"),
+            std::string::npos)
+      << warnings[0];
+  EXPECT_NE(r.out.find("vertices: 8"), std::string::npos) << r.out;
+  const RunResult quiet = run({"info", cage, "--quiet"});
+  EXPECT_EQ(quiet.err, "");
+}
+
+// The public dataset's case: an OFF-style count line after the first comment. The model binds,
+// with exactly one warning naming line 2, and gives the same weights as without the line.
+TEST_F(CliMeshIo, ObjCountLineAfterTheFirstCommentBindsWithOneWarning) {
+  const std::string points = xyzText(insideCubePoints());
+  std::string plain;
+  for (const std::string& line : splitLines(points))
+    if (!line.empty()) plain += "v " + line + "\n";
+  const std::string clean = input("clean.obj", "# exported\n" + plain);
+  const std::string counted = input("counted.obj", "# exported\n" + std::to_string(insideCubePoints().size()) + " 0 0\n" + plain);
+  const std::string cage = cubeCage();
+  const RunResult a = run({"bind", cage, clean, "-o", path("clean.csv"), "--method", "mvc"});
+  ASSERT_EQ(a.exitCode, 0) << a.describe();
+  EXPECT_TRUE(warningLines(a.err).empty()) << a.err;
+  const RunResult b = run({"bind", cage, counted, "-o", path("counted.csv"), "--method", "mvc"});
+  ASSERT_EQ(b.exitCode, 0) << b.describe();
+  const auto warnings = warningLines(b.err);
+  ASSERT_EQ(warnings.size(), 1u) << b.err;
+  EXPECT_NE(warnings[0].find("skipped 1 statement cagebake does not use (line 2: '"), std::string::npos) << warnings[0];
+  EXPECT_EQ(readFile(path("counted.csv")), readFile(path("clean.csv")));
+}
+
+// What cagebake uses stays strict: a 'v' with a NaN, the wrong count or a word, an 'f' with a
+// bad index, and a line of bytes that is not text are errors, never skipped.
+TEST_F(CliMeshIo, MalformedStatementsThatCagebakeUsesStayErrors) {
+  const std::string cube = unitCube().obj();
+  const struct {
+    const char* name;
+    std::string text;
+    std::vector<std::string> phrases;
+  } cases[] = {
+      {"v_nan.obj", "v 0 nan 0\n" + cube, {"vertex 0 has a non-finite coordinate"}},
+      {"v_two.obj", cube + "v 1 2\n", {"line 21", "cannot parse", "'v 1 2'"}},
+      {"v_word.obj", cube + "v 1 two 3\n", {"line 21", "cannot parse"}},
+      {"f_word.obj", cube + "f 1 2 x\n", {"line 21", "cannot parse", "'f 1 2 x'"}},
+      {"f_range.obj", cube + "f 1 2 99\n", {"references vertex 98 but there are only 8 vertices"}},
+      {"binary.obj", cube + "\x01\x02 3\n", {"line 21", "cannot parse"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string cage = input(c.name, c.text);
+    const RunResult r = run({"info", cage});
+    EXPECT_EQ(r.exitCode, 65) << r.describe();
+    for (const std::string& phrase : c.phrases) EXPECT_NE(r.err.find(phrase), std::string::npos) << r.err;
+  }
 }
 
 TEST_F(CliMeshIo, ObjIndexZeroIsOutOfRange) {
