@@ -24,6 +24,15 @@ if(TARGET cagebake_python)
     ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
     LABELS python
     TIMEOUT 120)
+  # Locale independence of the module (tests/python/test_locale.py): a German host locale
+  # changes no result and no byte. Exit 77 (reported as skipped) when de_DE.UTF-8 is missing.
+  add_test(NAME python_locale
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_locale.py)
+  set_tests_properties(python_locale PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
+    LABELS python
+    SKIP_RETURN_CODE 77
+    TIMEOUT 120)
 endif()
 
 # --- unit tests ---

@@ -49,6 +49,7 @@ class Writer {
   template <class T>
   void array(const std::vector<T>& v) { raw(v.data(), v.size() * sizeof(T)); }
   std::vector<char>& buffer() { return buffer_; }
+  void reserve(std::size_t n) { buffer_.reserve(n); }  // one allocation, no copies while growing
 
  private:
   std::vector<char> buffer_;
@@ -125,6 +126,17 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
   checkOutputWritable(path);
 
   Writer out;
+  {
+    Header h;
+    h.cageVertices = w.cageVertices.size();
+    h.cageTriangles = w.cageTriangles.size();
+    h.points = points;
+    h.faces = w.model.faceCount();
+    h.faceIndices = w.model.faceIndices.size();
+    h.vertexNonZeros = w.vertexWeights.nonZeros();
+    h.faceNonZeros = w.faceWeights.nonZeros();
+    out.reserve(kHeaderBytes + bodyBytes(h) + 4);
+  }
   out.raw(kMagic, 8);
   out.u32(kWeightsFormatVersion);
   out.u32(static_cast<std::uint32_t>(w.method));

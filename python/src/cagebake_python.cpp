@@ -390,9 +390,16 @@ PYBIND11_MODULE(cagebake, m) {
         "extension. Reproduction: omega @ V + psi @ unit_normals = points.");
 
   m.def("load_mesh", [](const std::string& path) {
-    const PolygonMesh mesh = readMesh(path);
+    MeshReadReport report;
+    const PolygonMesh mesh = readMesh(path, &report);
+    // What the read skipped (an OBJ's statements cagebake does not use) as a Python
+    // UserWarning, "<file>: skipped N statements ..." (an error where warnings are errors).
+    for (const std::string& w : report.warnings)
+      if (PyErr_WarnEx(PyExc_UserWarning, (path + ": " + w).c_str(), 1) != 0) throw py::error_already_set();
     return py::make_tuple(fromPoints(mesh.points), facesOf(mesh));
-  }, py::arg("path"), "Reads a mesh or point list: (points (N, 3), faces as a list of index arrays).");
+  }, py::arg("path"),
+        "Reads a mesh or point list: (points (N, 3), faces as a list of index arrays). Statements of an OBJ that "
+        "cagebake does not use are skipped with one UserWarning.");
 
   m.def("save_mesh", [](const std::string& path, const Doubles& points, const py::object& faces) {
     PolygonMesh mesh;

@@ -9,6 +9,9 @@
 // measured in the same run on the same file: OpenMesh 9's own reader (IO::read_mesh into a
 // PolyMesh, floats) for .obj/.off, a std::ifstream >> x >> y >> z loop for .xyz.
 //
+// Then writing weights (writeWeightsCsv against the ofstream << double loop it replaced, and
+// the binary writeWeightsFile) for weights shaped like the Ogre's MVC bind.
+//
 // Generate the big meshes first (about 20 s):
 //   /usr/bin/python3 tests/bench/make_big_mesh.py build/bench-meshes
 // Not registered with ctest (conventions.md, "Benchmarks").
@@ -32,6 +35,7 @@
 #include "bench_main.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/weights_file.h"
 
 #ifndef CAGEBAKE_BENCH_DATA_DIR
 #define CAGEBAKE_BENCH_DATA_DIR "."
@@ -101,6 +105,62 @@ std::size_t baselineRead(const std::string& path) {
   return mesh.n_vertices();
 }
 
+// Dense weights shaped like the Ogre's mean value bind (26,155 points x 118 cage vertices),
+// values in (0, 1) that need all 17 digits.
+BoundWeights ogreShapedWeights() {
+  BoundWeights w;
+  w.method = WeightMethod::MeanValue;
+  w.cageVertices.assign(118, Vec3{0, 0, 0});
+  w.cageTriangles.assign(232, Triangle{0, 1, 2});
+  w.cageFingerprint = "0123456789abcdef";
+  w.model.points.assign(26155, Vec3{0.5, 0.25, 0.125});
+  std::vector<double> row(118);
+  for (std::size_t p = 0; p < w.model.points.size(); ++p) {
+    double sum = 0;
+    for (std::size_t i = 0; i < row.size(); ++i) sum += row[i] = 1.0 / double(1 + (p * 7 + i * 13) % 97);
+    for (double& v : row) v /= sum;
+    w.vertexWeights.appendDense(row.data(), row.size());
+    w.faceWeights.offsets.push_back(0);
+    w.pointFlags.push_back(0);
+  }
+  return w;
+}
+
+// The CSV writer as it was: an ofstream with precision(17) and operator<< per value.
+void streamCsv(const std::string& path, const BoundWeights& w) {
+  std::ofstream out(path);
+  const std::size_t nv = w.cageVertices.size();
+  for (std::size_t i = 0; i < nv; ++i) out << (i ? "," : "") << 'w' << i;
+  out << '\n';
+  out.precision(17);
+  std::vector<double> row(nv);
+  for (std::size_t p = 0; p < w.model.points.size(); ++p) {
+    std::fill(row.begin(), row.end(), 0.0);
+    for (auto k = w.vertexWeights.offsets[p]; k < w.vertexWeights.offsets[p + 1]; ++k)
+      row[w.vertexWeights.columns[k]] = w.vertexWeights.values[k];
+    for (std::size_t c = 0; c < row.size(); ++c) out << (c ? "," : "") << row[c];
+    out << '\n';
+  }
+}
+
+void writerRows(int repeat, const std::string& dir) {
+  const BoundWeights w = ogreShapedWeights();
+  const std::string csv = dir + "/bench_weights.csv", old = dir + "/bench_weights_stream.csv", cbw = dir + "/bench_weights.cbw";
+  double c = NAN, cb = NAN, cw = NAN;
+  const double t = bestOf(repeat, [&] { writeWeightsCsv(csv, w); }, &c);
+  const double tb = bestOf(repeat, [&] { streamCsv(old, w); }, &cb);
+  const double tw = bestOf(repeat, [&] { writeWeightsFile(cbw, w); }, &cw);
+  const double mb = fileBytes(csv) / 1e6, mbw = fileBytes(cbw) / 1e6;
+  std::printf("\nwriting weights shaped like the Ogre's MVC bind (26155 x 118, dense), best of %d\n", repeat);
+  std::printf("%-40s %8s %8s %8s %8s | %-22s %8s %8s %7s\n", "writer", "MB", "seconds", "MB/s", "MB/cpu-s", "baseline",
+              "MB/s", "MB/cpu-s", "speedup");
+  std::printf("%-40s %8.2f %8.4f %8.1f %8.1f | %-22s %8.1f %8.1f %6.1fx\n", "writeWeightsCsv (to_chars)", mb, t, mb / t,
+              mb / c, "ofstream << double", fileBytes(old) / 1e6 / tb, fileBytes(old) / 1e6 / cb, tb / t);
+  std::printf("%-40s %8.2f %8.4f %8.1f %8.1f |\n", "writeWeightsFile (binary)", mbw, tw, mbw / tw, mbw / cw);
+  std::printf("(the CSV files are %s)\n", fileBytes(csv) == fileBytes(old) ? "the same size" : "NOT the same size");
+  for (const std::string& p : {csv, old, cbw}) std::remove(p.c_str());
+}
+
 int run(int argc, char** argv) {
   int repeat = 3;
   bool baseline = true;
@@ -136,6 +196,7 @@ int run(int argc, char** argv) {
     if (baseline && nb != mesh.points.size())
       std::printf("  (baseline read %zu vertices, cagebake %zu)\n", nb, mesh.points.size());
   }
+  writerRows(repeat, CAGEBAKE_BENCH_MESH_DIR);
   return 0;
 }
 

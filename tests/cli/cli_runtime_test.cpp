@@ -196,8 +196,15 @@ TEST_F(CliRuntime, ThreadCountDoesNotChangeTheFile) {
 TEST_F(CliRuntime, DeformRefusesAnotherCageTopology) {
   const std::string bake = cubeBake(), w = path("h.cbw");
   ASSERT_EQ(run({"bind", bake, insideModel(), "-o", w, "--quiet"}).exitCode, 0);
+  // The same triangles in another order are the same topology (posed_cage.h): they deform, to
+  // the same bytes as the rest order.
+  TestMesh reordered = unitCube();
+  std::swap(reordered.faces[0], reordered.faces[5]);
+  ASSERT_EQ(run({"deform", w, input("reordered.obj", reordered.obj()), "-o", path("r.xyz")}).exitCode, 0);
+  ASSERT_EQ(run({"deform", w, cubeCage(), "-o", path("c.xyz")}).exitCode, 0);
+  EXPECT_EQ(readFile(path("r.xyz")), readFile(path("c.xyz")));
   TestMesh other = unitCube();
-  std::swap(other.faces[0], other.faces[5]);  // same vertices, other triangle order
+  std::reverse(other.faces[0].begin(), other.faces[0].end());  // one triangle inside out: another topology
   expectError(run({"deform", w, input("other.obj", other.obj()), "-o", path("o.xyz")}), 65, "other.obj",
               {"topology differs"});
   expectError(run({"deform", w, input("tet.obj", tetrahedron().obj()), "-o", path("o.xyz")}), 65, "tet.obj",

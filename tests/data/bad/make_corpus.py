@@ -99,6 +99,16 @@ def main():
     write("posed_nan.obj", obj(CUBE_V, CUBE_F).replace("v 1.0 1.0 1.0", "v 1.0 nan 1.0"))
     write("posed_other_topology.obj", obj(CUBE_V, [(a, b, c) for (a, b, c) in CUBE_F[:10]] + [(2, 3, 6), (3, 7, 6)]))
     write("posed_tetrahedron.obj", obj(TET_V, TET_F))
+    # What the forgiving OBJ reader still refuses (docs/formats.md "What the OBJ reader skips"):
+    # malformed statements cagebake uses, and lines that are not text, even among skippable ones.
+    write("v_two_values.obj", "# a count line is skipped, the short v is not\n4 4 0\n" + obj(TET_V, TET_F).replace("v 0.0 0.0 1.0", "v 0.0 1.0"))
+    write("f_bad_corner.obj", "curv 0 1 1 2\n" + obj(TET_V, TET_F).replace("f 1 2 4", "f 1 2 x"))
+    write("binary_line.obj", "vp 0.5 0.5\n" + obj(TET_V, TET_F) + "\x01\x7f 3 4\n")
+    # Posed cages that reorder nothing but change the topology: a face turned inside out, and
+    # the cube with two vertices renumbered (posed_cage.h).
+    write("posed_reversed_face.obj", obj(CUBE_V, CUBE_F[:-1] + [(3, 7, 4)]))
+    write("posed_renumbered.obj", obj([CUBE_V[6]] + CUBE_V[1:6] + [CUBE_V[0]] + CUBE_V[7:],
+                                      [tuple(6 if i == 0 else 0 if i == 6 else i for i in f) for f in CUBE_F]))
 
     # --- damaged weights files and bakes, from real ones ---
     tmp = tempfile.mkdtemp()

@@ -11,7 +11,7 @@
 // fan-triangulated; .om through OpenMesh); writes are atomic (atomic_file.h).
 //
 // Errors: NoInput (66) when the file is missing or unreadable; DataError (65) when it is
-// empty, not a mesh, has an unsupported extension, a line that does not parse, non-finite
+// empty, not a mesh, has an unsupported extension, a line that does not parse (an OBJ's unused statements are skipped: MeshReadReport), non-finite
 // coordinates or ones beyond +-1e30, implausible counts or faces that reference missing vertices; CannotCreate
 // (73) when an output cannot be written (including a non-manifold model written as .om).
 #pragma once
