@@ -65,6 +65,8 @@ bool isMeshExtension(const std::string& ext) {
 // One "x y z" per line; '#' comments and blank lines skipped; nothing else on a line.
 PolygonMesh readPointList(const std::string& path, std::string_view text) {
   PolygonMesh mesh;
+  // One point per line at most: reserved once (untouched capacity stays virtual).
+  detail::reserveLarge(mesh.points, std::size_t(std::count(text.begin(), text.end(), '\n')) + 1);
   detail::LineReader lines(text);
   std::string_view line;
   while (lines.next(line)) {

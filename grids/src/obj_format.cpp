@@ -116,9 +116,9 @@ bool parseCorner(std::string_view token, std::int64_t& index) {
 // touched stays virtual memory: no page is faulted in for it.
 void reserveFor(std::string_view text, PolygonMesh& mesh) {
   const std::size_t lines = std::size_t(std::count(text.begin(), text.end(), '\n')) + 1;
-  mesh.points.reserve(lines);
-  mesh.faceOffsets.reserve(lines + 1);
-  mesh.faceIndices.reserve(3 * lines);
+  reserveLarge(mesh.points, lines);
+  reserveLarge(mesh.faceOffsets, lines + 1);
+  reserveLarge(mesh.faceIndices, 3 * lines);
 }
 
 struct FaceProblem {

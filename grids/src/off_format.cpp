@@ -106,9 +106,9 @@ PolygonMesh readOff(std::string_view text, const std::string& path) {
     throw Error(ExitCode::DataError, path, "too many vertices (at most " + std::to_string(kMaxIndex) + ")");
 
   PolygonMesh mesh;
-  mesh.points.reserve(nv);
-  mesh.faceOffsets.reserve(nf + 1);
-  mesh.faceIndices.reserve(3 * nf);
+  reserveLarge(mesh.points, nv);
+  reserveLarge(mesh.faceOffsets, nf + 1);
+  reserveLarge(mesh.faceIndices, 3 * nf);
 
   // Vertices.
   while (mesh.points.size() < nv) {

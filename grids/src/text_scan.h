@@ -85,6 +85,23 @@ class FileBytes {
   std::string buffer_;
 };
 
+// Asks for transparent huge pages over a freshly reserved array (`bytes` of capacity at `p`):
+// filling a 100 MB array page by page costs ~25k page faults, a real share of a parse on a VM.
+// Only the 2 MiB-aligned interior is advised; a no-op where THP is off or for small arrays.
+inline void adviseHugePages(const void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (p && end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Reserves `n` elements of `v` and advises huge pages for them.
+template <class Vector>
+void reserveLarge(Vector& v, std::size_t n) {
+  v.reserve(n);
+  adviseHugePages(v.data(), v.capacity() * sizeof(typename Vector::value_type));
+}
+
 // The whole file as a string (for callers that keep it).
 inline std::string readWholeFile(const std::string& path) { return std::string(FileBytes(path).view()); }
 
