@@ -34,7 +34,9 @@ namespace cagebake::detail {
 // directory). A regular file is mapped (mmap, MAP_POPULATE: the page cache's pages, no copy);
 // anything else, or a file mmap refuses, is read with read() into a buffer. Copying through
 // an istreambuf_iterator into a zero-filled string, as before, cost more than the parse on
-// this machine's page faults (docs/formats.md "Reading speed").
+// this machine's page faults (docs/formats.md "Reading speed"). A mapped file that another
+// process truncates while it is read raises SIGBUS, as for any mmap reader; cagebake's own
+// writes never truncate in place (they rename a finished temporary, atomic_file.h).
 class FileBytes {
  public:
   explicit FileBytes(const std::string& path) {
