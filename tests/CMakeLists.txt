@@ -24,6 +24,15 @@ if(TARGET cagebake_python)
     ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
     LABELS python
     TIMEOUT 120)
+  # Locale independence of the module (tests/python/test_locale.py): a German host locale
+  # changes no result and no byte. Exit 77 (reported as skipped) when de_DE.UTF-8 is missing.
+  add_test(NAME python_locale
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_locale.py)
+  set_tests_properties(python_locale PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
+    LABELS python
+    SKIP_RETURN_CODE 77
+    TIMEOUT 120)
 endif()
 
 # --- unit tests ---
@@ -39,8 +48,11 @@ add_executable(cagebake_unit_tests
   unit/bake_file_test.cpp
   unit/runtime_test_bake.cpp
   unit/runtime_bake_file_test.cpp
-  unit/runtime_binder_test.cpp)
-target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids GTest::gtest_main TBB::tbb)
+  unit/runtime_binder_test.cpp
+  unit/locale_test.cpp
+  unit/posed_cage_test.cpp)
+target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids
+  cagebake_mesh_io GTest::gtest_main TBB::tbb)
 # The verify library (docs/verify.md): checks, slices, pictures.
 target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
