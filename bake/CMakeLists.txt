@@ -5,6 +5,9 @@ add_library(cagebake_bake
   src/green_lipman.cpp
   src/laplace_system.cpp
   src/mgpcg.cpp
+  src/multigrid_hierarchy.cpp
+  src/multigrid_vcycle.cpp
+  src/coarsest_solve.cpp
   src/bake_domain.cpp
   src/cage_voxelizer.cpp
   src/exterior_band.cpp
@@ -30,7 +33,7 @@ if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
   if(CAGEBAKE_HAVE_VECTOR_WIDTH_512)
     list(APPEND _solver_flags -mprefer-vector-width=512)
   endif()
-  set_source_files_properties(src/mgpcg.cpp PROPERTIES COMPILE_OPTIONS "${_solver_flags}")
+  set_source_files_properties(src/mgpcg.cpp src/coarsest_solve.cpp PROPERTIES COMPILE_OPTIONS "${_solver_flags}")
 endif()
 # cagebake_bake_vdb: the OpenVDB side of a bake (signed distance grid); kept apart so the
 # solver and the closed forms build without OpenVDB headers.

@@ -6,7 +6,9 @@
 // and twice the lanes per vector instruction). One pass over the topology serves all lanes;
 // each lane has its own CG scalars (rho, alpha, beta), its own stopping test and its own report.
 // Widths 1, 4, 8, 16, 32 and 64 have compiled (vector) kernels; other widths are zero-padded up
-// to one (solve, applyPreconditioner).
+// to one (solve, applyPreconditioner). The implementation is split by job (bake/src:
+// multigrid_hierarchy, multigrid_smoother, coarsest_solve, multigrid_vcycle, lane_pcg;
+// docs/harmonic.md "Solver structure").
 //
 // Preconditioner: one V-cycle.
 //  - Level 0 is the system itself (variable diagonal from the cuts). Level l+1 is the 2x2x2
@@ -60,6 +62,11 @@
 #include "cagebake/bake/laplace_system.h"
 
 namespace cagebake::harmonic {
+
+namespace multigrid {
+class MultigridHierarchy;
+class CoarsestCholesky;
+}  // namespace multigrid
 
 // Norm of the stopping test (see the header comment).
 enum class StoppingNorm {
@@ -178,23 +185,18 @@ class Mgpcg {
 
   const MgpcgOptions& options() const { return options_; }
 
-  struct Level;
-  // The V-cycle's precision (single: see mgpcg.cpp); CG is double.
+  // The V-cycle's precision (single: see multigrid_level.h); CG is double.
   using VReal = float;
 
  private:
   void checkWorkspace(const Workspace& ws) const;
   // solve() at the workspace's compiled width (b and x of that width).
   SolveReport solveCompiled(const double* b, double* x, Workspace& ws, const SolveControl& control) const;
-  void vcycle(int level, const VReal* b, Workspace& ws) const;
-  // r rounded to VReal into the level-0 right-hand side (returned), which vcycle(0) reads.
-  VReal* roundResidual(const double* r, Workspace& ws) const;
-  const VReal* precondition(const double* r, Workspace& ws) const;
 
   const LaplaceSystem& system_;
   MgpcgOptions options_;
-  std::vector<std::unique_ptr<Level>> levels_;
-  std::vector<double> coarseCholesky_;  // n_c x n_c lower factor, row-major
+  std::unique_ptr<multigrid::MultigridHierarchy> hierarchy_;
+  std::unique_ptr<multigrid::CoarsestCholesky> coarsest_;
 };
 
 }  // namespace cagebake::harmonic
