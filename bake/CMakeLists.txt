@@ -11,6 +11,7 @@ add_library(cagebake_bake
   src/bake_domain.cpp
   src/cage_voxelizer.cpp
   src/exterior_band.cpp
+  src/band_planner.cpp
   src/surface_cells.cpp
   src/reentrant_patch.cpp
   src/harmonic_bake.cpp)

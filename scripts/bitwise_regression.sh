@@ -4,7 +4,8 @@
 #   scripts/bitwise_regression.sh BASE_CAGEBAKE NEW_CAGEBAKE OUT_DIR [THREADS...]
 # Bakes, with both binaries at each thread count (default: 1 2), the four qmvc cages at 64 (and
 # the Ogre at 128) and the nightly suite's synthetic cages (tests/nightly/synthetic_cages.py) at
-# 64, the re-entrant and thin ones (L prism, U prism, comb) also at 128, then cmp's every pair
+# 64, the re-entrant and thin ones (L prism, U prism, comb) also at 128, and a box and a plate
+# thinner than half a voxel at 64, then cmp's every pair
 # and every thread count against the first. Prints one line per file; exits 1 if any differs.
 set -euo pipefail
 if [ $# -lt 3 ]; then
@@ -19,12 +20,25 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 data="$here/../shared/data/qmvc"
 mkdir -p "$out/synthetic"
 python3 -c "import sys; sys.path.insert(0, '$here/tests/nightly'); import synthetic_cages; synthetic_cages.write_all('$out/synthetic')"
+# Features thinner than half a voxel at 64 (harmonic_bake_test's box 150:1:1 and plate
+# 1:1:0.006): the band's thin-ghost, plane and mean passes run only there.
+python3 - "$out/synthetic" <<'PY'
+import sys
+def box(path, sx, sy, sz):
+    v = [(x * sx, y * sy, z * sz) for z in (0, 1) for y in (0, 1) for x in (0, 1)]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]  # outward
+    with open(path, "w") as f:
+        f.writelines("v %.17g %.17g %.17g\n" % p for p in v)
+        f.writelines("f %d %d %d\nf %d %d %d\n" % (a + 1, b + 1, c + 1, a + 1, c + 1, d + 1) for a, b, c, d in quads)
+box(sys.argv[1] + "/thin_box_cage.obj", 150, 1, 1)
+box(sys.argv[1] + "/thin_plate_cage.obj", 1, 1, 0.006)
+PY
 
 # name cage resolution
 cases=()
 for c in Ogre ManHead SpikyBox WireSphere; do cases+=("${c}_64 $data/${c}_Cage.obj 64"); done
 cases+=("Ogre_128 $data/Ogre_Cage.obj 128")
-for c in tetrahedron octahedron l_prism u_prism thin_comb icosphere; do cases+=("${c}_64 $out/synthetic/${c}_cage.obj 64"); done
+for c in tetrahedron octahedron l_prism u_prism thin_comb icosphere thin_box thin_plate; do cases+=("${c}_64 $out/synthetic/${c}_cage.obj 64"); done
 for c in l_prism u_prism thin_comb; do cases+=("${c}_128 $out/synthetic/${c}_cage.obj 128"); done
 
 fail=0

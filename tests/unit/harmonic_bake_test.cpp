@@ -636,6 +636,66 @@ TEST(HarmonicBake, MissedToleranceIsReported) {
   EXPECT_TRUE(anyMissed);
 }
 
+// The band plan's contract whatever samples it cannot reach: samples sorted and unique, every
+// interior sample kept, unresolved band samples dropped (size = interior + bandSamples), every
+// band sample's source its recipe, and every recipe reading only interior samples or targets of
+// earlier recipes (the order evaluate() relies on). Extra valued samples on a sparse lattice
+// force the compaction path (isolated ones far from the cage stay unresolved).
+TEST(ExteriorBand, UnresolvedSamplesAreDroppedAndRecipesRenumbered) {
+  const Cage cage = cageOf(testing::lPrismMesh());
+  const BakeDomain d = makeBakeDomain(cage, 24);
+  const CageVoxelization vox = voxelizeCage(cage, d);
+  const harmonic::LaplaceSystem sys = harmonic::buildLaplaceSystem(vox.system);
+  std::vector<std::uint8_t> extra(std::size_t(d.sampleCount()), 0);
+  for (std::size_t s = 0; s < extra.size(); s += 97) extra[s] = 1;
+  const std::vector<harmonic::WallCut> walls = wallCuts(vox, cage);
+  const harmonic::ValuedSamples v = harmonic::planValuedSamples(sys, vox.system.cuts, 1, &extra, &walls);
+  ASSERT_GT(v.unresolvedBand, 0) << "the lattice no longer leaves samples unresolved: the test needs a sparser one";
+
+  EXPECT_TRUE(std::is_sorted(v.samples.begin(), v.samples.end()));
+  EXPECT_EQ(std::adjacent_find(v.samples.begin(), v.samples.end()), v.samples.end());
+  std::int64_t interior = 0;
+  for (std::int64_t s = 0; s < d.sampleCount(); ++s) interior += sys.classes[std::size_t(s)] != harmonic::SampleClass::Outside;
+  EXPECT_EQ(std::int64_t(v.size()), interior + v.bandSamples);
+  EXPECT_EQ(v.bandSamples, std::int64_t(v.recipes.size()));
+  ASSERT_EQ(v.kind.size(), v.size());
+  ASSERT_EQ(v.source.size(), v.size());
+
+  // order[i]: -1 for an interior sample, else the index of the recipe that values it.
+  std::vector<std::int64_t> order(v.size(), -2);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (v.kind[i] != harmonic::ValuedKind::Band) order[i] = -1;
+  for (std::size_t r = 0; r < v.recipes.size(); ++r) {
+    const std::int32_t t = v.recipes[r].target;
+    ASSERT_TRUE(t >= 0 && std::size_t(t) < v.size()) << "recipe " << r;
+    EXPECT_EQ(v.kind[std::size_t(t)], harmonic::ValuedKind::Band);
+    EXPECT_EQ(v.source[std::size_t(t)], std::int32_t(r));
+    EXPECT_EQ(order[std::size_t(t)], -2) << "sample valued twice";
+    order[std::size_t(t)] = std::int64_t(r);
+  }
+  EXPECT_EQ(std::count(order.begin(), order.end(), std::int64_t(-2)), 0) << "band samples without a recipe";
+  const auto readsEarlier = [&](std::int32_t k, std::size_t r) {
+    return k >= 0 && std::size_t(k) < v.size() && order[std::size_t(k)] < std::int64_t(r);
+  };
+  std::int64_t bad = 0;
+  using Kind = harmonic::ValuedSamples::RecipeKind;
+  for (std::size_t r = 0; r < v.recipes.size(); ++r) {
+    const auto& rc = v.recipes[r];
+    for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+      if (rc.kind == Kind::Ghost) {
+        bad += !readsEarlier(v.ghostTerms[std::size_t(t)].inside, r);
+      } else if (rc.kind == Kind::Plane) {
+        const auto& p = v.planeTerms[std::size_t(t)];
+        bad += !readsEarlier(p.a, r) || !readsEarlier(p.b, r) || !readsEarlier(p.c, r);
+      } else if (rc.kind == Kind::Line || rc.kind == Kind::Mean) {
+        const auto& l = v.lineTerms[std::size_t(t)];
+        bad += !readsEarlier(l.near, r) || (rc.kind == Kind::Line ? !readsEarlier(l.far, r) : l.far != -1);
+      }
+    }
+  }
+  EXPECT_EQ(bad, 0);
+}
+
 }  // namespace
 // A small cage far from the origin: the memory estimate (its volume) and the a-posteriori
 // linear-precision figure are translation invariant. A 1e-3 tetrahedron at 1e4 was estimated at

@@ -64,7 +64,18 @@ struct WallCut {
 
 constexpr double kMaxOppositeWallCosine = -0.5;
 
-struct ValuedSamples {
+// What the band passes did (one struct, so that the planner keeps them in one place).
+struct BandCounts {
+  std::int64_t bandSamples = 0;      // band samples with a value
+  std::int64_t wallBand = 0;         // of which from two crossings of a sub-voxel wall
+  std::int64_t thinGhostBand = 0;    // of which by ghost values with thetas summing below ValuedSamples::kMinGhostWeight
+  std::int64_t planeBand = 0;        // of which by parallelogram completion
+  std::int64_t averagedBand = 0;     // of which by the neighbour mean (no linear precision)
+  std::int64_t unresolvedBand = 0;   // band samples left without one
+  int passes = 0;
+};
+
+struct ValuedSamples : BandCounts {
   static constexpr double kMinGhostWeight = 0.25;
   // The thin-ghost pass's floor: its values carry A's error x 1 / theta (<= 100 here), which a
   // point of a cell the cage surface cuts obliquely need not offset.
@@ -115,14 +126,6 @@ struct ValuedSamples {
   };
   std::vector<WallTerm> wallTerms;
 
-  std::int64_t bandSamples = 0;      // band samples with a value
-  std::int64_t wallBand = 0;         // of which from two crossings of a sub-voxel wall
-  std::int64_t thinGhostBand = 0;    // of which by ghost values with thetas summing below kMinGhostWeight
-  std::int64_t planeBand = 0;        // of which by parallelogram completion
-  std::int64_t averagedBand = 0;     // of which by the neighbour mean (no linear precision)
-  std::int64_t unresolvedBand = 0;   // band samples left without one
-  int passes = 0;
-
   std::size_t size() const { return samples.size(); }
   std::size_t bytes() const;
 
@@ -137,6 +140,8 @@ struct ValuedSamples {
 // marked in `alsoValued` (one byte per sample: surfaceCellCorners, the corners of the cells the
 // cage clips, which trilinear sampling inside the cage reads even far from any inside sample).
 // `walls` (optional): the sub-voxel walls beside exterior samples, for the wall pass.
+// Throws std::invalid_argument when alsoValued is not one byte per sample. Deterministic
+// (independent of the thread count). Implemented by bake/src/band_planner.h, one member per pass.
 ValuedSamples planValuedSamples(const LaplaceSystem& system, const std::vector<Cut>& cuts, int width = 2,
                                 const std::vector<std::uint8_t>* alsoValued = nullptr,
                                 const std::vector<WallCut>* walls = nullptr);
