@@ -37,6 +37,8 @@ find_package(TBB REQUIRED)
 find_package(OpenMesh REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)   # messages (Debian libfmt-dev)
+find_package(ZLIB REQUIRED)  # the weights file's CRC-32 (Debian zlib1g-dev)
 # Debian ships only OpenVDB's Find module (../shared/notes/openvdb.md); it needs Boost iostreams.
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED COMPONENTS openvdb)

@@ -10,6 +10,7 @@ add_library(cagebake_grids
   src/weights_checks.cpp
   src/weights_file.cpp)
 target_include_directories(cagebake_grids PUBLIC include)
+target_link_libraries(cagebake_grids PRIVATE ZLIB::ZLIB fmt::fmt)  # the weights file's CRC-32; messages
 
 # cagebake_mesh_io: mesh and point-list files (CLI, bake, tests). Own readers/writers for
 # .obj .off .xyz (and writers for .ply .stl); OpenMesh for reading .ply .stl .om and writing .om.
@@ -23,5 +24,5 @@ add_library(cagebake_mesh_io
 target_link_libraries(cagebake_mesh_io PUBLIC cagebake_grids PRIVATE OpenMeshCore)
 
 # cagebake_bake_file: the bake .vdb format (OpenVDB), shared by the baker and the runtime.
-add_library(cagebake_bake_file src/bake_file.cpp)
-target_link_libraries(cagebake_bake_file PUBLIC cagebake_grids OpenVDB::openvdb TBB::tbb)
+add_library(cagebake_bake_file src/bake_file.cpp src/bake_grid_reader.cpp)
+target_link_libraries(cagebake_bake_file PUBLIC cagebake_grids OpenVDB::openvdb TBB::tbb PRIVATE fmt::fmt)

@@ -7,4 +7,4 @@ add_library(cagebake_runtime
   src/binder.cpp
   src/harmonic_bake_file.cpp)
 target_include_directories(cagebake_runtime PUBLIC include)
-target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb)
+target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb PRIVATE fmt::fmt)

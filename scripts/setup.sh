@@ -8,6 +8,7 @@ packages=(
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev
   libtbb-dev libeigen3-dev libopenmesh-dev
   libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
+  zlib1g-dev libfmt-dev  # the weights file's CRC-32 (zlib's crc32); messages (fmt::format)
   python3 python3-numpy python3-dev pybind11-dev
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)

@@ -93,6 +93,9 @@ struct MetaMapSource {
 // Typed metadata by name from the raw bytes of the file's header (readRawMetadata).
 struct RawSource {
   std::map<std::string, std::pair<std::string, std::string>> entries;  // name -> (type, bytes)
+  std::vector<BakeGridEntry> grids;  // the grid table, in file order
+  std::uint64_t fileBytes = 0;
+  bool gridOffsets = false;
   bool has(const std::string& name) const { return entries.count(name) != 0; }
   template <class T>
   T get(const std::string& path, const char* name) const {
@@ -152,8 +155,10 @@ RawSource readRawMetadata(const std::string& path) {
   readString(36, "header");  // the file's UUID
   std::int32_t count = 0;
   read(&count, 4, "metadata");
-  if (count < 0 || count > 100000) bad(path, "damaged OpenVDB file: " + std::to_string(count) + " metadata entries");
   RawSource raw;
+  raw.fileBytes = size;
+  raw.gridOffsets = offsets != 0;
+  if (count < 0 || count > 100000) bad(path, "damaged OpenVDB file: " + std::to_string(count) + " metadata entries");
   for (std::int32_t k = 0; k < count; ++k) {
     std::uint32_t n = 0;
     read(&n, 4, "metadata");
@@ -173,15 +178,18 @@ RawSource readRawMetadata(const std::string& path) {
     std::int32_t grids = 0;
     read(&grids, 4, "grid table");
     if (grids < 0 || grids > 10000000) bad(path, "damaged OpenVDB file: " + std::to_string(grids) + " grids");
+    raw.grids.reserve(std::size_t(std::min(grids, 100000)));
     for (std::int32_t g = 0; g < grids; ++g) {
-      std::string gridName;
-      for (int field = 0; field < 3; ++field) {  // name, type, instance parent (all versions read here)
+      BakeGridEntry entry;
+      entry.descriptorOffset = at;
+      std::string fields[3];
+      for (std::string& text : fields) {  // name, type, instance parent (all versions read here)
         std::uint32_t n = 0;
         read(&n, 4, "grid table");
         if (n > 4096) bad(path, "damaged OpenVDB file: grid " + std::to_string(g) + " has a name or type of " + std::to_string(n) + " bytes");
-        std::string text = readString(n, "grid table");
-        if (field == 0) gridName = detail::quoteLine(text);
+        text = readString(n, "grid table");
       }
+      const std::string gridName = detail::quoteLine(fields[0]);
       std::int64_t gridPos = 0, blockPos = 0, endPos = 0;
       read(&gridPos, 8, "grid table");
       read(&blockPos, 8, "grid table");
@@ -191,6 +199,12 @@ RawSource readRawMetadata(const std::string& path) {
                       std::to_string(size));
       if (!(std::int64_t(at) <= gridPos && gridPos <= blockPos && blockPos <= endPos))
         bad(path, "damaged OpenVDB file: inconsistent offsets of grid " + gridName);
+      entry.name = std::move(fields[0]);
+      entry.type = std::move(fields[1]);
+      entry.instanceParent = std::move(fields[2]);
+      entry.gridOffset = std::uint64_t(gridPos);
+      entry.endOffset = std::uint64_t(endPos);
+      raw.grids.push_back(std::move(entry));
       in.seekg(std::streamoff(endPos));
       at = std::uint64_t(endPos);
     }
@@ -429,6 +443,18 @@ BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& 
 }
 
 BakeMetadata readBakeMetadata(const std::string& path) { return parseWith(path, readRawMetadata(path)); }
+
+BakeFileIndex readBakeFileIndex(const std::string& path) {
+  RawSource raw = readRawMetadata(path);
+  BakeFileIndex index;
+  index.metadata = parseWith(path, raw);
+  // cagebake writes every bake with grid offsets (a seekable archive); without them no grid
+  // could be read on its own.
+  if (!raw.gridOffsets) bad(path, "an OpenVDB file without grid offsets (not written by cagebake)");
+  index.grids = std::move(raw.grids);
+  index.fileBytes = raw.fileBytes;
+  return index;
+}
 
 std::string describeReadFailure(const std::exception& e) {
   if (dynamic_cast<const std::bad_alloc*>(&e))

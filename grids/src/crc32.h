@@ -1,32 +1,31 @@
-// CRC-32 (IEEE 802.3 polynomial, the one zlib and Python's zlib.crc32 use).
+// CRC-32 (IEEE 802.3 polynomial, reflected, initial and final XOR 0xffffffff: the one zlib and
+// Python's zlib.crc32 compute). zlib's crc32() is bitwise the same function, several times
+// faster than a byte-at-a-time table, so files written with either check with either.
 #pragma once
 
-#include <array>
+#include <zlib.h>
+
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 namespace cagebake::detail {
 
 class Crc32 {
  public:
   void update(const void* data, std::size_t n) {
-    static const std::array<std::uint32_t, 256> table = makeTable();
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) crc_ = table[(crc_ ^ p[i]) & 0xffu] ^ (crc_ >> 8);
+    const auto* p = static_cast<const Bytef*>(data);
+    while (n > 0) {  // zlib takes a uInt length
+      const uInt chunk = n > std::numeric_limits<uInt>::max() ? std::numeric_limits<uInt>::max() : uInt(n);
+      crc_ = ::crc32(crc_, p, chunk);
+      p += chunk;
+      n -= chunk;
+    }
   }
-  std::uint32_t value() const { return crc_ ^ 0xffffffffu; }
+  std::uint32_t value() const { return std::uint32_t(crc_); }
 
  private:
-  static std::array<std::uint32_t, 256> makeTable() {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xedb88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }
-  std::uint32_t crc_ = 0xffffffffu;
+  uLong crc_ = ::crc32(0L, Z_NULL, 0);
 };
 
 }  // namespace cagebake::detail

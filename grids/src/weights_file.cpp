@@ -47,6 +47,8 @@ class Writer {
   void f64(double v) { raw(&v, 8); }
   template <class T>
   void array(const std::vector<T>& v) { raw(v.data(), v.size() * sizeof(T)); }
+  // Sized once: growing by doubling copied a 20 MB file's bytes twice over fresh pages.
+  void reserve(std::size_t bytes) { buffer_.reserve(bytes); }
   std::vector<char>& buffer() { return buffer_; }
 
  private:
@@ -123,7 +125,16 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
     throw Error(ExitCode::Internal, path, "weights rows do not match the model's points");
   checkOutputWritable(path);
 
+  Header h;
+  h.cageVertices = w.cageVertices.size();
+  h.cageTriangles = w.cageTriangles.size();
+  h.points = points;
+  h.faces = w.model.faceCount();
+  h.faceIndices = w.model.faceIndices.size();
+  h.vertexNonZeros = w.vertexWeights.nonZeros();
+  h.faceNonZeros = w.faceWeights.nonZeros();
   Writer out;
+  out.reserve(std::size_t(kHeaderBytes + bodyBytes(h) + 4));
   out.raw(kMagic, 8);
   out.u32(kWeightsFormatVersion);
   out.u32(static_cast<std::uint32_t>(w.method));

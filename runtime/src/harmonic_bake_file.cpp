@@ -2,6 +2,7 @@
 // runtime translation unit with OpenVDB headers.
 #include "cagebake/runtime/harmonic_bake_file_vdb.h"
 
+#include <fmt/format.h>
 #include <openvdb/io/File.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -19,6 +20,7 @@
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/vec3.h"
+#include "huge_pages.h"
 
 namespace cagebake {
 
@@ -64,17 +66,26 @@ void checkTransform(const std::string& path, const std::string& name, const open
                   ", origin of sample (0,0,0))");
 }
 
-FloatGrid::Ptr readFloatGrid(openvdb::io::File& file, const std::string& path, const std::string& name,
-                             const BakeGridLayout& layout, const std::string& what, double* checksumSeconds = nullptr) {
-  if (!file.hasGrid(name)) bad(path, "the bake has no grid '" + name + "' (" + what + ")", "re-bake the cage");
-  openvdb::GridBase::Ptr base = file.readGrid(name);
+// A float grid of the bake, checked: its type, the layout's transform, its checksum; active
+// tiles (never written by cagebake) are checked against the layout and made voxels.
+FloatGrid::Ptr checkedFloatGrid(const std::string& path, openvdb::GridBase::Ptr base, const std::string& name,
+                                const BakeGridLayout& layout, double* checksumSeconds = nullptr) {
   FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(base);
-  if (!grid) bad(path, "grid '" + name + "' is not a float grid (it holds " + base->valueType() + ")");
+  if (!grid) bad(path, fmt::format("grid '{}' is not a float grid (it holds {})", name, base->valueType()));
   checkTransform(path, name, grid->transform(), layout);
   const auto start = std::chrono::steady_clock::now();
-  checkGridChecksum(path, *grid);      // OpenVDB files carry no checksum of their own
+  checkGridChecksum(path, *grid);  // OpenVDB files carry no checksum of their own
   if (checksumSeconds) *checksumSeconds += seconds(start);
-  grid->tree().voxelizeActiveTiles();  // weights are never constant over a tile; be safe anyway
+  if (grid->tree().hasActiveTiles()) {
+    // Before voxelizing: a damaged tile could cover far more voxels than the layout has.
+    openvdb::CoordBBox box;
+    grid->tree().evalActiveVoxelBoundingBox(box);
+    if (box.min().x() < 0 || box.min().y() < 0 || box.min().z() < 0 || box.max().x() >= layout.dims[0] ||
+        box.max().y() >= layout.dims[1] || box.max().z() >= layout.dims[2])
+      bad(path, fmt::format("grid '{}' has values outside the bake's samples (near index {} {} {})", name, box.min().x(),
+                            box.min().y(), box.min().z()));
+    grid->tree().voxelizeActiveTiles();
+  }
   return grid;
 }
 
@@ -82,72 +93,124 @@ FloatGrid::Ptr readFloatGrid(openvdb::io::File& file, const std::string& path, c
 void checkLeafInRange(const std::string& path, const std::string& name, const LeafT& leaf, const BakeGridLayout& layout) {
   const Coord o = leaf.origin();
   if (o.x() < 0 || o.y() < 0 || o.z() < 0 || o.x() >= layout.dims[0] || o.y() >= layout.dims[1] || o.z() >= layout.dims[2])
-    bad(path, "grid '" + name + "' has values outside the bake's samples (near index " + std::to_string(o.x()) + " " +
-                  std::to_string(o.y()) + " " + std::to_string(o.z()) + ")");
+    bad(path, fmt::format("grid '{}' has values outside the bake's samples (near index {} {} {})", name, o.x(), o.y(), o.z()));
   if (o.x() + 8 > layout.dims[0] || o.y() + 8 > layout.dims[1] || o.z() + 8 > layout.dims[2])
     for (auto it = leaf.cbeginValueOn(); it; ++it) {
       const Coord c = it.getCoord();
       if (c.x() >= layout.dims[0] || c.y() >= layout.dims[1] || c.z() >= layout.dims[2])
-        bad(path, "grid '" + name + "' has a value outside the bake's samples (index " + std::to_string(c.x()) + " " +
-                      std::to_string(c.y()) + " " + std::to_string(c.z()) + ")");
+        bad(path, fmt::format("grid '{}' has a value outside the bake's samples (index {} {} {})", name, c.x(), c.y(), c.z()));
     }
 }
 
-void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<FloatGrid::Ptr>& weights,
-                  const FloatGrid& sdf, BakeSamples& s, BakeFileStats& stats) {
+// Calls f(n) for every set bit n of a leaf mask, in increasing order (OpenVDB's beginOn order).
+template <class F>
+void forEachOn(const LeafT::NodeMaskType& mask, F&& f) {
+  for (openvdb::Index w = 0; w < LeafT::NodeMaskType::WORD_COUNT; ++w)
+    for (openvdb::Index64 bits = mask.template getWord<openvdb::Index64>(w); bits; bits &= bits - 1)
+      f(int(w * 64 + openvdb::Index(__builtin_ctzll(bits))));
+}
+
+// One weight grid's active values, leaf by leaf (empty leaves dropped), copied out of the
+// OpenVDB tree so that the tree can be freed at once: the next grid read by the same thread
+// then reuses its memory instead of faulting in fresh pages (all 118 trees of the Ogre's bake
+// at 128 held together are 94 MB of leaf buffers).
+struct GridValues {
+  std::vector<std::int64_t> block;               // dense block index (blockDims) per leaf
+  std::vector<LeafT::NodeMaskType> mask;         // active voxels per leaf
+  std::vector<std::uint64_t> first;              // the leaf's first value in values
+  const float* values = nullptr;                 // active values, leaf by leaf, in mask order
+  std::size_t voxels = 0;
+};
+
+GridValues extractValues(const std::string& path, const std::string& name, const FloatGrid& grid,
+                         const BakeGridLayout& layout, const std::array<std::int32_t, 3>& blockDims,
+                         detail::HugePageArena& arena) {
+  GridValues out;
+  const auto& tree = grid.tree();
+  const std::size_t leaves = tree.leafCount();
+  out.block.reserve(leaves);
+  out.mask.reserve(leaves);
+  out.first.reserve(leaves);
+  std::size_t count = 0;
+  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+    checkLeafInRange(path, name, *leaf, layout);
+    count += leaf->onVoxelCount();
+  }
+  float* values = arena.allocate(count);
+  std::size_t k = 0;
+  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+    if (leaf->isEmpty()) continue;
+    const Coord o = leaf->origin();
+    out.block.push_back((o.x() >> 3) + std::int64_t(blockDims[0]) * ((o.y() >> 3) + std::int64_t(blockDims[1]) * (o.z() >> 3)));
+    out.mask.push_back(leaf->getValueMask());
+    out.first.push_back(k);
+    const float* data = leaf->buffer().data();
+    forEachOn(leaf->getValueMask(), [&](int n) { values[k++] = data[n]; });
+  }
+  out.values = values;
+  out.voxels = k;
+  return out;
+}
+
+// Cells the cage surface may touch, as sorted flat cell indices: for every triangle, the cells
+// its bounding box meets whose box its plane meets (conservative by 1e-6 voxel; only the point
+// classification uses it, and a cell marked needlessly only costs a winding number).
+std::vector<std::int64_t> cutCells(const BakeMetadata& meta) {
   const BakeGridLayout& L = meta.layout;
-  const std::size_t V = weights.size();
-  s.layout = L;
-  s.vertexCount = V;
-  for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (L.dims[std::size_t(a)] + 7) >> 3;
+  std::vector<std::int64_t> cells;
+  const double h = L.voxelSize, eps = 1e-6;
+  const auto toIndex = [&](const Vec3& v) { return (1.0 / h) * (v - L.origin); };
+  for (const Triangle& t : meta.cageTriangles) {
+    const Vec3 a = toIndex(meta.cageVertices[t[0]]), b = toIndex(meta.cageVertices[t[1]]), c = toIndex(meta.cageVertices[t[2]]);
+    const Vec3 n = cross(b - a, c - a);
+    const double reach = 0.5 * (std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)) + eps * norm(n);
+    std::int64_t lo[3], hi[3];
+    double mn[3], mx[3];
+    for (int k = 0; k < 3; ++k) {
+      mn[k] = std::min({a[k], b[k], c[k]});
+      mx[k] = std::max({a[k], b[k], c[k]});
+      lo[k] = std::max<std::int64_t>(0, std::int64_t(std::floor(mn[k] - eps)) - 1);
+      hi[k] = std::min<std::int64_t>(L.dims[std::size_t(k)] - 1, std::int64_t(std::floor(mx[k] + eps)));
+    }
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+          // Cell [x, x+1] meets the bounding box [mn, mx] only if x + 1 >= mn and x <= mx.
+          const Vec3 q{double(x) + 0.5, double(y) + 0.5, double(z) + 0.5};
+          bool box = true;
+          for (int k = 0; k < 3 && box; ++k) box = q[k] + 0.5 + eps >= mn[k] && q[k] - 0.5 - eps <= mx[k];
+          if (box && std::fabs(dot(n, q - a)) <= reach) cells.push_back(x + L.dims[0] * (y + std::int64_t(L.dims[1]) * z));
+        }
+  }
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  return cells;
+}
+
+// What buildSamples shares between its steps.
+struct TableBuild {
+  const std::string& path;
+  const BakeGridLayout& L;
+  BakeSamples& s;
+  std::vector<Coord> slotOrigin;
+  std::vector<std::uint8_t> slotValued;
+
+  std::size_t blockIndex(const Coord& o) const {
+    return std::size_t((o.x() >> 3) + std::int64_t(s.blockDims[0]) * ((o.y() >> 3) + std::int64_t(s.blockDims[1]) * (o.z() >> 3)));
+  }
+  Coord cellCoord(std::int64_t f) const {
+    return Coord(int(f % L.dims[0]), int((f / L.dims[0]) % L.dims[1]), int(f / (std::int64_t(L.dims[0]) * L.dims[1])));
+  }
+};
+
+// Slots, in block order: blocks with weights, their 26 neighbours and blocks with cut cells.
+void assignSlots(TableBuild& t, const std::vector<GridValues>& grids, const std::vector<std::int64_t>& cut) {
+  BakeSamples& s = t.s;
   const std::int64_t bx = s.blockDims[0], by = s.blockDims[1], bz = s.blockDims[2];
   const std::size_t blocks = std::size_t(bx * by * bz);
-  auto blockIndex = [&](const Coord& o) { return std::size_t((o.x() >> 3) + bx * ((o.y() >> 3) + by * (o.z() >> 3))); };
-
-  // 0. Cells the cage surface may touch: for every triangle, the cells its bounding box meets
-  //    whose box its plane meets (conservative by 1e-6 voxel; only the point classification
-  //    uses it, and a cell marked needlessly only costs a winding number).
-  std::vector<std::int64_t> cutCells;
-  {
-    const double h = L.voxelSize, eps = 1e-6;
-    const auto toIndex = [&](const Vec3& v) { return (1.0 / h) * (v - L.origin); };
-    for (const Triangle& t : meta.cageTriangles) {
-      const Vec3 a = toIndex(meta.cageVertices[t[0]]), b = toIndex(meta.cageVertices[t[1]]), c = toIndex(meta.cageVertices[t[2]]);
-      const Vec3 n = cross(b - a, c - a);
-      const double reach = 0.5 * (std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)) + eps * norm(n);
-      std::int64_t lo[3], hi[3];
-      for (int k = 0; k < 3; ++k) {
-        const double mn = std::min({a[k], b[k], c[k]}) - eps, mx = std::max({a[k], b[k], c[k]}) + eps;
-        lo[k] = std::max<std::int64_t>(0, std::int64_t(std::floor(mn)) - 1);
-        hi[k] = std::min<std::int64_t>(L.dims[std::size_t(k)] - 1, std::int64_t(std::floor(mx)));
-      }
-      for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
-        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-          for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
-            // Cell [x, x+1] meets the bounding box [mn, mx] only if x + 1 >= mn and x <= mx.
-            const Vec3 q{double(x) + 0.5, double(y) + 0.5, double(z) + 0.5};
-            bool box = true;
-            for (int k = 0; k < 3 && box; ++k)
-              box = q[k] + 0.5 + eps >= std::min({a[k], b[k], c[k]}) && q[k] - 0.5 - eps <= std::max({a[k], b[k], c[k]});
-            if (box && std::fabs(dot(n, q - a)) <= reach) cutCells.push_back(x + L.dims[0] * (y + std::int64_t(L.dims[1]) * z));
-          }
-    }
-    std::sort(cutCells.begin(), cutCells.end());
-    cutCells.erase(std::unique(cutCells.begin(), cutCells.end()), cutCells.end());
-    stats.cutCells = cutCells.size();
-  }
-  const auto cellCoord = [&](std::int64_t f) {
-    return Coord(int(f % L.dims[0]), int((f / L.dims[0]) % L.dims[1]), int(f / (std::int64_t(L.dims[0]) * L.dims[1])));
-  };
-
-  // 1. Blocks with weights (2), their neighbours and blocks with cut cells (1); slots in block order.
-  std::vector<std::uint8_t> kind(blocks, 0);
-  for (std::size_t g = 0; g < V; ++g)
-    for (auto leaf = weights[g]->tree().cbeginLeaf(); leaf; ++leaf) {
-      checkLeafInRange(path, weights[g]->getName(), *leaf, L);
-      if (!leaf->isEmpty()) kind[blockIndex(leaf->origin())] = 2;
-      stats.weightVoxels += leaf->onVoxelCount();
-    }
+  std::vector<std::uint8_t> kind(blocks, 0);  // 2: weights, 1: neighbour or cut cell
+  for (const GridValues& g : grids)
+    for (std::int64_t b : g.block) kind[std::size_t(b)] = 2;
   for (std::int64_t k = 0; k < bz; ++k)
     for (std::int64_t j = 0; j < by; ++j)
       for (std::int64_t i = 0; i < bx; ++i) {
@@ -159,62 +222,62 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
               if (n == 0) n = 1;
             }
       }
-  for (std::int64_t f : cutCells) {
-    std::uint8_t& k = kind[blockIndex(cellCoord(f))];
+  for (std::int64_t f : cut) {
+    std::uint8_t& k = kind[t.blockIndex(t.cellCoord(f))];
     if (k == 0) k = 1;
   }
   s.blockSlot.assign(blocks, -1);
-  std::vector<Coord> slotOrigin;
-  std::vector<std::uint8_t> slotValued;
   for (std::size_t b = 0; b < blocks; ++b) {
     if (!kind[b]) continue;
-    s.blockSlot[b] = std::int32_t(slotOrigin.size());
+    s.blockSlot[b] = std::int32_t(t.slotOrigin.size());
     const std::int64_t i = std::int64_t(b) % bx, j = (std::int64_t(b) / bx) % by, k = std::int64_t(b) / (bx * by);
-    slotOrigin.emplace_back(int(i * 8), int(j * 8), int(k * 8));
-    slotValued.push_back(kind[b] == 2);
+    t.slotOrigin.emplace_back(int(i * 8), int(j * 8), int(k * 8));
+    t.slotValued.push_back(kind[b] == 2);
   }
-  const std::size_t slots = slotOrigin.size();
+}
 
-  // 2. The union of the weight grids' active voxels: the valued samples, one row each.
+// Rows: the union of the weight grids' active voxels, ordered by slot then local index.
+void assignRows(TableBuild& t, const std::vector<GridValues>& grids) {
+  BakeSamples& s = t.s;
+  const std::size_t slots = t.slotOrigin.size();
   std::vector<LeafT::NodeMaskType> valuedMask(slots);
-  for (std::size_t g = 0; g < V; ++g)
-    for (auto leaf = weights[g]->tree().cbeginLeaf(); leaf; ++leaf)
-      valuedMask[std::size_t(s.blockSlot[blockIndex(leaf->origin())])] |= leaf->getValueMask();
+  for (const GridValues& g : grids)
+    for (std::size_t l = 0; l < g.block.size(); ++l) valuedMask[std::size_t(s.blockSlot[std::size_t(g.block[l])])] |= g.mask[l];
   s.slotRow.assign(slots * BakeSamples::kBlockVolume, -1);
-  const std::int64_t nx = L.dims[0], nxy = std::int64_t(L.dims[0]) * L.dims[1];
+  const std::int64_t nx = t.L.dims[0], nxy = std::int64_t(t.L.dims[0]) * t.L.dims[1];
   for (std::size_t slot = 0; slot < slots; ++slot)
-    for (auto bit = valuedMask[slot].beginOn(); bit; ++bit) {
-      const Coord c = slotOrigin[slot] + LeafT::offsetToLocalCoord(bit.pos());
-      s.slotRow[slot * BakeSamples::kBlockVolume + bit.pos()] = std::int32_t(s.rowSample.size());
+    forEachOn(valuedMask[slot], [&](int n) {
+      const Coord c = t.slotOrigin[slot] + LeafT::offsetToLocalCoord(openvdb::Index(n));
+      s.slotRow[slot * BakeSamples::kBlockVolume + std::size_t(n)] = std::int32_t(s.rowSample.size());
       s.rowSample.push_back(c.x() + nx * c.y() + nxy * c.z());
-    }
-  const std::size_t rows = s.rowSample.size();
-  if (rows > std::size_t(std::numeric_limits<std::int32_t>::max())) bad(path, "the bake has too many samples for this build");
+    });
+  if (s.rowSample.size() > std::size_t(std::numeric_limits<std::int32_t>::max()))
+    bad(t.path, "the bake has too many samples for this build");
+}
 
-  // 3. Weights: each valued slot's rows (contiguous in the table) get every grid's values there
-  //    (OpenVDB's getValue: a leaf's stored value, else the tile's or the background).
-  s.rowWeights.assign(rows * V, 0.0f);
+// Weights: row r, column g holds grid g's value at the row's sample (0 where it is inactive:
+// a pruned weight). Parallel over slots; each slot's rows are contiguous in the table.
+void fillWeights(TableBuild& t, const std::vector<GridValues>& grids, BakeFileStats& stats) {
+  BakeSamples& s = t.s;
+  const std::size_t V = grids.size(), slots = t.slotOrigin.size(), rows = s.rowSample.size();
+  // slotLeaf[slot * V + g]: grid g's leaf in that slot, or -1.
+  std::vector<std::int32_t> slotLeaf(slots * V, -1);
+  for (std::size_t g = 0; g < V; ++g)
+    for (std::size_t l = 0; l < grids[g].block.size(); ++l)
+      slotLeaf[std::size_t(s.blockSlot[std::size_t(grids[g].block[l])]) * V + g] = std::int32_t(l);
+  detail::assignOnHugePages(s.rowWeights, rows * V, 0.0f);
   std::vector<double> slotUnityError(slots, 0.0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 2), [&](const tbb::blocked_range<std::size_t>& r) {
-    constexpr std::size_t kTile = 16;  // grids per pass: 16 floats = one cache line of a row
-    const float* source[kTile];
-    float tileValue[kTile];
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 4), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
-      if (!slotValued[slot]) continue;
+      if (!t.slotValued[slot]) continue;
       const std::int32_t* slotRows = s.slotRow.data() + slot * BakeSamples::kBlockVolume;
-      for (std::size_t g0 = 0; g0 < V; g0 += kTile) {
-        const std::size_t count = std::min(kTile, V - g0);
-        for (std::size_t t = 0; t < count; ++t) {
-          const auto& tree = weights[g0 + t]->tree();
-          const LeafT* leaf = tree.probeConstLeaf(slotOrigin[slot]);
-          source[t] = leaf ? leaf->buffer().data() : nullptr;
-          tileValue[t] = leaf ? 0.0f : tree.getValue(slotOrigin[slot]);
-        }
-        for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
-          if (slotRows[n] < 0) continue;
-          float* out = s.rowWeights.data() + std::size_t(slotRows[n]) * V + g0;
-          for (std::size_t t = 0; t < count; ++t) out[t] = source[t] ? source[t][n] : tileValue[t];
-        }
+      float* table = s.rowWeights.data();
+      for (std::size_t g = 0; g < V; ++g) {
+        const std::int32_t l = slotLeaf[slot * V + g];
+        if (l < 0) continue;
+        const GridValues& grid = grids[g];
+        const float* v = grid.values + grid.first[std::size_t(l)];
+        forEachOn(grid.mask[std::size_t(l)], [&](int n) { table[std::size_t(slotRows[n]) * V + g] = *v++; });
       }
       double worst = 0.0;
       for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
@@ -228,22 +291,28 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
     }
   });
   for (double e : slotUnityError) stats.maxSampleUnityError = std::max(stats.maxSampleUnityError, e);
+  for (const GridValues& g : grids) stats.weightVoxels += g.voxels;
+}
 
-  // 4. cage.sdf at every sample of every slot.
+// cage.sdf at every sample of every slot (its background off the grid).
+void fillSignedDistance(TableBuild& t, const FloatGrid& sdf) {
+  BakeSamples& s = t.s;
+  const BakeGridLayout& L = t.L;
+  const std::size_t slots = t.slotOrigin.size();
   s.outsideSdf = sdf.background();
-  if (!(s.outsideSdf > 0.0f)) bad(path, "grid 'cage.sdf' has a background that is not positive (outside)");
+  if (!(s.outsideSdf > 0.0f)) bad(t.path, "grid 'cage.sdf' has a background that is not positive (outside)");
   s.slotSdf.assign(slots * BakeSamples::kBlockVolume, s.outsideSdf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 16), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
       float* out = s.slotSdf.data() + slot * BakeSamples::kBlockVolume;
-      if (const LeafT* leaf = sdf.tree().probeConstLeaf(slotOrigin[slot])) {
+      if (const LeafT* leaf = sdf.tree().probeConstLeaf(t.slotOrigin[slot])) {
         std::memcpy(out, leaf->buffer().data(), sizeof(float) * BakeSamples::kBlockVolume);
       } else {
-        const float v = sdf.tree().getValue(slotOrigin[slot]);
+        const float v = sdf.tree().getValue(t.slotOrigin[slot]);
         for (int n = 0; n < BakeSamples::kBlockVolume; ++n) out[n] = v;
       }
       // Samples off the grid (a block past dims) are outside.
-      const Coord o = slotOrigin[slot];
+      const Coord o = t.slotOrigin[slot];
       if (o.x() + 8 > L.dims[0] || o.y() + 8 > L.dims[1] || o.z() + 8 > L.dims[2])
         for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
           const Coord c = o + LeafT::offsetToLocalCoord(openvdb::Index(n));
@@ -251,33 +320,98 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
         }
     }
   });
+}
 
-  s.slotCellCut.assign(slots * BakeSamples::kBlockVolume, 0);
-  for (std::int64_t f : cutCells) {
-    const Coord c = cellCoord(f);
-    s.slotCellCut[std::size_t(s.blockSlot[blockIndex(c)]) * BakeSamples::kBlockVolume +
-                  std::size_t(BakeSamples::localIndex(c.x(), c.y(), c.z()))] = 1;
-  }
-
-  // 5. Inside flags; an inside sample without weights is an inconsistent bake.
-  s.rowInside.assign(rows, 0);
-  for (std::size_t slot = 0; slot < slots; ++slot)
+// Inside flags; an inside sample without weights is an inconsistent bake.
+void markInside(TableBuild& t, BakeFileStats& stats) {
+  BakeSamples& s = t.s;
+  s.rowInside.assign(s.rowSample.size(), 0);
+  for (std::size_t slot = 0; slot < t.slotOrigin.size(); ++slot)
     for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
       const float d = s.slotSdf[slot * BakeSamples::kBlockVolume + std::size_t(n)];
       const std::int32_t row = s.slotRow[slot * BakeSamples::kBlockVolume + std::size_t(n)];
       if (!(d < 0.0f)) continue;
       if (row < 0) {
-        const Coord c = slotOrigin[slot] + LeafT::offsetToLocalCoord(openvdb::Index(n));
-        bad(path, "sample (" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " + std::to_string(c.z()) +
-                      ") is inside the cage (cage.sdf < 0) but has no weights (damaged or inconsistent bake)");
+        const Coord c = t.slotOrigin[slot] + LeafT::offsetToLocalCoord(openvdb::Index(n));
+        bad(t.path, fmt::format("sample ({}, {}, {}) is inside the cage (cage.sdf < 0) but has no weights (damaged or "
+                                "inconsistent bake)",
+                                c.x(), c.y(), c.z()));
       }
       s.rowInside[std::size_t(row)] = 1;
       ++stats.insideSamples;
     }
-  if (stats.insideSamples == 0) bad(path, "the bake has no inside sample (cage.sdf is never negative)");
+  if (stats.insideSamples == 0) bad(t.path, "the bake has no inside sample (cage.sdf is never negative)");
+}
+
+void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<GridValues>& grids,
+                  const FloatGrid& sdf, BakeSamples& s, BakeFileStats& stats) {
+  s.layout = meta.layout;
+  s.vertexCount = grids.size();
+  for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  TableBuild t{path, meta.layout, s, {}, {}};
+  const std::vector<std::int64_t> cut = cutCells(meta);
+  stats.cutCells = cut.size();
+  assignSlots(t, grids, cut);
+  assignRows(t, grids);
+  fillWeights(t, grids, stats);
+  fillSignedDistance(t, sdf);
+  s.slotCellCut.assign(t.slotOrigin.size() * BakeSamples::kBlockVolume, 0);
+  for (std::int64_t f : cut) {
+    const Coord c = t.cellCoord(f);
+    s.slotCellCut[std::size_t(s.blockSlot[t.blockIndex(c)]) * BakeSamples::kBlockVolume +
+                  std::size_t(BakeSamples::localIndex(c.x(), c.y(), c.z()))] = 1;
+  }
+  markInside(t, stats);
   s.buildBoundary();
-  stats.valuedSamples = rows;
+  stats.valuedSamples = s.rowSample.size();
   stats.boundarySamples = s.boundaryRows.size();
+}
+
+}  // namespace
+
+namespace {
+
+// The grid of the index named `name` (the first, should a damaged table name it twice), or -1.
+std::int64_t findGrid(const BakeFileIndex& index, const std::string& name) {
+  for (std::size_t g = 0; g < index.grids.size(); ++g)
+    if (index.grids[g].name == name) return std::int64_t(g);
+  return -1;
+}
+
+// The weight grids, read and checked by a few threads over contiguous vertex ranges, each
+// with its own scratch buffer and value arena. A failure is reported for the first grid in
+// vertex order, whatever the thread timing.
+void readWeightGrids(const std::string& path, const BakeMetadata& meta, const BakeGridReader& reader,
+                     const std::vector<std::size_t>& entries, const std::array<std::int32_t, 3>& blockDims,
+                     bool keepGrids, std::vector<GridValues>& values, std::vector<detail::HugePageArena>& arenas,
+                     std::vector<FloatGrid::Ptr>& kept, double& checksumSeconds) {
+  const std::size_t V = entries.size();
+  const std::size_t readers = std::max<std::size_t>(
+      1, std::min<std::size_t>(V, std::size_t(tbb::this_task_arena::max_concurrency())));
+  values.assign(V, GridValues{});
+  arenas.resize(readers);
+  if (keepGrids) kept.assign(V, nullptr);
+  std::vector<std::exception_ptr> failures(V);
+  std::vector<double> checksum(readers, 0.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, readers, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      BakeGridReader::Scratch scratch;
+      for (std::size_t v = t * V / readers; v < (t + 1) * V / readers; ++v) {
+        try {
+          const std::string& name = reader.grids()[entries[v]].name;
+          FloatGrid::Ptr grid = checkedFloatGrid(path, reader.read(entries[v], scratch), name, meta.layout, &checksum[t]);
+          values[v] = extractValues(path, name, *grid, meta.layout, blockDims, arenas[t]);
+          if (keepGrids) kept[v] = grid;
+        } catch (...) {
+          failures[v] = std::current_exception();
+          break;
+        }
+      }
+    }
+  });
+  for (const auto& f : failures)
+    if (f) std::rethrow_exception(f);
+  for (double s : checksum) checksumSeconds += s;
 }
 
 }  // namespace
@@ -287,70 +421,47 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   auto impl = std::make_shared<Impl>();
   impl->path = path;
   const auto start = std::chrono::steady_clock::now();
-  std::vector<FloatGrid::Ptr> weights;
-  FloatGrid::Ptr sdf;
   // cagebake's strict header and metadata parser first: a damaged or foreign file is refused
-  // before OpenVDB reads anything.
-  impl->metadata = readBakeMetadata(path);
-  try {
-    openvdb::io::File file(path);
-    file.setCopyMaxBytes(0);
-    file.open(false);  // no delayed loading: every voxel is read now
-    const std::size_t V = impl->metadata.cageVertices.size();
-    std::set<std::string> expected;
-    std::vector<std::string> names(V);
-    for (std::size_t v = 0; v < V; ++v) {
-      names[v] = weightGridName(v, V);
-      expected.insert(names[v]);
-      if (!file.hasGrid(names[v]))
-        bad(path, "the bake has no grid '" + names[v] + "' (the weights of cage vertex " + std::to_string(v) + ")",
-            "re-bake the cage");
-    }
-    expected.insert(kSignedDistanceGridName);
-    for (auto it = file.beginName(); it != file.endName(); ++it)
-      if (!expected.count(*it)) ++impl->stats.otherGrids;
-    sdf = readFloatGrid(file, path, kSignedDistanceGridName, impl->metadata.layout, "the cage's signed distance");
-    file.close();
-    // Decompressing is most of the time: a few readers, each with its own io::File, read
-    // contiguous ranges of the weight grids (an io::File is not shared between threads).
-    weights.resize(V);
-    const std::size_t readers = std::max<std::size_t>(1, std::min<std::size_t>(4, std::min<std::size_t>(
-        V, std::size_t(tbb::this_task_arena::max_concurrency()))));
-    // A failure is reported for the first grid in vertex order, whatever the thread timing.
-    std::vector<std::exception_ptr> failures(V);
-    std::vector<double> checksumSeconds(readers, 0.0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, readers, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t reader = r.begin(); reader != r.end(); ++reader) {
-        openvdb::io::File part(path);
-        part.setCopyMaxBytes(0);
-        part.open(false);
-        for (std::size_t v = reader * V / readers; v < (reader + 1) * V / readers; ++v) {
-          try {
-            weights[v] = readFloatGrid(part, path, names[v], impl->metadata.layout,
-                                       "the weights of cage vertex " + std::to_string(v), &checksumSeconds[reader]);
-          } catch (...) {
-            failures[v] = std::current_exception();
-            break;
-          }
-        }
-        part.close();
-      }
-    });
-    for (const auto& f : failures)
-      if (f) std::rethrow_exception(f);
-    for (double t : checksumSeconds) impl->stats.secondsChecksum += t;
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throwReadFailure(path, "not a readable OpenVDB file", e);
+  // before OpenVDB reads anything. It also gives the grid table, so no io::File is needed.
+  BakeFileIndex index = readBakeFileIndex(path);
+  impl->metadata = index.metadata;
+  const BakeMetadata& meta = impl->metadata;
+  const std::size_t V = meta.cageVertices.size();
+  std::vector<std::size_t> entries(V);
+  std::set<std::string> expected;
+  for (std::size_t v = 0; v < V; ++v) {
+    const std::string name = weightGridName(v, V);
+    const std::int64_t g = findGrid(index, name);
+    if (g < 0)
+      bad(path, fmt::format("the bake has no grid '{}' (the weights of cage vertex {})", name, v), "re-bake the cage");
+    entries[v] = std::size_t(g);
+    expected.insert(name);
   }
-  impl->stats.weightGrids = weights.size();
+  const std::int64_t sdfEntry = findGrid(index, kSignedDistanceGridName);
+  if (sdfEntry < 0) bad(path, fmt::format("the bake has no grid '{}' (the cage's signed distance)", kSignedDistanceGridName), "re-bake the cage");
+  expected.insert(kSignedDistanceGridName);
+  for (const BakeGridEntry& e : index.grids)
+    if (!expected.count(e.name)) ++impl->stats.otherGrids;
+
+  std::array<std::int32_t, 3> blockDims{};
+  for (int a = 0; a < 3; ++a) blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  const BakeGridReader reader(path, index);
+  BakeGridReader::Scratch scratch;
+  const FloatGrid::Ptr sdf =
+      checkedFloatGrid(path, reader.read(std::size_t(sdfEntry), scratch), kSignedDistanceGridName, meta.layout);
+  std::vector<GridValues> values;
+  std::vector<detail::HugePageArena> arenas;  // hold the values until the table is built
+  std::vector<FloatGrid::Ptr> kept;
+  readWeightGrids(path, meta, reader, entries, blockDims, options.keepGrids, values, arenas, kept,
+                  impl->stats.secondsChecksum);
+  impl->stats.weightGrids = V;
   impl->stats.secondsRead = seconds(start);
+
   const auto tableStart = std::chrono::steady_clock::now();
-  buildSamples(path, impl->metadata, weights, *sdf, impl->samples, impl->stats);
+  buildSamples(path, meta, values, *sdf, impl->samples, impl->stats);
   impl->stats.secondsTable = seconds(tableStart);
   if (options.keepGrids) {
-    for (const auto& g : weights) {
+    for (const auto& g : kept) {
       impl->gridBytes += g->memUsage();
       impl->weightGrids.push_back(g);
     }

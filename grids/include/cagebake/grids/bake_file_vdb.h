@@ -6,7 +6,9 @@
 
 #include <cstdint>
 #include <exception>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "cagebake/grids/bake_file.h"
 
@@ -44,8 +46,59 @@ void writeBakeFile(const std::string& path, const BakeMetadata& meta, const open
 // it is empty, truncated, not an OpenVDB file (222..224), has no cagebake metadata, another
 // format version, or inconsistent metadata (the cage is checked against its fingerprint).
 BakeMetadata readBakeMetadata(const std::string& path);
-// The same from an opened file's metadata map.
+// The same from an opened file's metadata map. Throws Error(DataError) as readBakeMetadata.
 BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta);
+
+// One grid of the file's grid table: its descriptor starts at descriptorOffset, the grid itself
+// (compression flags, metadata, transform, topology, buffers) spans [gridOffset, endOffset).
+struct BakeGridEntry {
+  std::string name;            // the unique name, as stored
+  std::string type;            // e.g. "Tree_float_5_4_3" ("_HalfFloat" appended for half floats)
+  std::string instanceParent;  // empty unless the grid shares another grid's tree
+  std::uint64_t descriptorOffset = 0, gridOffset = 0, endOffset = 0;
+};
+struct BakeFileIndex {
+  BakeMetadata metadata;
+  std::vector<BakeGridEntry> grids;  // in file order
+  std::uint64_t fileBytes = 0;
+};
+// readBakeMetadata plus the grid table it checks on the way (one pass over the header, no grid
+// read). Throws what readBakeMetadata throws, and Error(DataError) for a file without grid
+// offsets (cagebake always writes them).
+BakeFileIndex readBakeFileIndex(const std::string& path);
+
+// Reads single grids of an indexed bake from memory: a grid's bytes come in one read into the
+// caller's Scratch and OpenVDB's archive reader decodes them from there, so no per-leaf seek or
+// read reaches the kernel (with io::File every leaf costs an lseek and a read). Concurrent read()
+// calls are safe, each with its own Scratch (an io::File is not).
+class BakeGridReader {
+ public:
+  // Opens `path`, whose readBakeFileIndex is `index`. Throws Error(NoInput, path) when the file
+  // cannot be opened, Error(DataError, path) when its OpenVDB header cannot be read.
+  BakeGridReader(const std::string& path, const BakeFileIndex& index);
+  ~BakeGridReader();
+  BakeGridReader(const BakeGridReader&) = delete;
+  BakeGridReader& operator=(const BakeGridReader&) = delete;
+
+  // A reusable byte buffer (grows to the largest grid read with it, never shrinks).
+  class Scratch {
+   public:
+    char* reserve(std::size_t bytes);
+   private:
+    std::unique_ptr<char[]> bytes_;
+    std::size_t capacity_ = 0;
+  };
+
+  // Grid `entry` of the index, fully loaded. Throws Error(DataError, path) when it is an
+  // instance of another grid, of a type OpenVDB does not know, cannot be decoded, or its data
+  // does not end where the grid table says (damaged file); Error(NoInput, path) on a read error.
+  openvdb::GridBase::Ptr read(std::size_t entry, Scratch& scratch) const;
+  const std::vector<BakeGridEntry>& grids() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Why OpenVDB could not read a file, for a one-line message: its exception text with bytes
 // outside printable ASCII escaped and cut at 200 characters; std::bad_alloc (a damaged length
