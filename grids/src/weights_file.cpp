@@ -34,25 +34,29 @@ std::uint64_t bodyBytes(const Header& h) {
          8 * (h.points + 1) + 12 * h.vertexNonZeros + 8 * (h.points + 1) + 12 * h.faceNonZeros + h.points;
 }
 
-// Writes little-endian values into a byte buffer with a running checksum.
+// Writes little-endian values straight to the output stream with a running CRC-32 (no copy of
+// the file in memory: a 20 MB weights file cost 20 MB of fresh pages).
 class Writer {
  public:
+  explicit Writer(std::ostream& out) : out_(out) {}
   void raw(const void* p, std::size_t n) {
-    if (n == 0) return;
-    const auto* c = static_cast<const char*>(p);
-    buffer_.insert(buffer_.end(), c, c + n);
+    if (n == 0) return;  // empty arrays: data() may be null
+    crc_.update(p, n);
+    out_.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
   }
   void u32(std::uint32_t v) { raw(&v, 4); }
   void u64(std::uint64_t v) { raw(&v, 8); }
-  void f64(double v) { raw(&v, 8); }
   template <class T>
   void array(const std::vector<T>& v) { raw(v.data(), v.size() * sizeof(T)); }
-  // Sized once: growing by doubling copied a 20 MB file's bytes twice over fresh pages.
-  void reserve(std::size_t bytes) { buffer_.reserve(bytes); }
-  std::vector<char>& buffer() { return buffer_; }
+  // The checksum of everything written so far, written after it (not part of itself).
+  void crcTrailer() {
+    const std::uint32_t c = crc_.value();
+    out_.write(reinterpret_cast<const char*>(&c), 4);
+  }
 
  private:
-  std::vector<char> buffer_;
+  std::ostream& out_;
+  detail::Crc32 crc_;
 };
 
 class Reader {
@@ -125,46 +129,41 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
     throw Error(ExitCode::Internal, path, "weights rows do not match the model's points");
   checkOutputWritable(path);
 
-  Header h;
-  h.cageVertices = w.cageVertices.size();
-  h.cageTriangles = w.cageTriangles.size();
-  h.points = points;
-  h.faces = w.model.faceCount();
-  h.faceIndices = w.model.faceIndices.size();
-  h.vertexNonZeros = w.vertexWeights.nonZeros();
-  h.faceNonZeros = w.faceWeights.nonZeros();
-  Writer out;
-  out.reserve(std::size_t(kHeaderBytes + bodyBytes(h) + 4));
-  out.raw(kMagic, 8);
-  out.u32(kWeightsFormatVersion);
-  out.u32(static_cast<std::uint32_t>(w.method));
-  out.u64(w.cageVertices.size());
-  out.u64(w.cageTriangles.size());
-  out.u64(points);
-  out.u64(w.model.faceCount());
-  out.u64(w.model.faceIndices.size());
-  out.u64(w.vertexWeights.nonZeros());
-  out.u64(w.faceWeights.nonZeros());
-  char fingerprint[16] = {};
-  std::memcpy(fingerprint, w.cageFingerprint.data(), std::min<std::size_t>(16, w.cageFingerprint.size()));
-  out.raw(fingerprint, 16);
-  out.u64(0);  // reserved
-  out.array(w.cageVertices);
-  out.array(w.cageTriangles);
-  out.array(w.model.points);
-  out.array(w.model.faceOffsets);
-  out.array(w.model.faceIndices);
-  for (const SparseRows* rows : {&w.vertexWeights, &w.faceWeights}) {
-    out.array(rows->offsets);
-    out.array(rows->columns);
-    out.array(rows->values);
+  AtomicOutput output(path);
+  {
+    std::ofstream file(output.temporaryPath(), std::ios::binary);
+    if (!file) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
+    Writer out(file);
+    out.raw(kMagic, 8);
+    out.u32(kWeightsFormatVersion);
+    out.u32(static_cast<std::uint32_t>(w.method));
+    out.u64(w.cageVertices.size());
+    out.u64(w.cageTriangles.size());
+    out.u64(points);
+    out.u64(w.model.faceCount());
+    out.u64(w.model.faceIndices.size());
+    out.u64(w.vertexWeights.nonZeros());
+    out.u64(w.faceWeights.nonZeros());
+    char fingerprint[16] = {};
+    std::memcpy(fingerprint, w.cageFingerprint.data(), std::min<std::size_t>(16, w.cageFingerprint.size()));
+    out.raw(fingerprint, 16);
+    out.u64(0);  // reserved
+    out.array(w.cageVertices);
+    out.array(w.cageTriangles);
+    out.array(w.model.points);
+    out.array(w.model.faceOffsets);
+    out.array(w.model.faceIndices);
+    for (const SparseRows* rows : {&w.vertexWeights, &w.faceWeights}) {
+      out.array(rows->offsets);
+      out.array(rows->columns);
+      out.array(rows->values);
+    }
+    out.array(w.pointFlags);
+    out.crcTrailer();
+    file.close();
+    if (file.fail()) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
   }
-  out.array(w.pointFlags);
-  detail::Crc32 crc;
-  crc.update(out.buffer().data(), out.buffer().size());
-  out.u32(crc.value());
-
-  writeFileAtomically(path, std::string_view(out.buffer().data(), out.buffer().size()), "write failed (disk full?)");
+  output.commit();
 }
 
 BoundWeights readWeightsFile(const std::string& path) {
