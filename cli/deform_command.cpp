@@ -62,7 +62,7 @@ int runDeform(const DeformOptions& o) {
 
   Stopwatch deformClock;
   PolygonMesh out;
-  Deformer(bound).deform(posed, out.points);
+  deformModel(bound, posed, out.points);
   const double deformSeconds = deformClock.seconds();
   // Finite weights and a finite posed cage can still overflow (coordinates near 1e308).
   for (std::size_t p = 0; p < out.points.size(); ++p)

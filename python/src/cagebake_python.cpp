@@ -206,7 +206,7 @@ py::array_t<double> deform(const Weights& w, const Doubles& posed, int threads) 
   {
     py::gil_scoped_release release;
     const auto limit = limitThreads(threads);
-    Deformer(w.bound).deform(cage, out);
+    deformModel(w.bound, cage, out);
   }
   return fromPoints(out);
 }

@@ -1,7 +1,10 @@
 // Deformation (runtime) with mean value weights, and the bind -> file -> deform path.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <memory>
+#include <stdexcept>
 #include <unistd.h>
 
 #include "cagebake/bake/mean_value.h"
@@ -48,6 +51,36 @@ TEST(Deformer, AffinePoseMovesMeanValuePointsAffinely) {
   for (const Vec3& v : cage.vertices) posed.push_back(affine(v));
   Deformer(w).deform(posed, out);
   for (std::size_t p = 0; p < points.size(); ++p) EXPECT_LE(norm(out[p] - affine(points[p])), 1e-10 * cage.diagonal);
+}
+
+TEST(Deformer, BuiltFromATemporaryOwnsItsWeights) {
+  // The weights it was built from are gone (a temporary, then overwritten memory): the
+  // Deformer must not refer to them. Under ASan a dangling reference is a use after free.
+  const Cage cage = makeCage(testing::lPrismMesh(), "l");
+  const auto points = testing::samplePoints(cage, 200, true, 0.0, 24);
+  auto affine = [](const Vec3& v) { return Vec3{v.x - 0.2 * v.z, 1.5 * v.y, v.z + 0.1 * v.x} + Vec3{-1, 0, 2}; };
+  std::vector<Vec3> posed;
+  for (const Vec3& v : cage.vertices) posed.push_back(affine(v));
+  const Deformer owning(bindMeanValue(cage, points));
+  auto shared = std::make_shared<BoundWeights>(bindMeanValue(cage, points));
+  const Deformer sharing{std::shared_ptr<const BoundWeights>(shared)};
+  shared.reset();
+  std::vector<BoundWeights> churn(8, bindMeanValue(cage, points));  // reuse the freed memory
+  for (auto& w : churn) std::fill(w.vertexWeights.values.begin(), w.vertexWeights.values.end(), -7.0);
+  for (const Deformer* d : {&owning, &sharing}) {
+    std::vector<Vec3> out;
+    d->deform(posed, out);
+    ASSERT_EQ(out.size(), points.size());
+    for (std::size_t p = 0; p < points.size(); ++p) EXPECT_LE(norm(out[p] - affine(points[p])), 1e-10 * cage.diagonal);
+  }
+}
+
+TEST(Deformer, RefusesAPosedCageOfAnotherSize) {
+  const Cage cage = makeCage(testing::cubeMesh(), "cube");
+  const Deformer d(bindMeanValue(cage, testing::samplePoints(cage, 10, true, 0.0, 25)));
+  std::vector<Vec3> posed(cage.vertices.begin(), cage.vertices.end() - 1), out;
+  EXPECT_THROW(d.deform(posed, out), std::invalid_argument);
+  EXPECT_THROW(Deformer(std::shared_ptr<const BoundWeights>()), std::invalid_argument);
 }
 
 TEST(WeightsFile, RoundTripIsExact) {

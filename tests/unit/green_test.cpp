@@ -44,6 +44,18 @@ void expectReproduces(const Cage& cage, const std::vector<Vec3>& points, const s
   }
 }
 
+TEST(Green, BuiltFromATemporaryCageStaysValid) {
+  // It keeps its own copy of the cage (a reference to a temporary would dangle: ASan catches it).
+  const GreenCoordinates green(makeCage(testing::lPrismMesh(), "l"));
+  const Cage cage = makeCage(testing::lPrismMesh(), "l");
+  const auto points = testing::samplePoints(cage, 30, true, 0.0, 32);
+  const GreenCoordinates::Result r = green.evaluate(points);
+  for (std::size_t p = 0; p < points.size(); ++p)
+    EXPECT_LE(testing::linearError(cage, r.omega.data() + p * cage.vertexCount(), r.psi.data() + p * cage.triangleCount(),
+                                   points[p]),
+              kLinear);
+}
+
 TEST(Green, PartitionOfUnityAndLinearPrecisionInside) {
   for (const auto& c : allCages()) expectReproduces(c.cage, testing::samplePoints(c.cage, 200, true, 0.0, 11), c.name);
 }

@@ -30,6 +30,16 @@ void expectCoordinatesValid(const Cage& cage, const std::vector<Vec3>& points, c
   }
 }
 
+TEST(MeanValue, BuiltFromATemporaryCageStaysValid) {
+  // It keeps its own copy of the cage (a reference to a temporary would dangle: ASan catches it).
+  const MeanValueCoordinates mvc(makeCage(testing::lPrismMesh(), "l"));
+  const Cage cage = makeCage(testing::lPrismMesh(), "l");
+  const auto points = testing::samplePoints(cage, 50, true, 0.0, 31);
+  const std::vector<double> l = mvc.evaluate(points);
+  for (std::size_t p = 0; p < points.size(); ++p)
+    EXPECT_LE(testing::linearError(cage, l.data() + p * cage.vertexCount(), nullptr, points[p]), kLinear);
+}
+
 TEST(MeanValue, PartitionOfUnityAndLinearPrecisionInside) {
   for (const auto& c : allCages()) expectCoordinatesValid(c.cage, testing::samplePoints(c.cage, 200, true, 0.0, 1), c.name);
 }

@@ -7,7 +7,7 @@
 // so that, inside, sum omega = 1 and sum omega_i v_i + sum psi_j n_j = x. Deformation:
 // x' = sum omega_i v'_i + sum psi_j s_j n'_j (runtime/deformer.h).
 //
-// Inputs: a validated Cage and points x in world space. Outputs: omega (#points x #V) and
+// Inputs: a validated Cage (the object keeps its own copy) and points x in world space. Outputs: omega (#points x #V) and
 // psi (#points x #T), row-major, and a PointKind per point:
 //   Inside      - the boundary integrals themselves, in closed form: per edge the line
 //                 potential L_e = integral of 1/|p - x| ds, per face the signed solid angle
@@ -105,7 +105,7 @@ class GreenCoordinates {
   // Adds (alpha(x) - alpha(ref), beta(x) - beta(ref)) of face t to omega and psi.
   void addFaceOffset(std::uint32_t t, const Vec3& x, const Vec3* reference, double* omega, double* psi) const;
 
-  const Cage& cage_;
+  Cage cage_;  // a copy (a few KB): the object stays valid when the caller's cage goes
   // Rest geometry, flat per triangle corner k (index 3 t + k).
   std::vector<Vec3> hatGradient_;   // in-plane gradient of phi_k on t
   std::vector<Vec3> edgeOutward_;   // unit in-plane outward normal of edge (t[k], t[k+1])

@@ -3,7 +3,7 @@
 //   W_i(x) = integral over the cage of phi_i(p) ((p - x) . n) / |p - x|^4 dA,
 //   lambda_i(x) = W_i(x) / sum_j W_j(x).
 //
-// Inputs: a validated Cage (#V vertices, #T triangles) and points x in world space,
+// Inputs: a validated Cage (#V vertices, #T triangles; the object keeps its own copy) and points x in world space,
 // inside or outside the cage. Output: lambda, #points by #V, row-major, double precision.
 // Guarantees (tested, docs/coordinates.md): sum lambda = 1 and sum lambda_i v_i = x to
 // rounding (~1e-13 relative to the cage diagonal) inside and outside; barycentric
@@ -55,7 +55,7 @@ class MeanValueCoordinates {
   // True (and lambda set) when x is on a vertex or triangle of the cage. Fills ws.height.
   bool evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const;
 
-  const Cage& cage_;
+  Cage cage_;  // a copy (a few KB): the object stays valid when the caller's cage goes
   double surfaceTolerance_;
   std::vector<double> planeOffset_;  // #T  n_t . v0(t)
   std::vector<char> referenced_;     // #V  0 for vertices no triangle uses
