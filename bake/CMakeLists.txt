@@ -36,4 +36,4 @@ endif()
 # solver and the closed forms build without OpenVDB headers.
 add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp)
 target_include_directories(cagebake_bake_vdb PUBLIC include)
-target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file)
+target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file PRIVATE nlohmann_json::nlohmann_json fmt::fmt)

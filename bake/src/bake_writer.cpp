@@ -3,8 +3,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <string>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
@@ -16,38 +18,45 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::string jsonNumber(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
-
 }  // namespace
 
 std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes) {
-  // Written by hand (grids/ and bake/ do not depend on a JSON library); keys as in --json.
+  // Keys in this order (as --json prints them). nlohmann writes integers exactly and doubles
+  // in the shortest form that reads back to the same double, independent of the locale.
   const auto& s = bake.stats;
-  std::string j = "{\"voxels\":{\"samples\":" + std::to_string(s.samples) + ",\"inside\":" + std::to_string(s.insideSamples) +
-                  ",\"unknowns\":" + std::to_string(s.unknowns) + ",\"dirichlet\":" + std::to_string(s.dirichletSamples) +
-                  ",\"band\":" + std::to_string(s.bandSamples) + ",\"band_wall\":" + std::to_string(s.wallBand) + ",\"band_thin_ghost\":" + std::to_string(s.thinGhostBand) + ",\"band_plane\":" + std::to_string(s.planeBand) + ",\"band_averaged\":" + std::to_string(s.averagedBand) + ",\"band_unresolved\":" + std::to_string(s.unresolvedBand) +
-                  "},\"refined\":{\"unknowns\":" + std::to_string(s.refinedUnknowns) + ",\"samples\":" + std::to_string(s.refinedSamples) +
-                  ",\"over_budget\":" + (s.refinementOverBudget ? "true" : "false") + "}" +
-                  ",\"crossings\":" + std::to_string(s.crossings) + ",\"cuts\":" + std::to_string(s.cuts) +
-                  ",\"repaired_segments\":" + std::to_string(s.repairedSegments) + ",\"levels\":" + std::to_string(s.levels) +
-                  ",\"blocks\":[";
-  for (std::size_t b = 0; b < bake.blocks.size(); ++b)
-    j += std::string(b ? "," : "") + "{\"first_vertex\":" + std::to_string(bake.blocks[b].firstVertex) +
-         ",\"lanes\":" + std::to_string(bake.blocks[b].lanes) + ",\"iterations\":" + std::to_string(bake.blocks[b].iterations) + "}";
-  j += "],\"iterations_max\":" + std::to_string(s.maxIterations) + ",\"iterations_per_vertex\":[";
-  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
-    j += std::string(v ? "," : "") + std::to_string(bake.vertexReports[v].iterations);
-  j += "],\"residual_max\":" + jsonNumber(s.maxResidual) + ",\"residual_per_vertex\":[";
-  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
-    j += std::string(v ? "," : "") + jsonNumber(bake.vertexReports[v].residual);
-  j += "],\"max_unity_error\":" + jsonNumber(s.maxUnityError) + ",\"max_linear_error\":" + jsonNumber(s.maxLinearError) +
-       ",\"sdf_sign_fixes\":{\"made_inside\":" + std::to_string(fixes.madeInside) +
-       ",\"made_outside\":" + std::to_string(fixes.madeOutside) + "}}";
-  return j;
+  nlohmann::ordered_json j;
+  j["voxels"] = {{"samples", s.samples},
+                 {"inside", s.insideSamples},
+                 {"unknowns", s.unknowns},
+                 {"dirichlet", s.dirichletSamples},
+                 {"band", s.bandSamples},
+                 {"band_wall", s.wallBand},
+                 {"band_thin_ghost", s.thinGhostBand},
+                 {"band_plane", s.planeBand},
+                 {"band_averaged", s.averagedBand},
+                 {"band_unresolved", s.unresolvedBand}};
+  j["refined"] = {{"unknowns", s.refinedUnknowns}, {"samples", s.refinedSamples}, {"over_budget", s.refinementOverBudget}};
+  j["crossings"] = s.crossings;
+  j["cuts"] = s.cuts;
+  j["repaired_segments"] = s.repairedSegments;
+  j["levels"] = s.levels;
+  nlohmann::ordered_json blocks = nlohmann::ordered_json::array();
+  for (const auto& b : bake.blocks)
+    blocks.push_back({{"first_vertex", b.firstVertex}, {"lanes", b.lanes}, {"iterations", b.iterations}});
+  j["blocks"] = std::move(blocks);
+  j["iterations_max"] = s.maxIterations;
+  nlohmann::ordered_json iterations = nlohmann::ordered_json::array(), residuals = nlohmann::ordered_json::array();
+  for (const auto& v : bake.vertexReports) {
+    iterations.push_back(v.iterations);
+    residuals.push_back(v.residual);
+  }
+  j["iterations_per_vertex"] = std::move(iterations);
+  j["residual_max"] = s.maxResidual;
+  j["residual_per_vertex"] = std::move(residuals);
+  j["max_unity_error"] = s.maxUnityError;
+  j["max_linear_error"] = s.maxLinearError;
+  j["sdf_sign_fixes"] = {{"made_inside", fixes.madeInside}, {"made_outside", fixes.madeOutside}};
+  return j.dump();
 }
 
 BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,
@@ -56,10 +65,10 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   BakeWriteResult result;
   const BakeDomain domain = makeBakeDomain(cage, options.bake.resolution, options.bake.margin);
   if (!(domain.voxelSize >= kMinBakeVoxelSize)) {
-    char size[96];
-    std::snprintf(size, sizeof size, "the voxel size %.3g at resolution %d is below OpenVDB's smallest, %.3g", domain.voxelSize,
-                  domain.resolution, kMinBakeVoxelSize);
-    throw Error(ExitCode::DataError, cagePath, std::string(size) + " world units (the cage is too small)",
+    throw Error(ExitCode::DataError, cagePath,
+                fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
+                            "cage is too small)",
+                            domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
                 "scale the cage up (and the model with it) or lower --resolution");
   }
   BakeGridLayout& layout = result.metadata.layout;
@@ -76,8 +85,9 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
     for (std::size_t i = 0; i < b.valued.size(); ++i)
       if (!std::isfinite(values[i]))
         throw Error(ExitCode::Internal, cagePath,
-                    "internal error: non-finite weight for cage vertex " + std::to_string(vertex) +
-                        " (a bug: please report it with the cage)");
+                    fmt::format("internal error: non-finite weight for cage vertex {} (a bug: please report it with "
+                                "the cage)",
+                                vertex));
     grids.push_back(makeWeightGrid(layout, std::size_t(vertex), cage.vertexCount(), b.valued.samples.data(), values,
                                    b.valued.size(), options.pruneTolerance));
     result.secondsGrids += secondsSince(start);
@@ -86,11 +96,10 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   // A cage thinner than a voxel everywhere leaves no sample inside it: such a bake could never
   // be bound (bind and verify refuse it), so it is not written.
   if (bake.stats.unknowns == 0 && bake.stats.dirichletSamples == 0) {
-    char size[64];
-    std::snprintf(size, sizeof size, "%.3g", domain.voxelSize);
     throw Error(ExitCode::DataError, cagePath,
-                "no grid sample lies inside the cage at resolution " + std::to_string(domain.resolution) +
-                    " (it is thinner than a voxel, " + size + " world units, everywhere)",
+                fmt::format("no grid sample lies inside the cage at resolution {} (it is thinner than a voxel, {:.3g} "
+                            "world units, everywhere)",
+                            domain.resolution, domain.voxelSize),
                 "raise --resolution");
   }
   const double target = options.bake.tolerance * options.bake.residualFactor;
@@ -102,12 +111,12 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
       worst = int(v);
   if (worst >= 0) {
     const auto& r = bake.vertexReports[std::size_t(worst)];
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "cage vertex %d did not converge: residual %.3g after %d iterations (target %.3g)",
-                  worst, r.residual, r.iterations, target);
+    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations "
+                                            "(target {:.3g})",
+                                            worst, r.residual, r.iterations, target);
     if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, buf, "raise --max-iterations or --tolerance, or pass --allow-inexact");
-    result.inexactMessage = buf;
+      throw Error(ExitCode::CheckFailed, cagePath, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
+    result.inexactMessage = message;
   }
   // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
   // file promises at every interior sample of the double solution, |sum w - 1| <= tolerance and
@@ -117,14 +126,12 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
   const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
   if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "the weights miss their accuracy check: max |sum w - 1| = %.3g (allowed %.3g), max |sum w v - x| = %.3g x "
-                  "diagonal (allowed %.3g)",
-                  bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
+                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
+                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
     if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, buf, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
-    result.inexactMessage += (result.inexactMessage.empty() ? "" : "; ") + std::string(buf);
+      throw Error(ExitCode::CheckFailed, cagePath, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+    result.inexactMessage += (result.inexactMessage.empty() ? "" : "; ") + message;
   }
 
   auto t0 = std::chrono::steady_clock::now();

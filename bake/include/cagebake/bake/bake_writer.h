@@ -29,12 +29,17 @@ struct BakeWriteResult {
   std::string inexactMessage;  // set when a vertex missed its target and allowInexact wrote anyway
 };
 
-// The solver statistics as JSON text (what the file's cagebake.solver_stats holds; no timings).
+// The solver statistics as JSON text (what the file's cagebake.solver_stats holds; no timings;
+// keys in the order of docs/formats.md; written with nlohmann-json: integers exact, doubles in
+// the shortest text that reads back to the same double, locale-independent). Throws nothing but
+// std::bad_alloc.
 std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes);
 
-// Throws Error(CheckFailed, cagePath, ...) naming the worst vertex when a vertex misses its
-// target (unless allowInexact), Error(Internal) on a non-finite weight, Error(CannotCreate) when
-// the file cannot be written. Nothing is left at `output` on any failure.
+// Throws Error(DataError, cagePath, ...) when the voxel size is below OpenVDB's smallest or no
+// sample lies inside the cage; Error(CheckFailed, cagePath, ...) naming the worst vertex when a
+// vertex misses its target, or when the weights miss the accuracy check (unless allowInexact);
+// Error(Internal) on a non-finite weight; Error(CannotCreate, output) when the file cannot be
+// written; whatever bakeHarmonic throws. Nothing is left at `output` on any failure.
 BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,
                                   const BakeWriteOptions& options);
 
