@@ -323,9 +323,19 @@ std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
   };
   if (grid.tree().activeTileCount() == 0) {
     // Voxels only (every weight grid): leaf by leaf, the same order as the tree's value
-    // iterator, several times faster.
-    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
-      for (auto it = leaf->cbeginValueOn(); it; ++it) value(it.getCoord(), *it);
+    // iterator, several times faster; within a leaf the mask's words and set bits directly
+    // (offset n is local voxel (n >> 6, (n >> 3) & 7, n & 7)), half the time of its iterator.
+    using LeafT = openvdb::FloatGrid::TreeType::LeafNodeType;
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
+      const openvdb::Coord o = leaf->origin();
+      const float* data = leaf->buffer().data();
+      const auto& mask = leaf->getValueMask();
+      for (openvdb::Index w = 0; w < LeafT::NodeMaskType::WORD_COUNT; ++w)
+        for (openvdb::Index64 bits = mask.template getWord<openvdb::Index64>(w); bits; bits &= bits - 1) {
+          const unsigned n = unsigned(w * 64) + unsigned(__builtin_ctzll(bits));
+          value(openvdb::Coord(o.x() + int(n >> 6), o.y() + int((n >> 3) & 7u), o.z() + int(n & 7u)), data[n]);
+        }
+    }
   } else {
     for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
       value(it.getCoord(), *it);

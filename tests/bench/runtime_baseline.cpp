@@ -3,11 +3,14 @@
 #include "runtime_baseline.h"
 
 #include <tbb/blocked_range.h>
+#include <openvdb/io/File.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/runtime/harmonic_bake_file_vdb.h"
 
 namespace cagebake::bench {
@@ -89,6 +92,40 @@ void accessorSample(const HarmonicBakeFile& bake, const std::vector<Vec3>& point
       }
     }
   });
+}
+
+}  // namespace cagebake::bench
+
+namespace cagebake::bench {
+
+std::size_t ioFileReadGrids(const std::string& path) {
+  initializeOpenVdb();
+  const BakeMetadata meta = readBakeMetadata(path);
+  const std::size_t V = meta.cageVertices.size();
+  std::vector<openvdb::FloatGrid::Ptr> grids(V + 1);
+  {
+    openvdb::io::File file(path);
+    file.setCopyMaxBytes(0);
+    file.open(false);
+    grids[V] = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid(kSignedDistanceGridName));
+    checkGridChecksum(path, *grids[V]);
+  }
+  const std::size_t readers = std::max<std::size_t>(
+      1, std::min<std::size_t>(4, std::min<std::size_t>(V, std::size_t(tbb::this_task_arena::max_concurrency()))));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, readers, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t reader = r.begin(); reader != r.end(); ++reader) {
+      openvdb::io::File part(path);
+      part.setCopyMaxBytes(0);
+      part.open(false);
+      for (std::size_t v = reader * V / readers; v < (reader + 1) * V / readers; ++v) {
+        grids[v] = openvdb::gridPtrCast<openvdb::FloatGrid>(part.readGrid(weightGridName(v, V)));
+        checkGridChecksum(path, *grids[v]);
+      }
+    }
+  });
+  std::size_t voxels = 0;
+  for (const auto& g : grids) voxels += g->activeVoxelCount();
+  return voxels;
 }
 
 }  // namespace cagebake::bench

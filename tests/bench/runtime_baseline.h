@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "cagebake/grids/vec3.h"
@@ -25,5 +26,11 @@ void naiveDeform(const NaiveWeights& w, const std::vector<Vec3>& rest, const std
 // The same trilinear sampling with OpenVDB's cached accessors (one per grid per task) into
 // dense rows: the "sample the grids directly" alternative to the flat table. TBB-parallel.
 void accessorSample(const HarmonicBakeFile& bake, const std::vector<Vec3>& points, std::vector<double>& dense);
+
+// The previous reader of HarmonicBakeFile::open, as a baseline for opening: the grids read
+// with io::File (a few readers, each its own io::File, no delayed loading), each checked
+// against its cagebake.checksum, every tree kept in memory (all 118 of the Ogre's at once).
+// Returns the active voxels read. Only the reading: the table built from the trees was the same.
+std::size_t ioFileReadGrids(const std::string& path);
 
 }  // namespace cagebake::bench

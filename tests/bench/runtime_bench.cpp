@@ -1,4 +1,10 @@
 // cagebake_bench_runtime [--data DIR] [--bakes DIR] [--resolution N] [--repeat N] [--max-influences K]
+//                        [--models Ogre,ManHead,...] [--open-only]
+//
+// --open-only: opening the bakes only (docs/runtime.md "Where the time goes"): for 1 and 2
+// threads, best of N, wall and CPU seconds of HarmonicBakeFile::open (with its read / checksum /
+// table split) against the previous reader measured in the same run (io::File, trees kept;
+// runtime_baseline.h, reading only), and the whole `cagebake bind BAKE MODEL` process (wall).
 //
 // The harmonic runtime on the four QMVC models (Ogre, ManHead, SpikyBox, WireSphere): each
 // cage is baked once with the real CLI (`cagebake bake CAGE --resolution 128`, kept in the
@@ -9,6 +15,7 @@
 // thread). Below it: memory per bound vertex and the largest weight difference to the
 // baseline. Not registered with ctest (conventions.md, "Benchmarks").
 #include <malloc.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <tbb/global_control.h>
 
@@ -48,6 +55,7 @@ namespace {
 using namespace cagebake;
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double cagebake_bench_now() { return now(); }  // for scopes where `now` names a variable
 
 double bestOf(int repeat, const std::function<void()>& f) {
   double best = HUGE_VAL;
@@ -80,6 +88,59 @@ std::string quoted(const std::string& s) {
 
 std::size_t heapBytes() { return mallinfo2().uordblks; }
 
+double cpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// Best wall and CPU seconds of `repeat` runs (each minimum on its own).
+struct Timing {
+  double wall = HUGE_VAL, cpu = HUGE_VAL;
+};
+Timing timeBest(int repeat, const std::function<void()>& f) {
+  Timing t;
+  for (int r = 0; r < repeat; ++r) {
+    const double w0 = now(), c0 = cpuSeconds();
+    f();
+    t.wall = std::min(t.wall, now() - w0);
+    t.cpu = std::min(t.cpu, cpuSeconds() - c0);
+  }
+  return t;
+}
+
+// Opening only (--open-only).
+void benchOpen(const std::string& name, const std::string& bakePath, const std::string& modelPath, int repeat) {
+  std::printf("%-10s %-52s %7s %9s %9s %9s %9s %9s\n", "model", "open", "threads", "wall s", "CPU s", "read s",
+              "checks s", "table s");
+  for (int threads : {1, 2}) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    BakeFileStats stats;
+    double bestWall = HUGE_VAL;
+    const Timing fresh = timeBest(repeat, [&] {
+      const double t0 = cagebake_bench_now();
+      const HarmonicBakeFile bake = HarmonicBakeFile::open(bakePath);
+      if (cagebake_bench_now() - t0 < bestWall) {
+        bestWall = cagebake_bench_now() - t0;
+        stats = bake.stats();
+      }
+    });
+    std::printf("%-10s %-52s %7d %9.3f %9.3f %9.3f %9.3f %9.3f\n", name.c_str(), "HarmonicBakeFile::open (memory reader)",
+                threads, fresh.wall, fresh.cpu, stats.secondsRead, stats.secondsChecksum, stats.secondsTable);
+    const Timing old = timeBest(repeat, [&] { bench::ioFileReadGrids(bakePath); });
+    std::printf("%-10s %-52s %7d %9.3f %9.3f %9s %9s %9s\n", name.c_str(),
+                "baseline: io::File readers, trees kept (read only)", threads, old.wall, old.cpu, "", "", "");
+    const std::string cmd = quoted(CAGEBAKE_BIN) + " bind " + quoted(bakePath) + " " + quoted(modelPath) +
+                            " -o /tmp/cagebake_bench_open.cbw --quiet --threads " + std::to_string(threads);
+    const Timing cli = timeBest(repeat, [&] {
+      if (std::system(cmd.c_str()) != 0) throw std::runtime_error("bind failed: " + cmd);
+    });
+    std::printf("%-10s %-52s %7d %9.3f %9s %9s %9s %9s\n", name.c_str(), "`cagebake bind BAKE MODEL` process (wall)",
+                threads, cli.wall, "", "", "", "");
+  }
+  std::remove("/tmp/cagebake_bench_open.cbw");
+}
+
 std::size_t csrBytes(const SparseRows& w) {
   return w.offsets.size() * sizeof(std::uint64_t) + w.columns.size() * sizeof(std::uint32_t) + w.values.size() * sizeof(double);
 }
@@ -87,6 +148,7 @@ std::size_t csrBytes(const SparseRows& w) {
 int usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s [--data DIR] [--bakes DIR] [--resolution N] [--repeat N] [--max-influences K]\n"
+               "          [--models Ogre,ManHead,SpikyBox,WireSphere] [--open-only]\n"
                "  --data   the QMVC models (default %s)\n"
                "  --bakes  where the bakes are kept; missing ones are made with %s (default %s)\n",
                argv0, CAGEBAKE_BENCH_DATA_DIR, CAGEBAKE_BIN, CAGEBAKE_BENCH_BAKE_DIR);
@@ -98,9 +160,19 @@ int usage(const char* argv0) {
 int main(int argc, char** argv) {
   std::string data = CAGEBAKE_BENCH_DATA_DIR, bakes = CAGEBAKE_BENCH_BAKE_DIR;
   int resolution = 128, repeat = 5, maxInfluences = 16;
+  bool openOnly = false;
+  std::string only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--open-only") {
+      openOnly = true;
+      continue;
+    }
     if (i + 1 >= argc) return usage(argv[0]);
+    if (a == "--models") {
+      only = "," + std::string(argv[++i]) + ",";
+      continue;
+    }
     if (a == "--data") data = argv[++i];
     else if (a == "--bakes") bakes = argv[++i];
     else if (a == "--resolution") resolution = std::atoi(argv[++i]);
@@ -114,6 +186,7 @@ int main(int argc, char** argv) {
   try {
     if (std::system(("mkdir -p " + quoted(bakes)).c_str()) != 0) throw std::runtime_error("cannot create " + bakes);
     for (const char* name : models) {
+      if (!only.empty() && only.find("," + std::string(name) + ",") == std::string::npos) continue;
       const std::string cagePath = data + "/" + name + "_Cage.obj", modelPath = data + "/" + name + ".obj";
       const std::string posedPath = data + "/" + name + "_Cage_Deformed.obj";
       if (!exists(cagePath) || !exists(modelPath) || !exists(posedPath)) {
@@ -126,6 +199,10 @@ int main(int argc, char** argv) {
         const std::string cmd = quoted(CAGEBAKE_BIN) + " bake " + quoted(cagePath) + " -o " + quoted(bakePath) +
                                 " --resolution " + std::to_string(resolution) + " --quiet";
         if (std::system(cmd.c_str()) != 0) throw std::runtime_error("bake failed: " + cmd);
+      }
+      if (openOnly) {
+        benchOpen(name, bakePath, modelPath, repeat);
+        continue;
       }
       const PolygonMesh model = readMesh(modelPath);
       const std::vector<Vec3> posed = readMesh(posedPath).points;
@@ -234,6 +311,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cagebake_bench_runtime: %s\n", e.what());
     return 1;
   }
+  if (openOnly) return 0;
   std::printf("cagebake_bench_runtime: resolution %d bakes, best of %d (deform: %d), %s build\n\n", resolution, repeat,
               repeat * 10, CAGEBAKE_BENCH_BUILD_TYPE);
   std::printf("%-40s %-10s %7s %8s %11s %13s %12s\n", "workload", "model", "threads", "vertices", "seconds",
