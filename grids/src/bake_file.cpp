@@ -1,6 +1,7 @@
 // Bake files (.vdb): metadata encoding, weight grids, atomic writing (bake_file_vdb.h).
 #include "cagebake/grids/bake_file_vdb.h"
 
+#include <fmt/format.h>
 #include <openvdb/io/File.h>
 
 #include <cctype>
@@ -148,7 +149,7 @@ RawSource readRawMetadata(const std::string& path) {
   read(&version, 4, "header");
   // 220 and 221 have one more header byte (a compression flag) before the UUID; cagebake has
   // only ever written 224 (OpenVDB 10), so those are not parsed.
-  if (version < 222 || version > 224) bad(path, "OpenVDB file format " + std::to_string(version) + " is not supported (222 to 224 are)");
+  if (version < 222 || version > 224) bad(path, fmt::format("OpenVDB file format {} is not supported (222 to 224 are)", version));
   read(&major, 4, "header");
   read(&minor, 4, "header");
   read(&offsets, 1, "header");
@@ -158,7 +159,7 @@ RawSource readRawMetadata(const std::string& path) {
   RawSource raw;
   raw.fileBytes = size;
   raw.gridOffsets = offsets != 0;
-  if (count < 0 || count > 100000) bad(path, "damaged OpenVDB file: " + std::to_string(count) + " metadata entries");
+  if (count < 0 || count > 100000) bad(path, fmt::format("damaged OpenVDB file: {} metadata entries", count));
   for (std::int32_t k = 0; k < count; ++k) {
     std::uint32_t n = 0;
     read(&n, 4, "metadata");
@@ -177,7 +178,7 @@ RawSource readRawMetadata(const std::string& path) {
   if (offsets) {
     std::int32_t grids = 0;
     read(&grids, 4, "grid table");
-    if (grids < 0 || grids > 10000000) bad(path, "damaged OpenVDB file: " + std::to_string(grids) + " grids");
+    if (grids < 0 || grids > 10000000) bad(path, fmt::format("damaged OpenVDB file: {} grids", grids));
     raw.grids.reserve(std::size_t(std::min(grids, 100000)));
     for (std::int32_t g = 0; g < grids; ++g) {
       BakeGridEntry entry;
@@ -186,7 +187,7 @@ RawSource readRawMetadata(const std::string& path) {
       for (std::string& text : fields) {  // name, type, instance parent (all versions read here)
         std::uint32_t n = 0;
         read(&n, 4, "grid table");
-        if (n > 4096) bad(path, "damaged OpenVDB file: grid " + std::to_string(g) + " has a name or type of " + std::to_string(n) + " bytes");
+        if (n > 4096) bad(path, fmt::format("damaged OpenVDB file: grid {} has a name or type of {} bytes", g, n));
         text = readString(n, "grid table");
       }
       const std::string gridName = detail::quoteLine(fields[0]);
@@ -195,8 +196,7 @@ RawSource readRawMetadata(const std::string& path) {
       read(&blockPos, 8, "grid table");
       read(&endPos, 8, "grid table");
       if (endPos > std::int64_t(size))
-        bad(path, "truncated OpenVDB file: grid " + gridName + " ends at byte " + std::to_string(endPos) + ", the file has " +
-                      std::to_string(size));
+        bad(path, fmt::format("truncated OpenVDB file: grid {} ends at byte {}, the file has {}", gridName, endPos, size));
       if (!(std::int64_t(at) <= gridPos && gridPos <= blockPos && blockPos <= endPos))
         bad(path, "damaged OpenVDB file: inconsistent offsets of grid " + gridName);
       entry.name = std::move(fields[0]);
@@ -353,9 +353,9 @@ void setGridChecksum(openvdb::FloatGrid& grid) {
 void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) {
   const auto m = grid[key("checksum")];
   const auto typed = std::dynamic_pointer_cast<const openvdb::Int64Metadata>(m);
-  if (!typed) bad(path, "grid " + grid.getName() + " has no cagebake checksum");
+  if (!typed) bad(path, fmt::format("grid {} has no cagebake checksum", grid.getName()));
   if (std::uint64_t(typed->value()) != gridChecksum(grid))
-    bad(path, "grid " + grid.getName() + " fails its checksum (damaged file)");
+    bad(path, fmt::format("grid {} fails its checksum (damaged file)", grid.getName()));
 }
 
 void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids) {
@@ -403,15 +403,14 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
     bad(path, "bake metadata 'cagebake.format' is not '" + std::string(kBakeFormatName) + "'");
   m.formatVersion = meta.template get<std::int32_t>(path, "format_version");
   if (m.formatVersion != kBakeFormatVersion)
-    bad(path, "bake format version " + std::to_string(m.formatVersion) + " (this build reads version " +
-                  std::to_string(kBakeFormatVersion) + ")");
+    bad(path, fmt::format("bake format version {} (this build reads version {})", m.formatVersion, kBakeFormatVersion));
   m.toolVersion = meta.template get<std::string>(path, "tool_version");
   m.method = meta.template get<std::string>(path, "method");
   if (m.method != "harmonic") bad(path, "bake method '" + m.method + "' (expected 'harmonic')");
   const std::int64_t nv = meta.template get<std::int64_t>(path, "cage_vertex_count");
   const std::int64_t nt = meta.template get<std::int64_t>(path, "cage_triangle_count");
   if (nv < 4 || nt < 4 || nv > (std::int64_t(1) << 26) || nt > (std::int64_t(1) << 27))
-    bad(path, "bake metadata: implausible cage size (" + std::to_string(nv) + " vertices, " + std::to_string(nt) + " triangles)");
+    bad(path, fmt::format("bake metadata: implausible cage size ({} vertices, {} triangles)", nv, nt));
   const auto xyz = decodeNumbers(path, "cage_vertices", meta.template get<std::string>(path, "cage_vertices"), std::size_t(3 * nv));
   const auto tri = decodeNumbers(path, "cage_triangles", meta.template get<std::string>(path, "cage_triangles"), std::size_t(3 * nt));
   m.cageVertices.resize(std::size_t(nv));
@@ -420,7 +419,7 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   for (std::int64_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {
       const double x = tri[std::size_t(3 * t + k)];
-      if (x < 0 || x >= double(nv) || x != std::floor(x)) bad(path, "bake metadata: cage triangle " + std::to_string(t) + " has a bad vertex index");
+      if (x < 0 || x >= double(nv) || x != std::floor(x)) bad(path, fmt::format("bake metadata: cage triangle {} has a bad vertex index", t));
       m.cageTriangles[std::size_t(t)][std::size_t(k)] = std::uint32_t(x);
     }
   m.cageFingerprint = meta.template get<std::string>(path, "cage_fingerprint");

@@ -1,5 +1,7 @@
 #include "cagebake/grids/weights_file.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -90,11 +92,11 @@ void checkRows(const SparseRows& rows, std::uint64_t columnLimit, const char* na
   if (rows.offsets.front() != 0 || rows.offsets.back() != rows.values.size())
     corrupt(path, std::string(name) + " row offsets do not cover the values");
   for (std::size_t r = 0; r + 1 < rows.offsets.size(); ++r)
-    if (rows.offsets[r + 1] < rows.offsets[r]) corrupt(path, std::string(name) + " row offsets decrease at row " + std::to_string(r));
+    if (rows.offsets[r + 1] < rows.offsets[r]) corrupt(path, fmt::format("{} row offsets decrease at row {}", name, r));
   for (std::uint32_t c : rows.columns)
-    if (c >= columnLimit) corrupt(path, std::string(name) + " column " + std::to_string(c) + " is out of range");
+    if (c >= columnLimit) corrupt(path, fmt::format("{} column {} is out of range", name, c));
   for (std::size_t k = 0; k < rows.values.size(); ++k)
-    if (!std::isfinite(rows.values[k])) corrupt(path, std::string(name) + " value " + std::to_string(k) + " is not finite");
+    if (!std::isfinite(rows.values[k])) corrupt(path, fmt::format("{} value {} is not finite", name, k));
 }
 
 }  // namespace
@@ -200,15 +202,14 @@ BoundWeights readWeightsFile(const std::string& path) {
   }
   if (h.version != kWeightsFormatVersion)
     throw Error(ExitCode::DataError, path,
-                "unsupported weights format version " + std::to_string(h.version) + " (this build reads version " +
-                    std::to_string(kWeightsFormatVersion) + ")");
-  if (h.method > 2) corrupt(path, "unknown method " + std::to_string(h.method));
+                fmt::format("unsupported weights format version {} (this build reads version {})", h.version,
+                            kWeightsFormatVersion));
+  if (h.method > 2) corrupt(path, fmt::format("unknown method {}", h.method));
   for (std::uint64_t c : {h.cageVertices, h.cageTriangles, h.points, h.faces, h.faceIndices, h.vertexNonZeros, h.faceNonZeros})
-    if (c > kMaxCount) corrupt(path, "implausible count " + std::to_string(c) + " in the header");
+    if (c > kMaxCount) corrupt(path, fmt::format("implausible count {} in the header", c));
   const std::uint64_t expected = kHeaderBytes + bodyBytes(h) + 4;
   if (expected != static_cast<std::uint64_t>(size))
-    corrupt(path, "size is " + std::to_string(size) + " bytes but the header describes " + std::to_string(expected) +
-                      " (truncated or damaged)");
+    corrupt(path, fmt::format("size is {} bytes but the header describes {} (truncated or damaged)", size, expected));
 
   // The size now matches the header, so every allocation below is bounded by the file.
   std::vector<char> data(static_cast<std::size_t>(size));

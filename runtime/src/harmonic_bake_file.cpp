@@ -62,8 +62,8 @@ void checkTransform(const std::string& path, const std::string& name, const open
     ok = (xf.indexToWorld(e) - expected).length() <= tol;
   }
   if (!ok)
-    bad(path, "grid '" + name + "' has another transform than the bake layout (voxel size " + std::to_string(h) +
-                  ", origin of sample (0,0,0))");
+    bad(path, fmt::format("grid '{}' has another transform than the bake layout (voxel size {}, origin of sample (0,0,0))",
+                          name, h));
 }
 
 // A float grid of the bake, checked: its type, the layout's transform, its checksum; active

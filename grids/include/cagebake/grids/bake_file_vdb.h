@@ -14,14 +14,17 @@
 
 namespace cagebake {
 
-// Calls openvdb::initialize() once (thread-safe).
+// Calls openvdb::initialize() once (thread-safe). Throws what OpenVDB's initialisation throws
+// (nothing in practice but std::bad_alloc).
 void initializeOpenVdb();
 
-// Scale voxelSize, translation origin: index (i, j, k) is sample (i, j, k).
+// Scale voxelSize, translation origin: index (i, j, k) is sample (i, j, k). Throws
+// openvdb::ArithmeticError for a voxel size OpenVDB refuses (writeHarmonicBake checks first).
 openvdb::math::Transform::Ptr bakeTransform(const BakeGridLayout& layout);
 
 // The weight grid of one cage vertex: values at the listed samples (flat indices of the
-// layout's dims, sorted), stored as float, |value| < pruneTolerance left inactive.
+// layout's dims, sorted), stored as float, |value| < pruneTolerance left inactive. Throws
+// std::bad_alloc only.
 openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t vertex, std::size_t vertexCount,
                                        const std::int64_t* samples, const double* values, std::size_t count,
                                        double pruneTolerance);
@@ -29,6 +32,7 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
 // Checksum of a grid's active values (coordinates, values, tile extents, in the tree's own
 // iteration order): OpenVDB files carry none, so a flipped bit in compressed grid data would
 // otherwise go unnoticed. Stored by the writer as grid metadata "cagebake.checksum".
+// gridChecksum and setGridChecksum throw nothing but std::bad_alloc.
 std::uint64_t gridChecksum(const openvdb::FloatGrid& grid);
 void setGridChecksum(openvdb::FloatGrid& grid);
 // Throws Error(DataError, path, "grid <name> fails its checksum ...") when the stored checksum
@@ -36,7 +40,7 @@ void setGridChecksum(openvdb::FloatGrid& grid);
 void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
 
 // Writes the grids and the metadata to `path` atomically (temporary file + rename).
-// Throws Error(CannotCreate, path, ...) when it cannot be written.
+// Throws Error(CannotCreate, path, ...) when it cannot be written (nothing is left behind).
 void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
 
 // Reads and checks the file-level metadata (format name and version, cage, layout) with
@@ -102,7 +106,7 @@ class BakeGridReader {
 
 // Why OpenVDB could not read a file, for a one-line message: its exception text with bytes
 // outside printable ASCII escaped and cut at 200 characters; std::bad_alloc (a damaged length
-// field makes OpenVDB allocate gigabytes) said in words.
+// field makes OpenVDB allocate gigabytes) said in words. Throws nothing but std::bad_alloc.
 std::string describeReadFailure(const std::exception& e);
 // For a catch block around OpenVDB's reading of `path`: rethrows the current exception when a
 // thread could not start (out of resources, exit 69, not a damaged file), else throws

@@ -3,10 +3,10 @@
 //   const HarmonicBakeFile bake = HarmonicBakeFile::open("ogre128.vdb");
 //   // bake.metadata(): the rest cage, its fingerprint, the grid layout, the solver figures
 //
-// open() reads and checks the file-level metadata (format name and version, cage, fingerprint,
-// layout; grids/bake_file_vdb.h), then loads every weight grid `w.<i>` and `cage.sdf` in full
-// (no delayed loading, so nothing is read lazily later), checks that each is a float grid with
-// the layout's transform, and converts them into one flat, OpenVDB-free table (BakeSamples):
+// open() reads and checks the file-level metadata and the grid table (format name and version, cage, fingerprint,
+// layout; grids/bake_file_vdb.h), then reads every weight grid `w.<i>` and `cage.sdf` in full
+// from memory (one read per grid; BakeGridReader), checks that each is a float grid with the
+// layout's transform and its checksum, and converts them into one flat, OpenVDB-free table (BakeSamples):
 // the weights of every valued sample (interior samples and the exterior band) as one row of #V
 // floats, plus cage.sdf at every sample near them. The OpenVDB grids are then released unless
 // OpenOptions::keepGrids asks to keep them (tests, benchmarks). Sampling (binder.h) reads only
@@ -14,8 +14,11 @@
 //
 // Errors (cagebake::Error): NoInput (66) when the file cannot be opened; DataError (65) when it
 // is not an OpenVDB file, not a cagebake bake, another format version, has inconsistent
-// metadata, a missing or mistyped grid, a grid with another transform or with values outside
-// the layout, or an inside sample (cage.sdf < 0) without weights.
+// metadata, no grid offsets, a missing or mistyped grid, a grid that fails its checksum or
+// whose data does not end where the grid table says, a grid with another transform or with
+// values outside the layout, or an inside sample (cage.sdf < 0) without weights. std::bad_alloc
+// when the table does not fit in memory (the CLI reports it as exit 69); an allocation that
+// fails inside OpenVDB's decoding is a damaged length field: DataError.
 //
 // This header is OpenVDB-free; harmonic_bake_file_vdb.h gives access to the kept grids.
 #pragma once
@@ -164,10 +167,12 @@ struct BakeFileSummary {
 BakeFileSummary describeBakeFile(const std::string& path);
 
 // Only the file-level metadata (readBakeMetadata of grids/bake_file_vdb.h, without OpenVDB
-// headers): cheap, for checks before loading the grids.
+// headers): cheap, for checks before loading the grids. Throws Error(NoInput) and
+// Error(DataError) as open() does for the metadata.
 BakeMetadata readHarmonicBakeMetadata(const std::string& path);
 
-// True when the file starts with the OpenVDB magic number (whatever its name).
+// True when the file starts with the OpenVDB magic number (whatever its name). Throws nothing
+// (an unreadable file is false).
 bool hasOpenVdbMagic(const std::string& path);
 
 }  // namespace cagebake
