@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
   libfast-float-dev  # number parsing in the mesh readers (number_text.cpp)
   locales            # de_DE.UTF-8 for the locale-independence tests (generated below)
+  zlib1g-dev libfmt-dev  # the weights file's CRC-32 (zlib's crc32); messages (fmt::format)
   python3 python3-numpy python3-dev pybind11-dev
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)

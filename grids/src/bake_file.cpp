@@ -1,6 +1,7 @@
 // Bake files (.vdb): metadata encoding, weight grids, atomic writing (bake_file_vdb.h).
 #include "cagebake/grids/bake_file_vdb.h"
 
+#include <fmt/format.h>
 #include <openvdb/io/File.h>
 
 #include <cctype>
@@ -112,6 +113,9 @@ struct MetaMapSource {
 // Typed metadata by name from the raw bytes of the file's header (readRawMetadata).
 struct RawSource {
   std::map<std::string, std::pair<std::string, std::string>> entries;  // name -> (type, bytes)
+  std::vector<BakeGridEntry> grids;  // the grid table, in file order
+  std::uint64_t fileBytes = 0;
+  bool gridOffsets = false;
   bool has(const std::string& name) const { return entries.count(name) != 0; }
   template <class T>
   T get(const std::string& path, const char* name) const {
@@ -164,15 +168,17 @@ RawSource readRawMetadata(const std::string& path) {
   read(&version, 4, "header");
   // 220 and 221 have one more header byte (a compression flag) before the UUID; cagebake has
   // only ever written 224 (OpenVDB 10), so those are not parsed.
-  if (version < 222 || version > 224) bad(path, "OpenVDB file format " + std::to_string(version) + " is not supported (222 to 224 are)");
+  if (version < 222 || version > 224) bad(path, fmt::format("OpenVDB file format {} is not supported (222 to 224 are)", version));
   read(&major, 4, "header");
   read(&minor, 4, "header");
   read(&offsets, 1, "header");
   readString(36, "header");  // the file's UUID
   std::int32_t count = 0;
   read(&count, 4, "metadata");
-  if (count < 0 || count > 100000) bad(path, "damaged OpenVDB file: " + std::to_string(count) + " metadata entries");
   RawSource raw;
+  raw.fileBytes = size;
+  raw.gridOffsets = offsets != 0;
+  if (count < 0 || count > 100000) bad(path, fmt::format("damaged OpenVDB file: {} metadata entries", count));
   for (std::int32_t k = 0; k < count; ++k) {
     std::uint32_t n = 0;
     read(&n, 4, "metadata");
@@ -191,25 +197,33 @@ RawSource readRawMetadata(const std::string& path) {
   if (offsets) {
     std::int32_t grids = 0;
     read(&grids, 4, "grid table");
-    if (grids < 0 || grids > 10000000) bad(path, "damaged OpenVDB file: " + std::to_string(grids) + " grids");
+    if (grids < 0 || grids > 10000000) bad(path, fmt::format("damaged OpenVDB file: {} grids", grids));
+    raw.grids.reserve(std::size_t(std::min(grids, 100000)));
     for (std::int32_t g = 0; g < grids; ++g) {
-      std::string gridName;
-      for (int field = 0; field < 3; ++field) {  // name, type, instance parent (all versions read here)
+      BakeGridEntry entry;
+      entry.descriptorOffset = at;
+      std::string fields[3];
+      for (std::string& text : fields) {  // name, type, instance parent (all versions read here)
         std::uint32_t n = 0;
         read(&n, 4, "grid table");
-        if (n > 4096) bad(path, "damaged OpenVDB file: grid " + std::to_string(g) + " has a name or type of " + std::to_string(n) + " bytes");
-        std::string text = readString(n, "grid table");
-        if (field == 0) gridName = detail::quoteLine(text);
+        if (n > 4096) bad(path, fmt::format("damaged OpenVDB file: grid {} has a name or type of {} bytes", g, n));
+        text = readString(n, "grid table");
       }
+      const std::string gridName = detail::quoteLine(fields[0]);
       std::int64_t gridPos = 0, blockPos = 0, endPos = 0;
       read(&gridPos, 8, "grid table");
       read(&blockPos, 8, "grid table");
       read(&endPos, 8, "grid table");
       if (endPos > std::int64_t(size))
-        bad(path, "truncated OpenVDB file: grid " + gridName + " ends at byte " + std::to_string(endPos) + ", the file has " +
-                      std::to_string(size));
+        bad(path, fmt::format("truncated OpenVDB file: grid {} ends at byte {}, the file has {}", gridName, endPos, size));
       if (!(std::int64_t(at) <= gridPos && gridPos <= blockPos && blockPos <= endPos))
         bad(path, "damaged OpenVDB file: inconsistent offsets of grid " + gridName);
+      entry.name = std::move(fields[0]);
+      entry.type = std::move(fields[1]);
+      entry.instanceParent = std::move(fields[2]);
+      entry.gridOffset = std::uint64_t(gridPos);
+      entry.endOffset = std::uint64_t(endPos);
+      raw.grids.push_back(std::move(entry));
       in.seekg(std::streamoff(endPos));
       at = std::uint64_t(endPos);
     }
@@ -328,9 +342,19 @@ std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
   };
   if (grid.tree().activeTileCount() == 0) {
     // Voxels only (every weight grid): leaf by leaf, the same order as the tree's value
-    // iterator, several times faster.
-    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
-      for (auto it = leaf->cbeginValueOn(); it; ++it) value(it.getCoord(), *it);
+    // iterator, several times faster; within a leaf the mask's words and set bits directly
+    // (offset n is local voxel (n >> 6, (n >> 3) & 7, n & 7)), half the time of its iterator.
+    using LeafT = openvdb::FloatGrid::TreeType::LeafNodeType;
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
+      const openvdb::Coord o = leaf->origin();
+      const float* data = leaf->buffer().data();
+      const auto& mask = leaf->getValueMask();
+      for (openvdb::Index w = 0; w < LeafT::NodeMaskType::WORD_COUNT; ++w)
+        for (openvdb::Index64 bits = mask.template getWord<openvdb::Index64>(w); bits; bits &= bits - 1) {
+          const unsigned n = unsigned(w * 64) + unsigned(__builtin_ctzll(bits));
+          value(openvdb::Coord(o.x() + int(n >> 6), o.y() + int((n >> 3) & 7u), o.z() + int(n & 7u)), data[n]);
+        }
+    }
   } else {
     for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
       value(it.getCoord(), *it);
@@ -348,9 +372,9 @@ void setGridChecksum(openvdb::FloatGrid& grid) {
 void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) {
   const auto m = grid[key("checksum")];
   const auto typed = std::dynamic_pointer_cast<const openvdb::Int64Metadata>(m);
-  if (!typed) bad(path, "grid " + grid.getName() + " has no cagebake checksum");
+  if (!typed) bad(path, fmt::format("grid {} has no cagebake checksum", grid.getName()));
   if (std::uint64_t(typed->value()) != gridChecksum(grid))
-    bad(path, "grid " + grid.getName() + " fails its checksum (damaged file)");
+    bad(path, fmt::format("grid {} fails its checksum (damaged file)", grid.getName()));
 }
 
 void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids) {
@@ -398,15 +422,14 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
     bad(path, "bake metadata 'cagebake.format' is not '" + std::string(kBakeFormatName) + "'");
   m.formatVersion = meta.template get<std::int32_t>(path, "format_version");
   if (m.formatVersion != kBakeFormatVersion)
-    bad(path, "bake format version " + std::to_string(m.formatVersion) + " (this build reads version " +
-                  std::to_string(kBakeFormatVersion) + ")");
+    bad(path, fmt::format("bake format version {} (this build reads version {})", m.formatVersion, kBakeFormatVersion));
   m.toolVersion = meta.template get<std::string>(path, "tool_version");
   m.method = meta.template get<std::string>(path, "method");
   if (m.method != "harmonic") bad(path, "bake method '" + m.method + "' (expected 'harmonic')");
   const std::int64_t nv = meta.template get<std::int64_t>(path, "cage_vertex_count");
   const std::int64_t nt = meta.template get<std::int64_t>(path, "cage_triangle_count");
   if (nv < 4 || nt < 4 || nv > (std::int64_t(1) << 26) || nt > (std::int64_t(1) << 27))
-    bad(path, "bake metadata: implausible cage size (" + std::to_string(nv) + " vertices, " + std::to_string(nt) + " triangles)");
+    bad(path, fmt::format("bake metadata: implausible cage size ({} vertices, {} triangles)", nv, nt));
   const auto xyz = decodeNumbers(path, "cage_vertices", meta.template get<std::string>(path, "cage_vertices"), std::size_t(3 * nv));
   const auto tri = decodeNumbers(path, "cage_triangles", meta.template get<std::string>(path, "cage_triangles"), std::size_t(3 * nt));
   m.cageVertices.resize(std::size_t(nv));
@@ -415,7 +438,7 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   for (std::int64_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {
       const double x = tri[std::size_t(3 * t + k)];
-      if (x < 0 || x >= double(nv) || x != std::floor(x)) bad(path, "bake metadata: cage triangle " + std::to_string(t) + " has a bad vertex index");
+      if (x < 0 || x >= double(nv) || x != std::floor(x)) bad(path, fmt::format("bake metadata: cage triangle {} has a bad vertex index", t));
       m.cageTriangles[std::size_t(t)][std::size_t(k)] = std::uint32_t(x);
     }
   m.cageFingerprint = meta.template get<std::string>(path, "cage_fingerprint");
@@ -448,6 +471,18 @@ BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& 
 }
 
 BakeMetadata readBakeMetadata(const std::string& path) { return parseWith(path, readRawMetadata(path)); }
+
+BakeFileIndex readBakeFileIndex(const std::string& path) {
+  RawSource raw = readRawMetadata(path);
+  BakeFileIndex index;
+  index.metadata = parseWith(path, raw);
+  // cagebake writes every bake with grid offsets (a seekable archive); without them no grid
+  // could be read on its own.
+  if (!raw.gridOffsets) bad(path, "an OpenVDB file without grid offsets (not written by cagebake)");
+  index.grids = std::move(raw.grids);
+  index.fileBytes = raw.fileBytes;
+  return index;
+}
 
 std::string describeReadFailure(const std::exception& e) {
   if (dynamic_cast<const std::bad_alloc*>(&e))

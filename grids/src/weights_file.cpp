@@ -1,5 +1,7 @@
 #include "cagebake/grids/weights_file.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -35,24 +37,29 @@ std::uint64_t bodyBytes(const Header& h) {
          8 * (h.points + 1) + 12 * h.vertexNonZeros + 8 * (h.points + 1) + 12 * h.faceNonZeros + h.points;
 }
 
-// Writes little-endian values into a byte buffer with a running checksum.
+// Writes little-endian values straight to the output stream with a running CRC-32 (no copy of
+// the file in memory: a 20 MB weights file cost 20 MB of fresh pages).
 class Writer {
  public:
+  explicit Writer(std::ostream& out) : out_(out) {}
   void raw(const void* p, std::size_t n) {
-    if (n == 0) return;
-    const auto* c = static_cast<const char*>(p);
-    buffer_.insert(buffer_.end(), c, c + n);
+    if (n == 0) return;  // empty arrays: data() may be null
+    crc_.update(p, n);
+    out_.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
   }
   void u32(std::uint32_t v) { raw(&v, 4); }
   void u64(std::uint64_t v) { raw(&v, 8); }
-  void f64(double v) { raw(&v, 8); }
   template <class T>
   void array(const std::vector<T>& v) { raw(v.data(), v.size() * sizeof(T)); }
-  std::vector<char>& buffer() { return buffer_; }
-  void reserve(std::size_t n) { buffer_.reserve(n); }  // one allocation, no copies while growing
+  // The checksum of everything written so far, written after it (not part of itself).
+  void crcTrailer() {
+    const std::uint32_t c = crc_.value();
+    out_.write(reinterpret_cast<const char*>(&c), 4);
+  }
 
  private:
-  std::vector<char> buffer_;
+  std::ostream& out_;
+  detail::Crc32 crc_;
 };
 
 class Reader {
@@ -86,11 +93,11 @@ void checkRows(const SparseRows& rows, std::uint64_t columnLimit, const char* na
   if (rows.offsets.front() != 0 || rows.offsets.back() != rows.values.size())
     corrupt(path, std::string(name) + " row offsets do not cover the values");
   for (std::size_t r = 0; r + 1 < rows.offsets.size(); ++r)
-    if (rows.offsets[r + 1] < rows.offsets[r]) corrupt(path, std::string(name) + " row offsets decrease at row " + std::to_string(r));
+    if (rows.offsets[r + 1] < rows.offsets[r]) corrupt(path, fmt::format("{} row offsets decrease at row {}", name, r));
   for (std::uint32_t c : rows.columns)
-    if (c >= columnLimit) corrupt(path, std::string(name) + " column " + std::to_string(c) + " is out of range");
+    if (c >= columnLimit) corrupt(path, fmt::format("{} column {} is out of range", name, c));
   for (std::size_t k = 0; k < rows.values.size(); ++k)
-    if (!std::isfinite(rows.values[k])) corrupt(path, std::string(name) + " value " + std::to_string(k) + " is not finite");
+    if (!std::isfinite(rows.values[k])) corrupt(path, fmt::format("{} value {} is not finite", name, k));
 }
 
 }  // namespace
@@ -125,48 +132,41 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
     throw Error(ExitCode::Internal, path, "weights rows do not match the model's points");
   checkOutputWritable(path);
 
-  Writer out;
+  AtomicOutput output(path);
   {
-    Header h;
-    h.cageVertices = w.cageVertices.size();
-    h.cageTriangles = w.cageTriangles.size();
-    h.points = points;
-    h.faces = w.model.faceCount();
-    h.faceIndices = w.model.faceIndices.size();
-    h.vertexNonZeros = w.vertexWeights.nonZeros();
-    h.faceNonZeros = w.faceWeights.nonZeros();
-    out.reserve(kHeaderBytes + bodyBytes(h) + 4);
+    std::ofstream file(output.temporaryPath(), std::ios::binary);
+    if (!file) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
+    Writer out(file);
+    out.raw(kMagic, 8);
+    out.u32(kWeightsFormatVersion);
+    out.u32(static_cast<std::uint32_t>(w.method));
+    out.u64(w.cageVertices.size());
+    out.u64(w.cageTriangles.size());
+    out.u64(points);
+    out.u64(w.model.faceCount());
+    out.u64(w.model.faceIndices.size());
+    out.u64(w.vertexWeights.nonZeros());
+    out.u64(w.faceWeights.nonZeros());
+    char fingerprint[16] = {};
+    std::memcpy(fingerprint, w.cageFingerprint.data(), std::min<std::size_t>(16, w.cageFingerprint.size()));
+    out.raw(fingerprint, 16);
+    out.u64(0);  // reserved
+    out.array(w.cageVertices);
+    out.array(w.cageTriangles);
+    out.array(w.model.points);
+    out.array(w.model.faceOffsets);
+    out.array(w.model.faceIndices);
+    for (const SparseRows* rows : {&w.vertexWeights, &w.faceWeights}) {
+      out.array(rows->offsets);
+      out.array(rows->columns);
+      out.array(rows->values);
+    }
+    out.array(w.pointFlags);
+    out.crcTrailer();
+    file.close();
+    if (file.fail()) throw Error(ExitCode::CannotCreate, path, "write failed (disk full?)");
   }
-  out.raw(kMagic, 8);
-  out.u32(kWeightsFormatVersion);
-  out.u32(static_cast<std::uint32_t>(w.method));
-  out.u64(w.cageVertices.size());
-  out.u64(w.cageTriangles.size());
-  out.u64(points);
-  out.u64(w.model.faceCount());
-  out.u64(w.model.faceIndices.size());
-  out.u64(w.vertexWeights.nonZeros());
-  out.u64(w.faceWeights.nonZeros());
-  char fingerprint[16] = {};
-  std::memcpy(fingerprint, w.cageFingerprint.data(), std::min<std::size_t>(16, w.cageFingerprint.size()));
-  out.raw(fingerprint, 16);
-  out.u64(0);  // reserved
-  out.array(w.cageVertices);
-  out.array(w.cageTriangles);
-  out.array(w.model.points);
-  out.array(w.model.faceOffsets);
-  out.array(w.model.faceIndices);
-  for (const SparseRows* rows : {&w.vertexWeights, &w.faceWeights}) {
-    out.array(rows->offsets);
-    out.array(rows->columns);
-    out.array(rows->values);
-  }
-  out.array(w.pointFlags);
-  detail::Crc32 crc;
-  crc.update(out.buffer().data(), out.buffer().size());
-  out.u32(crc.value());
-
-  writeFileAtomically(path, std::string_view(out.buffer().data(), out.buffer().size()), "write failed (disk full?)");
+  output.commit();
 }
 
 BoundWeights readWeightsFile(const std::string& path) {
@@ -203,15 +203,14 @@ BoundWeights readWeightsFile(const std::string& path) {
   }
   if (h.version != kWeightsFormatVersion)
     throw Error(ExitCode::DataError, path,
-                "unsupported weights format version " + std::to_string(h.version) + " (this build reads version " +
-                    std::to_string(kWeightsFormatVersion) + ")");
-  if (h.method > 2) corrupt(path, "unknown method " + std::to_string(h.method));
+                fmt::format("unsupported weights format version {} (this build reads version {})", h.version,
+                            kWeightsFormatVersion));
+  if (h.method > 2) corrupt(path, fmt::format("unknown method {}", h.method));
   for (std::uint64_t c : {h.cageVertices, h.cageTriangles, h.points, h.faces, h.faceIndices, h.vertexNonZeros, h.faceNonZeros})
-    if (c > kMaxCount) corrupt(path, "implausible count " + std::to_string(c) + " in the header");
+    if (c > kMaxCount) corrupt(path, fmt::format("implausible count {} in the header", c));
   const std::uint64_t expected = kHeaderBytes + bodyBytes(h) + 4;
   if (expected != static_cast<std::uint64_t>(size))
-    corrupt(path, "size is " + std::to_string(size) + " bytes but the header describes " + std::to_string(expected) +
-                      " (truncated or damaged)");
+    corrupt(path, fmt::format("size is {} bytes but the header describes {} (truncated or damaged)", size, expected));
 
   // The size now matches the header, so every allocation below is bounded by the file.
   std::vector<char> data(static_cast<std::size_t>(size));

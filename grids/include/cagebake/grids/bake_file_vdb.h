@@ -6,20 +6,25 @@
 
 #include <cstdint>
 #include <exception>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "cagebake/grids/bake_file.h"
 
 namespace cagebake {
 
-// Calls openvdb::initialize() once (thread-safe).
+// Calls openvdb::initialize() once (thread-safe). Throws what OpenVDB's initialisation throws
+// (nothing in practice but std::bad_alloc).
 void initializeOpenVdb();
 
-// Scale voxelSize, translation origin: index (i, j, k) is sample (i, j, k).
+// Scale voxelSize, translation origin: index (i, j, k) is sample (i, j, k). Throws
+// openvdb::ArithmeticError for a voxel size OpenVDB refuses (writeHarmonicBake checks first).
 openvdb::math::Transform::Ptr bakeTransform(const BakeGridLayout& layout);
 
 // The weight grid of one cage vertex: values at the listed samples (flat indices of the
-// layout's dims, sorted), stored as float, |value| < pruneTolerance left inactive.
+// layout's dims, sorted), stored as float, |value| < pruneTolerance left inactive. Throws
+// std::bad_alloc only.
 openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t vertex, std::size_t vertexCount,
                                        const std::int64_t* samples, const double* values, std::size_t count,
                                        double pruneTolerance);
@@ -27,6 +32,7 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
 // Checksum of a grid's active values (coordinates, values, tile extents, in the tree's own
 // iteration order): OpenVDB files carry none, so a flipped bit in compressed grid data would
 // otherwise go unnoticed. Stored by the writer as grid metadata "cagebake.checksum".
+// gridChecksum and setGridChecksum throw nothing but std::bad_alloc.
 std::uint64_t gridChecksum(const openvdb::FloatGrid& grid);
 void setGridChecksum(openvdb::FloatGrid& grid);
 // Throws Error(DataError, path, "grid <name> fails its checksum ...") when the stored checksum
@@ -34,7 +40,7 @@ void setGridChecksum(openvdb::FloatGrid& grid);
 void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
 
 // Writes the grids and the metadata to `path` atomically (temporary file + rename).
-// Throws Error(CannotCreate, path, ...) when it cannot be written.
+// Throws Error(CannotCreate, path, ...) when it cannot be written (nothing is left behind).
 void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
 
 // Reads and checks the file-level metadata (format name and version, cage, layout) with
@@ -44,12 +50,63 @@ void writeBakeFile(const std::string& path, const BakeMetadata& meta, const open
 // it is empty, truncated, not an OpenVDB file (222..224), has no cagebake metadata, another
 // format version, or inconsistent metadata (the cage is checked against its fingerprint).
 BakeMetadata readBakeMetadata(const std::string& path);
-// The same from an opened file's metadata map.
+// The same from an opened file's metadata map. Throws Error(DataError) as readBakeMetadata.
 BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta);
+
+// One grid of the file's grid table: its descriptor starts at descriptorOffset, the grid itself
+// (compression flags, metadata, transform, topology, buffers) spans [gridOffset, endOffset).
+struct BakeGridEntry {
+  std::string name;            // the unique name, as stored
+  std::string type;            // e.g. "Tree_float_5_4_3" ("_HalfFloat" appended for half floats)
+  std::string instanceParent;  // empty unless the grid shares another grid's tree
+  std::uint64_t descriptorOffset = 0, gridOffset = 0, endOffset = 0;
+};
+struct BakeFileIndex {
+  BakeMetadata metadata;
+  std::vector<BakeGridEntry> grids;  // in file order
+  std::uint64_t fileBytes = 0;
+};
+// readBakeMetadata plus the grid table it checks on the way (one pass over the header, no grid
+// read). Throws what readBakeMetadata throws, and Error(DataError) for a file without grid
+// offsets (cagebake always writes them).
+BakeFileIndex readBakeFileIndex(const std::string& path);
+
+// Reads single grids of an indexed bake from memory: a grid's bytes come in one read into the
+// caller's Scratch and OpenVDB's archive reader decodes them from there, so no per-leaf seek or
+// read reaches the kernel (with io::File every leaf costs an lseek and a read). Concurrent read()
+// calls are safe, each with its own Scratch (an io::File is not).
+class BakeGridReader {
+ public:
+  // Opens `path`, whose readBakeFileIndex is `index`. Throws Error(NoInput, path) when the file
+  // cannot be opened, Error(DataError, path) when its OpenVDB header cannot be read.
+  BakeGridReader(const std::string& path, const BakeFileIndex& index);
+  ~BakeGridReader();
+  BakeGridReader(const BakeGridReader&) = delete;
+  BakeGridReader& operator=(const BakeGridReader&) = delete;
+
+  // A reusable byte buffer (grows to the largest grid read with it, never shrinks).
+  class Scratch {
+   public:
+    char* reserve(std::size_t bytes);
+   private:
+    std::unique_ptr<char[]> bytes_;
+    std::size_t capacity_ = 0;
+  };
+
+  // Grid `entry` of the index, fully loaded. Throws Error(DataError, path) when it is an
+  // instance of another grid, of a type OpenVDB does not know, cannot be decoded, or its data
+  // does not end where the grid table says (damaged file); Error(NoInput, path) on a read error.
+  openvdb::GridBase::Ptr read(std::size_t entry, Scratch& scratch) const;
+  const std::vector<BakeGridEntry>& grids() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Why OpenVDB could not read a file, for a one-line message: its exception text with bytes
 // outside printable ASCII escaped and cut at 200 characters; std::bad_alloc (a damaged length
-// field makes OpenVDB allocate gigabytes) said in words.
+// field makes OpenVDB allocate gigabytes) said in words. Throws nothing but std::bad_alloc.
 std::string describeReadFailure(const std::exception& e);
 // For a catch block around OpenVDB's reading of `path`: rethrows the current exception when a
 // thread could not start (out of resources, exit 69, not a damaged file), else throws
