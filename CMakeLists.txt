@@ -40,18 +40,31 @@ find_package(nlohmann_json 3 REQUIRED)
 # Debian ships only OpenVDB's Find module (../shared/notes/openvdb.md); it needs Boost iostreams.
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED COMPONENTS openvdb)
+# Where FindOpenVDB.cmake came from: the installed package config looks there too (docs/install.md).
+find_file(CAGEBAKE_FIND_OPENVDB FindOpenVDB.cmake PATHS ${CMAKE_MODULE_PATH} NO_DEFAULT_PATH)
+if(CAGEBAKE_FIND_OPENVDB)
+  get_filename_component(CAGEBAKE_OPENVDB_MODULE_DIR "${CAGEBAKE_FIND_OPENVDB}" DIRECTORY)
+endif()
 find_package(PNG REQUIRED)  # the verify report's pictures (Debian libpng-dev)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CAGEBAKE_VERSION "${PROJECT_VERSION}")
+# cmake --install BUILD --prefix DIR: CLI, libraries, headers, CMake package, Python module, docs.
+include(cmake/CagebakeInstall.cmake)
 
-# Dependency direction: grids <- bake, grids <- runtime; cli sits on top of both.
+# Dependency direction: grids <- bake, grids <- runtime; bind sits on both (closed-form binds
+# and the harmonic bind's mean value outside); cli on all of them.
 add_subdirectory(grids)
 add_subdirectory(bake)
 add_subdirectory(runtime)
+add_subdirectory(bind)
 add_subdirectory(verify)
 add_subdirectory(cli)
 add_subdirectory(python)
+
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT doc)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs COMPONENT doc FILES_MATCHING PATTERN "*.md")
+cagebake_install_package()
 
 if(CAGEBAKE_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -11,7 +11,7 @@ add_library(cagebake_bake
   src/surface_cells.cpp
   src/reentrant_patch.cpp
   src/harmonic_bake.cpp)
-target_include_directories(cagebake_bake PUBLIC include)
+cagebake_public_includes(cagebake_bake ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
 # Optionally compile the solver's lane loops for the building machine's vector unit
 # (docs/harmonic.md "Performance": Ogre at 128 0.73 s against 0.87-0.96 s with AVX-512 here).
@@ -34,6 +34,10 @@ if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
 endif()
 # cagebake_bake_vdb: the OpenVDB side of a bake (signed distance grid); kept apart so the
 # solver and the closed forms build without OpenVDB headers.
-add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp)
-target_include_directories(cagebake_bake_vdb PUBLIC include)
+add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp src/bake_pipeline.cpp)
+cagebake_public_includes(cagebake_bake_vdb ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file)
+
+# Installed as cagebake::bake and cagebake::bake_vdb (one header tree).
+cagebake_install_library(cagebake_bake bake HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)
+cagebake_install_library(cagebake_bake_vdb bake_vdb)

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <memory>
 
-#include "cagebake/bake/bake_writer.h"
+#include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
@@ -35,89 +35,39 @@ double peakRssBytes() {
 int runBake(const BakeOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
-  if (!hasExtension(o.output, "vdb"))
-    throw Error(ExitCode::Usage, o.output, "a bake is written as OpenVDB: the output must end in .vdb");
-  if (!(o.tolerance > 0.0 && o.tolerance < 1.0))
-    throw Error(ExitCode::Usage, "--tolerance", "must be in (0, 1), got " + std::to_string(o.tolerance));
-  if (o.resolution < kMinResolution || o.resolution > kMaxResolution)
-    throw Error(ExitCode::Usage, "--resolution",
-                "must be in [" + std::to_string(kMinResolution) + ", " + std::to_string(kMaxResolution) + "], got " +
-                    std::to_string(o.resolution));
-  if (o.maxIterations < 1) throw Error(ExitCode::Usage, "--max-iterations", "must be >= 1");
-  if (!(o.prune >= 0.0 && o.prune < 1e-3)) throw Error(ExitCode::Usage, "--prune", "must be in [0, 1e-3)");
-  const std::uint64_t memoryLimit = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
+  // The pipeline is the library's (bake_pipeline.h), as the Python module's cagebake.bake:
+  // the same options give the same bytes.
+  HarmonicFileOptions options;
+  options.resolution = o.resolution;
+  options.tolerance = o.tolerance;
+  options.maxIterations = o.maxIterations;
+  options.prune = o.prune;
+  options.allowInexact = o.allowInexact;
+  options.edgeRefinement = !o.noEdgeRefinement;
+  options.toolVersion = CAGEBAKE_VERSION;
+  checkHarmonicFileOptions(o.output, options);
+  options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 
   const Cage cage = loadCage(o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
-
-  HarmonicBakeOptions options;
-  options.resolution = o.resolution;
-  options.tolerance = o.tolerance;
-  options.maxIterations = o.maxIterations;
-  options.refineReentrant = !o.noEdgeRefinement;
-  // What became of the re-entrant-edge patch, for --json (solver.refined says what it did).
-  std::string edgeRefinement = o.noEdgeRefinement ? "off" : "on";
-  const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
-  // Blocks of fewer cage vertices need less memory (the weights do not change): take the widest
-  // that fits the limit, and refuse only when one vertex at a time does not. The limit is on the
-  // whole process: the bake gets what the process itself (libraries, OpenVDB's and TBB's
-  // start-up: 42-46 MB measured) leaves of it.
-  constexpr double kProcessBytes = 48.0 * 1024 * 1024;
-  const double budget = double(memoryLimit) - kProcessBytes;
-  const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;  // grids + process
-  // The re-entrant-edge patch only improves accuracy: it is the first thing given up for memory.
-  const double withPatch = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
-  if (options.refineReentrant && withPatch > double(memoryLimit)) {
-    say(o.common, "memory: no refined patch around re-entrant edges (with it the bake would need about " + formatBytes(withPatch) +
-                      ", over the limit of " + formatBytes(double(memoryLimit)) + ")");
-    options.refineReentrant = false;
-    edgeRefinement = "dropped for memory";
-  }
-  const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
-  const int lanes = widestBlockWithin(cage, domain, options, fixedBytes, double(memoryLimit));
-  if (lanes == 0) {
-    HarmonicBakeOptions single = options;
-    single.blockLanes = 1;
-    const double least = double(estimateHarmonicBakeBytes(cage, domain, single)) + fixedBytes;
-    const int fitting = budget > 0.0 ? highestResolutionWithin(cage, options, budget) : 0;
-    throw Error(ExitCode::Resources, o.cage,
-                "a bake at resolution " + std::to_string(o.resolution) + " (" + std::to_string(domain.dims[0]) + " x " +
-                    std::to_string(domain.dims[1]) + " x " + std::to_string(domain.dims[2]) + " samples, " +
-                    std::to_string(cage.vertexCount()) + " weight grids) needs about " + formatBytes(least) +
-                    " even solving one cage vertex at a time, over the limit of " + formatBytes(double(memoryLimit)),
-                fitting > 0 ? "--resolution " + std::to_string(fitting) + " fits (memory grows with the cube of the resolution), or raise --max-memory"
-                            : std::string("raise --max-memory: not even --resolution " + std::to_string(kMinResolution) + " fits"));
-  }
-  const int requested = harmonicBlockWidth(cage, options);
-  if (lanes < requested)
-    say(o.common, "memory: solving " + (lanes == 1 ? std::string("one cage vertex") : std::to_string(lanes) + " cage vertices") +
-                      " at a time (blocks of " +
-                      std::to_string(requested) + " would need about " + formatBytes(widest) + ", over the limit of " +
-                      formatBytes(double(memoryLimit)) + ")");
-  options.blockLanes = lanes;
-  const double estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
-
-  BakeWriteOptions write;
-  write.bake = options;
-  write.pruneTolerance = o.prune;
-  write.allowInexact = o.allowInexact;
-  write.toolVersion = CAGEBAKE_VERSION;
-  BakeWriteResult result;
+  options.note = [&](const std::string& line) { say(o.common, line); };
+  HarmonicFileResult baked;
   {
     Progress progress(o.common, "bake: cage vertices solved", cage.vertexCount(), "iterations in the last block");
-    write.bake.progress = [&](int done, int, int iterations) {
+    options.progress = [&](int done, int, int iterations) {
       progress.counter()->store(std::size_t(done));
       progress.detail()->store(iterations);
     };
-    result = writeHarmonicBake(cage, o.cage, o.output, write);
+    baked = bakeHarmonicFile(cage, o.cage, o.output, options);
     progress.finish();
   }
-  if (!result.inexactMessage.empty()) warn(o.common, o.cage, result.inexactMessage + " (--allow-inexact: written anyway)");
+  for (const std::string& w : baked.warnings) warn(o.common, o.cage, w);
+  const BakeWriteResult& result = baked.write;
+  const int lanes = baked.blockLanes;
+  const std::string& edgeRefinement = baked.edgeRefinement;
+  const double estimate = baked.estimatedBytes;
   const HarmonicBake& bake = result.bake;
-  if (!bake.stats.refinementError.empty())
-    warn(o.common, o.cage, "the refined patch around re-entrant edges could not be built (" + bake.stats.refinementError +
-                               "); baked on the plain grid");
   const BakeGridLayout& layout = result.metadata.layout;
   struct stat st {};
   const double fileBytes = ::stat(o.output.c_str(), &st) == 0 ? double(st.st_size) : 0.0;

@@ -7,9 +7,8 @@
 #include <cstdio>
 #include <memory>
 
-#include "cagebake/bake/closed_form_reach.h"
-#include "cagebake/bake/green.h"
-#include "cagebake/bake/mean_value.h"
+#include "cagebake/bind/closed_form_bind.h"
+#include "cagebake/bind/harmonic_outside.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
@@ -34,66 +33,6 @@ struct BindOptions {
 // bind from the 128 bakes of the QMVC models: 4.2 to 4.8 bytes per byte of file, 10.5 for the
 // smallest, 9.7 MB, where the process's fixed ~50 MB dominate).
 constexpr double kBakeBytesPerFileByte = 5.0;
-// How far outside [0, 1] a bound harmonic weight may go before bind warns (resolved cages: ~0.1).
-constexpr double kWildWeightMargin = 0.5;
-
-// Harmonic weights far outside [0, 1] at points inside the cage come from the band's linear
-// extrapolation across a feature thinner than about half a voxel (docs/harmonic.md "Exterior
-// band"); say so, with the cure.
-void warnAboutWildWeights(const BindOptions& o, const BoundWeights& bound) {
-  std::size_t wild = 0;
-  double lo = 0.0, hi = 1.0;
-  const SparseRows& w = bound.vertexWeights;
-  for (std::size_t p = 0; p < w.rows(); ++p) {
-    if (bound.pointFlags[p] & kPointExtended) continue;
-    bool out = false;
-    for (std::uint64_t e = w.offsets[p]; e < w.offsets[p + 1]; ++e) {
-      lo = std::min(lo, w.values[e]);
-      hi = std::max(hi, w.values[e]);
-      out = out || w.values[e] < -kWildWeightMargin || w.values[e] > 1.0 + kWildWeightMargin;
-    }
-    wild += out;
-  }
-  if (!wild) return;
-  char range[96];
-  std::snprintf(range, sizeof range, "%.3g to %.3g", lo, hi);
-  warn(o.common, o.model,
-       std::to_string(wild) + " points inside the cage got weights outside [-0.5, 1.5] (" + range +
-           "): the cage is thinner than a voxel of the bake near them; rebake with a higher --resolution");
-}
-
-// Dense rows while computing plus the sparse copy in the file image.
-double estimateBytes(std::size_t points, std::size_t columns) {
-  return double(points) * double(columns) * (8.0 + 8.0 + 4.0) * 1.1 + double(points) * 64.0;
-}
-
-// Every value is finite, or this is a bug: never write NaN weights (points beyond the reach
-// of the closed forms are refused before they are computed).
-void requireFinite(const std::vector<double>& values, std::size_t columns, const std::string& what,
-                   const std::string& model, const std::vector<std::uint32_t>* ids = nullptr) {
-  for (std::size_t k = 0; k < values.size(); ++k)
-    if (!std::isfinite(values[k])) {
-      const std::size_t p = k / columns;
-      throw Error(ExitCode::Internal, model,
-                  "internal error: non-finite " + what + " at point " + std::to_string(ids ? (*ids)[p] : p) +
-                      " (a bug: please report it with the cage and model)");
-    }
-}
-
-// Exit 65 for the first point beyond `reach` (closed_form_reach.h).
-void requireWithinReach(const Cage& cage, const std::vector<Vec3>& at, const std::string& model, const char* method,
-                        double reach, const std::vector<std::uint32_t>* ids = nullptr) {
-  double away = 0.0;
-  const std::int64_t p = firstPointBeyondReach(cage, at, reach, &away);
-  if (p < 0) return;
-  char text[320];
-  std::snprintf(text, sizeof text,
-                "model point %zu (%g, %g, %g) is %.4g cage diagonals from the cage's centre: %s lose precision beyond %g",
-                ids ? std::size_t((*ids)[std::size_t(p)]) : std::size_t(p), at[std::size_t(p)].x, at[std::size_t(p)].y,
-                at[std::size_t(p)].z, away, method, reach);
-  throw Error(ExitCode::DataError, model, text, "check the model's units and placement against the cage");
-}
-
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
 bool isBake(const std::string& path) { return hasExtension(path, "vdb") || hasOpenVdbMagic(path); }
 
@@ -121,7 +60,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   PolygonMesh model = readMesh(o.model);
   const std::size_t points = model.points.size(), vertices = meta.cageVertices.size();
   const std::size_t columns = o.maxInfluences > 0 ? std::min<std::size_t>(vertices, std::size_t(o.maxInfluences)) : vertices;
-  const double needed = kBakeBytesPerFileByte * fileBytes(o.cage) + estimateBytes(points, columns);
+  const double needed = kBakeBytesPerFileByte * fileBytes(o.cage) + estimateClosedFormBindBytes(points, columns);
   if (needed > double(memoryLimit))
     throw Error(ExitCode::Resources, o.model,
                 "binding " + std::to_string(points) + " points from a bake of " + formatBytes(fileBytes(o.cage)) +
@@ -141,32 +80,14 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   Stopwatch bindClock;
   BoundWeights bound;
   {
+    // The runtime's bind, then (--outside mvc) mean value coordinates for the points outside
+    // (bind/harmonic_outside.h, as the Python module's bind).
     Progress progress(o.common, "bind", points);
     options.progress = progress.counter();
-    bound = bindHarmonic(bake, std::move(model), options, &report);
+    bound = bindHarmonicWithOutside(bake, std::move(model), options, &report);
     progress.finish();
   }
-  std::vector<std::uint32_t> outsidePoints;
-  for (std::size_t p = 0; p < points; ++p)
-    if (bound.pointFlags[p] & kPointExtended) outsidePoints.push_back(std::uint32_t(p));
-  if (options.outside == OutsidePolicy::Defer && !outsidePoints.empty()) {
-    // Mean value coordinates of the bake's own rest cage for the points outside.
-    const Cage cage = makeCage(TriangleMesh{meta.cageVertices, meta.cageTriangles}, o.cage);
-    std::vector<Vec3> at;
-    at.reserve(outsidePoints.size());
-    for (std::uint32_t p : outsidePoints) at.push_back(bound.model.points[p]);
-    requireWithinReach(cage, at, o.model, "mean value coordinates", kMeanValueReach, &outsidePoints);
-    const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
-    requireFinite(lambda, vertices, "mean value coordinate", o.model, &outsidePoints);
-    SparseRows rows;
-    std::vector<std::uint32_t> scratch(vertices);
-    for (std::size_t k = 0; k < at.size(); ++k)
-      appendSparsifiedRow(lambda.data() + k * vertices, vertices, options.threshold, options.maxInfluences, rows,
-                          scratch.data());
-    bound.vertexWeights = spliceRows(bound.vertexWeights, outsidePoints, rows);
-  }
   const double bindSeconds = bindClock.seconds();
-  requireFinite(bound.vertexWeights.values, 1, "harmonic weight", o.model);
   if (report.outside)
     warn(o.common, o.model,
          std::to_string(report.outside) + " points outside the cage " +
@@ -177,7 +98,8 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
          std::to_string(report.missingCorners) + " points inside the cage had a cell corner without weights in the bake "
                                                  "(renormalised over the other corners)");
 
-  warnAboutWildWeights(o, bound);
+  const std::string wild = wildWeightWarning(bound);
+  if (!wild.empty()) warn(o.common, o.model, wild);
   if (isCsvPath(o.output)) writeWeightsCsv(o.output, bound);
   else writeWeightsFile(o.output, bound);
 
@@ -241,11 +163,9 @@ int runBind(const BindOptions& o) {
   const Cage cage = loadCage(o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
   PolygonMesh model = readMesh(o.model);
-  if (green) requireWithinReach(cage, model.points, o.model, "Green coordinates", kGreenReach);
-  else requireWithinReach(cage, model.points, o.model, "mean value coordinates", kMeanValueReach);
   const std::size_t points = model.points.size();
   const std::size_t columns = cage.vertexCount() + (green ? cage.triangleCount() : 0);
-  const double needed = estimateBytes(points, columns);
+  const double needed = estimateClosedFormBindBytes(points, columns);
   if (needed > double(memoryLimit))
     throw Error(ExitCode::Resources, o.model,
                 "binding " + std::to_string(points) + " points to " + std::to_string(columns) +
@@ -253,46 +173,22 @@ int runBind(const BindOptions& o) {
                     formatBytes(double(memoryLimit)),
                 "raise --max-memory or bind the model in parts");
 
+  // The library's binds (bind/closed_form_bind.h), as the Python module's bind_mean_value and
+  // bind_green: reach check, outside policy, flags.
+  ClosedFormBindOptions options;
+  options.outside = outside == "error" ? GreenOutside::Error : GreenOutside::Extend;
+  options.modelName = o.model;
+  options.cageName = o.cage;
+  ClosedFormBindReport report;
   BoundWeights bound;
-  bound.method = green ? WeightMethod::Green : WeightMethod::MeanValue;
-  bound.cageVertices = cage.vertices;
-  bound.cageTriangles = cage.triangles;
-  bound.cageFingerprint = cageFingerprint(cage);
-  bound.pointFlags.assign(points, kPointInside);
-  std::size_t extended = 0, nearSurface = 0;
   {
     Progress progress(o.common, "bind", points);
-    if (green) {
-      const GreenCoordinates::Result r = GreenCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(r.omega, cage.vertexCount(), "Green coordinate", o.model);
-      requireFinite(r.psi, cage.triangleCount(), "Green face coordinate", o.model);
-      for (std::size_t p = 0; p < points; ++p) {
-        if (r.kinds[p] == PointKind::Outside) {
-          if (outside == "error")
-            throw Error(ExitCode::DataError, o.model,
-                        "model point " + std::to_string(p) + " is outside the cage " + o.cage,
-                        "fix the cage or bind with --outside extend");
-          bound.pointFlags[p] = kPointExtended;
-          ++extended;
-        } else if (r.kinds[p] == PointKind::NearSurface) {
-          bound.pointFlags[p] = kPointNearSurface;
-          ++nearSurface;
-        }
-        bound.vertexWeights.appendDense(r.omega.data() + p * cage.vertexCount(), cage.vertexCount());
-        bound.faceWeights.appendDense(r.psi.data() + p * cage.triangleCount(), cage.triangleCount());
-      }
-    } else {
-      const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(model.points, progress.counter());
-      requireFinite(lambda, cage.vertexCount(), "mean value coordinate", o.model);
-      for (std::size_t p = 0; p < points; ++p) {
-        bound.vertexWeights.appendDense(lambda.data() + p * cage.vertexCount(), cage.vertexCount());
-        bound.faceWeights.offsets.push_back(0);
-      }
-    }
+    options.progress = progress.counter();
+    bound = green ? bindGreen(cage, std::move(model), options, &report) : bindMeanValue(cage, std::move(model), options, &report);
     progress.finish();
   }
   const double bindSeconds = clock.seconds();
-  bound.model = std::move(model);
+  const std::size_t extended = report.extended, nearSurface = report.nearSurface;
   if (extended) warn(o.common, o.model, std::to_string(extended) + " points outside the cage were extended (--outside extend)");
 
   if (isCsvPath(o.output)) writeWeightsCsv(o.output, bound);

@@ -5,6 +5,8 @@
 #include <tbb/global_control.h>
 #include <nlohmann/json.hpp>
 
+#include "cagebake/grids/byte_size.h"
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -37,13 +39,13 @@ void say(const CommonOptions& options, const std::string& message);
 // The --json summary on stdout.
 void printJson(const CommonOptions& options, const nlohmann::json& summary);
 
-// Parses "4096", "512K", "64M", "1.5G", "2T" (powers of 1024) into bytes; throws Usage error.
 // True when `path` ends in "." + ext (case-insensitive).
 bool hasExtension(const std::string& path, const std::string& ext);
 
-std::uint64_t parseBytes(const std::string& text, const std::string& option);
-std::uint64_t defaultMemoryLimit();  // 75% of physical memory
-std::string formatBytes(double bytes);
+// --max-memory sizes (grids/byte_size.h): parseBytes, defaultMemoryLimit, formatBytes.
+using cagebake::defaultMemoryLimit;
+using cagebake::formatBytes;
+using cagebake::parseBytes;
 
 // Shows "label: 45% (n/total)" on stderr while alive, only when stderr is a terminal and
 // not --quiet. The worker advances counter(); the display thread polls it.

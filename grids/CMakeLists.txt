@@ -2,6 +2,7 @@
 # No OpenMesh here: the runtime links this alone.
 add_library(cagebake_grids
   src/atomic_file.cpp
+  src/byte_size.cpp
   src/cage.cpp
   src/input_file.cpp
   src/self_intersection.cpp
@@ -9,7 +10,7 @@ add_library(cagebake_grids
   src/triangle_geometry.cpp
   src/weights_checks.cpp
   src/weights_file.cpp)
-target_include_directories(cagebake_grids PUBLIC include)
+cagebake_public_includes(cagebake_grids ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 # cagebake_mesh_io: mesh and point-list files (CLI, bake, tests). Own readers/writers for
 # .obj .off .xyz (and writers for .ply .stl); OpenMesh for reading .ply .stl .om and writing .om.
@@ -25,3 +26,8 @@ target_link_libraries(cagebake_mesh_io PUBLIC cagebake_grids PRIVATE OpenMeshCor
 # cagebake_bake_file: the bake .vdb format (OpenVDB), shared by the baker and the runtime.
 add_library(cagebake_bake_file src/bake_file.cpp)
 target_link_libraries(cagebake_bake_file PUBLIC cagebake_grids OpenVDB::openvdb TBB::tbb)
+
+# Installed as cagebake::grids, cagebake::mesh_io, cagebake::bake_file (one header tree).
+cagebake_install_library(cagebake_grids grids HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)
+cagebake_install_library(cagebake_mesh_io mesh_io)
+cagebake_install_library(cagebake_bake_file bake_file)

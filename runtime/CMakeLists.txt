@@ -6,5 +6,9 @@ add_library(cagebake_runtime
   src/bake_samples.cpp
   src/binder.cpp
   src/harmonic_bake_file.cpp)
-target_include_directories(cagebake_runtime PUBLIC include)
+cagebake_public_includes(cagebake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb)
+
+# Installed as cagebake::runtime: its link line is grids, bake_file, OpenVDB and TBB only
+# (tests/consumer checks it).
+cagebake_install_library(cagebake_runtime runtime HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -26,6 +26,16 @@ if(TARGET cagebake_python)
     TIMEOUT 120)
 endif()
 
+# --- cagebake.bake and the closed-form binds from Python, against the CLI ---
+if(TARGET cagebake_python)
+  add_test(NAME python_bake
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_bake.py)
+  set_tests_properties(python_bake PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
+    LABELS python
+    TIMEOUT 120)
+endif()
+
 # --- unit tests ---
 add_executable(cagebake_unit_tests
   unit/test_cages.cpp
@@ -63,6 +73,20 @@ gtest_discover_tests(cagebake_cli_tests
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS cli TIMEOUT 120)
 # --- end CLI tests ---
+
+# --- install + consumer project (docs/install.md) ---
+# cmake --install into a scratch prefix, then tests/consumer (find_package(cagebake), runtime
+# only) is configured, built and run on a small bake made by the built CLI (the fixture).
+# Needs every installed target built (the default build). Label cli: ~10 s.
+add_test(NAME install_consumer_bake
+  COMMAND cagebake bake ${PROJECT_SOURCE_DIR}/examples/bar/bar_cage.obj -o ${CMAKE_BINARY_DIR}/consumer_bar24.vdb
+    --resolution 24 --quiet)
+set_tests_properties(install_consumer_bake PROPERTIES FIXTURES_SETUP consumer_bake LABELS cli TIMEOUT 60)
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/consumer_test/work
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBAKE=${CMAKE_BINARY_DIR}/consumer_bar24.vdb
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install_consumer PROPERTIES FIXTURES_REQUIRED consumer_bake LABELS cli TIMEOUT 180)
 
 # --- nightly bake tests (docs/nightly.md) ---
 # Bakes every qmvc cage, the bar example and the synthetic cages at 128, verifies, binds and

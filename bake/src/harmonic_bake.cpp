@@ -22,6 +22,11 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The interrupter's safe points: between phases and blocks, never inside a solve.
+void checkInterrupted(const HarmonicBakeOptions& options, int percent) {
+  if (options.interrupter && options.interrupter->wasInterrupted(percent)) throw Cancelled("bake cancelled");
+}
+
 // About the bounding-box centre: with the origin far away (a cage of size 1e-3 at 1e4) the
 // terms v0 . (v1 x v2) are ~1e12 and cancel to ~1e-9, so their rounding (~1e-4) would swamp the
 // volume and the memory estimate with it (a 4-vertex cage was refused as needing 52 GiB).
@@ -145,6 +150,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.repairedSegments = vox.repairedSegments;
   bake.stats.crossings = vox.boundaryValues.rows();
   bake.stats.secondsVoxelize = secondsSince(t0);
+  checkInterrupted(options, 0);
 
   t0 = std::chrono::steady_clock::now();
   const harmonic::LaplaceSystem system = harmonic::buildLaplaceSystem(vox.system);
@@ -193,6 +199,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.cuts = system.cutCount;
   bake.stats.levels = solver.levelCount();
   bake.stats.secondsSystem = secondsSince(t0);
+  checkInterrupted(options, 0);
 
   const int vertices = int(cage.vertexCount());
   const int laneWidth = harmonicBlockWidth(cage, options);
@@ -267,6 +274,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
       sink(first + l, column.data(), bake);
     }
     if (options.progress) options.progress(first + lanes, vertices, report.iterations);
+    checkInterrupted(options, int(100.0 * (first + lanes) / vertices));
   }
 
   double unityError = 0.0, linearError = 0.0;

@@ -6,14 +6,22 @@
 #include <pybind11/stl.h>
 #include <tbb/global_control.h>
 
+#include <condition_variable>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/bake/closed_form_reach.h"
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
+#include "cagebake/bind/closed_form_bind.h"
+#include "cagebake/bind/harmonic_outside.h"
+#include "cagebake/grids/byte_size.h"
+#include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
@@ -22,6 +30,7 @@
 #include "cagebake/runtime/binder.h"
 #include "cagebake/runtime/deformer.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
+#include "python_bake.h"
 
 namespace py = pybind11;
 using namespace cagebake;
@@ -145,19 +154,6 @@ OutsidePolicy parsePolicy(const std::string& outside) {
   throw py::value_error("outside must be 'nearest', 'error' or 'mvc', got '" + outside + "'");
 }
 
-// ValueError for the first point beyond the closed form's reach (closed_form_reach.h), as the
-// CLI refuses it with exit 65. ids: the points' numbers when x is a subset.
-void requireWithinReach(const Cage& cage, const std::vector<Vec3>& x, double reach, const char* method,
-                        const std::vector<std::uint32_t>* ids = nullptr) {
-  double away = 0.0;
-  const std::int64_t p = firstPointBeyondReach(cage, x, reach, &away);
-  if (p >= 0)
-    throw py::value_error("point " + std::to_string(ids ? std::int64_t((*ids)[std::size_t(p)]) : p) + " is " +
-                          std::to_string(away) +
-                          " cage diagonals from the cage's centre: " + method + " lose precision beyond " +
-                          std::to_string(static_cast<long long>(reach)));
-}
-
 Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, const std::string& outside,
              int maxInfluences, double threshold, int threads) {
   PolygonMesh model;
@@ -169,30 +165,33 @@ Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, c
   options.maxInfluences = maxInfluences;
   options.threshold = threshold;
   options.pointsName = "points";
+  options.bakeName = bake.file.path();
   Weights w;
   {
     py::gil_scoped_release release;
     const auto limit = limitThreads(threads);
-    w.bound = bindHarmonic(bake.file, std::move(model), options, &w.report);
-    if (options.outside == OutsidePolicy::Defer && w.report.outside) {
-      // The runtime reports the points outside; mean value coordinates fill them (as the CLI).
-      std::vector<std::uint32_t> outsidePoints;
-      std::vector<Vec3> at;
-      for (std::size_t p = 0; p < w.bound.pointFlags.size(); ++p)
-        if (w.bound.pointFlags[p] & kPointExtended) {
-          outsidePoints.push_back(std::uint32_t(p));
-          at.push_back(w.bound.model.points[p]);
-        }
-      const Cage cage = makeCage(TriangleMesh{w.bound.cageVertices, w.bound.cageTriangles}, bake.file.path());
-      const std::size_t V = cage.vertexCount();
-      requireWithinReach(cage, at, kMeanValueReach, "mean value coordinates", &outsidePoints);
-      const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
-      SparseRows rows;
-      std::vector<std::uint32_t> scratch(V);
-      for (std::size_t k = 0; k < at.size(); ++k)
-        appendSparsifiedRow(lambda.data() + k * V, V, threshold, maxInfluences, rows, scratch.data());
-      w.bound.vertexWeights = spliceRows(w.bound.vertexWeights, outsidePoints, rows);
-    }
+    // The CLI's bind (bind/harmonic_outside.h): outside "mvc" fills the points outside with
+    // mean value coordinates of the bake's rest cage.
+    w.bound = bindHarmonicWithOutside(bake.file, std::move(model), options, &w.report);
+  }
+  return w;
+}
+
+// bind_mean_value / bind_green: the CLI's `bind CAGE MODEL --method mvc|green`.
+Weights bindClosedForm(bool green, const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points,
+                       const py::object& faces, const std::string& outside, int threads) {
+  const Cage cage = cageOf(cageVertices, cageTriangles);
+  PolygonMesh model;
+  model.points = toPoints(points, "points");
+  setFaces(model, faces);
+  ClosedFormBindOptions options;
+  if (outside == "error") options.outside = GreenOutside::Error;
+  else if (outside != "extend") throw py::value_error("outside must be 'extend' or 'error', got '" + outside + "'");
+  Weights w;
+  {
+    py::gil_scoped_release release;
+    const auto limit = limitThreads(threads);
+    w.bound = green ? bindGreen(cage, std::move(model), options) : bindMeanValue(cage, std::move(model), options);
   }
   return w;
 }
@@ -219,6 +218,8 @@ PYBIND11_MODULE(cagebake, m) {
 
   // cagebake::Error -> Python: missing input FileNotFoundError, unwritable output OSError,
   // everything else ValueError; the message is "<file>: <what>".
+  // A bake stopped by its progress callback (or Ctrl-C: KeyboardInterrupt) writes nothing.
+  py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -355,7 +356,7 @@ PYBIND11_MODULE(cagebake, m) {
   m.def("mean_value", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
     const Cage cage = cageOf(cageVertices, cageTriangles);
     const std::vector<Vec3> x = toPoints(points, "points");
-    requireWithinReach(cage, x, kMeanValueReach, "mean value coordinates");
+    requireWithinReach(cage, x, "points", "mean value coordinates", kMeanValueReach);
     std::vector<double> lambda;
     {
       py::gil_scoped_release release;
@@ -371,7 +372,7 @@ PYBIND11_MODULE(cagebake, m) {
   m.def("green", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
     const Cage cage = cageOf(cageVertices, cageTriangles);
     const std::vector<Vec3> x = toPoints(points, "points");
-    requireWithinReach(cage, x, kGreenReach, "Green coordinates");
+    requireWithinReach(cage, x, "points", "Green coordinates", kGreenReach);
     GreenCoordinates::Result r;
     {
       py::gil_scoped_release release;
@@ -388,6 +389,72 @@ PYBIND11_MODULE(cagebake, m) {
   }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("threads") = 0,
         "Green coordinates: (omega (P, V), psi (P, T), outside (P,) bool); outside points get Lipman's exterior "
         "extension. Reproduction: omega @ V + psi @ unit_normals = points.");
+
+  m.def("bind_mean_value", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points,
+                              const py::object& faces, int threads) {
+    return bindClosedForm(false, cageVertices, cageTriangles, points, faces, "extend", threads);
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("faces") = py::none(),
+        py::arg("threads") = 0,
+        "Weights (method 'mvc') of the points for a closed triangle cage, as 'cagebake bind CAGE MODEL --method mvc'.");
+
+  m.def("bind_green", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points,
+                         const py::object& faces, const std::string& outside, int threads) {
+    return bindClosedForm(true, cageVertices, cageTriangles, points, faces, outside, threads);
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("faces") = py::none(),
+        py::arg("outside") = "extend", py::arg("threads") = 0,
+        "Weights (method 'green', face weights too) as 'cagebake bind CAGE MODEL --method green'; outside: 'extend' "
+        "(Lipman's exterior extension, flagged) or 'error' (ValueError naming the first point outside).");
+
+  // cagebake.bake(cage_vertices, cage_triangles, path, ...) and cagebake.bake(cage_path, path, ...).
+  auto bakeOptions = [](int resolution, double tolerance, int maxIterations, double prune, const py::object& maxMemory,
+                        bool allowInexact, bool edgeRefinement) {
+    HarmonicFileOptions o;
+    o.resolution = resolution;
+    o.tolerance = tolerance;
+    o.maxIterations = maxIterations;
+    o.prune = prune;
+    o.allowInexact = allowInexact;
+    o.edgeRefinement = edgeRefinement;
+    o.toolVersion = CAGEBAKE_VERSION;
+    if (py::isinstance<py::str>(maxMemory)) o.maxMemoryBytes = parseBytes(maxMemory.cast<std::string>(), "max_memory");
+    else if (!maxMemory.is_none()) {
+      const long long bytes = maxMemory.cast<long long>();
+      if (bytes < 1) throw py::value_error("max_memory must be a positive number of bytes or a size such as '2G'");
+      o.maxMemoryBytes = std::uint64_t(bytes);
+    }
+    return o;
+  };
+  const char* bakeDoc =
+      "Bakes harmonic coordinates and writes the .vdb at path, as 'cagebake bake' (the same options, checks, errors "
+      "and bytes). progress(solved, total) is called between blocks; returning False cancels (cagebake.Cancelled, "
+      "nothing written). Returns a summary dict.";
+  m.def("bake", [bakeOptions](const std::string& cagePath, const std::string& path, int resolution, double tolerance,
+                              int maxIterations, double prune, const py::object& maxMemory, bool allowInexact,
+                              bool edgeRefinement, int threads, const py::object& progress) {
+    HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
+    checkHarmonicFileOptions(path, o);
+    checkOutputWritable(path, {cagePath});
+    std::optional<Cage> cage;
+    {
+      py::gil_scoped_release release;
+      cage = loadCage(cagePath);
+    }
+    return python::bakeToFile(*cage, cagePath, cageWarnings(*cage), path, std::move(o), progress, threads);
+  }, py::arg("cage"), py::arg("path"), py::arg("resolution") = 128, py::arg("tolerance") = 1e-6,
+        py::arg("max_iterations") = 200, py::arg("prune") = 1e-9, py::arg("max_memory") = py::none(),
+        py::arg("allow_inexact") = false, py::arg("edge_refinement") = true, py::arg("threads") = 0,
+        py::arg("progress") = py::none(), bakeDoc);
+  m.def("bake", [bakeOptions](const Doubles& cageVertices, const Indices& cageTriangles, const std::string& path,
+                              int resolution, double tolerance, int maxIterations, double prune, const py::object& maxMemory,
+                              bool allowInexact, bool edgeRefinement, int threads, const py::object& progress) {
+    HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
+    checkHarmonicFileOptions(path, o);
+    const Cage cage = cageOf(cageVertices, cageTriangles);
+    return python::bakeToFile(cage, "cage", cageWarnings(cage), path, std::move(o), progress, threads);
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("path"), py::arg("resolution") = 128,
+        py::arg("tolerance") = 1e-6, py::arg("max_iterations") = 200, py::arg("prune") = 1e-9,
+        py::arg("max_memory") = py::none(), py::arg("allow_inexact") = false, py::arg("edge_refinement") = true,
+        py::arg("threads") = 0, py::arg("progress") = py::none(), bakeDoc);
 
   m.def("load_mesh", [](const std::string& path) {
     const PolygonMesh mesh = readMesh(path);

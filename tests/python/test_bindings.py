@@ -202,7 +202,7 @@ class Bindings(unittest.TestCase):
             cagebake.mean_value(BOX, BOX_TRIANGLES, np.array([centre + [1100 * diag, 0, 0]]))
         omega, psi, outside = cagebake.green(BOX, BOX_TRIANGLES, np.array([centre + [1e7 * diag, 0, 0]]))
         self.assertLess(abs(omega.sum() - 1.0), 1e-8)
-        with self.assertRaisesRegex(ValueError, "Green coordinates lose precision beyond 100000000"):
+        with self.assertRaisesRegex(ValueError, r"Green coordinates lose precision beyond 1e\+08"):
             cagebake.green(BOX, BOX_TRIANGLES, np.array([centre + [2e8 * diag, 0, 0]]))
 
     def test_meshes_and_errors(self):

@@ -10,6 +10,7 @@
 
 #include "cagebake/bake/bake_domain.h"
 #include "cagebake/bake/exterior_band.h"
+#include "cagebake/bake/interrupter.h"
 #include "cagebake/bake/mgpcg.h"
 #include "cagebake/bake/reentrant_patch.h"
 #include "cagebake/grids/cage.h"
@@ -34,6 +35,9 @@ struct HarmonicBakeOptions {
   ReentrantPatchOptions reentrant;
   // progress(vertices solved, total vertices, iterations of the last block)
   std::function<void(int, int, int)> progress;
+  // Asked after the voxelisation, after the system and after every block (then after progress);
+  // true stops the bake with Cancelled (interrupter.h). Not owned; null: never interrupted.
+  Interrupter* interrupter = nullptr;
 };
 
 struct BakeBlock {
@@ -106,7 +110,7 @@ int highestResolutionWithin(const Cage& cage, const HarmonicBakeOptions& options
 // Runs the bake. sink(vertex, values) is called once per cage vertex in vertex order, from the
 // calling thread, with bake.valued.size() values (double, valued-sample order); `bake` is
 // complete except for the reports of later vertices. Throws std::invalid_argument for bad
-// options and std::bad_alloc if memory runs out.
+// options, std::bad_alloc if memory runs out, Cancelled when options.interrupter says so.
 HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
                           const std::function<void(int, const double*, const HarmonicBake&)>& sink);
 

@@ -1,0 +1,125 @@
+// `cagebake bake` as a library call (bake_pipeline.h).
+#include "cagebake/bake/bake_pipeline.h"
+
+#include <cctype>
+#include <string>
+
+#include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/byte_size.h"
+#include "cagebake/grids/error.h"
+
+namespace cagebake {
+namespace {
+
+bool endsInVdb(const std::string& path) {
+  if (path.size() <= 4 || path[path.size() - 4] != '.') return false;
+  for (std::size_t i = 0; i < 3; ++i)
+    if (std::tolower(static_cast<unsigned char>(path[path.size() - 3 + i])) != "vdb"[i]) return false;
+  return true;
+}
+
+// The process itself (libraries, OpenVDB's and TBB's start-up: 42-46 MB measured): the bake
+// gets what it leaves of the limit.
+constexpr double kProcessBytes = 48.0 * 1024 * 1024;
+
+struct MemoryPlan {
+  HarmonicBakeOptions options;  // blockLanes and refineReentrant decided
+  std::string edgeRefinement;
+  double estimate = 0.0;
+};
+
+[[noreturn]] void refuseForMemory(const Cage& cage, const std::string& cageName, const BakeDomain& domain,
+                                  const HarmonicBakeOptions& options, double fixedBytes, double limit) {
+  HarmonicBakeOptions single = options;
+  single.blockLanes = 1;
+  const double least = double(estimateHarmonicBakeBytes(cage, domain, single)) + fixedBytes;
+  const double budget = limit - kProcessBytes;
+  const int fitting = budget > 0.0 ? highestResolutionWithin(cage, options, budget) : 0;
+  throw Error(ExitCode::Resources, cageName,
+              "a bake at resolution " + std::to_string(options.resolution) + " (" + std::to_string(domain.dims[0]) + " x " +
+                  std::to_string(domain.dims[1]) + " x " + std::to_string(domain.dims[2]) + " samples, " +
+                  std::to_string(cage.vertexCount()) + " weight grids) needs about " + formatBytes(least) +
+                  " even solving one cage vertex at a time, over the limit of " + formatBytes(limit),
+              fitting > 0 ? "--resolution " + std::to_string(fitting) +
+                                " fits (memory grows with the cube of the resolution), or raise --max-memory"
+                          : std::string("raise --max-memory: not even --resolution " + std::to_string(kMinResolution) + " fits"));
+}
+
+// Blocks of fewer cage vertices need less memory (the weights do not change): the widest that
+// fits the limit; the re-entrant-edge patch only improves accuracy, so it goes first.
+MemoryPlan planMemory(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o) {
+  MemoryPlan plan;
+  HarmonicBakeOptions& options = plan.options;
+  options.resolution = o.resolution;
+  options.tolerance = o.tolerance;
+  options.maxIterations = o.maxIterations;
+  options.refineReentrant = o.edgeRefinement;
+  plan.edgeRefinement = o.edgeRefinement ? "on" : "off";
+  const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
+  auto note = [&](const std::string& line) {
+    if (o.note) o.note(line);
+  };
+  const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
+  const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;  // grids + process
+  const double withPatch = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
+  if (options.refineReentrant && withPatch > limit) {
+    note("memory: no refined patch around re-entrant edges (with it the bake would need about " + formatBytes(withPatch) +
+         ", over the limit of " + formatBytes(limit) + ")");
+    options.refineReentrant = false;
+    plan.edgeRefinement = "dropped for memory";
+  }
+  const double widest = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
+  const int lanes = widestBlockWithin(cage, domain, options, fixedBytes, limit);
+  if (lanes == 0) refuseForMemory(cage, cageName, domain, options, fixedBytes, limit);
+  const int requested = harmonicBlockWidth(cage, options);
+  if (lanes < requested)
+    note("memory: solving " + (lanes == 1 ? std::string("one cage vertex") : std::to_string(lanes) + " cage vertices") +
+         " at a time (blocks of " + std::to_string(requested) + " would need about " + formatBytes(widest) +
+         ", over the limit of " + formatBytes(limit) + ")");
+  options.blockLanes = lanes;
+  plan.estimate = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
+  return plan;
+}
+
+}  // namespace
+
+void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptions& o) {
+  if (!endsInVdb(output))
+    throw Error(ExitCode::Usage, output, "a bake is written as OpenVDB: the output must end in .vdb");
+  if (!(o.tolerance > 0.0 && o.tolerance < 1.0))
+    throw Error(ExitCode::Usage, "--tolerance", "must be in (0, 1), got " + std::to_string(o.tolerance));
+  if (o.resolution < kMinResolution || o.resolution > kMaxResolution)
+    throw Error(ExitCode::Usage, "--resolution",
+                "must be in [" + std::to_string(kMinResolution) + ", " + std::to_string(kMaxResolution) + "], got " +
+                    std::to_string(o.resolution));
+  if (o.maxIterations < 1) throw Error(ExitCode::Usage, "--max-iterations", "must be >= 1");
+  if (!(o.prune >= 0.0 && o.prune < 1e-3)) throw Error(ExitCode::Usage, "--prune", "must be in [0, 1e-3)");
+}
+
+HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& o) {
+  checkHarmonicFileOptions(output, o);
+  checkOutputWritable(output, {cageName});
+  MemoryPlan plan = planMemory(cage, cageName, o);
+
+  HarmonicFileResult result;
+  result.blockLanes = plan.options.blockLanes;
+  result.edgeRefinement = plan.edgeRefinement;
+  result.estimatedBytes = plan.estimate;
+  BakeWriteOptions write;
+  write.bake = plan.options;
+  write.bake.progress = o.progress;
+  write.bake.interrupter = o.interrupter;
+  write.pruneTolerance = o.prune;
+  write.allowInexact = o.allowInexact;
+  write.toolVersion = o.toolVersion;
+  result.write = writeHarmonicBake(cage, cageName, output, write);
+  if (!result.write.inexactMessage.empty())
+    result.warnings.push_back(result.write.inexactMessage + " (--allow-inexact: written anyway)");
+  if (!result.write.bake.stats.refinementError.empty())
+    result.warnings.push_back("the refined patch around re-entrant edges could not be built (" +
+                              result.write.bake.stats.refinementError + "); baked on the plain grid");
+  return result;
+}
+
+}  // namespace cagebake

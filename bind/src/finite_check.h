@@ -1,0 +1,22 @@
+// Shared by the binds of this library: finite checks and dense-to-sparse rows.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cagebake/grids/weights.h"
+
+namespace cagebake::detail {
+
+// Every value is finite, or this is a bug: never write NaN weights (points beyond the reach of
+// the closed forms are refused before they are computed). Error(Internal) naming the point.
+void requireFinite(const std::vector<double>& values, std::size_t columns, const std::string& what,
+                   const std::string& model, const std::vector<std::uint32_t>* ids = nullptr);
+
+// rows x columns row-major values as sparse rows keeping every entry that is not exactly zero
+// (SparseRows::appendDense for each row), sized once and filled in parallel.
+SparseRows denseToRows(const double* values, std::size_t rows, std::size_t columns);
+
+}  // namespace cagebake::detail

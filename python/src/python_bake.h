@@ -1,0 +1,25 @@
+// cagebake.bake(): the CLI's bake pipeline (bake_pipeline.h) run on a worker thread while the
+// calling thread, holding the GIL only to call back, reports progress and cancels.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+#include <string>
+#include <vector>
+
+#include "cagebake/bake/bake_pipeline.h"
+#include "cagebake/grids/cage.h"
+
+namespace cagebake::python {
+
+// Runs bakeHarmonicFile(cage, cageName, path, options) with the GIL released. progress (None
+// or a callable) is called as progress(vertices_solved, total) from the calling thread, with
+// the GIL held, at each of the bake's safe points (interrupter.h); returning False cancels,
+// and so does an exception it raises (re-raised here) or Ctrl-C (KeyboardInterrupt).
+// A cancelled bake raises cagebake.Cancelled (or the callback's exception) and writes nothing.
+// Returns the summary dict documented in docs/python.md.
+pybind11::dict bakeToFile(const Cage& cage, const std::string& cageName, std::vector<std::string> warnings,
+                          const std::string& path, HarmonicFileOptions options, const pybind11::object& progress,
+                          int threads);
+
+}  // namespace cagebake::python
