@@ -55,9 +55,9 @@ BoundWeights bindMeanValue(const Cage& cage, PolygonMesh model, const ClosedForm
   requireWithinReach(cage, model.points, options.modelName, "mean value coordinates", kMeanValueReach);
   const std::size_t points = model.points.size(), V = cage.vertexCount();
   BoundWeights bound = startBinding(cage, WeightMethod::MeanValue, points);
-  const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(model.points, options.progress);
+  std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(model.points, options.progress);
   detail::requireFinite(lambda, V, "mean value coordinate", options.modelName);
-  bound.vertexWeights = detail::denseToRows(lambda.data(), points, V);
+  bound.vertexWeights = detail::denseToRows(std::move(lambda), points, V);
   bound.faceWeights.offsets.assign(points + 1, 0);
   bound.model = std::move(model);
   if (report) *report = {};
@@ -70,7 +70,7 @@ BoundWeights bindGreen(const Cage& cage, PolygonMesh model, const ClosedFormBind
   requireWithinReach(cage, model.points, options.modelName, "Green coordinates", kGreenReach);
   const std::size_t points = model.points.size(), V = cage.vertexCount(), T = cage.triangleCount();
   BoundWeights bound = startBinding(cage, WeightMethod::Green, points);
-  const GreenCoordinates::Result r = GreenCoordinates(cage).evaluate(model.points, options.progress);
+  GreenCoordinates::Result r = GreenCoordinates(cage).evaluate(model.points, options.progress);
   detail::requireFinite(r.omega, V, "Green coordinate", options.modelName);
   detail::requireFinite(r.psi, T, "Green face coordinate", options.modelName);
   ClosedFormBindReport counts;
@@ -87,8 +87,8 @@ BoundWeights bindGreen(const Cage& cage, PolygonMesh model, const ClosedFormBind
       ++counts.nearSurface;
     }
   }
-  bound.vertexWeights = detail::denseToRows(r.omega.data(), points, V);
-  bound.faceWeights = detail::denseToRows(r.psi.data(), points, T);
+  bound.vertexWeights = detail::denseToRows(std::move(r.omega), points, V);
+  bound.faceWeights = detail::denseToRows(std::move(r.psi), points, T);
   bound.model = std::move(model);
   if (report) *report = counts;
   return bound;

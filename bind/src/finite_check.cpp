@@ -18,7 +18,8 @@ void requireFinite(const std::vector<double>& values, std::size_t columns, const
     }
 }
 
-SparseRows denseToRows(const double* values, std::size_t rows, std::size_t columns) {
+SparseRows denseToRows(std::vector<double>&& dense, std::size_t rows, std::size_t columns) {
+  const double* values = dense.data();
   SparseRows out;
   out.offsets.assign(rows + 1, 0);
   // Two passes, each parallel over rows: count the non-zeros, then (after the prefix sum)
@@ -32,6 +33,14 @@ SparseRows denseToRows(const double* values, std::size_t rows, std::size_t colum
   });
   for (std::size_t p = 0; p < rows; ++p) out.offsets[p + 1] += out.offsets[p];
   out.columns.resize(out.offsets[rows]);
+  if (out.offsets[rows] == rows * columns) {  // no zero: the columns repeat 0..columns-1
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t p = r.begin(); p != r.end(); ++p)
+        for (std::size_t k = 0; k < columns; ++k) out.columns[p * columns + k] = std::uint32_t(k);
+    });
+    out.values = std::move(dense);
+    return out;
+  }
   out.values.resize(out.offsets[rows]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t p = r.begin(); p != r.end(); ++p) {
