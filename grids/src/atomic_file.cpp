@@ -146,15 +146,11 @@ void AtomicOutput::commit() {
 }
 
 void writeFileAtomically(const std::string& path, std::string_view bytes, const std::string& failure) {
-  writeFileAtomically(path, std::vector<std::string_view>{bytes}, failure);
-}
-
-void writeFileAtomically(const std::string& path, const std::vector<std::string_view>& pieces, const std::string& failure) {
   AtomicOutput output(path);
   {
     std::ofstream file(output.temporaryPath(), std::ios::binary);
     if (!file) throw Error(ExitCode::CannotCreate, path, std::string("cannot create: ") + std::strerror(errno));
-    for (const std::string_view piece : pieces) file.write(piece.data(), static_cast<std::streamsize>(piece.size()));
+    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     file.close();
     if (file.fail()) throw Error(ExitCode::CannotCreate, path, failure);
   }

@@ -4,9 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <deque>
 #include <fstream>
-#include <string_view>
 #include <limits>
 
 #include "cagebake/grids/atomic_file.h"
@@ -37,27 +35,22 @@ std::uint64_t bodyBytes(const Header& h) {
 }
 
 // Writes little-endian values into a byte buffer with a running checksum.
-// The file as a list of pieces: small copies for the header's scalars, views of the arrays
-// themselves (no copy of the weights: a Green bind of the Ogre writes 110 MB).
 class Writer {
  public:
   void raw(const void* p, std::size_t n) {
     if (n == 0) return;
-    owned_.emplace_back(static_cast<const char*>(p), n);
-    pieces_.emplace_back(owned_.back());
+    const auto* c = static_cast<const char*>(p);
+    buffer_.insert(buffer_.end(), c, c + n);
   }
   void u32(std::uint32_t v) { raw(&v, 4); }
   void u64(std::uint64_t v) { raw(&v, 8); }
   void f64(double v) { raw(&v, 8); }
   template <class T>
-  void array(const std::vector<T>& v) {
-    if (!v.empty()) pieces_.emplace_back(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-  }
-  const std::vector<std::string_view>& pieces() const { return pieces_; }
+  void array(const std::vector<T>& v) { raw(v.data(), v.size() * sizeof(T)); }
+  std::vector<char>& buffer() { return buffer_; }
 
  private:
-  std::deque<std::string> owned_;  // stable addresses for the views
-  std::vector<std::string_view> pieces_;
+  std::vector<char> buffer_;
 };
 
 class Reader {
@@ -157,10 +150,10 @@ void writeWeightsFile(const std::string& path, const BoundWeights& w) {
   }
   out.array(w.pointFlags);
   detail::Crc32 crc;
-  for (const std::string_view piece : out.pieces()) crc.update(piece.data(), piece.size());
+  crc.update(out.buffer().data(), out.buffer().size());
   out.u32(crc.value());
 
-  writeFileAtomically(path, out.pieces(), "write failed (disk full?)");
+  writeFileAtomically(path, std::string_view(out.buffer().data(), out.buffer().size()), "write failed (disk full?)");
 }
 
 BoundWeights readWeightsFile(const std::string& path) {

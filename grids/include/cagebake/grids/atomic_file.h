@@ -38,8 +38,6 @@ class AtomicOutput {
 // CannotCreate "cannot create: <reason>" when the temporary cannot be opened, `failure` when
 // the write or the close fails (a full disk, a file-size limit); nothing is left behind.
 void writeFileAtomically(const std::string& path, std::string_view bytes, const std::string& failure);
-// The same for the concatenation of `pieces` (written in order, without joining them first).
-void writeFileAtomically(const std::string& path, const std::vector<std::string_view>& pieces, const std::string& failure);
 
 // A directory this run created for its outputs (verify --report DIR). Unless keep() is called,
 // the destructor removes the files committed into it (add()) and then the directory; the signal
