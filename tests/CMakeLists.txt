@@ -77,16 +77,22 @@ gtest_discover_tests(cagebake_cli_tests
 # --- install + consumer project (docs/install.md) ---
 # cmake --install into a scratch prefix, then tests/consumer (find_package(cagebake), runtime
 # only) is configured, built and run on a small bake made by the built CLI (the fixture).
-# Needs every installed target built (the default build). Label cli: ~10 s.
-add_test(NAME install_consumer_bake
-  COMMAND cagebake bake ${PROJECT_SOURCE_DIR}/examples/bar/bar_cage.obj -o ${CMAKE_BINARY_DIR}/consumer_bar24.vdb
-    --resolution 24 --quiet)
-set_tests_properties(install_consumer_bake PROPERTIES FIXTURES_SETUP consumer_bake LABELS cli TIMEOUT 60)
-add_test(NAME install_consumer
-  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/consumer_test/work
-    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBAKE=${CMAKE_BINARY_DIR}/consumer_bar24.vdb
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-set_tests_properties(install_consumer PROPERTIES FIXTURES_REQUIRED consumer_bake LABELS cli TIMEOUT 180)
+# Needs every installed target built (the default build). Label cli: ~10 s. Not in sanitizer
+# builds: the consumer is a plain build, and instrumented libraries need the sanitizer runtime
+# linked first (the plain Release build tests the install).
+if(NOT CAGEBAKE_SANITIZE AND NOT CAGEBAKE_FUZZ)
+  add_test(NAME install_consumer_bake
+    COMMAND cagebake bake ${PROJECT_SOURCE_DIR}/examples/bar/bar_cage.obj -o ${CMAKE_BINARY_DIR}/consumer_bar24.vdb
+      --resolution 24 --quiet)
+  set_tests_properties(install_consumer_bake PROPERTIES FIXTURES_SETUP consumer_bake LABELS cli TIMEOUT 60)
+  add_test(NAME install_consumer
+    COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/consumer_test/work
+      -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBAKE=${CMAKE_BINARY_DIR}/consumer_bar24.vdb
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+  set_tests_properties(install_consumer PROPERTIES FIXTURES_REQUIRED consumer_bake LABELS cli TIMEOUT 180)
+else()
+  message(STATUS "cagebake: install_consumer not registered in a sanitizer build (the Release build runs it)")
+endif()
 
 # --- nightly bake tests (docs/nightly.md) ---
 # Bakes every qmvc cage, the bar example and the synthetic cages at 128, verifies, binds and
