@@ -49,7 +49,7 @@ int runBake(const BakeOptions& o) {
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 
-  const Cage cage = loadCage(o.cage);
+  const Cage cage = loadCageAndWarn(o.common, o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
   options.note = [&](const std::string& line) { say(o.common, line); };
   HarmonicFileResult baked;

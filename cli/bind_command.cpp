@@ -13,6 +13,7 @@
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/number_text.h"
 #include "cagebake/grids/weights_checks.h"
 #include "cagebake/grids/weights_file.h"
 #include "cagebake/runtime/binder.h"
@@ -57,7 +58,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
 
   // Cheap checks first: the metadata (format, version, cage), then the model.
   const BakeMetadata meta = readHarmonicBakeMetadata(o.cage);
-  PolygonMesh model = readMesh(o.model);
+  PolygonMesh model = readMeshAndWarn(o.common, o.model);
   const std::size_t points = model.points.size(), vertices = meta.cageVertices.size();
   const std::size_t columns = o.maxInfluences > 0 ? std::min<std::size_t>(vertices, std::size_t(o.maxInfluences)) : vertices;
   const double needed = kBakeBytesPerFileByte * fileBytes(o.cage) + estimateClosedFormBindBytes(points, columns);
@@ -160,9 +161,9 @@ int runBind(const BindOptions& o) {
   const std::uint64_t memoryLimit = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage, o.model});
 
-  const Cage cage = loadCage(o.cage);
+  const Cage cage = loadCageAndWarn(o.common, o.cage);
   for (const std::string& w : cageWarnings(cage)) warn(o.common, o.cage, w);
-  PolygonMesh model = readMesh(o.model);
+  PolygonMesh model = readMeshAndWarn(o.common, o.model);
   const std::size_t points = model.points.size();
   const std::size_t columns = cage.vertexCount() + (green ? cage.triangleCount() : 0);
   const double needed = estimateClosedFormBindBytes(points, columns);

@@ -8,6 +8,7 @@
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 #include "finite_check.h"
 
 namespace cagebake {
@@ -39,9 +40,10 @@ void requireWithinReach(const Cage& cage, const std::vector<Vec3>& at, const std
   if (p < 0) return;
   char text[320];
   std::snprintf(text, sizeof text,
-                "model point %zu (%g, %g, %g) is %.4g cage diagonals from the cage's centre: %s lose precision beyond %g",
-                ids ? std::size_t((*ids)[std::size_t(p)]) : std::size_t(p), at[std::size_t(p)].x, at[std::size_t(p)].y,
-                at[std::size_t(p)].z, away, method, reach);
+                "model point %zu (%s, %s, %s) is %s cage diagonals from the cage's centre: %s lose precision beyond %s",
+                ids ? std::size_t((*ids)[std::size_t(p)]) : std::size_t(p), formatDouble(at[std::size_t(p)].x, 6).c_str(),
+                formatDouble(at[std::size_t(p)].y, 6).c_str(), formatDouble(at[std::size_t(p)].z, 6).c_str(),
+                formatDouble(away, 4).c_str(), method, formatDouble(reach, 6).c_str());
   throw Error(ExitCode::DataError, modelName, text, "check the model's units and placement against the cage");
 }
 

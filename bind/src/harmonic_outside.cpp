@@ -8,6 +8,7 @@
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/bind/closed_form_bind.h"
 #include "cagebake/grids/cage.h"
+#include "cagebake/grids/number_text.h"
 #include "finite_check.h"
 
 namespace cagebake {
@@ -67,8 +68,7 @@ std::string wildWeightWarning(const BoundWeights& bound) {
   double lo = 0.0, hi = 1.0;
   const std::size_t wild = countWildWeights(bound, kWildWeightMargin, &lo, &hi);
   if (!wild) return {};
-  char range[96];
-  std::snprintf(range, sizeof range, "%.3g to %.3g", lo, hi);
+  const std::string range = formatDouble(lo, 3) + " to " + formatDouble(hi, 3);
   return std::to_string(wild) + " points inside the cage got weights outside [-0.5, 1.5] (" + range +
          "): the cage is thinner than a voxel of the bake near them; rebake with a higher --resolution";
 }

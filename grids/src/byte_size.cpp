@@ -2,22 +2,23 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string_view>
 #include <cstdio>
 #include <stdexcept>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/number_text.h"
 
 namespace cagebake {
 
 std::uint64_t parseBytes(const std::string& text, const std::string& option) {
+  // The longest prefix that is a number (as std::stod took it), in the C locale's syntax.
   std::size_t used = 0;
   double value = 0.0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
+  for (std::size_t n = std::min<std::size_t>(text.size(), 64); n > 0 && used == 0; --n)
+    if (parseDouble(std::string_view(text).substr(0, n), value)) used = n;
   double scale = 1.0;
   const std::string unit = text.substr(used);
   if (unit.empty() || unit == "B") scale = 1.0;

@@ -435,11 +435,14 @@ PYBIND11_MODULE(cagebake, m) {
     checkHarmonicFileOptions(path, o);
     checkOutputWritable(path, {cagePath});
     std::optional<Cage> cage;
+    MeshReadReport report;  // the reader's warnings (skipped OBJ statements), as the CLI's
     {
       py::gil_scoped_release release;
-      cage = loadCage(cagePath);
+      cage = loadCage(cagePath, &report);
     }
-    return python::bakeToFile(*cage, cagePath, cageWarnings(*cage), path, std::move(o), progress, threads);
+    std::vector<std::string> warnings = report.warnings;
+    for (const std::string& w : cageWarnings(*cage)) warnings.push_back(w);
+    return python::bakeToFile(*cage, cagePath, std::move(warnings), path, std::move(o), progress, threads);
   }, py::arg("cage"), py::arg("path"), py::arg("resolution") = 128, py::arg("tolerance") = 1e-6,
         py::arg("max_iterations") = 200, py::arg("prune") = 1e-9, py::arg("max_memory") = py::none(),
         py::arg("allow_inexact") = false, py::arg("edge_refinement") = true, py::arg("threads") = 0,
@@ -457,9 +460,16 @@ PYBIND11_MODULE(cagebake, m) {
         py::arg("threads") = 0, py::arg("progress") = py::none(), bakeDoc);
 
   m.def("load_mesh", [](const std::string& path) {
-    const PolygonMesh mesh = readMesh(path);
+    MeshReadReport report;
+    const PolygonMesh mesh = readMesh(path, &report);
+    // What the read skipped (an OBJ's statements cagebake does not use) as a Python
+    // UserWarning, "<file>: skipped N statements ..." (an error where warnings are errors).
+    for (const std::string& w : report.warnings)
+      if (PyErr_WarnEx(PyExc_UserWarning, (path + ": " + w).c_str(), 1) != 0) throw py::error_already_set();
     return py::make_tuple(fromPoints(mesh.points), facesOf(mesh));
-  }, py::arg("path"), "Reads a mesh or point list: (points (N, 3), faces as a list of index arrays).");
+  }, py::arg("path"),
+        "Reads a mesh or point list: (points (N, 3), faces as a list of index arrays). Statements of an OBJ that "
+        "cagebake does not use are skipped with one UserWarning.");
 
   m.def("save_mesh", [](const std::string& path, const Doubles& points, const py::object& faces) {
     PolygonMesh mesh;
