@@ -5,6 +5,7 @@ add_library(cagebake_runtime
   src/deformer.cpp
   src/bake_samples.cpp
   src/binder.cpp
+  src/surface_blend.cpp
   src/harmonic_bake_file.cpp)
 target_include_directories(cagebake_runtime PUBLIC include)
 target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb)

@@ -39,7 +39,8 @@ add_executable(cagebake_unit_tests
   unit/bake_file_test.cpp
   unit/runtime_test_bake.cpp
   unit/runtime_bake_file_test.cpp
-  unit/runtime_binder_test.cpp)
+  unit/runtime_binder_test.cpp
+  unit/runtime_surface_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids GTest::gtest_main TBB::tbb)
 # The verify library (docs/verify.md): checks, slices, pictures.
 target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)

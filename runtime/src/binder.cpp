@@ -13,6 +13,7 @@
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/triangle_geometry.h"
+#include "surface_blend.h"
 
 namespace cagebake {
 namespace {
@@ -114,7 +115,7 @@ struct ChunkOut {
   std::vector<double> values;
   std::vector<std::uint8_t> flags;
   std::vector<std::uint32_t> outside;
-  std::size_t nearSurface = 0, missingCorners = 0, exactTests = 0;
+  std::size_t nearSurface = 0, missingCorners = 0, exactTests = 0, blendCapped = 0;
 };
 
 constexpr std::size_t kChunk = 256;
@@ -205,6 +206,7 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
       throw Error(ExitCode::DataError, options.pointsName, "model point " + std::to_string(p) + " is not finite");
   const std::size_t width = options.maxInfluences > 0 ? std::min<std::size_t>(V, std::size_t(options.maxInfluences)) : V;
 
+  const detail::CageSurfaceIndex surface(L, bake.metadata().cageVertices, bake.metadata().cageTriangles);
   const std::size_t chunks = (P + kChunk - 1) / kChunk;
   std::vector<ChunkOut> out(chunks);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -230,31 +232,20 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
         bool haveRow = true;
         if (inside) {
           std::fill(acc.begin(), acc.end(), 0.0);
-          bool near = false, missing = false, any = false;
-          for (int c = 0; c < 8; ++c) {
-            if (!(cell.t[c] > 0.0)) continue;
-            const std::int64_t row = s.rowAt(cell.base[0] + (c & 1), cell.base[1] + ((c >> 1) & 1), cell.base[2] + (c >> 2));
-            if (row < 0) {
-              missing = near = true;
-              continue;
-            }
-            if (!s.rowInside[std::size_t(row)]) near = true;
-            any = true;
-            const double t = cell.t[c];
-            const float* w = s.weights(row);
-            double* a = acc.data();
-            for (std::size_t i = 0; i < V; ++i) a[i] += t * double(w[i]);
-          }
-          if (near) {
+          detail::SurfacePoint closest;
+          if (surface.closest(x, closest)) {
+            // Within delta of the cage: exact hats at the surface, blended inwards.
             flag = kPointNearSurface;
             ++o.nearSurface;
-          }
-          if (missing) ++o.missingCorners;
-          if (!any) {
-            // Inside the cage, but no corner of its cell has weights (a feature thinner than
-            // a voxel): the nearest inside sample's.
-            const float* w = s.weights(s.nearestInsideRow(indexPosition(L, x)));
-            for (std::size_t i = 0; i < V; ++i) acc[i] = double(w[i]);
+            if (!detail::addNearSurfaceWeights(s, surface, x, closest, acc.data())) ++o.blendCapped;
+          } else if (detail::addTrilinearWeights(s, x, 1.0, acc.data()) < 1.0 - 1e-9) {
+            // At least delta deep every corner is an interior sample; kept for damaged or
+            // inconsistent bakes: the valued corners renormalised, else the nearest inside sample.
+            ++o.missingCorners;
+            if (std::all_of(acc.begin(), acc.end(), [](double v) { return v == 0.0; })) {
+              const float* w = s.weights(s.nearestInsideRow(indexPosition(L, x)));
+              for (std::size_t i = 0; i < V; ++i) acc[i] = double(w[i]);
+            }
           }
         } else {
           o.outside.push_back(std::uint32_t(p));
@@ -296,6 +287,7 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
     rep.nearSurface += o.nearSurface;
     rep.missingCorners += o.missingCorners;
     rep.exactTests += o.exactTests;
+    rep.blendCapped += o.blendCapped;
   }
   rep.outside = b.outsidePoints.size();
   if (rep.outside) rep.firstOutside = b.outsidePoints.front();

@@ -45,3 +45,16 @@ add_dependencies(cagebake_bench_runtime cagebake)
 # Run: build/bin/cagebake_wos CAGE X,Y,Z [X,Y,Z ...] [--walks N] [--epsilon E]
 add_executable(cagebake_wos harmonic_wos.cpp)
 target_link_libraries(cagebake_wos PRIVATE cagebake_mesh_io TBB::tbb nlohmann_json::nlohmann_json)
+
+# Harmonic weights near the cage (docs/runtime.md "Near the surface"): built by default, not
+# registered with ctest, not run by CI. Bakes the four QMVC cages (or the cages given) at 64 and
+# 128 with the CLI once (kept in build/bench-bakes), measures the hat error on the faces, min w,
+# partition of unity and linear precision of bind against plain trilinear sampling, and the
+# bind time of the four models. Run: build/bin/cagebake_bench_surface [--points N] [CAGE ...]
+add_executable(cagebake_bench_surface surface_bench.cpp)
+target_link_libraries(cagebake_bench_surface PRIVATE cagebake_runtime cagebake_mesh_io TBB::tbb)
+target_compile_definitions(cagebake_bench_surface PRIVATE
+  CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc"
+  CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
+  CAGEBAKE_BIN="$<TARGET_FILE:cagebake>")
+add_dependencies(cagebake_bench_surface cagebake)

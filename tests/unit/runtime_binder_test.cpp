@@ -152,7 +152,9 @@ TEST(RuntimeBinder, VoxelCentresGiveTheStoredValues) {
     const double present = sampleBakeWeights(s, x, a.data());
     EXPECT_NEAR(present, 1.0, 1e-12);
     for (std::size_t v = 0; v < V; ++v) ASSERT_NEAR(a[v], double(s.weights(std::int64_t(r))[v]), 1e-12) << r;
-    if (s.rowInside[r]) {
+    // Bound weights are the stored ones only at least delta (2 voxels) deep; nearer the cage
+    // they are blended towards the hat values (runtime_surface_test.cpp).
+    if (s.rowInside[r] && testing::distanceToSurface(b.cage, x) > 2.0 * L.voxelSize * (1 + 1e-9)) {
       centres.push_back(x);
       rows.push_back(std::int64_t(r));
     }
@@ -161,6 +163,7 @@ TEST(RuntimeBinder, VoxelCentresGiveTheStoredValues) {
   HarmonicBindOptions options;
   options.threshold = 0.0;
   const HarmonicBinding bound = bindHarmonicPoints(b.file, centres, options);
+  EXPECT_GT(centres.size(), 100u);
   for (std::size_t p = 0; p < centres.size(); ++p) {
     const float* w = s.weights(rows[p]);
     double sum = 0.0;
@@ -301,7 +304,8 @@ TEST(RuntimeBinder, MaxInfluencesKeepsTheLargestAndRenormalises) {
     const HarmonicBinding cut = bindHarmonicPoints(b.file, points, options);
     for (std::size_t p = 0; p < points.size(); ++p) {
       const auto n = cut.weights.offsets[p + 1] - cut.weights.offsets[p];
-      ASSERT_EQ(n, std::size_t(k));
+      const auto nonZero = full.weights.offsets[p + 1] - full.weights.offsets[p];  // fewer near the surface
+      ASSERT_EQ(n, std::min(nonZero, std::size_t(k)));
       double sum = 0.0, smallestKept = HUGE_VAL;
       for (auto q = cut.weights.offsets[p]; q < cut.weights.offsets[p + 1]; ++q) {
         sum += cut.weights.values[q];

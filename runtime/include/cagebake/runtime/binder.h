@@ -14,13 +14,25 @@
 //                 surface does not touch, the sign of cage.sdf at its corner (the bake's exact
 //                 classification); in a cell it may touch (BakeSamples::cellCutAt), the winding
 //                 number itself
-//   a_i      =  sum_c t_c w_i(c)                        (corners with t_c > 0 and weights)
+//   a_i      =  sum_c t_c w_i(c)        when x is at least delta = 2 voxels from the cage (all
+//                                        8 corners are then interior samples)
+//   a        =  (1 - s) h(p) + s a(y)   within delta of the cage ("near the surface"): p the
+//               closest point of the cage, h(p) its hat weights (barycentric on its triangle),
+//               y = p + min(delta, L) (x - p)/|x - p| (L: where that ray meets the cage again),
+//               s = |x - p| / |y - p|, a(y) the hat weights at the hit when L < delta, else
+//               the same rule at y (recursively, at most 8 levels; then trilinear at y)
 //   kept     =  { i : |a_i| >= threshold * |sum_j a_j| }, then the maxInfluences largest |a_i|
 //               (ties: the smaller vertex index)
 //   w_i      =  a_i / sum_{j in kept} a_j  for i in kept   (so sum w = 1 to rounding)
 //
-// An inside point whose cell has no corner with weights (a feature thinner than a voxel) takes
-// the nearest inside sample's weights. Points outside follow HarmonicBindOptions::outside:
+// Guarantees inside (before sparsification): a = h(x) on the cage (to rounding), sum a = 1 and
+// sum a_i v_i = x to the bake's accuracy at interior samples (1e-6, 1e-5 x diagonal; measured
+// ~1e-7, ~1e-8), a_i >= the smallest stored interior weight (>= -1e-7), continuous across
+// d = delta; across the medial axis near convex cage edges the closest point jumps and so can
+// a, by O(delta / edge length) (measured in docs/runtime.md).
+//
+// A deep inside point whose cell has no corner with weights (a damaged bake only) takes the
+// nearest inside sample's weights. Points outside follow HarmonicBindOptions::outside:
 //   Error    - Error(DataError, pointsName, "model point P is outside the cage ...") naming
 //              the first one (smallest index);
 //   Nearest  - the stored weights of the nearest inside sample (BakeSamples::nearestInsideRow),
@@ -68,8 +80,9 @@ struct HarmonicBinding {
 struct HarmonicBindReport {
   std::size_t points = 0;
   std::size_t outside = 0;        // classified outside (whatever the policy did)
-  std::size_t nearSurface = 0;    // inside, with a cell corner that is not an inside sample
-  std::size_t missingCorners = 0; // inside, with a cell corner that has no weights (renormalised)
+  std::size_t nearSurface = 0;    // inside, within delta of the cage (blended, flag kPointNearSurface)
+  std::size_t missingCorners = 0; // inside, deeper, with a cell corner without weights (a damaged bake)
+  std::size_t blendCapped = 0;    // near the surface, blend stopped at its level cap (trilinear there)
   std::size_t exactTests = 0;     // classified by the winding number (near the surface)
   std::size_t firstOutside = 0;   // valid when outside > 0
   double seconds = 0.0;

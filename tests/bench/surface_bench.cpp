@@ -1,0 +1,252 @@
+// cagebake_bench_surface [--data DIR] [--bakes DIR] [--repeat N] [--points N] [CAGE.obj ...]
+//
+// Bound harmonic weights near the cage (docs/runtime.md "Near the surface"), on the four QMVC
+// cages (or the cages given) baked at 64 and 128 with the real CLI (kept in the bakes
+// directory and reused). Per bake, at points on the cage faces (random faces, anywhere / within
+// 1e-3 barycentric of an edge / of a vertex, moved inside by up to 1e-6 x diagonal), points
+// within a voxel of the faces, edges and vertices, and random inside points:
+//   max |w - hat| on the faces, min w, max |sum w - 1|, max |sum w v - x| / diagonal
+// for `bind` (threshold 0, every weight) and, for comparison, the plain trilinear weights
+// (sampleBakeWeights over the valued corners, normalised: the previous bind's rule). Then the
+// bind time of each QMVC model from its bake (default options, best of N, 1 and 2 threads)
+// against the plain trilinear sampling of the same points. Not registered with ctest.
+#include <sys/stat.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cagebake/grids/cage.h"
+#include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/triangle_geometry.h"
+#include "cagebake/runtime/binder.h"
+#include "cagebake/runtime/harmonic_bake_file.h"
+
+#ifndef CAGEBAKE_BENCH_DATA_DIR
+#define CAGEBAKE_BENCH_DATA_DIR "."
+#endif
+#ifndef CAGEBAKE_BENCH_BAKE_DIR
+#define CAGEBAKE_BENCH_BAKE_DIR "."
+#endif
+#ifndef CAGEBAKE_BIN
+#define CAGEBAKE_BIN "cagebake"
+#endif
+
+namespace {
+
+using namespace cagebake;
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+bool exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string stem(const std::string& path) {
+  std::string s = path.substr(path.find_last_of('/') + 1);
+  return s.substr(0, s.find_last_of('.'));
+}
+
+double distanceToCage(const Cage& cage, const Vec3& x) {
+  double best = HUGE_VAL;
+  Vec3 bary;
+  for (const Triangle& t : cage.triangles)
+    best = std::min(best, norm(x - closestPointOnTriangle(x, cage.vertices[t[0]], cage.vertices[t[1]], cage.vertices[t[2]], bary)));
+  return best;
+}
+
+struct Probe {
+  Vec3 x;
+  int kind;             // 0 on a face, 1 within a voxel, 2 random inside
+  std::uint32_t triangle;
+  Vec3 bary;            // kind 0: the hat weights on the triangle
+};
+
+// Points as described above; every one inside (winding number > 1/2).
+std::vector<Probe> probes(const Cage& cage, double voxel, std::size_t count, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<std::array<double, 4>> scratch;
+  std::vector<Probe> out;
+  const auto inside = [&](const Vec3& x) { return windingNumber(cage.vertices, cage.triangles, x, scratch) > 0.5; };
+  for (int kind = 0; kind < 2; ++kind)
+    for (int mode = 0; mode < 3; ++mode)
+      for (std::size_t n = 0; n < count; ++n) {
+        const auto t = std::uint32_t(rng() % cage.triangleCount());
+        double b[3];
+        if (mode == 0) {
+          double a = u(rng), c = u(rng);
+          if (a + c > 1) a = 1 - a, c = 1 - c;
+          b[0] = 1 - a - c, b[1] = a, b[2] = c;
+        } else {
+          const int k = int(rng() % 3), k2 = (k + 1) % 3;
+          b[k] = 1e-3 * u(rng);
+          b[k2] = mode == 2 ? 1e-3 * u(rng) : (1 - b[k]) * u(rng);
+          b[3 - k - k2] = 1 - b[k] - b[k2];
+        }
+        const Triangle& tri = cage.triangles[t];
+        const Vec3 &v0 = cage.vertices[tri[0]], &v1 = cage.vertices[tri[1]], &v2 = cage.vertices[tri[2]];
+        const Vec3 p = b[0] * v0 + b[1] * v1 + b[2] * v2;
+        const double depth = kind == 0 ? 1e-6 * cage.diagonal * std::max(1e-3, u(rng)) : voxel * u(rng);
+        const Vec3 x = p - depth * triangleNormal(v0, v1, v2);
+        if (inside(x) && distanceToCage(cage, x) > 1e-9 * cage.diagonal) out.push_back({x, kind, t, {b[0], b[1], b[2]}});
+      }
+  const Vec3 lo = cage.boundsMin, hi = cage.boundsMax;
+  for (std::size_t n = 0, tries = 0; n < 2 * count && tries < 200 * count; ++tries) {
+    const Vec3 x{lo.x + (hi.x - lo.x) * u(rng), lo.y + (hi.y - lo.y) * u(rng), lo.z + (hi.z - lo.z) * u(rng)};
+    if (inside(x)) out.push_back({x, 2, 0, {}}), ++n;
+  }
+  return out;
+}
+
+struct Figures {
+  double hat = 0.0, minW = 0.0, unity = 0.0, linear = 0.0;
+};
+
+void accumulate(Figures& f, const Cage& cage, const Probe& p, const double* w) {
+  const std::size_t V = cage.vertexCount();
+  double sum = 0.0;
+  Vec3 y;
+  for (std::size_t i = 0; i < V; ++i) {
+    sum += w[i];
+    y += w[i] * cage.vertices[i];
+    f.minW = std::min(f.minW, w[i]);
+  }
+  f.unity = std::max(f.unity, std::fabs(sum - 1.0));
+  f.linear = std::max(f.linear, norm(y - p.x) / cage.diagonal);
+  if (p.kind != 0) return;
+  const Triangle& t = cage.triangles[p.triangle];
+  for (std::size_t i = 0; i < V; ++i) {
+    double hat = 0.0;
+    for (int k = 0; k < 3; ++k)
+      if (t[std::size_t(k)] == i) hat += p.bary[k];
+    f.hat = std::max(f.hat, std::fabs(w[i] - hat));
+  }
+}
+
+void measureBake(const std::string& name, int resolution, const std::string& bakePath, std::size_t count) {
+  const HarmonicBakeFile bake = HarmonicBakeFile::open(bakePath);
+  TriangleMesh mesh{bake.metadata().cageVertices, bake.metadata().cageTriangles};
+  const Cage cage = makeCage(std::move(mesh), bakePath);
+  const std::size_t V = cage.vertexCount();
+  const std::vector<Probe> ps = probes(cage, bake.layout().voxelSize, count, 17u + unsigned(resolution));
+  std::vector<Vec3> xs;
+  for (const Probe& p : ps) xs.push_back(p.x);
+  HarmonicBindOptions options;
+  options.threshold = 0.0;
+  options.outside = OutsidePolicy::Defer;
+  HarmonicBindReport report;
+  const HarmonicBinding bound = bindHarmonicPoints(bake, xs, options, &report);
+  Figures after, before;
+  std::vector<double> dense(V), raw(V);
+  std::size_t outside = 0;
+  for (std::size_t p = 0; p < ps.size(); ++p) {
+    if (bound.flags[p] & kPointExtended) {
+      ++outside;
+      continue;
+    }
+    std::fill(dense.begin(), dense.end(), 0.0);
+    for (auto k = bound.weights.offsets[p]; k < bound.weights.offsets[p + 1]; ++k) dense[bound.weights.columns[k]] = bound.weights.values[k];
+    accumulate(after, cage, ps[p], dense.data());
+    const double present = sampleBakeWeights(bake.samples(), xs[p], raw.data());
+    for (double& r : raw) r /= present;
+    accumulate(before, cage, ps[p], raw.data());
+  }
+  std::printf("| %s | %d | %zu | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %zu | %zu / %zu |\n", name.c_str(),
+              resolution, ps.size() - outside, after.hat, before.hat, after.minW, before.minW, after.unity, before.unity,
+              after.linear, before.linear, report.nearSurface, report.blendCapped, outside);
+}
+
+double bestOf(int repeat, const std::function<void()>& f) {
+  double best = HUGE_VAL;
+  for (int r = 0; r < repeat; ++r) {
+    const double t0 = now();
+    f();
+    best = std::min(best, now() - t0);
+  }
+  return best;
+}
+
+void timeBind(const std::string& name, const std::string& bakePath, const std::string& modelPath, int repeat) {
+  const HarmonicBakeFile bake = HarmonicBakeFile::open(bakePath);
+  const PolygonMesh model = readMesh(modelPath);
+  std::vector<double> row(bake.vertexCount());
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    HarmonicBindReport report;
+    const double bind = bestOf(repeat, [&] { bindHarmonic(bake, model, HarmonicBindOptions{}, &report); });
+    const double plain =
+        threads == 1 ? bestOf(repeat, [&] { for (const Vec3& x : model.points) sampleBakeWeights(bake.samples(), x, row.data()); }) : NAN;
+    std::printf("| %s | %d | %zu | %zu | %.4f | %.4f |\n", name.c_str(), threads, model.points.size(), report.nearSurface, bind, plain);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data = CAGEBAKE_BENCH_DATA_DIR, bakes = CAGEBAKE_BENCH_BAKE_DIR;
+  int repeat = 5;
+  std::size_t count = 1000;
+  std::vector<std::string> cages;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--data" && i + 1 < argc) data = argv[++i];
+    else if (a == "--bakes" && i + 1 < argc) bakes = argv[++i];
+    else if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--points" && i + 1 < argc) count = std::size_t(std::max(1, std::atoi(argv[++i])));
+    else if (!a.empty() && a[0] != '-') cages.push_back(a);
+    else {
+      std::fprintf(stderr, "usage: %s [--data DIR] [--bakes DIR] [--repeat N] [--points N] [CAGE ...]\n", argv[0]);
+      return 64;
+    }
+  }
+  const bool qmvc = cages.empty();
+  const char* models[] = {"Ogre", "ManHead", "SpikyBox", "WireSphere"};
+  if (qmvc)
+    for (const char* m : models) cages.push_back(data + "/" + m + "_Cage.obj");
+  try {
+    if (std::system(("mkdir -p " + quoted(bakes)).c_str()) != 0) throw std::runtime_error("cannot create " + bakes);
+    std::printf("| cage | resolution | points inside | max \\|w - hat\\| on faces (bind / trilinear) | min w | max \\|sum w - 1\\| | "
+                "max linear error / diagonal | near the surface | capped or outside |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    for (const std::string& cagePath : cages) {
+      if (!exists(cagePath)) {
+        std::fprintf(stderr, "skipping %s: not found\n", cagePath.c_str());
+        continue;
+      }
+      for (int resolution : {64, 128}) {
+        const std::string bakePath = bakes + "/" + stem(cagePath) + "-" + std::to_string(resolution) + ".vdb";
+        if (!exists(bakePath)) {
+          const std::string cmd = std::string(CAGEBAKE_BIN) + " bake " + quoted(cagePath) + " -o " + quoted(bakePath) +
+                                  " --resolution " + std::to_string(resolution) + " --quiet";
+          if (std::system(cmd.c_str()) != 0) throw std::runtime_error("bake failed: " + cmd);
+        }
+        measureBake(stem(cagePath), resolution, bakePath, count);
+      }
+    }
+    if (qmvc) {
+      std::printf("\n| model (bake at 128) | threads | vertices | near the surface | bind (s) | plain trilinear sampling (s) |\n| --- | ---: | ---: | ---: | ---: | ---: |\n");
+      for (const char* m : models) {
+        const std::string bakePath = bakes + "/" + std::string(m) + "_Cage-128.vdb";
+        if (exists(bakePath)) timeBind(m, bakePath, data + "/" + m + ".obj", repeat);
+      }
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cagebake_bench_surface: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

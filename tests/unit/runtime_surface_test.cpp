@@ -1,0 +1,295 @@
+// Bound harmonic weights near the cage (runtime/binder.h, docs/runtime.md "Near the surface"):
+// the hat values on the cage faces, >= 0 everywhere inside, partition of unity and linear
+// precision, continuity across the blend boundary, on convex and non-convex cages.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "cagebake/grids/triangle_geometry.h"
+#include "cagebake/runtime/binder.h"
+#include "runtime_test_bake.h"
+#include "test_cages.h"
+
+namespace cagebake {
+namespace {
+
+using testing::TestBake;
+using testing::testBake;
+
+struct SurfaceCase {
+  const char* name;
+  TriangleMesh mesh;
+  int resolution;
+};
+
+// Convex (cube, octahedron, tetrahedron) and non-convex (L prism: a re-entrant edge; U prism:
+// limbs 0.05 apart, under 2 voxels; blob: curved, concave and convex) cages.
+std::vector<SurfaceCase> surfaceCases() {
+  return {{"cube", testing::cubeMesh(), 24},          {"octahedron", testing::octahedronMesh(), 32},
+          {"tetrahedron", testing::tetrahedronMesh(), 32}, {"l_prism", testing::lPrismMesh(), 32},
+          {"u_prism", testing::uPrismMesh(), 32},     {"blob162", testing::blobMesh(3), 24}};
+}
+
+// A point of the cage and its hat weights (the barycentric coordinates on its triangle).
+struct OnFace {
+  Vec3 point;
+  std::uint32_t triangle;
+  Vec3 bary;
+};
+
+// Random points of random faces: `mode` 0 anywhere on the face, 1 within 1e-3 (barycentric)
+// of an edge, 2 within 1e-3 of a vertex.
+std::vector<OnFace> facePoints(const Cage& cage, std::size_t count, int mode, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<OnFace> out;
+  for (std::size_t n = 0; n < count; ++n) {
+    const auto t = std::uint32_t(rng() % cage.triangleCount());
+    double b[3];
+    if (mode == 0) {
+      double a = u(rng), c = u(rng);
+      if (a + c > 1) a = 1 - a, c = 1 - c;
+      b[0] = 1 - a - c, b[1] = a, b[2] = c;
+    } else {
+      const int k = int(rng() % 3);
+      b[k] = 1e-3 * u(rng);
+      const int k2 = (k + 1) % 3;
+      b[k2] = mode == 2 ? 1e-3 * u(rng) : (1 - b[k]) * u(rng);
+      b[3 - k - k2] = 1 - b[k] - b[k2];
+    }
+    const Triangle& tri = cage.triangles[t];
+    const Vec3 p = b[0] * cage.vertices[tri[0]] + b[1] * cage.vertices[tri[1]] + b[2] * cage.vertices[tri[2]];
+    out.push_back({p, t, {b[0], b[1], b[2]}});
+  }
+  return out;
+}
+
+Vec3 inwardNormal(const Cage& cage, std::uint32_t t) {
+  const Triangle& tri = cage.triangles[t];
+  return -triangleNormal(cage.vertices[tri[0]], cage.vertices[tri[1]], cage.vertices[tri[2]]);
+}
+
+std::vector<double> denseRow(const SparseRows& w, std::size_t p, std::size_t V) {
+  std::vector<double> d(V, 0.0);
+  for (auto k = w.offsets[p]; k < w.offsets[p + 1]; ++k) d[w.columns[k]] = w.values[k];
+  return d;
+}
+
+HarmonicBinding bindAll(const TestBake& b, const std::vector<Vec3>& points) {
+  HarmonicBindOptions options;
+  options.threshold = 0.0;  // every weight, so the figures are of the full rows
+  options.outside = OutsidePolicy::Defer;
+  return bindHarmonicPoints(b.file, points, options);
+}
+
+TEST(RuntimeSurface, WeightsOnTheCageAreTheHatValues) {
+  for (const SurfaceCase& c : surfaceCases()) {
+    const TestBake& b = testBake(c.name, c.mesh, c.resolution);
+    const std::size_t V = b.cage.vertexCount();
+    std::mt19937_64 rng(41);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Vec3> points;
+    std::vector<OnFace> faces;
+    for (int mode = 0; mode < 3; ++mode)
+      for (const OnFace& f : facePoints(b.cage, 400, mode, 40 + unsigned(mode))) {
+        // Up to 1e-6 x diagonal inside (the bar's "on the face").
+        const Vec3 x = f.point + (1e-6 * b.cage.diagonal * std::max(1e-3, u(rng))) * inwardNormal(b.cage, f.triangle);
+        if (testing::windingNumber(b.cage, x) < 0.5) continue;  // beside a re-entrant edge: outside
+        points.push_back(x);
+        faces.push_back(f);
+      }
+    ASSERT_GT(points.size(), 1000u) << c.name;
+    const HarmonicBinding bound = bindAll(b, points);
+    double worst = 0.0, worstBefore = 0.0;
+    std::vector<double> raw(V);
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      ASSERT_FALSE(bound.flags[p] & kPointExtended) << c.name << " point " << p;
+      std::vector<double> hat(V, 0.0);
+      for (int k = 0; k < 3; ++k) hat[b.cage.triangles[faces[p].triangle][std::size_t(k)]] += faces[p].bary[k];
+      const std::vector<double> w = denseRow(bound.weights, p, V);
+      const double present = sampleBakeWeights(b.file.samples(), points[p], raw.data());
+      for (std::size_t i = 0; i < V; ++i) {
+        worst = std::max(worst, std::fabs(w[i] - hat[i]));
+        worstBefore = std::max(worstBefore, std::fabs(raw[i] / present - hat[i]));
+      }
+    }
+    EXPECT_LE(worst, 1e-4) << c.name;
+    std::printf("[ figures  ] %s at %d: max |w - hat| on the faces %.2e (plain trilinear: %.2e), %zu points\n", c.name,
+                c.resolution, worst, worstBefore, points.size());
+  }
+}
+
+TEST(RuntimeSurface, WeightsInsideAreNonNegativeAndReproduceThePoint) {
+  for (const SurfaceCase& c : surfaceCases()) {
+    const TestBake& b = testBake(c.name, c.mesh, c.resolution);
+    const std::size_t V = b.cage.vertexCount();
+    const double h = b.file.layout().voxelSize;
+    std::vector<Vec3> points = testing::samplePoints(b.cage, 1000, true, 0.0, 50);
+    std::mt19937_64 rng(51);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    // Within one voxel of the faces, edges and vertices (and up to 3 voxels: the blend's
+    // inner boundary at 2).
+    for (int mode = 0; mode < 3; ++mode)
+      for (const OnFace& f : facePoints(b.cage, 700, mode, 52 + unsigned(mode))) {
+        const double depth = (mode == 0 && u(rng) < 0.3 ? 3.0 : 1.0) * h * u(rng);
+        const Vec3 x = f.point + depth * inwardNormal(b.cage, f.triangle);
+        if (testing::windingNumber(b.cage, x) > 0.5 && testing::distanceToSurface(b.cage, x) > 1e-9 * b.cage.diagonal)
+          points.push_back(x);
+      }
+    const HarmonicBinding bound = bindAll(b, points);
+    double minW = 0.0, maxUnity = 0.0, maxLinear = 0.0, minBefore = 0.0;
+    std::size_t inside = 0;
+    std::vector<double> raw(V);
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      if (bound.flags[p] & kPointExtended) continue;  // the bake's inside test disagrees within 1e-9: none expected
+      ++inside;
+      double sum = 0.0;
+      Vec3 y;
+      for (auto k = bound.weights.offsets[p]; k < bound.weights.offsets[p + 1]; ++k) {
+        const double w = bound.weights.values[k];
+        ASSERT_TRUE(std::isfinite(w));
+        minW = std::min(minW, w);
+        sum += w;
+        y += w * b.cage.vertices[bound.weights.columns[k]];
+      }
+      maxUnity = std::max(maxUnity, std::fabs(sum - 1.0));
+      maxLinear = std::max(maxLinear, norm(y - points[p]) / b.cage.diagonal);
+      const double present = sampleBakeWeights(b.file.samples(), points[p], raw.data());
+      for (double r : raw) minBefore = std::min(minBefore, r / present);
+    }
+    EXPECT_EQ(inside, points.size()) << c.name;
+    EXPECT_GE(minW, -1e-7) << c.name;
+    EXPECT_LE(maxUnity, 1e-12) << c.name;
+    EXPECT_LE(maxLinear, 1e-5) << c.name;
+    std::printf("[ figures  ] %s at %d: min w %.2e (plain trilinear %.2e), max |sum w - 1| %.2e, linear error / "
+                "diagonal %.2e, %zu points\n",
+                c.name, c.resolution, minW, minBefore, maxUnity, maxLinear, points.size());
+  }
+}
+
+double maxDifference(const std::vector<double>& a, const std::vector<double>& b) {
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(a[i] - b[i]));
+  return d;
+}
+
+// Across the blend's inner boundary (distance delta = 2 voxels, where the plain trilinear
+// weights take over) and at the surface (where the hats do), a tiny step changes the weights by
+// a tiny amount.
+TEST(RuntimeSurface, WeightsAreContinuousAcrossTheBlendBoundaryAndAtTheSurface) {
+  for (const SurfaceCase& c : surfaceCases()) {
+    const TestBake& b = testBake(c.name, c.mesh, c.resolution);
+    const std::size_t V = b.cage.vertexCount();
+    const double delta = 2.0 * b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
+    std::vector<Vec3> points;
+    std::vector<OnFace> faces;
+    for (const OnFace& f : facePoints(b.cage, 600, 0, 60)) {
+      const Vec3 n = inwardNormal(b.cage, f.triangle);
+      const Vec3 in = f.point + (delta - eta) * n, out = f.point + (delta + eta) * n;
+      // Only where f.point is the closest point of the cage to both (the face's own line).
+      if (std::fabs(testing::distanceToSurface(b.cage, in) - (delta - eta)) > 1e-3 * eta ||
+          std::fabs(testing::distanceToSurface(b.cage, out) - (delta + eta)) > 1e-3 * eta)
+        continue;
+      if (testing::windingNumber(b.cage, in) < 0.5) continue;
+      points.insert(points.end(), {in, out, f.point + eta * n, f.point + 2.0 * eta * n});
+      faces.push_back(f);
+    }
+    ASSERT_GT(faces.size(), 50u) << c.name;
+    const HarmonicBinding bound = bindAll(b, points);
+    double boundaryJump = 0.0, surfaceJump = 0.0;
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const auto w = [&](std::size_t k) { return denseRow(bound.weights, 4 * f + k, V); };
+      EXPECT_TRUE(bound.flags[4 * f] & kPointNearSurface) << c.name;
+      EXPECT_FALSE(bound.flags[4 * f + 1] & kPointNearSurface) << c.name;
+      boundaryJump = std::max(boundaryJump, maxDifference(w(0), w(1)));
+      surfaceJump = std::max(surfaceJump, maxDifference(w(2), w(3)));
+    }
+    // Weights change by at most ~|grad w| x step: 2 eta / voxel ~ 1e-7 here.
+    EXPECT_LE(boundaryJump, 1e-6) << c.name;
+    EXPECT_LE(surfaceJump, 1e-6) << c.name;
+    std::printf("[ figures  ] %s at %d: largest change over a step of %.0e x diagonal: %.2e across the blend boundary, "
+                "%.2e at the surface (%zu faces points)\n",
+                c.name, c.resolution, eta / b.cage.diagonal, boundaryJump, surfaceJump, faces.size());
+  }
+}
+
+}  // namespace
+}  // namespace cagebake
+namespace cagebake {
+namespace {
+
+// Random pairs x, x + step (1e-9 x diagonal, random direction) within 2.5 voxels of the faces,
+// edges and vertices: the weights move by ~|grad w| x step, nowhere by a jump.
+TEST(RuntimeSurface, WeightsAreContinuousNearTheSurface) {
+  for (const SurfaceCase& c : surfaceCases()) {
+    const TestBake& b = testBake(c.name, c.mesh, c.resolution);
+    const std::size_t V = b.cage.vertexCount();
+    const double h = b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
+    std::mt19937_64 rng(70);
+    std::uniform_real_distribution<double> u(0.0, 1.0), g(-1.0, 1.0);
+    std::vector<Vec3> points;
+    for (int mode = 0; mode < 3; ++mode)
+      for (const OnFace& f : facePoints(b.cage, 3000, mode, 71 + unsigned(mode))) {
+        const Vec3 x = f.point + (2.0 * h * u(rng)) * inwardNormal(b.cage, f.triangle) + (0.5 * h) * Vec3{g(rng), g(rng), g(rng)};
+        const Vec3 step = eta * normalized(Vec3{g(rng), g(rng), g(rng)});
+        if (testing::windingNumber(b.cage, x) < 0.5 || testing::windingNumber(b.cage, x + step) < 0.5) continue;
+        points.insert(points.end(), {x, x + step});
+      }
+    ASSERT_GT(points.size(), 4000u) << c.name;
+    const HarmonicBinding bound = bindAll(b, points);
+    double worst = 0.0;
+    for (std::size_t p = 0; p + 1 < points.size(); p += 2)
+      worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+    EXPECT_LE(worst, 1e-5) << c.name;
+    std::printf("[ figures  ] %s at %d: largest change over a random step of 1e-9 x diagonal near the surface: %.2e "
+                "(%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
+  }
+}
+
+// The medial surface of a cage edge (points equally near both faces) is where the closest point
+// jumps from one face to the other. The first level averages both faces' lines, so there is
+// no jump on convex and L-shaped cages; deeper levels (y's own closest point) still switch
+// where two faces are within 2 voxels of y: up to 6.7e-3 on the blob at 24, 7.6e-4 beside the
+// U prism's slot (docs/runtime.md).
+TEST(RuntimeSurface, MedialSurfacesOfCageEdgesShowNoJumpOnSimpleCages) {
+  for (const SurfaceCase& c : surfaceCases()) {
+    const TestBake& b = testBake(c.name, c.mesh, c.resolution);
+    const std::size_t V = b.cage.vertexCount();
+    const double h = b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
+    std::vector<Vec3> points;
+    const auto& T = b.cage.triangles;
+    for (std::size_t t1 = 0; t1 < T.size(); ++t1)
+      for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
+        std::uint32_t shared[2];
+        int n = 0;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j)
+            if (T[t1][std::size_t(i)] == T[t2][std::size_t(j)] && n < 2) shared[n++] = T[t1][std::size_t(i)];
+        if (n != 2) continue;
+        const Vec3 nA = inwardNormal(b.cage, std::uint32_t(t1)), nB = inwardNormal(b.cage, std::uint32_t(t2));
+        if (dot(nA, nB) > 0.999) continue;  // the two halves of a quad
+        const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
+        const Vec3 e = 0.5 * (b.cage.vertices[shared[0]] + b.cage.vertices[shared[1]]);
+        for (double depth : {0.1, 0.3, 0.5, 0.7, 0.9, 1.2, 1.6}) {
+          const Vec3 x = e + (depth * h) * bisector;
+          if (testing::windingNumber(b.cage, x) < 0.5) continue;
+          points.insert(points.end(), {x + eta * across, x - eta * across});
+        }
+      }
+    ASSERT_GT(points.size(), 40u) << c.name;
+    const HarmonicBinding bound = bindAll(b, points);
+    double worst = 0.0;
+    for (std::size_t p = 0; p + 1 < points.size(); p += 2)
+      worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+    const bool simple = std::string(c.name) != "u_prism" && std::string(c.name) != "blob162";
+    EXPECT_LE(worst, simple ? 1e-6 : 2e-2) << c.name;
+    std::printf("[ figures  ] %s at %d: largest change across the medial surface of an edge (step 2e-9 x diagonal): %.2e "
+                "(%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
+  }
+}
+
+}  // namespace
+}  // namespace cagebake
