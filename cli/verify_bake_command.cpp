@@ -11,6 +11,8 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "cagebake/runtime/binder.h"
+#include "cagebake/runtime/harmonic_bake_file.h"
 #include "cagebake/verify/bake_report.h"
 #include "verify_bake.h"
 
@@ -175,7 +177,13 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   std::optional<ModelFigures> model;
   if (!o.model.empty()) {
     const PolygonMesh mesh = readMesh(o.model);
-    model = measureModel(table, cage, o.model, mesh.points);
+    // The weights bind gives the points (the same runtime call, every weight kept).
+    HarmonicBindOptions bindOptions;
+    bindOptions.threshold = 0.0;
+    bindOptions.outside = OutsidePolicy::Defer;
+    bindOptions.pointsName = o.model;
+    const HarmonicBinding bound = bindHarmonicPoints(HarmonicBakeFile::open(file), mesh.points, bindOptions);
+    model = measureModel(table, cage, o.model, mesh.points, BoundRows{&bound.weights, &bound.flags});
     for (BakeCheck& c : modelChecks(*model, th)) checks.push_back(std::move(c));
   }
   std::optional<GoldenFigures> golden;
@@ -286,7 +294,10 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                   {"outside_fraction", model->outsideFraction},
                   {"max_linear_error_relative", model->maxLinearError},
                   {"worst_linear_point", model->worstLinearPoint},
-                  {"max_raw_unity_error", model->maxRawUnityError}};
+                  {"max_raw_unity_error", model->maxRawUnityError},
+                  {"min_weight", model->minWeight},
+                  {"min_weight_point", model->minWeightPoint},
+                  {"max_unity_error", model->maxUnityError}};
   if (golden)
     j["against"] = {{"file", golden->file},
                     {"same_layout", golden->sameLayout},

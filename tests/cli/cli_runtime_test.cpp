@@ -260,7 +260,9 @@ TEST_F(CliRuntime, OgreFromASmallBake) {
   EXPECT_EQ(j["points"], 26155);
   EXPECT_EQ(j["points_outside"], 90);  // the same 90 vertices as Green's winding number
   EXPECT_LE(j["vertex_weight_nonzeros"].get<long>(), 16 * 26155);  // at most 16 per vertex
-  EXPECT_GT(j["vertex_weight_nonzeros"].get<long>(), 15 * 26155);
+  // Vertices within 2 voxels of the cage have fewer (the hats of their faces and few interior
+  // rows): 14.8 per vertex on average at 40.
+  EXPECT_GT(j["vertex_weight_nonzeros"].get<long>(), 14 * 26155);
   const RunResult posed = run({"deform", w, qmvc + "/Ogre_Cage_Deformed.obj", "-o", path("posed.obj")});
   ASSERT_EQ(posed.exitCode, 0) << posed.describe();
   const std::vector<Point> model = parseObjVertices(readFile(qmvc + "/Ogre.obj"));
@@ -271,12 +273,14 @@ TEST_F(CliRuntime, OgreFromASmallBake) {
   EXPECT_EQ(maxDifference(parseXyz(readFile(path("rest.xyz"))), model), 0.0);
 }
 
-// A box 1000 x 1 x 1 turned off the axes (0.064 voxel thick at 64): its band still extrapolates
-// far near the inside points (weights -1.14 .. 1.15 at this point), and bind says so. A flat
+// A box 1000 x 1 x 1 turned off the axes (0.064 voxel thick at 64): its band extrapolates far
+// near the inside points (trilinear weights -1.14 .. 1.15 at this point, and bind warned); bind
+// now blends the exact hat values of the two walls across the rod (it is thinner than the
+// 2-voxel blend everywhere), so the weights are in [0, 1] and there is no warning. A flat
 // bipyramid (200 rim vertices of radius 0.5, apexes +-0.01) at 64 did the same (-26.8 .. 25.1,
 // walk on spheres 0 .. 0.6) until the wall pass: the weights there are now 0.045 / 0.029 on the
 // apexes, as walk on spheres gives, and bind does not warn.
-TEST_F(CliRuntime, BindWarnsAboutWeightsFarOutsideTheUnitInterval) {
+TEST_F(CliRuntime, BindKeepsWeightsInsideThinPartsInTheUnitInterval) {
   TestMesh box;
   box.vertices = {{0, 0, 0},
                   {0.58475076390053959, -0.70587894221168512, 0.39975175179084343},
@@ -291,10 +295,23 @@ TEST_F(CliRuntime, BindWarnsAboutWeightsFarOutsideTheUnitInterval) {
   const std::string rod = input("rod.obj", box.obj()), rodBake = path("rod.vdb");
   ASSERT_EQ(run({"bake", rod, "-o", rodBake, "--resolution", "64", "--quiet"}).exitCode, 0);
   const std::string inRod = input("in_rod.xyz", "-370.73063549079262 -665.0876387261842 -632.04176567476134\n");
-  const RunResult wild = run({"bind", rodBake, inRod, "-o", path("in_rod.cbw")});
+  const RunResult wild = run({"bind", rodBake, inRod, "-o", path("in_rod.csv")});
   ASSERT_EQ(wild.exitCode, 0) << wild.describe();
-  EXPECT_NE(wild.err.find("1 points inside the cage got weights outside [-0.5, 1.5]"), std::string::npos) << wild.err;
-  EXPECT_NE(wild.err.find("rebake with a higher --resolution"), std::string::npos) << wild.err;
+  EXPECT_EQ(wild.err.find("outside [-0.5, 1.5]"), std::string::npos) << wild.err;
+  {
+    const std::string text = readFile(path("in_rod.csv"));
+    const char* at = text.c_str() + text.find('\n') + 1;
+    double w = 0.0, sum = 0.0;
+    int n = 0, used = 0;
+    while (std::sscanf(at, "%lf%n", &w, &used) == 1) {
+      EXPECT_GE(w, 0.0);
+      EXPECT_LE(w, 1.0);
+      sum += w, ++n, at += used;
+      if (*at == ',') ++at;
+    }
+    EXPECT_EQ(n, 8) << text;
+    EXPECT_NEAR(sum, 1.0, 1e-12);
+  }
 
   const auto bipyramid = [](double h) {
     TestMesh m;

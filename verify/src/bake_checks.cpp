@@ -156,19 +156,22 @@ int trilinearWeights(const BakeGridTable& t, const Vec3& x, std::vector<double>&
 
 bool insideCage(const Cage& cage, const Vec3& x) { return windingNumber(cage.vertices, cage.triangles, x) > 0.5; }
 
-ModelFigures measureModel(const BakeGridTable& t, const Cage& cage, const std::string& file, const std::vector<Vec3>& points) {
+ModelFigures measureModel(const BakeGridTable& t, const Cage& cage, const std::string& file, const std::vector<Vec3>& points,
+                          const BoundRows& bound) {
   ModelFigures m;
   m.file = file;
   m.points = points.size();
   const std::vector<Vec3> centred = centredVertices(cage);
   const Vec3 centre = boxCentre(cage);
+  const bool haveRows = bound.weights && bound.flags && bound.weights->rows() == points.size() && bound.flags->size() == points.size();
   // Per point: 0 outside, 1 inside without data, 2 covered (linear error and raw unity set).
   std::vector<std::uint8_t> state(points.size(), 0);
-  std::vector<double> linear(points.size(), 0.0), unity(points.size(), 0.0);
+  std::vector<double> linear(points.size(), 0.0), unity(points.size(), 0.0), lowest(points.size(), 0.0), sums(points.size(), 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
     std::vector<double> raw, normalised;
     for (std::size_t p = r.begin(); p < r.end(); ++p) {
-      if (!insideCage(cage, points[p])) continue;
+      const bool inside = haveRows ? !((*bound.flags)[p] & kPointExtended) : insideCage(cage, points[p]);
+      if (!inside) continue;
       if (trilinearWeights(t, points[p], raw, normalised) == 0) {
         state[p] = 1;
         continue;
@@ -177,6 +180,14 @@ ModelFigures measureModel(const BakeGridTable& t, const Cage& cage, const std::s
       double sum = 0.0;
       for (double w : raw) sum += w;
       unity[p] = std::abs(sum - 1.0);
+      if (haveRows) {
+        const SparseRows& w = *bound.weights;
+        std::fill(normalised.begin(), normalised.end(), 0.0);
+        double total = 0.0;
+        for (auto k = w.offsets[p]; k < w.offsets[p + 1]; ++k) normalised[w.columns[k]] = w.values[k], total += w.values[k];
+        sums[p] = std::abs(total - 1.0);
+      }
+      lowest[p] = *std::min_element(normalised.begin(), normalised.end());
       linear[p] = linearResidual(normalised.data(), centred, points[p] - centre) / cage.diagonal;
     }
   });
@@ -189,6 +200,8 @@ ModelFigures measureModel(const BakeGridTable& t, const Cage& cage, const std::s
     }
     if (!(linear[p] <= m.maxLinearError)) m.maxLinearError = linear[p], m.worstLinearPoint = p;
     if (!(unity[p] <= m.maxRawUnityError)) m.maxRawUnityError = unity[p];
+    if (!(lowest[p] >= m.minWeight)) m.minWeight = lowest[p], m.minWeightPoint = p;
+    if (!(sums[p] <= m.maxUnityError)) m.maxUnityError = sums[p];
   }
   m.outsideFraction = m.points ? double(m.outside + m.withoutData) / double(m.points) : 0.0;
   return m;
@@ -336,6 +349,8 @@ std::vector<BakeCheck> modelChecks(const ModelFigures& m, const BakeThresholds& 
                                   : ""));
   c.push_back(makeCheck("model_linear_precision", "model linear precision", "max |sum w v - x| / diagonal", m.maxLinearError,
                         th.maxLinearError, "at point " + std::to_string(m.worstLinearPoint)));
+  c.push_back(makeCheck("model_min_weight", "model min weight", "min w_i", m.minWeight, th.minWeight,
+                        "at point " + std::to_string(m.minWeightPoint), true));
   return c;
 }
 

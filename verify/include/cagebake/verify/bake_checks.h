@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "cagebake/grids/cage.h"
+#include "cagebake/grids/weights.h"
 #include "cagebake/verify/bake_grid_table.h"
 
 namespace cagebake {
@@ -93,7 +94,15 @@ int trilinearWeights(const BakeGridTable& table, const Vec3& x, std::vector<doub
 // Inside the closed cage: generalised winding number > 1/2 (sum of the triangles' solid angles).
 bool insideCage(const Cage& cage, const Vec3& x);
 
-// --model: the model's points sampled from the bake.
+// --model: the model's points sampled from the bake. `bound` (optional, one row per point over
+// the cage vertices, flags PointFlag): the weights `bind` gives them (the CLI passes
+// bindHarmonicPoints' rows, threshold 0), from which linear precision and the smallest weight
+// are measured at the points inside; without it, the normalised trilinear weights of the stored
+// grids (trilinearWeights).
+struct BoundRows {
+  const SparseRows* weights = nullptr;
+  const std::vector<std::uint8_t>* flags = nullptr;
+};
 struct ModelFigures {
   std::string file;
   std::size_t points = 0;
@@ -104,9 +113,12 @@ struct ModelFigures {
   double maxLinearError = 0.0;      // covered points, normalised weights, relative to the diagonal
   std::size_t worstLinearPoint = 0;
   double maxRawUnityError = 0.0;    // |sum raw - 1| before normalising (reported, not checked)
+  double minWeight = 0.0;           // smallest weight at the covered points (bound rows when given)
+  std::size_t minWeightPoint = 0;
+  double maxUnityError = 0.0;       // max |sum w - 1| of the bound rows (0 without them)
 };
 ModelFigures measureModel(const BakeGridTable& table, const Cage& cage, const std::string& file,
-                          const std::vector<Vec3>& points);
+                          const std::vector<Vec3>& points, const BoundRows& bound = {});
 
 // --against GOLDEN: the golden bake at this bake's interior samples.
 struct GoldenFigures {
