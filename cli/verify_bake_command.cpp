@@ -81,6 +81,14 @@ void addVerifyBakeOptions(CLI::App& sub, VerifyBakeOptions& o) {
   o.maxResidual = sub.add_option("--max-residual", t.maxResidual,
                                  "Bake: largest allowed solver residual (default: the file's residual_target)")
                        ->check(finiteNumber(0.0));
+  o.maxBandUnityError = sub.add_option("--max-band-unity-error", t.maxBandUnityError,
+                                       "Bake: largest allowed |sum w - 1| at exterior-band samples")
+                              ->check(finiteNumber(0.0))
+                              ->capture_default_str();
+  o.maxBandLinearError = sub.add_option("--max-band-linear-error", t.maxBandLinearError,
+                                        "Bake: largest allowed |sum w v - x| / diagonal at exterior-band samples")
+                               ->check(finiteNumber(0.0))
+                               ->capture_default_str();
   o.modelOption = sub.add_option("--model", o.model, "Bake: also check the bake at this model's points (mesh or .xyz)");
   o.maxOutsideFraction = sub.add_option("--max-outside-fraction", t.maxOutsideFraction,
                                         "Bake, with --model: largest allowed fraction of model points outside the cage")
@@ -128,7 +136,8 @@ void resolveVerifyArguments(std::string& file, CommonOptions& common, VerifyBake
 
 void rejectBakeOnlyOptions(const std::string& file, const VerifyBakeOptions& o) {
   for (CLI::Option* opt : {o.modelOption, o.againstOption, o.reportOption, o.reportVerticesOption, o.minWeight, o.maxWeight,
-                           o.maxResidual, o.maxOutsideFraction, o.maxWeightDifference, o.maxRmsWeightDifference,
+                           o.maxResidual, o.maxBandUnityError, o.maxBandLinearError, o.maxOutsideFraction,
+                           o.maxWeightDifference, o.maxRmsWeightDifference,
                            o.maxDeformationDifference})
     if (opt && opt->count() > 0)
       throw Error(ExitCode::Usage, opt->get_name(), "applies to harmonic bakes (.vdb) only; " + file + " is a weights file");
@@ -231,6 +240,10 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
     add("stored weights: max |sum w - 1|, min w, max w", scientific(samples.maxUnityError) + ", " +
                                                               scientific(samples.minWeight) + ", " + scientific(samples.maxWeight));
     add("stored weights: max |sum w v - x| / diagonal", scientific(samples.maxLinearError));
+    add("exterior band (" + std::to_string(samples.bandSamples) + " samples): max |sum w - 1|, max |sum w v - x| / diagonal, "
+        "min w, max w",
+        scientific(samples.bandMaxUnityError) + ", " + scientific(samples.bandMaxLinearError) + ", " +
+            scientific(samples.bandMinWeight) + ", " + scientific(samples.bandMaxWeight));
     if (model)
       add("model " + model->file, std::to_string(model->points) + " points, " + std::to_string(model->outside) +
                                       " outside the cage, " + std::to_string(model->withoutData) +
@@ -265,6 +278,15 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                       {"max_weight", samples.maxWeight},
                       {"max_linear_error_relative", samples.maxLinearError},
                       {"worst_linear_sample", sampleJson(table, samples.worstLinearSample)},
+                      {"band_samples", samples.bandSamples},
+                      {"band_max_unity_error", samples.bandMaxUnityError},
+                      {"worst_band_unity_sample", sampleJson(table, samples.worstBandUnitySample)},
+                      {"band_max_linear_error_relative", samples.bandMaxLinearError},
+                      {"worst_band_linear_sample", sampleJson(table, samples.worstBandLinearSample)},
+                      {"band_samples_read_from_inside", samples.bandReadableSamples},
+                      {"band_other_max_linear_error_relative", samples.bandUnreadMaxLinearError},
+                      {"band_min_weight", samples.bandMinWeight},
+                      {"band_max_weight", samples.bandMaxWeight},
                       {"residual_target", residuals.residualTarget},
                       {"residual_threshold", residuals.threshold},
                       {"max_residual", residuals.maxResidual},
@@ -274,6 +296,8 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                         {"min_weight", th.minWeight},
                         {"max_weight", th.maxWeight},
                         {"max_linear_error", th.maxLinearError},
+                        {"max_band_unity_error", th.maxBandUnityError},
+                        {"max_band_linear_error", th.maxBandLinearError},
                         {"max_residual", residuals.threshold},
                         {"max_outside_fraction", th.maxOutsideFraction},
                         {"max_weight_difference", th.maxWeightDifference},

@@ -42,8 +42,10 @@ class CliVerifyBake : public CliTest {
     EXPECT_EQ(r.exitCode, 0) << "setup bake failed\n" << r.describe();
     return out;
   }
-  std::string defective(const std::string& good, const std::string& name, const DefectSpec& spec) {
+  // `planted` (optional) gets the spec as planted (ScaleBandValue: the sample it changed).
+  std::string defective(const std::string& good, const std::string& name, DefectSpec spec, DefectSpec* planted = nullptr) {
     plantBakeDefect(good, path(name), spec);
+    if (planted) *planted = spec;
     return path(name);
   }
   static std::vector<std::string> checkFailures(const RunResult& r) {

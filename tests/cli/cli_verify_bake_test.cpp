@@ -49,7 +49,13 @@ TEST_F(CliVerifyBake, JsonListsEveryCheckWithItsDefaultThreshold) {
     EXPECT_TRUE(c["passed"].get<bool>()) << c.dump();
   }
   EXPECT_EQ(keys, (std::vector<std::string>{"finite_weights", "partition_of_unity", "min_weight", "max_weight",
-                                            "linear_precision", "residual", "convergence"}));
+                                            "linear_precision", "band_partition_of_unity", "band_linear_precision",
+                                            "residual", "convergence"}));
+  EXPECT_EQ(t["max_band_unity_error"], 1e-5);
+  EXPECT_EQ(t["max_band_linear_error"], 1e-4);
+  EXPECT_GT(j["band_samples"].get<long>(), 0);
+  EXPECT_LE(j["band_max_unity_error"].get<double>(), 1e-6);  // sound band: float storage only
+  EXPECT_LE(j["band_max_linear_error_relative"].get<double>(), 1e-6);
   EXPECT_TRUE(j["model"].is_null());
   EXPECT_TRUE(j["against"].is_null());
 }
@@ -108,6 +114,42 @@ TEST_F(CliVerifyBake, ScaledWeightGridFailsPartitionOfUnityAndLinearPrecision) {
   EXPECT_EQ(failureOf(r, "residual"), "") << r.describe();
   EXPECT_NE(r.out.find(std::to_string(failures.size()) + " checks failed for " + bad), std::string::npos) << r.describe();
   expectNoNewFiles();
+}
+
+// The exterior band (values beside the cage, which trilinear sampling reads for points within
+// a voxel of it): a negated or scaled band value is a failed check, located at its sample; the
+// interior checks still pass.
+TEST_F(CliVerifyBake, NegatedBandValueFailsTheBandChecks) {
+  const std::string good = bake("cube", 20);
+  DefectSpec planted;
+  const std::string bad = defective(good, "negated_band.vdb", {BakeDefect::ScaleBandValue, 3, -1.0}, &planted);
+  const RunResult r = run({"verify", bad, "--json"});
+  EXPECT_EQ(r.exitCode, 1) << r.describe();
+  const std::string at = "at sample (" + std::to_string(planted.sample[0]) + ", " + std::to_string(planted.sample[1]) + ", " +
+                         std::to_string(planted.sample[2]) + ")";
+  for (const char* check : {"band partition of unity", "band linear precision"})
+    EXPECT_NE(failureOf(r, check).find(at), std::string::npos) << check << "\n" << r.describe();
+  for (const char* check : {"partition of unity", "linear precision", "min weight", "max weight"})
+    EXPECT_EQ(failureOf(r, check), "") << check << "\n" << r.describe();
+  EXPECT_EQ(checkFailures(r).size(), 2u) << r.describe();
+  const auto j = parseJson(r.out);
+  EXPECT_EQ(j["worst_band_unity_sample"], (std::vector<int>{planted.sample[0], planted.sample[1], planted.sample[2]}));
+}
+
+TEST_F(CliVerifyBake, ScaledBandValueFailsBandPartitionOfUnity) {
+  const std::string good = bake("cube", 20);
+  for (double factor : {1.001, 0.999, 2.0}) {
+    const std::string bad = defective(good, "scaled_band.vdb", {BakeDefect::ScaleBandValue, 5, factor});
+    const RunResult r = run({"verify", bad});
+    EXPECT_EQ(r.exitCode, 1) << factor << "\n" << r.describe();
+    EXPECT_NE(failureOf(r, "band partition of unity").find("exceeds 1.000e-05"), std::string::npos) << factor << "\n" << r.describe();
+    EXPECT_EQ(failureOf(r, "partition of unity"), "") << r.describe();
+  }
+  // The same bake unchanged passes, and the band thresholds are options.
+  EXPECT_EQ(run({"verify", good, "--quiet"}).exitCode, 0);
+  const std::string bad = defective(good, "scaled_band.vdb", {BakeDefect::ScaleBandValue, 5, 2.0});
+  const RunResult loose = run({"verify", bad, "--max-band-unity-error", "10", "--max-band-linear-error", "10", "--quiet"});
+  EXPECT_EQ(loose.exitCode, 0) << loose.describe();
 }
 
 TEST_F(CliVerifyBake, ChangedWeightValueIsFlaggedAtItsSample) {
@@ -177,7 +219,11 @@ TEST_F(CliVerifyBake, MissedToleranceFailsResidualAndConvergence) {
 TEST_F(CliVerifyBake, ThresholdOptionsOverrideTheDefaults) {
   const std::string good = bake("cube", 16);
   const std::string scaled = defective(good, "scaled.vdb", {BakeDefect::ScaleGrid, 3, 1.05});
-  EXPECT_EQ(run({"verify", scaled, "--max-unity-error", "0.1", "--max-linear-error", "0.1"}).exitCode, 0);
+  EXPECT_EQ(run({"verify", scaled, "--max-unity-error", "0.1", "--max-linear-error", "0.1"}).exitCode, 1);  // the band too
+  EXPECT_EQ(run({"verify", scaled, "--max-unity-error", "0.1", "--max-linear-error", "0.1", "--max-band-unity-error", "0.1",
+                 "--max-band-linear-error", "0.1"})
+                .exitCode,
+            0);
   const std::string inexact = defective(good, "inexact.vdb", {BakeDefect::MissedTolerance, 2, 31.0});
   EXPECT_EQ(run({"verify", inexact, "--max-residual", "1e-6"}).exitCode, 0);
   // Tighter than the bake can do: fails.

@@ -55,10 +55,10 @@ TEST_F(CliVerifyReport, WritesIndexWithChecksFiguresAndPictures) {
   const std::string html = readFile(dir + "/index.html");
   EXPECT_NE(html.find("<table id=\"checks\">"), std::string::npos);
   EXPECT_NE(html.find("<table id=\"figures\">"), std::string::npos);
-  for (const char* key : {"finite_weights", "partition_of_unity", "min_weight", "max_weight", "linear_precision", "residual",
-                          "convergence"})
+  for (const char* key : {"finite_weights", "partition_of_unity", "min_weight", "max_weight", "linear_precision",
+                          "band_partition_of_unity", "band_linear_precision", "residual", "convergence"})
     EXPECT_NE(html.find("<tr class=\"pass\" data-check=\"" + std::string(key) + "\">"), std::string::npos) << key;
-  EXPECT_NE(html.find("all 7 checks passed"), std::string::npos);
+  EXPECT_NE(html.find("all 9 checks passed"), std::string::npos);
   // Self-contained: no network, no external style sheet or script.
   for (const char* forbidden : {"http:", "https:", "<link", "<script src", "@import", "url("})
     EXPECT_EQ(html.find(forbidden), std::string::npos) << forbidden;

@@ -13,6 +13,8 @@ namespace cagebake_cli_test {
 enum class BakeDefect {
   ScaleGrid,          // every stored value of w.<vertex> times `factor`
   SetValue,           // w.<vertex> at `sample` set to `value`
+  ScaleBandValue,     // the exterior-band sample (cage.sdf >= 0) of w.<vertex> beside an interior sample with the
+                      // largest |value|, times `factor` (-1: negated); `sample` gets its coordinates
   MoveCageVertex,     // rest cage vertex `vertex` moved by `offset` in the metadata, fingerprint recomputed
   StaleFingerprint,   // the same, but the old fingerprint kept (a damaged file)
   MissedTolerance,    // max_residual and residual_per_vertex[vertex] set to `factor` x residual_target
@@ -28,6 +30,7 @@ struct DefectSpec {
 };
 
 // Reads `in`, writes the defective copy to `out`. Aborts the test (gtest fatal failure) on error.
-void plantBakeDefect(const std::string& in, const std::string& out, const DefectSpec& spec);
+// `spec` is not const for ScaleBandValue, which reports the sample it changed.
+void plantBakeDefect(const std::string& in, const std::string& out, DefectSpec& spec);
 
 }  // namespace cagebake_cli_test

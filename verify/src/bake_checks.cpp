@@ -74,6 +74,80 @@ Cage cageOfBake(const BakeGridTable& table) {
   return makeCage(std::move(mesh), table.path);
 }
 
+namespace {
+
+// Per cell (flat index of its smallest corner): 1 when the cage surface may touch the closed
+// cell (a triangle's bounding box and plane meet it, with 1e-6 voxel of slack).
+std::vector<std::uint8_t> surfaceCells(const BakeGridTable& t, const Cage& cage) {
+  const BakeGridLayout& L = t.layout();
+  std::vector<std::uint8_t> cut(std::size_t(L.dims[0]) * std::size_t(L.dims[1]) * std::size_t(L.dims[2]), 0);
+  const auto index = [&](const Vec3& x) {
+    return Vec3{(x.x - L.origin.x) / L.voxelSize, (x.y - L.origin.y) / L.voxelSize, (x.z - L.origin.z) / L.voxelSize};
+  };
+  constexpr double kSlack = 1e-6;
+  for (const Triangle& tri : cage.triangles) {
+    const Vec3 a = index(cage.vertices[tri[0]]), b = index(cage.vertices[tri[1]]), c = index(cage.vertices[tri[2]]);
+    const Vec3 n = normalized(cross(b - a, c - a));
+    std::int32_t lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::max(0, std::int32_t(std::floor(std::min({a[k], b[k], c[k]}) - kSlack)) - 0);
+      hi[k] = std::min(L.dims[std::size_t(k)] - 1, std::int32_t(std::floor(std::max({a[k], b[k], c[k]}) + kSlack)));
+    }
+    const double support = 0.5 * (std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)) + kSlack;
+    for (std::int32_t k = lo[2]; k <= hi[2]; ++k)
+      for (std::int32_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::int32_t i = lo[0]; i <= hi[0]; ++i)
+          if (std::fabs(dot(n, Vec3{i + 0.5, j + 0.5, k + 0.5} - a)) <= support) cut[std::size_t(t.flatIndex(i, j, k))] = 1;
+  }
+  return cut;
+}
+
+// A band sample that trilinear sampling can read for a point inside the cage: a corner of a
+// cell with an interior corner (any interior sample among its 26 neighbours) or of a cell the
+// surface may touch. (The others, the ring the band's last fallback averages around features
+// thinner than half a voxel, are read only for points outside.)
+bool readableBandSample(const BakeGridTable& t, const std::vector<std::uint8_t>& cut, std::int64_t s) {
+  const auto c = t.coordinates(s);
+  const auto& d = t.layout().dims;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const std::int32_t i = c[0] + dx, j = c[1] + dy, k = c[2] + dz;
+        const std::int64_t r = t.rowAt(i, j, k);
+        if (r >= 0 && t.rowInside[std::size_t(r)]) return true;
+        // The cell whose smallest corner is (i, j, k) has s as a corner when dx, dy, dz <= 0.
+        if (dx <= 0 && dy <= 0 && dz <= 0 && i >= 0 && j >= 0 && k >= 0 && i < d[0] && j < d[1] && k < d[2] &&
+            cut[std::size_t(t.flatIndex(i, j, k))])
+          return true;
+      }
+  return false;
+}
+
+// One exterior-band sample's figures into f (sum, linear precision, range).
+void measureBandSample(const BakeGridTable& t, std::int64_t r, const std::vector<Vec3>& centred, const Vec3& centre,
+                       double diagonal, const std::vector<std::uint8_t>& cut, SampleFigures& f) {
+  const float* w = t.row(r);
+  const std::int64_t s = t.rowSample[std::size_t(r)];
+  if (f.bandSamples++ == 0) f.bandMinWeight = f.bandMaxWeight = w[0];
+  double sum = 0.0;
+  for (std::size_t i = 0; i < t.vertexCount; ++i) {
+    sum += w[i];
+    f.bandMinWeight = std::min(f.bandMinWeight, double(w[i]));
+    f.bandMaxWeight = std::max(f.bandMaxWeight, double(w[i]));
+  }
+  const double unity = std::abs(sum - 1.0);
+  if (!(unity <= f.bandMaxUnityError)) f.bandMaxUnityError = unity, f.worstBandUnitySample = s;
+  const double linear = linearResidual(w, centred, t.position(s) - centre) / diagonal;
+  if (!readableBandSample(t, cut, s)) {
+    f.bandUnreadMaxLinearError = std::max(f.bandUnreadMaxLinearError, linear);
+    return;
+  }
+  ++f.bandReadableSamples;
+  if (!(linear <= f.bandMaxLinearError)) f.bandMaxLinearError = linear, f.worstBandLinearSample = s;
+}
+
+}  // namespace
+
 SampleFigures measureSamples(const BakeGridTable& t, const Cage& cage) {
   SampleFigures f;
   const std::size_t V = t.vertexCount;
@@ -81,13 +155,17 @@ SampleFigures measureSamples(const BakeGridTable& t, const Cage& cage) {
   const Vec3 centre = boxCentre(cage);
   const double diagonal = cage.diagonal;
   f.valuedSamples = std::size_t(t.rows());
+  const std::vector<std::uint8_t> cut = surfaceCells(t, cage);
   f.minWeight = std::numeric_limits<double>::infinity();
   f.maxWeight = -std::numeric_limits<double>::infinity();
   for (std::int64_t r = 0; r < t.rows(); ++r) {
     const float* w = t.row(r);
     for (std::size_t i = 0; i < V; ++i)
       if (!std::isfinite(w[i])) ++f.nonFinite;
-    if (!t.rowInside[std::size_t(r)]) continue;
+    if (!t.rowInside[std::size_t(r)]) {
+      measureBandSample(t, r, centred, centre, diagonal, cut, f);
+      continue;
+    }
     ++f.interiorSamples;
     const std::int64_t s = t.rowSample[std::size_t(r)];
     double sum = 0.0;
@@ -317,6 +395,10 @@ std::vector<BakeCheck> sampleChecks(const BakeGridTable& t, const SampleFigures&
                         "at sample " + sampleText(t, s.maxWeightSample) + " (vertex " + std::to_string(s.maxWeightVertex) + ")"));
   c.push_back(makeCheck("linear_precision", "linear precision", "max |sum w v - x| / diagonal", s.maxLinearError,
                         th.maxLinearError, "at sample " + sampleText(t, s.worstLinearSample)));
+  c.push_back(makeCheck("band_partition_of_unity", "band partition of unity", "max |sum w - 1| at band samples",
+                        s.bandMaxUnityError, th.maxBandUnityError, "at sample " + sampleText(t, s.worstBandUnitySample)));
+  c.push_back(makeCheck("band_linear_precision", "band linear precision", "max |sum w v - x| / diagonal at band samples read from inside",
+                        s.bandMaxLinearError, th.maxBandLinearError, "at sample " + sampleText(t, s.worstBandLinearSample)));
   if (s.interiorSamples == 0)
     c.push_back(makeCheck("interior_samples", "interior samples", "interior samples", 0.0, 1.0, "", true));
   return c;

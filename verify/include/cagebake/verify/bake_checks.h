@@ -29,6 +29,8 @@ namespace cagebake {
 // Default thresholds; each is a `cagebake verify` option (docs/verify.md says why each).
 struct BakeThresholds {
   double maxUnityError = 1e-6;           // --max-unity-error: |sum w - 1| at interior samples
+  double maxBandUnityError = 1e-5;       // --max-band-unity-error: |sum w - 1| at exterior-band samples
+  double maxBandLinearError = 1e-4;      // --max-band-linear-error: relative to the diagonal, band samples
   double minWeight = -1e-7;              // --min-weight: smallest w_i at interior samples
   double maxWeight = 1.0 + 1e-7;         // --max-weight: largest w_i at interior samples
   double maxLinearError = 1e-5;          // --max-linear-error: relative to the diagonal
@@ -71,6 +73,19 @@ struct SampleFigures {
   double maxLinearError = 0.0;         // relative to the diagonal
   std::int64_t worstLinearSample = -1;
   std::vector<double> linearErrors;    // per interior sample in row order, relative
+  // The exterior band (valued samples with cage.sdf >= 0: what trilinear sampling reads beside
+  // the surface), from the stored values too.
+  std::size_t bandSamples = 0;
+  double bandMaxUnityError = 0.0;      // max |sum_i w_i - 1|
+  std::int64_t worstBandUnitySample = -1;
+  // Linear precision at the band samples trilinear sampling reads for points inside the cage (a
+  // corner of a cell with an interior corner, or of a cell the surface may touch); the others
+  // (averaged around features thinner than half a voxel, not linear-exact) are only reported.
+  std::size_t bandReadableSamples = 0;
+  double bandMaxLinearError = 0.0;     // relative to the diagonal
+  std::int64_t worstBandLinearSample = -1;
+  double bandUnreadMaxLinearError = 0.0;
+  double bandMinWeight = 0.0, bandMaxWeight = 0.0;  // reported (extrapolated values leave [0, 1])
 };
 SampleFigures measureSamples(const BakeGridTable& table, const Cage& cage);
 
