@@ -108,35 +108,60 @@ bool CageSurfaceIndex::closest(const Vec3& x, SurfacePoint& out) const {
   return found;
 }
 
+bool CageSurfaceIndex::rayTriangle(std::uint32_t t, const Vec3& x, const Vec3& n, double& tHit, Vec3& baryHit) const {
+  // Moeller-Trumbore, with a barycentric slack: a ray through a shared edge hits one of its triangles.
+  constexpr double kSlack = 1e-12;
+  const Vec3 &a = corners_[3 * t], &b = corners_[3 * t + 1], &c = corners_[3 * t + 2];
+  const Vec3 e1 = b - a, e2 = c - a, pv = cross(n, e2);
+  const double det = dot(e1, pv);
+  if (det == 0.0) return false;
+  const double inv = 1.0 / det;
+  const Vec3 tv = x - a;
+  const double u = dot(tv, pv) * inv;
+  if (u < -kSlack || u > 1.0 + kSlack) return false;
+  const Vec3 qv = cross(tv, e1);
+  const double v = dot(n, qv) * inv;
+  if (v < -kSlack || u + v > 1.0 + kSlack) return false;
+  tHit = dot(e2, qv) * inv;
+  if (!(tHit > 0.0)) return false;
+  const double uu = std::clamp(u, 0.0, 1.0), vv = std::clamp(v, 0.0, 1.0 - uu);
+  baryHit = {1.0 - uu - vv, uu, vv};
+  return true;
+}
+
 bool CageSurfaceIndex::firstHit(const Vec3& x, const Vec3& n, double tMax, double& tHit, std::uint32_t& triangle,
                                 Vec3& baryHit) const {
   const std::int64_t tile = tileOf(x);
   if (tile < 0) return false;
   bool found = false;
   double best = tMax;
-  constexpr double kSlack = 1e-12;  // barycentric slack: a ray through a shared edge hits one of its triangles
   for (std::uint32_t k = rayStart_[std::size_t(tile)]; k < rayStart_[std::size_t(tile) + 1]; ++k) {
     const std::uint32_t t = rayTriangles_[k];
-    // Moeller-Trumbore.
-    const Vec3 &a = corners_[3 * t], &b = corners_[3 * t + 1], &c = corners_[3 * t + 2];
-    const Vec3 e1 = b - a, e2 = c - a, pv = cross(n, e2);
-    const double det = dot(e1, pv);
-    if (det == 0.0) continue;
-    const double inv = 1.0 / det;
-    const Vec3 tv = x - a;
-    const double u = dot(tv, pv) * inv;
-    if (u < -kSlack || u > 1.0 + kSlack) continue;
-    const Vec3 qv = cross(tv, e1);
-    const double v = dot(n, qv) * inv;
-    if (v < -kSlack || u + v > 1.0 + kSlack) continue;
-    const double t0 = dot(e2, qv) * inv;
-    if (!(t0 > 0.0 && t0 <= best)) continue;
-    if (found && t0 == best) continue;  // ties keep the smaller triangle
-    best = t0;
+    double tt = 0.0;
+    Vec3 bary;
+    if (!rayTriangle(t, x, n, tt, bary) || !(tt <= best)) continue;
+    if (found && tt == best) continue;  // ties keep the smaller triangle
+    best = tt;
     found = true;
     triangle = t;
-    const double uu = std::clamp(u, 0.0, 1.0), vv = std::clamp(v, 0.0, 1.0 - uu);
-    baryHit = {1.0 - uu - vv, uu, vv};
+    baryHit = bary;
+  }
+  if (found) tHit = best;
+  return found;
+}
+
+bool CageSurfaceIndex::firstHitAnywhere(const Vec3& x, const Vec3& n, double& tHit, std::uint32_t& triangle,
+                                        Vec3& baryHit) const {
+  bool found = false;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::uint32_t t = 0; t < std::uint32_t(triangles_.size()); ++t) {
+    double tt = 0.0;
+    Vec3 bary;
+    if (!rayTriangle(t, x, n, tt, bary) || !(tt < best)) continue;
+    best = tt;
+    found = true;
+    triangle = t;
+    baryHit = bary;
   }
   if (found) tHit = best;
   return found;
@@ -278,8 +303,25 @@ bool addChainWeights(RowSum& sum, const CageSurfaceIndex& index, const Vec3& x0,
     }
     if (coef < 1e-15) break;  // what is left cannot show in the weights
   }
-  sum.addTrilinear(z, coef);
-  return coef < 1e-15;
+  if (coef < 1e-15) {
+    sum.addTrilinear(z, coef);
+    return true;
+  }
+  // The level cap (an acute wedge the rule ping-pongs in): z lies between its closest point and
+  // where the ray from it through z leaves the cage, so both walls' hats still give exact,
+  // non-negative, linear weights there (found over every triangle: a rare path).
+  double t = 0.0;
+  std::uint32_t hitTriangle = 0;
+  Vec3 hitBary;
+  const double d = sp.distance;
+  if (d > 0.0 && index.firstHitAnywhere(z, (1.0 / d) * (z - sp.point), t, hitTriangle, hitBary)) {
+    const double blend = d / (d + t);
+    addHat(sp.triangle, sp.bary, coef * (1.0 - blend));
+    addHat(hitTriangle, hitBary, coef * blend);
+  } else {
+    sum.addTrilinear(z, coef);
+  }
+  return false;
 }
 
 }  // namespace

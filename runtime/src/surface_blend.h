@@ -70,10 +70,13 @@ class CageSurfaceIndex {
   Vec3 inwardNormal(std::uint32_t t) const {
     return -1.0 * triangleNormal(corners_[3 * t], corners_[3 * t + 1], corners_[3 * t + 2]);
   }
+  // The same over every triangle, any distance (the level cap's rare path).
+  bool firstHitAnywhere(const Vec3& x, const Vec3& n, double& t, std::uint32_t& triangle, Vec3& bary) const;
   const Triangle& triangle(std::uint32_t t) const { return triangles_[t]; }
 
  private:
   std::int64_t tileOf(const Vec3& x) const;  // -1 off the tile grid
+  bool rayTriangle(std::uint32_t t, const Vec3& x, const Vec3& n, double& tHit, Vec3& bary) const;
   void fillTiles(double reach, std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& list) const;
 
   BakeGridLayout layout_;
@@ -88,9 +91,10 @@ class CageSurfaceIndex {
   std::vector<std::uint32_t> rayTriangles_;
 };
 
-// Adds coef x the near-surface weights of x (which must be inside and within delta: `first`
-// its closest point) to acc[0 .. V). Returns false when the level cap was reached (the rest is
-// then the trilinear weights at the last point, renormalised over its valued corners).
+// Adds the near-surface weights of x (which must be inside and within delta: `first` its
+// closest point) to acc[0 .. V). Returns false when a chain reached the level cap with weight
+// >= 1e-15 left: the rest is then the hats of the two walls on the line through the last point
+// (its closest point and where that line leaves the cage: exact, >= 0, linear).
 bool addNearSurfaceWeights(const BakeSamples& samples, const CageSurfaceIndex& index, const Vec3& x,
                            const SurfacePoint& first, double* acc);
 
