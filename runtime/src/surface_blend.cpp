@@ -251,6 +251,16 @@ void RowSum::addTrilinear(const Vec3& x, double coef) {
   }
 }
 
+bool RowSum::interiorCell(const Vec3& x) const {
+  std::int64_t rows[8];
+  double t[8], present = 0.0;
+  const int n = trilinearCorners(samples_, x, rows, t, present);
+  if (!(present > 1.0 - 1e-9)) return false;  // a corner with weight but without a row
+  for (int c = 0; c < n; ++c)
+    if (!samples_.rowInside[std::size_t(rows[c])]) return false;
+  return n > 0;
+}
+
 void RowSum::flush() {
   const std::size_t V = samples_.vertexCount;
   for (int k = 0; k < count_; ++k) {
@@ -306,6 +316,10 @@ bool addChainWeights(RowSum& sum, const CageSurfaceIndex& index, const Vec3& x0,
   if (coef < 1e-15) {
     sum.addTrilinear(z, coef);
     return true;
+  }
+  if (sum.interiorCell(z)) {  // every corner an interior sample: trilinear is exact enough and >= 0
+    sum.addTrilinear(z, coef);
+    return false;
   }
   // The level cap (an acute wedge the rule ping-pongs in): z lies between its closest point and
   // where the ray from it through z leaves the cage, so both walls' hats still give exact,

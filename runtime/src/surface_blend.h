@@ -93,8 +93,9 @@ class CageSurfaceIndex {
 
 // Adds the near-surface weights of x (which must be inside and within delta: `first` its
 // closest point) to acc[0 .. V). Returns false when a chain reached the level cap with weight
-// >= 1e-15 left: the rest is then the hats of the two walls on the line through the last point
-// (its closest point and where that line leaves the cage: exact, >= 0, linear).
+// >= 1e-15 left: the rest is then the trilinear weights at the last point when its cell's
+// corners are all interior samples, else the hats of the two walls on the line through it (its
+// closest point and where that line leaves the cage): exact, >= 0, linear either way.
 bool addNearSurfaceWeights(const BakeSamples& samples, const CageSurfaceIndex& index, const Vec3& x,
                            const SurfacePoint& first, double* acc);
 
@@ -105,6 +106,7 @@ class RowSum {
   RowSum(const BakeSamples& samples, double* acc);
   void addTrilinear(const Vec3& x, double coef);  // over the valued corners, normalised by their t_c
   void flush();                                   // adds the pending rows to acc
+  bool interiorCell(const Vec3& x) const;         // every corner of x's cell (t_c > 0) is an interior sample
 
  private:
   static constexpr int kCapacity = 96;

@@ -20,8 +20,8 @@
 //               closest point of the cage, h(p) its hat weights (barycentric on its triangle),
 //               y = p + min(delta, L) (x - p)/|x - p| (L: where that ray meets the cage again),
 //               s = |x - p| / |y - p|, a(y) the hat weights at the hit when L < delta, else
-//               the same rule at y (recursively, at most 8 levels; then the two walls' hats on
-//               the line through the last point)
+//               the same rule at y (recursively, at most 8 levels; then trilinear there if its
+//               corners are interior samples, else the two walls' hats on the line through it)
 //   kept     =  { i : |a_i| >= threshold * |sum_j a_j| }, then the maxInfluences largest |a_i|
 //               (ties: the smaller vertex index)
 //   w_i      =  a_i / sum_{j in kept} a_j  for i in kept   (so sum w = 1 to rounding)
@@ -83,7 +83,7 @@ struct HarmonicBindReport {
   std::size_t outside = 0;        // classified outside (whatever the policy did)
   std::size_t nearSurface = 0;    // inside, within delta of the cage (blended, flag kPointNearSurface)
   std::size_t missingCorners = 0; // inside, deeper, with a cell corner without weights (a damaged bake)
-  std::size_t blendCapped = 0;    // near the surface, blend stopped at its level cap (two walls' hats there)
+  std::size_t blendCapped = 0;    // near the surface, blend stopped at its level cap (see above)
   std::size_t exactTests = 0;     // classified by the winding number (near the surface)
   std::size_t firstOutside = 0;   // valid when outside > 0
   double seconds = 0.0;
