@@ -11,6 +11,8 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "cagebake/runtime/binder.h"
+#include "cagebake/runtime/harmonic_bake_file.h"
 #include "cagebake/verify/bake_report.h"
 #include "verify_bake.h"
 
@@ -79,6 +81,14 @@ void addVerifyBakeOptions(CLI::App& sub, VerifyBakeOptions& o) {
   o.maxResidual = sub.add_option("--max-residual", t.maxResidual,
                                  "Bake: largest allowed solver residual (default: the file's residual_target)")
                        ->check(finiteNumber(0.0));
+  o.maxBandUnityError = sub.add_option("--max-band-unity-error", t.maxBandUnityError,
+                                       "Bake: largest allowed |sum w - 1| at exterior-band samples")
+                              ->check(finiteNumber(0.0))
+                              ->capture_default_str();
+  o.maxBandLinearError = sub.add_option("--max-band-linear-error", t.maxBandLinearError,
+                                        "Bake: largest allowed |sum w v - x| / diagonal at exterior-band samples")
+                               ->check(finiteNumber(0.0))
+                               ->capture_default_str();
   o.modelOption = sub.add_option("--model", o.model, "Bake: also check the bake at this model's points (mesh or .xyz)");
   o.maxOutsideFraction = sub.add_option("--max-outside-fraction", t.maxOutsideFraction,
                                         "Bake, with --model: largest allowed fraction of model points outside the cage")
@@ -126,7 +136,8 @@ void resolveVerifyArguments(std::string& file, CommonOptions& common, VerifyBake
 
 void rejectBakeOnlyOptions(const std::string& file, const VerifyBakeOptions& o) {
   for (CLI::Option* opt : {o.modelOption, o.againstOption, o.reportOption, o.reportVerticesOption, o.minWeight, o.maxWeight,
-                           o.maxResidual, o.maxOutsideFraction, o.maxWeightDifference, o.maxRmsWeightDifference,
+                           o.maxResidual, o.maxBandUnityError, o.maxBandLinearError, o.maxOutsideFraction,
+                           o.maxWeightDifference, o.maxRmsWeightDifference,
                            o.maxDeformationDifference})
     if (opt && opt->count() > 0)
       throw Error(ExitCode::Usage, opt->get_name(), "applies to harmonic bakes (.vdb) only; " + file + " is a weights file");
@@ -175,7 +186,13 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   std::optional<ModelFigures> model;
   if (!o.model.empty()) {
     const PolygonMesh mesh = readMeshAndWarn(common, o.model);
-    model = measureModel(table, cage, o.model, mesh.points);
+    // The weights bind gives the points (the same runtime call, every weight kept).
+    HarmonicBindOptions bindOptions;
+    bindOptions.threshold = 0.0;
+    bindOptions.outside = OutsidePolicy::Defer;
+    bindOptions.pointsName = o.model;
+    const HarmonicBinding bound = bindHarmonicPoints(HarmonicBakeFile::open(file), mesh.points, bindOptions);
+    model = measureModel(table, cage, o.model, mesh.points, BoundRows{&bound.weights, &bound.flags});
     for (BakeCheck& c : modelChecks(*model, th)) checks.push_back(std::move(c));
   }
   std::optional<GoldenFigures> golden;
@@ -223,6 +240,10 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
     add("stored weights: max |sum w - 1|, min w, max w", scientific(samples.maxUnityError) + ", " +
                                                               scientific(samples.minWeight) + ", " + scientific(samples.maxWeight));
     add("stored weights: max |sum w v - x| / diagonal", scientific(samples.maxLinearError));
+    add("exterior band (" + std::to_string(samples.bandSamples) + " samples): max |sum w - 1|, max |sum w v - x| / diagonal, "
+        "min w, max w",
+        scientific(samples.bandMaxUnityError) + ", " + scientific(samples.bandMaxLinearError) + ", " +
+            scientific(samples.bandMinWeight) + ", " + scientific(samples.bandMaxWeight));
     if (model)
       add("model " + model->file, std::to_string(model->points) + " points, " + std::to_string(model->outside) +
                                       " outside the cage, " + std::to_string(model->withoutData) +
@@ -257,6 +278,15 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                       {"max_weight", samples.maxWeight},
                       {"max_linear_error_relative", samples.maxLinearError},
                       {"worst_linear_sample", sampleJson(table, samples.worstLinearSample)},
+                      {"band_samples", samples.bandSamples},
+                      {"band_max_unity_error", samples.bandMaxUnityError},
+                      {"worst_band_unity_sample", sampleJson(table, samples.worstBandUnitySample)},
+                      {"band_max_linear_error_relative", samples.bandMaxLinearError},
+                      {"worst_band_linear_sample", sampleJson(table, samples.worstBandLinearSample)},
+                      {"band_samples_read_from_inside", samples.bandReadableSamples},
+                      {"band_other_max_linear_error_relative", samples.bandUnreadMaxLinearError},
+                      {"band_min_weight", samples.bandMinWeight},
+                      {"band_max_weight", samples.bandMaxWeight},
                       {"residual_target", residuals.residualTarget},
                       {"residual_threshold", residuals.threshold},
                       {"max_residual", residuals.maxResidual},
@@ -266,6 +296,8 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                         {"min_weight", th.minWeight},
                         {"max_weight", th.maxWeight},
                         {"max_linear_error", th.maxLinearError},
+                        {"max_band_unity_error", th.maxBandUnityError},
+                        {"max_band_linear_error", th.maxBandLinearError},
                         {"max_residual", residuals.threshold},
                         {"max_outside_fraction", th.maxOutsideFraction},
                         {"max_weight_difference", th.maxWeightDifference},
@@ -286,7 +318,10 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                   {"outside_fraction", model->outsideFraction},
                   {"max_linear_error_relative", model->maxLinearError},
                   {"worst_linear_point", model->worstLinearPoint},
-                  {"max_raw_unity_error", model->maxRawUnityError}};
+                  {"max_raw_unity_error", model->maxRawUnityError},
+                  {"min_weight", model->minWeight},
+                  {"min_weight_point", model->minWeightPoint},
+                  {"max_unity_error", model->maxUnityError}};
   if (golden)
     j["against"] = {{"file", golden->file},
                     {"same_layout", golden->sameLayout},

@@ -5,6 +5,7 @@ add_library(cagebake_runtime
   src/deformer.cpp
   src/bake_samples.cpp
   src/binder.cpp
+  src/surface_blend.cpp
   src/harmonic_bake_file.cpp)
 cagebake_public_includes(cagebake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb PRIVATE fmt::fmt)

@@ -59,6 +59,7 @@ add_executable(cagebake_unit_tests
   unit/runtime_test_bake.cpp
   unit/runtime_bake_file_test.cpp
   unit/runtime_binder_test.cpp
+  unit/runtime_surface_test.cpp
   unit/locale_test.cpp
   unit/posed_cage_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids

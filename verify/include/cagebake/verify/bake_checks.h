@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "cagebake/grids/cage.h"
+#include "cagebake/grids/weights.h"
 #include "cagebake/verify/bake_grid_table.h"
 
 namespace cagebake {
@@ -28,6 +29,8 @@ namespace cagebake {
 // Default thresholds; each is a `cagebake verify` option (docs/verify.md says why each).
 struct BakeThresholds {
   double maxUnityError = 1e-6;           // --max-unity-error: |sum w - 1| at interior samples
+  double maxBandUnityError = 1e-5;       // --max-band-unity-error: |sum w - 1| at exterior-band samples
+  double maxBandLinearError = 1e-4;      // --max-band-linear-error: relative to the diagonal, band samples
   double minWeight = -1e-7;              // --min-weight: smallest w_i at interior samples
   double maxWeight = 1.0 + 1e-7;         // --max-weight: largest w_i at interior samples
   double maxLinearError = 1e-5;          // --max-linear-error: relative to the diagonal
@@ -70,6 +73,19 @@ struct SampleFigures {
   double maxLinearError = 0.0;         // relative to the diagonal
   std::int64_t worstLinearSample = -1;
   std::vector<double> linearErrors;    // per interior sample in row order, relative
+  // The exterior band (valued samples with cage.sdf >= 0: what trilinear sampling reads beside
+  // the surface), from the stored values too.
+  std::size_t bandSamples = 0;
+  double bandMaxUnityError = 0.0;      // max |sum_i w_i - 1|
+  std::int64_t worstBandUnitySample = -1;
+  // Linear precision at the band samples trilinear sampling reads for points inside the cage (a
+  // corner of a cell with an interior corner, or of a cell the surface may touch); the others
+  // (averaged around features thinner than half a voxel, not linear-exact) are only reported.
+  std::size_t bandReadableSamples = 0;
+  double bandMaxLinearError = 0.0;     // relative to the diagonal
+  std::int64_t worstBandLinearSample = -1;
+  double bandUnreadMaxLinearError = 0.0;
+  double bandMinWeight = 0.0, bandMaxWeight = 0.0;  // reported (extrapolated values leave [0, 1])
 };
 SampleFigures measureSamples(const BakeGridTable& table, const Cage& cage);
 
@@ -93,7 +109,15 @@ int trilinearWeights(const BakeGridTable& table, const Vec3& x, std::vector<doub
 // Inside the closed cage: generalised winding number > 1/2 (sum of the triangles' solid angles).
 bool insideCage(const Cage& cage, const Vec3& x);
 
-// --model: the model's points sampled from the bake.
+// --model: the model's points sampled from the bake. `bound` (optional, one row per point over
+// the cage vertices, flags PointFlag): the weights `bind` gives them (the CLI passes
+// bindHarmonicPoints' rows, threshold 0), from which linear precision and the smallest weight
+// are measured at the points inside; without it, the normalised trilinear weights of the stored
+// grids (trilinearWeights).
+struct BoundRows {
+  const SparseRows* weights = nullptr;
+  const std::vector<std::uint8_t>* flags = nullptr;
+};
 struct ModelFigures {
   std::string file;
   std::size_t points = 0;
@@ -104,9 +128,12 @@ struct ModelFigures {
   double maxLinearError = 0.0;      // covered points, normalised weights, relative to the diagonal
   std::size_t worstLinearPoint = 0;
   double maxRawUnityError = 0.0;    // |sum raw - 1| before normalising (reported, not checked)
+  double minWeight = 0.0;           // smallest weight at the covered points (bound rows when given)
+  std::size_t minWeightPoint = 0;
+  double maxUnityError = 0.0;       // max |sum w - 1| of the bound rows (0 without them)
 };
 ModelFigures measureModel(const BakeGridTable& table, const Cage& cage, const std::string& file,
-                          const std::vector<Vec3>& points);
+                          const std::vector<Vec3>& points, const BoundRows& bound = {});
 
 // --against GOLDEN: the golden bake at this bake's interior samples.
 struct GoldenFigures {
