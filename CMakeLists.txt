@@ -61,6 +61,7 @@ add_subdirectory(bake)
 add_subdirectory(runtime)
 add_subdirectory(bind)
 add_subdirectory(verify)
+add_subdirectory(export)
 add_subdirectory(cli)
 add_subdirectory(python)
 

@@ -10,6 +10,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
 #include "cagebake/grids/number_text.h"
+#include "cagebake/grids/posed_cage.h"
 
 namespace cagebake::cli {
 
@@ -53,6 +54,31 @@ Cage loadCageAndWarn(const CommonOptions& options, const std::string& path) {
   Cage cage = loadCage(path, &report);
   for (const std::string& w : report.warnings) warn(options, path, w);
   return cage;
+}
+
+// The posed cage must have the rest cage's topology (same vertex count; when it has faces,
+// the same oriented triangles, its polygons in any order and each starting at any of its
+// vertices: posed_cage.h). A point list supplies positions only. Deformation uses the rest
+// triangles with the posed positions, so a reordered posed cage deforms bitwise as the rest
+// order does.
+std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound) {
+  const PolygonMesh posed = readMeshAndWarn(common, path);
+  const std::size_t nv = bound.cageVertices.size();
+  if (posed.points.size() != nv)
+    throw Error(ExitCode::DataError, path,
+                "posed cage has " + std::to_string(posed.points.size()) + " vertices, the rest cage has " +
+                    std::to_string(nv),
+                "pose the cage the weights were bound to");
+  if (posed.faceCount() > 0) {
+    if (!samePosedTopology(posed, nv, bound.cageTriangles))
+      throw Error(ExitCode::DataError, path,
+                  "posed cage topology differs from the rest cage (fingerprint " +
+                      topologyFingerprint(nv, triangulate(posed).triangles) + ", expected " +
+                      topologyFingerprint(nv, bound.cageTriangles) + ")",
+                  "pose the cage the weights were bound to, moving vertices only (its polygons may be listed in "
+                  "any order, each from any of its vertices)");
+  }
+  return posed.points;
 }
 
 void say(const CommonOptions& options, const std::string& message) {

@@ -17,6 +17,7 @@
 
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/mesh.h"
+#include "cagebake/grids/weights.h"
 
 namespace cagebake::cli {
 
@@ -41,6 +42,9 @@ void warn(const CommonOptions& options, const std::string& file, const std::stri
 // cagebake does not use) as "cagebake: warning: <file>: ..." unless quiet.
 PolygonMesh readMeshAndWarn(const CommonOptions& options, const std::string& path);
 Cage loadCageAndWarn(const CommonOptions& options, const std::string& path);
+// A posed cage for `bound`'s rest cage: the same vertex count and, when it has faces, the same
+// oriented triangles (in any order, each from any vertex: posed_cage.h). DataError otherwise.
+std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound);
 // A one-line human summary on stdout, unless --quiet or --json.
 void say(const CommonOptions& options, const std::string& message);
 // The --json summary on stdout.
@@ -93,5 +97,6 @@ void registerDeform(CLI::App& app, int& exitCode);
 void registerInfo(CLI::App& app, int& exitCode);
 void registerVerify(CLI::App& app, int& exitCode);
 void registerBake(CLI::App& app, int& exitCode);
+void registerExport(CLI::App& app, int& exitCode);
 
 }  // namespace cagebake::cli

@@ -1,7 +1,9 @@
 // cagebake deform WEIGHTS POSED_CAGE -o OUT
+// cagebake deform WEIGHTS POSE1 [POSE2 ...] --cache OUT.pc2|OUT.mdd [--fps N]
 #include <cmath>
 #include <memory>
 
+#include "cagebake/export/point_cache.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
@@ -16,77 +18,95 @@ namespace {
 
 struct DeformOptions {
   CommonOptions common;
-  std::string weights, posed, output;
+  std::string weights, output, cache;
+  std::vector<std::string> poses;
+  double fps = 24.0;
 };
 
-// The posed cage must have the rest cage's topology (same vertex count; when it has faces,
-// the same oriented triangles, its polygons in any order and each starting at any of its
-// vertices: posed_cage.h). A point list supplies positions only. Deformation uses the rest
-// triangles with the posed positions, so a reordered posed cage deforms bitwise as the rest
-// order does.
-std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound) {
-  const PolygonMesh posed = readMeshAndWarn(common, path);
-  const std::size_t nv = bound.cageVertices.size();
-  if (posed.points.size() != nv)
-    throw Error(ExitCode::DataError, path,
-                "posed cage has " + std::to_string(posed.points.size()) + " vertices, the rest cage has " +
-                    std::to_string(nv),
-                "pose the cage the weights were bound to");
-  if (posed.faceCount() > 0) {
-    if (!samePosedTopology(posed, nv, bound.cageTriangles))
-      throw Error(ExitCode::DataError, path,
-                  "posed cage topology differs from the rest cage (fingerprint " +
-                      topologyFingerprint(nv, triangulate(posed).triangles) + ", expected " +
-                      topologyFingerprint(nv, bound.cageTriangles) + ")",
-                  "pose the cage the weights were bound to, moving vertices only (its polygons may be listed in "
-                  "any order, each from any of its vertices)");
-  }
-  return posed.points;
+// The output names: exactly one of -o (one pose) and --cache (one or more).
+void checkOutputs(const DeformOptions& o) {
+  if (o.output.empty() == o.cache.empty())
+    throw Error(ExitCode::Usage, "deform", "give either -o OUT (one posed cage) or --cache OUT.pc2|OUT.mdd (any number)");
+  if (!o.output.empty() && o.poses.size() != 1)
+    throw Error(ExitCode::Usage, "deform", "-o writes one deformed model; " + std::to_string(o.poses.size()) +
+                                               " posed cages need --cache OUT.pc2|OUT.mdd");
+  PointCacheFormat format;
+  if (!o.cache.empty() && !pointCacheFormatOf(o.cache, format))
+    throw Error(ExitCode::Usage, o.cache, "a point cache must end in .pc2 or .mdd");
 }
 
-int runDeform(const DeformOptions& o) {
-  const auto threads = limitThreads(o.common);
-  Stopwatch clock;
-  if (isCsvPath(o.weights))
-    throw Error(ExitCode::DataError, o.weights, "CSV weights are an export format and cannot be deformed",
-                "bind to a binary weights file (any name not ending in .csv)");
-  checkOutputWritable(o.output, {o.weights, o.posed});
-  const BoundWeights bound = readWeightsFile(o.weights);
-  if (cageFingerprint(bound.cageVertices, bound.cageTriangles) != bound.cageFingerprint)
-    throw Error(ExitCode::DataError, o.weights, "the stored rest cage does not match its fingerprint");
-  const std::vector<Vec3> posed = loadPosedCage(o.common, o.posed, bound);
+// Deforms by one posed cage; DataError for a point that overflows.
+std::vector<Vec3> deformOne(const CommonOptions& common, const BoundWeights& bound, const std::string& path,
+                            const std::vector<Vec3>& posed) {
   if (bound.method == WeightMethod::Green) {
     // A collapsed posed face has no normal: its psi term drops out of x'.
     std::size_t collapsed = 0;
     for (const Triangle& t : bound.cageTriangles)
       if (squaredNorm(cross(posed[t[1]] - posed[t[0]], posed[t[2]] - posed[t[0]])) == 0.0) ++collapsed;
     if (collapsed)
-      warn(o.common, o.posed, std::to_string(collapsed) + " posed faces have zero area; their Green face terms vanish");
+      warn(common, path, std::to_string(collapsed) + " posed faces have zero area; their Green face terms vanish");
   }
+  std::vector<Vec3> out;
+  deformModel(bound, posed, out);
+  // Finite weights and a finite posed cage can still overflow (coordinates near 1e308).
+  for (std::size_t p = 0; p < out.size(); ++p)
+    if (!isFinite(out[p]))
+      throw Error(ExitCode::DataError, path,
+                  "deformed point " + std::to_string(p) + " is not finite (posed cage coordinates too large?)");
+  return out;
+}
+
+int runDeform(const DeformOptions& o) {
+  const auto threads = limitThreads(o.common);
+  Stopwatch clock;
+  checkOutputs(o);
+  if (isCsvPath(o.weights))
+    throw Error(ExitCode::DataError, o.weights, "CSV weights are an export format and cannot be deformed",
+                "bind to a binary weights file (any name not ending in .csv)");
+  const std::string& target = o.cache.empty() ? o.output : o.cache;
+  std::vector<std::string> inputs = {o.weights};
+  inputs.insert(inputs.end(), o.poses.begin(), o.poses.end());
+  checkOutputWritable(target, inputs);
+  const BoundWeights bound = readWeightsFile(o.weights);
+  if (cageFingerprint(bound.cageVertices, bound.cageTriangles) != bound.cageFingerprint)
+    throw Error(ExitCode::DataError, o.weights, "the stored rest cage does not match its fingerprint");
+  // Every pose is read and checked before anything is deformed or written.
+  std::vector<std::vector<Vec3>> posed;
+  for (const std::string& p : o.poses) posed.push_back(loadPosedCage(o.common, p, bound));
 
   Stopwatch deformClock;
-  PolygonMesh out;
-  deformModel(bound, posed, out.points);
+  std::vector<std::vector<Vec3>> frames;
+  for (std::size_t k = 0; k < posed.size(); ++k) frames.push_back(deformOne(o.common, bound, o.poses[k], posed[k]));
   const double deformSeconds = deformClock.seconds();
-  // Finite weights and a finite posed cage can still overflow (coordinates near 1e308).
-  for (std::size_t p = 0; p < out.points.size(); ++p)
-    if (!isFinite(out.points[p]))
-      throw Error(ExitCode::DataError, o.posed,
-                  "deformed point " + std::to_string(p) + " is not finite (posed cage coordinates too large?)");
-  out.faceOffsets = bound.model.faceOffsets;
-  out.faceIndices = bound.model.faceIndices;
-  writeMesh(o.output, out);
+  if (o.cache.empty()) {
+    PolygonMesh out;
+    out.points = std::move(frames.front());
+    out.faceOffsets = bound.model.faceOffsets;
+    out.faceIndices = bound.model.faceIndices;
+    writeMesh(o.output, out);
+  } else {
+    PointCacheFormat format;
+    pointCacheFormatOf(o.cache, format);
+    writeFileAtomically(o.cache, pointCacheBytes(format, frames, o.fps), "cannot write");
+  }
 
-  say(o.common, "deformed " + std::to_string(out.points.size()) + " points (" + methodName(bound.method) + ") -> " +
-                    o.output);
-  printJson(o.common, {{"command", "deform"},
-                       {"method", methodName(bound.method)},
-                       {"weights", o.weights},
-                       {"posed_cage", o.posed},
-                       {"output", o.output},
-                       {"points", out.points.size()},
-                       {"seconds_deform", deformSeconds},
-                       {"seconds_total", clock.seconds()}});
+  const std::size_t points = bound.model.points.size();
+  say(o.common, "deformed " + std::to_string(points) + " points (" + methodName(bound.method) + ")" +
+                    (o.cache.empty() ? "" : " by " + std::to_string(o.poses.size()) + " posed cages") + " -> " + target);
+  nlohmann::json summary = {{"command", "deform"},
+                            {"method", methodName(bound.method)},
+                            {"weights", o.weights},
+                            {"posed_cage", o.poses.front()},
+                            {"output", target},
+                            {"points", points},
+                            {"seconds_deform", deformSeconds},
+                            {"seconds_total", clock.seconds()}};
+  if (!o.cache.empty()) {
+    summary["posed_cages"] = o.poses;
+    summary["cache_format"] = hasExtension(o.cache, "pc2") ? "pc2" : "mdd";
+    summary["fps"] = o.fps;
+  }
+  printJson(o.common, summary);
   return 0;
 }
 
@@ -94,10 +114,13 @@ int runDeform(const DeformOptions& o) {
 
 void registerDeform(CLI::App& app, int& exitCode) {
   auto options = std::make_shared<DeformOptions>();
-  CLI::App* sub = app.add_subcommand("deform", "Deform a bound model by a posed cage");
+  CLI::App* sub = app.add_subcommand("deform", "Deform a bound model by posed cages");
   sub->add_option("weights", options->weights, "Binary weights file from 'cagebake bind'")->required();
-  sub->add_option("posed_cage", options->posed, "Posed cage: same topology as the rest cage")->required();
-  sub->add_option("-o,--output", options->output, "Deformed model (mesh or .xyz)")->required();
+  sub->add_option("posed_cage", options->poses, "Posed cages: same topology as the rest cage (one for -o)")->required();
+  sub->add_option("-o,--output", options->output, "Deformed model (mesh or .xyz), for one posed cage");
+  sub->add_option("--cache", options->cache, "Point cache of every posed cage in order: .pc2 or .mdd (docs/formats.md)");
+  sub->add_option("--fps", options->fps, "Frames per second stored in an .mdd cache's times (default 24)")
+      ->check(finiteNumber(1e-6));
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runDeform(*options); });
 }

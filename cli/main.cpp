@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
   int exitCode = 0;
   cagebake::cli::registerBind(app, exitCode);
   cagebake::cli::registerDeform(app, exitCode);
+  cagebake::cli::registerExport(app, exitCode);
   cagebake::cli::registerInfo(app, exitCode);
   cagebake::cli::registerBake(app, exitCode);
   cagebake::cli::registerVerify(app, exitCode);
@@ -90,7 +91,7 @@ int main(int argc, char** argv) {
     maybeInjectFault();
     app.parse(argc, argv);
     if (app.get_subcommands().empty())
-      throw CLI::ParseError("a subcommand is required: bind, deform, info or verify", CLI::ExitCodes::RequiredError);
+      throw CLI::ParseError("a subcommand is required: bake, bind, deform, export, info or verify", CLI::ExitCodes::RequiredError);
     return exitCode;
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

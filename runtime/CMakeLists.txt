@@ -5,6 +5,7 @@ add_library(cagebake_runtime
   src/deformer.cpp
   src/bake_samples.cpp
   src/binder.cpp
+  src/influence_limit.cpp
   src/surface_blend.cpp
   src/harmonic_bake_file.cpp)
 cagebake_public_includes(cagebake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -13,3 +14,8 @@ target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file 
 # Installed as cagebake::runtime: its link line is grids, bake_file, OpenVDB and TBB only
 # (tests/consumer checks it).
 cagebake_install_library(cagebake_runtime runtime HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# Eigen (header-only) for the influence fit's small dense QP; private, so the installed
+# runtime's link line stays without it.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+target_include_directories(cagebake_runtime SYSTEM PRIVATE $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)

@@ -14,7 +14,27 @@ packages=(
   python3 python3-numpy python3-dev pybind11-dev
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
+  libtinygltf-dev  # cagebake export's glTF writer (export/), and the tests that read it back
 )
+
+# The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests
+# (tests/export/validate_gltf.py), in tools/node/ of the checkout (git-ignored). Needs node and
+# npm: a machine without them (or without the npm registry) skips those tests, visibly.
+install_gltf_validator() {
+  local root dir version="2.0.0-dev.3.10"
+  root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+  dir="$root/tools/node"
+  if [ -f "$dir/node_modules/gltf-validator/package.json" ] &&
+     grep -q "\"version\": \"$version\"" "$dir/node_modules/gltf-validator/package.json"; then return 0; fi
+  if ! command -v npm >/dev/null || ! command -v node >/dev/null; then
+    echo "setup: warning: node/npm not found: the glTF validator tests will be skipped" >&2
+    return 0
+  fi
+  echo "setup: installing gltf-validator@$version into $dir"
+  mkdir -p "$dir"
+  npm install --prefix "$dir" --no-audit --no-fund --silent "gltf-validator@$version" ||
+    echo "setup: warning: npm could not install gltf-validator: the glTF validator tests will be skipped" >&2
+}
 
 # The German locale the locale-independence tests set (tests/unit/locale_test.cpp,
 # tests/python/test_locale.py); generated once, when `locale -a` lacks it.
@@ -33,6 +53,7 @@ done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
   ensure_german_locale
+  install_gltf_validator
   exit 0
 fi
 
@@ -45,3 +66,4 @@ echo "setup: installing ${missing[*]}"
 $sudo apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 ensure_german_locale
+install_gltf_validator

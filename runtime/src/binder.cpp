@@ -14,6 +14,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/number_text.h"
 #include "cagebake/grids/triangle_geometry.h"
+#include "cagebake/runtime/influence_limit.h"
 #include "surface_blend.h"
 
 namespace cagebake {
@@ -206,6 +207,9 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
   const std::size_t width = options.maxInfluences > 0 ? std::min<std::size_t>(V, std::size_t(options.maxInfluences)) : V;
 
   const detail::CageSurfaceIndex surface(L, bake.metadata().cageVertices, bake.metadata().cageTriangles);
+  // --max-influences with the fit (influence_limit.h): the thresholded row, then its K weights.
+  const bool fitInfluences = options.maxInfluences > 0 && options.influenceChoice == InfluenceChoice::Fit;
+  const double cageDiagonal = referencedBounds(bake.metadata().cageVertices, bake.metadata().cageTriangles).diagonal();
   const std::size_t chunks = (P + kChunk - 1) / kChunk;
   std::vector<ChunkOut> out(chunks);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -213,6 +217,7 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
     std::vector<std::uint32_t> scratch(V), cols(V);
     std::vector<double> vals(V);
     std::vector<std::array<double, 4>> windingScratch;
+    InfluenceLimitWorkspace limitWorkspace;
     for (std::size_t chunk = r.begin(); chunk != r.end(); ++chunk) {
       ChunkOut& o = out[chunk];
       const std::size_t begin = chunk * kChunk, end = std::min(P, begin + kChunk);
@@ -258,7 +263,10 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
           }
         }
         std::size_t n = 0;
-        if (haveRow) n = sparsify(acc.data(), V, options.threshold, options.maxInfluences, scratch.data(), cols.data(), vals.data());
+        if (haveRow) n = sparsify(acc.data(), V, options.threshold, fitInfluences ? 0 : options.maxInfluences, scratch.data(), cols.data(), vals.data());
+        if (fitInfluences)
+          n = limitRowInfluences(bake.metadata().cageVertices, cageDiagonal, x, cols.data(), vals.data(), n,
+                                 options.maxInfluences, InfluenceChoice::Fit, cols.data(), vals.data(), limitWorkspace);
         o.counts.push_back(std::uint32_t(n));
         o.columns.insert(o.columns.end(), cols.begin(), cols.begin() + std::ptrdiff_t(n));
         o.values.insert(o.values.end(), vals.begin(), vals.begin() + std::ptrdiff_t(n));

@@ -301,6 +301,7 @@ TEST(RuntimeBinder, MaxInfluencesKeepsTheLargestAndRenormalises) {
     HarmonicBindOptions options;
     options.threshold = 0.0;
     options.maxInfluences = k;
+    options.influenceChoice = InfluenceChoice::Largest;  // the old rule; the fit: influence_limit_test.cpp
     const HarmonicBinding cut = bindHarmonicPoints(b.file, points, options);
     for (std::size_t p = 0; p < points.size(); ++p) {
       const auto n = cut.weights.offsets[p + 1] - cut.weights.offsets[p];

@@ -22,9 +22,11 @@
 //               s = |x - p| / |y - p|, a(y) the hat weights at the hit when L < delta, else
 //               the same rule at y (recursively, at most 8 levels; then trilinear there if its
 //               corners are interior samples, else the two walls' hats on the line through it)
-//   kept     =  { i : |a_i| >= threshold * |sum_j a_j| }, then the maxInfluences largest |a_i|
-//               (ties: the smaller vertex index)
+//   kept     =  { i : |a_i| >= threshold * |sum_j a_j| }
 //   w_i      =  a_i / sum_{j in kept} a_j  for i in kept   (so sum w = 1 to rounding)
+//   then, with maxInfluences K > 0, at most K of them (influence_limit.h): influenceChoice Fit
+//   (the default) refits the K largest to reproduce x (sum w = 1, w >= 0); Largest keeps the K
+//   largest |a_i| (ties: the smaller vertex index), renormalised
 //
 // Guarantees inside (before sparsification): a = h(x) on the cage (to rounding), sum a = 1 and
 // sum a_i v_i = x to the bake's accuracy at interior samples (1e-6, 1e-5 x diagonal; measured
@@ -53,6 +55,7 @@
 
 #include "cagebake/grids/weights.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
+#include "cagebake/runtime/influence_limit.h"
 
 namespace cagebake {
 
@@ -63,8 +66,9 @@ struct HarmonicBindOptions {
   // Relative to |sum_j a_j| (which is 1 to ~1e-7): smaller weights are dropped. 1e-8 keeps the
   // dropped weight below 1e-8 x #V of the total, under the float storage error's order.
   double threshold = kDefaultThreshold;
-  // Keep at most this many weights per point (the largest), renormalised; 0 keeps every one.
+  // Keep at most this many weights per point, chosen by influenceChoice; 0 keeps every one.
   int maxInfluences = 0;
+  InfluenceChoice influenceChoice = InfluenceChoice::Fit;
   std::string pointsName;                        // the model's name, for messages
   std::string bakeName;                          // the bake's name, for messages
   std::atomic<std::size_t>* progress = nullptr;  // advanced by finished points
