@@ -76,6 +76,8 @@ gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 file(GLOB CAGEBAKE_CLI_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp")
 add_executable(cagebake_cli_tests ${CAGEBAKE_CLI_TEST_SOURCES})
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_grids nlohmann_json::nlohmann_json GTest::gtest_main)
+# The export tests read the .glb back with tinygltf and the point caches with the export library.
+target_link_libraries(cagebake_cli_tests PRIVATE cagebake_export tinygltf)
 # verify_bake_defects.cpp plants defects in bakes with OpenVDB (the verify tests).
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_bake_file)
 target_compile_definitions(cagebake_cli_tests PRIVATE
@@ -87,6 +89,27 @@ gtest_discover_tests(cagebake_cli_tests
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS cli TIMEOUT 120)
 # --- end CLI tests ---
+
+# --- export (docs/export.md): the Khronos glTF validator on cagebake export's files ---
+# 0 errors and 0 warnings for K = 4 and 8, float / unorm8 / unorm16, with and without an
+# animation: the Ogre (118 joints, from a bake at 40 that the fixture makes) and a 386-vertex
+# cage (mean value). Skipped (exit 77, with the reason) without node, the validator
+# (scripts/setup.sh installs it into tools/node/) or ../shared/data. ~4-10 s each under load.
+set(CAGEBAKE_EXPORT_TEST_ENV "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_GLTF_VALIDATOR_DIR=${PROJECT_SOURCE_DIR}/tools/node;CAGEBAKE_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
+add_test(NAME gltf_validator_prepare_ogre
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/test_gltf_validator.py prepare-ogre ${CMAKE_BINARY_DIR}/export_test)
+set_tests_properties(gltf_validator_prepare_ogre PROPERTIES FIXTURES_SETUP export_ogre ENVIRONMENT "${CAGEBAKE_EXPORT_TEST_ENV}"
+  LABELS export SKIP_RETURN_CODE 77 TIMEOUT 120)
+foreach(k 4 8)
+  add_test(NAME gltf_validator_ogre_k${k}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/test_gltf_validator.py ogre ${k} ${CMAKE_BINARY_DIR}/export_test)
+  set_tests_properties(gltf_validator_ogre_k${k} PROPERTIES FIXTURES_REQUIRED export_ogre
+    ENVIRONMENT "${CAGEBAKE_EXPORT_TEST_ENV}" LABELS export SKIP_RETURN_CODE 77 TIMEOUT 120)
+  add_test(NAME gltf_validator_big_cage_k${k}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export/test_gltf_validator.py big-cage ${k} ${CMAKE_BINARY_DIR}/export_test)
+  set_tests_properties(gltf_validator_big_cage_k${k} PROPERTIES ENVIRONMENT "${CAGEBAKE_EXPORT_TEST_ENV}"
+    LABELS export SKIP_RETURN_CODE 77 TIMEOUT 120)
+endforeach()
 
 # --- install + consumer project (docs/install.md) ---
 # cmake --install into a scratch prefix, then tests/consumer (find_package(cagebake), runtime
