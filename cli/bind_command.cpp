@@ -28,6 +28,7 @@ struct BindOptions {
   std::string cage, model, output, method, outside, maxMemory;
   int maxInfluences = 0;
   bool maxInfluencesGiven = false;
+  std::string influenceChoice = "fit";
 };
 
 // A loaded bake: the grids while they are read, then the flat table (measured peak of the whole
@@ -75,6 +76,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   HarmonicBindOptions options;
   options.outside = outside == "error" ? OutsidePolicy::Error : outside == "mvc" ? OutsidePolicy::Defer : OutsidePolicy::Nearest;
   options.maxInfluences = o.maxInfluences > 0 ? o.maxInfluences : 0;
+  options.influenceChoice = o.influenceChoice == "largest" ? InfluenceChoice::Largest : InfluenceChoice::Fit;
   options.pointsName = o.model;
   options.bakeName = o.cage;
   HarmonicBindReport report;
@@ -125,6 +127,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                        {"points_missing_corners", report.missingCorners},
                        {"points_classified_exactly", report.exactTests},
                        {"max_influences", options.maxInfluences},
+                       {"influence_choice", o.influenceChoice},
                        {"threshold", options.threshold},
                        {"vertex_weight_nonzeros", bound.vertexWeights.nonZeros()},
                        {"max_unity_error", checks.maxUnityError},
@@ -233,7 +236,11 @@ void registerBind(CLI::App& app, int& exitCode) {
                   "Points outside the cage. Green: extend (default) or error; bake: nearest (default), mvc or error")
       ->check(CLI::IsMember({"extend", "error", "nearest", "mvc"}));
   CLI::Option* influences = sub->add_option("--max-influences", options->maxInfluences,
-                                            "Bake: keep the K largest weights per point, renormalised (default: all)");
+                                            "Bake: keep at most K weights per point (default: all), chosen by --influence-choice");
+  sub->add_option("--influence-choice", options->influenceChoice,
+                  "With --max-influences: fit (default: the K largest refitted to reproduce the point) or largest "
+                  "(the K largest, renormalised)")
+      ->check(CLI::IsMember({"fit", "largest"}));
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
   addCommonOptions(*sub, options->common);
   sub->callback([options, influences, &exitCode] {

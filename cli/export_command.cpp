@@ -30,7 +30,7 @@ constexpr const char* kCacheHint = "write a point cache instead: cagebake deform
 
 struct ExportOptions {
   CommonOptions common;
-  std::string weights, model, output, format = "float";
+  std::string weights, model, output, format = "float", choice = "fit";
   std::vector<std::string> poses;
   int maxInfluences = 4;
   double fps = 24.0;
@@ -120,22 +120,25 @@ int runExport(const ExportOptions& o) {
   std::vector<std::vector<Vec3>> poses;
   for (const std::string& p : o.poses) poses.push_back(loadPosedCage(o.common, p, bound));
 
+  // Both limits, and what each costs (limited and quantised, as written) over the given poses or
+  // the documented test pose; auto keeps the one with the smaller max error there.
+  const std::vector<std::vector<Vec3>> costPoses =
+      poses.empty() ? std::vector<std::vector<Vec3>>{truncationTestPose(bound.cageVertices, bound.cageTriangles)} : poses;
   Stopwatch limitClock;
-  const SparseRows limited = limitInfluences(bound, o.maxInfluences, InfluenceChoice::Fit);
-  const SkinInfluences influences = makeSkinInfluences(limited, o.maxInfluences, parseFormat(o.format), o.weights);
+  const SkinWeightFormat format = parseFormat(o.format);
+  SkinInfluences fit = makeSkinInfluences(limitInfluences(bound, o.maxInfluences, InfluenceChoice::Fit), o.maxInfluences, format, o.weights);
+  SkinInfluences top = makeSkinInfluences(limitInfluences(bound, o.maxInfluences, InfluenceChoice::Largest), o.maxInfluences, format, o.weights);
   const double limitSeconds = limitClock.seconds();
+  Stopwatch costClock;
+  const TruncationCost fitCost = truncationCost(bound, fit.rows(), costPoses);
+  const TruncationCost largest = truncationCost(bound, top.rows(), costPoses);
+  const double costSeconds = costClock.seconds();
+  const bool useFit = o.choice == "fit" || (o.choice == "auto" && fitCost.maxRelative <= largest.maxRelative);
+  const SkinInfluences influences = useFit ? std::move(fit) : std::move(top);
+  const TruncationCost cost = useFit ? fitCost : largest;
   std::size_t truncatedRows = 0;
   for (std::size_t p = 0; p < bound.vertexWeights.rows(); ++p)
     truncatedRows += bound.vertexWeights.offsets[p + 1] - bound.vertexWeights.offsets[p] > std::size_t(o.maxInfluences);
-
-  // The cost of what is written (limited and quantised), and of top-K renormalisation, over the
-  // given poses or the documented test pose.
-  const std::vector<std::vector<Vec3>> costPoses =
-      poses.empty() ? std::vector<std::vector<Vec3>>{truncationTestPose(bound.cageVertices, bound.cageTriangles)} : poses;
-  Stopwatch costClock;
-  const TruncationCost cost = truncationCost(bound, influences.rows(), costPoses);
-  const TruncationCost largest = truncationCost(bound, limitInfluences(bound, o.maxInfluences, InfluenceChoice::Largest), costPoses);
-  const double costSeconds = costClock.seconds();
 
   GltfSkinScene scene;
   scene.model = &model;
@@ -150,11 +153,12 @@ int runExport(const ExportOptions& o) {
 
   if (clamped) warn(o.common, o.weights, std::to_string(clamped) + " rows had weights in [-1e-6, 0): set to 0, renormalised");
   say(o.common, "exported " + std::to_string(model.points.size()) + " points, " + std::to_string(bound.cageVertices.size()) +
-                    " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ") -> " + o.output);
-  say(o.common, "truncation cost over " + std::string(o.poses.empty() ? "the test pose" : "the given poses") + ": max " +
-                    formatDouble(cost.maxRelative, 3) + ", rms " + formatDouble(cost.rmsRelative, 3) +
-                    " x cage diagonal (top-K renormalised: max " + formatDouble(largest.maxRelative, 3) + ", rms " +
-                    formatDouble(largest.rmsRelative, 3) + ")");
+                    " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ", " +
+                    (useFit ? "fit" : "largest") + ") -> " + o.output);
+  say(o.common, "truncation cost over " + std::string(o.poses.empty() ? "the test pose" : "the given poses") +
+                    " (x cage diagonal): fit max " + formatDouble(fitCost.maxRelative, 3) + ", rms " +
+                    formatDouble(fitCost.rmsRelative, 3) + "; top-K renormalised max " + formatDouble(largest.maxRelative, 3) +
+                    ", rms " + formatDouble(largest.rmsRelative, 3));
   printJson(o.common, {{"command", "export"},
                        {"method", methodName(bound.method)},
                        {"weights", o.weights},
@@ -166,6 +170,7 @@ int runExport(const ExportOptions& o) {
                        {"max_influences", o.maxInfluences},
                        {"influence_sets", influences.sets},
                        {"weights_format", o.format},
+                       {"influence_choice", useFit ? "fit" : "largest"},
                        {"rows_truncated", truncatedRows},
                        {"rows_clamped", clamped},
                        {"poses", o.poses.size()},
@@ -174,6 +179,8 @@ int runExport(const ExportOptions& o) {
                         {{"poses", o.poses.empty() ? "test" : "given"},
                          {"max_relative", cost.maxRelative},
                          {"rms_relative", cost.rmsRelative},
+                         {"fit_max_relative", fitCost.maxRelative},
+                         {"fit_rms_relative", fitCost.rmsRelative},
                          {"top_k_max_relative", largest.maxRelative},
                          {"top_k_rms_relative", largest.rmsRelative}}},
                        {"seconds_limit", limitSeconds},
@@ -194,6 +201,10 @@ void registerExport(CLI::App& app, int& exitCode) {
   sub->add_option("--max-influences", options->maxInfluences, "Joints per vertex, in sets of 4 (default 4; 1..64)");
   sub->add_option("--weights-format", options->format, "float (default), unorm8 or unorm16")
       ->check(CLI::IsMember({"float", "unorm8", "unorm16"}));
+  sub->add_option("--influence-choice", options->choice,
+                  "Which K weights: fit (default, as bind --max-influences), largest (top-K renormalised) or auto "
+                  "(the smaller max error over the poses)")
+      ->check(CLI::IsMember({"fit", "largest", "auto"}));
   sub->add_option("--poses", options->poses, "Posed cages: one animation keyframe each");
   sub->add_option("--fps", options->fps, "Keyframes per second of the animation (default 24)")->check(finiteNumber(1e-6));
   addCommonOptions(*sub, options->common);

@@ -99,23 +99,25 @@ class CliExport : public CliTest {
  protected:
   void SetUp() override {
     qmvc_ = std::string(sharedDataDir()) + "/qmvc";
-    for (const char* name : {"Ogre.obj", "Ogre_Cage.obj", "Ogre_Cage_Deformed.obj"})
-      if (!fileExists(qmvc_ + "/" + name)) GTEST_SKIP() << "shared test data not found: " << qmvc_;
+    for (const char* name : {"Ogre.obj", "Ogre_Cage.obj", "Ogre_Cage_Deformed.obj"}) haveOgre_ = haveOgre_ && fileExists(qmvc_ + "/" + name);
   }
   // The Ogre's cage baked at 40 (a few seconds), once per test.
   std::string ogreBake() {
     const std::string bake = path("ogre40.vdb");
-    if (!fileExists(bake))
+    if (!fileExists(bake)) {
       EXPECT_EQ(run({"bake", qmvc_ + "/Ogre_Cage.obj", "-o", bake, "--resolution", "40", "--quiet"}).exitCode, 0);
+    }
     return bake;
   }
   std::string qmvc_;
+  bool haveOgre_ = true;
 };
 
 // The bar: the skin as an engine plays it equals cagebake deform of `bind --max-influences K`
 // (the same limit) within 1e-5 x diagonal, at the posed cage and at the rest pose. Float
 // storage (positions, matrices, weights) costs ~1e-7 x diagonal.
 TEST_F(CliExport, PlayedSkinEqualsDeformOfABindWithTheSameK) {
+  if (!haveOgre_) GTEST_SKIP() << "shared test data not found: " << qmvc_;
   const std::string bake = ogreBake(), model = qmvc_ + "/Ogre.obj", posed = qmvc_ + "/Ogre_Cage_Deformed.obj";
   ASSERT_EQ(run({"bind", bake, model, "-o", path("full.cbw"), "--quiet"}).exitCode, 0);
   const std::vector<Point> rest = parseObjVertices(readFile(model));
@@ -154,6 +156,7 @@ TEST_F(CliExport, PlayedSkinEqualsDeformOfABindWithTheSameK) {
 // glTF's rules for every format: weights >= 0 summing to 1 (normalised integers to exactly 255
 // or 65535), no joint twice with a non-zero weight, zero slots naming joint 0.
 TEST_F(CliExport, WeightsFollowTheGltfQuantisationRules) {
+  if (!haveOgre_) GTEST_SKIP() << "shared test data not found: " << qmvc_;
   const std::string bake = ogreBake(), model = qmvc_ + "/Ogre.obj";
   ASSERT_EQ(run({"bind", bake, model, "-o", path("full.cbw"), "--quiet"}).exitCode, 0);
   for (const char* format : {"float", "unorm8", "unorm16"}) {
@@ -185,6 +188,25 @@ TEST_F(CliExport, WeightsFollowTheGltfQuantisationRules) {
         ASSERT_EQ(sum, M) << p;
       }
     }
+  }
+}
+
+// --influence-choice: largest writes top-K renormalised, auto the one with the smaller max error
+// over the poses; both costs are reported either way.
+TEST_F(CliExport, InfluenceChoiceAutoKeepsTheCheaperLimit) {
+  if (!haveOgre_) GTEST_SKIP() << "shared test data not found: " << qmvc_;
+  const std::string bake = ogreBake(), model = qmvc_ + "/Ogre.obj", posed = qmvc_ + "/Ogre_Cage_Deformed.obj";
+  ASSERT_EQ(run({"bind", bake, model, "-o", path("full.cbw"), "--quiet"}).exitCode, 0);
+  for (const char* choice : {"fit", "largest", "auto"}) {
+    const RunResult r = run({"export", path("full.cbw"), model, "-o", path("c.glb"), "--max-influences", "8", "--poses", posed,
+                             "--influence-choice", choice, "--json"});
+    ASSERT_EQ(r.exitCode, 0) << r.describe();
+    const auto j = nlohmann::json::parse(r.out);
+    const auto& t = j["truncation"];
+    const double fit = t["fit_max_relative"].get<double>(), top = t["top_k_max_relative"].get<double>();
+    const std::string expected = std::string(choice) == "auto" ? (fit <= top ? "fit" : "largest") : choice;
+    EXPECT_EQ(j["influence_choice"], expected);
+    EXPECT_EQ(t["max_relative"].get<double>(), expected == "fit" ? fit : top);
   }
 }
 
@@ -252,6 +274,7 @@ TEST_F(CliExport, BadInputsGiveTheDocumentedCodesAndNoFile) {
 
 // Mean value coordinates go negative in the Ogre's non-convex cage: refused, pointing to the cache.
 TEST_F(CliExport, NegativeMeanValueWeightsAreRefused) {
+  if (!haveOgre_) GTEST_SKIP() << "shared test data not found: " << qmvc_;
   const std::string w = path("mvc.cbw"), model = qmvc_ + "/Ogre.obj";
   ASSERT_EQ(run({"bind", qmvc_ + "/Ogre_Cage.obj", model, "-o", w, "--method", "mvc", "--quiet"}).exitCode, 0);
   const RunResult r = run({"export", w, model, "-o", path("o.glb")});
