@@ -126,16 +126,21 @@ int runExport(const ExportOptions& o) {
       poses.empty() ? std::vector<std::vector<Vec3>>{truncationTestPose(bound.cageVertices, bound.cageTriangles)} : poses;
   Stopwatch limitClock;
   const SkinWeightFormat format = parseFormat(o.format);
-  SkinInfluences fit = makeSkinInfluences(limitInfluences(bound, o.maxInfluences, InfluenceChoice::Fit), o.maxInfluences, format, o.weights);
-  SkinInfluences top = makeSkinInfluences(limitInfluences(bound, o.maxInfluences, InfluenceChoice::Largest), o.maxInfluences, format, o.weights);
+  const SparseRows fitRows = limitInfluences(bound, o.maxInfluences, InfluenceChoice::Fit);
+  const SparseRows topRows = limitInfluences(bound, o.maxInfluences, InfluenceChoice::Largest);
   const double limitSeconds = limitClock.seconds();
   Stopwatch costClock;
-  const TruncationCost fitCost = truncationCost(bound, fit.rows(), costPoses);
-  const TruncationCost largest = truncationCost(bound, top.rows(), costPoses);
+  const TruncationCost fitCost = truncationCost(bound, fitRows, costPoses);
+  const TruncationCost largest = truncationCost(bound, topRows, costPoses);
+  // auto: per vertex, the limit with the smaller max error over the poses. The error is linear
+  // in the pose, so between two keyframes it stays below the larger of theirs.
+  const SparseRows chosen = o.choice == "fit"     ? fitRows
+                            : o.choice == "largest" ? topRows
+                                                    : pickRows(fitRows, pointTruncationErrors(bound, fitRows, costPoses),
+                                                               topRows, pointTruncationErrors(bound, topRows, costPoses));
+  const SkinInfluences influences = makeSkinInfluences(chosen, o.maxInfluences, format, o.weights);
+  const TruncationCost cost = truncationCost(bound, influences.rows(), costPoses);
   const double costSeconds = costClock.seconds();
-  const bool useFit = o.choice == "fit" || (o.choice == "auto" && fitCost.maxRelative <= largest.maxRelative);
-  const SkinInfluences influences = useFit ? std::move(fit) : std::move(top);
-  const TruncationCost cost = useFit ? fitCost : largest;
   std::size_t truncatedRows = 0;
   for (std::size_t p = 0; p < bound.vertexWeights.rows(); ++p)
     truncatedRows += bound.vertexWeights.offsets[p + 1] - bound.vertexWeights.offsets[p] > std::size_t(o.maxInfluences);
@@ -153,8 +158,8 @@ int runExport(const ExportOptions& o) {
 
   if (clamped) warn(o.common, o.weights, std::to_string(clamped) + " rows had weights in [-1e-6, 0): set to 0, renormalised");
   say(o.common, "exported " + std::to_string(model.points.size()) + " points, " + std::to_string(bound.cageVertices.size()) +
-                    " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ", " +
-                    (useFit ? "fit" : "largest") + ") -> " + o.output);
+                    " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ", " + o.choice +
+                    ") -> " + o.output);
   say(o.common, "truncation cost over " + std::string(o.poses.empty() ? "the test pose" : "the given poses") +
                     " (x cage diagonal): fit max " + formatDouble(fitCost.maxRelative, 3) + ", rms " +
                     formatDouble(fitCost.rmsRelative, 3) + "; top-K renormalised max " + formatDouble(largest.maxRelative, 3) +
@@ -170,7 +175,7 @@ int runExport(const ExportOptions& o) {
                        {"max_influences", o.maxInfluences},
                        {"influence_sets", influences.sets},
                        {"weights_format", o.format},
-                       {"influence_choice", useFit ? "fit" : "largest"},
+                       {"influence_choice", o.choice},
                        {"rows_truncated", truncatedRows},
                        {"rows_clamped", clamped},
                        {"poses", o.poses.size()},
@@ -203,7 +208,7 @@ void registerExport(CLI::App& app, int& exitCode) {
       ->check(CLI::IsMember({"float", "unorm8", "unorm16"}));
   sub->add_option("--influence-choice", options->choice,
                   "Which K weights: fit (default, as bind --max-influences), largest (top-K renormalised) or auto "
-                  "(the smaller max error over the poses)")
+                  "(per vertex, the smaller max error over the poses)")
       ->check(CLI::IsMember({"fit", "largest", "auto"}));
   sub->add_option("--poses", options->poses, "Posed cages: one animation keyframe each");
   sub->add_option("--fps", options->fps, "Keyframes per second of the animation (default 24)")->check(finiteNumber(1e-6));

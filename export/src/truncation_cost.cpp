@@ -9,8 +9,10 @@
 
 namespace cagebake {
 
-TruncationCost truncationCost(const BoundWeights& full, const SparseRows& limited,
-                              const std::vector<std::vector<Vec3>>& poses) {
+namespace {
+
+// `full` with its vertex weights replaced by `limited`.
+BoundWeights withRows(const BoundWeights& full, const SparseRows& limited) {
   if (full.method == WeightMethod::Green) throw std::invalid_argument("truncationCost: Green coordinates are not a skin");
   if (limited.rows() != full.vertexWeights.rows()) throw std::invalid_argument("truncationCost: one row per point");
   BoundWeights cut;
@@ -21,6 +23,43 @@ TruncationCost truncationCost(const BoundWeights& full, const SparseRows& limite
   cut.vertexWeights = limited;
   cut.faceWeights.offsets.assign(limited.rows() + 1, 0);
   cut.pointFlags = full.pointFlags;
+  return cut;
+}
+
+}  // namespace
+
+std::vector<double> pointTruncationErrors(const BoundWeights& full, const SparseRows& limited,
+                                          const std::vector<std::vector<Vec3>>& poses) {
+  const BoundWeights cut = withRows(full, limited);
+  std::vector<double> error(limited.rows(), 0.0);
+  std::vector<Vec3> a, b;
+  for (const auto& pose : poses) {
+    deformModel(full, pose, a);
+    deformModel(cut, pose, b);
+    for (std::size_t p = 0; p < a.size(); ++p) error[p] = std::max(error[p], norm(a[p] - b[p]));
+  }
+  return error;
+}
+
+SparseRows pickRows(const SparseRows& a, const std::vector<double>& errorA, const SparseRows& b,
+                    const std::vector<double>& errorB) {
+  if (a.rows() != b.rows() || errorA.size() != a.rows() || errorB.size() != b.rows())
+    throw std::invalid_argument("pickRows: rows and errors must match");
+  SparseRows out;
+  for (std::size_t p = 0; p < a.rows(); ++p) {
+    const SparseRows& from = errorA[p] <= errorB[p] ? a : b;
+    for (auto e = from.offsets[p]; e < from.offsets[p + 1]; ++e) {
+      out.columns.push_back(from.columns[e]);
+      out.values.push_back(from.values[e]);
+    }
+    out.offsets.push_back(out.values.size());
+  }
+  return out;
+}
+
+TruncationCost truncationCost(const BoundWeights& full, const SparseRows& limited,
+                              const std::vector<std::vector<Vec3>>& poses) {
+  const BoundWeights cut = withRows(full, limited);
   const double L = referencedBounds(full.cageVertices, full.cageTriangles).diagonal();
   TruncationCost cost;
   double sumSquares = 0.0;

@@ -344,7 +344,7 @@ PYBIND11_MODULE(cagebake, m) {
         py::arg("max_influences") = 0, py::arg("threshold") = HarmonicBindOptions::kDefaultThreshold, py::arg("threads") = 0,
         "Harmonic weights at each point (N, 3) sampled from the bake; no solve. outside: 'nearest' (weights of the "
         "nearest inside sample), 'mvc' (mean value coordinates) or 'error' (ValueError naming the first point). "
-        "max_influences: keep the K largest per point (0: all). faces: optional polygons, kept for save().");
+        "max_influences: keep at most K per point, the K largest refitted (influence_limit.h; 0: all). faces: optional polygons, kept for save().");
 
   m.def("deform", &deform, py::arg("weights"), py::arg("posed"), py::arg("threads") = 0,
         "Deformed points (P, 3) for a posed cage (V, 3): x + sum_i w_i (c'_i - c_i) (harmonic, mean value), Green's "

@@ -5,7 +5,8 @@ For each ../shared/data/qmvc model: bake its cage at 128 (kept in OUT between ru
 model from the bake, then `cagebake export --max-influences K --poses <name>_Cage_Deformed.obj
 --json` for K = 4, 8, 16, which reports, in the same run, the max and RMS distance between the
 K-influence and the full deformation (x cage diagonal) for the fit (what export writes) and for
-top-K renormalisation. Then the Ogre's export (K = 4, float, no poses: the test pose) timed
+top-K renormalisation; and with --influence-choice auto (per vertex the smaller of the two over
+the same pose: in-sample). Then the Ogre's export (K = 4, float, no poses: the test pose) timed
 REPEAT times: min and range of the wall seconds.
 
   tests/bench/influence_limit_bench.py [--cagebake build/bin/cagebake] [--out /tmp/cagebake_influence_bench] [--repeat 5]
@@ -38,7 +39,8 @@ def main():
     if not os.path.isdir(QMVC):
         sys.exit(f"shared test data not found: {QMVC}")
     os.makedirs(a.out, exist_ok=True)
-    print(f"{'model':<11} {'K':>3} {'fit max':>10} {'fit rms':>10} {'top-K max':>10} {'top-K rms':>10} {'max gain':>9}")
+    print(f"{'model':<11} {'K':>3} {'fit max':>10} {'fit rms':>10} {'top-K max':>10} {'top-K rms':>10} {'max gain':>9}"
+          f" {'auto max':>10} {'auto rms':>10}")
     for name in MODELS:
         bake = os.path.join(a.out, f"{name}128.vdb")
         weights = os.path.join(a.out, f"{name}.cbw")
@@ -52,9 +54,13 @@ def main():
             j = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),
                                "--poses", os.path.join(QMVC, f"{name}_Cage_Deformed.obj"), "--json"))
             t = j["truncation"]
+            auto = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),
+                                  "--poses", os.path.join(QMVC, f"{name}_Cage_Deformed.obj"),
+                                  "--influence-choice", "auto", "--json"))["truncation"]
             gain = t["top_k_max_relative"] / t["max_relative"] if t["max_relative"] > 0 else float("nan")
             print(f"{name:<11} {k:>3} {t['max_relative']:>10.3e} {t['rms_relative']:>10.3e} "
                   f"{t['top_k_max_relative']:>10.3e} {t['top_k_rms_relative']:>10.3e} {gain:>8.2f}x"
+                  f" {auto['max_relative']:>10.3e} {auto['rms_relative']:>10.3e}"
                   + ("" if j["rows_truncated"] else "   (no row has more than K weights)"))
     weights, model = os.path.join(a.out, "Ogre.cbw"), os.path.join(QMVC, "Ogre.obj")
     walls = []

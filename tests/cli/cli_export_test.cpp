@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -142,8 +143,11 @@ TEST_F(CliExport, PlayedSkinEqualsDeformOfABindWithTheSameK) {
     ASSERT_EQ(m.skins.size(), 1u);
     EXPECT_EQ(m.skins[0].joints.size(), 118u);
     const std::vector<Point> deformed = parseXyz(readFile(path("k" + K + ".xyz")));
-    EXPECT_LE(maxDistance(playSkin(m, 0), deformed), 1e-5 * diagonal) << "K " << k;
-    EXPECT_LE(maxDistance(playSkin(m, -1), rest), 1e-6 * diagonal) << "K " << k;
+    const double posedError = maxDistance(playSkin(m, 0), deformed), restError = maxDistance(playSkin(m, -1), rest);
+    std::printf("K %d: played skin vs deform of bind --max-influences %d: %.3g x diagonal posed, %.3g at rest\n", k, k,
+                posedError / diagonal, restError / diagonal);
+    EXPECT_LE(posedError, 1e-5 * diagonal) << "K " << k;
+    EXPECT_LE(restError, 1e-6 * diagonal) << "K " << k;
     // The printed cost is the played skin's distance to the full deformation.
     ASSERT_EQ(run({"deform", path("full.cbw"), posed, "-o", path("full.xyz"), "--quiet"}).exitCode, 0);
     const auto j = nlohmann::json::parse(r.out);
@@ -191,8 +195,9 @@ TEST_F(CliExport, WeightsFollowTheGltfQuantisationRules) {
   }
 }
 
-// --influence-choice: largest writes top-K renormalised, auto the one with the smaller max error
-// over the poses; both costs are reported either way.
+// --influence-choice: fit and largest write what they say; auto picks, per vertex, the one with
+// the smaller error over the poses, so its max error is at most the smaller of the two. The
+// reported cost is that of the written (quantised) weights: float rounding, 1e-6 here.
 TEST_F(CliExport, InfluenceChoiceAutoKeepsTheCheaperLimit) {
   if (!haveOgre_) GTEST_SKIP() << "shared test data not found: " << qmvc_;
   const std::string bake = ogreBake(), model = qmvc_ + "/Ogre.obj", posed = qmvc_ + "/Ogre_Cage_Deformed.obj";
@@ -204,9 +209,11 @@ TEST_F(CliExport, InfluenceChoiceAutoKeepsTheCheaperLimit) {
     const auto j = nlohmann::json::parse(r.out);
     const auto& t = j["truncation"];
     const double fit = t["fit_max_relative"].get<double>(), top = t["top_k_max_relative"].get<double>();
-    const std::string expected = std::string(choice) == "auto" ? (fit <= top ? "fit" : "largest") : choice;
-    EXPECT_EQ(j["influence_choice"], expected);
-    EXPECT_EQ(t["max_relative"].get<double>(), expected == "fit" ? fit : top);
+    EXPECT_EQ(j["influence_choice"], choice);
+    const double written = t["max_relative"].get<double>();
+    if (std::string(choice) == "fit") EXPECT_NEAR(written, fit, 1e-6);
+    if (std::string(choice) == "largest") EXPECT_NEAR(written, top, 1e-6);
+    if (std::string(choice) == "auto") EXPECT_LE(written, std::min(fit, top) + 1e-6);
   }
 }
 

@@ -24,6 +24,14 @@ struct TruncationCost {
 TruncationCost truncationCost(const BoundWeights& full, const SparseRows& limited,
                               const std::vector<std::vector<Vec3>>& poses);
 
+// Per model point, the largest |x'_K - x'_full| over the poses (world units). Throws as above.
+std::vector<double> pointTruncationErrors(const BoundWeights& full, const SparseRows& limited,
+                                          const std::vector<std::vector<Vec3>>& poses);
+
+// Row p of `a` where errorA[p] <= errorB[p], else row p of `b` (same row count).
+SparseRows pickRows(const SparseRows& a, const std::vector<double>& errorA, const SparseRows& b,
+                    const std::vector<double>& errorB);
+
 // The pose used when none is given: every rest cage vertex c moved by
 //   d(c) = 0.05 L (sin(2 pi u_y), sin(2 pi u_z), sin(2 pi u_x)),  u = (c - lo) / L,
 // lo the cage's bounding-box corner and L its diagonal: smooth, not affine (an affine pose would
