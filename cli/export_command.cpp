@@ -161,7 +161,8 @@ int runExport(const ExportOptions& o) {
                     " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ", " + o.choice +
                     ") -> " + o.output);
   say(o.common, "truncation cost over " + std::string(o.poses.empty() ? "the test pose" : "the given poses") +
-                    " (x cage diagonal): fit max " + formatDouble(fitCost.maxRelative, 3) + ", rms " +
+                    " (x cage diagonal): written max " + formatDouble(cost.maxRelative, 3) + ", rms " +
+                    formatDouble(cost.rmsRelative, 3) + "; fit max " + formatDouble(fitCost.maxRelative, 3) + ", rms " +
                     formatDouble(fitCost.rmsRelative, 3) + "; top-K renormalised max " + formatDouble(largest.maxRelative, 3) +
                     ", rms " + formatDouble(largest.rmsRelative, 3));
   printJson(o.common, {{"command", "export"},
