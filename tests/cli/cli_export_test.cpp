@@ -211,9 +211,13 @@ TEST_F(CliExport, InfluenceChoiceAutoKeepsTheCheaperLimit) {
     const double fit = t["fit_max_relative"].get<double>(), top = t["top_k_max_relative"].get<double>();
     EXPECT_EQ(j["influence_choice"], choice);
     const double written = t["max_relative"].get<double>();
-    if (std::string(choice) == "fit") EXPECT_NEAR(written, fit, 1e-6);
-    if (std::string(choice) == "largest") EXPECT_NEAR(written, top, 1e-6);
-    if (std::string(choice) == "auto") EXPECT_LE(written, std::min(fit, top) + 1e-6);
+    if (std::string(choice) == "fit") {
+      EXPECT_NEAR(written, fit, 1e-6);
+    } else if (std::string(choice) == "largest") {
+      EXPECT_NEAR(written, top, 1e-6);
+    } else {
+      EXPECT_LE(written, std::min(fit, top) + 1e-6);
+    }
   }
 }
 
