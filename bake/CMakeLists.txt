@@ -14,7 +14,11 @@ add_library(cagebake_bake
   src/band_planner.cpp
   src/surface_cells.cpp
   src/reentrant_patch.cpp
-  src/harmonic_bake.cpp)
+  src/harmonic_bake.cpp
+  src/adaptive_layout.cpp
+  src/octree_nodes.cpp
+  src/composite_system.cpp
+  src/composite_prolongation.cpp)
 cagebake_public_includes(cagebake_bake ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
 # Optionally compile the solver's lane loops for the building machine's vector unit

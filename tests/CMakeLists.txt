@@ -69,6 +69,18 @@ target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# --- adaptive grid tests (docs/harmonic.md "Adaptive levels") ---
+# The layout, composite operator and prolongations of bake/src (private headers); Eigen solves
+# the small systems. Own executable so it builds without the rest of the unit tests. Label unit.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_executable(cagebake_adaptive_tests
+  unit/adaptive_grid_test.cpp
+  unit/adaptive_test_support.cpp
+  unit/test_cages.cpp)
+target_include_directories(cagebake_adaptive_tests PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+target_link_libraries(cagebake_adaptive_tests PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen GTest::gtest_main TBB::tbb)
+gtest_discover_tests(cagebake_adaptive_tests PROPERTIES LABELS unit TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+
 # --- CLI tests ---
 # cagebake_cli_tests drives the real cagebake binary (exit codes, error messages, no files
 # left behind on failure). Self-contained: owns only the target below. Label: cli.
