@@ -71,7 +71,7 @@ void interpolationRow(const std::vector<SparseCells>& leaves, const OctreeNodes&
     for (std::int64_t e = coarse.constraintStart[std::size_t(h)]; e < coarse.constraintStart[std::size_t(h) + 1]; ++e)
       row.push_back({coarse.constraintNode[std::size_t(e)], w * coarse.constraintWeight[std::size_t(e)]});
   }
-  std::stable_sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(row.begin(), row.end());  // dyadic weights: sums exact in any order
   std::size_t out = 0;
   for (std::size_t k = 0; k < row.size(); ++k) {
     if (out > 0 && row[out - 1].first == row[k].first) row[out - 1].second += row[k].second;

@@ -231,14 +231,16 @@ class RowAssembler {
         constrained_.push_back({low, std::uint32_t(3 * l + (d >> 1))});
       });
     }
-    entries_.push_back({i, 0, {0, 0}, diag});
+    entries_.push_back({i, 0, {seq++, 0}, diag});
     std::sort(constrained_.begin(), constrained_.end());
     constrained_.erase(std::unique(constrained_.begin(), constrained_.end()), constrained_.end());
     for (const EdgeId& e : constrained_) addConstrainedEdge(i, e);
-    std::stable_sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
+    // A total order (group-0 entries carry their generation number, group-1 ones their edge), so
+    // std::sort's result is unique; diagonal sums stay in generation order (LaplaceSystem's).
+    std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
       if (a.col != b.col) return a.col < b.col;
       if (a.group != b.group) return a.group < b.group;
-      return a.group == 1 && a.order < b.order;
+      return a.order < b.order;
     });
     for (std::size_t k = 0; k < entries_.size();) {
       double v = entries_[k].value;
@@ -264,8 +266,9 @@ class RowAssembler {
     for (int l = 0; l < int(leaves_.size()); ++l) {
       if (!(mask & (1u << l))) continue;
       const std::int64_t s = std::int64_t(1) << l;
+      const std::uint8_t cells = leafCellMask(leaves_[std::size_t(l)], p[0] >> l, p[1] >> l, p[2] >> l);
       for (int d = 0; d < kDirections; ++d) {
-        const double w = leafEdgeWeight(leaves_, l, p[0] >> l, p[1] >> l, p[2] >> l, d);
+        const double w = edgeWeightFromMask(cells, l, d);
         if (w == 0.0) continue;
         std::int64_t q[3] = {p[0], p[1], p[2]};
         q[d >> 1] += (d & 1) ? s : -s;
@@ -343,7 +346,7 @@ class RowAssembler {
     delta_.clear();
     appendCombination(a, 1.0);
     appendCombination(b, -1.0);
-    std::stable_sort(delta_.begin(), delta_.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::sort(delta_.begin(), delta_.end());  // dyadic weights: sums exact in any order
     std::size_t out = 0;
     for (std::size_t k = 0; k < delta_.size(); ++k) {
       if (out > 0 && delta_[out - 1].first == delta_[k].first) delta_[out - 1].second += delta_[k].second;
@@ -410,6 +413,17 @@ void assembleRows(CompositeSystem& sys, const AdaptiveLayout& layout, const Leve
   a.rows = a.cols = n;
   a.rowStart.assign(1, 0);
   sys.termStart.assign(1, 0);
+  std::size_t nnz = 0, terms = 0;
+  for (const Block& o : out) {
+    nnz += o.cols.size();
+    terms += o.termRows.size();
+  }
+  a.rowStart.reserve(std::size_t(n) + 1);
+  a.column.reserve(nnz);
+  a.value.reserve(nnz);
+  sys.termStart.reserve(std::size_t(n) + 1);
+  sys.termRow.reserve(terms);
+  sys.termWeight.reserve(terms);
   for (const Block& o : out) {
     const std::int64_t base = std::int64_t(a.column.size()), termBase = std::int64_t(sys.termRow.size());
     a.column.insert(a.column.end(), o.cols.begin(), o.cols.end());
@@ -423,6 +437,9 @@ void assembleRows(CompositeSystem& sys, const AdaptiveLayout& layout, const Leve
 }
 
 void listStoredNodes(CompositeSystem& sys) {
+  std::size_t total = 0;
+  for (const auto& c : sys.nodes.corners) total += c.keys.size();
+  sys.stored.reserve(total);
   for (std::size_t l = 0; l < sys.nodes.corners.size(); ++l) {
     const auto& keys = sys.nodes.corners[l].keys;
     for (std::size_t c = 0; c < keys.size(); ++c)

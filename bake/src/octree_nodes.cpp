@@ -118,6 +118,14 @@ double leafEdgeWeight(const std::vector<SparseCells>& leaves, int level, std::in
   return double(count << level) * 0.25;
 }
 
+std::uint8_t leafCellMask(const SparseCells& cells, std::int64_t x, std::int64_t y, std::int64_t z) {
+  std::uint8_t mask = 0;
+  if (cells.size() == 0) return 0;
+  for (int c = 0; c < 8; ++c)
+    if (cells.contains(x - 1 + (c & 1), y - 1 + ((c >> 1) & 1), z - 1 + (c >> 2))) mask |= std::uint8_t(1u << c);
+  return mask;
+}
+
 OctreeNodes buildOctreeNodes(const std::vector<SparseCells>& leaves) {
   OctreeNodes t;
   const int levels = int(leaves.size());
@@ -214,7 +222,7 @@ OctreeNodes buildOctreeNodes(const std::vector<SparseCells>& leaves) {
         for (std::int64_t e = start[std::size_t(ph)]; e < start[std::size_t(ph)] + count[std::size_t(ph)]; ++e)
           entries.push_back({poolNode[std::size_t(e)], w * poolWeight[std::size_t(e)]});
       }
-      std::stable_sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      std::sort(entries.begin(), entries.end());  // dyadic weights: sums exact in any order
       start[h] = std::int64_t(poolNode.size());
       for (std::size_t e = 0; e < entries.size(); ++e) {
         if (e > 0 && entries[e].first == entries[e - 1].first) {

@@ -50,4 +50,12 @@ OctreeNodes buildOctreeNodes(const std::vector<SparseCells>& leaves);
 double leafEdgeWeight(const std::vector<SparseCells>& leaves, int level, std::int64_t x, std::int64_t y, std::int64_t z,
                       int d);
 
+// The 8 level-l cells around level-l node (x, y, z): bit a + 2b + 4c set when cell
+// (x - 1 + a, y - 1 + b, z - 1 + c) is a leaf. edgeWeightFromMask gives leafEdgeWeight from it.
+std::uint8_t leafCellMask(const SparseCells& cells, std::int64_t x, std::int64_t y, std::int64_t z);
+inline double edgeWeightFromMask(std::uint8_t mask, int level, int d) {
+  static constexpr std::uint8_t kEdgeCells[6] = {0x55, 0xAA, 0x33, 0xCC, 0x0F, 0xF0};
+  return double(__builtin_popcount(unsigned(mask & kEdgeCells[d])) << level) * 0.25;
+}
+
 }  // namespace cagebake::harmonic

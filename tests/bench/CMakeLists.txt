@@ -69,3 +69,10 @@ target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>")
 add_dependencies(cagebake_bench_surface cagebake)
+
+# Adaptive layout benchmark (docs/harmonic.md "Adaptive levels"): built by default, not
+# registered with ctest. Unknowns per level, phase seconds, peak RSS of the adaptive layout,
+# composite system and prolongations. Run: build/bin/cagebake_bench_adaptive CAGE.obj 64 128 ...
+add_executable(cagebake_bench_adaptive adaptive_layout_bench.cpp)
+target_include_directories(cagebake_bench_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src)
+target_link_libraries(cagebake_bench_adaptive PRIVATE cagebake_bake cagebake_mesh_io TBB::tbb)

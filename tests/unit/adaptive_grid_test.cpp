@@ -5,6 +5,7 @@
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <tbb/global_control.h>
 
 #include <chrono>
 #include <cmath>
@@ -355,6 +356,32 @@ TEST(CompositeSystem, RuntimeSamplingIsContinuousAcrossLevels) {
   // discretisation error (~1e-5 here) would be a jump.
   EXPECT_LT(jump, 1e-9);
   std::printf("continuity: %lld interface points, max jump %.2e\n", (long long)faces, jump);
+}
+
+
+// Deterministic: one thread and all threads give the same layout, matrix, terms and prolongations.
+TEST(CompositeSystem, IsBitwiseIdenticalForAnyThreadCount) {
+  const auto build = [] {
+    GradedSphere g = gradedSphere(48, 5, {[](const Point&) { return 1.0; }}, 1e-3);
+    return std::make_pair(std::move(g), harmonic::buildCompositeProlongations(g.system, g.layout));
+  };
+  std::pair<GradedSphere, harmonic::CompositeProlongations> one;
+  {
+    tbb::global_control serial(tbb::global_control::max_allowed_parallelism, 1);
+    one = build();
+  }
+  const auto all = build();
+  for (int l = 0; l < one.first.layout.levels(); ++l)
+    EXPECT_EQ(one.first.layout.leaves[std::size_t(l)].keys, all.first.layout.leaves[std::size_t(l)].keys);
+  EXPECT_EQ(one.first.system.matrix.column, all.first.system.matrix.column);
+  EXPECT_EQ(one.first.system.matrix.value, all.first.system.matrix.value);
+  EXPECT_EQ(one.first.system.termRow, all.first.system.termRow);
+  EXPECT_EQ(one.first.system.termWeight, all.first.system.termWeight);
+  ASSERT_EQ(one.second.prolongation.size(), all.second.prolongation.size());
+  for (std::size_t k = 0; k < one.second.prolongation.size(); ++k) {
+    EXPECT_EQ(one.second.prolongation[k].column, all.second.prolongation[k].column);
+    EXPECT_EQ(one.second.prolongation[k].value, all.second.prolongation[k].value);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
