@@ -76,3 +76,10 @@ add_dependencies(cagebake_bench_surface cagebake)
 add_executable(cagebake_bench_adaptive adaptive_layout_bench.cpp)
 target_include_directories(cagebake_bench_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src)
 target_link_libraries(cagebake_bench_adaptive PRIVATE cagebake_bake cagebake_mesh_io TBB::tbb)
+
+# Accuracy per unknown of the adaptive layout's band and level widths (docs/harmonic.md "Adaptive
+# levels"): a harmonic cubic on a sphere, Eigen CG. Run: build/bin/cagebake_bench_adaptive_accuracy [n] [levels]
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_executable(cagebake_bench_adaptive_accuracy adaptive_accuracy_bench.cpp ${PROJECT_SOURCE_DIR}/tests/unit/adaptive_test_support.cpp)
+target_include_directories(cagebake_bench_adaptive_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+target_link_libraries(cagebake_bench_adaptive_accuracy PRIVATE cagebake_bake Eigen3::Eigen TBB::tbb)
