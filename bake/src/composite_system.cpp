@@ -34,11 +34,6 @@ struct LevelZeroBoundary {
     if (std::binary_search(promoted.begin(), promoted.end(), s)) return SampleClass::Dirichlet;
     return in->classes[std::size_t(s)];
   }
-  const Cut* cutAt(std::int64_t s, int d) const {
-    const std::int64_t key = 6 * s + d;
-    auto it = std::lower_bound(effective.begin(), effective.end(), std::make_pair(key, std::int32_t(-1)));
-    return it != effective.end() && it->first == key ? &in->cuts[std::size_t(it->second)] : nullptr;
-  }
   std::int32_t dirichletRow(std::int64_t s) const {
     auto it = std::lower_bound(dirichlet.begin(), dirichlet.end(), s,
                                [](const DirichletSample& d, std::int64_t v) { return d.sample < v; });
@@ -180,6 +175,33 @@ void checkCutsCovered(const CompositeSystem& sys, const LevelZeroBoundary& bnd) 
   }
 }
 
+// Per node, which directions carry an effective cut and where its cuts start in
+// LevelZeroBoundary::effective (both sorted by sample), so rows need no search for them.
+struct NodeCuts {
+  std::vector<std::uint8_t> mask;
+  std::vector<std::int32_t> first;
+
+  NodeCuts(const CompositeSystem& sys, const LevelZeroBoundary& bnd) : mask(std::size_t(sys.nodes.size()), 0),
+                                                                      first(std::size_t(sys.nodes.size()), -1) {
+    const auto& d = sys.dims;
+    std::int32_t v = 0;
+    for (std::size_t e = 0; e < bnd.effective.size(); ++e) {
+      const std::int64_t sample = bnd.effective[e].first / 6;
+      const std::int64_t x = sample % d[0], y = (sample / d[0]) % d[1], z = sample / (std::int64_t(d[0]) * d[1]);
+      const std::uint64_t key = packKey(x, y, z);
+      while (v < sys.nodes.size() && sys.nodes.nodes.keys[std::size_t(v)] < key) ++v;
+      if (v == sys.nodes.size() || sys.nodes.nodes.keys[std::size_t(v)] != key) continue;  // checkCutsCovered refuses it
+      mask[std::size_t(v)] |= std::uint8_t(1u << (bnd.effective[e].first % 6));
+      if (first[std::size_t(v)] < 0) first[std::size_t(v)] = std::int32_t(e);
+    }
+  }
+  const Cut* at(const LevelZeroBoundary& bnd, std::int32_t v, int d) const {
+    if (!((mask[std::size_t(v)] >> d) & 1u)) return nullptr;
+    for (std::size_t e = std::size_t(first[std::size_t(v)]);; ++e)
+      if (bnd.effective[e].first % 6 == d) return &bnd.in->cuts[std::size_t(bnd.effective[e].second)];
+  }
+};
+
 struct EdgeId {
   std::uint64_t low;   // fine key of the lower end
   std::uint32_t kind;  // 3 level + axis
@@ -198,8 +220,8 @@ struct Entry {
 class RowAssembler {
  public:
   RowAssembler(const CompositeSystem& sys, const AdaptiveLayout& layout, const LevelZeroBoundary& bnd,
-               const std::vector<std::int64_t>& depStart, const std::vector<std::int32_t>& dep)
-      : sys_(sys), leaves_(layout.leaves), bnd_(bnd), depStart_(depStart), dep_(dep) {}
+               const NodeCuts& cuts, const std::vector<std::int64_t>& depStart, const std::vector<std::int32_t>& dep)
+      : sys_(sys), leaves_(layout.leaves), bnd_(bnd), cuts_(cuts), depStart_(depStart), dep_(dep) {}
 
   // Appends row i's sorted columns/values and terms; returns the cut count of the row.
   std::int64_t row(std::int32_t i, std::vector<std::int32_t>& cols, std::vector<double>& vals,
@@ -272,7 +294,11 @@ class RowAssembler {
         if (w == 0.0) continue;
         std::int64_t q[3] = {p[0], p[1], p[2]};
         q[d >> 1] += (d & 1) ? s : -s;
-        const std::int32_t m = sys_.nodes.find(q[0], q[1], q[2]);
+        // Along x at level 0 the neighbour is usually the next key: try it before searching.
+        const std::int32_t guess = d == 0 ? n - 1 : n + 1;
+        const bool adjacent = l == 0 && d < 2 && guess >= 0 && guess < sys_.nodes.size() &&
+                              sys_.nodes.nodes.keys[std::size_t(guess)] == packKey(q[0], q[1], q[2]);
+        const std::int32_t m = adjacent ? guess : sys_.nodes.find(q[0], q[1], q[2]);
         if (m < 0) throw std::logic_error("buildCompositeSystem: a leaf edge ends at no node");
         f(l, d, w, m, (d & 1) ? key : packKey(q[0], q[1], q[2]));
       }
@@ -286,7 +312,7 @@ class RowAssembler {
     const std::uint64_t key = sys_.nodes.nodes.keys[std::size_t(n)];
     const std::int64_t s = keyX(key) + std::int64_t(dims[0]) * (keyY(key) + std::int64_t(dims[1]) * keyZ(key));
     const NodeKind mk = sys_.kind[std::size_t(m)];
-    const Cut* cut = bnd_.cutAt(s, d);
+    const Cut* cut = cuts_.at(bnd_, n, d);
     if ((cut || mk != NodeKind::Free) && w != 1.0)
       throw std::invalid_argument("buildCompositeSystem: the boundary at sample " + sampleName(s, dims[0], dims[1]) +
                                   " is not inside the level-0 band of the layout");
@@ -309,7 +335,7 @@ class RowAssembler {
     }
     const std::uint64_t mkey = sys_.nodes.nodes.keys[std::size_t(m)];
     const std::int64_t t = keyX(mkey) + std::int64_t(dims[0]) * (keyY(mkey) + std::int64_t(dims[1]) * keyZ(mkey));
-    if (bnd_.cutAt(t, d ^ 1))
+    if (cuts_.at(bnd_, m, d ^ 1))
       throw std::invalid_argument("buildCompositeSystem: the segment from sample " + sampleName(t, dims[0], dims[1]) +
                                   " to sample " + sampleName(s, dims[0], dims[1]) +
                                   " is cut from one end only (cuts must be given from both Unknown ends)");
@@ -364,6 +390,7 @@ class RowAssembler {
   const CompositeSystem& sys_;
   const std::vector<SparseCells>& leaves_;
   const LevelZeroBoundary& bnd_;
+  const NodeCuts& cuts_;
   const std::vector<std::int64_t>& depStart_;
   const std::vector<std::int32_t>& dep_;
   std::vector<Entry> entries_;
@@ -400,8 +427,9 @@ void assembleRows(CompositeSystem& sys, const AdaptiveLayout& layout, const Leve
     std::int64_t cuts = 0;
   };
   std::vector<Block> out(static_cast<std::size_t>(blocks));
+  const NodeCuts cuts(sys, bnd);
   tbb::parallel_for(std::int32_t(0), blocks, [&](std::int32_t b) {
-    RowAssembler rows(sys, layout, bnd, depStart, dep);
+    RowAssembler rows(sys, layout, bnd, cuts, depStart, dep);
     Block& o = out[std::size_t(b)];
     for (std::int32_t i = b * kRowBlock; i < std::min(n, (b + 1) * kRowBlock); ++i) {
       o.cuts += rows.row(i, o.cols, o.vals, o.termRows, o.termWeights);

@@ -176,7 +176,7 @@ GradedSphere gradedSphere(int n, int maxLevels, std::vector<std::function<double
 
 // (ii) Symmetric (bitwise) and positive definite.
 TEST(CompositeSystem, MatrixIsSymmetricPositiveDefinite) {
-  const GradedSphere g = gradedSphere(56, 4, {[](const Point&) { return 1.0; }});
+  const GradedSphere g = gradedSphere(48, 4, {[](const Point&) { return 1.0; }}, 0.0, true, 1);
   const CompositeSystem& sys = g.system;
   ASSERT_GE(usedLevels(g.layout), 3);
   EXPECT_GT(sys.edgeHangingNodes(), 0);
@@ -237,9 +237,9 @@ TEST(CompositeSystem, UniformInteriorRowsAreSevenPointStencils) {
 // solution of linear Dirichlet data is the linear function, to round-off, at every unknown and at
 // every stored node (hanging ones included).
 TEST(CompositeSystem, ReproducesLinearFunctionsOnAGradedLayout) {
-  const int n = 56;
+  const int n = 48;
   const auto f = [n](const Point& p) { return 0.3 + (0.7 * p[0] - 0.2 * p[1] + 0.5 * p[2]) / n; };
-  const GradedSphere g = gradedSphere(n, 5, {f});
+  const GradedSphere g = gradedSphere(n, 5, {f}, 0.0, true, 1);
   const CompositeSystem& sys = g.system;
   ASSERT_GE(usedLevels(g.layout), 3);
   ASSERT_GT(sys.edgeHangingNodes(), 0);
@@ -304,13 +304,13 @@ TEST(CompositeSystem, HarmonicCubicConvergesUnderRefinement) {
 // solved field, and it is continuous across level interfaces: on both sides of every coarse
 // leaf face that borders finer leaves, the values agree to round-off.
 TEST(CompositeSystem, RuntimeSamplingIsContinuousAcrossLevels) {
-  const int n = 56;
+  const int n = 48;
   const double c = 0.5 * (n - 1);
   const auto f = [=](const Point& p) {
     const double x = (p[0] - c) / n, y = (p[1] - c) / n, z = (p[2] - c) / n;
     return x * y * z + 0.5 * (x * x - z * z);
   };
-  const GradedSphere g = gradedSphere(n, 4, {f}, 1e-3);
+  const GradedSphere g = gradedSphere(n, 4, {f}, 1e-3, true, 1);
   const CompositeSystem& sys = g.system;
   Eigen::VectorXd b(sys.unknownCount);
   sys.assembleRhs(g.domain.values, 0, 1, b.data());
