@@ -26,8 +26,9 @@
 //   (d) levels are < maxLevels;
 //   (e) 2:1 vertex balance: two leaves that share a face, an edge or a vertex differ by at most
 //       one level.
-// It is the coarsest such layout for (a)-(d) up to the per-axis rounding of (b) to whole cells
-// (a level-l cell is refined when any fine cell of it is within t_{l-1}), plus what (e) adds.
+// (b) is applied to whole cells: a level-l cell is refined when any fine cell of it is within
+// t_{l-1} (per axis, exactly); (e) refines every cell that touches a refined finer cell, which is
+// sufficient for balance and close to, not provably, the fewest extra refinements.
 // Construction is bottom-up over the refined sets R_l (level-l cells that must not be leaves):
 //   R_l = dilate_{ceil(t_{l-1} / 2^l)}(S >> l) u parents(dilate_1(R_{l-1})) u demand_l,
 // (S the boundary cells, dilation in level-l cells, Chebyshev), then leaves_l = the active,
