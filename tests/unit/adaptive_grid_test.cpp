@@ -7,6 +7,7 @@
 #include <Eigen/SparseCholesky>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -461,6 +462,50 @@ TEST(AdaptiveLayout, KeepsTheBandAtLevelZero) {
         }
     EXPECT_EQ(violations, 0) << "band " << band;
   }
+}
+
+// (c) Grading toward a segment: a fine cell whose centre is within c 4^(l+1) fine voxels of the
+// segment lies in a leaf of level <= l (mu = 1/2), and grading adds levels away from it.
+TEST(AdaptiveLayout, GradesTowardSegments) {
+  const int n = 64;
+  const GradedSphere plain = gradedSphere(n, 5, {[](const Point&) { return 1.0; }}, 1e-3, false);
+  const double c = 0.5 * (n - 1), k = 0.5;
+  const std::array<double, 3> a{c - 10, c + 2, c - 6}, b{c + 8, c - 4, c + 9};
+  AdaptiveLayoutOptions o;
+  o.maxLevels = 5;
+  o.bandWidth = 2;
+  o.demand = harmonic::gradedSegmentDemand({{a, b}}, k, 0.5, o.maxLevels);
+  const AdaptiveLayout graded = harmonic::buildAdaptiveLayout(plain.domain.input, o);
+  EXPECT_EQ(harmonic::countBalanceViolations(graded), 0);
+  const auto distance = [&](const Point& p) {
+    double ab2 = 0, t = 0;
+    for (int i = 0; i < 3; ++i) {
+      ab2 += (b[i] - a[i]) * (b[i] - a[i]);
+      t += (p[i] - a[i]) * (b[i] - a[i]);
+    }
+    t = std::clamp(t / ab2, 0.0, 1.0);
+    double d2 = 0;
+    for (int i = 0; i < 3; ++i) d2 += std::pow(p[i] - (a[i] + t * (b[i] - a[i])), 2);
+    return std::sqrt(d2);
+  };
+  std::int64_t tooCoarse = 0, checked = 0, finer = 0;
+  for (int z = 0; z + 1 < n; ++z)
+    for (int y = 0; y + 1 < n; ++y)
+      for (int x = 0; x + 1 < n; ++x) {
+        const int level = harmonic::leafLevelOfFineCell(graded, x, y, z);
+        if (level < 0) continue;
+        const double r = distance({x + 0.5, y + 0.5, z + 0.5});
+        for (int l = 0; l + 1 < o.maxLevels; ++l)
+          if (r < k * std::pow(4.0, l + 1)) {
+            ++checked;
+            tooCoarse += level > l;
+            break;
+          }
+        finer += level < harmonic::leafLevelOfFineCell(plain.layout, x, y, z);
+      }
+  EXPECT_EQ(tooCoarse, 0);
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(finer, 1000);
 }
 
 // (vi) Growth: from N to 2N on a sphere-like cage the unknowns grow like the surface (4x), far
