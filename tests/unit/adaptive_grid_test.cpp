@@ -57,9 +57,12 @@ int usedLevels(const AdaptiveLayout& layout) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// (i) An all-level-0 layout is today's uniform system, entry for entry.
+// (i) An all-level-0 layout is today's uniform system, entry for entry (promotions, thin walls).
 TEST(CompositeSystem, AllLevelZeroLayoutIsLaplaceSystemExactly) {
-  for (const auto& mesh : {testing::cubeMesh(), testing::lPrismMesh()}) {
+  // The U's limbs (0.05 apart) and the comb's tooth (0.004 wide) are walls thinner than a voxel:
+  // segments cut from both ends.
+  std::int64_t thinWallCuts = 0;
+  for (const auto& mesh : {testing::cubeMesh(), testing::lPrismMesh(), testing::uPrismMesh(), testing::thinCombMesh()}) {
     const Cage cage = cageOf(mesh);
     const BakeDomain d = makeBakeDomain(cage, 20);
     const CageVoxelization vox = voxelizeCage(cage, d);
@@ -91,7 +94,16 @@ TEST(CompositeSystem, AllLevelZeroLayoutIsLaplaceSystemExactly) {
     EXPECT_EQ(sys.termRow, ref.termRow);
     EXPECT_EQ(sys.termWeight, ref.termWeight);  // bitwise
     EXPECT_GT(ref.cutCount, 0);
+    for (const harmonic::Cut& c : vox.system.cuts) {
+      std::int32_t x, y, z;
+      d.coordinates(c.sample, x, y, z);
+      int q[3] = {x, y, z};
+      q[c.direction >> 1] += (c.direction & 1) ? 1 : -1;
+      thinWallCuts += vox.system.classes[std::size_t(c.sample)] == SampleClass::Unknown &&
+                      vox.system.classes[std::size_t(d.flatIndex(q[0], q[1], q[2]))] == SampleClass::Unknown;
+    }
   }
+  EXPECT_GT(thinWallCuts, 0);
 }
 
 // (i') With coarse levels inside, every row of the band (level 0 with full-weight edges and no
