@@ -47,6 +47,7 @@ find_file(CAGEBAKE_FIND_OPENVDB FindOpenVDB.cmake PATHS ${CMAKE_MODULE_PATH} NO_
 if(CAGEBAKE_FIND_OPENVDB)
   get_filename_component(CAGEBAKE_OPENVDB_MODULE_DIR "${CAGEBAKE_FIND_OPENVDB}" DIRECTORY)
 endif()
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # the composite solver's coarsest solve (Debian libeigen3-dev)
 find_package(PNG REQUIRED)  # the verify report's pictures (Debian libpng-dev)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")

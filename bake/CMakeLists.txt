@@ -8,6 +8,9 @@ add_library(cagebake_bake
   src/multigrid_hierarchy.cpp
   src/multigrid_vcycle.cpp
   src/coarsest_solve.cpp
+  src/galerkin_product.cpp
+  src/composite_coarsest.cpp
+  src/composite_mgpcg.cpp
   src/bake_domain.cpp
   src/cage_voxelizer.cpp
   src/exterior_band.cpp
@@ -17,6 +20,8 @@ add_library(cagebake_bake
   src/harmonic_bake.cpp)
 cagebake_public_includes(cagebake_bake ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
+# Eigen (header-only): the composite solver's coarsest direct solve (composite_coarsest.cpp only).
+target_link_libraries(cagebake_bake PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
 # Optionally compile the solver's lane loops for the building machine's vector unit
 # (docs/harmonic.md "Performance": Ogre at 128 0.73 s against 0.87-0.96 s with AVX-512 here).
 # Off by default: such a binary stops with an illegal instruction on an older CPU. No fused
@@ -34,7 +39,7 @@ if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
   if(CAGEBAKE_HAVE_VECTOR_WIDTH_512)
     list(APPEND _solver_flags -mprefer-vector-width=512)
   endif()
-  set_source_files_properties(src/mgpcg.cpp src/coarsest_solve.cpp PROPERTIES COMPILE_OPTIONS "${_solver_flags}")
+  set_source_files_properties(src/mgpcg.cpp src/coarsest_solve.cpp src/composite_mgpcg.cpp PROPERTIES COMPILE_OPTIONS "${_solver_flags}")
 endif()
 # cagebake_bake_vdb: the OpenVDB side of a bake (signed distance grid); kept apart so the
 # solver and the closed forms build without OpenVDB headers.

@@ -69,6 +69,14 @@ target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# --- composite solver tests ---
+# The composite MGPCG over CSR (bake/src/composite_mgpcg.h) on its own Poisson hierarchies;
+# a separate binary: it includes bake/src headers and Eigen. Label: unit.
+add_executable(cagebake_composite_tests unit/composite_mgpcg_test.cpp unit/composite_poisson.cpp)
+target_include_directories(cagebake_composite_tests PRIVATE ${PROJECT_SOURCE_DIR}/bake/src)
+target_link_libraries(cagebake_composite_tests PRIVATE cagebake_bake Eigen3::Eigen GTest::gtest_main TBB::tbb)
+gtest_discover_tests(cagebake_composite_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 # --- CLI tests ---
 # cagebake_cli_tests drives the real cagebake binary (exit codes, error messages, no files
 # left behind on failure). Self-contained: owns only the target below. Label: cli.

@@ -69,3 +69,11 @@ target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>")
 add_dependencies(cagebake_bench_surface cagebake)
+
+# Composite MGPCG benchmark (docs/harmonic.md "Composite solver"): built by default, not
+# registered with ctest, not run by CI. The composite solver over CSR on n^3 Poisson boxes
+# beside today's uniform Mgpcg and Eigen's diagonal-preconditioned CG, measured in one run.
+# Run: build/bin/cagebake_bench_composite [--sizes 63,127] [--lanes 8] [--repeat 3] [--no-eigen]
+add_executable(cagebake_bench_composite composite_bench.cpp ../unit/composite_poisson.cpp)
+target_include_directories(cagebake_bench_composite PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+target_link_libraries(cagebake_bench_composite PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)

@@ -1,0 +1,323 @@
+// The composite MGPCG over CSR (bake/src/composite_mgpcg.h) on Poisson test hierarchies
+// (composite_poisson.h): Galerkin operators, the V-cycle's symmetry, flat iterations, agreement
+// with Eigen's direct solve, lanes and threads.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "composite_mgpcg.h"
+#include "composite_poisson.h"
+#include "galerkin_product.h"
+
+namespace cagebake::harmonic {
+namespace {
+
+using testing::ballPoisson;
+using testing::boxPoisson;
+using testing::CoarseRule;
+using testing::lShapePoisson;
+using testing::PoissonProblem;
+
+Eigen::SparseMatrix<double> toEigen(const CsrMatrix& m) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (std::int32_t r = 0; r < m.rows; ++r)
+    for (std::int64_t e = m.rowStart[r]; e < m.rowStart[r + 1]; ++e) t.emplace_back(r, m.column[e], m.value[e]);
+  Eigen::SparseMatrix<double> s(m.rows, m.cols);
+  s.setFromTriplets(t.begin(), t.end());
+  return s;
+}
+
+// Right-hand sides, n x lanes row-major: random in [-1, 1] (every frequency), all ones, a point
+// source, and data on one face (what Dirichlet values 1 on x = 0 give), repeating.
+std::vector<double> rightHandSides(const PoissonProblem& pb, int lanes, unsigned seed = 3) {
+  const std::size_t n = pb.node.size();
+  std::vector<double> b(n * std::size_t(lanes), 0.0);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int l = 0; l < lanes; ++l)
+    for (std::size_t i = 0; i < n; ++i) {
+      double v = 0.0;
+      switch (l % 4) {
+        case 0: v = U(rng); break;
+        case 1: v = 1.0; break;
+        case 2: v = i == n / 2 ? 1.0 : 0.0; break;
+        case 3: v = pb.node[i][0] == 1 ? 1.0 : 0.0; break;
+      }
+      b[i * std::size_t(lanes) + std::size_t(l)] = v;
+    }
+  return b;
+}
+
+CompositeMgpcgOptions tight(double tol = 1e-9) {
+  CompositeMgpcgOptions o;
+  o.tolerance = tol;
+  return o;
+}
+
+TEST(CompositeMgpcg, GalerkinOperatorsAreSymmetricDefiniteAndMatchEigensProduct) {
+  for (const PoissonProblem& pb : {boxPoisson(15), lShapePoisson(15)}) {
+    CsrMatrix A = pb.hierarchy.matrix;
+    for (std::size_t k = 0; k < pb.hierarchy.prolongation.size(); ++k) {
+      const CsrMatrix& P = pb.hierarchy.prolongation[k];
+      const CsrMatrix C = galerkinProduct(A, P, transposeCsr(P));
+      checkCsr(C, "Galerkin product");
+      const Eigen::SparseMatrix<double> Pe = toEigen(P), Ae = toEigen(A);
+      const Eigen::MatrixXd ref = Eigen::MatrixXd(Pe.transpose() * Ae * Pe);
+      const Eigen::MatrixXd got = Eigen::MatrixXd(toEigen(C));
+      // The same sums in another order: equal to a few ulps of the entries (<= 6 here).
+      EXPECT_LE((got - ref).cwiseAbs().maxCoeff(), 1e-14 * ref.cwiseAbs().maxCoeff()) << "level " << k + 1;
+      EXPECT_EQ((got - got.transpose()).cwiseAbs().maxCoeff(), 0.0) << "exactly symmetric, level " << k + 1;
+      EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(got).info(), Eigen::Success) << "positive definite, level " << k + 1;
+      A = C;
+    }
+  }
+}
+
+TEST(CompositeMgpcg, TransposeIsAnInvolutionAndMalformedMatricesAreRejected) {
+  const PoissonProblem pb = lShapePoisson(7);
+  const CsrMatrix& P = pb.hierarchy.prolongation[0];
+  const CsrMatrix tt = transposeCsr(transposeCsr(P));
+  EXPECT_EQ(tt.rowStart, P.rowStart);
+  EXPECT_EQ(tt.column, P.column);
+  EXPECT_EQ(tt.value, P.value);
+  CsrMatrix bad = P;
+  std::swap(bad.column[0], bad.column[1]);  // unsorted row
+  EXPECT_THROW(checkCsr(bad, "P"), std::invalid_argument);
+  bad = P;
+  bad.column[0] = P.cols;
+  EXPECT_THROW(checkCsr(bad, "P"), std::invalid_argument);
+  bad = P;
+  bad.rowStart.pop_back();
+  EXPECT_THROW(checkCsr(bad, "P"), std::invalid_argument);
+
+  CompositeHierarchy h = pb.hierarchy;
+  h.prolongation[1].rows += 1;  // does not match level 1's unknowns
+  EXPECT_THROW(CompositeMgpcg{h}, std::invalid_argument);
+  h = pb.hierarchy;
+  h.matrix.value[0] = -1.0;  // row 0's first entry is its diagonal (no -z, -y, -x neighbour)
+  ASSERT_EQ(h.matrix.column[0], 0);
+  EXPECT_THROW(CompositeMgpcg{h}, std::invalid_argument);
+  CompositeMgpcg ok(pb.hierarchy);
+  EXPECT_THROW(ok.makeWorkspace(17), std::invalid_argument);
+  EXPECT_THROW(ok.makeWorkspace(0), std::invalid_argument);
+  CompositeMgpcgOptions o;
+  o.sorOmega = 2.0;
+  EXPECT_THROW((CompositeMgpcg{pb.hierarchy, o}), std::invalid_argument);
+}
+
+TEST(CompositeMgpcg, VcycleIsSymmetricAndPositiveForEverySmoother) {
+  for (const PoissonProblem& pb : {boxPoisson(31), lShapePoisson(31, CoarseRule::Coincident), lShapePoisson(31)}) {
+  const std::int32_t n = pb.hierarchy.matrix.rows;
+  for (const auto precision : {VcyclePrecision::Double, VcyclePrecision::Single})
+    for (const auto smoother : {CompositeSmoother::Jacobi, CompositeSmoother::Chebyshev, CompositeSmoother::MulticolourGaussSeidel}) {
+      CompositeMgpcgOptions o;
+      o.smoother = smoother;
+      o.precision = precision;
+      const CompositeMgpcg solver(pb.hierarchy, o);
+      ASSERT_GE(solver.levelCount(), 3);
+      const int lanes = 4;
+      auto ws = solver.makeWorkspace(lanes);
+      std::mt19937 rng(11);
+      std::uniform_real_distribution<double> U(-1.0, 1.0);
+      std::vector<double> u(std::size_t(n) * lanes), v(u.size()), Mu(u.size()), Mv(u.size());
+      for (auto& a : u) a = U(rng);
+      for (auto& a : v) a = U(rng);
+      solver.applyPreconditioner(u.data(), Mu.data(), *ws);
+      solver.applyPreconditioner(v.data(), Mv.data(), *ws);
+      for (int l = 0; l < lanes; ++l) {
+        double vMu = 0, uMv = 0, uMu = 0, scale = 0;
+        for (std::int32_t i = 0; i < n; ++i) {
+          const std::size_t e = std::size_t(i) * lanes + l;
+          vMu += v[e] * Mu[e];
+          uMv += u[e] * Mv[e];
+          uMu += u[e] * Mu[e];
+          scale += std::abs(v[e] * Mu[e]);
+        }
+        // Rounding only: double ~1e-16 per operation, float 6e-8 (2^-24), relative to the terms.
+        const double bound = precision == VcyclePrecision::Double ? 1e-12 : 2e-6;
+        EXPECT_LE(std::abs(vMu - uMv), bound * scale) << "smoother " << int(smoother) << " precision " << int(precision);
+        EXPECT_GT(uMu, 0.0);
+        if (l == 0)
+          std::printf("[ composite ] %d unknowns, smoother %d precision %d (0 single, 1 double): |v.Mu - u.Mv| = %.1e of sum |v_i (Mu)_i|\n", n, int(smoother), int(precision),
+                      std::abs(vMu - uMv) / scale);
+      }
+    }
+  }
+}
+
+// Iterations to the 1e-9 residual for 4 lanes (the most over them).
+int iterationsFor(const PoissonProblem& pb, const CompositeMgpcgOptions& o, double* setup = nullptr) {
+  const CompositeMgpcg solver(pb.hierarchy, o);
+  const int lanes = 4;
+  const std::vector<double> b = rightHandSides(pb, lanes);
+  std::vector<double> x(b.size());
+  const SolveReport r = solver.solve(b.data(), x.data(), lanes);
+  EXPECT_TRUE(r.allConverged());
+  if (setup) *setup = solver.setupSeconds();
+  return r.iterations;
+}
+
+TEST(CompositeMgpcg, IterationsFlatUnderRefinement) {
+  for (const auto rule : {CoarseRule::Coincident, CoarseRule::Support}) {
+    int first = 0;
+    for (int n : {15, 31, 63}) {
+      double setup = 0;
+      const int it = iterationsFor(boxPoisson(n, rule), tight(), &setup);
+      std::printf("[ composite ] box %d^3 (%s coarse nodes): %d iterations to 1e-9, setup %.2f s\n", n,
+                  rule == CoarseRule::Coincident ? "coincident" : "support", it, setup);
+      if (n == 15) first = it;
+      EXPECT_LE(it, first + 2) << "n = " << n;
+      EXPECT_LE(it, 20);
+    }
+  }
+  // The irregular domains: the L-shape's re-entrant edge and the ball's staircase boundary.
+  int lFirst = 0;
+  for (int n : {15, 31, 63}) {
+    const int it = iterationsFor(lShapePoisson(n), tight());
+    std::printf("[ composite ] L-shape %d^3: %d iterations to 1e-9\n", n, it);
+    if (n == 15) lFirst = it;
+    EXPECT_LE(it, lFirst + 2) << "n = " << n;
+  }
+}
+
+TEST(CompositeMgpcg, SolutionMatchesEigensDirectSolve) {
+  for (const PoissonProblem& pb : {ballPoisson(31), lShapePoisson(31)}) {
+    const int lanes = 4;
+    const std::size_t n = pb.node.size();
+    const CompositeMgpcg solver(pb.hierarchy, tight(1e-10));
+    const std::vector<double> b = rightHandSides(pb, lanes);
+    std::vector<double> x(b.size());
+    const SolveReport r = solver.solve(b.data(), x.data(), lanes);
+    ASSERT_TRUE(r.allConverged());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(toEigen(pb.hierarchy.matrix));
+    ASSERT_EQ(ldlt.info(), Eigen::Success);
+    for (int l = 0; l < lanes; ++l) {
+      Eigen::VectorXd bl(static_cast<Eigen::Index>(n)), xl(static_cast<Eigen::Index>(n));
+      for (std::size_t i = 0; i < n; ++i) {
+        bl[Eigen::Index(i)] = b[i * lanes + l];
+        xl[Eigen::Index(i)] = x[i * lanes + l];
+      }
+      const Eigen::VectorXd ref = ldlt.solve(bl);
+      // |x - x*| <= ||A^-1||_inf ||b - A x||_inf; ||A^-1||_inf is the max of A^-1 1, the solution
+      // for b = 1 (A^-1 >= 0), <= 34 for these domains (31 wide: 32^2 / 8 in 1D, less in 3D).
+      const Eigen::VectorXd ones = ldlt.solve(Eigen::VectorXd::Ones(Eigen::Index(n)));
+      const double bound = ones.maxCoeff() * r.lanes[std::size_t(l)].residualAbsolute;
+      const double err = (xl - ref).cwiseAbs().maxCoeff();
+      EXPECT_LE(err, bound * 1.0001 + 1e-14) << "lane " << l;
+      EXPECT_LE(err, 1e-8 * ref.cwiseAbs().maxCoeff()) << "lane " << l;
+    }
+  }
+}
+
+TEST(CompositeMgpcg, LanesGiveBitwiseTheSingleLaneResults) {
+  const PoissonProblem pb = lShapePoisson(31);
+  const std::size_t n = pb.node.size();
+  for (const auto smoother : {CompositeSmoother::MulticolourGaussSeidel, CompositeSmoother::Chebyshev}) {
+    CompositeMgpcgOptions o = tight();
+    o.smoother = smoother;
+    const CompositeMgpcg solver(pb.hierarchy, o);
+    const int widest = 16;
+    const std::vector<double> all = rightHandSides(pb, widest, 5);
+    // The single-lane solutions.
+    std::vector<std::vector<double>> single(widest, std::vector<double>(n));
+    std::vector<int> its(widest);
+    for (int l = 0; l < widest; ++l) {
+      std::vector<double> b(n);
+      for (std::size_t i = 0; i < n; ++i) b[i] = all[i * widest + l];
+      its[l] = solver.solve(b.data(), single[l].data(), 1).lanes[0].iterations;
+    }
+    for (int lanes : {3, 4, 8, 16}) {
+      std::vector<double> b(n * lanes), x(n * lanes);
+      for (std::size_t i = 0; i < n; ++i)
+        for (int l = 0; l < lanes; ++l) b[i * lanes + l] = all[i * widest + l];
+      const SolveReport r = solver.solve(b.data(), x.data(), lanes);
+      for (int l = 0; l < lanes; ++l) {
+        EXPECT_EQ(r.lanes[l].iterations, its[l]) << lanes << " lanes, lane " << l;
+        bool same = true;
+        for (std::size_t i = 0; i < n && same; ++i) same = std::memcmp(&x[i * lanes + l], &single[l][i], sizeof(double)) == 0;
+        EXPECT_TRUE(same) << lanes << " lanes, lane " << l << ", smoother " << int(smoother);
+      }
+    }
+  }
+}
+
+TEST(CompositeMgpcg, BitwiseIdenticalForOneAndTwoThreads) {
+  for (const PoissonProblem& pb : {boxPoisson(31), lShapePoisson(31)}) {
+    const int lanes = 8;
+    const std::vector<double> b = rightHandSides(pb, lanes);
+    std::vector<double> x1(b.size()), x2(b.size());
+    SolveReport r1, r2;
+    {
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+      const CompositeMgpcg solver(pb.hierarchy, tight());
+      r1 = solver.solve(b.data(), x1.data(), lanes);
+    }
+    {
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+      const CompositeMgpcg solver(pb.hierarchy, tight());
+      r2 = solver.solve(b.data(), x2.data(), lanes);
+    }
+    EXPECT_EQ(r1.iterations, r2.iterations);
+    EXPECT_EQ(std::memcmp(x1.data(), x2.data(), x1.size() * sizeof(double)), 0);
+    for (int l = 0; l < lanes; ++l) EXPECT_EQ(r1.lanes[l].residual, r2.lanes[l].residual);
+  }
+}
+
+TEST(CompositeMgpcg, MemoryEstimateBoundsWhatIsAllocated) {
+  for (const PoissonProblem& pb : {boxPoisson(31), lShapePoisson(31, CoarseRule::Support)})
+    for (const auto precision : {VcyclePrecision::Single, VcyclePrecision::Double})
+      for (int lanes : {1, 3, 8, 16}) {
+        CompositeMgpcgOptions o;
+        o.precision = precision;
+        const CompositeMgpcg solver(pb.hierarchy, o);
+        const std::size_t held = solver.hierarchyBytes() + solver.workspaceBytes(lanes);
+        const std::size_t est = CompositeMgpcg::estimateBytes(pb.hierarchy, lanes, o);
+        EXPECT_GE(est, held) << lanes << " lanes";
+        // The estimate adds the setup's transient peak and assumes 27 entries per coarse row:
+        // within 3x of what is held.
+        EXPECT_LE(est, 3 * held) << lanes << " lanes";
+        if (lanes == 8)
+          std::printf("[ composite ] %d unknowns, 8 lanes, precision %d: held %.1f MB, estimate %.1f MB\n", pb.hierarchy.matrix.rows,
+                      int(precision), held / 1e6, est / 1e6);
+      }
+}
+
+TEST(CompositeMgpcg, ZeroRightHandSideTinySystemAndIterationCap) {
+  const PoissonProblem tiny = boxPoisson(3);  // 27 unknowns: the coarsest solve is the whole system
+  CompositeMgpcgOptions exact = tight();
+  exact.precision = VcyclePrecision::Double;  // M^-1 = A^-1 to double rounding: one iteration
+  const CompositeMgpcg direct(tiny.hierarchy, exact);
+  EXPECT_EQ(direct.levelCount(), 1);
+  std::vector<double> b = rightHandSides(tiny, 4), x(b.size());
+  SolveReport r = direct.solve(b.data(), x.data(), 4);
+  EXPECT_TRUE(r.allConverged());
+  EXPECT_LE(r.iterations, 1);
+  std::fill(b.begin(), b.end(), 0.0);
+  r = direct.solve(b.data(), x.data(), 4);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_TRUE(std::all_of(x.begin(), x.end(), [](double v) { return v == 0.0; }));
+
+  const PoissonProblem pb = lShapePoisson(15);
+  CompositeMgpcgOptions o = tight(1e-14);
+  o.maxIterations = 2;
+  const CompositeMgpcg capped(pb.hierarchy, o);
+  b = rightHandSides(pb, 1);
+  x.assign(b.size(), 0.0);
+  r = capped.solve(b.data(), x.data(), 1);
+  EXPECT_EQ(r.iterations, 2);
+  EXPECT_FALSE(r.lanes[0].converged);
+}
+
+}  // namespace
+}  // namespace cagebake::harmonic
