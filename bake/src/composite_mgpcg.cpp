@@ -57,27 +57,8 @@ CompositeMgpcgOptions validated(CompositeMgpcgOptions o) {
   if (!(o.jacobiOmega > 0.0 && o.jacobiOmega <= 1.0)) throw std::invalid_argument("CompositeMgpcg: jacobiOmega must be in (0, 1]");
   if (!(o.sorOmega > 0.0 && o.sorOmega < 2.0)) throw std::invalid_argument("CompositeMgpcg: sorOmega must be in (0, 2)");
   if (!(o.chebyshevRatio > 1.0)) throw std::invalid_argument("CompositeMgpcg: chebyshevRatio must be > 1");
-  if (!(o.chebyshevSafety >= 1.0)) throw std::invalid_argument("CompositeMgpcg: chebyshevSafety must be >= 1");
   o.maxCoarsestUnknowns = std::max<std::int32_t>(o.maxCoarsestUnknowns, 1);
   return o;
-}
-
-// sum_i f(i) over [0, n), in fixed chunks combined in order (thread-count independent).
-template <class F>
-double chunkedSum(std::int32_t n, F&& f) {
-  constexpr std::int32_t kChunk = multigrid::kPcgReductionChunk;
-  const std::int32_t chunks = (n + kChunk - 1) / kChunk;
-  std::vector<double> partial(std::size_t(chunks), 0.0);
-  tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, chunks, 1), [&](const tbb::blocked_range<std::int32_t>& r) {
-    for (std::int32_t c = r.begin(); c < r.end(); ++c) {
-      double s = 0.0;
-      for (std::int32_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) s += f(i);
-      partial[std::size_t(c)] = s;
-    }
-  });
-  double s = 0.0;
-  for (double p : partial) s += p;
-  return s;
 }
 
 std::vector<double> diagonalOf(const CsrMatrix& A, const char* what) {
@@ -91,31 +72,18 @@ std::vector<double> diagonalOf(const CsrMatrix& A, const char* what) {
   return d;
 }
 
-// An estimate of lambda_max(D^-1 A) from below: Rayleigh quotients x.Ax / x.Dx of 12 power
-// iterations from a fixed start vector.
-double estimateLambdaMax(const CsrMatrix& A, const std::vector<double>& d) {
-  const std::int32_t n = A.rows;
-  std::vector<double> x(static_cast<std::size_t>(n)), y(static_cast<std::size_t>(n));
-  for (std::int32_t i = 0; i < n; ++i) x[std::size_t(i)] = 1.0 + double((std::int64_t(i) * 7919) % 13) / 13.0;
-  double lambda = 0.0;
-  for (int it = 0; it < 12; ++it) {
-    multigrid::forCells(n, [&](std::int32_t i0, std::int32_t i1) {
-      for (std::int32_t i = i0; i < i1; ++i) {
-        double s = 0.0;
-        for (std::int64_t e = A.rowStart[i]; e < A.rowStart[i + 1]; ++e) s += A.value[e] * x[std::size_t(A.column[e])];
-        y[std::size_t(i)] = s;  // A x
-      }
-    });
-    const double xAx = chunkedSum(n, [&](std::int32_t i) { return x[std::size_t(i)] * y[std::size_t(i)]; });
-    const double xDx = chunkedSum(n, [&](std::int32_t i) { return x[std::size_t(i)] * d[std::size_t(i)] * x[std::size_t(i)]; });
-    lambda = xDx > 0.0 ? xAx / xDx : 1.0;
-    // x = D^-1 A x, normalised in the D-norm
-    for (std::int32_t i = 0; i < n; ++i) y[std::size_t(i)] /= d[std::size_t(i)];
-    const double norm = std::sqrt(chunkedSum(n, [&](std::int32_t i) { return y[std::size_t(i)] * d[std::size_t(i)] * y[std::size_t(i)]; }));
-    if (!(norm > 0.0)) break;
-    for (std::int32_t i = 0; i < n; ++i) x[std::size_t(i)] = y[std::size_t(i)] / norm;
+// An upper bound of lambda_max(D^-1 A) (Gershgorin: max_i sum_j |a_ij| / a_ii). An upper bound,
+// not an estimate from below (power iterations): a mode above the Chebyshev interval would be
+// amplified and the V-cycle could lose definiteness (measured: 12 power iterations from a
+// fixed vector underestimated it and CG broke down on the 63^3 box).
+double gershgorinBound(const CsrMatrix& A, const std::vector<double>& d) {
+  double hi = 0.0;
+  for (std::int32_t i = 0; i < A.rows; ++i) {
+    double s = 0.0;
+    for (std::int64_t e = A.rowStart[i]; e < A.rowStart[i + 1]; ++e) s += std::abs(A.value[e]);
+    hi = std::max(hi, s / d[std::size_t(i)]);
   }
-  return lambda;
+  return hi;
 }
 
 // Greedy colouring in row order (serial, deterministic): each row takes the smallest colour
@@ -309,7 +277,7 @@ void CompositeMgpcg::build(const CompositeHierarchy& h) {
     lv.invDiag.resize(d.size());
     for (std::size_t i = 0; i < d.size(); ++i) lv.invDiag[i] = static_cast<Real>(1.0 / d[i]);
     if (gaussSeidel) colourRows(A, lv.colourStart, lv.colourRows);
-    if (chebyshev) lv.lambdaMax = options_.chebyshevSafety * estimateLambdaMax(A, d);
+    if (chebyshev) lv.lambdaMax = gershgorinBound(A, d);
     const CsrMatrix& P = h.prolongation[k];
     CsrMatrix Pt = transposeCsr(P);
     CsrMatrix next = galerkinProduct(A, P, Pt);

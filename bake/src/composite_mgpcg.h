@@ -53,7 +53,7 @@ namespace cagebake::harmonic {
 // The V-cycle's smoother (docs/harmonic.md "Composite solver": chosen by measurement).
 enum class CompositeSmoother {
   Jacobi,                  // damped, jacobiOmega, `sweeps` sweeps
-  Chebyshev,               // degree `sweeps` on [lambdaMax / chebyshevRatio, lambdaMax] of D^-1 A
+  Chebyshev,               // degree `sweeps` on [lambdaMax / chebyshevRatio, lambdaMax] of D^-1 A (Gershgorin)
   MulticolourGaussSeidel,  // greedy colouring; forward colours before, backward after (SSOR)
 };
 
@@ -67,10 +67,8 @@ struct CompositeMgpcgOptions {
   int sweeps = 2;              // per side (pre and post): sweeps, or the Chebyshev degree; >= 0
   double jacobiOmega = 0.8;    // in (0, 1]
   double sorOmega = 1.0;       // in (0, 2)
-  double chebyshevRatio = 8.0; // > 1
-  // The Chebyshev interval's top: this factor times 12 power iterations' estimate (deterministic
-  // start vector) of lambda_max(D^-1 A), which they approach from below.
-  double chebyshevSafety = 1.1;
+  // > 1; the interval's top is Gershgorin's bound on lambda_max(D^-1 A) (never below it).
+  double chebyshevRatio = 8.0;
   std::int32_t maxCoarsestUnknowns = 512;  // >= 1
   std::int32_t denseCoarsestBelow = 1024;  // dense LLT up to this many rows, else sparse LDLT
   VcyclePrecision precision = VcyclePrecision::Single;

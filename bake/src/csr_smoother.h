@@ -70,6 +70,22 @@ void colourStep(const CsrLevel<Real>& lv, const Real* b, int c, Real w, Real* x)
   });
 }
 
+// x = w D^-1 b on colour 0's rows (its Gauss-Seidel step from x = 0, without the product).
+template <int L, class Real>
+void firstColourFromZero(const CsrLevel<Real>& lv, const Real* b, Real w, Real* x) {
+  const std::int32_t* rows = lv.colourRows.data();
+  forCells(lv.colourStart[1], [&](std::int32_t k0, std::int32_t k1) {
+    Lanes<L, Real> xi, bi;
+    for (std::int32_t k = k0; k < k1; ++k) {
+      const std::size_t o = std::size_t(rows[k]) * L;
+      detail::loadLanes(bi, b + o);
+      xi = Lanes<L, Real>{};
+      xi += (w * lv.invDiag[rows[k]]) * (bi - Lanes<L, Real>{});
+      detail::storeLanes(x + o, xi);
+    }
+  });
+}
+
 // Chebyshev step k >= 1: d = c1 d + c2 D^-1 (b - A x), then x += d (two passes: d reads x).
 template <int L, class Real>
 void chebyshevStep(const CsrLevel<Real>& lv, const Real* b, Real c1, Real c2, Real* d, Real* x) {
@@ -141,10 +157,12 @@ void preSmooth(SmootherKind kind, const CsrLevel<Real>& lv, const Real* b, const
       break;
     case SmootherKind::Chebyshev: chebyshev<L>(lv, b, sp, true, v); break;
     case SmootherKind::MulticolourGaussSeidel: {
+      // From x = 0 the first colour sees only zeros: x = w D^-1 b there (what its step computes).
       std::fill(v.x, v.x + m, Real(0));
+      firstColourFromZero<L>(lv, b, Real(sp.sorOmega), v.x);
       const int colours = int(lv.colourStart.size()) - 1;
       for (int s = 0; s < sp.sweeps; ++s)
-        for (int c = 0; c < colours; ++c) colourStep<L>(lv, b, c, Real(sp.sorOmega), v.x);
+        for (int c = s == 0 ? 1 : 0; c < colours; ++c) colourStep<L>(lv, b, c, Real(sp.sorOmega), v.x);
       break;
     }
   }

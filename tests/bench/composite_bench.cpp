@@ -7,6 +7,7 @@
 //  - Eigen's ConjugateGradient with the diagonal preconditioner (one lane; its own stopping
 //    norm ||r||_2 <= tol ||b||_2, which is looser than our infinity-norm rule for this data).
 // Prints iterations (max over lanes), setup and solve seconds and unknowns x lanes / s.
+// Every smoother variant runs up to 63^3; above that only the default, once (a minute in all).
 // Run: build/bin/cagebake_bench_composite [--sizes 63,127] [--lanes 8] [--repeat 3] [--no-eigen]
 #include "composite_mgpcg.h"
 #include "composite_poisson.h"
@@ -126,7 +127,7 @@ int run(int argc, char** argv) {
     // Today's uniform MGPCG (its defaults, the same tolerance).
     {
       Row r{"uniform Mgpcg (red-black GS)", lanes};
-      for (int k = 0; k < repeat; ++k) {
+      for (int k = 0; k < (n > 63 ? 1 : repeat); ++k) {
         MgpcgOptions o;
         o.tolerance = tol;
         auto t0 = Clock::now();
@@ -157,11 +158,14 @@ int run(int argc, char** argv) {
         {"composite, GS x2, support-rule coarse", CompositeSmoother::MulticolourGaussSeidel, 2, testing::CoarseRule::Support},
     };
     const testing::PoissonProblem pbSupport = testing::boxPoisson(n, testing::CoarseRule::Support);
+    // Every variant up to 63^3; above, only the default (GS x2) and one repeat (a minute in all).
+    const int reps = n > 63 ? 1 : repeat;
     for (const Variant& v : variants) {
+      if (n > 63 && &v != &variants[1]) continue;
       for (int L : {lanes, 1}) {
         if (L == 1 && v.sweeps != 2) continue;
         Row r{v.name, L};
-        for (int k = 0; k < repeat; ++k) {
+        for (int k = 0; k < reps; ++k) {
           CompositeMgpcgOptions o;
           o.tolerance = tol;
           o.smoother = v.smoother;
@@ -174,7 +178,7 @@ int run(int argc, char** argv) {
           const SolveReport rep = solver.solve(bl.data(), xl.data(), L);
           record(r, solver.setupSeconds(), seconds(t0));
           r.iterations = rep.iterations;
-          if (!rep.allConverged()) r.solver += " (NOT converged)";
+          if (!rep.allConverged() && r.solver.find("NOT") == std::string::npos) r.solver += " (NOT converged)";
           if (L == lanes) x = xl;
         }
         print(n, r);
