@@ -148,10 +148,12 @@ int run(int argc, char** argv) {
       CompositeSmoother smoother;
       int sweeps;
       testing::CoarseRule rule;
+      double sorOmega = 1.0;
     };
     const Variant variants[] = {
         {"composite, multicolour GS x1", CompositeSmoother::MulticolourGaussSeidel, 1, testing::CoarseRule::Coincident},
         {"composite, multicolour GS x2", CompositeSmoother::MulticolourGaussSeidel, 2, testing::CoarseRule::Coincident},
+        {"composite, multicolour SOR 1.3 x2", CompositeSmoother::MulticolourGaussSeidel, 2, testing::CoarseRule::Coincident, 1.3},
         {"composite, Chebyshev deg 2", CompositeSmoother::Chebyshev, 2, testing::CoarseRule::Coincident},
         {"composite, Chebyshev deg 3", CompositeSmoother::Chebyshev, 3, testing::CoarseRule::Coincident},
         {"composite, Jacobi x2", CompositeSmoother::Jacobi, 2, testing::CoarseRule::Coincident},
@@ -170,6 +172,7 @@ int run(int argc, char** argv) {
           o.tolerance = tol;
           o.smoother = v.smoother;
           o.sweeps = v.sweeps;
+          o.sorOmega = v.sorOmega;
           const CompositeMgpcg solver(v.rule == testing::CoarseRule::Support ? pbSupport.hierarchy : pb.hierarchy, o);
           std::vector<double> bl(U * std::size_t(L)), xl(bl.size());
           for (std::size_t i = 0; i < U; ++i)

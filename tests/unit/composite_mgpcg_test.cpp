@@ -181,7 +181,16 @@ TEST(CompositeMgpcg, IterationsFlatUnderRefinement) {
       EXPECT_LE(it, 20);
     }
   }
-  // The irregular domains: the L-shape's re-entrant edge and the ball's staircase boundary.
+  // The other smoothers are flat too (Chebyshev degree 3, Jacobi x2).
+  for (const auto smoother : {CompositeSmoother::Chebyshev, CompositeSmoother::Jacobi}) {
+    CompositeMgpcgOptions o = tight();
+    o.smoother = smoother;
+    o.sweeps = smoother == CompositeSmoother::Chebyshev ? 3 : 2;
+    const int coarse = iterationsFor(boxPoisson(15), o), fine = iterationsFor(boxPoisson(63), o);
+    std::printf("[ composite ] smoother %d: %d / %d iterations at 15^3 / 63^3\n", int(smoother), coarse, fine);
+    EXPECT_LE(fine, coarse + 2);
+  }
+  // The irregular domain: the L-shape's re-entrant edge.
   int lFirst = 0;
   for (int n : {15, 31, 63}) {
     const int it = iterationsFor(lShapePoisson(n), tight());
