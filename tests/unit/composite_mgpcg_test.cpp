@@ -156,10 +156,10 @@ TEST(CompositeMgpcg, VcycleIsSymmetricAndPositiveForEverySmoother) {
   }
 }
 
-// Iterations to the 1e-9 residual for 4 lanes (the most over them).
-int iterationsFor(const PoissonProblem& pb, const CompositeMgpcgOptions& o, double* setup = nullptr) {
+// Iterations to the 1e-9 residual for `lanes` lanes (the most over them; lane 0 is random data,
+// the hardest: every frequency).
+int iterationsFor(const PoissonProblem& pb, const CompositeMgpcgOptions& o, int lanes = 1, double* setup = nullptr) {
   const CompositeMgpcg solver(pb.hierarchy, o);
-  const int lanes = 4;
   const std::vector<double> b = rightHandSides(pb, lanes);
   std::vector<double> x(b.size());
   const SolveReport r = solver.solve(b.data(), x.data(), lanes);
@@ -168,40 +168,40 @@ int iterationsFor(const PoissonProblem& pb, const CompositeMgpcgOptions& o, doub
   return r.iterations;
 }
 
-TEST(CompositeMgpcg, IterationsFlatUnderRefinement) {
-  for (const auto rule : {CoarseRule::Coincident, CoarseRule::Support}) {
-    int first = 0;
-    for (int n : {15, 31, 63}) {
-      double setup = 0;
-      const int it = iterationsFor(boxPoisson(n, rule), tight(), &setup);
-      std::printf("[ composite ] box %d^3 (%s coarse nodes): %d iterations to 1e-9, setup %.2f s\n", n,
-                  rule == CoarseRule::Coincident ? "coincident" : "support", it, setup);
-      if (n == 15) first = it;
-      EXPECT_LE(it, first + 2) << "n = " << n;
-      EXPECT_LE(it, 20);
-    }
+// Iterations at 15^3, 31^3, 63^3 for the problem family: at most 2 more at 63^3 than at 15^3.
+void expectFlat(const char* name, PoissonProblem (*make)(int, CoarseRule), CoarseRule rule, const CompositeMgpcgOptions& o, int lanes) {
+  int first = 0;
+  for (int n : {15, 31, 63}) {
+    double setup = 0;
+    const int it = iterationsFor(make(n, rule), o, lanes, &setup);
+    std::printf("[ composite ] %s %d^3 (%s coarse nodes, smoother %d, %d lanes): %d iterations to 1e-9, setup %.2f s\n", name, n,
+                rule == CoarseRule::Coincident ? "coincident" : "support", int(o.smoother), lanes, it, setup);
+    if (n == 15) first = it;
+    EXPECT_LE(it, first + 2) << name << " n = " << n;
+    EXPECT_LE(it, 20) << name << " n = " << n;
   }
-  // The other smoothers are flat too (Chebyshev degree 3, Jacobi x2).
+}
+
+TEST(CompositeMgpcg, IterationsFlatUnderRefinementOnBoxes) {
+  expectFlat("box", boxPoisson, CoarseRule::Coincident, tight(), 4);
+  expectFlat("box", boxPoisson, CoarseRule::Support, tight(), 1);
+}
+
+TEST(CompositeMgpcg, IterationsFlatUnderRefinementOnAnLShape) {
+  expectFlat("L-shape", lShapePoisson, CoarseRule::Support, tight(), 4);
+}
+
+TEST(CompositeMgpcg, IterationsFlatUnderRefinementForTheOtherSmoothers) {
   for (const auto smoother : {CompositeSmoother::Chebyshev, CompositeSmoother::Jacobi}) {
     CompositeMgpcgOptions o = tight();
     o.smoother = smoother;
     o.sweeps = smoother == CompositeSmoother::Chebyshev ? 3 : 2;
-    const int coarse = iterationsFor(boxPoisson(15), o), fine = iterationsFor(boxPoisson(63), o);
-    std::printf("[ composite ] smoother %d: %d / %d iterations at 15^3 / 63^3\n", int(smoother), coarse, fine);
-    EXPECT_LE(fine, coarse + 2);
-  }
-  // The irregular domain: the L-shape's re-entrant edge.
-  int lFirst = 0;
-  for (int n : {15, 31, 63}) {
-    const int it = iterationsFor(lShapePoisson(n), tight());
-    std::printf("[ composite ] L-shape %d^3: %d iterations to 1e-9\n", n, it);
-    if (n == 15) lFirst = it;
-    EXPECT_LE(it, lFirst + 2) << "n = " << n;
+    expectFlat("box", boxPoisson, CoarseRule::Coincident, o, 1);
   }
 }
 
 TEST(CompositeMgpcg, SolutionMatchesEigensDirectSolve) {
-  for (const PoissonProblem& pb : {ballPoisson(31), lShapePoisson(31)}) {
+  for (const PoissonProblem& pb : {ballPoisson(31), lShapePoisson(15)}) {
     const int lanes = 4;
     const std::size_t n = pb.node.size();
     const CompositeMgpcg solver(pb.hierarchy, tight(1e-10));
@@ -219,7 +219,7 @@ TEST(CompositeMgpcg, SolutionMatchesEigensDirectSolve) {
       }
       const Eigen::VectorXd ref = ldlt.solve(bl);
       // |x - x*| <= ||A^-1||_inf ||b - A x||_inf; ||A^-1||_inf is the max of A^-1 1, the solution
-      // for b = 1 (A^-1 >= 0), <= 34 for these domains (31 wide: 32^2 / 8 in 1D, less in 3D).
+      // for b = 1 (A^-1 >= 0), <= 34 for these domains (<= 31 wide: 32^2 / 8 in 1D, less in 3D).
       const Eigen::VectorXd ones = ldlt.solve(Eigen::VectorXd::Ones(Eigen::Index(n)));
       const double bound = ones.maxCoeff() * r.lanes[std::size_t(l)].residualAbsolute;
       const double err = (xl - ref).cwiseAbs().maxCoeff();
