@@ -15,8 +15,10 @@ namespace cagebake::harmonic::composite {
 
 class CoarsestSolve {
  public:
-  // Factors the SPD matrix A (read once, not kept). Throws std::runtime_error when the
-  // factorisation fails or meets a non-positive pivot (A not positive definite).
+  // Factors the SPD matrix A (read once, not kept). A numerically singular A (a pivot below
+  // 1e-10 of its diagonal: P^T A P of a prolongation with dependent columns is only
+  // semidefinite) is factored as A + 1e-8 diag(A) instead (shifted() is then true). Throws
+  // std::runtime_error when even that fails (A not positive semidefinite).
   CoarsestSolve(const CsrMatrix& A, std::int32_t denseBelow);
   ~CoarsestSolve();
   CoarsestSolve(const CoarsestSolve&) = delete;
@@ -28,6 +30,7 @@ class CoarsestSolve {
 
   std::int32_t size() const { return n_; }
   bool dense() const { return dense_; }
+  bool shifted() const { return shifted_; }
   // Bytes of the factor.
   std::size_t bytes() const { return bytes_; }
   // Bytes of the factor of an n-row matrix with nnz entries, before factoring (sparse: the
@@ -41,6 +44,7 @@ class CoarsestSolve {
   std::unique_ptr<Impl> impl_;
   std::int32_t n_ = 0;
   bool dense_ = true;
+  bool shifted_ = false;
   std::size_t bytes_ = 0;
 };
 

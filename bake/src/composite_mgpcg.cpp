@@ -333,6 +333,12 @@ bool CompositeMgpcg::coarsestIsDense() const {
   return d;
 }
 
+bool CompositeMgpcg::coarsestIsShifted() const {
+  bool d = false;
+  withPrecision([&](const auto& h) { d = h.coarsest->shifted(); });
+  return d;
+}
+
 std::size_t CompositeMgpcg::hierarchyBytes() const {
   std::size_t b = 0;
   withPrecision([&](const auto& h) { b = h.bytes(); });

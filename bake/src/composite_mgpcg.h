@@ -34,7 +34,8 @@
 //
 // Errors: the constructor throws std::invalid_argument for a malformed or mismatched hierarchy
 // (naming the matrix: "matrix", "prolongation[k]"), a non-positive diagonal, or options out of
-// range; std::runtime_error when the coarsest matrix is not positive definite. makeWorkspace
+// range; std::runtime_error when the coarsest matrix is not positive semidefinite (a singular one
+// is shifted, coarsestIsShifted()). makeWorkspace
 // throws std::invalid_argument for lanes outside [1, 16]; solve with another solver's workspace
 // throws std::invalid_argument.
 #pragma once
@@ -112,6 +113,9 @@ class CompositeMgpcg {
   std::int64_t levelNonZeros(int level) const;  // nnz of A_level
   int colourCount(int level) const;             // Gauss-Seidel colours (0 for other smoothers)
   bool coarsestIsDense() const;
+  // The coarsest matrix was numerically singular and is factored with a 1e-8 relative diagonal
+  // shift (composite_coarsest.h): a prolongation has dependent columns.
+  bool coarsestIsShifted() const;
   double setupSeconds() const { return setupSeconds_; }
 
   std::size_t hierarchyBytes() const;          // what the solver holds (not the caller's A_0, P_k)

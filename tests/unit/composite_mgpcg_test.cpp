@@ -328,5 +328,56 @@ TEST(CompositeMgpcg, ZeroRightHandSideTinySystemAndIterationCap) {
   EXPECT_FALSE(r.lanes[0].converged);
 }
 
+// Level k+1 with node 0 duplicated (a new last node with the same trilinear weights): P_k's
+// columns are dependent, so A_{k+1} = P_k^T A_k P_k is only semidefinite.
+CompositeHierarchy withDuplicatedNode(const CompositeHierarchy& h, std::size_t k) {
+  CompositeHierarchy q = h;
+  const CsrMatrix& P = h.prolongation[k];
+  CsrMatrix out;
+  out.rows = P.rows;
+  out.cols = P.cols + 1;
+  for (std::int32_t r = 0; r < P.rows; ++r) {
+    double w0 = 0.0;
+    for (std::int64_t e = P.rowStart[r]; e < P.rowStart[r + 1]; ++e) {
+      out.column.push_back(P.column[e]);
+      out.value.push_back(P.value[e]);
+      if (P.column[e] == 0) w0 = P.value[e];
+    }
+    if (w0 != 0.0) {
+      out.column.push_back(P.cols);
+      out.value.push_back(w0);
+    }
+    out.rowStart.push_back(std::int64_t(out.column.size()));
+  }
+  q.prolongation[k] = out;
+  if (k + 1 < q.prolongation.size()) {  // the new node interpolates like node 0
+    CsrMatrix& N = q.prolongation[k + 1];
+    for (std::int64_t e = N.rowStart[0]; e < N.rowStart[1]; ++e) {
+      N.column.push_back(N.column[std::size_t(e)]);
+      N.value.push_back(N.value[std::size_t(e)]);
+    }
+    N.rows += 1;
+    N.rowStart.push_back(std::int64_t(N.column.size()));
+  }
+  return q;
+}
+
+TEST(CompositeMgpcg, DependentProlongationColumnsAreTolerated) {
+  const PoissonProblem pb = lShapePoisson(31);
+  const int base = iterationsFor(pb, tight(), 4);
+  int shifted = 0;
+  for (std::size_t k = 0; k < 3; ++k) {  // the levels the default options use (the 3rd is the coarsest)
+    PoissonProblem q = pb;
+    q.hierarchy = withDuplicatedNode(pb.hierarchy, k);
+    const CompositeMgpcg solver(q.hierarchy, tight());
+    shifted += solver.coarsestIsShifted();
+    const int it = iterationsFor(q, tight(), 4);
+    std::printf("[ composite ] node 0 of level %zu duplicated: %d iterations (%d without), coarsest shifted: %d\n", k + 1, it, base,
+                int(solver.coarsestIsShifted()));
+    EXPECT_LE(it, base + 2) << "level " << k + 1;
+  }
+  EXPECT_GE(shifted, 1);  // the singular coarsest level was detected and shifted
+}
+
 }  // namespace
 }  // namespace cagebake::harmonic
