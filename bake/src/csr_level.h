@@ -22,6 +22,18 @@ using multigrid::forCells;
 template <int L, class T>
 using Lanes = multigrid::Lanes<L, T>;
 
+// f(i0, i1) over [0, n) in TBB chunks of 256 rows from 1024 rows up (serially below): for the
+// Gauss-Seidel colours, whose loops on the 27-point coarse levels are short (n_k / 8 rows) but
+// each row costs ~4x a fine one (forCells would run them on one thread below 4096).
+template <class F>
+void forShortRows(std::int32_t n, F&& f) {
+  if (n < 1024) {
+    f(0, n);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, n, 256), [&](const tbb::blocked_range<std::int32_t>& r) { f(r.begin(), r.end()); });
+}
+
 // A CSR matrix whose pattern may be borrowed (level 0's is the caller's) and whose values are
 // in T (borrowed too when T is double on level 0).
 template <class T>

@@ -56,7 +56,7 @@ void jacobiStep(const CsrLevel<Real>& lv, const Real* b, const Real* x, Real w, 
 template <int L, class Real>
 void colourStep(const CsrLevel<Real>& lv, const Real* b, int c, Real w, Real* x) {
   const std::int32_t* rows = lv.colourRows.data() + lv.colourStart[c];
-  forCells(lv.colourStart[c + 1] - lv.colourStart[c], [&](std::int32_t k0, std::int32_t k1) {
+  forShortRows(lv.colourStart[c + 1] - lv.colourStart[c], [&](std::int32_t k0, std::int32_t k1) {
     Lanes<L, Real> ax, xi, bi;
     for (std::int32_t k = k0; k < k1; ++k) {
       const std::int32_t i = rows[k];
@@ -74,7 +74,7 @@ void colourStep(const CsrLevel<Real>& lv, const Real* b, int c, Real w, Real* x)
 template <int L, class Real>
 void firstColourFromZero(const CsrLevel<Real>& lv, const Real* b, Real w, Real* x) {
   const std::int32_t* rows = lv.colourRows.data();
-  forCells(lv.colourStart[1], [&](std::int32_t k0, std::int32_t k1) {
+  forShortRows(lv.colourStart[1], [&](std::int32_t k0, std::int32_t k1) {
     Lanes<L, Real> xi, bi;
     for (std::int32_t k = k0; k < k1; ++k) {
       const std::size_t o = std::size_t(rows[k]) * L;

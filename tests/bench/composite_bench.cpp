@@ -6,7 +6,8 @@
 //  - today's uniform Mgpcg (cagebake/bake/mgpcg.h) on the LaplaceSystem of the same box,
 //  - Eigen's ConjugateGradient with the diagonal preconditioner (one lane; its own stopping
 //    norm ||r||_2 <= tol ||b||_2, which is looser than our infinity-norm rule for this data).
-// Prints iterations (max over lanes), setup and solve seconds and unknowns x lanes / s.
+// Prints iterations (max over lanes), setup and solve seconds (solve: the rest of the job's wall
+// time, its workspace allocation included) and unknowns x lanes / s. Repeats run round-robin.
 // Every smoother variant runs up to 63^3; above that only the default, once (a minute in all).
 // Run: build/bin/cagebake_bench_composite [--sizes 63,127] [--lanes 8] [--repeat 3] [--no-eigen]
 #include "composite_mgpcg.h"
@@ -24,6 +25,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -124,25 +126,9 @@ int run(int argc, char** argv) {
     sys.assembleRhs(values, 0, lanes, b.data());
     std::vector<double> xUniform(b.size()), x(b.size());
 
-    // Today's uniform MGPCG (its defaults, the same tolerance).
-    {
-      Row r{"uniform Mgpcg (red-black GS)", lanes};
-      for (int k = 0; k < (n > 63 ? 1 : repeat); ++k) {
-        MgpcgOptions o;
-        o.tolerance = tol;
-        auto t0 = Clock::now();
-        const Mgpcg solver(sys, o);
-        const double setup = seconds(t0);
-        t0 = Clock::now();
-        const SolveReport rep = solver.solve(b.data(), xUniform.data(), lanes);
-        record(r, setup, seconds(t0));
-        r.iterations = rep.iterations;
-      }
-      print(n, r);
-    }
-
     const testing::PoissonProblem pb = testing::boxPoisson(n, testing::CoarseRule::Coincident);
     if (std::size_t(pb.hierarchy.matrix.rows) != U) throw std::logic_error("bench: the two boxes differ");
+    const testing::PoissonProblem pbSupport = testing::boxPoisson(n, testing::CoarseRule::Support);
     struct Variant {
       const char* name;
       CompositeSmoother smoother;
@@ -151,42 +137,65 @@ int run(int argc, char** argv) {
       double sorOmega = 1.0;
     };
     const Variant variants[] = {
-        {"composite, multicolour GS x1", CompositeSmoother::MulticolourGaussSeidel, 1, testing::CoarseRule::Coincident},
         {"composite, multicolour GS x2", CompositeSmoother::MulticolourGaussSeidel, 2, testing::CoarseRule::Coincident},
+        {"composite, multicolour GS x1", CompositeSmoother::MulticolourGaussSeidel, 1, testing::CoarseRule::Coincident},
         {"composite, multicolour SOR 1.3 x2", CompositeSmoother::MulticolourGaussSeidel, 2, testing::CoarseRule::Coincident, 1.3},
         {"composite, Chebyshev deg 2", CompositeSmoother::Chebyshev, 2, testing::CoarseRule::Coincident},
         {"composite, Chebyshev deg 3", CompositeSmoother::Chebyshev, 3, testing::CoarseRule::Coincident},
         {"composite, Jacobi x2", CompositeSmoother::Jacobi, 2, testing::CoarseRule::Coincident},
         {"composite, GS x2, support-rule coarse", CompositeSmoother::MulticolourGaussSeidel, 2, testing::CoarseRule::Support},
     };
-    const testing::PoissonProblem pbSupport = testing::boxPoisson(n, testing::CoarseRule::Support);
-    // Every variant up to 63^3; above, only the default (GS x2) and one repeat (a minute in all).
-    const int reps = n > 63 ? 1 : repeat;
+    // The jobs: today's uniform MGPCG (its defaults, the same tolerance), then the composite
+    // variants (every one up to 63^3; above, only the default), each at `lanes` and 1 lane.
+    // Repeats run round-robin, so that every job sees the same mix of load from other processes.
+    struct Job {
+      Row row;
+      std::function<SolveReport(std::vector<double>& x, double& setup)> run;
+    };
+    std::vector<Job> jobs;
+    jobs.push_back({Row{"uniform Mgpcg (red-black GS)", lanes}, [&](std::vector<double>& xo, double& setup) {
+                      MgpcgOptions o;
+                      o.tolerance = tol;
+                      const auto t0 = Clock::now();
+                      const Mgpcg solver(sys, o);
+                      setup = seconds(t0);
+                      xo.assign(b.size(), 0.0);
+                      return solver.solve(b.data(), xo.data(), lanes);
+                    }});
     for (const Variant& v : variants) {
-      if (n > 63 && &v != &variants[1]) continue;
+      if (n > 63 && &v != &variants[0]) continue;
       for (int L : {lanes, 1}) {
         if (L == 1 && v.sweeps != 2) continue;
-        Row r{v.name, L};
-        for (int k = 0; k < reps; ++k) {
-          CompositeMgpcgOptions o;
-          o.tolerance = tol;
-          o.smoother = v.smoother;
-          o.sweeps = v.sweeps;
-          o.sorOmega = v.sorOmega;
-          const CompositeMgpcg solver(v.rule == testing::CoarseRule::Support ? pbSupport.hierarchy : pb.hierarchy, o);
-          std::vector<double> bl(U * std::size_t(L)), xl(bl.size());
-          for (std::size_t i = 0; i < U; ++i)
-            for (int l = 0; l < L; ++l) bl[i * L + l] = b[i * std::size_t(lanes) + l];
-          const auto t0 = Clock::now();
-          const SolveReport rep = solver.solve(bl.data(), xl.data(), L);
-          record(r, solver.setupSeconds(), seconds(t0));
-          r.iterations = rep.iterations;
-          if (!rep.allConverged() && r.solver.find("NOT") == std::string::npos) r.solver += " (NOT converged)";
-          if (L == lanes) x = xl;
-        }
-        print(n, r);
+        jobs.push_back({Row{v.name, L}, [&, v, L](std::vector<double>& xo, double& setup) {
+                          CompositeMgpcgOptions o;
+                          o.tolerance = tol;
+                          o.smoother = v.smoother;
+                          o.sweeps = v.sweeps;
+                          o.sorOmega = v.sorOmega;
+                          const CompositeMgpcg solver(v.rule == testing::CoarseRule::Support ? pbSupport.hierarchy : pb.hierarchy, o);
+                          setup = solver.setupSeconds();
+                          std::vector<double> bl(U * std::size_t(L));
+                          for (std::size_t i = 0; i < U; ++i)
+                            for (int l = 0; l < L; ++l) bl[i * L + l] = b[i * std::size_t(lanes) + l];
+                          xo.assign(bl.size(), 0.0);
+                          return solver.solve(bl.data(), xo.data(), L);
+                        }});
       }
     }
+    const int reps = n > 63 ? 1 : repeat;
+    for (int k = 0; k < reps; ++k)
+      for (std::size_t j = 0; j < jobs.size(); ++j) {
+        std::vector<double> xo;
+        double setup = 0.0;
+        const auto t0 = Clock::now();
+        const SolveReport rep = jobs[j].run(xo, setup);
+        record(jobs[j].row, setup, seconds(t0) - setup);
+        jobs[j].row.iterations = rep.iterations;
+        if (!rep.allConverged() && jobs[j].row.solver.find("NOT") == std::string::npos) jobs[j].row.solver += " (NOT converged)";
+        if (j == 0) xUniform = xo;
+        if (j == 1) x = xo;
+      }
+    for (const Job& j : jobs) print(n, j.row);
     std::printf("|     | max |x_composite - x_uniform| = %.1e (both to %.0e) | | | | | |\n", maxDiff(x, xUniform), tol);
 
     if (eigen) {  // one lane
