@@ -54,7 +54,7 @@ CompositeMgpcgOptions validated(CompositeMgpcgOptions o) {
   if (!(o.tolerance >= 0.0)) throw std::invalid_argument("CompositeMgpcg: negative tolerance");
   if (o.maxIterations < 0) throw std::invalid_argument("CompositeMgpcg: negative iteration cap");
   if (o.sweeps < 0) throw std::invalid_argument("CompositeMgpcg: negative sweep count");
-  if (!(o.jacobiOmega > 0.0 && o.jacobiOmega <= 1.0)) throw std::invalid_argument("CompositeMgpcg: jacobiOmega must be in (0, 1]");
+  if (!(o.jacobiOmega > 0.0 && o.jacobiOmega < 1.0)) throw std::invalid_argument("CompositeMgpcg: jacobiOmega must be in (0, 1)");
   if (!(o.sorOmega > 0.0 && o.sorOmega < 2.0)) throw std::invalid_argument("CompositeMgpcg: sorOmega must be in (0, 2)");
   if (!(o.chebyshevRatio > 1.0)) throw std::invalid_argument("CompositeMgpcg: chebyshevRatio must be > 1");
   o.maxCoarsestUnknowns = std::max<std::int32_t>(o.maxCoarsestUnknowns, 1);
@@ -277,7 +277,7 @@ void CompositeMgpcg::build(const CompositeHierarchy& h) {
     lv.invDiag.resize(d.size());
     for (std::size_t i = 0; i < d.size(); ++i) lv.invDiag[i] = static_cast<Real>(1.0 / d[i]);
     if (gaussSeidel) colourRows(A, lv.colourStart, lv.colourRows);
-    if (chebyshev) lv.lambdaMax = gershgorinBound(A, d);
+    if (chebyshev || options_.smoother == CompositeSmoother::Jacobi) lv.lambdaMax = gershgorinBound(A, d);
     const CsrMatrix& P = h.prolongation[k];
     CsrMatrix Pt = transposeCsr(P);
     CsrMatrix next = galerkinProduct(A, P, Pt);

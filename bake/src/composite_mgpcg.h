@@ -3,8 +3,9 @@
 // docs/harmonic.md "Composite solver".
 //
 // Inputs: the composite operator A_0 (n_0 x n_0, symmetric positive definite; only its pattern's
-// symmetry is checked) and prolongations P_k (n_k x n_{k+1}, full column rank for A_{k+1} to be
-// definite). Index space: whatever numbering the hierarchy uses; no geometry is needed.
+// symmetry is checked) and prolongations P_k (n_k x n_{k+1}; with dependent columns A_{k+1} is
+// only semidefinite: smoothing copes, and a singular coarsest level is factored with a small
+// shift, composite_coarsest.h). Index space: whatever numbering the hierarchy uses.
 //
 // Setup (the constructor): the Galerkin operators A_{k+1} = P_k^T A_k P_k (galerkin_product.h:
 // TBB-parallel, fixed summation order, exactly symmetric) until a level has at most
@@ -16,9 +17,12 @@
 // Preconditioner: one V-cycle, symmetric: per level pre-smoothing from x = 0, r = b - A x, the
 // V-cycle of the next level on R r, x += P x_c, post-smoothing, the adjoint of the pre one
 // (csr_smoother.h); the coarsest level is solved exactly. So M^-1 is a fixed symmetric linear
-// operator (to Real rounding: measured |v.Mu - u.Mv| <= 2.4e-9 of sum |v_i (Mu)_i| in float, 2e-16 in double) and positive definite
-// for the documented smoother ranges (Jacobi omega in (0, 2/lambda_max(D^-1 A)), SOR omega in
-// (0, 2), Chebyshev on an interval containing the top of the spectrum).
+// operator (to Real rounding: measured |v.Mu - u.Mv| <= 2.4e-9 of sum |v_i (Mu)_i| in float,
+// 2e-16 in double) and positive definite when each smoother converges in the A-norm: SOR for
+// any omega in (0, 2), Chebyshev on an interval containing the top of the spectrum (Gershgorin's
+// bound), Jacobi with jacobiOmega < 1 (scaled per level by 2 / Gershgorin's bound on
+// lambda_max(D^-1 A): the 27-point Galerkin levels have lambda_max ~3.56, a fixed 0.8 would
+// exceed 2 / lambda_max there).
 //
 // CG, stopping, reports: bake/src/lane_pcg.h, the uniform solver's (mgpcg.h "Stopping"): lane k
 // stops when ||S r_k||_inf <= tolerance * toleranceScale * ||S b_k||_inf, S = D^-1 (default) or I;
@@ -34,10 +38,9 @@
 //
 // Errors: the constructor throws std::invalid_argument for a malformed or mismatched hierarchy
 // (naming the matrix: "matrix", "prolongation[k]"), a non-positive diagonal, or options out of
-// range; std::runtime_error when the coarsest matrix is not positive semidefinite (a singular one
-// is shifted, coarsestIsShifted()). makeWorkspace
-// throws std::invalid_argument for lanes outside [1, 16]; solve with another solver's workspace
-// throws std::invalid_argument.
+// range; std::runtime_error when the coarsest matrix is not positive semidefinite (a singular
+// one is shifted, coarsestIsShifted()). makeWorkspace throws std::invalid_argument for lanes
+// outside [1, 16]; solve with another solver's workspace throws std::invalid_argument.
 #pragma once
 
 #include "csr_matrix.h"
@@ -53,7 +56,7 @@ namespace cagebake::harmonic {
 
 // The V-cycle's smoother (docs/harmonic.md "Composite solver": chosen by measurement).
 enum class CompositeSmoother {
-  Jacobi,                  // damped, jacobiOmega, `sweeps` sweeps
+  Jacobi,                  // damped, jacobiOmega x 2 / (Gershgorin bound) per level, `sweeps` sweeps
   Chebyshev,               // degree `sweeps` on [lambdaMax / chebyshevRatio, lambdaMax] of D^-1 A (Gershgorin)
   MulticolourGaussSeidel,  // greedy colouring; forward colours before, backward after (SSOR)
 };
@@ -66,7 +69,7 @@ struct CompositeMgpcgOptions {
   int maxIterations = 200;
   CompositeSmoother smoother = CompositeSmoother::MulticolourGaussSeidel;
   int sweeps = 2;              // per side (pre and post): sweeps, or the Chebyshev degree; >= 0
-  double jacobiOmega = 0.8;    // in (0, 1]
+  double jacobiOmega = 0.8;    // in (0, 1)
   double sorOmega = 1.0;       // in (0, 2)
   // > 1; the interval's top is Gershgorin's bound on lambda_max(D^-1 A) (never below it).
   double chebyshevRatio = 8.0;

@@ -82,7 +82,7 @@ struct CsrLevel {
   std::int64_t nonZeros = 0;  // of A_k in the hierarchy (also on the coarsest level, whose A is not kept)
   CsrView<Real> A;
   std::vector<Real> invDiag;  // 1 / A_ii
-  double lambdaMax = 0.0;     // upper bound of the largest eigenvalue of D^-1 A (Chebyshev only)
+  double lambdaMax = 0.0;     // Gershgorin's bound on the largest eigenvalue of D^-1 A (Chebyshev, Jacobi)
   // Rows by Gauss-Seidel colour: colour c is [colourStart[c], colourStart[c+1]) of colourRows
   // (multicolour Gauss-Seidel only; no two rows of a colour are coupled).
   std::vector<std::int32_t> colourStart, colourRows;

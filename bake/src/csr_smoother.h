@@ -1,7 +1,7 @@
 // The composite V-cycle's smoothers over CSR levels (composite_mgpcg.h CompositeSmoother):
 // what a level does before the coarse correction (pre, from x = 0) and after it (post).
 // Symmetry of the V-cycle needs post to be the adjoint of pre:
-//  - damped Jacobi: every sweep is x += omega D^-1 (b - A x), the same symmetric map;
+//  - damped Jacobi: every sweep is x += omega_k D^-1 (b - A x), the same symmetric map;
 //  - Chebyshev: x += p(D^-1 A) D^-1 (b - A x) with a fixed polynomial p (p(D^-1 A) D^-1 is
 //    symmetric), pre and post the same;
 //  - multicolour Gauss-Seidel: the colours in order before, in reverse order after (symmetric
@@ -139,6 +139,15 @@ void chebyshev(const CsrLevel<Real>& lv, const Real* b, const SmootherParameters
 
 enum class SmootherKind { Jacobi, Chebyshev, MulticolourGaussSeidel };
 
+// Jacobi's damping on this level: jacobiOmega x 2 / (Gershgorin's bound on lambda_max(D^-1 A)),
+// so that omega lambda_max < 2 on every level (the smoother's A-norm convergence, which the
+// V-cycle's definiteness needs): the 7-point level 0 has bound 2 (the weight is jacobiOmega),
+// the 27-point Galerkin levels 3.56 (lambda_max(D^-1 A) is that, 24 / 6.75, in the interior).
+template <class Real>
+Real jacobiWeight(const CsrLevel<Real>& lv, const SmootherParameters& sp) {
+  return Real(sp.jacobiOmega * 2.0 / lv.lambdaMax);
+}
+
 // Pre-smoothing from x = 0; v.x may be swapped with v.spare (Jacobi).
 template <int L, class Real>
 void preSmooth(SmootherKind kind, const CsrLevel<Real>& lv, const Real* b, const SmootherParameters& sp, SmootherVectors<Real>& v) {
@@ -149,9 +158,9 @@ void preSmooth(SmootherKind kind, const CsrLevel<Real>& lv, const Real* b, const
   }
   switch (kind) {
     case SmootherKind::Jacobi:
-      jacobiStep<L>(lv, b, static_cast<const Real*>(nullptr), Real(sp.jacobiOmega), v.x);
+      jacobiStep<L>(lv, b, static_cast<const Real*>(nullptr), jacobiWeight<Real>(lv, sp), v.x);
       for (int s = 1; s < sp.sweeps; ++s) {
-        jacobiStep<L>(lv, b, static_cast<const Real*>(v.x), Real(sp.jacobiOmega), v.spare);
+        jacobiStep<L>(lv, b, static_cast<const Real*>(v.x), jacobiWeight<Real>(lv, sp), v.spare);
         std::swap(v.x, v.spare);
       }
       break;
@@ -174,7 +183,7 @@ void postSmooth(SmootherKind kind, const CsrLevel<Real>& lv, const Real* b, cons
   switch (kind) {
     case SmootherKind::Jacobi:
       for (int s = 0; s < sp.sweeps; ++s) {
-        jacobiStep<L>(lv, b, static_cast<const Real*>(v.x), Real(sp.jacobiOmega), v.spare);
+        jacobiStep<L>(lv, b, static_cast<const Real*>(v.x), jacobiWeight<Real>(lv, sp), v.spare);
         std::swap(v.x, v.spare);
       }
       break;

@@ -5,6 +5,7 @@
 #include <tbb/global_control.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
@@ -154,6 +155,41 @@ TEST(CompositeMgpcg, VcycleIsSymmetricAndPositiveForEverySmoother) {
       }
     }
   }
+}
+
+// The whole V-cycle as a dense matrix (columns M^-1 e_j, 16 at a time) on small problems with
+// every level used down to a handful of unknowns: its symmetric part's smallest eigenvalue is
+// positive (definite on every mode, not only on random vectors) for every smoother.
+TEST(CompositeMgpcg, VcycleMatrixIsPositiveDefiniteOnEveryMode) {
+  for (const PoissonProblem& pb : {boxPoisson(7), lShapePoisson(7), ballPoisson(7)})
+    for (const auto smoother : {CompositeSmoother::Jacobi, CompositeSmoother::Chebyshev, CompositeSmoother::MulticolourGaussSeidel})
+      for (int sweeps : {1, 2}) {
+        CompositeMgpcgOptions o;
+        o.smoother = smoother;
+        o.sweeps = sweeps;
+        o.precision = VcyclePrecision::Double;
+        o.maxCoarsestUnknowns = 8;
+        const CompositeMgpcg solver(pb.hierarchy, o);
+        ASSERT_GE(solver.levelCount(), 3);
+        const std::int32_t n = pb.hierarchy.matrix.rows;
+        const int lanes = 16;
+        auto ws = solver.makeWorkspace(lanes);
+        Eigen::MatrixXd M(n, n);
+        std::vector<double> e(std::size_t(n) * lanes), z(e.size());
+        for (std::int32_t j0 = 0; j0 < n; j0 += lanes) {
+          std::fill(e.begin(), e.end(), 0.0);
+          for (int l = 0; l < lanes && j0 + l < n; ++l) e[std::size_t(j0 + l) * lanes + l] = 1.0;
+          solver.applyPreconditioner(e.data(), z.data(), *ws);
+          for (int l = 0; l < lanes && j0 + l < n; ++l)
+            for (std::int32_t i = 0; i < n; ++i) M(i, j0 + l) = z[std::size_t(i) * lanes + l];
+        }
+        const double asym = (M - M.transpose()).cwiseAbs().maxCoeff() / M.cwiseAbs().maxCoeff();
+        const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (M + M.transpose())).eigenvalues();
+        EXPECT_LE(asym, 1e-12) << "smoother " << int(smoother);
+        EXPECT_GT(ev.minCoeff(), 0.0) << n << " unknowns, smoother " << int(smoother) << ", " << sweeps << " sweeps";
+        std::printf("[ composite ] %d unknowns, %d levels, smoother %d x%d: eigenvalues of M^-1 in [%.2e, %.2e], asymmetry %.1e\n", n,
+                    solver.levelCount(), int(smoother), sweeps, ev.minCoeff(), ev.maxCoeff(), asym);
+      }
 }
 
 // Iterations to the 1e-9 residual for `lanes` lanes (the most over them; lane 0 is random data,
