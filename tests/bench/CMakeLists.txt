@@ -77,3 +77,13 @@ add_dependencies(cagebake_bench_surface cagebake)
 add_executable(cagebake_bench_composite composite_bench.cpp ../unit/composite_poisson.cpp)
 target_include_directories(cagebake_bench_composite PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
 target_link_libraries(cagebake_bench_composite PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
+
+# The composite MGPCG on the adaptive layout's composite hierarchy (sphere): built only when the
+# adaptive layout's files (bake/src/composite_prolongation.h, tests/unit/adaptive_test_support.*)
+# are in the tree, i.e. once the two branches of issue 15 are merged. Not registered with ctest.
+# Run: build/bin/cagebake_bench_composite_on_adaptive 5 48 96 192
+if(EXISTS ${PROJECT_SOURCE_DIR}/bake/src/composite_prolongation.h AND EXISTS ${PROJECT_SOURCE_DIR}/tests/unit/adaptive_test_support.cpp)
+  add_executable(cagebake_bench_composite_on_adaptive composite_on_adaptive_bench.cpp ../unit/adaptive_test_support.cpp)
+  target_include_directories(cagebake_bench_composite_on_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+  target_link_libraries(cagebake_bench_composite_on_adaptive PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
+endif()
