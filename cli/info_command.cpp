@@ -1,4 +1,5 @@
 // cagebake info FILE: what a cage, model, weights file or harmonic bake holds.
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -77,6 +78,18 @@ nlohmann::json describeBake(const std::string& path) {
                       {"has_signed_distance", b.hasSignedDistance},
                       {"weight_active_voxels", weightVoxels},
                       {"sdf_active_voxels", sdfVoxels}};
+  if (m.formatVersion == kBakeFormatVersionAdaptive) {
+    // Per level: stored samples (level 0 with the exterior band) and leaf cells, and the
+    // level's voxel size (2^k x voxel_size).
+    nlohmann::json levels = nlohmann::json::array();
+    for (int k = 0; k < m.levels; ++k)
+      levels.push_back({{"level", k},
+                        {"voxel_size", std::ldexp(m.layout.voxelSize, k)},
+                        {"samples", m.levelSamples[std::size_t(k)]},
+                        {"leaf_cells", m.levelLeaves[std::size_t(k)]}});
+    j["levels"] = m.levels;
+    j["level_samples"] = std::move(levels);
+  }
   if (!solver.is_discarded()) j["solver"] = solver;
   return j;
 }

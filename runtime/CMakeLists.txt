@@ -4,6 +4,8 @@
 add_library(cagebake_runtime
   src/deformer.cpp
   src/bake_samples.cpp
+  src/bake_levels.cpp
+  src/adaptive_bake_file.cpp
   src/binder.cpp
   src/surface_blend.cpp
   src/harmonic_bake_file.cpp)

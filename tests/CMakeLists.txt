@@ -61,7 +61,10 @@ add_executable(cagebake_unit_tests
   unit/runtime_binder_test.cpp
   unit/runtime_surface_test.cpp
   unit/locale_test.cpp
-  unit/posed_cage_test.cpp)
+  unit/posed_cage_test.cpp
+  unit/adaptive_bake_file_test.cpp
+  support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids
   cagebake_mesh_io GTest::gtest_main TBB::tbb)
 # The verify library (docs/verify.md): checks, slices, pictures.

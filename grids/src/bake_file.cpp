@@ -293,6 +293,10 @@ std::string weightGridName(std::size_t vertex, std::size_t vertexCount) {
   return "w." + index;
 }
 
+std::string levelGridName(const std::string& base, int level) { return base + "_level_" + std::to_string(level); }
+
+std::string leafMaskGridName(int level) { return levelGridName("leaves", level); }
+
 void initializeOpenVdb() {
   static std::once_flag once;
   std::call_once(once, [] { openvdb::initialize(); });
@@ -321,6 +325,45 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
   }
   setGridChecksum(*grid);
   return grid;
+}
+
+std::uint64_t gridChecksum(const openvdb::MaskGrid& grid) {
+  // The float grids' scheme (below) with the value word 1.0f for every active voxel, and a
+  // tile's voxel count after it.
+  std::uint64_t h = 0x84222325cbf29ce4ull;
+  const auto mix = [&h](std::uint64_t word) {
+    h ^= word;
+    h *= 0x9e3779b97f4a7c15ull;
+    h ^= h >> 29;
+  };
+  constexpr std::uint64_t kOne = 0x3f800000ull;  // the bits of 1.0f
+  std::uint64_t count = 0;
+  for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
+    const openvdb::Coord c = it.getCoord();
+    mix(std::uint64_t(std::uint32_t(c.x())) | (std::uint64_t(std::uint32_t(c.y())) << 32));
+    mix(std::uint64_t(std::uint32_t(c.z())) | (kOne << 32));
+    if (it.isTileValue()) mix(it.getVoxelCount());
+    ++count;
+  }
+  mix(count);
+  return h;
+}
+
+void setGridChecksum(openvdb::MaskGrid& grid) {
+  grid.insertMeta(key("checksum"), openvdb::Int64Metadata(std::int64_t(gridChecksum(grid))));
+}
+
+void checkGridChecksum(const std::string& path, const openvdb::MaskGrid& grid) {
+  const auto typed = std::dynamic_pointer_cast<const openvdb::Int64Metadata>(grid[key("checksum")]);
+  if (!typed) bad(path, fmt::format("grid {} has no cagebake checksum", grid.getName()));
+  if (std::uint64_t(typed->value()) != gridChecksum(grid))
+    bad(path, fmt::format("grid {} fails its checksum (damaged file)", grid.getName()));
+}
+
+openvdb::math::Transform::Ptr levelTransform(const BakeGridLayout& layout, int level) {
+  auto xf = openvdb::math::Transform::createLinearTransform(std::ldexp(layout.voxelSize, level));
+  xf->postTranslate(openvdb::Vec3d(layout.origin.x, layout.origin.y, layout.origin.z));
+  return xf;
 }
 
 std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
@@ -403,6 +446,15 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   meta.insertMeta(key("max_unity_error"), openvdb::DoubleMetadata(m.maxUnityError));
   meta.insertMeta(key("max_linear_error"), openvdb::DoubleMetadata(m.maxLinearError));
   meta.insertMeta(key("solver_stats"), openvdb::StringMetadata(m.statsJson));
+  if (m.formatVersion == kBakeFormatVersionAdaptive) {
+    meta.insertMeta(key("levels"), openvdb::Int32Metadata(m.levels));
+    for (int k = 0; k < m.levels; ++k) {
+      meta.insertMeta(key(("level_" + std::to_string(k) + "_samples").c_str()),
+                      openvdb::Int64Metadata(m.levelSamples.at(std::size_t(k))));
+      meta.insertMeta(key(("level_" + std::to_string(k) + "_leaves").c_str()),
+                      openvdb::Int64Metadata(m.levelLeaves.at(std::size_t(k))));
+    }
+  }
 
   AtomicOutput out(path);
   try {
@@ -414,6 +466,24 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   out.commit();
 }
 
+// Version 2: cagebake.levels and the per-level counts. The coarsest level's grid spacing
+// 2^(levels-1) voxels must still fit the layout (its first cell spans the dims).
+template <class Source>
+void parseLevels(const std::string& path, const Source& meta, BakeMetadata& m) {
+  m.levels = meta.template get<std::int32_t>(path, "levels");
+  if (m.levels < 1 || m.levels > kBakeMaxLevels)
+    bad(path, fmt::format("bake metadata 'cagebake.levels' is {} (expected 1 to {})", m.levels, kBakeMaxLevels));
+  m.levelSamples.resize(std::size_t(m.levels));
+  m.levelLeaves.resize(std::size_t(m.levels));
+  for (int k = 0; k < m.levels; ++k) {
+    const std::string samples = "level_" + std::to_string(k) + "_samples", leaves = "level_" + std::to_string(k) + "_leaves";
+    m.levelSamples[std::size_t(k)] = meta.template get<std::int64_t>(path, samples.c_str());
+    m.levelLeaves[std::size_t(k)] = meta.template get<std::int64_t>(path, leaves.c_str());
+    if (m.levelSamples[std::size_t(k)] < 0 || m.levelLeaves[std::size_t(k)] < 0)
+      bad(path, fmt::format("bake metadata: level {} has a negative sample or leaf count", k));
+  }
+}
+
 template <class Source>
 BakeMetadata parseWith(const std::string& path, const Source& meta) {
   if (!meta.has(key("format"))) bad(path, "an OpenVDB file without cagebake metadata (not a cagebake bake)");
@@ -421,8 +491,9 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   if (meta.template get<std::string>(path, "format") != kBakeFormatName)
     bad(path, "bake metadata 'cagebake.format' is not '" + std::string(kBakeFormatName) + "'");
   m.formatVersion = meta.template get<std::int32_t>(path, "format_version");
-  if (m.formatVersion != kBakeFormatVersion)
-    bad(path, fmt::format("bake format version {} (this build reads version {})", m.formatVersion, kBakeFormatVersion));
+  if (m.formatVersion != kBakeFormatVersion && m.formatVersion != kBakeFormatVersionAdaptive)
+    bad(path, fmt::format("bake format version {} (this build reads versions {} and {})", m.formatVersion,
+                          kBakeFormatVersion, kBakeFormatVersionAdaptive));
   m.toolVersion = meta.template get<std::string>(path, "tool_version");
   m.method = meta.template get<std::string>(path, "method");
   if (m.method != "harmonic") bad(path, "bake method '" + m.method + "' (expected 'harmonic')");
@@ -463,6 +534,7 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.maxUnityError = meta.template get<double>(path, "max_unity_error");
   m.maxLinearError = meta.template get<double>(path, "max_linear_error");
   m.statsJson = meta.template get<std::string>(path, "solver_stats");
+  if (m.formatVersion == kBakeFormatVersionAdaptive) parseLevels(path, meta, m);
   return m;
 }
 

@@ -254,6 +254,10 @@ PYBIND11_MODULE(cagebake, m) {
         const BakeMetadata& m = b.file.metadata();
         py::dict d;
         d["format_version"] = m.formatVersion;
+        d["levels"] = m.levels;  // 1 for a version-1 bake
+        d["level_samples"] = b.file.stats().levelSamples.empty()
+                                 ? std::vector<std::size_t>{b.file.stats().valuedSamples}
+                                 : b.file.stats().levelSamples;
         d["tool_version"] = m.toolVersion;
         d["method"] = m.method;
         d["tolerance"] = m.tolerance;

@@ -136,7 +136,13 @@ std::int64_t BakeSamples::nearestInsideRow(const Vec3& u) const {
 std::size_t BakeSamples::bytes() const {
   return blockSlot.size() * sizeof(std::int32_t) + slotRow.size() * sizeof(std::int32_t) +
          slotSdf.size() * sizeof(float) + slotCellCut.size() + rowSample.size() * sizeof(std::int64_t) + rowWeights.size() * sizeof(float) +
-         rowInside.size() + boundaryRows.size() * (sizeof(std::int32_t) + 3 * sizeof(std::int32_t) + 1);
+         rowInside.size() + boundaryRows.size() * (sizeof(std::int32_t) + 3 * sizeof(std::int32_t) + 1) + coarseBytes();
+}
+
+std::size_t BakeSamples::coarseBytes() const {
+  std::size_t n = 0;
+  for (const BakeLevel& level : coarseLevels) n += level.bytes();
+  return n;
 }
 
 }  // namespace cagebake

@@ -143,6 +143,8 @@ double bakeSignedDistance(const BakeSamples& samples, const Vec3& x) {
 double sampleBakeWeights(const BakeSamples& samples, const Vec3& x, double* out) {
   const std::size_t V = samples.vertexCount;
   std::fill(out, out + V, 0.0);
+  // Version 2: a coarse level's cell when the runtime rule picks one (bake_levels.h).
+  if (!samples.coarseLevels.empty() && bakeSampleLevel(samples, x) > 0) return addBakeWeights(samples, x, 1.0, out);
   Cell cell;
   if (!makeCell(samples.layout, x, cell)) return 0.0;
   double present = 0.0;
@@ -237,7 +239,7 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
             flag = kPointNearSurface;
             ++o.nearSurface;
             if (!detail::addNearSurfaceWeights(s, surface, x, closest, acc.data())) ++o.blendCapped;
-          } else if (detail::addTrilinearWeights(s, x, 1.0, acc.data()) < 1.0 - 1e-9) {
+          } else if (addBakeWeights(s, x, 1.0, acc.data()) < 1.0 - 1e-9) {  // version 1: detail::addTrilinearWeights
             // At least delta deep every corner is an interior sample; kept for damaged or
             // inconsistent bakes: the valued corners renormalised, else the nearest inside sample.
             ++o.missingCorners;

@@ -20,6 +20,7 @@
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/vec3.h"
+#include "adaptive_bake_file.h"
 #include "huge_pages.h"
 
 namespace cagebake {
@@ -322,8 +323,9 @@ void fillSignedDistance(TableBuild& t, const FloatGrid& sdf) {
   });
 }
 
-// Inside flags; an inside sample without weights is an inconsistent bake.
-void markInside(TableBuild& t, BakeFileStats& stats) {
+// Inside flags; an inside sample without weights is an inconsistent bake (version 2: unless a
+// coarse level's leaf cell holds it).
+void markInside(TableBuild& t, BakeFileStats& stats, const detail::CoarseLevels* coarse) {
   BakeSamples& s = t.s;
   s.rowInside.assign(s.rowSample.size(), 0);
   for (std::size_t slot = 0; slot < t.slotOrigin.size(); ++slot)
@@ -333,6 +335,7 @@ void markInside(TableBuild& t, BakeFileStats& stats) {
       if (!(d < 0.0f)) continue;
       if (row < 0) {
         const Coord c = t.slotOrigin[slot] + LeafT::offsetToLocalCoord(openvdb::Index(n));
+        if (coarse && coarse->covers(c)) continue;
         bad(t.path, fmt::format("sample ({}, {}, {}) is inside the cage (cage.sdf < 0) but has no weights (damaged or "
                                 "inconsistent bake)",
                                 c.x(), c.y(), c.z()));
@@ -344,7 +347,7 @@ void markInside(TableBuild& t, BakeFileStats& stats) {
 }
 
 void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<GridValues>& grids,
-                  const FloatGrid& sdf, BakeSamples& s, BakeFileStats& stats) {
+                  const FloatGrid& sdf, BakeSamples& s, BakeFileStats& stats, const detail::CoarseLevels* coarse) {
   s.layout = meta.layout;
   s.vertexCount = grids.size();
   for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
@@ -361,7 +364,7 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
     s.slotCellCut[std::size_t(s.blockSlot[t.blockIndex(c)]) * BakeSamples::kBlockVolume +
                   std::size_t(BakeSamples::localIndex(c.x(), c.y(), c.z()))] = 1;
   }
-  markInside(t, stats);
+  markInside(t, stats, coarse);
   s.buildBoundary();
   stats.valuedSamples = s.rowSample.size();
   stats.boundarySamples = s.boundaryRows.size();
@@ -429,8 +432,13 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   const std::size_t V = meta.cageVertices.size();
   std::vector<std::size_t> entries(V);
   std::set<std::string> expected;
+  // Version 2 (adaptive): level 0 is read as a version-1 bake from "w.<i>_level_0"; the coarse
+  // levels beside it (adaptive_bake_file.h).
+  const bool adaptive = meta.formatVersion == kBakeFormatVersionAdaptive;
+  if (adaptive)
+    for (const std::string& name : detail::adaptiveGridNames(meta)) expected.insert(name);
   for (std::size_t v = 0; v < V; ++v) {
-    const std::string name = weightGridName(v, V);
+    const std::string name = adaptive ? levelGridName(weightGridName(v, V), 0) : weightGridName(v, V);
     const std::int64_t g = findGrid(index, name);
     if (g < 0)
       bad(path, fmt::format("the bake has no grid '{}' (the weights of cage vertex {})", name, v), "re-bake the cage");
@@ -455,10 +463,16 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   readWeightGrids(path, meta, reader, entries, blockDims, options.keepGrids, values, arenas, kept,
                   impl->stats.secondsChecksum);
   impl->stats.weightGrids = V;
+  detail::CoarseLevels coarse;
+  if (adaptive) {
+    coarse = detail::readCoarseLevels(path, meta, index, reader);
+    impl->stats.weightGrids = V * std::size_t(meta.levels);
+  }
   impl->stats.secondsRead = seconds(start);
 
   const auto tableStart = std::chrono::steady_clock::now();
-  buildSamples(path, meta, values, *sdf, impl->samples, impl->stats);
+  buildSamples(path, meta, values, *sdf, impl->samples, impl->stats, adaptive ? &coarse : nullptr);
+  if (adaptive) detail::finishAdaptive(path, meta, coarse, impl->samples, impl->stats);
   impl->stats.secondsTable = seconds(tableStart);
   if (options.keepGrids) {
     for (const auto& g : kept) {
@@ -512,8 +526,12 @@ BakeFileSummary describeBakeFile(const std::string& path) {
       out.grids.push_back(d);
     }
     const std::size_t V = out.metadata.cageVertices.size();
-    for (std::size_t v = 0; v < V; ++v)
-      if (!names.count(weightGridName(v, V))) ++out.missingWeightGrids;
+    for (int k = 0; k < out.metadata.levels; ++k)
+      for (std::size_t v = 0; v < V; ++v) {
+        const std::string name = weightGridName(v, V);
+        if (!names.count(out.metadata.formatVersion == kBakeFormatVersionAdaptive ? levelGridName(name, k) : name))
+          ++out.missingWeightGrids;
+      }
     out.hasSignedDistance = names.count(kSignedDistanceGridName) > 0;
     file.close();
   } catch (const Error&) {

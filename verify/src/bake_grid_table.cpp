@@ -69,6 +69,8 @@ BakeGridTable loadBakeGrids(const std::string& path) {
   t.path = path;
   initializeOpenVdb();
   t.metadata = readBakeMetadata(path);  // NoInput / DataError, fingerprint checked
+  if (t.metadata.formatVersion == kBakeFormatVersionAdaptive)  // TODO(issue 15): verify every level
+    bad(path, "an adaptive bake (format version 2): verify checks version-1 bakes only so far");
   const BakeGridLayout& L = t.metadata.layout;
   const std::size_t V = t.metadata.cageVertices.size();
   t.vertexCount = V;

@@ -13,7 +13,9 @@
 namespace cagebake {
 
 constexpr const char* kBakeFormatName = "cagebake-harmonic-bake";
-constexpr int kBakeFormatVersion = 1;
+constexpr int kBakeFormatVersion = 1;           // uniform bake: one grid per cage vertex
+constexpr int kBakeFormatVersionAdaptive = 2;   // adaptive bake: one grid per cage vertex and level
+constexpr int kBakeMaxLevels = 16;              // levels a version-2 reader accepts (1 .. this)
 constexpr const char* kSignedDistanceGridName = "cage.sdf";
 
 // Where the samples are: sample (i, j, k) is at origin + voxelSize (i, j, k), OpenVDB index
@@ -43,9 +45,17 @@ struct BakeMetadata {
   double maxUnityError = 0.0;    // max |sum w - 1| at interior samples, before float rounding
   double maxLinearError = 0.0;   // max |sum w v - x| at interior samples, world units
   std::string statsJson;         // the full solver statistics (the --json "solver" object)
+  // Version 2 (adaptive) only; a version-1 file reads as levels = 1 and empty vectors.
+  int levels = 1;                         // cagebake.levels: level 0 (finest) .. levels - 1
+  std::vector<std::int64_t> levelSamples; // cagebake.level_<k>_samples: stored nodes of level k
+  std::vector<std::int64_t> levelLeaves;  // cagebake.level_<k>_leaves: leaf cells of level k
 };
 
 // "w.<index>", the index zero-padded to the width of the largest index (vertexCount - 1).
 std::string weightGridName(std::size_t vertex, std::size_t vertexCount);
+// Version 2: "<base>_level_<k>" (tools::MultiResGrid's naming), e.g. "w.07_level_1".
+std::string levelGridName(const std::string& base, int level);
+// Version 2: "leaves_level_<k>", the MaskGrid of level k's leaf cells.
+std::string leafMaskGridName(int level);
 
 }  // namespace cagebake

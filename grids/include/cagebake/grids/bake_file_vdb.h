@@ -39,6 +39,15 @@ void setGridChecksum(openvdb::FloatGrid& grid);
 // is missing or differs.
 void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
 
+// Version 2 (adaptive): level k's transform, the layout's with scale voxelSize 2^k and the same
+// translation (level-k index (I, J, K) is fine sample (2^k I, 2^k J, 2^k K): vertex-aligned, as
+// tools::MultiResGrid). Throws what bakeTransform throws.
+openvdb::math::Transform::Ptr levelTransform(const BakeGridLayout& layout, int level);
+// The same checksum scheme for the leaf-cell mask grids of version 2 (value word 1.0f).
+std::uint64_t gridChecksum(const openvdb::MaskGrid& grid);
+void setGridChecksum(openvdb::MaskGrid& grid);
+void checkGridChecksum(const std::string& path, const openvdb::MaskGrid& grid);
+
 // Writes the grids and the metadata to `path` atomically (temporary file + rename).
 // Throws Error(CannotCreate, path, ...) when it cannot be written (nothing is left behind).
 void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
@@ -47,8 +56,9 @@ void writeBakeFile(const std::string& path, const BakeMetadata& meta, const open
 // cagebake's own strict parser of the OpenVDB header and metadata (every length checked against
 // the file; OpenVDB itself reads nothing), so a damaged or hostile file is refused before any
 // grid is touched. Throws Error(NoInput) when the file cannot be opened, Error(DataError) when
-// it is empty, truncated, not an OpenVDB file (222..224), has no cagebake metadata, another
-// format version, or inconsistent metadata (the cage is checked against its fingerprint).
+// it is empty, truncated, not an OpenVDB file (222..224), has no cagebake metadata, a format
+// version other than 1 and 2, or inconsistent metadata (the cage is checked against its
+// fingerprint; version 2: cagebake.levels in 1..kBakeMaxLevels and every level's counts present).
 BakeMetadata readBakeMetadata(const std::string& path);
 // The same from an opened file's metadata map. Throws Error(DataError) as readBakeMetadata.
 BakeMetadata parseBakeMetadata(const std::string& path, const openvdb::MetaMap& meta);

@@ -31,6 +31,7 @@
 
 #include "cagebake/grids/bake_file.h"
 #include "cagebake/grids/vec3.h"
+#include "cagebake/runtime/bake_levels.h"
 
 namespace cagebake {
 
@@ -49,7 +50,12 @@ struct BakeSamples {
   // Dense over blockDims: the block's slot, or -1. Slots exist for blocks holding a valued
   // sample and for their 26 neighbours (so every trilinear cell touching a valued sample finds
   // cage.sdf at all 8 corners).
+  // Version 2: kCoarseBlock for a block with no slot that lies in a coarse level's leaf cells
+  // (inside the cage, far from it: sdfAt gives coarseSdf there).
   std::vector<std::int32_t> blockSlot;
+  static constexpr std::int32_t kCoarseBlock = -2;
+  float coarseSdf = 0.0f;              // version 2: -outsideSdf (< 0, inside)
+  std::vector<BakeLevel> coarseLevels;  // version 2: levels 1 .. levels - 1; empty for version 1
   std::vector<std::int32_t> slotRow;   // slots x 512: the sample's row, or -1 (no weights)
   std::vector<float> slotSdf;          // slots x 512: cage.sdf at the sample
   float outsideSdf = 0.0f;             // cage.sdf where no slot exists (its background; > 0)
@@ -80,10 +86,12 @@ struct BakeSamples {
     const std::int64_t s = slotOf(i, j, k);
     return s < 0 ? -1 : slotRow[std::size_t(s) * kBlockVolume + localIndex(i, j, k)];
   }
-  // cage.sdf at sample (i, j, k); outsideSdf off the grid and away from the valued samples.
+  // cage.sdf at sample (i, j, k); outsideSdf off the grid and away from the valued samples
+  // (coarseSdf in a version-2 block covered by coarse levels only).
   float sdfAt(std::int32_t i, std::int32_t j, std::int32_t k) const {
     const std::int64_t s = slotOf(i, j, k);
-    return s < 0 ? outsideSdf : slotSdf[std::size_t(s) * kBlockVolume + localIndex(i, j, k)];
+    if (s < 0) return s == kCoarseBlock ? coarseSdf : outsideSdf;
+    return slotSdf[std::size_t(s) * kBlockVolume + localIndex(i, j, k)];
   }
   // Whether the cage surface may touch the cell whose smallest corner is sample (i, j, k).
   bool cellCutAt(std::int32_t i, std::int32_t j, std::int32_t k) const {
@@ -99,6 +107,7 @@ struct BakeSamples {
   std::int64_t nearestInsideRow(const Vec3& u) const;
 
   std::size_t bytes() const;
+  std::size_t coarseBytes() const;  // of coarseLevels (included in bytes())
 
   static int localIndex(std::int32_t i, std::int32_t j, std::int32_t k) {
     return ((i & 7) << 6) | ((j & 7) << 3) | (k & 7);
@@ -122,6 +131,7 @@ struct BakeFileStats {
   double secondsRead = 0.0;            // reading, decompressing and checksumming the grids (wall)
   double secondsChecksum = 0.0;        // of which checksums, summed over the reader threads (CPU)
   double secondsTable = 0.0;           // building BakeSamples
+  std::vector<std::size_t> levelSamples;  // version 2: stored samples per level (level 0: valuedSamples)
 };
 
 class HarmonicBakeFile {

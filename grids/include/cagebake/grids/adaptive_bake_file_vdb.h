@@ -1,0 +1,53 @@
+// Writing an adaptive bake, format version 2 (docs/formats.md "Bake, version 2"): one FloatGrid
+// per cage vertex and level, a MaskGrid of each level's leaf cells, cage.sdf, and version 1's
+// file metadata plus the level keys. Pulls in <openvdb/openvdb.h> (through bake_file_vdb.h).
+//
+// Levels (docs/formats.md; the shared design of issue 15): level 0 is the bake's fine lattice
+// (layout.voxelSize, sample (i, j, k) at layout.origin + voxelSize (i, j, k)); level k has
+// spacing 2^k voxels, its node (I, J, K) is fine sample 2^k (I, J, K) (vertex-aligned), its
+// grids the transform levelTransform(layout, k). A leaf cell (I, J, K) of level k is the cube of
+// level-k nodes (I..I+1, J..J+1, K..K+1); level k stores a value at every corner of each of its
+// leaf cells (hanging nodes included, with their constrained values) and at nothing else, except
+// that level 0 also stores the exterior band samples as version 1 does. The runtime samples a
+// point at the finest level whose cell holding it has all corners stored there.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cagebake/grids/bake_file_vdb.h"
+
+namespace cagebake {
+
+// One level's stored data. Coordinates in level-k index units (fine sample = 2^k x node).
+struct AdaptiveBakeLevel {
+  std::vector<std::array<std::int32_t, 3>> nodes;   // stored nodes, any order, no duplicates
+  std::vector<float> values;                        // vertex-major: values[v * nodes.size() + n]
+  std::vector<std::array<std::int32_t, 3>> leaves;  // leaf cells by smallest corner, no duplicates
+};
+
+// The grids of a version-2 bake in file order: for level k = 0, 1, ...: the weight grids
+// "w.<i>_level_<k>" of every vertex i (FloatGrid, GRID_UNKNOWN, background 0, level k's transform,
+// grid metadata cagebake.vertex = i, cagebake.level = k and MultiResGrid_Level = k, int64;
+// |value| < pruneTolerance not stored), then "leaves_level_<k>" (MaskGrid, one active voxel
+// per leaf cell at its smallest corner, cagebake.level, MultiResGrid_Level). Every grid carries
+// cagebake.checksum. `vertexCount` is V; levels[k].values must hold V x nodes values.
+// Throws Error(Internal, name, ...) on inconsistent input (a bug of the caller: wrong value
+// count, a node off the layout or listed twice, a non-finite value, a node with every weight
+// below pruneTolerance, a leaf corner that is not a stored node, more than kBakeMaxLevels
+// levels); std::bad_alloc.
+openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGridLayout& layout, std::size_t vertexCount,
+                                          const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance);
+
+// Writes a version-2 bake to `path` atomically: meta (its formatVersion, levels, levelSamples and
+// levelLeaves are set here from `levels`; every other field as for version 1, the layout being
+// level 0's), makeAdaptiveBakeGrids, then `sdf` (cage.sdf on level 0's transform; named and
+// checksummed here). The file UUID is a hash of the contents as in version 1, so equal inputs
+// give bitwise-equal files. Throws what makeAdaptiveBakeGrids throws, Error(Internal, path) when
+// sdf is null or has another transform, Error(CannotCreate, path) when it cannot be written.
+void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
+                           openvdb::FloatGrid::Ptr sdf, double pruneTolerance);
+
+}  // namespace cagebake
