@@ -186,7 +186,12 @@ SyntheticAdaptiveBake makeSyntheticAdaptiveBake(const SyntheticAdaptiveSpec& spe
     const int side = 1 << l;
     int d = 1 << 30;
     for (int c : {i, j, k}) d = std::min({d, c * side - a, e - (c + 1) * side});
-    if (l == 0 || d >= l * spec.band) {
+    // An island: a deep coarsest cell split once, its neighbours coarsest leaves (every
+    // corner of the split cell is then stored at the coarsest level too).
+    // Also level-1 cells at distance band (their neighbours are level 0 or 1): level-0 islands.
+    const bool island = spec.islands && L > 1 && (i + 2 * j + 3 * k) % 5 == 0 &&
+                        ((l == L - 1 && d >= (L - 1) * spec.band + 2 * side) || (l == 1 && L > 2 && d == spec.band));
+    if (!island && (l == 0 || d >= l * spec.band)) {
       b.leafSet[std::size_t(l)].emplace(SyntheticAdaptiveBake::pack(i, j, k), 0);
       continue;
     }

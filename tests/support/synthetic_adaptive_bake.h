@@ -4,7 +4,7 @@
 // Fine lattice: dims D^3, sample (i, j, k) at origin + h (i, j, k). The leaves tile the box
 // [a, b]^3 (fine index units, a = margin, b = a + boxCells): a cell of level l is a leaf when its
 // distance to the box boundary (min over axes of lo - a, b - hi) is >= l x band, else it is
-// split, down to level 0; the coarsest level is levels - 1. band >= 2^(levels-1) keeps every
+// split, down to level 0; the coarsest level is levels - 1 (and see islands). band >= 2^(levels-1) keeps every
 // pair of leaves that touch within one level (checked by balanced()). Level 0 also stores the
 // exterior band: fine samples outside [a, b]^3 within 2 voxels. The cage (for the metadata and
 // bind) is the box [a - 1/2, b + 1/2]^3 in world space: a cube (8 vertices) or an octagonal
@@ -36,6 +36,10 @@ struct SyntheticAdaptiveSpec {
   int band = 4;        // fine voxels per level of the grading
   bool prism = false;  // 16-vertex octagonal prism cage instead of the 8-vertex cube
   bool random = false; // Random data instead of Linear
+  // Also split some deep coarsest cells once (islands of level levels - 2 in level levels - 1):
+  // there a coarser cell has all its corners stored without being a leaf, which only the
+  // runtime rule's finest-first order samples right.
+  bool islands = true;
   double voxelSize = 0.05;
   Vec3 origin{0.1, -0.2, 0.3};
   unsigned seed = 7;
