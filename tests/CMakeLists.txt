@@ -80,6 +80,9 @@ add_executable(cagebake_cli_tests ${CAGEBAKE_CLI_TEST_SOURCES})
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_grids nlohmann_json::nlohmann_json GTest::gtest_main)
 # verify_bake_defects.cpp plants defects in bakes with OpenVDB (the verify tests).
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_bake_file)
+# cli_adaptive_test.cpp writes synthetic version-2 bakes (tests/support).
+target_sources(cagebake_cli_tests PRIVATE support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(cagebake_cli_tests PRIVATE
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
   CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
