@@ -83,21 +83,40 @@ int bakeSampleLevel(const BakeSamples& s, const Vec3& x) {
   return l < 0 ? -1 : s.coarseLevels[std::size_t(l)].level;
 }
 
-double addBakeWeights(const BakeSamples& s, const Vec3& x, double coef, double* acc) {
-  if (s.coarseLevels.empty()) return detail::addTrilinearWeights(s, x, coef, acc);  // version 1: unchanged
+double addBakeWeights(const BakeSamples& s, const Vec3& x, double coef, double* acc, int* levelUsed) {
+  if (levelUsed) *levelUsed = -1;
+  if (s.coarseLevels.empty()) {  // version 1: unchanged
+    const double present = detail::addTrilinearWeights(s, x, coef, acc);
+    if (levelUsed && present >= 1.0 - 1e-9) *levelUsed = 0;
+    return present;
+  }
   double u[3];
   indexPosition(s.layout, x, u);
   Corners c;
-  if (fineCellStored(s, u, c)) return detail::addTrilinearWeights(s, x, coef, acc);
-  const int l = coarseLevelAt(s, u, c);
-  if (l < 0) return detail::addTrilinearWeights(s, x, coef, acc);  // level 0's valued corners, as version 1
-  const BakeLevel& level = s.coarseLevels[std::size_t(l)];
-  const std::size_t V = level.vertexCount;
+  const float* (*rowOf)(const void*, std::int64_t) = nullptr;
+  const void* table = nullptr;
+  std::size_t V = s.vertexCount;
+  int level = 0;
+  if (fineCellStored(s, u, c)) {
+    // The same arithmetic as detail::addTrilinearWeights (same t_c, same order): bitwise the
+    // version-1 result on a level-0 cell.
+    table = &s;
+    rowOf = [](const void* t, std::int64_t row) { return static_cast<const BakeSamples*>(t)->weights(row); };
+  } else {
+    const int l = coarseLevelAt(s, u, c);
+    if (l < 0) return detail::addTrilinearWeights(s, x, coef, acc);  // level 0's valued corners, as version 1
+    const BakeLevel& coarse = s.coarseLevels[std::size_t(l)];
+    table = &coarse;
+    rowOf = [](const void* t, std::int64_t row) { return static_cast<const BakeLevel*>(t)->weights(row); };
+    V = coarse.vertexCount;
+    level = coarse.level;
+  }
   for (int k = 0; k < c.n; ++k) {
     const double w = coef * c.t[k];
-    const float* row = level.weights(c.rows[k]);
+    const float* row = rowOf(table, c.rows[k]);
     for (std::size_t i = 0; i < V; ++i) acc[i] += w * double(row[i]);
   }
+  if (levelUsed) *levelUsed = level;
   return 1.0;
 }
 

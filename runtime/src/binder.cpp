@@ -144,7 +144,12 @@ double sampleBakeWeights(const BakeSamples& samples, const Vec3& x, double* out)
   const std::size_t V = samples.vertexCount;
   std::fill(out, out + V, 0.0);
   // Version 2: a coarse level's cell when the runtime rule picks one (bake_levels.h).
-  if (!samples.coarseLevels.empty() && bakeSampleLevel(samples, x) > 0) return addBakeWeights(samples, x, 1.0, out);
+  if (!samples.coarseLevels.empty()) {
+    int level = -1;
+    const double present = addBakeWeights(samples, x, 1.0, out, &level);
+    if (level >= 0) return present;
+    std::fill(out, out + V, 0.0);  // no level qualifies: level 0's valued corners, as version 1
+  }
   Cell cell;
   if (!makeCell(samples.layout, x, cell)) return 0.0;
   double present = 0.0;

@@ -69,3 +69,11 @@ target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>")
 add_dependencies(cagebake_bench_surface cagebake)
+
+# Adaptive (version-2) bakes (docs/runtime.md "Adaptive bakes"): built by default, not registered
+# with ctest, not run by CI. A synthetic 3-level bake (~1.1 M samples x 16 vertices) written once,
+# then open, sampling and bind timed, with the version-1 sampling path as the baseline.
+# Run: build/bin/cagebake_bench_adaptive [--box N] [--points M] [--repeat R] [--out FILE]
+add_executable(cagebake_bench_adaptive adaptive_bench.cpp ../support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_bench_adaptive PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
+target_link_libraries(cagebake_bench_adaptive PRIVATE cagebake_runtime TBB::tbb)

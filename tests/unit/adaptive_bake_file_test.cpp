@@ -31,6 +31,12 @@ std::string tempPath(const std::string& name) {
   return std::string(dir ? dir : "/tmp") + "/cagebake_av2_" + std::to_string(::getpid()) + "_" + name;
 }
 
+// Removes the file when the test ends, also when an assertion returns early.
+struct RemoveOnExit {
+  std::string path;
+  ~RemoveOnExit() { std::remove(path.c_str()); }
+};
+
 struct Written {
   SyntheticAdaptiveBake bake;
   std::string path;
@@ -72,6 +78,7 @@ TEST(AdaptiveBakeFile, LayoutIsGradedAndBalanced) {
 
 TEST(AdaptiveBakeFile, ReadsBackExactlyWhatWasWritten) {
   const Written w = writeAndOpen(spec3(true), "exact");
+  const RemoveOnExit cleanup{w.path};
   const BakeSamples& s = w.file.samples();
   const BakeMetadata& m = w.file.metadata();
   const std::size_t V = w.bake.vertexCount();
@@ -94,7 +101,6 @@ TEST(AdaptiveBakeFile, ReadsBackExactlyWhatWasWritten) {
       for (std::size_t v = 0; v < V; ++v) ASSERT_EQ(stored[v], level.values[v * level.nodes.size() + n]) << l << " " << n << " " << v;
     }
   }
-  std::remove(w.path.c_str());
 }
 
 // Linear data (partition of unity): trilinear sampling of any leaf reproduces it, so the
@@ -105,6 +111,7 @@ TEST(AdaptiveBakeFile, SamplingReproducesLinearData) {
     SyntheticAdaptiveSpec spec = spec3();
     spec.levels = levels;
     const Written w = writeAndOpen(spec, "linear" + std::to_string(levels));
+    const RemoveOnExit cleanup{w.path};
     const BakeSamples& s = w.file.samples();
     const std::size_t V = w.bake.vertexCount();
     const double a = spec.margin, e = spec.margin + spec.boxCells;
@@ -131,7 +138,6 @@ TEST(AdaptiveBakeFile, SamplingReproducesLinearData) {
       ++perLevel[std::size_t(refLevel)];
     }
     for (int l = 0; l < levels; ++l) EXPECT_GT(perLevel[std::size_t(l)], 500) << "points sampled at level " << l;
-    std::remove(w.path.c_str());
   }
 }
 
@@ -144,6 +150,7 @@ TEST(AdaptiveBakeFile, SamplingReproducesLinearData) {
 TEST(AdaptiveBakeFile, SamplingIsTheConformingFieldAndContinuous) {
   const SyntheticAdaptiveSpec spec = spec3(true);
   const Written w = writeAndOpen(spec, "random");
+  const RemoveOnExit cleanup{w.path};
   const BakeSamples& s = w.file.samples();
   const std::size_t V = w.bake.vertexCount();
   const double a = spec.margin, e = spec.margin + spec.boxCells;
@@ -175,7 +182,6 @@ TEST(AdaptiveBakeFile, SamplingIsTheConformingFieldAndContinuous) {
   }
   EXPECT_EQ(checked, 20000);
   EXPECT_GT(straddling, 100) << "pairs on two levels (the interfaces were crossed)";
-  std::remove(w.path.c_str());
 }
 
 // bind at points at least 3 voxels inside (no surface blend): the runtime rule's weights,
@@ -183,6 +189,7 @@ TEST(AdaptiveBakeFile, SamplingIsTheConformingFieldAndContinuous) {
 TEST(AdaptiveBakeFile, BindsDeepPoints) {
   const SyntheticAdaptiveSpec spec = spec3();
   const Written w = writeAndOpen(spec, "bind");
+  const RemoveOnExit cleanup{w.path};
   const std::size_t V = w.bake.vertexCount();
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> box(spec.margin + 3.0, spec.margin + spec.boxCells - 3.0);
@@ -206,7 +213,6 @@ TEST(AdaptiveBakeFile, BindsDeepPoints) {
   const HarmonicBinding far = bindHarmonicPoints(w.file, outside, options, &report);
   EXPECT_EQ(report.outside, 1u);
   EXPECT_GT(far.weights.nonZeros(), 0u);
-  std::remove(w.path.c_str());
 }
 
 TEST(AdaptiveBakeFile, VersionOneBakesHaveOneLevel) {

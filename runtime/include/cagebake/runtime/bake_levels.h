@@ -57,7 +57,8 @@ int bakeSampleLevel(const BakeSamples& samples, const Vec3& x);
 // sum (< 1; 0: nothing added). For a version-1 bake this is exactly detail::addTrilinearWeights
 // (bitwise). Cost: one block-directory probe per level from the finest down to the one picked
 // (a fine block with no level-0 sample is skipped in one probe), then 8 rows x V multiply-adds.
-// Thread-safe, allocation-free.
-double addBakeWeights(const BakeSamples& samples, const Vec3& x, double coef, double* acc);
+// Thread-safe, allocation-free. levelUsed (optional) gets the level sampled, -1 for the
+// level-0 fallback (for a version-1 bake: 0 when every needed corner had weights, else -1).
+double addBakeWeights(const BakeSamples& samples, const Vec3& x, double coef, double* acc, int* levelUsed = nullptr);
 
 }  // namespace cagebake
