@@ -49,6 +49,7 @@ nlohmann::json describeBake(const std::string& path) {
   std::int64_t sdfVoxels = -1;
   for (const auto& g : b.grids) {
     if (g.name == "cage.sdf") sdfVoxels = g.activeVoxels;
+    else if (g.name.rfind("leaves_level_", 0) == 0) continue;  // version 2: leaf-cell masks, not weights
     else if (g.activeVoxels > 0) weightVoxels += g.activeVoxels;
   }
   nlohmann::json solver = nlohmann::json::parse(m.statsJson, nullptr, false);

@@ -32,6 +32,9 @@ TEST_F(CliAdaptive, InfoListsTheLevels) {
   EXPECT_EQ(j["format_version"], 2);
   EXPECT_EQ(j["levels"], 3);
   EXPECT_EQ(j["missing_weight_grids"], 0);
+  std::size_t stored = 0;  // every node keeps all its weights here (linear data, none below 1e-9)
+  for (const auto& level : bake_.levels) stored += level.nodes.size() * bake_.vertexCount();
+  EXPECT_EQ(j["weight_active_voxels"], stored);
   ASSERT_EQ(j["level_samples"].size(), 3u);
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(j["level_samples"][k]["level"], k);
