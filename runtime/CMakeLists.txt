@@ -1,6 +1,7 @@
 # cagebake_runtime: deformation from bound weights, and binding from a harmonic bake (.vdb).
 # Depends on grids only (never on bake, OpenMesh or CLI11); OpenVDB only through
-# cagebake_bake_file, and only src/harmonic_bake_file.cpp includes its headers.
+# cagebake_bake_file, and only src/harmonic_bake_file.cpp and src/adaptive_bake_file.cpp (version 2)
+# include its headers.
 add_library(cagebake_runtime
   src/deformer.cpp
   src/bake_samples.cpp

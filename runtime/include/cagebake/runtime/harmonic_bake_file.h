@@ -20,6 +20,13 @@
 // when the table does not fit in memory (the CLI reports it as exit 69); an allocation that
 // fails inside OpenVDB's decoding is a damaged length field: DataError.
 //
+// Version 2 (adaptive, docs/formats.md "Bake, version 2"): level 0 is read exactly as above
+// from the grids w.<i>_level_0; levels 1.. become BakeSamples::coarseLevels (bake_levels.h),
+// each leaves_level_<k> mask is checked (transform, tag, checksum, counts against the level
+// metadata, every leaf corner stored); fine blocks covered by coarse levels only are
+// kCoarseBlock. Their errors are DataError too, naming the grid or level. keepGrids keeps level
+// 0's grids only.
+//
 // This header is OpenVDB-free; harmonic_bake_file_vdb.h gives access to the kept grids.
 #pragma once
 
