@@ -92,12 +92,16 @@ add_executable(cagebake_bench_composite composite_bench.cpp ../unit/composite_po
 target_include_directories(cagebake_bench_composite PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
 target_link_libraries(cagebake_bench_composite PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
 
-# The composite MGPCG on the adaptive layout's composite hierarchy (sphere): built only when the
-# adaptive layout's files (bake/src/composite_prolongation.h, tests/unit/adaptive_test_support.*)
-# are in the tree, i.e. once the two branches of issue 15 are merged. Not registered with ctest.
+# The composite MGPCG on the adaptive layout's composite hierarchy (sphere). Not registered with ctest.
 # Run: build/bin/cagebake_bench_composite_on_adaptive 5 48 96 192
-if(EXISTS ${PROJECT_SOURCE_DIR}/bake/src/composite_prolongation.h AND EXISTS ${PROJECT_SOURCE_DIR}/tests/unit/adaptive_test_support.cpp)
-  add_executable(cagebake_bench_composite_on_adaptive composite_on_adaptive_bench.cpp ../unit/adaptive_test_support.cpp)
-  target_include_directories(cagebake_bench_composite_on_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
-  target_link_libraries(cagebake_bench_composite_on_adaptive PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
-endif()
+add_executable(cagebake_bench_composite_on_adaptive composite_on_adaptive_bench.cpp ../unit/adaptive_test_support.cpp)
+target_include_directories(cagebake_bench_composite_on_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+target_link_libraries(cagebake_bench_composite_on_adaptive PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
+
+# Adaptive (version-2) bakes (docs/runtime.md "Adaptive bakes"): built by default, not registered
+# with ctest, not run by CI. A synthetic 3-level bake (~1.1 M samples x 16 vertices) written once,
+# then open, sampling and bind timed, with the version-1 sampling path as the baseline.
+# Run: build/bin/cagebake_bench_adaptive_runtime [--box N] [--points M] [--repeat R] [--out FILE]
+add_executable(cagebake_bench_adaptive_runtime adaptive_bench.cpp ../support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_bench_adaptive_runtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
+target_link_libraries(cagebake_bench_adaptive_runtime PRIVATE cagebake_runtime TBB::tbb)
