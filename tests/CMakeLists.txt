@@ -62,13 +62,36 @@ add_executable(cagebake_unit_tests
   unit/runtime_surface_test.cpp
   unit/locale_test.cpp
   unit/posed_cage_test.cpp
-  unit/influence_limit_test.cpp)
+  unit/influence_limit_test.cpp
+  unit/adaptive_bake_file_test.cpp
+  support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids
   cagebake_mesh_io GTest::gtest_main TBB::tbb)
 # The verify library (docs/verify.md): checks, slices, pictures.
 target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# --- adaptive grid tests (docs/harmonic.md "Adaptive levels") ---
+# The layout, composite operator and prolongations of bake/src (private headers); Eigen solves
+# the small systems. Own executable so it builds without the rest of the unit tests. Label unit.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_executable(cagebake_adaptive_tests
+  unit/adaptive_grid_test.cpp
+  unit/adaptive_test_support.cpp
+  unit/test_cages.cpp)
+target_include_directories(cagebake_adaptive_tests PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+target_link_libraries(cagebake_adaptive_tests PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen GTest::gtest_main TBB::tbb)
+gtest_discover_tests(cagebake_adaptive_tests PROPERTIES LABELS unit TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+
+# --- composite solver tests ---
+# The composite MGPCG over CSR (bake/src/composite_mgpcg.h) on its own Poisson hierarchies;
+# a separate binary: it includes bake/src headers and Eigen. Label: unit.
+add_executable(cagebake_composite_tests unit/composite_mgpcg_test.cpp unit/composite_poisson.cpp)
+target_include_directories(cagebake_composite_tests PRIVATE ${PROJECT_SOURCE_DIR}/bake/src)
+target_link_libraries(cagebake_composite_tests PRIVATE cagebake_bake Eigen3::Eigen GTest::gtest_main TBB::tbb)
+gtest_discover_tests(cagebake_composite_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # --- CLI tests ---
 # cagebake_cli_tests drives the real cagebake binary (exit codes, error messages, no files
@@ -80,6 +103,9 @@ target_link_libraries(cagebake_cli_tests PRIVATE cagebake_grids nlohmann_json::n
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_export tinygltf)
 # verify_bake_defects.cpp plants defects in bakes with OpenVDB (the verify tests).
 target_link_libraries(cagebake_cli_tests PRIVATE cagebake_bake_file)
+# cli_adaptive_test.cpp writes synthetic version-2 bakes (tests/support).
+target_sources(cagebake_cli_tests PRIVATE support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(cagebake_cli_tests PRIVATE
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>"
   CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"

@@ -69,3 +69,39 @@ target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>")
 add_dependencies(cagebake_bench_surface cagebake)
+
+# Adaptive layout benchmark (docs/harmonic.md "Adaptive levels"): built by default, not
+# registered with ctest. Unknowns per level, phase seconds, peak RSS of the adaptive layout,
+# composite system and prolongations. Run: build/bin/cagebake_bench_adaptive CAGE.obj 64 128 ...
+add_executable(cagebake_bench_adaptive adaptive_layout_bench.cpp)
+target_include_directories(cagebake_bench_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src)
+target_link_libraries(cagebake_bench_adaptive PRIVATE cagebake_bake cagebake_mesh_io TBB::tbb)
+
+# Accuracy per unknown of the adaptive layout's band and level widths (docs/harmonic.md "Adaptive
+# levels"): a harmonic cubic on a sphere, Eigen CG. Run: build/bin/cagebake_bench_adaptive_accuracy [n] [levels]
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_executable(cagebake_bench_adaptive_accuracy adaptive_accuracy_bench.cpp ${PROJECT_SOURCE_DIR}/tests/unit/adaptive_test_support.cpp)
+target_include_directories(cagebake_bench_adaptive_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+target_link_libraries(cagebake_bench_adaptive_accuracy PRIVATE cagebake_bake Eigen3::Eigen TBB::tbb)
+
+# Composite MGPCG benchmark (docs/harmonic.md "Composite solver"): built by default, not
+# registered with ctest, not run by CI. The composite solver over CSR on n^3 Poisson boxes
+# beside today's uniform Mgpcg and Eigen's diagonal-preconditioned CG, measured in one run.
+# Run: build/bin/cagebake_bench_composite [--sizes 63,127] [--lanes 8] [--repeat 3] [--no-eigen]
+add_executable(cagebake_bench_composite composite_bench.cpp ../unit/composite_poisson.cpp)
+target_include_directories(cagebake_bench_composite PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+target_link_libraries(cagebake_bench_composite PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
+
+# The composite MGPCG on the adaptive layout's composite hierarchy (sphere). Not registered with ctest.
+# Run: build/bin/cagebake_bench_composite_on_adaptive 5 48 96 192
+add_executable(cagebake_bench_composite_on_adaptive composite_on_adaptive_bench.cpp ../unit/adaptive_test_support.cpp)
+target_include_directories(cagebake_bench_composite_on_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${PROJECT_SOURCE_DIR}/tests/unit)
+target_link_libraries(cagebake_bench_composite_on_adaptive PRIVATE cagebake_bake cagebake_grids Eigen3::Eigen TBB::tbb)
+
+# Adaptive (version-2) bakes (docs/runtime.md "Adaptive bakes"): built by default, not registered
+# with ctest, not run by CI. A synthetic 3-level bake (~1.1 M samples x 16 vertices) written once,
+# then open, sampling and bind timed, with the version-1 sampling path as the baseline.
+# Run: build/bin/cagebake_bench_adaptive_runtime [--box N] [--points M] [--repeat R] [--out FILE]
+add_executable(cagebake_bench_adaptive_runtime adaptive_bench.cpp ../support/synthetic_adaptive_bake.cpp)
+target_include_directories(cagebake_bench_adaptive_runtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
+target_link_libraries(cagebake_bench_adaptive_runtime PRIVATE cagebake_runtime TBB::tbb)

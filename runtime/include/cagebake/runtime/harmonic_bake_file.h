@@ -20,6 +20,13 @@
 // when the table does not fit in memory (the CLI reports it as exit 69); an allocation that
 // fails inside OpenVDB's decoding is a damaged length field: DataError.
 //
+// Version 2 (adaptive, docs/formats.md "Bake, version 2"): level 0 is read exactly as above
+// from the grids w.<i>_level_0; levels 1.. become BakeSamples::coarseLevels (bake_levels.h),
+// each leaves_level_<k> mask is checked (transform, tag, checksum, counts against the level
+// metadata, every leaf corner stored); fine blocks covered by coarse levels only are
+// kCoarseBlock. Their errors are DataError too, naming the grid or level. keepGrids keeps level
+// 0's grids only.
+//
 // This header is OpenVDB-free; harmonic_bake_file_vdb.h gives access to the kept grids.
 #pragma once
 
@@ -31,6 +38,7 @@
 
 #include "cagebake/grids/bake_file.h"
 #include "cagebake/grids/vec3.h"
+#include "cagebake/runtime/bake_levels.h"
 
 namespace cagebake {
 
@@ -49,7 +57,12 @@ struct BakeSamples {
   // Dense over blockDims: the block's slot, or -1. Slots exist for blocks holding a valued
   // sample and for their 26 neighbours (so every trilinear cell touching a valued sample finds
   // cage.sdf at all 8 corners).
+  // Version 2: kCoarseBlock for a block with no slot that lies in a coarse level's leaf cells
+  // (inside the cage, far from it: sdfAt gives coarseSdf there).
   std::vector<std::int32_t> blockSlot;
+  static constexpr std::int32_t kCoarseBlock = -2;
+  float coarseSdf = 0.0f;              // version 2: -outsideSdf (< 0, inside)
+  std::vector<BakeLevel> coarseLevels;  // version 2: levels 1 .. levels - 1; empty for version 1
   std::vector<std::int32_t> slotRow;   // slots x 512: the sample's row, or -1 (no weights)
   std::vector<float> slotSdf;          // slots x 512: cage.sdf at the sample
   float outsideSdf = 0.0f;             // cage.sdf where no slot exists (its background; > 0)
@@ -80,10 +93,12 @@ struct BakeSamples {
     const std::int64_t s = slotOf(i, j, k);
     return s < 0 ? -1 : slotRow[std::size_t(s) * kBlockVolume + localIndex(i, j, k)];
   }
-  // cage.sdf at sample (i, j, k); outsideSdf off the grid and away from the valued samples.
+  // cage.sdf at sample (i, j, k); outsideSdf off the grid and away from the valued samples
+  // (coarseSdf in a version-2 block covered by coarse levels only).
   float sdfAt(std::int32_t i, std::int32_t j, std::int32_t k) const {
     const std::int64_t s = slotOf(i, j, k);
-    return s < 0 ? outsideSdf : slotSdf[std::size_t(s) * kBlockVolume + localIndex(i, j, k)];
+    if (s < 0) return s == kCoarseBlock ? coarseSdf : outsideSdf;
+    return slotSdf[std::size_t(s) * kBlockVolume + localIndex(i, j, k)];
   }
   // Whether the cage surface may touch the cell whose smallest corner is sample (i, j, k).
   bool cellCutAt(std::int32_t i, std::int32_t j, std::int32_t k) const {
@@ -99,6 +114,7 @@ struct BakeSamples {
   std::int64_t nearestInsideRow(const Vec3& u) const;
 
   std::size_t bytes() const;
+  std::size_t coarseBytes() const;  // of coarseLevels (included in bytes())
 
   static int localIndex(std::int32_t i, std::int32_t j, std::int32_t k) {
     return ((i & 7) << 6) | ((j & 7) << 3) | (k & 7);
@@ -122,6 +138,7 @@ struct BakeFileStats {
   double secondsRead = 0.0;            // reading, decompressing and checksumming the grids (wall)
   double secondsChecksum = 0.0;        // of which checksums, summed over the reader threads (CPU)
   double secondsTable = 0.0;           // building BakeSamples
+  std::vector<std::size_t> levelSamples;  // version 2: stored samples per level (level 0: valuedSamples)
 };
 
 class HarmonicBakeFile {
