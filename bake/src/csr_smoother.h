@@ -32,6 +32,19 @@ struct SmootherVectors {
   Real* res = nullptr;
 };
 
+// x[0, m) = 0 in parallel chunks, like every other pass over a level (each V-cycle clears the
+// fine level's n x L floats once; not measured separately: below this machine's noise).
+template <class Real>
+void zeroFill(Real* x, std::size_t m) {
+  constexpr std::size_t kChunk = std::size_t(1) << 15;
+  if (m <= kChunk) {
+    std::fill(x, x + m, Real(0));
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, kChunk),
+                    [&](const tbb::blocked_range<std::size_t>& r) { std::fill(x + r.begin(), x + r.end(), Real(0)); });
+}
+
 // out = x + w D^-1 (b - A x) (x == nullptr: x = 0, out = w D^-1 b).
 template <int L, class Real>
 void jacobiStep(const CsrLevel<Real>& lv, const Real* b, const Real* x, Real w, Real* out) {
@@ -127,7 +140,7 @@ void chebyshev(const CsrLevel<Real>& lv, const Real* b, const SmootherParameters
     jacobiStep<L>(lv, b, static_cast<const Real*>(nullptr), Real(1.0 / theta), d);
     std::copy(d, d + m, v.x);
   } else {
-    std::fill(d, d + m, Real(0));
+    zeroFill(d, m);
     chebyshevStep<L>(lv, b, Real(0), Real(1.0 / theta), d, v.x);
   }
   for (int k = 1; k < sp.sweeps; ++k) {
@@ -153,7 +166,7 @@ template <int L, class Real>
 void preSmooth(SmootherKind kind, const CsrLevel<Real>& lv, const Real* b, const SmootherParameters& sp, SmootherVectors<Real>& v) {
   const std::size_t m = std::size_t(lv.n) * L;
   if (sp.sweeps <= 0) {
-    std::fill(v.x, v.x + m, Real(0));
+    zeroFill(v.x, m);
     return;
   }
   switch (kind) {
@@ -167,7 +180,7 @@ void preSmooth(SmootherKind kind, const CsrLevel<Real>& lv, const Real* b, const
     case SmootherKind::Chebyshev: chebyshev<L>(lv, b, sp, true, v); break;
     case SmootherKind::MulticolourGaussSeidel: {
       // From x = 0 the first colour sees only zeros: x = w D^-1 b there (what its step computes).
-      std::fill(v.x, v.x + m, Real(0));
+      zeroFill(v.x, m);
       firstColourFromZero<L>(lv, b, Real(sp.sorOmega), v.x);
       const int colours = int(lv.colourStart.size()) - 1;
       for (int s = 0; s < sp.sweeps; ++s)
