@@ -25,7 +25,10 @@ double boxDistance2(const Vec3& x, const Vec3& lo, const Vec3& hi) {
 
 CageSurfaceIndex::CageSurfaceIndex(const BakeGridLayout& layout, const std::vector<Vec3>& vertices,
                                    const std::vector<Triangle>& triangles)
-    : layout_(layout), delta_(kBlendVoxels * layout.voxelSize), triangles_(triangles) {
+    : layout_(layout),
+      delta_(kBlendVoxels * layout.voxelSize),
+      reach_(kLineVoxels * layout.voxelSize),
+      triangles_(triangles) {
   const std::size_t T = triangles.size();
   corners_.resize(3 * T);
   boxLo_.resize(T);
@@ -38,7 +41,8 @@ CageSurfaceIndex::CageSurfaceIndex(const BakeGridLayout& layout, const std::vect
     boxHi_[t] = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
   }
   fillTiles(delta_, tileStart_, tileTriangles_);
-  fillTiles(kRayReach * delta_, rayStart_, rayTriangles_);
+  fillTiles(kNearReach * delta_, nearStart_, nearTriangles_);
+  fillTiles(reach_, rayStart_, rayTriangles_);
 }
 
 // Two passes over the triangles' tile ranges (count, then fill): CSR in increasing triangle
@@ -129,18 +133,17 @@ bool CageSurfaceIndex::rayTriangle(std::uint32_t t, const Vec3& x, const Vec3& n
   return true;
 }
 
-bool CageSurfaceIndex::firstHit(const Vec3& x, const Vec3& n, double tMax, double& tHit, std::uint32_t& triangle,
-                                Vec3& baryHit) const {
-  const std::int64_t tile = tileOf(x);
-  if (tile < 0) return false;
+// The first hit over triangles list[0 .. count) (list == nullptr: triangles 0 .. count), within
+// tMax; ties keep the earlier (smaller) triangle.
+bool CageSurfaceIndex::firstHitOver(const std::uint32_t* list, std::uint32_t count, const Vec3& x, const Vec3& n,
+                                    double tMax, double& tHit, std::uint32_t& triangle, Vec3& baryHit) const {
   bool found = false;
   double best = tMax;
-  for (std::uint32_t k = rayStart_[std::size_t(tile)]; k < rayStart_[std::size_t(tile) + 1]; ++k) {
-    const std::uint32_t t = rayTriangles_[k];
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const std::uint32_t t = list ? list[k] : k;
     double tt = 0.0;
     Vec3 bary;
-    if (!rayTriangle(t, x, n, tt, bary) || !(tt <= best)) continue;
-    if (found && tt == best) continue;  // ties keep the smaller triangle
+    if (!rayTriangle(t, x, n, tt, bary) || !(tt <= best) || (found && tt == best)) continue;
     best = tt;
     found = true;
     triangle = t;
@@ -150,21 +153,18 @@ bool CageSurfaceIndex::firstHit(const Vec3& x, const Vec3& n, double tMax, doubl
   return found;
 }
 
+bool CageSurfaceIndex::firstHit(const Vec3& x, const Vec3& n, double tMax, double& tHit, std::uint32_t& triangle,
+                                Vec3& baryHit) const {
+  const std::int64_t tile = tileOf(x);
+  if (tile < 0) return false;
+  const std::uint32_t begin = rayStart_[std::size_t(tile)], end = rayStart_[std::size_t(tile) + 1];
+  return firstHitOver(rayTriangles_.data() + begin, end - begin, x, n, tMax, tHit, triangle, baryHit);
+}
+
 bool CageSurfaceIndex::firstHitAnywhere(const Vec3& x, const Vec3& n, double& tHit, std::uint32_t& triangle,
                                         Vec3& baryHit) const {
-  bool found = false;
-  double best = std::numeric_limits<double>::infinity();
-  for (std::uint32_t t = 0; t < std::uint32_t(triangles_.size()); ++t) {
-    double tt = 0.0;
-    Vec3 bary;
-    if (!rayTriangle(t, x, n, tt, bary) || !(tt < best)) continue;
-    best = tt;
-    found = true;
-    triangle = t;
-    baryHit = bary;
-  }
-  if (found) tHit = best;
-  return found;
+  return firstHitOver(nullptr, std::uint32_t(triangles_.size()), x, n, std::numeric_limits<double>::infinity(), tHit,
+                      triangle, baryHit);
 }
 
 int CageSurfaceIndex::nearTriangles(const Vec3& x, double radius, SurfacePoint* out, int capacity) const {
@@ -172,8 +172,8 @@ int CageSurfaceIndex::nearTriangles(const Vec3& x, double radius, SurfacePoint* 
   if (tile < 0) return 0;
   int n = 0;
   const double r2 = radius * radius;
-  for (std::uint32_t k = rayStart_[std::size_t(tile)]; k < rayStart_[std::size_t(tile) + 1]; ++k) {
-    const std::uint32_t t = rayTriangles_[k];
+  for (std::uint32_t k = nearStart_[std::size_t(tile)]; k < nearStart_[std::size_t(tile) + 1]; ++k) {
+    const std::uint32_t t = nearTriangles_[k];
     if (!(boxDistance2(x, boxLo_[t], boxHi_[t]) <= r2)) continue;
     SurfacePoint sp;
     sp.point = closestPointOnTriangle(x, corners_[3 * t], corners_[3 * t + 1], corners_[3 * t + 2], sp.bary);
@@ -245,7 +245,7 @@ void RowSum::addTrilinear(const Vec3& x, double coef) {
   if (count_ + n > kCapacity) flush();
   for (int c = 0; c < n; ++c) {
     int k = 0;
-    while (k < count_ && rows_[k] != rows[c]) ++k;  // a row shared by several chain ends: summed once
+    while (k < count_ && rows_[k] != rows[c]) ++k;  // a row shared by several line ends: summed once
     if (k == count_) rows_[count_] = rows[c], weights_[count_++] = 0.0;
     weights_[k] += coef * t[c];
   }
@@ -273,106 +273,112 @@ void RowSum::flush() {
 
 namespace {
 
-// The rule along the closest point's line (surface_blend.h), level by level, scaled by `coef`.
-bool addChainWeights(RowSum& sum, const CageSurfaceIndex& index, const Vec3& x0, const SurfacePoint& first, double coef,
-                     double* acc) {
-  const double delta = index.delta();
-  Vec3 z = x0;
-  SurfacePoint sp = first;
-  auto addHat = [&](std::uint32_t t, const Vec3& bary, double c) {
-    const Triangle& tri = index.triangle(t);
-    for (int k = 0; k < 3; ++k) acc[tri[std::size_t(k)]] += c * bary[k];
-  };
-  for (int level = 0; level < kMaxLevels; ++level) {
-    const double d = sp.distance;
-    if (!(d > 0.0)) {  // on the surface: the hat values
-      addHat(sp.triangle, sp.bary, coef);
-      return true;
+// The rule of surface_blend.h from one point down: `point` is the near-surface weights at z (a
+// partition over the candidate triangles' lines), `line` one line from its surface point
+// through z to y, then `point` again at y unless y is deep or on the surface.
+class BlendWalk {
+ public:
+  BlendWalk(RowSum& sum, const CageSurfaceIndex& index, double* acc) : sum_(sum), index_(index), acc_(acc) {}
+
+  // Adds coef x the weights at z, whose closest point (distance < delta) is `closest`.
+  void point(const Vec3& z, const SurfacePoint& closest, double coef, int level) {
+    if (!(closest.distance > 0.0)) return addHat(closest.triangle, closest.bary, coef);  // on the surface
+    if (level >= kMaxLevels) return capped(z, closest, coef);
+    if (coef < kNegligible) return sum_.addTrilinear(z, coef);  // what is left cannot show in the weights
+    SurfacePoint near[kMaxCandidates];
+    double alpha[kMaxCandidates];
+    const int n = lines_ < kMaxLines && coef >= kPartitionFloor ? candidates(z, closest, near, alpha) : 0;
+    double total = 0.0;
+    for (int k = 0; k < n; ++k) total += alpha[k];
+    if (!(total > 0.0)) return line(z, closest, coef, level);
+    for (int k = 0; k < n; ++k)
+      if (alpha[k] > 0.0) line(z, near[k], coef * (alpha[k] / total), level);
+  }
+
+  bool complete() const { return complete_; }
+
+ private:
+  // The triangles nearly as near as the closest one, with their shares alpha (unnormalised):
+  // where two faces are equally near (the medial surface of a convex edge) their lines are
+  // averaged, so the closest point's jump there does not show in the weights.
+  int candidates(const Vec3& z, const SurfacePoint& closest, SurfacePoint* near, double* alpha) const {
+    const double d = closest.distance, delta = index_.delta();
+    const int n = index_.nearTriangles(z, d * (1.0 + kCandidateSpread), near, kMaxCandidates);
+    for (int k = 0; k < n; ++k) {
+      alpha[k] = 0.0;
+      const double dk = near[k].distance;
+      if (!(dk > 0.0) || !(dk < delta)) continue;
+      const double closeness = 1.0 - (dk - d) / (kCandidateSpread * d);
+      // Facing: z on the inner side of the triangle's plane (a face across a gap is not).
+      const double facing = dot(z - near[k].point, index_.inwardNormal(near[k].triangle)) / dk;
+      // Fading out before depth delta, where a line would end before z (the closest line,
+      // dk = d, keeps 1).
+      const double fade = (delta - dk) / (delta - d);
+      alpha[k] = std::clamp(closeness, 0.0, 1.0) * std::clamp(facing / kFacingRamp, 0.0, 1.0) * std::clamp(fade, 0.0, 1.0);
     }
+    return n;
+  }
+
+  // The line from sp.point through z (distance d) to y = p + r(d) n, or to where it leaves
+  // a part thinner than r(d): hits at t >= d, the ball of radius d around z is free of the surface.
+  void line(const Vec3& z, const SurfacePoint& sp, double coef, int level) {
+    ++lines_;
+    const double d = sp.distance;
     const Vec3 n = (1.0 / d) * (z - sp.point);
+    const double r = index_.lineLength(d);
     double t = 0.0;
     std::uint32_t hitTriangle = 0;
     Vec3 hitBary;
-    // A part thinner than delta: the ray leaves it before depth delta (hits at t >= d: the
-    // ball of radius d around z is free of the surface).
-    const bool hit = index.firstHit(z, n, delta - d, t, hitTriangle, hitBary);
-    const double r = hit ? d + t : delta;
-    const double blend = d / r;
+    const bool hit = index_.firstHit(z, n, r - d, t, hitTriangle, hitBary);
+    const double blend = d / (hit ? d + t : r);
     addHat(sp.triangle, sp.bary, coef * (1.0 - blend));
     coef *= blend;
-    if (hit) {
-      addHat(hitTriangle, hitBary, coef);
-      return true;
-    }
-    z = sp.point + delta * n;
+    if (hit) return addHat(hitTriangle, hitBary, coef);
+    const Vec3 y = sp.point + r * n;
+    SurfacePoint next;
     // At least delta deep: every cell corner is an interior sample. (A point found a rounding
     // error short of delta counts as deep: its hat share would be below 1e-9.)
-    if (!index.closest(z, sp) || sp.distance >= delta * (1.0 - 1e-9)) {
-      sum.addTrilinear(z, coef);
-      return true;
-    }
-    if (coef < 1e-15) break;  // what is left cannot show in the weights
+    if (!index_.closest(y, next) || next.distance >= index_.delta() * (1.0 - 1e-9)) return sum_.addTrilinear(y, coef);
+    point(y, next, coef, level + 1);
   }
-  if (coef < 1e-15) {
-    sum.addTrilinear(z, coef);
-    return true;
-  }
-  if (sum.interiorCell(z)) {  // every corner an interior sample: trilinear is exact enough and >= 0
-    sum.addTrilinear(z, coef);
-    return false;
-  }
+
   // The level cap (an acute wedge the rule ping-pongs in): z lies between its closest point and
   // where the ray from it through z leaves the cage, so both walls' hats still give exact,
   // non-negative, linear weights there (found over every triangle: a rare path).
-  double t = 0.0;
-  std::uint32_t hitTriangle = 0;
-  Vec3 hitBary;
-  const double d = sp.distance;
-  if (d > 0.0 && index.firstHitAnywhere(z, (1.0 / d) * (z - sp.point), t, hitTriangle, hitBary)) {
+  void capped(const Vec3& z, const SurfacePoint& sp, double coef) {
+    complete_ = false;
+    if (sum_.interiorCell(z)) return sum_.addTrilinear(z, coef);  // every corner interior: exact enough, >= 0
+    const double d = sp.distance;
+    double t = 0.0;
+    std::uint32_t hitTriangle = 0;
+    Vec3 hitBary;
+    if (!index_.firstHitAnywhere(z, (1.0 / d) * (z - sp.point), t, hitTriangle, hitBary)) return sum_.addTrilinear(z, coef);
     const double blend = d / (d + t);
     addHat(sp.triangle, sp.bary, coef * (1.0 - blend));
     addHat(hitTriangle, hitBary, coef * blend);
-  } else {
-    sum.addTrilinear(z, coef);
   }
-  return false;
-}
+
+  void addHat(std::uint32_t t, const Vec3& bary, double c) {
+    const Triangle& tri = index_.triangle(t);
+    for (int k = 0; k < 3; ++k) acc_[tri[std::size_t(k)]] += c * bary[k];
+  }
+
+  RowSum& sum_;
+  const CageSurfaceIndex& index_;
+  double* acc_;
+  int lines_ = 0;
+  bool complete_ = true;
+};
 
 }  // namespace
 
 bool addNearSurfaceWeights(const BakeSamples& s, const CageSurfaceIndex& index, const Vec3& x, const SurfacePoint& first,
                            double* acc) {
-  // A partition of unity over the chains of the triangles nearly as near as the closest one:
-  // where two faces are equally near (the medial surface of a convex edge) their chains are
-  // averaged, so the closest point's jump there does not show in the weights.
-  SurfacePoint near[kMaxCandidates];
-  double alpha[kMaxCandidates];
-  const int n = index.nearTriangles(x, first.distance * (1.0 + kCandidateSpread), near, kMaxCandidates);
-  double total = 0.0;
-  for (int k = 0; k < n; ++k) {
-    alpha[k] = 0.0;
-    if (!(near[k].distance > 0.0) || !(first.distance > 0.0)) continue;
-    const double closeness = 1.0 - (near[k].distance - first.distance) / (kCandidateSpread * first.distance);
-    // Facing: x on the inner side of the triangle's plane (a face across a gap is not).
-    const double facing = dot(x - near[k].point, index.inwardNormal(near[k].triangle)) / near[k].distance;
-    alpha[k] = std::clamp(closeness, 0.0, 1.0) * std::clamp(facing / kFacingRamp, 0.0, 1.0);
-    total += alpha[k];
-  }
   RowSum sum(s, acc);
-  bool complete = true;
-  if (!(total > 0.0)) {
-    complete = addChainWeights(sum, index, x, first, 1.0, acc);
-  } else {
-    for (int k = 0; k < n; ++k) {
-      if (!(alpha[k] > 0.0)) continue;
-      if (near[k].distance >= index.delta())  // the chain of a triangle this far is the plain trilinear weights
-        sum.addTrilinear(x, alpha[k] / total);
-      else
-        complete &= addChainWeights(sum, index, x, near[k], alpha[k] / total, acc);
-    }
-  }
+  BlendWalk walk(sum, index, acc);
+  walk.point(x, first, 1.0, 0);
   sum.flush();
-  return complete;
+  return walk.complete();
 }
 
 }  // namespace cagebake::detail

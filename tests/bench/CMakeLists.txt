@@ -63,7 +63,7 @@ target_compile_definitions(cagebake_bench_mesh_read PRIVATE
 # partition of unity and linear precision of bind against plain trilinear sampling, and the
 # bind time of the four models. Run: build/bin/cagebake_bench_surface [--points N] [CAGE ...]
 add_executable(cagebake_bench_surface surface_bench.cpp)
-target_link_libraries(cagebake_bench_surface PRIVATE cagebake_runtime cagebake_mesh_io TBB::tbb)
+target_link_libraries(cagebake_bench_surface PRIVATE cagebake_runtime cagebake_bind cagebake_mesh_io TBB::tbb)
 target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc"
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"

@@ -14,6 +14,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "cagebake/bind/closed_form_bind.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/mesh_io.h"
 #include "cagebake/grids/triangle_geometry.h"
@@ -69,9 +71,39 @@ double distanceToCage(const Cage& cage, const Vec3& x) {
   return best;
 }
 
+// How far the ray p + t n (t > 0) goes before it meets the cage again (every triangle), and
+// the hat values where it does (hit: the triangle and barycentric coordinates).
+double thickness(const Cage& cage, const Vec3& p, const Vec3& n, std::uint32_t* hit = nullptr, Vec3* hitBary = nullptr) {
+  double best = HUGE_VAL;
+  for (std::size_t k = 0; k < cage.triangles.size(); ++k) {
+    const Triangle& t = cage.triangles[k];
+    const Vec3 a = cage.vertices[t[0]], e1 = cage.vertices[t[1]] - a, e2 = cage.vertices[t[2]] - a, pv = cross(n, e2);
+    const double det = dot(e1, pv);
+    if (det == 0.0) continue;
+    const Vec3 tv = p - a, qv = cross(tv, e1);
+    const double u = dot(tv, pv) / det, v = dot(n, qv) / det, tt = dot(e2, qv) / det;
+    if (u >= 0 && v >= 0 && u + v <= 1 && tt > 1e-9 * norm(e1) && tt < best) {
+      best = tt;
+      if (hit) *hit = std::uint32_t(k), *hitBary = {1 - u - v, u, v};
+    }
+  }
+  return best;
+}
+
+// The distance between x's closest point on the cage and p.
+double closestShift(const Cage& cage, const Vec3& x, const Vec3& p) {
+  double best = HUGE_VAL;
+  Vec3 q, bary;
+  for (const Triangle& t : cage.triangles) {
+    const Vec3 c = closestPointOnTriangle(x, cage.vertices[t[0]], cage.vertices[t[1]], cage.vertices[t[2]], bary);
+    if (norm(x - c) < best) best = norm(x - c), q = c;
+  }
+  return norm(q - p);
+}
+
 struct Probe {
   Vec3 x;
-  int kind;             // 0 on a face, 1 within a voxel, 2 random inside
+  int kind;             // 0 on a face, 1 within two voxels, 2 random inside
   std::uint32_t triangle;
   Vec3 bary;            // kind 0: the hat weights on the triangle
 };
@@ -101,7 +133,7 @@ std::vector<Probe> probes(const Cage& cage, double voxel, std::size_t count, uns
         const Triangle& tri = cage.triangles[t];
         const Vec3 &v0 = cage.vertices[tri[0]], &v1 = cage.vertices[tri[1]], &v2 = cage.vertices[tri[2]];
         const Vec3 p = b[0] * v0 + b[1] * v1 + b[2] * v2;
-        const double depth = kind == 0 ? 1e-6 * cage.diagonal * std::max(1e-3, u(rng)) : voxel * u(rng);
+        const double depth = kind == 0 ? 1e-6 * cage.diagonal * std::max(1e-3, u(rng)) : 2.0 * voxel * u(rng);
         const Vec3 x = p - depth * triangleNormal(v0, v1, v2);
         if (inside(x) && distanceToCage(cage, x) > 1e-9 * cage.diagonal) out.push_back({x, kind, t, {b[0], b[1], b[2]}});
       }
@@ -115,7 +147,30 @@ std::vector<Probe> probes(const Cage& cage, double voxel, std::size_t count, uns
 
 struct Figures {
   double hat = 0.0, minW = 0.0, unity = 0.0, linear = 0.0;
+  double pointHat = 0.0;  // of the last face point
+  double beyondThin = 0.0;  // max |w - hat| less the thin-part term (d / T) |h(q) - h(p)|, componentwise
 };
+
+// A face point x = p + d n whose cage is T thick along n (to q on the far wall): any weights
+// linear across the part (harmonic coordinates in a slab much thinner than it is wide, to leading
+// order; the blend's rule there) differ from h(p) by (d / T) |h(q) - h(p)|. What is left beyond
+// that term is the method's.
+void accumulateBeyondThin(Figures& f, const Cage& cage, const Probe& p, const double* w) {
+  const Triangle& t = cage.triangles[p.triangle];
+  const Vec3 n = -1.0 * triangleNormal(cage.vertices[t[0]], cage.vertices[t[1]], cage.vertices[t[2]]);
+  const Vec3 p0 = p.bary[0] * cage.vertices[t[0]] + p.bary[1] * cage.vertices[t[1]] + p.bary[2] * cage.vertices[t[2]];
+  std::uint32_t far = 0;
+  Vec3 farBary;
+  const double T = thickness(cage, p0, n, &far, &farBary), d = norm(p.x - p0);
+  std::vector<double> hp(cage.vertexCount(), 0.0), hq(cage.vertexCount(), 0.0);
+  for (int k = 0; k < 3; ++k) hp[t[std::size_t(k)]] += p.bary[k];
+  if (std::isfinite(T))
+    for (int k = 0; k < 3; ++k) hq[cage.triangles[far][std::size_t(k)]] += farBary[k];
+  for (std::size_t i = 0; i < hp.size(); ++i) {
+    const double thin = std::isfinite(T) ? (d / T) * std::fabs(hq[i] - hp[i]) : 0.0;
+    f.beyondThin = std::max(f.beyondThin, std::fabs(w[i] - hp[i]) - thin);
+  }
+}
 
 void accumulate(Figures& f, const Cage& cage, const Probe& p, const double* w) {
   const std::size_t V = cage.vertexCount();
@@ -130,12 +185,82 @@ void accumulate(Figures& f, const Cage& cage, const Probe& p, const double* w) {
   f.linear = std::max(f.linear, norm(y - p.x) / cage.diagonal);
   if (p.kind != 0) return;
   const Triangle& t = cage.triangles[p.triangle];
+  f.pointHat = 0.0;
   for (std::size_t i = 0; i < V; ++i) {
     double hat = 0.0;
     for (int k = 0; k < 3; ++k)
       if (t[std::size_t(k)] == i) hat += p.bary[k];
-    f.hat = std::max(f.hat, std::fabs(w[i] - hat));
+    f.pointHat = std::max(f.pointHat, std::fabs(w[i] - hat));
   }
+  f.hat = std::max(f.hat, f.pointHat);
+}
+
+struct MedialFigures {
+  double jump = 0.0;  // largest change of a weight between the two points of a pair
+  std::size_t pairs = 0;
+  Vec3 worst;         // the pair's midpoint
+  double worstDepth = 0.0;  // voxels
+};
+
+// Lines crossing the medial surface of every convex cage edge (points equally near both faces,
+// where the closest point jumps): pairs 2e-9 x diagonal apart across it, at depths 0.05 to 2.5
+// voxels on the bisector, at 1/4, 1/2 and 3/4 of the edge.
+MedialFigures medialProbes(const HarmonicBakeFile& bake, const Cage& cage) {
+  const std::size_t V = cage.vertexCount();
+  const double h = bake.layout().voxelSize, eta = 1e-9 * cage.diagonal;
+  const auto& T = cage.triangles;
+  const auto inward = [&](std::size_t t) { return -1.0 * triangleNormal(cage.vertices[T[t][0]], cage.vertices[T[t][1]], cage.vertices[T[t][2]]); };
+  std::vector<std::array<double, 4>> scratch;
+  std::vector<Vec3> points;
+  std::vector<double> depths;
+  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
+    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
+      std::uint32_t shared[2];
+      int n = 0, other2 = -1;
+      for (int j = 0; j < 3; ++j) {
+        bool in1 = false;
+        for (int i = 0; i < 3; ++i) in1 |= T[t1][std::size_t(i)] == T[t2][std::size_t(j)];
+        if (in1 && n < 2) shared[n++] = T[t2][std::size_t(j)];
+        else if (!in1) other2 = int(T[t2][std::size_t(j)]);
+      }
+      if (n != 2 || other2 < 0) continue;
+      const Vec3 nA = inward(t1), nB = inward(t2);
+      if (dot(nA, nB) > 0.999) continue;  // coplanar halves of a quad
+      // Convex: t2's third vertex lies on the inner side of t1's plane.
+      if (!(dot(cage.vertices[std::size_t(other2)] - cage.vertices[shared[0]], nA) > 0.0)) continue;
+      const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
+      for (double along : {0.25, 0.5, 0.75}) {
+        const Vec3 e = (1.0 - along) * cage.vertices[shared[0]] + along * cage.vertices[shared[1]];
+        for (double depth : {0.05, 0.2, 0.5, 0.9, 1.3, 1.7, 2.1, 2.5}) {
+          const Vec3 x = e + (depth * h) * bisector;
+          if (windingNumber(cage.vertices, cage.triangles, x, scratch) < 0.5) continue;
+          points.insert(points.end(), {x + eta * across, x - eta * across});
+          depths.push_back(depth);
+        }
+      }
+    }
+  HarmonicBindOptions options;
+  options.threshold = 0.0;
+  options.outside = OutsidePolicy::Defer;
+  const HarmonicBinding bound = bindHarmonicPoints(bake, points, options);
+  MedialFigures f;
+  std::vector<double> a(V), b(V);
+  for (std::size_t p = 0; p + 1 < points.size(); p += 2) {
+    if ((bound.flags[p] | bound.flags[p + 1]) & kPointExtended) continue;
+    for (std::size_t q = 0; q < 2; ++q) {
+      std::vector<double>& row = q ? b : a;
+      std::fill(row.begin(), row.end(), 0.0);
+      for (auto k = bound.weights.offsets[p + q]; k < bound.weights.offsets[p + q + 1]; ++k) row[bound.weights.columns[k]] = bound.weights.values[k];
+    }
+    for (std::size_t i = 0; i < V; ++i)
+      if (std::fabs(a[i] - b[i]) > f.jump) {
+        f.jump = std::fabs(a[i] - b[i]);
+        f.worst = 0.5 * (points[p] + points[p + 1]);
+        f.worstDepth = depths[p / 2];
+      }
+    ++f.pairs;
+  }
+  return f;
 }
 
 void measureBake(const std::string& name, int resolution, const std::string& bakePath, std::size_t count) {
@@ -151,9 +276,16 @@ void measureBake(const std::string& name, int resolution, const std::string& bak
   options.outside = OutsidePolicy::Defer;
   HarmonicBindReport report;
   const HarmonicBinding bound = bindHarmonicPoints(bake, xs, options, &report);
-  Figures after, before;
-  std::vector<double> dense(V), raw(V);
-  std::size_t outside = 0;
+  // Mean value coordinates at the same points: an independent function that is also exact on the
+  // cage, for how far from the hats any smooth interpolant is at these points (thin parts,
+  // fast-changing hats).
+  PolygonMesh pointsOnly;
+  pointsOnly.points = xs;
+  const BoundWeights mvc = bindMeanValue(cage, pointsOnly);
+  Figures after, before, reference;
+  std::vector<double> dense(V), raw(V), mv(V);
+  std::size_t outside = 0, overBar = 0, overBarBoth = 0, worstFace = 0;
+  double worstFaceMvc = 0.0;
   for (std::size_t p = 0; p < ps.size(); ++p) {
     if (bound.flags[p] & kPointExtended) {
       ++outside;
@@ -162,13 +294,40 @@ void measureBake(const std::string& name, int resolution, const std::string& bak
     std::fill(dense.begin(), dense.end(), 0.0);
     for (auto k = bound.weights.offsets[p]; k < bound.weights.offsets[p + 1]; ++k) dense[bound.weights.columns[k]] = bound.weights.values[k];
     accumulate(after, cage, ps[p], dense.data());
+    if (ps[p].kind == 0) accumulateBeyondThin(after, cage, ps[p], dense.data());
     const double present = sampleBakeWeights(bake.samples(), xs[p], raw.data());
     for (double& r : raw) r /= present;
     accumulate(before, cage, ps[p], raw.data());
+    std::fill(mv.begin(), mv.end(), 0.0);
+    for (auto k = mvc.vertexWeights.offsets[p]; k < mvc.vertexWeights.offsets[p + 1]; ++k)
+      mv[mvc.vertexWeights.columns[k]] = mvc.vertexWeights.values[k];
+    accumulate(reference, cage, ps[p], mv.data());
+    if (ps[p].kind == 0) accumulateBeyondThin(reference, cage, ps[p], mv.data());
+    if (ps[p].kind == 0 && after.pointHat >= after.hat) worstFace = p, worstFaceMvc = reference.pointHat;
+    if (ps[p].kind == 0 && after.pointHat > 1e-4) {
+      ++overBar;
+      if (reference.pointHat > 0.5e-4) ++overBarBoth;
+    }
   }
-  std::printf("| %s | %d | %zu | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %zu | %zu / %zu |\n", name.c_str(),
-              resolution, ps.size() - outside, after.hat, before.hat, after.minW, before.minW, after.unity, before.unity,
-              after.linear, before.linear, report.nearSurface, report.blendCapped, outside);
+  const MedialFigures medial = medialProbes(bake, cage);
+  if (std::getenv("CAGEBAKE_BENCH_EXPLAIN")) {
+    const Probe& w = ps[worstFace];
+    const Triangle& t = cage.triangles[w.triangle];
+    const Vec3 n = -1.0 * triangleNormal(cage.vertices[t[0]], cage.vertices[t[1]], cage.vertices[t[2]]);
+    const Vec3 p0 = w.bary[0] * cage.vertices[t[0]] + w.bary[1] * cage.vertices[t[1]] + w.bary[2] * cage.vertices[t[2]];
+    std::fprintf(stderr, "%s at %d: largest face error %.2e (mean value there %.2e) at %.2e x diagonal deep, cage %.3f voxels "
+                 "thick along the normal there, closest point %.2e x diagonal from the face point, bary (%.4f %.4f %.4f)\n",
+                 name.c_str(), resolution, after.hat, worstFaceMvc, norm(w.x - p0) / cage.diagonal,
+                 thickness(cage, p0, n) / bake.layout().voxelSize, closestShift(cage, w.x, p0) / cage.diagonal, w.bary[0], w.bary[1], w.bary[2]);
+  }
+  if (std::getenv("CAGEBAKE_BENCH_EXPLAIN"))
+    std::fprintf(stderr, "%s at %d: largest medial change at (%.17g, %.17g, %.17g), %.2f voxels deep\n", name.c_str(), resolution,
+                 medial.worst.x, medial.worst.y, medial.worst.z, medial.worstDepth);
+  std::printf("| %s | %d | %zu | %.1e / %.1e / %.1e | %.1e / %.1e | %zu / %zu | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %.1e (%zu) | %zu | %zu / %zu |\n",
+              name.c_str(), resolution, ps.size() - outside, after.hat, before.hat, reference.hat, after.beyondThin,
+              reference.beyondThin, overBar, overBarBoth,
+              after.minW, before.minW, after.unity, before.unity, after.linear, before.linear, medial.jump, medial.pairs,
+              report.nearSurface, report.blendCapped, outside);
 }
 
 double bestOf(int repeat, const std::function<void()>& f) {
@@ -220,8 +379,10 @@ int main(int argc, char** argv) {
     for (const char* m : models) cages.push_back(data + "/" + m + "_Cage.obj");
   try {
     if (std::system(("mkdir -p " + quoted(bakes)).c_str()) != 0) throw std::runtime_error("cannot create " + bakes);
-    std::printf("| cage | resolution | points inside | max \\|w - hat\\| on faces (bind / trilinear) | min w | max \\|sum w - 1\\| | "
-                "max linear error / diagonal | near the surface | capped or outside |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    std::printf("| cage | resolution | points inside | max \\|w - hat\\| on faces (bind / trilinear / mean value) | the same beyond the thin-part term (bind / mean value) | face points over 1e-4 "
+                "(bind / of them mean value over 5e-5 too) | min w | max \\|sum w - 1\\| | max linear error / diagonal | "
+                "largest change across convex edges' medial surfaces (pairs) | near the surface | capped / outside |\n"
+                "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (const std::string& cagePath : cages) {
       if (!exists(cagePath)) {
         std::fprintf(stderr, "skipping %s: not found\n", cagePath.c_str());
