@@ -60,6 +60,7 @@ add_executable(cagebake_unit_tests
   unit/runtime_bake_file_test.cpp
   unit/runtime_binder_test.cpp
   unit/runtime_surface_test.cpp
+  unit/runtime_surface_heldout_test.cpp
   unit/locale_test.cpp
   unit/posed_cage_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids
@@ -67,6 +68,9 @@ target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vd
 # The verify library (docs/verify.md): checks, slices, pictures.
 target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
+# Held-out cages of the near-surface tests (runtime_surface_heldout_test.cpp).
+target_compile_definitions(cagebake_unit_tests PRIVATE
+  CAGEBAKE_SURFACE_CAGES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bench/surface_cages")
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # --- CLI tests ---

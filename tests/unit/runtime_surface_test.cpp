@@ -10,12 +10,19 @@
 
 #include "cagebake/grids/triangle_geometry.h"
 #include "cagebake/runtime/binder.h"
+#include "runtime_surface_probes.h"
 #include "runtime_test_bake.h"
 #include "test_cages.h"
 
 namespace cagebake {
 namespace {
 
+using testing::bindAll;
+using testing::denseRow;
+using testing::facePoints;
+using testing::inwardNormal;
+using testing::maxDifference;
+using testing::OnFace;
 using testing::TestBake;
 using testing::testBake;
 
@@ -31,58 +38,6 @@ std::vector<SurfaceCase> surfaceCases() {
   return {{"cube", testing::cubeMesh(), 24},          {"octahedron", testing::octahedronMesh(), 32},
           {"tetrahedron", testing::tetrahedronMesh(), 32}, {"l_prism", testing::lPrismMesh(), 32},
           {"u_prism", testing::uPrismMesh(), 32},     {"blob162", testing::blobMesh(3), 24}};
-}
-
-// A point of the cage and its hat weights (the barycentric coordinates on its triangle).
-struct OnFace {
-  Vec3 point;
-  std::uint32_t triangle;
-  Vec3 bary;
-};
-
-// Random points of random faces: `mode` 0 anywhere on the face, 1 within 1e-3 (barycentric)
-// of an edge, 2 within 1e-3 of a vertex.
-std::vector<OnFace> facePoints(const Cage& cage, std::size_t count, int mode, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<OnFace> out;
-  for (std::size_t n = 0; n < count; ++n) {
-    const auto t = std::uint32_t(rng() % cage.triangleCount());
-    double b[3];
-    if (mode == 0) {
-      double a = u(rng), c = u(rng);
-      if (a + c > 1) a = 1 - a, c = 1 - c;
-      b[0] = 1 - a - c, b[1] = a, b[2] = c;
-    } else {
-      const int k = int(rng() % 3);
-      b[k] = 1e-3 * u(rng);
-      const int k2 = (k + 1) % 3;
-      b[k2] = mode == 2 ? 1e-3 * u(rng) : (1 - b[k]) * u(rng);
-      b[3 - k - k2] = 1 - b[k] - b[k2];
-    }
-    const Triangle& tri = cage.triangles[t];
-    const Vec3 p = b[0] * cage.vertices[tri[0]] + b[1] * cage.vertices[tri[1]] + b[2] * cage.vertices[tri[2]];
-    out.push_back({p, t, {b[0], b[1], b[2]}});
-  }
-  return out;
-}
-
-Vec3 inwardNormal(const Cage& cage, std::uint32_t t) {
-  const Triangle& tri = cage.triangles[t];
-  return -triangleNormal(cage.vertices[tri[0]], cage.vertices[tri[1]], cage.vertices[tri[2]]);
-}
-
-std::vector<double> denseRow(const SparseRows& w, std::size_t p, std::size_t V) {
-  std::vector<double> d(V, 0.0);
-  for (auto k = w.offsets[p]; k < w.offsets[p + 1]; ++k) d[w.columns[k]] = w.values[k];
-  return d;
-}
-
-HarmonicBinding bindAll(const TestBake& b, const std::vector<Vec3>& points) {
-  HarmonicBindOptions options;
-  options.threshold = 0.0;  // every weight, so the figures are of the full rows
-  options.outside = OutsidePolicy::Defer;
-  return bindHarmonicPoints(b.file, points, options);
 }
 
 TEST(RuntimeSurface, WeightsOnTheCageAreTheHatValues) {
@@ -170,12 +125,6 @@ TEST(RuntimeSurface, WeightsInsideAreNonNegativeAndReproduceThePoint) {
   }
 }
 
-double maxDifference(const std::vector<double>& a, const std::vector<double>& b) {
-  double d = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(a[i] - b[i]));
-  return d;
-}
-
 // Across the blend's inner boundary (distance delta = 2 voxels, where the plain trilinear
 // weights take over) and at the surface (where the hats do), a tiny step changes the weights by
 // a tiny amount.
@@ -221,6 +170,15 @@ TEST(RuntimeSurface, WeightsAreContinuousAcrossTheBlendBoundaryAndAtTheSurface) 
 namespace cagebake {
 namespace {
 
+using testing::bindAll;
+using testing::denseRow;
+using testing::facePoints;
+using testing::inwardNormal;
+using testing::maxDifference;
+using testing::OnFace;
+using testing::TestBake;
+using testing::testBake;
+
 // Random pairs x, x + step (1e-9 x diagonal, random direction) within 2.5 voxels of the faces,
 // edges and vertices: the weights move by ~|grad w| x step, nowhere by a jump.
 TEST(RuntimeSurface, WeightsAreContinuousNearTheSurface) {
@@ -250,11 +208,11 @@ TEST(RuntimeSurface, WeightsAreContinuousNearTheSurface) {
 }
 
 // The medial surface of a cage edge (points equally near both faces) is where the closest point
-// jumps from one face to the other. The first level averages both faces' lines, so there is
-// no jump on convex and L-shaped cages; deeper levels (y's own closest point) still switch
-// where two faces are within 2 voxels of y: up to 6.7e-3 on the blob at 24, 7.6e-4 beside the
-// U prism's slot (docs/runtime.md).
-TEST(RuntimeSurface, MedialSurfacesOfCageEdgesShowNoJumpOnSimpleCages) {
+// jumps from one face to the other. Every level of the walk averages the lines of the faces
+// nearly as near, so there is no jump: the weights change by about |grad w| x step (below 1e-6
+// here). With the partition at the first level only, the deeper levels' switches showed up to
+// 6.7e-3 on the blob at 24 and 7.6e-4 beside the U prism's slot.
+TEST(RuntimeSurface, MedialSurfacesOfCageEdgesShowNoJump) {
   for (const SurfaceCase& c : surfaceCases()) {
     const TestBake& b = testBake(c.name, c.mesh, c.resolution);
     const std::size_t V = b.cage.vertexCount();
@@ -284,8 +242,7 @@ TEST(RuntimeSurface, MedialSurfacesOfCageEdgesShowNoJumpOnSimpleCages) {
     double worst = 0.0;
     for (std::size_t p = 0; p + 1 < points.size(); p += 2)
       worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
-    const bool simple = std::string(c.name) != "u_prism" && std::string(c.name) != "blob162";
-    EXPECT_LE(worst, simple ? 1e-6 : 2e-2) << c.name;
+    EXPECT_LE(worst, 5e-6) << c.name;
     std::printf("[ figures  ] %s at %d: largest change across the medial surface of an edge (step 2e-9 x diagonal): %.2e "
                 "(%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
   }

@@ -1,0 +1,223 @@
+// The bars of docs/runtime.md "Near the surface" on held-out cages: tests/bench/surface_cages
+// (tests/bench/make_surface_cages.py; the blend was tuned on the cages of
+// runtime_surface_test.cpp and the QMVC ones, not these): L and U prisms, a plus-shaped prism
+// and a cube less an octant (270-degree edges, a re-entrant vertex), a comb whose teeth are
+// thinner than two voxels, a random star-shaped blob. Each bakes its cage once (64; the
+// 162-vertex blob 48) and checks, with every weight kept:
+//   |w - hat| <= 1e-4 at points on the faces (up to 1e-6 x diagonal inside), less the
+//     thin-part term below on the comb; min w >= -1e-7, |sum w - 1| <= 1e-12 and linear error
+//     <= 1e-5 x diagonal at points within two voxels of faces, edges, vertices and anywhere
+//     inside; no jump across the medial surfaces of convex edges.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "cagebake/grids/mesh_io.h"
+#include "cagebake/grids/triangle_geometry.h"
+#include "cagebake/runtime/binder.h"
+#include "runtime_surface_probes.h"
+#include "runtime_test_bake.h"
+#include "test_cages.h"
+
+#ifndef CAGEBAKE_SURFACE_CAGES_DIR
+#error "CAGEBAKE_SURFACE_CAGES_DIR: tests/bench/surface_cages"
+#endif
+
+namespace cagebake {
+namespace {
+
+using testing::bindAll;
+using testing::denseRow;
+using testing::facePoints;
+using testing::inwardNormal;
+using testing::maxDifference;
+using testing::OnFace;
+using testing::TestBake;
+
+struct HeldOut {
+  const char* name;
+  int resolution;
+  bool thin;  // parts thinner than the line: the thin-part term applies
+};
+
+void PrintTo(const HeldOut& c, std::ostream* os) { *os << c.name; }
+
+const TestBake& heldOutBake(const HeldOut& c) {
+  const Cage cage = loadCage(std::string(CAGEBAKE_SURFACE_CAGES_DIR) + "/" + c.name + ".obj");
+  return testing::testBake(c.name, TriangleMesh{cage.vertices, cage.triangles}, c.resolution);
+}
+
+// The first hit of p + t n (t > 0) over every triangle: the cage's thickness along n at p, and
+// the hats where the ray leaves (hq); infinity when none.
+double thicknessAlong(const Cage& cage, const Vec3& p, const Vec3& n, std::vector<double>& hq) {
+  double best = std::numeric_limits<double>::infinity();
+  std::fill(hq.begin(), hq.end(), 0.0);
+  for (const Triangle& t : cage.triangles) {
+    const Vec3 a = cage.vertices[t[0]], e1 = cage.vertices[t[1]] - a, e2 = cage.vertices[t[2]] - a, pv = cross(n, e2);
+    const double det = dot(e1, pv);
+    if (det == 0.0) continue;
+    const Vec3 tv = p - a, qv = cross(tv, e1);
+    const double u = dot(tv, pv) / det, v = dot(n, qv) / det, tt = dot(e2, qv) / det;
+    if (!(u >= 0 && v >= 0 && u + v <= 1 && tt > 1e-9 * cage.diagonal && tt < best)) continue;
+    best = tt;
+    std::fill(hq.begin(), hq.end(), 0.0);
+    hq[t[0]] += 1 - u - v, hq[t[1]] += u, hq[t[2]] += v;
+  }
+  return best;
+}
+
+// On the faces. Weights linear across a part of thickness T (harmonic coordinates in a slab much
+// thinner than it is wide, to leading order: tests/bench/surface_thin_reference.py measures the
+// comb's tooth against walk on spheres) differ from the hats h(p) at depth d by (d / T)
+// |h(q) - h(p)| (q across the part): 1.2e-4 at 1e-6 x diagonal in the comb's 0.012 teeth. That
+// term is the function's; the bar applies to what is left, and on the other cages to the whole.
+void checkFaces(const HeldOut& c, const TestBake& b) {
+  const std::size_t V = b.cage.vertexCount();
+  std::mt19937_64 rng(81);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec3> points;
+  std::vector<OnFace> faces;
+  for (int mode = 0; mode < 3; ++mode)
+    for (const OnFace& f : facePoints(b.cage, 400, mode, 82 + unsigned(mode))) {
+      const Vec3 x = f.point + (1e-6 * b.cage.diagonal * std::max(1e-3, u(rng))) * inwardNormal(b.cage, f.triangle);
+      if (testing::windingNumber(b.cage, x) < 0.5) continue;  // beside a re-entrant edge: outside
+      points.push_back(x);
+      faces.push_back(f);
+    }
+  ASSERT_GT(points.size(), 1000u);
+  const HarmonicBinding bound = bindAll(b, points);
+  double worst = 0.0, beyondThin = 0.0;
+  std::vector<double> hp(V), hq(V);
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    ASSERT_FALSE(bound.flags[p] & kPointExtended) << "point " << p;
+    std::fill(hp.begin(), hp.end(), 0.0);
+    const Triangle& t = b.cage.triangles[faces[p].triangle];
+    for (int k = 0; k < 3; ++k) hp[t[std::size_t(k)]] += faces[p].bary[k];
+    const double T = thicknessAlong(b.cage, faces[p].point, inwardNormal(b.cage, faces[p].triangle), hq);
+    const double s = std::isfinite(T) ? norm(points[p] - faces[p].point) / T : 0.0;
+    const std::vector<double> w = denseRow(bound.weights, p, V);
+    for (std::size_t i = 0; i < V; ++i) {
+      worst = std::max(worst, std::fabs(w[i] - hp[i]));
+      beyondThin = std::max(beyondThin, std::fabs(w[i] - hp[i]) - s * std::fabs(hq[i] - hp[i]));
+    }
+  }
+  EXPECT_LE(beyondThin, 1e-4);
+  if (!c.thin) {
+    EXPECT_LE(worst, 1e-4);
+  }
+  std::printf("[ figures  ] %s at %d: max |w - hat| on the faces %.2e, beyond the thin-part term %.2e (%zu points)\n",
+              c.name, c.resolution, worst, beyondThin, points.size());
+}
+
+// Within two voxels of faces, edges and vertices (the blend's region), up to three, and anywhere.
+void checkInside(const HeldOut& c, const TestBake& b) {
+  const double h = b.file.layout().voxelSize;
+  std::vector<Vec3> points = testing::samplePoints(b.cage, 600, true, 0.0, 90);
+  std::mt19937_64 rng(91);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int mode = 0; mode < 3; ++mode)
+    for (const OnFace& f : facePoints(b.cage, 600, mode, 92 + unsigned(mode))) {
+      const double depth = (mode == 0 && u(rng) < 0.3 ? 3.0 : 2.0) * h * u(rng);
+      const Vec3 x = f.point + depth * inwardNormal(b.cage, f.triangle);
+      if (testing::windingNumber(b.cage, x) > 0.5 && testing::distanceToSurface(b.cage, x) > 1e-9 * b.cage.diagonal)
+        points.push_back(x);
+    }
+  const HarmonicBinding bound = bindAll(b, points);
+  double minW = 0.0, maxUnity = 0.0, maxLinear = 0.0;
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    ASSERT_FALSE(bound.flags[p] & kPointExtended) << "point " << p;
+    double sum = 0.0;
+    Vec3 y;
+    for (auto k = bound.weights.offsets[p]; k < bound.weights.offsets[p + 1]; ++k) {
+      const double w = bound.weights.values[k];
+      minW = std::min(minW, w);
+      sum += w;
+      y += w * b.cage.vertices[bound.weights.columns[k]];
+    }
+    maxUnity = std::max(maxUnity, std::fabs(sum - 1.0));
+    maxLinear = std::max(maxLinear, norm(y - points[p]) / b.cage.diagonal);
+  }
+  EXPECT_GE(minW, -1e-7);
+  EXPECT_LE(maxUnity, 1e-12);
+  EXPECT_LE(maxLinear, 1e-5);
+  std::printf("[ figures  ] %s at %d: min w %.2e, max |sum w - 1| %.2e, linear error / diagonal %.2e (%zu points)\n",
+              c.name, c.resolution, minW, maxUnity, maxLinear, points.size());
+}
+
+// Pairs 2e-9 x diagonal apart across the medial surface of every convex edge (where the closest
+// point jumps from one face to the other), at depths 0.05 to 2.5 voxels on the bisector, at 1/4,
+// 1/2 and 3/4 of the edge: the weights change by about |grad w| x step there, well below 1e-5.
+// (Before the partition at every level of the walk: up to 1.2e-2 on the Ogre at 64.)
+void checkMedial(const HeldOut& c, const TestBake& b) {
+  const std::size_t V = b.cage.vertexCount();
+  const double h = b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
+  const auto& T = b.cage.triangles;
+  std::vector<Vec3> points;
+  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
+    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
+      std::uint32_t shared[2];
+      int n = 0, other = -1;
+      for (int j = 0; j < 3; ++j) {
+        const std::uint32_t v = T[t2][std::size_t(j)];
+        const bool inFirst = v == T[t1][0] || v == T[t1][1] || v == T[t1][2];
+        if (inFirst && n < 2) shared[n++] = v;
+        else if (!inFirst) other = int(v);
+      }
+      if (n != 2 || other < 0) continue;
+      const Vec3 nA = inwardNormal(b.cage, std::uint32_t(t1)), nB = inwardNormal(b.cage, std::uint32_t(t2));
+      if (dot(nA, nB) > 0.999) continue;  // coplanar halves of a quad
+      if (!(dot(b.cage.vertices[std::size_t(other)] - b.cage.vertices[shared[0]], nA) > 0.0)) continue;  // re-entrant
+      const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
+      for (double along : {0.25, 0.5, 0.75}) {
+        const Vec3 e = (1.0 - along) * b.cage.vertices[shared[0]] + along * b.cage.vertices[shared[1]];
+        for (double depth : {0.05, 0.2, 0.5, 0.9, 1.3, 1.7, 2.1, 2.5}) {
+          const Vec3 x = e + (depth * h) * bisector;
+          if (testing::windingNumber(b.cage, x) < 0.5) continue;
+          points.insert(points.end(), {x + eta * across, x - eta * across});
+        }
+      }
+    }
+  ASSERT_GT(points.size(), 100u);
+  const HarmonicBinding bound = bindAll(b, points);
+  double worst = 0.0;
+  for (std::size_t p = 0; p + 1 < points.size(); p += 2)
+    worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+  EXPECT_LE(worst, 1e-5);
+  std::printf("[ figures  ] %s at %d: largest change across a convex edge's medial surface (step 2e-9 x diagonal): "
+              "%.2e (%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
+}
+
+// One test per cage, so that each process bakes its cage once (gtest_discover_tests runs every
+// test in a process of its own).
+class RuntimeSurfaceHeldOut : public ::testing::TestWithParam<HeldOut> {};
+
+TEST_P(RuntimeSurfaceHeldOut, MeetsTheBarsNearTheCage) {
+  const HeldOut& c = GetParam();
+  const TestBake& b = heldOutBake(c);
+  {
+    SCOPED_TRACE("points on the faces");
+    checkFaces(c, b);
+  }
+  {
+    SCOPED_TRACE("points inside");
+    checkInside(c, b);
+  }
+  {
+    SCOPED_TRACE("medial surfaces of convex edges");
+    checkMedial(c, b);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(HeldOutCages, RuntimeSurfaceHeldOut,
+                         ::testing::Values(HeldOut{"l_prism_b", 64, false}, HeldOut{"u_prism_b", 64, false},
+                                           HeldOut{"cross_prism", 64, false}, HeldOut{"notched_cube", 64, false},
+                                           HeldOut{"comb_thin", 64, true}, HeldOut{"blob_star", 48, false}),
+                         [](const ::testing::TestParamInfo<HeldOut>& info) { return std::string(info.param.name); });
+
+}  // namespace
+}  // namespace cagebake
