@@ -58,10 +58,13 @@ target_compile_definitions(cagebake_bench_mesh_read PRIVATE
   CAGEBAKE_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
 # Harmonic weights near the cage (docs/runtime.md "Near the surface"): built by default, not
-# registered with ctest, not run by CI. Bakes the four QMVC cages (or the cages given) at 64 and
-# 128 with the CLI once (kept in build/bench-bakes), measures the hat error on the faces, min w,
-# partition of unity and linear precision of bind against plain trilinear sampling, and the
-# bind time of the four models. Run: build/bin/cagebake_bench_surface [--points N] [CAGE ...]
+# registered with ctest, not run by CI. Bakes the four QMVC cages (or the cages given, e.g. the
+# held-out tests/bench/surface_cages/*.obj from make_surface_cages.py) at 64 and 128 with the CLI
+# once (kept in build/bench-bakes), measures the hat error on the faces (against plain trilinear
+# sampling and mean value coordinates), min w, partition of unity, linear precision and the
+# change across convex edges' medial surfaces, and the bind time of the four models.
+# Run: build/bin/cagebake_bench_surface [--points N] [CAGE ...]
+# The thin comb against walk on spheres: python3 tests/bench/surface_thin_reference.py build
 add_executable(cagebake_bench_surface surface_bench.cpp)
 target_link_libraries(cagebake_bench_surface PRIVATE cagebake_runtime cagebake_bind cagebake_mesh_io TBB::tbb)
 target_compile_definitions(cagebake_bench_surface PRIVATE

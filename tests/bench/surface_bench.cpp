@@ -1,15 +1,24 @@
 // cagebake_bench_surface [--data DIR] [--bakes DIR] [--repeat N] [--points N] [CAGE.obj ...]
 //
 // Bound harmonic weights near the cage (docs/runtime.md "Near the surface"), on the four QMVC
-// cages (or the cages given) baked at 64 and 128 with the real CLI (kept in the bakes
-// directory and reused). Per bake, at points on the cage faces (random faces, anywhere / within
-// 1e-3 barycentric of an edge / of a vertex, moved inside by up to 1e-6 x diagonal), points
-// within a voxel of the faces, edges and vertices, and random inside points:
-//   max |w - hat| on the faces, min w, max |sum w - 1|, max |sum w v - x| / diagonal
-// for `bind` (threshold 0, every weight) and, for comparison, the plain trilinear weights
-// (sampleBakeWeights over the valued corners, normalised: the previous bind's rule). Then the
-// bind time of each QMVC model from its bake (default options, best of N, 1 and 2 threads)
-// against the plain trilinear sampling of the same points. Not registered with ctest.
+// cages (or the cages given, e.g. tests/bench/surface_cages/*.obj) baked at 64 and 128 with the
+// real CLI (kept in the bakes directory and reused). Per bake, at points on the cage faces
+// (random faces, anywhere / within 1e-3 barycentric of an edge / of a vertex, moved inside by
+// up to 1e-6 x diagonal), points within two voxels of the faces, edges and vertices, and random
+// inside points:
+//   max |w - hat| on the faces, for `bind` (threshold 0, every weight), the plain trilinear
+//     weights (sampleBakeWeights over the valued corners, normalised: the rule before the blend)
+//     and mean value coordinates (an independent interpolant that is exact on the cage too);
+//   the same beyond the thin-part term (d / T) |h(q) - h(p)| (T: the cage's thickness along the
+//     normal, q across it), which weights linear across a thin part, harmonic ones included,
+//     have: the method's part of the error;
+//   the face points over 1e-4, and of them those where mean value coordinates are over 5e-5;
+//   min w, max |sum w - 1|, max |sum w v - x| / diagonal;
+//   the largest change across the medial surfaces of convex edges (pairs 2e-9 x diagonal
+//     apart, 0.05 to 2.5 voxels deep);
+// then the bind time of each QMVC model from its bake (default options, best of N, 1 and 2
+// threads) against the plain trilinear sampling of the same points. CAGEBAKE_BENCH_EXPLAIN=1
+// prints where the largest face error and medial change are. Not registered with ctest.
 #include <sys/stat.h>
 #include <tbb/global_control.h>
 

@@ -268,8 +268,9 @@ TEST_F(CliRuntime, OgreFromASmallBake) {
   EXPECT_EQ(j["points_outside"], 90);  // the same 90 vertices as Green's winding number
   EXPECT_LE(j["vertex_weight_nonzeros"].get<long>(), 16 * 26155);  // at most 16 per vertex
   // Vertices within 2 voxels of the cage have fewer (the hats of their faces and few interior
-  // rows): 14.8 per vertex on average at 40.
-  EXPECT_GT(j["vertex_weight_nonzeros"].get<long>(), 14 * 26155);
+  // rows; at 40 most of the Ogre's limbs are thinner than the 8-voxel line, which then ends on
+  // the opposite wall's hats): 12.2 per vertex on average at 40.
+  EXPECT_GT(j["vertex_weight_nonzeros"].get<long>(), 11 * 26155);
   const RunResult posed = run({"deform", w, qmvc + "/Ogre_Cage_Deformed.obj", "-o", path("posed.obj")});
   ASSERT_EQ(posed.exitCode, 0) << posed.describe();
   const std::vector<Point> model = parseObjVertices(readFile(qmvc + "/Ogre.obj"));
