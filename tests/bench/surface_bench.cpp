@@ -272,6 +272,76 @@ MedialFigures medialProbes(const HarmonicBakeFile& bake, const Cage& cage) {
   return f;
 }
 
+// Lines that graze a re-entrant (270-degree) edge: for every re-entrant edge E and every face A
+// whose inward normal ray from some point p of A meets E within 8 voxels (the blend's longest
+// line) before anything else, pairs x = p + d n +- 1e-9 x diagonal sideways (the ray passes E
+// on either side: the first hit jumps from E's walls to farther ones), d = 0.1 to 1.5 voxels.
+// The one place the rule is not continuous by construction (docs/runtime.md).
+MedialFigures grazeProbes(const HarmonicBakeFile& bake, const Cage& cage) {
+  const std::size_t V = cage.vertexCount();
+  const double h = bake.layout().voxelSize, eta = 1e-9 * cage.diagonal, reach = 8.0 * h;
+  const auto& T = cage.triangles;
+  const auto& X = cage.vertices;
+  const auto inward = [&](std::size_t t) { return -1.0 * triangleNormal(X[T[t][0]], X[T[t][1]], X[T[t][2]]); };
+  std::vector<std::array<double, 4>> scratch;
+  std::vector<Vec3> points;
+  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
+    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
+      std::uint32_t shared[2];
+      int n = 0, other2 = -1;
+      for (int j = 0; j < 3; ++j) {
+        bool in1 = false;
+        for (int i = 0; i < 3; ++i) in1 |= T[t1][std::size_t(i)] == T[t2][std::size_t(j)];
+        if (in1 && n < 2) shared[n++] = T[t2][std::size_t(j)];
+        else if (!in1) other2 = int(T[t2][std::size_t(j)]);
+      }
+      if (n != 2 || other2 < 0) continue;
+      if (!(dot(X[std::size_t(other2)] - X[shared[0]], inward(t1)) < -1e-9 * cage.diagonal)) continue;  // not re-entrant
+      const Vec3 dir = normalized(X[shared[1]] - X[shared[0]]);
+      for (double along : {0.25, 0.5, 0.75}) {
+        const Vec3 e = (1.0 - along) * X[shared[0]] + along * X[shared[1]];
+        for (std::size_t a = 0; a < T.size(); ++a) {
+          if (a == t1 || a == t2) continue;
+          const Vec3 nA = inward(a);
+          const double dist = dot(e - X[T[a][0]], nA);
+          if (!(dist > h && dist < reach)) continue;
+          const Vec3 p = e - dist * nA;
+          Vec3 bary;
+          if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * cage.diagonal) continue;
+          if (std::min({bary[0], bary[1], bary[2]}) < 1e-3) continue;
+          if (std::fabs(thickness(cage, p, nA) - dist) > 1e-6 * cage.diagonal) continue;  // E is not what the ray meets first
+          const Vec3 side = cross(dir, nA);
+          if (norm(side) < 1e-3) continue;  // the edge runs along the ray
+          const Vec3 u = normalized(side);
+          for (double depth : {0.1, 0.5, 1.0, 1.5}) {
+            const Vec3 x = p + (depth * h) * nA;
+            if (windingNumber(X, T, x, scratch) < 0.5) continue;
+            points.insert(points.end(), {x + eta * u, x - eta * u});
+          }
+        }
+      }
+    }
+  MedialFigures f;
+  if (points.empty()) return f;
+  HarmonicBindOptions options;
+  options.threshold = 0.0;
+  options.outside = OutsidePolicy::Defer;
+  const HarmonicBinding bound = bindHarmonicPoints(bake, points, options);
+  std::vector<double> a(V), b(V);
+  for (std::size_t p = 0; p + 1 < points.size(); p += 2) {
+    if ((bound.flags[p] | bound.flags[p + 1]) & kPointExtended) continue;
+    for (std::size_t q = 0; q < 2; ++q) {
+      std::vector<double>& row = q ? b : a;
+      std::fill(row.begin(), row.end(), 0.0);
+      for (auto k = bound.weights.offsets[p + q]; k < bound.weights.offsets[p + q + 1]; ++k) row[bound.weights.columns[k]] = bound.weights.values[k];
+    }
+    for (std::size_t i = 0; i < V; ++i)
+      if (std::fabs(a[i] - b[i]) > f.jump) f.jump = std::fabs(a[i] - b[i]), f.worst = 0.5 * (points[p] + points[p + 1]);
+    ++f.pairs;
+  }
+  return f;
+}
+
 void measureBake(const std::string& name, int resolution, const std::string& bakePath, std::size_t count) {
   const HarmonicBakeFile bake = HarmonicBakeFile::open(bakePath);
   TriangleMesh mesh{bake.metadata().cageVertices, bake.metadata().cageTriangles};
@@ -318,7 +388,7 @@ void measureBake(const std::string& name, int resolution, const std::string& bak
       if (reference.pointHat > 0.5e-4) ++overBarBoth;
     }
   }
-  const MedialFigures medial = medialProbes(bake, cage);
+  const MedialFigures medial = medialProbes(bake, cage), graze = grazeProbes(bake, cage);
   if (std::getenv("CAGEBAKE_BENCH_EXPLAIN")) {
     const Probe& w = ps[worstFace];
     const Triangle& t = cage.triangles[w.triangle];
@@ -332,10 +402,10 @@ void measureBake(const std::string& name, int resolution, const std::string& bak
   if (std::getenv("CAGEBAKE_BENCH_EXPLAIN"))
     std::fprintf(stderr, "%s at %d: largest medial change at (%.17g, %.17g, %.17g), %.2f voxels deep\n", name.c_str(), resolution,
                  medial.worst.x, medial.worst.y, medial.worst.z, medial.worstDepth);
-  std::printf("| %s | %d | %zu | %.1e / %.1e / %.1e | %.1e / %.1e | %zu / %zu | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %.1e (%zu) | %zu | %zu / %zu |\n",
+  std::printf("| %s | %d | %zu | %.1e / %.1e / %.1e | %.1e / %.1e | %zu / %zu | %.1e / %.1e | %.1e / %.1e | %.1e / %.1e | %.1e (%zu) | %.1e (%zu) | %zu | %zu / %zu |\n",
               name.c_str(), resolution, ps.size() - outside, after.hat, before.hat, reference.hat, after.beyondThin,
               reference.beyondThin, overBar, overBarBoth,
-              after.minW, before.minW, after.unity, before.unity, after.linear, before.linear, medial.jump, medial.pairs,
+              after.minW, before.minW, after.unity, before.unity, after.linear, before.linear, medial.jump, medial.pairs, graze.jump, graze.pairs,
               report.nearSurface, report.blendCapped, outside);
 }
 
@@ -390,8 +460,9 @@ int main(int argc, char** argv) {
     if (std::system(("mkdir -p " + quoted(bakes)).c_str()) != 0) throw std::runtime_error("cannot create " + bakes);
     std::printf("| cage | resolution | points inside | max \\|w - hat\\| on faces (bind / trilinear / mean value) | the same beyond the thin-part term (bind / mean value) | face points over 1e-4 "
                 "(bind / of them mean value over 5e-5 too) | min w | max \\|sum w - 1\\| | max linear error / diagonal | "
-                "largest change across convex edges' medial surfaces (pairs) | near the surface | capped / outside |\n"
-                "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+                "largest change across convex edges' medial surfaces (pairs) | largest change where a line grazes a re-entrant edge "
+                "(pairs) | near the surface | capped / outside |\n"
+                "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (const std::string& cagePath : cages) {
       if (!exists(cagePath)) {
         std::fprintf(stderr, "skipping %s: not found\n", cagePath.c_str());
