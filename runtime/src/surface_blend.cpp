@@ -42,7 +42,7 @@ CageSurfaceIndex::CageSurfaceIndex(const BakeGridLayout& layout, const std::vect
   }
   fillTiles(delta_, tileStart_, tileTriangles_);
   fillTiles(kNearReach * delta_, nearStart_, nearTriangles_);
-  fillTiles(reach_, rayStart_, rayTriangles_);
+  fillTiles(reach_ + delta_, rayStart_, rayTriangles_);
 }
 
 // Two passes over the triangles' tile ranges (count, then fill): CSR in increasing triangle
@@ -165,6 +165,26 @@ bool CageSurfaceIndex::firstHitAnywhere(const Vec3& x, const Vec3& n, double& tH
                                         Vec3& baryHit) const {
   return firstHitOver(nullptr, std::uint32_t(triangles_.size()), x, n, std::numeric_limits<double>::infinity(), tHit,
                       triangle, baryHit);
+}
+
+double CageSurfaceIndex::softReach(const Vec3& z, const Vec3& p, const Vec3& n, double bound) const {
+  const std::int64_t tile = tileOf(z);
+  if (tile < 0) return bound;
+  for (std::uint32_t k = rayStart_[std::size_t(tile)]; k < rayStart_[std::size_t(tile) + 1]; ++k) {
+    const std::uint32_t t = rayTriangles_[k];
+    const Vec3 &a = corners_[3 * t], &b = corners_[3 * t + 1], &c = corners_[3 * t + 2];
+    const Vec3 in = -1.0 * triangleNormal(a, b, c);
+    const double toward = dot(n, in);
+    if (!(toward < 0.0)) continue;  // the ray does not cross this plane outwards
+    const double crossing = dot(p - a, in) / -toward;
+    // (Planes through p itself, those of the triangles around it, up to rounding: not crossed.)
+    if (!(crossing > 1e-9 * delta_ && crossing < bound)) continue;
+    const Vec3 q = p + crossing * n;
+    Vec3 bary;
+    const double miss = norm(q - closestPointOnTriangle(q, a, b, c, bary));
+    bound = std::min(bound, crossing + kMissSlope * miss);
+  }
+  return bound;
 }
 
 int CageSurfaceIndex::nearTriangles(const Vec3& x, double radius, SurfacePoint* out, int capacity) const {
@@ -290,9 +310,9 @@ class BlendWalk {
     const int n = lines_ < kMaxLines && coef >= kPartitionFloor ? candidates(z, closest, near, alpha) : 0;
     double total = 0.0;
     for (int k = 0; k < n; ++k) total += alpha[k];
-    if (!(total > 0.0)) return line(z, closest, coef, level);
+    if (!(total > 0.0)) return line(z, closest, closest.distance, coef, level);
     for (int k = 0; k < n; ++k)
-      if (alpha[k] > 0.0) line(z, near[k], coef * (alpha[k] / total), level);
+      if (alpha[k] > 0.0) line(z, near[k], closest.distance, coef * (alpha[k] / total), level);
   }
 
   bool complete() const { return complete_; }
@@ -320,8 +340,9 @@ class BlendWalk {
   }
 
   // The line from sp.point through z (distance d) to y = p + r(d) n, or to where it leaves
-  // a part thinner than r(d): hits at t >= d, the ball of radius d around z is free of the surface.
-  void line(const Vec3& z, const SurfacePoint& sp, double coef, int level) {
+  // a part thinner than r(d). `free`: z's distance to the cage (<= d), so that the ray from z
+  // meets the cage at t >= free.
+  void line(const Vec3& z, const SurfacePoint& sp, double free, double coef, int level) {
     ++lines_;
     const double d = sp.distance;
     const Vec3 n = (1.0 / d) * (z - sp.point);
@@ -329,12 +350,22 @@ class BlendWalk {
     double t = 0.0;
     std::uint32_t hitTriangle = 0;
     Vec3 hitBary;
-    const bool hit = index_.firstHit(z, n, r - d, t, hitTriangle, hitBary);
-    const double blend = d / (hit ? d + t : r);
+    bool hit = index_.firstHit(z, n, r - d, t, hitTriangle, hitBary);
+    // The line's length: r, or up to the first hit, or shorter where the ray passes close by an
+    // edge it might have met (softReach: continuous where the first hit jumps); never below
+    // min(d + free, r) (the ball of radius `free` around z is free of the surface, so y stays
+    // inside).
+    double l = hit ? d + t : r;
+    const double soft = index_.softReach(z, sp.point, n, l);
+    if (soft < l * (1.0 - 1e-12)) {  // (not a rounding error's worth: the hit's own term)
+      hit = false;
+      l = std::max(soft, std::min(d + free, r));
+    }
+    const double blend = d / l;
     addHat(sp.triangle, sp.bary, coef * (1.0 - blend));
     coef *= blend;
     if (hit) return addHat(hitTriangle, hitBary, coef);
-    const Vec3 y = sp.point + r * n;
+    const Vec3 y = sp.point + l * n;
     SurfacePoint next;
     // At least delta deep: every cell corner is an interior sample. (A point found a rounding
     // error short of delta counts as deep: its hat share would be below 1e-9.)

@@ -53,9 +53,10 @@ constexpr int kMaxCandidates = 16;
 constexpr double kCandidateSpread = 0.5;  // triangles up to (1 + this) x the closest distance share
 constexpr double kNearReach = 1.0 + kCandidateSpread;  // near triangles: this many delta
 constexpr double kLineVoxels = 8.0;       // R: the line's length at the surface, voxels (rays reach this far)
+constexpr double kMissSlope = 1.0;        // softReach: a crossing this far per unit outside its triangle counts as farther
 constexpr double kFacingRamp = 0.1;       // cosine below which a triangle's share ramps down to 0
 constexpr double kPartitionFloor = 1e-7;  // a share below this takes its closest line only
-constexpr int kMaxLines = 64;             // per point; past it each point takes its closest line only
+constexpr int kMaxLines = 256;             // per point; past it each point takes its closest line only
 constexpr double kNegligible = 1e-15;     // a share this small takes the trilinear weights where it is
 
 struct SurfacePoint {
@@ -84,6 +85,13 @@ class CageSurfaceIndex {
   Vec3 inwardNormal(std::uint32_t t) const {
     return -1.0 * triangleNormal(corners_[3 * t], corners_[3 * t + 1], corners_[3 * t + 2]);
   }
+  // A continuous bound on how far the line from the surface point p along n (unit) may go
+  // before it leaves the cage: min(bound, min over the triangles j whose plane the ray crosses
+  // outwards at t_j > 0 of t_j + kMissSlope x miss_j), miss_j the distance from that crossing to
+  // triangle j (0 for the triangle the ray meets: <= the first hit). The first hit alone jumps
+  // where the ray grazes a re-entrant edge; this does not. Triangles near z (p + d n, in z's
+  // tile) only: valid for bound <= R.
+  double softReach(const Vec3& z, const Vec3& p, const Vec3& n, double bound) const;
   // The same over every triangle, any distance (the level cap's rare path).
   bool firstHitAnywhere(const Vec3& x, const Vec3& n, double& t, std::uint32_t& triangle, Vec3& bary) const;
   const Triangle& triangle(std::uint32_t t) const { return triangles_[t]; }
@@ -106,7 +114,7 @@ class CageSurfaceIndex {
   std::vector<std::uint32_t> tileTriangles_;
   std::vector<std::uint32_t> nearStart_;  // the same within kNearReach x delta (near triangles)
   std::vector<std::uint32_t> nearTriangles_;
-  std::vector<std::uint32_t> rayStart_;   // the same within R (rays)
+  std::vector<std::uint32_t> rayStart_;   // the same within R + delta (rays, softReach)
   std::vector<std::uint32_t> rayTriangles_;
 };
 
