@@ -7,13 +7,19 @@
 // surface hit along n:
 //
 //   r(d) = R - (R - delta) d / delta                       (R at the surface, delta at depth delta)
-//   l    = min(r(d), L),  y = p + l n,  s = d / l          (so x = (1 - s) p + s y)
+//   S    = min over the triangles j whose plane the ray crosses outwards at t_j > 0 of
+//          t_j + kMissSlope x (distance from that crossing to triangle j)      (softReach; <= L)
+//   l    = r(d) when r(d) <= S, else max(S, min(d + d_x, r(d)))   (d_x: x's own distance, so the
+//          ball of radius d_x around x keeps y inside)
+//   y = p + l n,  s = d / l                                (so x = (1 - s) p + s y)
 //   w(x) = (1 - s) h(p) + s w(y)
 //
-// where w(y) is h(y) when the ray hit the surface (l = L: a part thinner than r(d)), the plain
-// trilinear weights of the bake when y is at least delta deep (every corner of its cell is then
-// an interior sample), else the same rule again at y (near convex edges and corners, at most
-// kMaxLevels levels). Every term reproduces its own point linearly, sums to 1 and is >= 0
+// where w(y) is h(y) when the line ends at the first hit (l = L = S: a part thinner than r(d)),
+// the plain trilinear weights of the bake when y is at least delta deep (every corner of its
+// cell is then an interior sample), else the same rule again at y (near convex edges and
+// corners, and where S stopped the line short of an edge the ray passes close by; at most
+// kMaxLevels levels). The first hit alone jumps where the ray grazes a re-entrant edge (from
+// that edge's wall to a farther one); S is a minimum of continuous functions, so it does not. Every term reproduces its own point linearly, sums to 1 and is >= 0
 // (hats, interior samples), so w does too, for any line length; at d = delta, y = x and w is the
 // plain trilinear weights (continuous with the deep interior); at d = 0, w = h(p). The line is
 // long at the surface (R = 4 delta) because the hat error at depth d is s |w(y) - h(p)|: d/R
@@ -56,7 +62,7 @@ constexpr double kLineVoxels = 8.0;       // R: the line's length at the surface
 constexpr double kMissSlope = 1.0;        // softReach: a crossing this far per unit outside its triangle counts as farther
 constexpr double kFacingRamp = 0.1;       // cosine below which a triangle's share ramps down to 0
 constexpr double kPartitionFloor = 1e-7;  // a share below this takes its closest line only
-constexpr int kMaxLines = 256;             // per point; past it each point takes its closest line only
+constexpr int kMaxLines = 256;            // per point; past it each point takes its closest line only
 constexpr double kNegligible = 1e-15;     // a share this small takes the trilinear weights where it is
 
 struct SurfacePoint {
