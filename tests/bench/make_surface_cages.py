@@ -8,6 +8,7 @@ into a directory: cages the unit tests do not use, for cagebake_bench_surface.
   lattice (every boundary face a lattice rectangle, two triangles: no T-junction, no sliver
   from ear clipping), rotated and moved off the axes. cross_prism and notched_cube have 270-degree
   (re-entrant) edges, notched_cube also a re-entrant vertex; u_prism_b's slot is 0.06 wide,
+  u_thin_base's slot (0.06) ends 0.15 above the underside (lines that graze re-entrant edges),
   comb_thin's five teeth are 0.012 wide (under two voxels at 128).
 - blob_star: an icosphere (162 vertices) with a smooth random radius in [0.6, 1.4]: star-shaped,
   concave and convex.
@@ -132,6 +133,10 @@ def main():
     # U: limbs 0.45 wide, slot 0.06 wide and 1.1 deep.
     p, t = box_union([0, 0.45, 0.51, 0.96], [0, 0.4, 1.5], [0, 0.8], lambda i, j, k: not (i == 1 and j == 1))
     cages["u_prism_b"] = moved(p, (-0.2, 0.9, 0.3), (-2.0, 0.5, 1.0)), t
+    # U on a thin base (0.15): the rays from the base's underside meet the slot's re-entrant
+    # edges within 8 voxels (at 32-128), and rays beside them pass those edges by.
+    p, t = box_union([0, 0.9, 0.96, 1.86], [0, 0.15, 1.0], [0, 0.6], lambda i, j, k: not (i == 1 and j == 1))
+    cages["u_thin_base"] = moved(p, (0.3, 0.2, -0.4), (0.5, -0.5, 0.25)), t
     # Plus sign: four re-entrant edges.
     p, t = box_union([0, 0.5, 1.0, 1.5], [0, 0.5, 1.0, 1.5], [0, 0.6], lambda i, j, k: i == 1 or j == 1)
     cages["cross_prism"] = moved(p, (0.25, 0.35, -0.6), (0.3, 0.2, -0.1)), t

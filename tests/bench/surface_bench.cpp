@@ -308,7 +308,6 @@ MedialFigures grazeProbes(const HarmonicBakeFile& bake, const Cage& cage) {
           const Vec3 p = e - dist * nA;
           Vec3 bary;
           if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * cage.diagonal) continue;
-          if (std::min({bary[0], bary[1], bary[2]}) < 1e-3) continue;
           if (std::fabs(thickness(cage, p, nA) - dist) > 1e-6 * cage.diagonal) continue;  // E is not what the ray meets first
           const Vec3 side = cross(dir, nA);
           if (norm(side) < 1e-3) continue;  // the edge runs along the ray

@@ -1,13 +1,15 @@
 // The bars of docs/runtime.md "Near the surface" on held-out cages: tests/bench/surface_cages
 // (tests/bench/make_surface_cages.py; the blend was tuned on the cages of
 // runtime_surface_test.cpp and the QMVC ones, not these): L and U prisms, a plus-shaped prism
-// and a cube less an octant (270-degree edges, a re-entrant vertex), a comb whose teeth are
-// thinner than two voxels, a random star-shaped blob. Each bakes its cage once (64; the
+// and a cube less an octant (270-degree edges, a re-entrant vertex), a U on a thin base (lines
+// that graze re-entrant edges), a comb whose teeth are thinner than two voxels, a random
+// star-shaped blob. Each bakes its cage once (64; the
 // 162-vertex blob 48) and checks, with every weight kept:
 //   |w - hat| <= 1e-4 at points on the faces (up to 1e-6 x diagonal inside), less the
 //     thin-part term below on the comb; min w >= -1e-7, |sum w - 1| <= 1e-12 and linear error
 //     <= 1e-5 x diagonal at points within two voxels of faces, edges, vertices and anywhere
-//     inside; no jump across the medial surfaces of convex edges.
+//     inside; no jump across the medial surfaces of convex edges, nor across lines that graze a
+//     re-entrant edge.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -42,7 +44,8 @@ using testing::TestBake;
 struct HeldOut {
   const char* name;
   int resolution;
-  bool thin;  // parts thinner than the line: the thin-part term applies
+  bool thin;    // parts thinner than the line: the thin-part term applies
+  bool grazes;  // lines from some faces pass re-entrant edges within 8 voxels (probed below)
 };
 
 void PrintTo(const HeldOut& c, std::ostream* os) { *os << c.name; }
@@ -192,6 +195,66 @@ void checkMedial(const HeldOut& c, const TestBake& b) {
               "%.2e (%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
 }
 
+// Lines that graze a re-entrant edge: for every re-entrant edge E and face A whose inward ray
+// from a point p of A meets E first, within 8 voxels (the longest line), pairs 1e-9 x diagonal
+// apart sideways at x = p + d n (the ray passes E on either side: the first hit jumps from E's
+// walls to farther ones), d = 0.1 to 1.5 voxels. Ending the line at the first hit alone jumped
+// by 2.8e-2 here on u_thin_base at 64; softReach keeps it continuous.
+void checkGrazes(const HeldOut& c, const TestBake& b) {
+  const std::size_t V = b.cage.vertexCount();
+  const double h = b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
+  const auto& T = b.cage.triangles;
+  const auto& X = b.cage.vertices;
+  std::vector<double> hq(V);
+  std::vector<Vec3> points;
+  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
+    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
+      std::uint32_t shared[2];
+      int n = 0, other = -1;
+      for (int j = 0; j < 3; ++j) {
+        const std::uint32_t v = T[t2][std::size_t(j)];
+        const bool inFirst = v == T[t1][0] || v == T[t1][1] || v == T[t1][2];
+        if (inFirst && n < 2) shared[n++] = v;
+        else if (!inFirst) other = int(v);
+      }
+      if (n != 2 || other < 0) continue;
+      if (!(dot(X[std::size_t(other)] - X[shared[0]], inwardNormal(b.cage, std::uint32_t(t1))) < -1e-9 * b.cage.diagonal)) continue;
+      const Vec3 dir = normalized(X[shared[1]] - X[shared[0]]);
+      for (double along : {0.25, 0.5, 0.75}) {
+        const Vec3 e = (1.0 - along) * X[shared[0]] + along * X[shared[1]];
+        for (std::size_t a = 0; a < T.size(); ++a) {
+          if (a == t1 || a == t2) continue;
+          const Vec3 nA = inwardNormal(b.cage, std::uint32_t(a));
+          const double dist = dot(e - X[T[a][0]], nA);
+          if (!(dist > h && dist < 8.0 * h)) continue;
+          const Vec3 p = e - dist * nA;
+          Vec3 bary;
+          if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * b.cage.diagonal) continue;
+          if (std::fabs(thicknessAlong(b.cage, p, nA, hq) - dist) > 1e-6 * b.cage.diagonal) continue;  // E is not met first
+          const Vec3 side = cross(dir, nA);
+          if (norm(side) < 1e-3) continue;
+          const Vec3 u = normalized(side);
+          for (double depth : {0.1, 0.5, 1.0, 1.5}) {
+            const Vec3 x = p + (depth * h) * nA;
+            if (testing::windingNumber(b.cage, x + eta * u) < 0.5 || testing::windingNumber(b.cage, x - eta * u) < 0.5) continue;
+            points.insert(points.end(), {x + eta * u, x - eta * u});
+          }
+        }
+      }
+    }
+  if (c.grazes) {
+    ASSERT_GT(points.size(), 10u);
+  }
+  if (points.empty()) return;
+  const HarmonicBinding bound = bindAll(b, points);
+  double worst = 0.0;
+  for (std::size_t p = 0; p + 1 < points.size(); p += 2)
+    worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+  EXPECT_LE(worst, 1e-5);
+  std::printf("[ figures  ] %s at %d: largest change across a line that grazes a re-entrant edge (step 2e-9 x diagonal): "
+              "%.2e (%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
+}
+
 // One test per cage, so that each process bakes its cage once (gtest_discover_tests runs every
 // test in a process of its own).
 class RuntimeSurfaceHeldOut : public ::testing::TestWithParam<HeldOut> {};
@@ -211,12 +274,18 @@ TEST_P(RuntimeSurfaceHeldOut, MeetsTheBarsNearTheCage) {
     SCOPED_TRACE("medial surfaces of convex edges");
     checkMedial(c, b);
   }
+  {
+    SCOPED_TRACE("lines that graze re-entrant edges");
+    checkGrazes(c, b);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(HeldOutCages, RuntimeSurfaceHeldOut,
-                         ::testing::Values(HeldOut{"l_prism_b", 64, false}, HeldOut{"u_prism_b", 64, false},
-                                           HeldOut{"cross_prism", 64, false}, HeldOut{"notched_cube", 64, false},
-                                           HeldOut{"comb_thin", 64, true}, HeldOut{"blob_star", 48, false}),
+                         ::testing::Values(HeldOut{"l_prism_b", 64, false, false}, HeldOut{"u_prism_b", 64, false, false},
+                                           HeldOut{"cross_prism", 64, false, false},
+                                           HeldOut{"notched_cube", 64, false, false},
+                                           HeldOut{"u_thin_base", 64, false, true},
+                                           HeldOut{"comb_thin", 64, true, false}, HeldOut{"blob_star", 48, false, false}),
                          [](const ::testing::TestParamInfo<HeldOut>& info) { return std::string(info.param.name); });
 
 }  // namespace
