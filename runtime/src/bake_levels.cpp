@@ -15,6 +15,7 @@ struct Corners {
   int n = 0;
   std::int64_t rows[8];
   double t[8];
+  double present = 0.0;  // sum of the t_c before normalising (1 to rounding)
 };
 
 template <class RowAt>
@@ -40,6 +41,7 @@ bool storedCorners(const double u[3], const std::array<std::int32_t, 3>& dims, c
   }
   for (int k = 0; k < n; ++k) out.t[k] /= present;
   out.n = n;
+  out.present = present;
   return n > 0;
 }
 
@@ -117,7 +119,7 @@ double addBakeWeights(const BakeSamples& s, const Vec3& x, double coef, double* 
     for (std::size_t i = 0; i < V; ++i) acc[i] += w * double(row[i]);
   }
   if (levelUsed) *levelUsed = level;
-  return 1.0;
+  return c.present;
 }
 
 }  // namespace cagebake

@@ -16,6 +16,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/runtime/binder.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
+#include "../../runtime/src/surface_blend.h"  // detail::addTrilinearWeights: version 1's sampling
 #include "runtime_test_bake.h"
 #include "synthetic_adaptive_bake.h"
 #include "test_cages.h"
@@ -223,6 +224,37 @@ TEST(AdaptiveBakeFile, VersionOneBakesHaveOneLevel) {
   EXPECT_TRUE(b.file.stats().levelSamples.empty());
   const Vec3 centre = 0.5 * (b.cage.boundsMin + b.cage.boundsMax);
   EXPECT_EQ(bakeSampleLevel(b.file.samples(), centre), 0);
+}
+
+// Version 1's sampling is untouched: addBakeWeights is detail::addTrilinearWeights, bitwise,
+// on a version-1 bake everywhere (also off the valued samples), and on a version-2 bake's
+// level-0 cells.
+TEST(AdaptiveBakeFile, LevelZeroSamplingIsVersionOnesBitwise) {
+  const testing::TestBake& b = testing::testBake("l_prism", testing::lPrismMesh(), 32);
+  const Written w = writeAndOpen(spec3(true), "level0");
+  const RemoveOnExit cleanup{w.path};
+  for (const BakeSamples* s : {&b.file.samples(), &w.file.samples()}) {
+    const BakeGridLayout& L = s->layout;
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(-1.5, 1.0);
+    const std::size_t V = s->vertexCount;
+    std::vector<double> ours(V), theirs(V);
+    int compared = 0;
+    for (int n = 0; n < 20000; ++n) {
+      const Vec3 x = L.origin + L.voxelSize * Vec3{(u(rng) + 1.5) / 2.5 * (L.dims[0] + 1) - 1, (u(rng) + 1.5) / 2.5 * (L.dims[1] + 1) - 1,
+                                                   (u(rng) + 1.5) / 2.5 * (L.dims[2] + 1) - 1};
+      std::fill(ours.begin(), ours.end(), 0.0);
+      std::fill(theirs.begin(), theirs.end(), 0.0);
+      int level = -2;
+      const double p = addBakeWeights(*s, x, 0.75, ours.data(), &level);
+      if (!s->coarseLevels.empty() && level != 0) continue;  // version 2: level-0 cells only
+      const double q = detail::addTrilinearWeights(*s, x, 0.75, theirs.data());
+      ASSERT_EQ(p, q);
+      for (std::size_t v = 0; v < V; ++v) ASSERT_EQ(ours[v], theirs[v]) << "point " << n << " vertex " << v;
+      ++compared;
+    }
+    EXPECT_GT(compared, 1000);
+  }
 }
 
 TEST(AdaptiveBakeFile, OpensInVdbPrint) {

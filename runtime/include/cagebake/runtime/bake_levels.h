@@ -52,13 +52,14 @@ struct BakeLevel {
 int bakeSampleLevel(const BakeSamples& samples, const Vec3& x);
 
 // Adds coef x the trilinear weights at x of the level bakeSampleLevel picks, divided by the sum
-// of their t_c (1 to rounding), into acc[0 .. V); returns that sum. When no level qualifies, the
-// level-0 valued corners only (as version 1: detail::addTrilinearWeights) and returns their t_c
-// sum (< 1; 0: nothing added). For a version-1 bake this is exactly detail::addTrilinearWeights
-// (bitwise). Cost: one block-directory probe per level from the finest down to the one picked
-// (a fine block with no level-0 sample is skipped in one probe), then 8 rows x V multiply-adds.
-// Thread-safe, allocation-free. levelUsed (optional) gets the level sampled, -1 for the
-// level-0 fallback (for a version-1 bake: 0 when every needed corner had weights, else -1).
+// of their t_c (1 to rounding), into acc[0 .. V); returns that sum, as version 1 does. When no
+// level qualifies: level 0's valued corners only (detail::addTrilinearWeights), returning their
+// t_c sum (< 1; 0: nothing added). On a level-0 cell, and everywhere on a version-1 bake, the
+// result is bitwise detail::addTrilinearWeights's (tested). Cost: one block-directory probe per
+// level from the finest down to the one picked (a fine block with no level-0 sample fails in one
+// probe), then 8 rows x V multiply-adds. Thread-safe, allocation-free. levelUsed (optional) gets
+// the level sampled, -1 for the level-0 fallback (version 1: 0 when every needed corner had
+// weights, else -1).
 double addBakeWeights(const BakeSamples& samples, const Vec3& x, double coef, double* acc, int* levelUsed = nullptr);
 
 }  // namespace cagebake
