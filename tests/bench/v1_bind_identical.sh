@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Version-1 bakes unchanged by the version-2 reader (docs/runtime.md "Adaptive bakes"): bakes a
-# cage with this build and with a reference build (default: /work/main/build), and compares the
-# bake files and the bound weights (with and without --max-influences 16) byte for byte.
+# cage with this build and with a reference build, and compares the bake files and the bound
+# weights (with and without --max-influences 16) byte for byte. The reference must be a build of
+# this branch's merge base (e.g. `git worktree add --detach DIR $(git merge-base HEAD main)` and
+# scripts/build.sh there): a main that has moved on may bind differently for its own reasons.
 # Usage: tests/bench/v1_bind_identical.sh [REFERENCE_CAGEBAKE] [CAGE_NAME] [RESOLUTION]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
