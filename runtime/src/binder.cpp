@@ -2,6 +2,7 @@
 #include "cagebake/runtime/binder.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/huge_pages.h"
 #include "cagebake/grids/number_text.h"
 #include "cagebake/grids/triangle_geometry.h"
 #include "surface_blend.h"
@@ -108,16 +110,103 @@ std::string formatPoint(const Vec3& x) {
   return "(" + formatDouble(x.x, 9) + ", " + formatDouble(x.y, 9) + ", " + formatDouble(x.z, 9) + ")";
 }
 
+// One chunk's rows: counts, flags and points outside in small vectors; the entries in the
+// arena of the thread that computed it (huge pages: a per-chunk vector of fresh 4 KiB pages
+// cost the Ogre's bind ~8,000 page faults).
 struct ChunkOut {
   std::vector<std::uint32_t> counts;
-  std::vector<std::uint32_t> columns;
-  std::vector<double> values;
+  const std::uint32_t* columns = nullptr;
+  const double* values = nullptr;
+  std::size_t entries = 0;
   std::vector<std::uint8_t> flags;
   std::vector<std::uint32_t> outside;
   std::size_t nearSurface = 0, missingCorners = 0, exactTests = 0, blendCapped = 0;
 };
 
+// A thread's working arrays, reused from chunk to chunk, and the arena its chunks' entries stay in.
+struct BindScratch {
+  std::vector<double> acc, vals, chunkValues;
+  std::vector<std::uint32_t> scratch, cols, chunkColumns;
+  std::vector<std::array<double, 4>> winding;
+  detail::HugePageArena arena;
+};
+
 constexpr std::size_t kChunk = 256;
+
+// The weights of one point (dense in w.acc), sparsified into w.cols / w.vals; returns how many
+// entries. Records its flag, and the counts, in the chunk o.
+std::size_t bindPoint(const HarmonicBakeFile& bake, const detail::CageSurfaceIndex& surface,
+                      const HarmonicBindOptions& options, std::size_t p, const Vec3& x, BindScratch& w, ChunkOut& o) {
+  const BakeSamples& s = bake.samples();
+  const BakeGridLayout& L = s.layout;
+  const std::size_t V = s.vertexCount;
+  std::vector<double>& acc = w.acc;
+  Cell cell;
+  const bool onGrid = makeCell(L, x, cell);
+  bool exact = false;
+  const bool inside = classifyInside(bake, onGrid, cell, x, exact, w.winding);
+  if (exact) ++o.exactTests;
+  std::uint8_t flag = kPointInside;
+  bool haveRow = true;
+  if (inside) {
+    std::fill(acc.begin(), acc.end(), 0.0);
+    detail::SurfacePoint closest;
+    if (surface.closest(x, closest)) {
+      // Within delta of the cage: exact hats at the surface, blended inwards.
+      flag = kPointNearSurface;
+      ++o.nearSurface;
+      if (!detail::addNearSurfaceWeights(s, surface, x, closest, acc.data())) ++o.blendCapped;
+    } else if (detail::addTrilinearWeights(s, x, 1.0, acc.data()) < 1.0 - 1e-9) {
+      // At least delta deep every corner is an interior sample; kept for damaged or
+      // inconsistent bakes: the valued corners renormalised, else the nearest inside sample.
+      ++o.missingCorners;
+      if (std::all_of(acc.begin(), acc.end(), [](double v) { return v == 0.0; })) {
+        const float* row = s.weights(s.nearestInsideRow(indexPosition(L, x)));
+        for (std::size_t i = 0; i < V; ++i) acc[i] = double(row[i]);
+      }
+    }
+  } else {
+    o.outside.push_back(std::uint32_t(p));
+    flag = kPointExtended;
+    if (options.outside == OutsidePolicy::Nearest) {
+      const float* row = s.weights(s.nearestInsideRow(indexPosition(L, x)));
+      for (std::size_t i = 0; i < V; ++i) acc[i] = double(row[i]);
+    } else {
+      haveRow = false;  // Defer: the caller fills it; Error: reported by the caller
+    }
+  }
+  std::size_t n = 0;
+  if (haveRow) n = sparsify(acc.data(), V, options.threshold, options.maxInfluences, w.scratch.data(), w.cols.data(), w.vals.data());
+  o.counts.push_back(std::uint32_t(n));
+  o.flags.push_back(flag);
+  return n;
+}
+
+// The chunks' rows in point order: offsets by a prefix sum over the chunks, then every chunk's
+// entries copied to their place in parallel (the same bytes for any thread count).
+void assembleRows(const std::vector<ChunkOut>& out, std::size_t P, HarmonicBinding& b) {
+  std::vector<std::uint64_t> firstEntry(out.size() + 1, 0);
+  for (std::size_t c = 0; c < out.size(); ++c) firstEntry[c + 1] = firstEntry[c] + out[c].entries;
+  const std::size_t nnz = std::size_t(firstEntry.back());
+  b.weights.offsets.assign(P + 1, 0);
+  detail::assignOnHugePages(b.weights.columns, nnz, std::uint32_t(0));
+  detail::assignOnHugePages(b.weights.values, nnz, 0.0);
+  b.flags.resize(P);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t c = r.begin(); c != r.end(); ++c) {
+      const ChunkOut& o = out[c];
+      const std::size_t first = std::size_t(firstEntry[c]);
+      std::copy_n(o.columns, o.entries, b.weights.columns.begin() + std::ptrdiff_t(first));
+      std::copy_n(o.values, o.entries, b.weights.values.begin() + std::ptrdiff_t(first));
+      std::uint64_t at = firstEntry[c];
+      for (std::size_t k = 0; k < o.counts.size(); ++k) {
+        at += o.counts[k];
+        b.weights.offsets[c * kChunk + k + 1] = at;
+      }
+      std::copy(o.flags.begin(), o.flags.end(), b.flags.begin() + std::ptrdiff_t(c * kChunk));
+    }
+  });
+}
 
 }  // namespace
 
@@ -196,7 +285,6 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
                                    const HarmonicBindOptions& options, HarmonicBindReport* report) {
   const auto start = std::chrono::steady_clock::now();
   const BakeSamples& s = bake.samples();
-  const BakeGridLayout& L = s.layout;
   const std::size_t V = s.vertexCount, P = points.size();
   if (options.maxInfluences < 0) throw std::invalid_argument("maxInfluences must be >= 0");
   if (!(options.threshold >= 0.0 && options.threshold < 1.0)) throw std::invalid_argument("threshold must be in [0, 1)");
@@ -205,65 +293,36 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
       throw Error(ExitCode::DataError, options.pointsName, "model point " + std::to_string(p) + " is not finite");
   const std::size_t width = options.maxInfluences > 0 ? std::min<std::size_t>(V, std::size_t(options.maxInfluences)) : V;
 
-  const detail::CageSurfaceIndex surface(L, bake.metadata().cageVertices, bake.metadata().cageTriangles);
+  const detail::CageSurfaceIndex surface(s.layout, bake.metadata().cageVertices, bake.metadata().cageTriangles);
   const std::size_t chunks = (P + kChunk - 1) / kChunk;
   std::vector<ChunkOut> out(chunks);
+  tbb::enumerable_thread_specific<BindScratch> scratches;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-    std::vector<double> acc(V);
-    std::vector<std::uint32_t> scratch(V), cols(V);
-    std::vector<double> vals(V);
-    std::vector<std::array<double, 4>> windingScratch;
+    BindScratch& w = scratches.local();
+    w.acc.resize(V);
+    w.vals.resize(V);
+    w.scratch.resize(V);
+    w.cols.resize(V);
     for (std::size_t chunk = r.begin(); chunk != r.end(); ++chunk) {
-      ChunkOut& o = out[chunk];
       const std::size_t begin = chunk * kChunk, end = std::min(P, begin + kChunk);
+      w.chunkColumns.resize((end - begin) * width);
+      w.chunkValues.resize((end - begin) * width);
+      ChunkOut& o = out[chunk];
       o.counts.reserve(end - begin);
       o.flags.reserve(end - begin);
-      o.columns.reserve((end - begin) * width);
-      o.values.reserve((end - begin) * width);
       for (std::size_t p = begin; p < end; ++p) {
-        const Vec3& x = points[p];
-        Cell cell;
-        const bool onGrid = makeCell(L, x, cell);
-        bool exact = false;
-        const bool inside = classifyInside(bake, onGrid, cell, x, exact, windingScratch);
-        if (exact) ++o.exactTests;
-        std::uint8_t flag = kPointInside;
-        bool haveRow = true;
-        if (inside) {
-          std::fill(acc.begin(), acc.end(), 0.0);
-          detail::SurfacePoint closest;
-          if (surface.closest(x, closest)) {
-            // Within delta of the cage: exact hats at the surface, blended inwards.
-            flag = kPointNearSurface;
-            ++o.nearSurface;
-            if (!detail::addNearSurfaceWeights(s, surface, x, closest, acc.data())) ++o.blendCapped;
-          } else if (detail::addTrilinearWeights(s, x, 1.0, acc.data()) < 1.0 - 1e-9) {
-            // At least delta deep every corner is an interior sample; kept for damaged or
-            // inconsistent bakes: the valued corners renormalised, else the nearest inside sample.
-            ++o.missingCorners;
-            if (std::all_of(acc.begin(), acc.end(), [](double v) { return v == 0.0; })) {
-              const float* w = s.weights(s.nearestInsideRow(indexPosition(L, x)));
-              for (std::size_t i = 0; i < V; ++i) acc[i] = double(w[i]);
-            }
-          }
-        } else {
-          o.outside.push_back(std::uint32_t(p));
-          flag = kPointExtended;
-          if (options.outside == OutsidePolicy::Nearest) {
-            const std::int64_t row = s.nearestInsideRow(indexPosition(L, x));
-            const float* w = s.weights(row);
-            for (std::size_t i = 0; i < V; ++i) acc[i] = double(w[i]);
-          } else {
-            haveRow = false;  // Defer: the caller fills it; Error: reported below
-          }
-        }
-        std::size_t n = 0;
-        if (haveRow) n = sparsify(acc.data(), V, options.threshold, options.maxInfluences, scratch.data(), cols.data(), vals.data());
-        o.counts.push_back(std::uint32_t(n));
-        o.columns.insert(o.columns.end(), cols.begin(), cols.begin() + std::ptrdiff_t(n));
-        o.values.insert(o.values.end(), vals.begin(), vals.begin() + std::ptrdiff_t(n));
-        o.flags.push_back(flag);
+        const std::size_t n = bindPoint(bake, surface, options, p, points[p], w, o);
+        std::copy_n(w.cols.begin(), n, w.chunkColumns.begin() + std::ptrdiff_t(o.entries));
+        std::copy_n(w.vals.begin(), n, w.chunkValues.begin() + std::ptrdiff_t(o.entries));
+        o.entries += n;
       }
+      // The chunk's entries, exactly sized, into this thread's arena (kept until assembled).
+      std::uint32_t* columns = w.arena.allocateArray<std::uint32_t>(o.entries);
+      std::copy_n(w.chunkColumns.begin(), o.entries, columns);
+      double* values = w.arena.allocateArray<double>(o.entries);
+      std::copy_n(w.chunkValues.begin(), o.entries, values);
+      o.columns = columns;
+      o.values = values;
       if (options.progress) options.progress->fetch_add(end - begin, std::memory_order_relaxed);
     }
   });
@@ -271,17 +330,8 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
   HarmonicBinding b;
   HarmonicBindReport rep;
   rep.points = P;
-  std::size_t nnz = 0;
-  for (const ChunkOut& o : out) nnz += o.values.size();
-  b.weights.offsets.reserve(P + 1);
-  b.weights.columns.reserve(nnz);
-  b.weights.values.reserve(nnz);
-  b.flags.reserve(P);
+  assembleRows(out, P, b);
   for (const ChunkOut& o : out) {
-    for (std::uint32_t n : o.counts) b.weights.offsets.push_back(b.weights.offsets.back() + n);
-    b.weights.columns.insert(b.weights.columns.end(), o.columns.begin(), o.columns.end());
-    b.weights.values.insert(b.weights.values.end(), o.values.begin(), o.values.end());
-    b.flags.insert(b.flags.end(), o.flags.begin(), o.flags.end());
     b.outsidePoints.insert(b.outsidePoints.end(), o.outside.begin(), o.outside.end());
     rep.nearSurface += o.nearSurface;
     rep.missingCorners += o.missingCorners;

@@ -20,7 +20,7 @@
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/vec3.h"
-#include "huge_pages.h"
+#include "cagebake/grids/huge_pages.h"
 
 namespace cagebake {
 
