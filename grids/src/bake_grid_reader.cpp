@@ -90,12 +90,11 @@ struct BakeGridReader::Impl {
 };
 
 char* BakeGridReader::Scratch::reserve(std::size_t bytes) {
-  if (bytes > capacity_) {
-    bytes_.reset();  // free the old buffer before allocating a larger one
-    bytes_.reset(new char[bytes]);
-    capacity_ = bytes;
+  if (bytes > bytes_.size()) {
+    bytes_ = {};  // free the old buffer before mapping a larger one (not written: fresh pages)
+    bytes_.resize(bytes);
   }
-  return bytes_.get();
+  return bytes_.data();
 }
 
 BakeGridReader::BakeGridReader(const std::string& path, const BakeFileIndex& index) : impl_(std::make_unique<Impl>()) {

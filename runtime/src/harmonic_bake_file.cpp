@@ -243,7 +243,10 @@ void assignRows(TableBuild& t, const std::vector<GridValues>& grids) {
   std::vector<LeafT::NodeMaskType> valuedMask(slots);
   for (const GridValues& g : grids)
     for (std::size_t l = 0; l < g.block.size(); ++l) valuedMask[std::size_t(s.blockSlot[std::size_t(g.block[l])])] |= g.mask[l];
-  s.slotRow.assign(slots * BakeSamples::kBlockVolume, -1);
+  std::size_t rows = 0;
+  for (const LeafT::NodeMaskType& m : valuedMask) rows += m.countOn();
+  detail::assignOnHugePages(s.slotRow, slots * BakeSamples::kBlockVolume, std::int32_t(-1));
+  detail::reserveOnHugePages(s.rowSample, rows);
   const std::int64_t nx = t.L.dims[0], nxy = std::int64_t(t.L.dims[0]) * t.L.dims[1];
   for (std::size_t slot = 0; slot < slots; ++slot)
     forEachOn(valuedMask[slot], [&](int n) {
@@ -261,11 +264,15 @@ void fillWeights(TableBuild& t, const std::vector<GridValues>& grids, BakeFileSt
   BakeSamples& s = t.s;
   const std::size_t V = grids.size(), slots = t.slotOrigin.size(), rows = s.rowSample.size();
   // slotLeaf[slot * V + g]: grid g's leaf in that slot, or -1.
-  std::vector<std::int32_t> slotLeaf(slots * V, -1);
+  std::vector<std::int32_t> slotLeaf;
+  detail::assignOnHugePages(slotLeaf, slots * V, std::int32_t(-1));
   for (std::size_t g = 0; g < V; ++g)
     for (std::size_t l = 0; l < grids[g].block.size(); ++l)
       slotLeaf[std::size_t(s.blockSlot[std::size_t(grids[g].block[l])]) * V + g] = std::int32_t(l);
-  detail::assignOnHugePages(s.rowWeights, rows * V, 0.0f);
+  // Fresh zero pages, not written here: each slot's rows are first touched by the thread that
+  // fills them (a pruned weight keeps its 0).
+  s.rowWeights = {};
+  s.rowWeights.resize(rows * V);
   std::vector<double> slotUnityError(slots, 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 4), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
@@ -301,7 +308,7 @@ void fillSignedDistance(TableBuild& t, const FloatGrid& sdf) {
   const std::size_t slots = t.slotOrigin.size();
   s.outsideSdf = sdf.background();
   if (!(s.outsideSdf > 0.0f)) bad(t.path, "grid 'cage.sdf' has a background that is not positive (outside)");
-  s.slotSdf.assign(slots * BakeSamples::kBlockVolume, s.outsideSdf);
+  detail::assignOnHugePages(s.slotSdf, slots * BakeSamples::kBlockVolume, s.outsideSdf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 16), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
       float* out = s.slotSdf.data() + slot * BakeSamples::kBlockVolume;
@@ -325,7 +332,7 @@ void fillSignedDistance(TableBuild& t, const FloatGrid& sdf) {
 // Inside flags; an inside sample without weights is an inconsistent bake.
 void markInside(TableBuild& t, BakeFileStats& stats) {
   BakeSamples& s = t.s;
-  s.rowInside.assign(s.rowSample.size(), 0);
+  detail::assignOnHugePages(s.rowInside, s.rowSample.size(), std::uint8_t(0));
   for (std::size_t slot = 0; slot < t.slotOrigin.size(); ++slot)
     for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
       const float d = s.slotSdf[slot * BakeSamples::kBlockVolume + std::size_t(n)];
@@ -355,7 +362,7 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
   assignRows(t, grids);
   fillWeights(t, grids, stats);
   fillSignedDistance(t, sdf);
-  s.slotCellCut.assign(t.slotOrigin.size() * BakeSamples::kBlockVolume, 0);
+  detail::assignOnHugePages(s.slotCellCut, t.slotOrigin.size() * BakeSamples::kBlockVolume, std::uint8_t(0));
   for (std::int64_t f : cut) {
     const Coord c = t.cellCoord(f);
     s.slotCellCut[std::size_t(s.blockSlot[t.blockIndex(c)]) * BakeSamples::kBlockVolume +
@@ -396,6 +403,12 @@ void readWeightGrids(const std::string& path, const BakeMetadata& meta, const Ba
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, readers, 1), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       BakeGridReader::Scratch scratch;
+      std::size_t largest = 0;  // sized once: every growth would map fresh pages
+      for (std::size_t v = t * V / readers; v < (t + 1) * V / readers; ++v) {
+        const BakeGridEntry& e = reader.grids()[entries[v]];
+        largest = std::max<std::size_t>(largest, std::size_t(e.endOffset - e.descriptorOffset));
+      }
+      scratch.reserve(largest);
       for (std::size_t v = t * V / readers; v < (t + 1) * V / readers; ++v) {
         try {
           const std::string& name = reader.grids()[entries[v]].name;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cagebake/grids/bake_file.h"
+#include "cagebake/grids/huge_pages.h"
 
 namespace cagebake {
 
@@ -84,13 +85,13 @@ class BakeGridReader {
   BakeGridReader(const BakeGridReader&) = delete;
   BakeGridReader& operator=(const BakeGridReader&) = delete;
 
-  // A reusable byte buffer (grows to the largest grid read with it, never shrinks).
+  // A reusable byte buffer (grows to the largest grid read with it, never shrinks; on huge
+  // pages, grids/huge_pages.h). reserve() returns room for `bytes`, its contents undefined.
   class Scratch {
    public:
     char* reserve(std::size_t bytes);
    private:
-    std::unique_ptr<char[]> bytes_;
-    std::size_t capacity_ = 0;
+    std::vector<char, detail::ZeroPageAllocator<char>> bytes_;
   };
 
   // Grid `entry` of the index, fully loaded. Throws Error(DataError, path) when it is an

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "cagebake/grids/bake_file.h"
+#include "cagebake/grids/huge_pages.h"
 #include "cagebake/grids/vec3.h"
 
 namespace cagebake {
@@ -60,7 +61,9 @@ struct BakeSamples {
 
   // Rows: one per valued sample, ordered by block then local index.
   std::vector<std::int64_t> rowSample;  // flat sample index i + dims[0] (j + dims[1] k)
-  std::vector<float> rowWeights;        // rows x vertexCount, the stored w_i (0 where pruned)
+  // rows x vertexCount, the stored w_i (0 where pruned). Fresh zero pages, filled in parallel
+  // (grids/huge_pages.h): no one-thread zeroing pass over the table.
+  std::vector<float, detail::ZeroPageAllocator<float>> rowWeights;
   std::vector<std::uint8_t> rowInside;  // cage.sdf < 0 at the sample (an interior sample)
 
   // Inside samples with an axis neighbour that is not inside: the only candidates for the
