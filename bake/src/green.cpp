@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cagebake/grids/huge_pages.h"
 #include "cagebake/grids/triangle_geometry.h"
 
 namespace cagebake {
@@ -230,8 +231,8 @@ GreenCoordinates::Result GreenCoordinates::evaluate(const std::vector<Vec3>& poi
                                                     std::atomic<std::size_t>* progress) const {
   const std::size_t nv = cage_.vertexCount(), nt = cage_.triangleCount();
   Result result;
-  result.omega.resize(points.size() * nv);
-  result.psi.resize(points.size() * nt);
+  detail::assignOnHugePages(result.omega, points.size() * nv, 0.0);  // fresh 4 KiB pages cost a fault each
+  detail::assignOnHugePages(result.psi, points.size() * nt, 0.0);
   result.kinds.resize(points.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 32), [&](const tbb::blocked_range<std::size_t>& r) {
     Workspace ws(cage_);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cagebake/grids/huge_pages.h"
 #include "cagebake/grids/triangle_geometry.h"
 
 namespace cagebake {
@@ -108,7 +109,8 @@ void MeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws
 std::vector<double> MeanValueCoordinates::evaluate(const std::vector<Vec3>& points,
                                                    std::atomic<std::size_t>* progress) const {
   const std::size_t nv = cage_.vertexCount();
-  std::vector<double> out(points.size() * nv);
+  std::vector<double> out;  // on huge pages: 26k points x 118 vertices is 6,000 fresh 4 KiB pages
+  detail::assignOnHugePages(out, points.size() * nv, 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
     Workspace ws(cage_);
     for (std::size_t p = r.begin(); p != r.end(); ++p) evaluate(points[p], out.data() + p * nv, ws);

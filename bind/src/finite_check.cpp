@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include "cagebake/grids/error.h"
+#include "cagebake/grids/huge_pages.h"
 
 namespace cagebake::detail {
 
@@ -32,7 +33,7 @@ SparseRows denseToRows(std::vector<double>&& dense, std::size_t rows, std::size_
     }
   });
   for (std::size_t p = 0; p < rows; ++p) out.offsets[p + 1] += out.offsets[p];
-  out.columns.resize(out.offsets[rows]);
+  detail::assignOnHugePages(out.columns, std::size_t(out.offsets[rows]), std::uint32_t(0));
   if (out.offsets[rows] == rows * columns) {  // no zero: the columns repeat 0..columns-1
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t p = r.begin(); p != r.end(); ++p)
@@ -41,7 +42,7 @@ SparseRows denseToRows(std::vector<double>&& dense, std::size_t rows, std::size_
     out.values = std::move(dense);
     return out;
   }
-  out.values.resize(out.offsets[rows]);
+  detail::assignOnHugePages(out.values, std::size_t(out.offsets[rows]), 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t p = r.begin(); p != r.end(); ++p) {
       std::uint64_t e = out.offsets[p];
