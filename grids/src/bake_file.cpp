@@ -324,22 +324,9 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
 }
 
 std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
-  // Word-wise (two 64-bit mixing rounds per value): a byte-wise hash cost more to verify than
-  // reading the grids.
-  std::uint64_t h = 0x84222325cbf29ce4ull;
-  const auto mix = [&h](std::uint64_t word) {
-    h ^= word;
-    h *= 0x9e3779b97f4a7c15ull;
-    h ^= h >> 29;
-  };
-  std::uint64_t count = 0;
-  const auto value = [&](const openvdb::Coord& c, float v) {
-    std::uint32_t bits;
-    std::memcpy(&bits, &v, 4);
-    mix(std::uint64_t(std::uint32_t(c.x())) | (std::uint64_t(std::uint32_t(c.y())) << 32));
-    mix(std::uint64_t(std::uint32_t(c.z())) | (std::uint64_t(bits) << 32));
-    ++count;
-  };
+  // Word-wise (GridChecksum: two 64-bit mixing rounds per value): a byte-wise hash cost more to
+  // verify than reading the grids.
+  GridChecksum h;
   if (grid.tree().activeTileCount() == 0) {
     // Voxels only (every weight grid): leaf by leaf, the same order as the tree's value
     // iterator, several times faster; within a leaf the mask's words and set bits directly
@@ -352,29 +339,36 @@ std::uint64_t gridChecksum(const openvdb::FloatGrid& grid) {
       for (openvdb::Index w = 0; w < LeafT::NodeMaskType::WORD_COUNT; ++w)
         for (openvdb::Index64 bits = mask.template getWord<openvdb::Index64>(w); bits; bits &= bits - 1) {
           const unsigned n = unsigned(w * 64) + unsigned(__builtin_ctzll(bits));
-          value(openvdb::Coord(o.x() + int(n >> 6), o.y() + int((n >> 3) & 7u), o.z() + int(n & 7u)), data[n]);
+          h.value(o.x() + int(n >> 6), o.y() + int((n >> 3) & 7u), o.z() + int(n & 7u), data[n]);
         }
     }
   } else {
     for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
-      value(it.getCoord(), *it);
-      if (it.isTileValue()) mix(it.getVoxelCount());
+      const openvdb::Coord c = it.getCoord();
+      h.value(c.x(), c.y(), c.z(), *it);
+      if (it.isTileValue()) h.mix(it.getVoxelCount());
     }
   }
-  mix(count);
-  return h;
+  return h.finish();
 }
 
 void setGridChecksum(openvdb::FloatGrid& grid) {
   grid.insertMeta(key("checksum"), openvdb::Int64Metadata(std::int64_t(gridChecksum(grid))));
 }
 
-void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) {
+std::uint64_t storedGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) {
   const auto m = grid[key("checksum")];
   const auto typed = std::dynamic_pointer_cast<const openvdb::Int64Metadata>(m);
   if (!typed) bad(path, fmt::format("grid {} has no cagebake checksum", grid.getName()));
-  if (std::uint64_t(typed->value()) != gridChecksum(grid))
-    bad(path, fmt::format("grid {} fails its checksum (damaged file)", grid.getName()));
+  return std::uint64_t(typed->value());
+}
+
+void throwGridChecksumMismatch(const std::string& path, const openvdb::FloatGrid& grid) {
+  bad(path, fmt::format("grid {} fails its checksum (damaged file)", grid.getName()));
+}
+
+void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) {
+  if (storedGridChecksum(path, grid) != gridChecksum(grid)) throwGridChecksumMismatch(path, grid);
 }
 
 void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids) {

@@ -6,8 +6,11 @@
 #include <openvdb/io/File.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
+#include <atomic>
 #include <chrono>
 #include <exception>
 #include <cmath>
@@ -67,12 +70,20 @@ void checkTransform(const std::string& path, const std::string& name, const open
 }
 
 // A float grid of the bake, checked: its type, the layout's transform, its checksum; active
-// tiles (never written by cagebake) are checked against the layout and made voxels.
+// tiles (never written by cagebake) are checked against the layout and made voxels. With
+// `checksumLater`, a grid without active tiles (every grid cagebake writes) is returned with its
+// checksum unchecked, for extractValues to hash its values as it copies them (*checksumLater
+// is then set true).
 FloatGrid::Ptr checkedFloatGrid(const std::string& path, openvdb::GridBase::Ptr base, const std::string& name,
-                                const BakeGridLayout& layout, double* checksumSeconds = nullptr) {
+                                const BakeGridLayout& layout, double* checksumSeconds = nullptr,
+                                bool* checksumLater = nullptr) {
   FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(base);
   if (!grid) bad(path, fmt::format("grid '{}' is not a float grid (it holds {})", name, base->valueType()));
   checkTransform(path, name, grid->transform(), layout);
+  if (checksumLater) {
+    *checksumLater = !grid->tree().hasActiveTiles();
+    if (*checksumLater) return grid;
+  }
   const auto start = std::chrono::steady_clock::now();
   checkGridChecksum(path, *grid);  // OpenVDB files carry no checksum of their own
   if (checksumSeconds) *checksumSeconds += seconds(start);
@@ -87,6 +98,19 @@ FloatGrid::Ptr checkedFloatGrid(const std::string& path, openvdb::GridBase::Ptr 
     grid->tree().voxelizeActiveTiles();
   }
   return grid;
+}
+
+// Whether checkLeafInRange passes (no throw).
+bool leafInRange(const LeafT& leaf, const BakeGridLayout& layout) {
+  const Coord o = leaf.origin();
+  if (o.x() < 0 || o.y() < 0 || o.z() < 0 || o.x() >= layout.dims[0] || o.y() >= layout.dims[1] || o.z() >= layout.dims[2])
+    return false;
+  if (o.x() + 8 > layout.dims[0] || o.y() + 8 > layout.dims[1] || o.z() + 8 > layout.dims[2])
+    for (auto it = leaf.cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      if (c.x() >= layout.dims[0] || c.y() >= layout.dims[1] || c.z() >= layout.dims[2]) return false;
+    }
+  return true;
 }
 
 // Every leaf must lie in the layout's sample range (active voxels within dims).
@@ -122,9 +146,12 @@ struct GridValues {
   std::size_t voxels = 0;
 };
 
+// Copies the active values out; with `checksum`, hashes them in the same pass (gridChecksum's
+// order: leaf by leaf, set bits in increasing order) and checks the grid's stored checksum
+// before any range error, as checkedFloatGrid would have.
 GridValues extractValues(const std::string& path, const std::string& name, const FloatGrid& grid,
                          const BakeGridLayout& layout, const std::array<std::int32_t, 3>& blockDims,
-                         detail::HugePageArena& arena) {
+                         detail::HugePageArena& arena, bool checksum) {
   GridValues out;
   const auto& tree = grid.tree();
   const std::size_t leaves = tree.leafCount();
@@ -132,20 +159,35 @@ GridValues extractValues(const std::string& path, const std::string& name, const
   out.mask.reserve(leaves);
   out.first.reserve(leaves);
   std::size_t count = 0;
+  const LeafT* outOfRange = nullptr;  // the first leaf off the layout (reported after the checksum)
   for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-    checkLeafInRange(path, name, *leaf, layout);
+    if (!outOfRange) {
+      if (!checksum) checkLeafInRange(path, name, *leaf, layout);
+      else if (!leafInRange(*leaf, layout)) outOfRange = &*leaf;
+    }
     count += leaf->onVoxelCount();
   }
   float* values = arena.allocate(count);
   std::size_t k = 0;
+  GridChecksum hash;
   for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-    if (leaf->isEmpty()) continue;
+    if (leaf->isEmpty()) continue;  // no value: nothing to hash either
     const Coord o = leaf->origin();
     out.block.push_back((o.x() >> 3) + std::int64_t(blockDims[0]) * ((o.y() >> 3) + std::int64_t(blockDims[1]) * (o.z() >> 3)));
     out.mask.push_back(leaf->getValueMask());
     out.first.push_back(k);
     const float* data = leaf->buffer().data();
-    forEachOn(leaf->getValueMask(), [&](int n) { values[k++] = data[n]; });
+    if (checksum)
+      forEachOn(leaf->getValueMask(), [&](int n) {
+        hash.value(o.x() + (n >> 6), o.y() + ((n >> 3) & 7), o.z() + (n & 7), data[n]);
+        values[k++] = data[n];
+      });
+    else
+      forEachOn(leaf->getValueMask(), [&](int n) { values[k++] = data[n]; });
+  }
+  if (checksum) {
+    if (hash.finish() != storedGridChecksum(path, grid)) throwGridChecksumMismatch(path, grid);
+    if (outOfRange) checkLeafInRange(path, name, *outOfRange, layout);
   }
   out.values = values;
   out.voxels = k;
@@ -351,12 +393,11 @@ void markInside(TableBuild& t, BakeFileStats& stats) {
 }
 
 void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<GridValues>& grids,
-                  const FloatGrid& sdf, BakeSamples& s, BakeFileStats& stats) {
+                  const FloatGrid& sdf, const std::vector<std::int64_t>& cut, BakeSamples& s, BakeFileStats& stats) {
   s.layout = meta.layout;
   s.vertexCount = grids.size();
   for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
   TableBuild t{path, meta.layout, s, {}, {}};
-  const std::vector<std::int64_t> cut = cutCells(meta);
   stats.cutCells = cut.size();
   assignSlots(t, grids, cut);
   assignRows(t, grids);
@@ -385,46 +426,57 @@ std::int64_t findGrid(const BakeFileIndex& index, const std::string& name) {
   return -1;
 }
 
-// The weight grids, read and checked by a few threads over contiguous vertex ranges, each
-// with its own scratch buffer and value arena. A failure is reported for the first grid in
-// vertex order, whatever the thread timing.
+// What each reader thread keeps: its grid buffer (sized once for the largest grid: every
+// growth would map fresh pages) and the arena its grids' values stay in until the table is built.
+struct ReaderState {
+  BakeGridReader::Scratch scratch;
+  detail::HugePageArena arena;
+  double checksumSeconds = 0.0;
+};
+using ReaderStates = tbb::enumerable_thread_specific<ReaderState>;
+
+// The weight grids, read and checked by the threads one grid at a time (dynamically, so the
+// signed distance grid and the cut cells, read alongside, do not unbalance them). A failure is
+// reported for the first grid in vertex order, whatever the thread timing: a grid is skipped
+// only after a failure at a lower vertex.
 void readWeightGrids(const std::string& path, const BakeMetadata& meta, const BakeGridReader& reader,
                      const std::vector<std::size_t>& entries, const std::array<std::int32_t, 3>& blockDims,
-                     bool keepGrids, std::vector<GridValues>& values, std::vector<detail::HugePageArena>& arenas,
-                     std::vector<FloatGrid::Ptr>& kept, double& checksumSeconds) {
+                     bool keepGrids, std::vector<GridValues>& values, ReaderStates& states,
+                     std::vector<FloatGrid::Ptr>& kept) {
   const std::size_t V = entries.size();
-  const std::size_t readers = std::max<std::size_t>(
-      1, std::min<std::size_t>(V, std::size_t(tbb::this_task_arena::max_concurrency())));
   values.assign(V, GridValues{});
-  arenas.resize(readers);
   if (keepGrids) kept.assign(V, nullptr);
   std::vector<std::exception_ptr> failures(V);
-  std::vector<double> checksum(readers, 0.0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, readers, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t t = r.begin(); t != r.end(); ++t) {
-      BakeGridReader::Scratch scratch;
-      std::size_t largest = 0;  // sized once: every growth would map fresh pages
-      for (std::size_t v = t * V / readers; v < (t + 1) * V / readers; ++v) {
-        const BakeGridEntry& e = reader.grids()[entries[v]];
-        largest = std::max<std::size_t>(largest, std::size_t(e.endOffset - e.descriptorOffset));
-      }
-      scratch.reserve(largest);
-      for (std::size_t v = t * V / readers; v < (t + 1) * V / readers; ++v) {
-        try {
-          const std::string& name = reader.grids()[entries[v]].name;
-          FloatGrid::Ptr grid = checkedFloatGrid(path, reader.read(entries[v], scratch), name, meta.layout, &checksum[t]);
-          values[v] = extractValues(path, name, *grid, meta.layout, blockDims, arenas[t]);
-          if (keepGrids) kept[v] = grid;
-        } catch (...) {
-          failures[v] = std::current_exception();
-          break;
+  std::size_t largest = 0;
+  for (std::size_t v = 0; v < V; ++v) {
+    const BakeGridEntry& e = reader.grids()[entries[v]];
+    largest = std::max<std::size_t>(largest, std::size_t(e.endOffset - e.descriptorOffset));
+  }
+  std::atomic<std::size_t> firstFailure{V};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, V, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    ReaderState& state = states.local();
+    state.scratch.reserve(largest);
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      if (v > firstFailure.load(std::memory_order_relaxed)) return;
+      try {
+        const std::string& name = reader.grids()[entries[v]].name;
+        bool hashWhileCopying = false;
+        FloatGrid::Ptr grid = checkedFloatGrid(path, reader.read(entries[v], state.scratch), name, meta.layout,
+                                               &state.checksumSeconds, &hashWhileCopying);
+        const auto copyStart = std::chrono::steady_clock::now();
+        values[v] = extractValues(path, name, *grid, meta.layout, blockDims, state.arena, hashWhileCopying);
+        if (hashWhileCopying) state.checksumSeconds += seconds(copyStart);  // hashing fused with the copy
+        if (keepGrids) kept[v] = grid;
+      } catch (...) {
+        failures[v] = std::current_exception();
+        std::size_t seen = firstFailure.load();
+        while (v < seen && !firstFailure.compare_exchange_weak(seen, v)) {
         }
       }
     }
-  });
+  }, tbb::simple_partitioner());
   for (const auto& f : failures)
     if (f) std::rethrow_exception(f);
-  for (double s : checksum) checksumSeconds += s;
 }
 
 }  // namespace
@@ -459,19 +511,39 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   std::array<std::int32_t, 3> blockDims{};
   for (int a = 0; a < 3; ++a) blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
   const BakeGridReader reader(path, index);
-  BakeGridReader::Scratch scratch;
-  const FloatGrid::Ptr sdf =
-      checkedFloatGrid(path, reader.read(std::size_t(sdfEntry), scratch), kSignedDistanceGridName, meta.layout);
+  // cage.sdf and the cells the cage surface may touch, alongside the weight grids; a failure of
+  // cage.sdf is reported first, as when it was read before them.
+  FloatGrid::Ptr sdf;
+  std::vector<std::int64_t> cut;
+  std::exception_ptr sdfFailure;
+  tbb::task_group alongside;
+  alongside.run([&] {
+    try {
+      BakeGridReader::Scratch scratch;
+      sdf = checkedFloatGrid(path, reader.read(std::size_t(sdfEntry), scratch), kSignedDistanceGridName, meta.layout);
+      cut = cutCells(meta);
+    } catch (...) {
+      sdfFailure = std::current_exception();
+    }
+  });
   std::vector<GridValues> values;
-  std::vector<detail::HugePageArena> arenas;  // hold the values until the table is built
+  ReaderStates readers;  // hold the values until the table is built
   std::vector<FloatGrid::Ptr> kept;
-  readWeightGrids(path, meta, reader, entries, blockDims, options.keepGrids, values, arenas, kept,
-                  impl->stats.secondsChecksum);
+  std::exception_ptr gridFailure;
+  try {
+    readWeightGrids(path, meta, reader, entries, blockDims, options.keepGrids, values, readers, kept);
+  } catch (...) {
+    gridFailure = std::current_exception();
+  }
+  alongside.wait();
+  if (sdfFailure) std::rethrow_exception(sdfFailure);
+  if (gridFailure) std::rethrow_exception(gridFailure);
+  for (const ReaderState& r : readers) impl->stats.secondsChecksum += r.checksumSeconds;
   impl->stats.weightGrids = V;
   impl->stats.secondsRead = seconds(start);
 
   const auto tableStart = std::chrono::steady_clock::now();
-  buildSamples(path, meta, values, *sdf, impl->samples, impl->stats);
+  buildSamples(path, meta, values, *sdf, cut, impl->samples, impl->stats);
   impl->stats.secondsTable = seconds(tableStart);
   if (options.keepGrids) {
     for (const auto& g : kept) {

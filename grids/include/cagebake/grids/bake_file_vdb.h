@@ -39,6 +39,38 @@ void setGridChecksum(openvdb::FloatGrid& grid);
 // Throws Error(DataError, path, "grid <name> fails its checksum ...") when the stored checksum
 // is missing or differs.
 void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
+// The pieces of checkGridChecksum, for a reader that hashes the values while it copies them
+// (one pass instead of two): the stored checksum (Error(DataError) when it is missing), and the
+// error for a grid whose values hash to another value.
+std::uint64_t storedGridChecksum(const std::string& path, const openvdb::FloatGrid& grid);
+[[noreturn]] void throwGridChecksumMismatch(const std::string& path, const openvdb::FloatGrid& grid);
+
+// The running hash of gridChecksum: value() once per active voxel in the tree's order, then
+// finish(). A grid with active tiles adds their extents (gridChecksum handles those).
+class GridChecksum {
+ public:
+  void value(std::int32_t x, std::int32_t y, std::int32_t z, float v) {
+    std::uint32_t bits;
+    static_assert(sizeof bits == sizeof v);
+    __builtin_memcpy(&bits, &v, 4);
+    mix(std::uint64_t(std::uint32_t(x)) | (std::uint64_t(std::uint32_t(y)) << 32));
+    mix(std::uint64_t(std::uint32_t(z)) | (std::uint64_t(bits) << 32));
+    ++count_;
+  }
+  void mix(std::uint64_t word) {  // two 64-bit mixing rounds per value
+    h_ ^= word;
+    h_ *= 0x9e3779b97f4a7c15ull;
+    h_ ^= h_ >> 29;
+  }
+  std::uint64_t finish() {
+    mix(count_);
+    return h_;
+  }
+
+ private:
+  std::uint64_t h_ = 0x84222325cbf29ce4ull;
+  std::uint64_t count_ = 0;
+};
 
 // Writes the grids and the metadata to `path` atomically (temporary file + rename).
 // Throws Error(CannotCreate, path, ...) when it cannot be written (nothing is left behind).

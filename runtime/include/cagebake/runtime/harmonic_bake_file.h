@@ -123,7 +123,7 @@ struct BakeFileStats {
   std::size_t cutCells = 0;            // cells the cage surface may touch
   double maxSampleUnityError = 0.0;    // max over rows |sum_i w_i - 1| of the stored floats
   double secondsRead = 0.0;            // reading, decompressing and checksumming the grids (wall)
-  double secondsChecksum = 0.0;        // of which checksums, summed over the reader threads (CPU)
+  double secondsChecksum = 0.0;        // of which checksums (with the copy of the values they are fused with), summed over the reader threads
   double secondsTable = 0.0;           // building BakeSamples
 };
 
