@@ -69,3 +69,7 @@ target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"
   CAGEBAKE_BIN="$<TARGET_FILE:cagebake>")
 add_dependencies(cagebake_bench_surface cagebake)
+
+# First touch of fresh memory, 4 KiB against huge pages (grids/huge_pages.h): built by default,
+# not registered with ctest, not run by CI. Run: build/bin/cagebake_bench_page_touch [MiB]
+add_executable(cagebake_bench_page_touch page_touch.cpp)
