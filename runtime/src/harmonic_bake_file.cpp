@@ -6,8 +6,11 @@
 #include <openvdb/io/File.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
+#include <atomic>
 #include <chrono>
 #include <exception>
 #include <cmath>
@@ -21,7 +24,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/vec3.h"
 #include "adaptive_bake_file.h"
-#include "huge_pages.h"
+#include "cagebake/grids/huge_pages.h"
 
 namespace cagebake {
 
@@ -68,12 +71,20 @@ void checkTransform(const std::string& path, const std::string& name, const open
 }
 
 // A float grid of the bake, checked: its type, the layout's transform, its checksum; active
-// tiles (never written by cagebake) are checked against the layout and made voxels.
+// tiles (never written by cagebake) are checked against the layout and made voxels. With
+// `checksumLater`, a grid without active tiles (every grid cagebake writes) is returned with its
+// checksum unchecked, for extractValues to hash its values as it copies them (*checksumLater
+// is then set true).
 FloatGrid::Ptr checkedFloatGrid(const std::string& path, openvdb::GridBase::Ptr base, const std::string& name,
-                                const BakeGridLayout& layout, double* checksumSeconds = nullptr) {
+                                const BakeGridLayout& layout, double* checksumSeconds = nullptr,
+                                bool* checksumLater = nullptr) {
   FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(base);
   if (!grid) bad(path, fmt::format("grid '{}' is not a float grid (it holds {})", name, base->valueType()));
   checkTransform(path, name, grid->transform(), layout);
+  if (checksumLater) {
+    *checksumLater = !grid->tree().hasActiveTiles();
+    if (*checksumLater) return grid;
+  }
   const auto start = std::chrono::steady_clock::now();
   checkGridChecksum(path, *grid);  // OpenVDB files carry no checksum of their own
   if (checksumSeconds) *checksumSeconds += seconds(start);
@@ -88,6 +99,19 @@ FloatGrid::Ptr checkedFloatGrid(const std::string& path, openvdb::GridBase::Ptr 
     grid->tree().voxelizeActiveTiles();
   }
   return grid;
+}
+
+// Whether checkLeafInRange passes (no throw).
+bool leafInRange(const LeafT& leaf, const BakeGridLayout& layout) {
+  const Coord o = leaf.origin();
+  if (o.x() < 0 || o.y() < 0 || o.z() < 0 || o.x() >= layout.dims[0] || o.y() >= layout.dims[1] || o.z() >= layout.dims[2])
+    return false;
+  if (o.x() + 8 > layout.dims[0] || o.y() + 8 > layout.dims[1] || o.z() + 8 > layout.dims[2])
+    for (auto it = leaf.cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      if (c.x() >= layout.dims[0] || c.y() >= layout.dims[1] || c.z() >= layout.dims[2]) return false;
+    }
+  return true;
 }
 
 // Every leaf must lie in the layout's sample range (active voxels within dims).
@@ -123,9 +147,12 @@ struct GridValues {
   std::size_t voxels = 0;
 };
 
+// Copies the active values out; with `checksum`, hashes them in the same pass (gridChecksum's
+// order: leaf by leaf, set bits in increasing order) and checks the grid's stored checksum
+// before any range error, as checkedFloatGrid would have.
 GridValues extractValues(const std::string& path, const std::string& name, const FloatGrid& grid,
                          const BakeGridLayout& layout, const std::array<std::int32_t, 3>& blockDims,
-                         detail::HugePageArena& arena) {
+                         detail::HugePageArena& arena, bool checksum) {
   GridValues out;
   const auto& tree = grid.tree();
   const std::size_t leaves = tree.leafCount();
@@ -133,20 +160,35 @@ GridValues extractValues(const std::string& path, const std::string& name, const
   out.mask.reserve(leaves);
   out.first.reserve(leaves);
   std::size_t count = 0;
+  const LeafT* outOfRange = nullptr;  // the first leaf off the layout (reported after the checksum)
   for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-    checkLeafInRange(path, name, *leaf, layout);
+    if (!outOfRange) {
+      if (!checksum) checkLeafInRange(path, name, *leaf, layout);
+      else if (!leafInRange(*leaf, layout)) outOfRange = &*leaf;
+    }
     count += leaf->onVoxelCount();
   }
   float* values = arena.allocate(count);
   std::size_t k = 0;
+  GridChecksum hash;
   for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-    if (leaf->isEmpty()) continue;
+    if (leaf->isEmpty()) continue;  // no value: nothing to hash either
     const Coord o = leaf->origin();
     out.block.push_back((o.x() >> 3) + std::int64_t(blockDims[0]) * ((o.y() >> 3) + std::int64_t(blockDims[1]) * (o.z() >> 3)));
     out.mask.push_back(leaf->getValueMask());
     out.first.push_back(k);
     const float* data = leaf->buffer().data();
-    forEachOn(leaf->getValueMask(), [&](int n) { values[k++] = data[n]; });
+    if (checksum)
+      forEachOn(leaf->getValueMask(), [&](int n) {
+        hash.value(o.x() + (n >> 6), o.y() + ((n >> 3) & 7), o.z() + (n & 7), data[n]);
+        values[k++] = data[n];
+      });
+    else
+      forEachOn(leaf->getValueMask(), [&](int n) { values[k++] = data[n]; });
+  }
+  if (checksum) {
+    if (hash.finish() != storedGridChecksum(path, grid)) throwGridChecksumMismatch(path, grid);
+    if (outOfRange) checkLeafInRange(path, name, *outOfRange, layout);
   }
   out.values = values;
   out.voxels = k;
@@ -244,7 +286,10 @@ void assignRows(TableBuild& t, const std::vector<GridValues>& grids) {
   std::vector<LeafT::NodeMaskType> valuedMask(slots);
   for (const GridValues& g : grids)
     for (std::size_t l = 0; l < g.block.size(); ++l) valuedMask[std::size_t(s.blockSlot[std::size_t(g.block[l])])] |= g.mask[l];
-  s.slotRow.assign(slots * BakeSamples::kBlockVolume, -1);
+  std::size_t rows = 0;
+  for (const LeafT::NodeMaskType& m : valuedMask) rows += m.countOn();
+  detail::assignOnHugePages(s.slotRow, slots * BakeSamples::kBlockVolume, std::int32_t(-1));
+  detail::reserveOnHugePages(s.rowSample, rows);
   const std::int64_t nx = t.L.dims[0], nxy = std::int64_t(t.L.dims[0]) * t.L.dims[1];
   for (std::size_t slot = 0; slot < slots; ++slot)
     forEachOn(valuedMask[slot], [&](int n) {
@@ -262,11 +307,15 @@ void fillWeights(TableBuild& t, const std::vector<GridValues>& grids, BakeFileSt
   BakeSamples& s = t.s;
   const std::size_t V = grids.size(), slots = t.slotOrigin.size(), rows = s.rowSample.size();
   // slotLeaf[slot * V + g]: grid g's leaf in that slot, or -1.
-  std::vector<std::int32_t> slotLeaf(slots * V, -1);
+  std::vector<std::int32_t> slotLeaf;
+  detail::assignOnHugePages(slotLeaf, slots * V, std::int32_t(-1));
   for (std::size_t g = 0; g < V; ++g)
     for (std::size_t l = 0; l < grids[g].block.size(); ++l)
       slotLeaf[std::size_t(s.blockSlot[std::size_t(grids[g].block[l])]) * V + g] = std::int32_t(l);
-  detail::assignOnHugePages(s.rowWeights, rows * V, 0.0f);
+  // Fresh zero pages, not written here: each slot's rows are first touched by the thread that
+  // fills them (a pruned weight keeps its 0).
+  s.rowWeights = {};
+  s.rowWeights.resize(rows * V);
   std::vector<double> slotUnityError(slots, 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 4), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
@@ -302,7 +351,7 @@ void fillSignedDistance(TableBuild& t, const FloatGrid& sdf) {
   const std::size_t slots = t.slotOrigin.size();
   s.outsideSdf = sdf.background();
   if (!(s.outsideSdf > 0.0f)) bad(t.path, "grid 'cage.sdf' has a background that is not positive (outside)");
-  s.slotSdf.assign(slots * BakeSamples::kBlockVolume, s.outsideSdf);
+  detail::assignOnHugePages(s.slotSdf, slots * BakeSamples::kBlockVolume, s.outsideSdf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 16), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
       float* out = s.slotSdf.data() + slot * BakeSamples::kBlockVolume;
@@ -327,7 +376,7 @@ void fillSignedDistance(TableBuild& t, const FloatGrid& sdf) {
 // coarse level's leaf cell holds it).
 void markInside(TableBuild& t, BakeFileStats& stats, const detail::CoarseLevels* coarse) {
   BakeSamples& s = t.s;
-  s.rowInside.assign(s.rowSample.size(), 0);
+  detail::assignOnHugePages(s.rowInside, s.rowSample.size(), std::uint8_t(0));
   for (std::size_t slot = 0; slot < t.slotOrigin.size(); ++slot)
     for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
       const float d = s.slotSdf[slot * BakeSamples::kBlockVolume + std::size_t(n)];
@@ -347,18 +396,18 @@ void markInside(TableBuild& t, BakeFileStats& stats, const detail::CoarseLevels*
 }
 
 void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<GridValues>& grids,
-                  const FloatGrid& sdf, BakeSamples& s, BakeFileStats& stats, const detail::CoarseLevels* coarse) {
+                  const FloatGrid& sdf, const std::vector<std::int64_t>& cut, BakeSamples& s, BakeFileStats& stats,
+                  const detail::CoarseLevels* coarse) {
   s.layout = meta.layout;
   s.vertexCount = grids.size();
   for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
   TableBuild t{path, meta.layout, s, {}, {}};
-  const std::vector<std::int64_t> cut = cutCells(meta);
   stats.cutCells = cut.size();
   assignSlots(t, grids, cut);
   assignRows(t, grids);
   fillWeights(t, grids, stats);
   fillSignedDistance(t, sdf);
-  s.slotCellCut.assign(t.slotOrigin.size() * BakeSamples::kBlockVolume, 0);
+  detail::assignOnHugePages(s.slotCellCut, t.slotOrigin.size() * BakeSamples::kBlockVolume, std::uint8_t(0));
   for (std::int64_t f : cut) {
     const Coord c = t.cellCoord(f);
     s.slotCellCut[std::size_t(s.blockSlot[t.blockIndex(c)]) * BakeSamples::kBlockVolume +
@@ -381,40 +430,57 @@ std::int64_t findGrid(const BakeFileIndex& index, const std::string& name) {
   return -1;
 }
 
-// The weight grids, read and checked by a few threads over contiguous vertex ranges, each
-// with its own scratch buffer and value arena. A failure is reported for the first grid in
-// vertex order, whatever the thread timing.
+// What each reader thread keeps: its grid buffer (sized once for the largest grid: every
+// growth would map fresh pages) and the arena its grids' values stay in until the table is built.
+struct ReaderState {
+  BakeGridReader::Scratch scratch;
+  detail::HugePageArena arena;
+  double checksumSeconds = 0.0;
+};
+using ReaderStates = tbb::enumerable_thread_specific<ReaderState>;
+
+// The weight grids, read and checked by the threads one grid at a time (dynamically, so the
+// signed distance grid and the cut cells, read alongside, do not unbalance them). A failure is
+// reported for the first grid in vertex order, whatever the thread timing: a grid is skipped
+// only after a failure at a lower vertex.
 void readWeightGrids(const std::string& path, const BakeMetadata& meta, const BakeGridReader& reader,
                      const std::vector<std::size_t>& entries, const std::array<std::int32_t, 3>& blockDims,
-                     bool keepGrids, std::vector<GridValues>& values, std::vector<detail::HugePageArena>& arenas,
-                     std::vector<FloatGrid::Ptr>& kept, double& checksumSeconds) {
+                     bool keepGrids, std::vector<GridValues>& values, ReaderStates& states,
+                     std::vector<FloatGrid::Ptr>& kept) {
   const std::size_t V = entries.size();
-  const std::size_t readers = std::max<std::size_t>(
-      1, std::min<std::size_t>(V, std::size_t(tbb::this_task_arena::max_concurrency())));
   values.assign(V, GridValues{});
-  arenas.resize(readers);
   if (keepGrids) kept.assign(V, nullptr);
   std::vector<std::exception_ptr> failures(V);
-  std::vector<double> checksum(readers, 0.0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, readers, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t t = r.begin(); t != r.end(); ++t) {
-      BakeGridReader::Scratch scratch;
-      for (std::size_t v = t * V / readers; v < (t + 1) * V / readers; ++v) {
-        try {
-          const std::string& name = reader.grids()[entries[v]].name;
-          FloatGrid::Ptr grid = checkedFloatGrid(path, reader.read(entries[v], scratch), name, meta.layout, &checksum[t]);
-          values[v] = extractValues(path, name, *grid, meta.layout, blockDims, arenas[t]);
-          if (keepGrids) kept[v] = grid;
-        } catch (...) {
-          failures[v] = std::current_exception();
-          break;
+  std::size_t largest = 0;
+  for (std::size_t v = 0; v < V; ++v) {
+    const BakeGridEntry& e = reader.grids()[entries[v]];
+    largest = std::max<std::size_t>(largest, std::size_t(e.endOffset - e.descriptorOffset));
+  }
+  std::atomic<std::size_t> firstFailure{V};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, V, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    ReaderState& state = states.local();
+    state.scratch.reserve(largest);
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      if (v > firstFailure.load(std::memory_order_relaxed)) return;
+      try {
+        const std::string& name = reader.grids()[entries[v]].name;
+        bool hashWhileCopying = false;
+        FloatGrid::Ptr grid = checkedFloatGrid(path, reader.read(entries[v], state.scratch), name, meta.layout,
+                                               &state.checksumSeconds, &hashWhileCopying);
+        const auto copyStart = std::chrono::steady_clock::now();
+        values[v] = extractValues(path, name, *grid, meta.layout, blockDims, state.arena, hashWhileCopying);
+        if (hashWhileCopying) state.checksumSeconds += seconds(copyStart);  // hashing fused with the copy
+        if (keepGrids) kept[v] = grid;
+      } catch (...) {
+        failures[v] = std::current_exception();
+        std::size_t seen = firstFailure.load();
+        while (v < seen && !firstFailure.compare_exchange_weak(seen, v)) {
         }
       }
     }
-  });
+  }, tbb::simple_partitioner());
   for (const auto& f : failures)
     if (f) std::rethrow_exception(f);
-  for (double s : checksum) checksumSeconds += s;
 }
 
 }  // namespace
@@ -454,14 +520,34 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   std::array<std::int32_t, 3> blockDims{};
   for (int a = 0; a < 3; ++a) blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
   const BakeGridReader reader(path, index);
-  BakeGridReader::Scratch scratch;
-  const FloatGrid::Ptr sdf =
-      checkedFloatGrid(path, reader.read(std::size_t(sdfEntry), scratch), kSignedDistanceGridName, meta.layout);
+  // cage.sdf and the cells the cage surface may touch, alongside the weight grids; a failure of
+  // cage.sdf is reported first, as when it was read before them.
+  FloatGrid::Ptr sdf;
+  std::vector<std::int64_t> cut;
+  std::exception_ptr sdfFailure;
+  tbb::task_group alongside;
+  alongside.run([&] {
+    try {
+      BakeGridReader::Scratch scratch;
+      sdf = checkedFloatGrid(path, reader.read(std::size_t(sdfEntry), scratch), kSignedDistanceGridName, meta.layout);
+      cut = cutCells(meta);
+    } catch (...) {
+      sdfFailure = std::current_exception();
+    }
+  });
   std::vector<GridValues> values;
-  std::vector<detail::HugePageArena> arenas;  // hold the values until the table is built
+  ReaderStates readers;  // hold the values until the table is built
   std::vector<FloatGrid::Ptr> kept;
-  readWeightGrids(path, meta, reader, entries, blockDims, options.keepGrids, values, arenas, kept,
-                  impl->stats.secondsChecksum);
+  std::exception_ptr gridFailure;
+  try {
+    readWeightGrids(path, meta, reader, entries, blockDims, options.keepGrids, values, readers, kept);
+  } catch (...) {
+    gridFailure = std::current_exception();
+  }
+  alongside.wait();
+  if (sdfFailure) std::rethrow_exception(sdfFailure);
+  if (gridFailure) std::rethrow_exception(gridFailure);
+  for (const ReaderState& r : readers) impl->stats.secondsChecksum += r.checksumSeconds;
   impl->stats.weightGrids = V;
   detail::CoarseLevels coarse;
   if (adaptive) {
@@ -471,7 +557,7 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   impl->stats.secondsRead = seconds(start);
 
   const auto tableStart = std::chrono::steady_clock::now();
-  buildSamples(path, meta, values, *sdf, impl->samples, impl->stats, adaptive ? &coarse : nullptr);
+  buildSamples(path, meta, values, *sdf, cut, impl->samples, impl->stats, adaptive ? &coarse : nullptr);
   if (adaptive) detail::finishAdaptive(path, meta, coarse, impl->samples, impl->stats);
   impl->stats.secondsTable = seconds(tableStart);
   if (options.keepGrids) {

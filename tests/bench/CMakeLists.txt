@@ -108,3 +108,7 @@ target_link_libraries(cagebake_bench_composite_on_adaptive PRIVATE cagebake_bake
 add_executable(cagebake_bench_adaptive_runtime adaptive_bench.cpp ../support/synthetic_adaptive_bake.cpp)
 target_include_directories(cagebake_bench_adaptive_runtime PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
 target_link_libraries(cagebake_bench_adaptive_runtime PRIVATE cagebake_runtime TBB::tbb)
+
+# First touch of fresh memory, 4 KiB against huge pages (grids/huge_pages.h): built by default,
+# not registered with ctest, not run by CI. Run: build/bin/cagebake_bench_page_touch [MiB]
+add_executable(cagebake_bench_page_touch page_touch.cpp)

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "cagebake/grids/bake_file.h"
+#include "cagebake/grids/huge_pages.h"
 #include "cagebake/grids/vec3.h"
 #include "cagebake/runtime/bake_levels.h"
 
@@ -73,7 +74,9 @@ struct BakeSamples {
 
   // Rows: one per valued sample, ordered by block then local index.
   std::vector<std::int64_t> rowSample;  // flat sample index i + dims[0] (j + dims[1] k)
-  std::vector<float> rowWeights;        // rows x vertexCount, the stored w_i (0 where pruned)
+  // rows x vertexCount, the stored w_i (0 where pruned). Fresh zero pages, filled in parallel
+  // (grids/huge_pages.h): no one-thread zeroing pass over the table.
+  std::vector<float, detail::ZeroPageAllocator<float>> rowWeights;
   std::vector<std::uint8_t> rowInside;  // cage.sdf < 0 at the sample (an interior sample)
 
   // Inside samples with an axis neighbour that is not inside: the only candidates for the
@@ -136,7 +139,7 @@ struct BakeFileStats {
   std::size_t cutCells = 0;            // cells the cage surface may touch
   double maxSampleUnityError = 0.0;    // max over rows |sum_i w_i - 1| of the stored floats
   double secondsRead = 0.0;            // reading, decompressing and checksumming the grids (wall)
-  double secondsChecksum = 0.0;        // of which checksums, summed over the reader threads (CPU)
+  double secondsChecksum = 0.0;        // of which checksums (with the copy of the values they are fused with), summed over the reader threads
   double secondsTable = 0.0;           // building BakeSamples
   std::vector<std::size_t> levelSamples;  // version 2: stored samples per level (level 0: valuedSamples)
 };
