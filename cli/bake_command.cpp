@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 
+#include "cagebake/bake/adaptive_bake.h"
 #include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/cage.h"
@@ -24,6 +25,9 @@ struct BakeOptions {
   double prune = 1e-9;
   bool allowInexact = false;
   bool noEdgeRefinement = false;
+  int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
+  int band = AdaptiveBakeOptions{}.bandWidth;
+  bool noGrading = false;
 };
 
 double peakRssBytes() {
@@ -46,6 +50,12 @@ int runBake(const BakeOptions& o) {
   options.edgeRefinement = !o.noEdgeRefinement;
   options.toolVersion = CAGEBAKE_VERSION;
   checkHarmonicFileOptions(o.output, options);
+  AdaptiveBakeOptions adaptive;
+  adaptive.levels = o.levels;
+  adaptive.bandWidth = o.band;
+  adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
+  if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
+  if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 
@@ -59,7 +69,8 @@ int runBake(const BakeOptions& o) {
       progress.counter()->store(std::size_t(done));
       progress.detail()->store(iterations);
     };
-    baked = bakeHarmonicFile(cage, o.cage, o.output, options);
+    baked = o.levels > 1 ? bakeAdaptiveFile(cage, o.cage, o.output, options, adaptive)
+                         : bakeHarmonicFile(cage, o.cage, o.output, options);
     progress.finish();
   }
   for (const std::string& w : baked.warnings) warn(o.common, o.cage, w);
@@ -118,6 +129,11 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
   sub->add_flag("--no-edge-refinement", options->noEdgeRefinement,
                 "Solve on the plain grid only, without the 2x patch around re-entrant edges (faster, less accurate near them)");
+  sub->add_option("--levels", options->levels,
+                  "Grid levels: 1 (default) the uniform bake; >= 2 an adaptive bake (version-2 file, in progress)");
+  sub->add_option("--band", options->band, "Adaptive: fine voxels of the finest level around the cage (default 4)");
+  sub->add_flag("--no-grading", options->noGrading,
+                "Adaptive: no graded refinement toward re-entrant edges (--no-edge-refinement also turns it off)");
   sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runBake(*options); });

@@ -1,0 +1,49 @@
+// `cagebake bake --levels L` (L >= 2): an adaptive bake written as a version-2 file
+// (docs/harmonic.md "Adaptive bake (opt-in, in progress)", docs/formats.md "Bake, version 2").
+//
+// Pipeline: the uniform bake's dense voxelisation at the finest level -> adaptive layout
+// (bandWidth fine voxels of level 0 around the cage, graded toward re-entrant edges, 2:1
+// balanced) -> composite Q1 system with hanging nodes and the uniform bake's cut cells at level 0
+// -> Galerkin MGPCG over blocks of cage vertices (the uniform bake's tolerance and stopping rule)
+// -> every level's stored nodes (hanging ones with their constrained values); level 0 also stores
+// the uniform bake's exterior band, planned and extrapolated exactly as version 1 does it (the
+// level-0 rows near the cage are LaplaceSystem's, so the band planner runs on the uniform
+// LaplaceSystem and reads only level-0 nodes) -> writeAdaptiveBakeFile, cage.sdf as version 1.
+// The uniform path (bakeHarmonicFile with no levels) is not touched.
+//
+// Guarantees: bitwise-identical files for any thread count; |sum w - 1| and linear precision
+// checked at every stored interior node of every level as version 1 checks its samples.
+// Known gaps (docs): the voxelisation, the band planner and its LaplaceSystem are still dense
+// over the bounding box (uniform-bake memory for those parts); no re-entrant 2x patch (grading
+// replaces it).
+#pragma once
+
+#include <string>
+
+#include "cagebake/bake/bake_pipeline.h"
+
+namespace cagebake {
+
+// Provisional defaults (docs/harmonic.md "Adaptive bake"): not yet chosen by accuracy per unknown.
+struct AdaptiveBakeOptions {
+  int levels = 4;             // >= 2 (1 is the uniform bake: call bakeHarmonicFile)
+  int bandWidth = 4;          // fine voxels of level 0 around every boundary cell, >= 2
+  bool grading = true;        // graded demand toward re-entrant edges (cell size ~ r^(1 - mu))
+  double gradeVoxels = 4.0;   // c of gradedSegmentDemand: level l at >= c 4^l fine voxels
+  double gradeMu = 0.5;
+  double reentrantDegrees = 210.0;  // interior dihedral above which an edge is re-entrant
+};
+
+// Checks the adaptive options: Error(Usage, "--levels" | "--band", ...).
+void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& adaptive);
+
+// Bakes `cage` adaptively and writes `output` (version 2) atomically. Same options, errors and
+// exit codes as bakeHarmonicFile (Resources when the estimate is over options.maxMemoryBytes,
+// before the solver's hierarchy is allocated; CheckFailed for a lane that misses its residual
+// or weights that miss the accuracy check, unless allowInexact), plus checkAdaptiveBakeOptions.
+// result.write.metadata is the file's; result.write.bake.stats.unknowns the composite unknowns;
+// the solver JSON has an "adaptive" object (levels, per-level counts, phase seconds).
+HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& options, const AdaptiveBakeOptions& adaptive);
+
+}  // namespace cagebake

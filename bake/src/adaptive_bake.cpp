@@ -1,0 +1,512 @@
+// The adaptive bake pipeline (adaptive_bake.h).
+#include "cagebake/bake/adaptive_bake.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "adaptive_layout.h"
+#include "cagebake/bake/cage_sdf.h"
+#include "cagebake/bake/cage_voxelizer.h"
+#include "cagebake/bake/harmonic_bake.h"
+#include "cagebake/bake/laplace_system.h"
+#include "cagebake/bake/surface_cells.h"
+#include "cagebake/grids/adaptive_bake_file_vdb.h"
+#include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/byte_size.h"
+#include "cagebake/grids/error.h"
+#include "composite_mgpcg.h"
+#include "composite_prolongation.h"
+#include "composite_system.h"
+
+namespace cagebake {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr double kProcessBytes = 48.0 * 1024 * 1024;  // as bake_pipeline.cpp
+
+// Where a stored value of a level comes from: a composite node (Free, Hanging, Dirichlet: the
+// solve) or, for level 0's exterior samples, a valued sample of the band plan.
+struct StoredSource {
+  std::int32_t node = -1;    // composite node, -1 for a band-only sample
+  std::int32_t valued = -1;  // valued index for Outside nodes and band samples, else -1
+};
+
+// Everything the block loop reads, built once.
+struct AdaptivePlan {
+  BakeDomain domain;
+  CageVoxelization vox;
+  harmonic::LaplaceSystem uniform;  // level 0's rows near the cage, for the band planner only
+  harmonic::ValuedSamples valued;   // the uniform bake's valued samples and band recipes
+  harmonic::AdaptiveLayout layout;
+  harmonic::CompositeSystem system;
+  harmonic::CompositeHierarchy hierarchy;
+  std::vector<std::vector<StoredSource>> sources;  // [level][stored]
+  std::vector<AdaptiveBakeLevel> levels;           // nodes and leaves; values filled by the blocks
+  std::vector<std::int32_t> nodeOfValued;          // per valued Unknown/Dirichlet sample: its node, or -1
+  double secondsLayout = 0, secondsComposite = 0, secondsHierarchy = 0, secondsPlanBand = 0;
+};
+
+// Re-entrant edges in fine index coordinates, graded demand boxes (adaptive_layout.h).
+std::vector<harmonic::LevelDemand> reentrantDemand(const Cage& cage, const BakeDomain& d, const AdaptiveBakeOptions& a) {
+  if (!a.grading) return {};
+  std::vector<std::array<std::array<double, 3>, 2>> segments;
+  for (const Segment& s : reentrantEdges(cage, a.reentrantDegrees)) {
+    const Vec3 p = d.toIndex(s.a), q = d.toIndex(s.b);
+    segments.push_back({std::array<double, 3>{p.x, p.y, p.z}, std::array<double, 3>{q.x, q.y, q.z}});
+  }
+  if (segments.empty()) return {};
+  return harmonic::gradedSegmentDemand(segments, a.gradeVoxels, a.gradeMu, a.levels);
+}
+
+std::int32_t valuedIndexOf(const harmonic::ValuedSamples& v, std::int64_t sample) {
+  const auto it = std::lower_bound(v.samples.begin(), v.samples.end(), sample);
+  return it != v.samples.end() && *it == sample ? std::int32_t(it - v.samples.begin()) : -1;
+}
+
+// Level l's stored nodes (composite `stored`), and at level 0 also the band samples, in flat order.
+void buildStoredTables(AdaptivePlan& p, const std::string& cageName) {
+  const int L = p.layout.levels();
+  p.sources.assign(std::size_t(L), {});
+  p.levels.assign(std::size_t(L), {});
+  const auto& dom = p.domain;
+  std::vector<std::int64_t> bandSamples;
+  for (std::size_t i = 0; i < p.valued.size(); ++i)
+    if (p.valued.kind[i] == harmonic::ValuedKind::Band) bandSamples.push_back(p.valued.samples[i]);
+  std::size_t nextBand = 0;
+  auto addBand = [&](std::int64_t s) {
+    std::int32_t i, j, k;
+    dom.coordinates(s, i, j, k);
+    p.levels[0].nodes.push_back({i, j, k});
+    p.sources[0].push_back({-1, valuedIndexOf(p.valued, s)});
+  };
+  for (const harmonic::StoredNode& sn : p.system.stored) {
+    const std::size_t l = std::size_t(sn.level);
+    StoredSource src{sn.node, -1};
+    if (l == 0) {
+      const std::int64_t s = dom.flatIndex(sn.i, sn.j, sn.k);
+      while (nextBand < bandSamples.size() && bandSamples[nextBand] < s) addBand(bandSamples[nextBand++]);
+      if (nextBand < bandSamples.size() && bandSamples[nextBand] == s) ++nextBand;
+      if (p.system.kind[std::size_t(sn.node)] == harmonic::NodeKind::Outside) {
+        src.valued = valuedIndexOf(p.valued, s);
+        if (src.valued < 0)
+          throw Error(ExitCode::Internal, cageName,
+                      "internal error: a level-0 leaf corner outside the cage has no exterior band value (a bug: please "
+                      "report it with the cage)");
+      }
+    }
+    p.levels[l].nodes.push_back({sn.i, sn.j, sn.k});
+    p.sources[l].push_back(src);
+  }
+  while (nextBand < bandSamples.size()) addBand(bandSamples[nextBand++]);
+  for (int l = 0; l < L; ++l)
+    for (std::uint64_t key : p.layout.leaves[std::size_t(l)].keys)
+      p.levels[std::size_t(l)].leaves.push_back({harmonic::keyX(key), harmonic::keyY(key), harmonic::keyZ(key)});
+}
+
+// The composite node at each valued interior sample (the band recipes read only those near the
+// cage, all level-0 nodes; a sample inside a coarse leaf has none and reads NaN, which the
+// writer's finiteness check would catch).
+void mapValuedToNodes(AdaptivePlan& p) {
+  p.nodeOfValued.assign(p.valued.size(), -1);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.valued.size(), 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      if (p.valued.kind[v] == harmonic::ValuedKind::Band) continue;
+      std::int32_t i, j, k;
+      p.domain.coordinates(p.valued.samples[v], i, j, k);
+      p.nodeOfValued[v] = p.system.nodes.find(i, j, k);
+    }
+  });
+}
+
+AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
+                          const AdaptiveBakeOptions& a, HarmonicBakeStats& stats) {
+  AdaptivePlan p;
+  p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
+  auto t0 = Clock::now();
+  p.vox = voxelizeCage(cage, p.domain, bo.tinyTheta);
+  stats.secondsVoxelize = secondsSince(t0);
+  t0 = Clock::now();
+  p.uniform = harmonic::buildLaplaceSystem(p.vox.system);
+  {
+    const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, p.domain);
+    const std::vector<harmonic::WallCut> walls = wallCuts(p.vox, cage);
+    p.valued = harmonic::planValuedSamples(p.uniform, p.vox.system.cuts, 2, &clipped, &walls);
+  }
+  p.secondsPlanBand = secondsSince(t0);
+  t0 = Clock::now();
+  harmonic::AdaptiveLayoutOptions lo;
+  lo.maxLevels = a.levels;
+  lo.bandWidth = a.bandWidth;
+  lo.demand = reentrantDemand(cage, p.domain, a);
+  p.layout = harmonic::buildAdaptiveLayout(p.vox.system, lo);
+  p.secondsLayout = secondsSince(t0);
+  t0 = Clock::now();
+  p.system = harmonic::buildCompositeSystem(p.vox.system, p.layout);
+  p.secondsComposite = secondsSince(t0);
+  t0 = Clock::now();
+  p.hierarchy = harmonic::buildCompositeHierarchy(p.system, p.layout);
+  p.secondsHierarchy = secondsSince(t0);
+  // The classes and cuts are not needed any more (the band plan and the system hold theirs).
+  std::vector<harmonic::Cut>().swap(p.vox.system.cuts);
+  std::vector<harmonic::SampleClass>().swap(p.vox.system.classes);
+  buildStoredTables(p, cageName);
+  mapValuedToNodes(p);
+  stats.samples = p.domain.sampleCount();
+  stats.insideSamples = p.vox.insideSamples;
+  stats.repairedSegments = p.vox.repairedSegments;
+  stats.crossings = p.vox.boundaryValues.rows();
+  stats.unknowns = p.system.unknownCount;
+  stats.dirichletSamples = std::int64_t(p.system.dirichlet.size());
+  stats.cuts = p.system.cutCount;
+  stats.bandSamples = p.valued.bandSamples;
+  stats.unresolvedBand = p.valued.unresolvedBand;
+  stats.averagedBand = p.valued.averagedBand;
+  stats.thinGhostBand = p.valued.thinGhostBand;
+  stats.wallBand = p.valued.wallBand;
+  stats.planeBand = p.valued.planeBand;
+  return p;
+}
+
+// Memory before the solver's hierarchy and the block buffers exist: what the plan holds (measured
+// by its arrays), the solver (CompositeMgpcg::estimateBytes), the block buffers and the stored
+// values (floats, vertex-major), the output grids (estimateBakeGridBytes: an upper bound, the
+// adaptive grids hold fewer leaves). Widest block of 16, 8, 4, 1 that fits; 0 if none.
+double planBytes(const AdaptivePlan& p) {
+  double bytes = double(p.domain.sampleCount()) * (4 + 1 + 7);  // unknownOfSample, classes, band mask
+  bytes += double(p.uniform.unknownCount) * 48 + double(p.valued.size()) * 40;
+  bytes += double(p.system.nodes.size()) * 40 + double(p.system.matrix.value.size()) * 12;
+  for (const auto& P : p.hierarchy.prolongation) bytes += double(P.value.size()) * 12 + double(P.rows) * 8;
+  bytes += double(p.system.matrix.value.size()) * 12;  // the hierarchy's copy of A_0
+  return bytes;
+}
+
+double blockBytes(const AdaptivePlan& p, int lanes, std::size_t vertices) {
+  std::size_t stored = 0;
+  for (const auto& l : p.levels) stored += l.nodes.size();
+  double bytes = double(harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, lanes));
+  bytes += double(p.system.unknownCount) * lanes * 16;           // b, x
+  bytes += double(p.system.nodes.size()) * lanes * 8;            // node values
+  bytes += double(p.valued.size()) * (lanes * 16 + 32);          // band x and out, sums
+  bytes += double(stored) * (double(vertices) * 4 + 32);          // stored floats, sums
+  return bytes;
+}
+
+int lanesWithin(const AdaptivePlan& p, const Cage& cage, int requested, double fixed, double limit, double& estimate) {
+  for (int lanes : {16, 8, 4, 1}) {
+    if (lanes > requested && lanes != 1) continue;
+    estimate = fixed + blockBytes(p, lanes, cage.vertexCount());
+    if (estimate <= limit) return lanes;
+  }
+  return 0;
+}
+
+// Per-lane running sums for the a-posteriori checks (about the bounding-box centre, as v1).
+struct CheckSums {
+  std::vector<std::vector<double>> unity, linear;  // [level][stored], [level][3 stored]
+};
+
+// One block's values into the level tables (floats) and the check sums.
+void storeBlock(AdaptivePlan& p, const Cage& cage, int first, int lanes, const double* nodeValues, const double* band,
+                CheckSums& sums) {
+  const std::size_t V = cage.vertexCount();
+  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
+  for (std::size_t l = 0; l < p.levels.size(); ++l) {
+    AdaptiveBakeLevel& level = p.levels[l];
+    const std::size_t n = level.nodes.size();
+    if (level.values.empty()) level.values.assign(V * n, 0.0f);
+    const auto& src = p.sources[l];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t s = r.begin(); s != r.end(); ++s) {
+        const bool fromBand = src[s].valued >= 0;
+        const double* w = fromBand ? band + std::size_t(src[s].valued) * std::size_t(lanes)
+                                   : nodeValues + std::size_t(src[s].node) * std::size_t(lanes);
+        for (int c = 0; c < lanes; ++c) {
+          level.values[std::size_t(first + c) * n + s] = float(w[c]);
+          if (fromBand) continue;
+          const Vec3 v = cage.vertices[std::size_t(first + c)] - centre;
+          sums.unity[l][s] += w[c];
+          sums.linear[l][3 * s] += w[c] * v.x;
+          sums.linear[l][3 * s + 1] += w[c] * v.y;
+          sums.linear[l][3 * s + 2] += w[c] * v.z;
+        }
+      }
+    });
+  }
+}
+
+void finishChecks(const AdaptivePlan& p, const Cage& cage, const CheckSums& sums, HarmonicBakeStats& stats) {
+  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
+  double unity = 0.0, linear = 0.0;
+  for (std::size_t l = 0; l < p.levels.size(); ++l) {
+    const double h = p.domain.voxelSize * double(1 << l);
+    for (std::size_t s = 0; s < p.levels[l].nodes.size(); ++s) {
+      if (p.sources[l][s].valued >= 0) continue;
+      const auto& c = p.levels[l].nodes[s];
+      const Vec3 x = p.domain.origin + h * Vec3(c[0], c[1], c[2]) - centre;
+      unity = std::max(unity, std::fabs(sums.unity[l][s] - 1.0));
+      linear = std::max(linear, norm(Vec3(sums.linear[l][3 * s], sums.linear[l][3 * s + 1], sums.linear[l][3 * s + 2]) - x));
+    }
+  }
+  stats.maxUnityError = unity;
+  stats.maxLinearError = linear;
+}
+
+// The band's values for a block: valued samples inside the cage read the composite node values
+// (band recipes only read those near the cage), then the uniform bake's recipes.
+void evaluateBand(const AdaptivePlan& p, const harmonic::ValuedSamples& remapped, const double* nodeValues, int first,
+                  int lanes, std::vector<double>& bandX, std::vector<double>& band) {
+  const std::size_t n = p.valued.size(), L = std::size_t(lanes);
+  bandX.assign(n * L, std::numeric_limits<double>::quiet_NaN());
+  band.assign(n * L, 0.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      const std::int32_t node = p.nodeOfValued[v];
+      if (node >= 0 && p.valued.kind[v] == harmonic::ValuedKind::Unknown)
+        std::copy(nodeValues + std::size_t(node) * L, nodeValues + std::size_t(node + 1) * L, bandX.data() + v * L);
+    }
+  });
+  remapped.evaluate(p.uniform, p.vox.boundaryValues, first, lanes, bandX.data(), band.data());
+}
+
+// The band plan with every Unknown sample's source its own valued index (bandX is per valued sample).
+harmonic::ValuedSamples remapValued(const harmonic::ValuedSamples& v) {
+  harmonic::ValuedSamples r = v;
+  for (std::size_t i = 0; i < r.size(); ++i)
+    if (r.kind[i] == harmonic::ValuedKind::Unknown) r.source[i] = std::int32_t(i);
+  return r;
+}
+
+struct SolveResult {
+  std::vector<harmonic::LaneReport> reports;
+  std::vector<BakeBlock> blocks;
+  int maxIterations = 0;
+  double maxResidual = 0.0, secondsSetup = 0.0;
+  int mgLevels = 0;
+};
+
+SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOptions& bo, int laneWidth,
+                        HarmonicBakeStats& stats) {
+  SolveResult out;
+  harmonic::CompositeMgpcgOptions mo;
+  mo.tolerance = bo.tolerance * bo.residualFactor;
+  mo.maxIterations = bo.maxIterations;
+  auto t0 = Clock::now();
+  const harmonic::CompositeMgpcg solver(p.hierarchy, mo);
+  out.secondsSetup = secondsSince(t0);
+  out.mgLevels = solver.levelCount();
+  const harmonic::ValuedSamples remapped = remapValued(p.valued);
+  const int vertices = int(cage.vertexCount());
+  std::vector<double> b(std::size_t(p.system.unknownCount) * laneWidth), x(b.size());
+  std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * laneWidth), bandX, band;
+  CheckSums sums;
+  for (const auto& l : p.levels) {
+    sums.unity.emplace_back(l.nodes.size(), 0.0);
+    sums.linear.emplace_back(3 * l.nodes.size(), 0.0);
+  }
+  out.reports.resize(std::size_t(vertices));
+  for (int first = 0; first < vertices; first += laneWidth) {
+    const int lanes = std::min(laneWidth, vertices - first);
+    t0 = Clock::now();
+    p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
+    const harmonic::SolveReport report = solver.solve(b.data(), x.data(), lanes);
+    const double blockSeconds = secondsSince(t0);
+    stats.secondsSolve += blockSeconds;
+    t0 = Clock::now();
+    p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
+    evaluateBand(p, remapped, nodeValues.data(), first, lanes, bandX, band);
+    storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
+    stats.secondsBand += secondsSince(t0);
+    for (int l = 0; l < lanes; ++l) {
+      out.reports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
+      out.maxResidual = std::max(out.maxResidual, report.lanes[std::size_t(l)].residual);
+    }
+    out.blocks.push_back({first, lanes, report.iterations, blockSeconds});
+    out.maxIterations = std::max(out.maxIterations, report.iterations);
+    if (bo.progress) bo.progress(first + lanes, vertices, report.iterations);
+    if (bo.interrupter && bo.interrupter->wasInterrupted(int(100.0 * (first + lanes) / vertices)))
+      throw Cancelled("bake cancelled");
+  }
+  finishChecks(p, cage, sums, stats);
+  return out;
+}
+
+// The "adaptive" object of the solver JSON.
+nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOptions& a, const SolveResult& s,
+                                    std::size_t hierarchyUnknowns) {
+  nlohmann::ordered_json j;
+  j["levels"] = a.levels;
+  j["band"] = a.bandWidth;
+  j["grading"] = a.grading;
+  j["grade_voxels"] = a.gradeVoxels;
+  j["uniform_unknowns"] = p.uniform.unknownCount;
+  j["composite_unknowns"] = p.system.unknownCount;
+  j["hanging_nodes"] = {{"edge", p.system.edgeHangingNodes()}, {"face", p.system.faceHangingNodes()}};
+  nlohmann::ordered_json leaves = nlohmann::ordered_json::array(), stored = nlohmann::ordered_json::array(),
+                         mg = nlohmann::ordered_json::array();
+  for (std::size_t l = 0; l < p.levels.size(); ++l) {
+    leaves.push_back(p.levels[l].leaves.size());
+    stored.push_back(p.levels[l].nodes.size());
+  }
+  mg.push_back(p.hierarchy.matrix.rows);
+  for (const auto& P : p.hierarchy.prolongation) mg.push_back(P.cols);
+  j["leaves_per_level"] = std::move(leaves);
+  j["stored_per_level"] = std::move(stored);
+  j["mg_unknowns"] = std::move(mg);
+  j["mg_levels_used"] = s.mgLevels;
+  (void)hierarchyUnknowns;
+  j["seconds"] = {{"band_plan", p.secondsPlanBand}, {"layout", p.secondsLayout}, {"composite", p.secondsComposite},
+                  {"hierarchy", p.secondsHierarchy}, {"solver_setup", s.secondsSetup}};
+  return j;
+}
+
+// The uniform bake's checks (bake_writer.cpp): a lane that missed its residual, weights that
+// miss |sum w - 1| <= tolerance or linear precision <= 10 tolerance x diagonal.
+void checkSolution(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o, const HarmonicBake& bake,
+                   double target, BakeWriteResult& w) {
+  int worst = -1;
+  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
+    if (!bake.vertexReports[v].converged &&
+        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
+      worst = int(v);
+  if (worst >= 0) {
+    const auto& r = bake.vertexReports[std::size_t(worst)];
+    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations (target {:.3g})",
+                                            worst, r.residual, r.iterations, target);
+    if (!o.allowInexact)
+      throw Error(ExitCode::CheckFailed, cageName, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
+    w.inexactMessage = message;
+  }
+  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
+  if (!(bake.stats.maxUnityError <= o.tolerance && linearRelative <= 10.0 * o.tolerance)) {
+    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
+                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
+                                            bake.stats.maxUnityError, o.tolerance, linearRelative, 10.0 * o.tolerance);
+    if (!o.allowInexact)
+      throw Error(ExitCode::CheckFailed, cageName, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+    w.inexactMessage += (w.inexactMessage.empty() ? "" : "; ") + message;
+  }
+}
+
+HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
+                                      const HarmonicFileOptions& o, const AdaptiveBakeOptions& a, AdaptivePlan& p,
+                                      const SolveResult& solved, HarmonicFileResult& result) {
+  BakeWriteResult& w = result.write;
+  const HarmonicBake& bake = w.bake;
+  const double target = o.tolerance * HarmonicBakeOptions{}.residualFactor;
+  checkSolution(cage, cageName, o, bake, target, w);
+  if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
+  BakeMetadata& meta = w.metadata;
+  BakeGridLayout& layout = meta.layout;
+  layout.resolution = p.domain.resolution;
+  layout.margin = p.domain.margin;
+  layout.voxelSize = p.domain.voxelSize;
+  layout.origin = p.domain.origin;
+  layout.dims = p.domain.dims;
+  auto t0 = Clock::now();
+  auto sdf = makeCageSignedDistance(cage, layout, p.valued, w.signFixes);
+  w.secondsSdf = secondsSince(t0);
+  meta.toolVersion = o.toolVersion;
+  meta.cageVertices = cage.vertices;
+  meta.cageTriangles = cage.triangles;
+  meta.cageFingerprint = cageFingerprint(cage);
+  meta.tolerance = o.tolerance;
+  meta.residualTarget = target;
+  meta.tinyTheta = HarmonicBakeOptions{}.tinyTheta;
+  meta.pruneTolerance = o.prune;
+  meta.maxResidual = bake.stats.maxResidual;
+  meta.maxIterations = bake.stats.maxIterations;
+  meta.maxUnityError = bake.stats.maxUnityError;
+  meta.maxLinearError = bake.stats.maxLinearError;
+  nlohmann::ordered_json stats = nlohmann::ordered_json::parse(solverStatsJson(bake, w.signFixes));
+  stats["adaptive"] = adaptiveJson(p, a, solved, 0);
+  meta.statsJson = stats.dump();
+  t0 = Clock::now();
+  writeAdaptiveBakeFile(output, meta, p.levels, sdf, o.prune);
+  w.secondsWrite = secondsSince(t0);
+  return result;
+}
+
+}  // namespace
+
+void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
+  if (a.levels < 2 || a.levels > 16)
+    throw Error(ExitCode::Usage, "--levels", "must be in [1, 16] (1: the uniform bake), got " + std::to_string(a.levels));
+  if (a.bandWidth < 2 || a.bandWidth > 64)
+    throw Error(ExitCode::Usage, "--band", "must be in [2, 64] fine voxels, got " + std::to_string(a.bandWidth));
+}
+
+HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& a) {
+  checkHarmonicFileOptions(output, o);
+  checkAdaptiveBakeOptions(a);
+  checkOutputWritable(output, {cageName});
+  initializeOpenVdb();
+  HarmonicBakeOptions bo;
+  bo.resolution = o.resolution;
+  bo.tolerance = o.tolerance;
+  bo.maxIterations = o.maxIterations;
+  bo.progress = o.progress;
+  bo.interrupter = o.interrupter;
+  HarmonicFileResult result;
+  BakeWriteResult& w = result.write;
+  HarmonicBake& bake = w.bake;
+  const BakeDomain domain = makeBakeDomain(cage, bo.resolution, bo.margin);
+  if (!(domain.voxelSize >= kMinBakeVoxelSize))
+    throw Error(ExitCode::DataError, cageName,
+                fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
+                            "cage is too small)",
+                            domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
+                "scale the cage up (and the model with it) or lower --resolution");
+  const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
+  // Refuse before the dense voxelisation when its part alone is over the limit.
+  const double early = double(estimateVoxelizationBytes(cage, domain)) + double(domain.sampleCount()) * 12 + kProcessBytes;
+  if (early > limit)
+    throw Error(ExitCode::Resources, cageName,
+                "an adaptive bake at resolution " + std::to_string(o.resolution) + " needs about " + formatBytes(early) +
+                    " for its voxelisation alone, over the limit of " + formatBytes(limit),
+                "lower --resolution or raise --max-memory");
+  AdaptivePlan p = planAdaptive(cage, cageName, bo, a, bake.stats);
+  bake.domain = p.domain;
+  if (p.system.unknownCount == 0 && p.system.dirichlet.empty())
+    throw Error(ExitCode::DataError, cageName,
+                fmt::format("no grid sample lies inside the cage at resolution {} (it is thinner than a voxel, {:.3g} "
+                            "world units, everywhere)",
+                            domain.resolution, domain.voxelSize),
+                "raise --resolution");
+  const double fixed = planBytes(p) + double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;
+  double estimate = 0.0;
+  const int lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, limit, estimate);
+  if (lanes == 0)
+    throw Error(ExitCode::Resources, cageName,
+                "an adaptive bake at resolution " + std::to_string(o.resolution) + " (" +
+                    std::to_string(p.system.unknownCount) + " unknowns over " + std::to_string(a.levels) +
+                    " levels) needs about " + formatBytes(estimate) + " even solving one cage vertex at a time, over the limit of " +
+                    formatBytes(limit),
+                "lower --resolution or raise --max-memory");
+  result.blockLanes = lanes;
+  result.edgeRefinement = a.grading ? "graded" : "off";
+  result.estimatedBytes = estimate;
+  bake.stats.estimatedBytes = std::size_t(estimate);
+  bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;
+  const SolveResult solved = solveBlocks(p, cage, bo, lanes, bake.stats);
+  bake.stats.secondsSystem += solved.secondsSetup;
+  bake.vertexReports = solved.reports;
+  bake.blocks = solved.blocks;
+  bake.stats.maxIterations = solved.maxIterations;
+  bake.stats.maxResidual = solved.maxResidual;
+  bake.stats.levels = solved.mgLevels;
+  return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, result);
+}
+
+}  // namespace cagebake
