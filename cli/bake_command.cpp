@@ -87,6 +87,7 @@ int runBake(const BakeOptions& o) {
                        {"buffers", bake.stats.secondsBuffers}, {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand}, {"refine", bake.stats.secondsRefine},
                        {"grids", result.secondsGrids},
                        {"sdf", result.secondsSdf},               {"write", result.secondsWrite}};
+  for (const auto& [phase, seconds] : baked.phaseSeconds) solver["seconds"][phase] = seconds;
   const BakeMetadata& meta = result.metadata;
 
   say(o.common, "baked " + std::to_string(cage.vertexCount()) + " harmonic coordinates on " +

@@ -365,9 +365,8 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   j["mg_unknowns"] = std::move(mg);
   j["mg_levels_used"] = s.mgLevels;
   (void)hierarchyUnknowns;
-  j["seconds"] = {{"band_plan", p.secondsPlanBand}, {"layout", p.secondsLayout}, {"composite", p.secondsComposite},
-                  {"hierarchy", p.secondsHierarchy}, {"solver_setup", s.secondsSetup}};
-  return j;
+  (void)s;
+  return j;  // no seconds: the file must be the same bytes on every run (they go to phaseSeconds)
 }
 
 // The uniform bake's checks (bake_writer.cpp): a lane that missed its residual, weights that
@@ -506,6 +505,9 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   bake.stats.maxIterations = solved.maxIterations;
   bake.stats.maxResidual = solved.maxResidual;
   bake.stats.levels = solved.mgLevels;
+  result.phaseSeconds = {{"band_plan", p.secondsPlanBand},   {"layout", p.secondsLayout},
+                         {"composite", p.secondsComposite}, {"hierarchy", p.secondsHierarchy},
+                         {"solver_setup", solved.secondsSetup}};
   return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, result);
 }
 

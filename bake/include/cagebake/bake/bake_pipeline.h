@@ -13,6 +13,8 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/interrupter.h"
@@ -44,6 +46,9 @@ struct HarmonicFileResult {
   std::string edgeRefinement;   // "on", "off" or "dropped for memory"
   double estimatedBytes = 0.0;  // the plan's estimate of the process's peak
   std::vector<std::string> warnings;  // for the cage: refined patch failed, written though inexact
+  // Phases the uniform bake's statistics do not name (the adaptive bake's layout, composite
+  // system, hierarchy, solver setup), seconds; empty for the uniform bake. Not in the file.
+  std::vector<std::pair<std::string, double>> phaseSeconds;
 };
 
 // Checks the options as the CLI does: Error(Usage, "--resolution" | "--tolerance" |

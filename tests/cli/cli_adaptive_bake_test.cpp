@@ -1,0 +1,132 @@
+// `cagebake bake --levels L` (adaptive, version 2) end to end on the unit cube at resolution 40:
+// the file opens with its levels, bind's weights keep the partition of unity and linear
+// precision, they agree with the uniform bake at the same resolution, the file is the same for
+// any thread count, and --levels 1 is the uniform bake.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "cagebake/grids/weights_file.h"
+#include "cli_fixtures.h"
+
+namespace cagebake_cli_test {
+namespace {
+
+constexpr int kResolution = 40;  // voxel 0.025; band 4 leaves a 32^3 core for levels 1 and 2
+// Measured max |w_adaptive - w_uniform| at 400 points (docs/harmonic.md "Adaptive bake"), x2.
+constexpr double kAdaptiveVsUniform = 5e-3;  // measured 2.49e-3
+
+class CliAdaptiveBake : public CliTest {
+ protected:
+  std::string bake(const std::string& name, const std::vector<std::string>& extra) {
+    const std::string out = path(name);
+    std::vector<std::string> args = {"bake", cubeCage(), "-o", out, "--resolution", std::to_string(kResolution), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exitCode, 0) << r.describe();
+    return out;
+  }
+  // Dense weights (points x 8) of `points` bound to `file`.
+  std::vector<std::vector<double>> bind(const std::string& file, const std::vector<Point>& points, const std::string& tag) {
+    const std::string model = input(tag + ".xyz", xyzText(points));
+    const RunResult r = run({"bind", file, model, "-o", path(tag + ".cbw"), "--quiet"});
+    EXPECT_EQ(r.exitCode, 0) << r.describe();
+    const cagebake::BoundWeights w = cagebake::readWeightsFile(path(tag + ".cbw"));
+    std::vector<std::vector<double>> dense(points.size(), std::vector<double>(8, 0.0));
+    for (std::size_t p = 0; p < points.size() && p < w.vertexWeights.rows(); ++p)
+      for (auto k = w.vertexWeights.offsets[p]; k < w.vertexWeights.offsets[p + 1]; ++k)
+        dense[p][w.vertexWeights.columns[k]] = w.vertexWeights.values[k];
+    return dense;
+  }
+  // Quasi-random points in [lo, 1 - lo]^3 (deterministic).
+  static std::vector<Point> points(double lo, int n) {
+    std::vector<Point> out;
+    for (int i = 0; i < n; ++i) {
+      const double t[3] = {std::fmod(0.5 + i * 0.6180339887, 1.0), std::fmod(0.5 + i * 0.4142135623, 1.0),
+                           std::fmod(0.5 + i * 0.7320508075, 1.0)};
+      out.push_back({lo + t[0] * (1 - 2 * lo), lo + t[1] * (1 - 2 * lo), lo + t[2] * (1 - 2 * lo)});
+    }
+    return out;
+  }
+};
+
+TEST_F(CliAdaptiveBake, OpensWithLevelsAndBindsWithTheBakesGuarantees) {
+  const std::string file = bake("a3.vdb", {"--levels", "3"});
+  const RunResult info = run({"info", file, "--json"});
+  ASSERT_EQ(info.exitCode, 0) << info.describe();
+  const nlohmann::json j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["format_version"], 2);
+  ASSERT_EQ(j["levels"], 3);
+  // The cube's core is coarse: every level stores nodes and leaves.
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(j["level_samples"][k]["samples"].get<long>(), 0) << "level " << k;
+    EXPECT_GT(j["level_samples"][k]["leaf_cells"].get<long>(), 0) << "level " << k;
+  }
+  // Everywhere inside (from half a voxel off the faces), across the level interfaces.
+  const std::vector<Point> pts = points(0.0125, 400);
+  const auto w = bind(file, pts, "in");
+  // Linear precision against the cube's own vertices (unitCube(), the cage baked).
+  const std::vector<Point> vertices = unitCube().vertices;
+  ASSERT_EQ(vertices.size(), 8u);
+  double unity = 0.0, linear = 0.0, minWeight = 1.0;
+  for (std::size_t p = 0; p < pts.size(); ++p) {
+    double s = 0.0, x[3] = {0, 0, 0};
+    for (int v = 0; v < 8; ++v) {
+      s += w[p][v];
+      for (int k = 0; k < 3; ++k) x[k] += w[p][v] * vertices[std::size_t(v)][k];
+      minWeight = std::min(minWeight, w[p][v]);
+    }
+    unity = std::max(unity, std::fabs(s - 1.0));
+    linear = std::max(linear, std::sqrt((x[0] - pts[p][0]) * (x[0] - pts[p][0]) + (x[1] - pts[p][1]) * (x[1] - pts[p][1]) +
+                                        (x[2] - pts[p][2]) * (x[2] - pts[p][2])));
+  }
+  EXPECT_LE(unity, 1e-6);
+  EXPECT_LE(linear, 1e-5 * std::sqrt(3.0));
+  // Away from the surface (>= 2 voxels) no weight is negative beyond float rounding.
+  const auto deep = bind(file, points(0.05, 200), "deep");
+  for (const auto& row : deep)
+    for (double x : row) EXPECT_GE(x, -1e-7);
+  std::printf("adaptive cube %d, 3 levels: max |sum w - 1| %.3g, linear %.3g, min w %.3g\n", kResolution, unity, linear,
+              minWeight);
+}
+
+// The composite solution against the uniform one at the same finest voxel: coarser cells in the
+// core change the discretisation error (O(h_l^2) there), so the weights differ by about the
+// uniform bake's own error at the coarse spacing; the bound is the measured difference with a
+// 2x margin (docs/harmonic.md "Adaptive bake").
+TEST_F(CliAdaptiveBake, AgreesWithTheUniformBake) {
+  const std::string adaptive = bake("a3.vdb", {"--levels", "3"});
+  const std::string uniform = bake("u.vdb", {});
+  const std::vector<Point> pts = points(0.0125, 400);
+  const auto wa = bind(adaptive, pts, "a"), wu = bind(uniform, pts, "u");
+  double worst = 0.0;
+  for (std::size_t p = 0; p < pts.size(); ++p)
+    for (int v = 0; v < 8; ++v) worst = std::max(worst, std::fabs(wa[p][v] - wu[p][v]));
+  std::printf("adaptive (3 levels) vs uniform at %d: max |w_a - w_u| = %.3g\n", kResolution, worst);
+  EXPECT_LE(worst, kAdaptiveVsUniform);
+}
+
+TEST_F(CliAdaptiveBake, SameFileForAnyThreadCount) {
+  const std::string one = bake("t1.vdb", {"--levels", "3", "--threads", "1"});
+  const std::string two = bake("t2.vdb", {"--levels", "3", "--threads", "2"});
+  EXPECT_TRUE(readFile(one) == readFile(two)) << "the files differ";
+}
+
+TEST_F(CliAdaptiveBake, LevelsOneIsTheUniformBake) {
+  const std::string plain = bake("plain.vdb", {});
+  const std::string one = bake("one.vdb", {"--levels", "1"});
+  EXPECT_TRUE(readFile(plain) == readFile(one)) << "the files differ";
+  const RunResult info = run({"info", one, "--json"});
+  EXPECT_EQ(nlohmann::json::parse(info.out)["format_version"], 1);
+}
+
+TEST_F(CliAdaptiveBake, BadLevelsOrBandIsAUsageError) {
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "0"}), 64, "--levels", {"must be in [1, 16]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--band", "1"}), 64, "--band",
+              {"must be in [2, 64]"});
+  EXPECT_FALSE(fileExists(path("x.vdb")));
+}
+
+}  // namespace
+}  // namespace cagebake_cli_test
