@@ -54,7 +54,10 @@ struct AdaptivePlan {
   std::vector<std::vector<StoredSource>> sources;  // [level][stored]
   std::vector<AdaptiveBakeLevel> levels;           // nodes and leaves; values filled by the blocks
   std::vector<std::int32_t> nodeOfValued;          // per valued Unknown/Dirichlet sample: its node, or -1
-  double secondsLayout = 0, secondsComposite = 0, secondsHierarchy = 0, secondsPlanBand = 0;
+  openvdb::FloatGrid::Ptr sdf;  // cage.sdf, made from the full band plan
+  SignFixes signFixes;
+  std::int64_t uniformUnknowns = 0;
+  double secondsLayout = 0, secondsComposite = 0, secondsHierarchy = 0, secondsPlanBand = 0, secondsSdf = 0;
 };
 
 // Re-entrant edges in fine index coordinates, graded demand boxes (adaptive_layout.h).
@@ -129,6 +132,70 @@ void mapValuedToNodes(AdaptivePlan& p) {
   });
 }
 
+// The band plan restricted to what the band's values need: its Band samples and the samples
+// their recipes read (near the cage), renumbered; Unknown samples' source becomes their own
+// index (evaluateBand fills x per valued sample). Keeps the block buffers O(surface), not
+// O(volume) as the full plan (every interior sample) would.
+harmonic::ValuedSamples compactBand(const harmonic::ValuedSamples& v) {
+  using RK = harmonic::ValuedSamples::RecipeKind;
+  std::vector<std::int32_t> index(v.size(), -1);
+  auto mark = [&](std::int32_t i) {
+    if (i >= 0) index[std::size_t(i)] = 0;
+  };
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (v.kind[i] == harmonic::ValuedKind::Band) index[i] = 0;
+  for (const auto& rc : v.recipes)
+    for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+      if (rc.kind == RK::Ghost) mark(v.ghostTerms[std::size_t(t)].inside);
+      if (rc.kind == RK::Line || rc.kind == RK::Mean) {
+        mark(v.lineTerms[std::size_t(t)].near);
+        mark(v.lineTerms[std::size_t(t)].far);
+      }
+      if (rc.kind == RK::Plane) {
+        mark(v.planeTerms[std::size_t(t)].a);
+        mark(v.planeTerms[std::size_t(t)].b);
+        mark(v.planeTerms[std::size_t(t)].c);
+      }
+    }
+  harmonic::ValuedSamples r;
+  static_cast<harmonic::BandCounts&>(r) = static_cast<const harmonic::BandCounts&>(v);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (index[i] < 0) continue;
+    index[i] = std::int32_t(r.samples.size());
+    r.samples.push_back(v.samples[i]);
+    r.kind.push_back(v.kind[i]);
+    r.source.push_back(v.kind[i] == harmonic::ValuedKind::Unknown ? index[i] : v.source[i]);
+  }
+  auto at = [&](std::int32_t i) { return i < 0 ? i : index[std::size_t(i)]; };
+  r.recipes = v.recipes;
+  for (auto& rc : r.recipes) rc.target = at(rc.target);
+  r.ghostTerms = v.ghostTerms;
+  for (auto& g : r.ghostTerms) g.inside = at(g.inside);
+  r.lineTerms = v.lineTerms;
+  for (auto& l : r.lineTerms) {
+    l.near = at(l.near);
+    l.far = at(l.far);
+  }
+  r.planeTerms = v.planeTerms;
+  for (auto& q : r.planeTerms) {
+    q.a = at(q.a);
+    q.b = at(q.b);
+    q.c = at(q.c);
+  }
+  r.wallTerms = v.wallTerms;
+  return r;
+}
+
+BakeGridLayout gridLayoutOf(const BakeDomain& d) {
+  BakeGridLayout layout;
+  layout.resolution = d.resolution;
+  layout.margin = d.margin;
+  layout.voxelSize = d.voxelSize;
+  layout.origin = d.origin;
+  layout.dims = d.dims;
+  return layout;
+}
+
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
                           const AdaptiveBakeOptions& a, HarmonicBakeStats& stats) {
   AdaptivePlan p;
@@ -138,12 +205,21 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   stats.secondsVoxelize = secondsSince(t0);
   t0 = Clock::now();
   p.uniform = harmonic::buildLaplaceSystem(p.vox.system);
+  p.uniformUnknowns = p.uniform.unknownCount;
   {
     const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, p.domain);
     const std::vector<harmonic::WallCut> walls = wallCuts(p.vox, cage);
-    p.valued = harmonic::planValuedSamples(p.uniform, p.vox.system.cuts, 2, &clipped, &walls);
+    const harmonic::ValuedSamples full = harmonic::planValuedSamples(p.uniform, p.vox.system.cuts, 2, &clipped, &walls);
+    p.secondsPlanBand = secondsSince(t0);
+    // cage.sdf's sign fixes read the full plan (every interior sample), as version 1's.
+    t0 = Clock::now();
+    p.sdf = makeCageSignedDistance(cage, gridLayoutOf(p.domain), full, p.signFixes);
+    p.secondsSdf = secondsSince(t0);
+    t0 = Clock::now();
+    p.valued = compactBand(full);
   }
-  p.secondsPlanBand = secondsSince(t0);
+  p.uniform = harmonic::LaplaceSystem{};  // the band's evaluation does not read it
+  p.secondsPlanBand += secondsSince(t0);
   t0 = Clock::now();
   harmonic::AdaptiveLayoutOptions lo;
   lo.maxLevels = a.levels;
@@ -184,7 +260,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
 // adaptive grids hold fewer leaves). Widest block of 16, 8, 4, 1 that fits; 0 if none.
 double planBytes(const AdaptivePlan& p) {
   double bytes = double(p.domain.sampleCount()) * (4 + 1 + 7);  // unknownOfSample, classes, band mask
-  bytes += double(p.uniform.unknownCount) * 48 + double(p.valued.size()) * 40;
+  bytes += double(p.valued.size()) * 40;
   bytes += double(p.system.nodes.size()) * 40 + double(p.system.matrix.value.size()) * 12;
   for (const auto& P : p.hierarchy.prolongation) bytes += double(P.value.size()) * 12 + double(P.rows) * 8;
   bytes += double(p.system.matrix.value.size()) * 12;  // the hierarchy's copy of A_0
@@ -264,8 +340,8 @@ void finishChecks(const AdaptivePlan& p, const Cage& cage, const CheckSums& sums
 
 // The band's values for a block: valued samples inside the cage read the composite node values
 // (band recipes only read those near the cage), then the uniform bake's recipes.
-void evaluateBand(const AdaptivePlan& p, const harmonic::ValuedSamples& remapped, const double* nodeValues, int first,
-                  int lanes, std::vector<double>& bandX, std::vector<double>& band) {
+void evaluateBand(const AdaptivePlan& p, const double* nodeValues, int first, int lanes, std::vector<double>& bandX,
+                  std::vector<double>& band) {
   const std::size_t n = p.valued.size(), L = std::size_t(lanes);
   bandX.assign(n * L, std::numeric_limits<double>::quiet_NaN());
   band.assign(n * L, 0.0);
@@ -276,15 +352,7 @@ void evaluateBand(const AdaptivePlan& p, const harmonic::ValuedSamples& remapped
         std::copy(nodeValues + std::size_t(node) * L, nodeValues + std::size_t(node + 1) * L, bandX.data() + v * L);
     }
   });
-  remapped.evaluate(p.uniform, p.vox.boundaryValues, first, lanes, bandX.data(), band.data());
-}
-
-// The band plan with every Unknown sample's source its own valued index (bandX is per valued sample).
-harmonic::ValuedSamples remapValued(const harmonic::ValuedSamples& v) {
-  harmonic::ValuedSamples r = v;
-  for (std::size_t i = 0; i < r.size(); ++i)
-    if (r.kind[i] == harmonic::ValuedKind::Unknown) r.source[i] = std::int32_t(i);
-  return r;
+  p.valued.evaluate(p.uniform, p.vox.boundaryValues, first, lanes, bandX.data(), band.data());
 }
 
 struct SolveResult {
@@ -305,7 +373,6 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
   const harmonic::CompositeMgpcg solver(p.hierarchy, mo);
   out.secondsSetup = secondsSince(t0);
   out.mgLevels = solver.levelCount();
-  const harmonic::ValuedSamples remapped = remapValued(p.valued);
   const int vertices = int(cage.vertexCount());
   std::vector<double> b(std::size_t(p.system.unknownCount) * laneWidth), x(b.size());
   std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * laneWidth), bandX, band;
@@ -324,7 +391,7 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
     stats.secondsSolve += blockSeconds;
     t0 = Clock::now();
     p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
-    evaluateBand(p, remapped, nodeValues.data(), first, lanes, bandX, band);
+    evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
     storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
     stats.secondsBand += secondsSince(t0);
     for (int l = 0; l < lanes; ++l) {
@@ -349,7 +416,7 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   j["band"] = a.bandWidth;
   j["grading"] = a.grading;
   j["grade_voxels"] = a.gradeVoxels;
-  j["uniform_unknowns"] = p.uniform.unknownCount;
+  j["uniform_unknowns"] = p.uniformUnknowns;
   j["composite_unknowns"] = p.system.unknownCount;
   j["hanging_nodes"] = {{"edge", p.system.edgeHangingNodes()}, {"face", p.system.faceHangingNodes()}};
   nlohmann::ordered_json leaves = nlohmann::ordered_json::array(), stored = nlohmann::ordered_json::array(),
@@ -406,15 +473,9 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   checkSolution(cage, cageName, o, bake, target, w);
   if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
   BakeMetadata& meta = w.metadata;
-  BakeGridLayout& layout = meta.layout;
-  layout.resolution = p.domain.resolution;
-  layout.margin = p.domain.margin;
-  layout.voxelSize = p.domain.voxelSize;
-  layout.origin = p.domain.origin;
-  layout.dims = p.domain.dims;
-  auto t0 = Clock::now();
-  auto sdf = makeCageSignedDistance(cage, layout, p.valued, w.signFixes);
-  w.secondsSdf = secondsSince(t0);
+  meta.layout = gridLayoutOf(p.domain);
+  w.signFixes = p.signFixes;
+  w.secondsSdf = p.secondsSdf;
   meta.toolVersion = o.toolVersion;
   meta.cageVertices = cage.vertices;
   meta.cageTriangles = cage.triangles;
@@ -430,8 +491,8 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   nlohmann::ordered_json stats = nlohmann::ordered_json::parse(solverStatsJson(bake, w.signFixes));
   stats["adaptive"] = adaptiveJson(p, a, solved, 0);
   meta.statsJson = stats.dump();
-  t0 = Clock::now();
-  writeAdaptiveBakeFile(output, meta, p.levels, sdf, o.prune);
+  const auto t0 = Clock::now();
+  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune);
   w.secondsWrite = secondsSince(t0);
   return result;
 }
