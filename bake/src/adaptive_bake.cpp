@@ -186,6 +186,16 @@ harmonic::ValuedSamples compactBand(const harmonic::ValuedSamples& v) {
   return r;
 }
 
+// MG levels past the layout's (merged coarser levels) until the box is ~8 coarse cells across:
+// with only the layout's levels the coarsest matrix can be large (WireSphere at 256, 4 levels:
+// 27000 rows, a 29 s sparse factorisation; the solver stops at <= 512 rows anyway).
+int multigridLevels(const BakeDomain& d, int layoutLevels) {
+  const std::int64_t extent = std::max({d.dims[0], d.dims[1], d.dims[2]}) - 1;
+  int m = std::max(layoutLevels, 1);
+  while (m < 16 && (extent >> (m - 1)) > 8) ++m;
+  return m;
+}
+
 BakeGridLayout gridLayoutOf(const BakeDomain& d) {
   BakeGridLayout layout;
   layout.resolution = d.resolution;
@@ -231,7 +241,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.system = harmonic::buildCompositeSystem(p.vox.system, p.layout);
   p.secondsComposite = secondsSince(t0);
   t0 = Clock::now();
-  p.hierarchy = harmonic::buildCompositeHierarchy(p.system, p.layout);
+  p.hierarchy = harmonic::buildCompositeHierarchy(p.system, p.layout, multigridLevels(p.domain, a.levels));
   p.secondsHierarchy = secondsSince(t0);
   // The classes and cuts are not needed any more (the band plan and the system hold theirs).
   std::vector<harmonic::Cut>().swap(p.vox.system.cuts);
