@@ -128,5 +128,18 @@ TEST_F(CliAdaptiveBake, BadLevelsOrBandIsAUsageError) {
   EXPECT_FALSE(fileExists(path("x.vdb")));
 }
 
+// Over --max-memory: exit 69 with the estimate, no file; first the dense voxelisation's check,
+// then (after the plan) the solver's and the buffers' (the cube at 40 needs ~88 MiB in all).
+TEST_F(CliAdaptiveBake, OverTheMemoryLimitIsRefused) {
+  const std::string out = path("m.vdb");
+  const std::vector<std::string> base = {"bake", cubeCage(), "-o", out, "--resolution", "40", "--levels", "3", "--max-memory"};
+  std::vector<std::string> a = base, b = base;
+  a.push_back("20M");
+  b.push_back("60M");
+  expectError(run(a), 69, cubeCage(), {"for its voxelisation alone", "over the limit of 20.0 MiB"});
+  expectError(run(b), 69, cubeCage(), {"even solving one cage vertex at a time", "over the limit of 60.0 MiB"});
+  EXPECT_FALSE(fileExists(out));
+}
+
 }  // namespace
 }  // namespace cagebake_cli_test
