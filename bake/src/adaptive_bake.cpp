@@ -419,8 +419,7 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
 }
 
 // The "adaptive" object of the solver JSON.
-nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOptions& a, const SolveResult& s,
-                                    std::size_t hierarchyUnknowns) {
+nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOptions& a, const SolveResult& s) {
   nlohmann::ordered_json j;
   j["levels"] = a.levels;
   j["band"] = a.bandWidth;
@@ -441,9 +440,7 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   j["stored_per_level"] = std::move(stored);
   j["mg_unknowns"] = std::move(mg);
   j["mg_levels_used"] = s.mgLevels;
-  (void)hierarchyUnknowns;
-  (void)s;
-  return j;  // no seconds: the file must be the same bytes on every run (they go to phaseSeconds)
+  return j;  // no seconds: the file must be the same bytes on every run (phaseSeconds has them)
 }
 
 // The uniform bake's checks (bake_writer.cpp): a lane that missed its residual, weights that
@@ -499,7 +496,7 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   meta.maxUnityError = bake.stats.maxUnityError;
   meta.maxLinearError = bake.stats.maxLinearError;
   nlohmann::ordered_json stats = nlohmann::ordered_json::parse(solverStatsJson(bake, w.signFixes));
-  stats["adaptive"] = adaptiveJson(p, a, solved, 0);
+  stats["adaptive"] = adaptiveJson(p, a, solved);
   meta.statsJson = stats.dump();
   const auto t0 = Clock::now();
   writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune);
