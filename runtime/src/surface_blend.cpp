@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "cagebake/grids/triangle_geometry.h"
+#include "cagebake/runtime/bake_levels.h"
 
 namespace cagebake::detail {
 namespace {
@@ -262,6 +263,12 @@ void RowSum::addTrilinear(const Vec3& x, double coef) {
   std::int64_t rows[8];
   double t[8], present = 0.0;
   const int n = trilinearCorners(samples_, x, rows, t, present);
+  // A version-2 bake's line ends deeper than its fine band lie in coarse leaves (all corners
+  // interior): their weights come from the level the runtime rule picks (bake_levels.h).
+  if (!(present > 1.0 - 1e-9) && !samples_.coarseLevels.empty() && bakeSampleLevel(samples_, x) > 0) {
+    addBakeWeights(samples_, x, coef, acc_);
+    return;
+  }
   if (count_ + n > kCapacity) flush();
   for (int c = 0; c < n; ++c) {
     int k = 0;
@@ -275,7 +282,8 @@ bool RowSum::interiorCell(const Vec3& x) const {
   std::int64_t rows[8];
   double t[8], present = 0.0;
   const int n = trilinearCorners(samples_, x, rows, t, present);
-  if (!(present > 1.0 - 1e-9)) return false;  // a corner with weight but without a row
+  // A coarse leaf of a version-2 bake lies at least its fine band inside the cage.
+  if (!(present > 1.0 - 1e-9)) return !samples_.coarseLevels.empty() && bakeSampleLevel(samples_, x) > 0;
   for (int c = 0; c < n; ++c)
     if (!samples_.rowInside[std::size_t(rows[c])]) return false;
   return n > 0;
