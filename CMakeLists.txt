@@ -65,6 +65,7 @@ add_subdirectory(verify)
 add_subdirectory(export)
 add_subdirectory(cli)
 add_subdirectory(python)
+add_subdirectory(blender)
 
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT doc)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs COMPONENT doc FILES_MATCHING PATTERN "*.md")

@@ -15,6 +15,7 @@ packages=(
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
   libtinygltf-dev  # cagebake export's glTF writer (export/), and the tests that read it back
+  blender          # the Blender add-on's headless tests (blender/, tests/blender/; Blender 3.4, Python 3.11)
 )
 
 # The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests
@@ -36,6 +37,20 @@ install_gltf_validator() {
     echo "setup: warning: npm could not install gltf-validator: the glTF validator tests will be skipped" >&2
 }
 
+# three.js (npm package three, pinned) for the headless-Chromium render test of exported skins
+# (tests/blender/render_threejs.py), in the same tools/node/. Skipped, visibly, without it.
+install_threejs() {
+  local dir version="0.187.0"
+  dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tools/node"
+  if [ -f "$dir/node_modules/three/package.json" ] &&
+     grep -q "\"version\": \"$version\"" "$dir/node_modules/three/package.json"; then return 0; fi
+  command -v npm >/dev/null || return 0
+  echo "setup: installing three@$version into $dir"
+  mkdir -p "$dir"
+  npm install --prefix "$dir" --no-audit --no-fund --silent "three@$version" ||
+    echo "setup: warning: npm could not install three: the three.js render test will be skipped" >&2
+}
+
 # The German locale the locale-independence tests set (tests/unit/locale_test.cpp,
 # tests/python/test_locale.py); generated once, when `locale -a` lacks it.
 ensure_german_locale() {
@@ -54,6 +69,7 @@ if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
   ensure_german_locale
   install_gltf_validator
+  install_threejs
   exit 0
 fi
 
@@ -67,3 +83,4 @@ $sudo apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 ensure_german_locale
 install_gltf_validator
+install_threejs

@@ -141,6 +141,31 @@ foreach(k 4 8)
     LABELS export SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
 
+# --- Blender add-on and players (docs/blender.md, docs/export.md): label blender ---
+# Blender 3.4 headless (tests/blender/test_blender.py): the imported .glb, the add-on's live rig
+# and the Mesh Cache modifier against cagebake deform; the add-on installed from its zip;
+# three.js in headless Chromium renders the exported animation. Skipped (exit 77, with the
+# reason) without blender / chromium / three (scripts/setup.sh) or ../shared/data. ~5-20 s each.
+if(CAGEBAKE_SANITIZE OR CAGEBAKE_FUZZ)
+  message(STATUS "cagebake: the blender tests are not registered in a sanitizer build (the Release build runs them)")
+else()
+set(CAGEBAKE_BLENDER_TEST_ENV "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data;CAGEBAKE_BLENDER_ADDON_DIR=${CAGEBAKE_BLENDER_DIR};CAGEBAKE_PYTHON_MODULE_DIR=${CAGEBAKE_PYTHON_MODULE_DIR};CAGEBAKE_NODE_DIR=${PROJECT_SOURCE_DIR}/tools/node;CAGEBAKE_ARTEFACTS=${CMAKE_BINARY_DIR}/artefacts")
+set(blender_work ${CMAKE_BINARY_DIR}/blender_test)
+add_test(NAME blender_prepare COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender/test_blender.py prepare ${blender_work})
+set_tests_properties(blender_prepare PROPERTIES FIXTURES_SETUP blender_ogre)
+foreach(t "gltf;4" "gltf;8" "live" "cache" "zip")
+  string(REPLACE ";" "_k" name "blender_${t}")
+  add_test(NAME ${name} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender/test_blender.py ${t} ${blender_work})
+  if(NOT t STREQUAL "zip")
+    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED blender_ogre)
+  endif()
+endforeach()
+add_test(NAME threejs_render COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/blender/render_threejs.py ${blender_work})
+set_tests_properties(threejs_render PROPERTIES FIXTURES_REQUIRED blender_ogre)
+set_tests_properties(blender_prepare blender_gltf_k4 blender_gltf_k8 blender_live blender_cache blender_zip threejs_render
+  PROPERTIES ENVIRONMENT "${CAGEBAKE_BLENDER_TEST_ENV}" LABELS blender SKIP_RETURN_CODE 77 TIMEOUT 180)
+endif()
+
 # --- install + consumer project (docs/install.md) ---
 # cmake --install into a scratch prefix, then tests/consumer (find_package(cagebake), runtime
 # only) is configured, built and run on a small bake made by the built CLI (the fixture).
