@@ -28,7 +28,7 @@ struct BindOptions {
   std::string cage, model, output, method, outside, maxMemory;
   int maxInfluences = 0;
   bool maxInfluencesGiven = false;
-  std::string influenceChoice = "fit";
+  std::string influenceChoice = "auto";
 };
 
 // A loaded bake: the grids while they are read, then the flat table (measured peak of the whole
@@ -76,7 +76,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   HarmonicBindOptions options;
   options.outside = outside == "error" ? OutsidePolicy::Error : outside == "mvc" ? OutsidePolicy::Defer : OutsidePolicy::Nearest;
   options.maxInfluences = o.maxInfluences > 0 ? o.maxInfluences : 0;
-  options.influenceChoice = o.influenceChoice == "largest" ? InfluenceChoice::Largest : InfluenceChoice::Fit;
+  options.influenceChoice = influenceChoiceNamed(o.influenceChoice);
   options.pointsName = o.model;
   options.bakeName = o.cage;
   HarmonicBindReport report;
@@ -128,6 +128,10 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                        {"points_classified_exactly", report.exactTests},
                        {"max_influences", options.maxInfluences},
                        {"influence_choice", o.influenceChoice},
+                       {"influence_choice_used",
+                        options.maxInfluences > 0
+                            ? influenceChoiceName(resolveInfluenceChoice(options.influenceChoice, vertices, options.maxInfluences))
+                            : "none"},
                        {"threshold", options.threshold},
                        {"vertex_weight_nonzeros", bound.vertexWeights.nonZeros()},
                        {"max_unity_error", checks.maxUnityError},
@@ -238,9 +242,9 @@ void registerBind(CLI::App& app, int& exitCode) {
   CLI::Option* influences = sub->add_option("--max-influences", options->maxInfluences,
                                             "Bake: keep at most K weights per point (default: all), chosen by --influence-choice");
   sub->add_option("--influence-choice", options->influenceChoice,
-                  "With --max-influences: fit (default: the K largest refitted to reproduce the point) or largest "
-                  "(the K largest, renormalised)")
-      ->check(CLI::IsMember({"fit", "largest"}));
+                  "With --max-influences: auto (default: fit where the cage has >= 4K vertices, else largest), fit "
+                  "(the K largest refitted to reproduce the point) or largest (the K largest, renormalised)")
+      ->check(CLI::IsMember({"auto", "fit", "largest"}));
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
   addCommonOptions(*sub, options->common);
   sub->callback([options, influences, &exitCode] {

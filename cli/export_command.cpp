@@ -30,7 +30,7 @@ constexpr const char* kCacheHint = "write a point cache instead: cagebake deform
 
 struct ExportOptions {
   CommonOptions common;
-  std::string weights, model, output, format = "float", choice = "fit";
+  std::string weights, model, output, format = "float", choice = "auto";
   std::vector<std::string> poses;
   int maxInfluences = 4;
   double fps = 24.0;
@@ -132,12 +132,17 @@ int runExport(const ExportOptions& o) {
   Stopwatch costClock;
   const TruncationCost fitCost = truncationCost(bound, fitRows, costPoses);
   const TruncationCost largest = truncationCost(bound, topRows, costPoses);
-  // auto: per vertex, the limit with the smaller max error over the poses. The error is linear
-  // in the pose, so between two keyframes it stays below the larger of theirs.
-  const SparseRows chosen = o.choice == "fit"     ? fitRows
-                            : o.choice == "largest" ? topRows
-                                                    : pickRows(fitRows, pointTruncationErrors(bound, fitRows, costPoses),
-                                                               topRows, pointTruncationErrors(bound, topRows, costPoses));
+  // auto with poses: per vertex, the limit with the smaller max error over them (the error is
+  // linear in the pose, so between two keyframes it stays below the larger of theirs); without
+  // poses, bind's rule (influence_limit.h: fit where the cage has >= 4K vertices).
+  const std::string used = o.choice != "auto" ? o.choice
+                           : !poses.empty()   ? "per-vertex"
+                                              : influenceChoiceName(resolveInfluenceChoice(
+                                                    InfluenceChoice::Auto, bound.cageVertices.size(), o.maxInfluences));
+  const SparseRows chosen = used == "fit"       ? fitRows
+                            : used == "largest" ? topRows
+                                                : pickRows(fitRows, pointTruncationErrors(bound, fitRows, costPoses),
+                                                           topRows, pointTruncationErrors(bound, topRows, costPoses));
   const SkinInfluences influences = makeSkinInfluences(chosen, o.maxInfluences, format, o.weights);
   const TruncationCost cost = truncationCost(bound, influences.rows(), costPoses);
   const double costSeconds = costClock.seconds();
@@ -158,7 +163,7 @@ int runExport(const ExportOptions& o) {
 
   if (clamped) warn(o.common, o.weights, std::to_string(clamped) + " rows had weights in [-1e-6, 0): set to 0, renormalised");
   say(o.common, "exported " + std::to_string(model.points.size()) + " points, " + std::to_string(bound.cageVertices.size()) +
-                    " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ", " + o.choice +
+                    " joints, " + std::to_string(o.maxInfluences) + " influences (" + o.format + ", " + used +
                     ") -> " + o.output);
   say(o.common, "truncation cost over " + std::string(o.poses.empty() ? "the test pose" : "the given poses") +
                     " (x cage diagonal): written max " + formatDouble(cost.maxRelative, 3) + ", rms " +
@@ -177,6 +182,7 @@ int runExport(const ExportOptions& o) {
                        {"influence_sets", influences.sets},
                        {"weights_format", o.format},
                        {"influence_choice", o.choice},
+                       {"influence_choice_used", used},
                        {"rows_truncated", truncatedRows},
                        {"rows_clamped", clamped},
                        {"poses", o.poses.size()},
@@ -208,8 +214,9 @@ void registerExport(CLI::App& app, int& exitCode) {
   sub->add_option("--weights-format", options->format, "float (default), unorm8 or unorm16")
       ->check(CLI::IsMember({"float", "unorm8", "unorm16"}));
   sub->add_option("--influence-choice", options->choice,
-                  "Which K weights: fit (default, as bind --max-influences), largest (top-K renormalised) or auto "
-                  "(per vertex, the smaller max error over the poses)")
+                  "Which K weights: auto (default: with --poses, per vertex the smaller max error over them; "
+                  "without, as bind: fit where the cage has >= 4K vertices, else largest), fit (the K largest refitted) "
+                  "or largest (top-K renormalised)")
       ->check(CLI::IsMember({"fit", "largest", "auto"}));
   sub->add_option("--poses", options->poses, "Posed cages: one animation keyframe each");
   sub->add_option("--fps", options->fps, "Keyframes per second of the animation (default 24)")->check(finiteNumber(1e-6));

@@ -31,10 +31,19 @@ BoundWeights bindHarmonicWithOutside(const HarmonicBakeFile& bake, PolygonMesh m
       requireWithinReach(cage, at, options.pointsName, "mean value coordinates", kMeanValueReach, &outsidePoints);
       const std::vector<double> lambda = MeanValueCoordinates(cage).evaluate(at);
       detail::requireFinite(lambda, V, "mean value coordinate", options.pointsName, &outsidePoints);
+      // With --max-influences, the K weights are chosen as the harmonic rows' (influence_limit.h).
       SparseRows rows;
       std::vector<std::uint32_t> scratch(V);
       for (std::size_t k = 0; k < at.size(); ++k)
-        appendSparsifiedRow(lambda.data() + k * V, V, options.threshold, options.maxInfluences, rows, scratch.data());
+        appendSparsifiedRow(lambda.data() + k * V, V, options.threshold, 0, rows, scratch.data());
+      if (options.maxInfluences > 0) {
+        BoundWeights outside;
+        outside.cageVertices = meta.cageVertices;
+        outside.cageTriangles = meta.cageTriangles;
+        outside.model.points = at;
+        outside.vertexWeights = std::move(rows);
+        rows = limitInfluences(outside, options.maxInfluences, options.influenceChoice);
+      }
       bound.vertexWeights = spliceRows(bound.vertexWeights, outsidePoints, rows);
     }
   }

@@ -155,7 +155,7 @@ OutsidePolicy parsePolicy(const std::string& outside) {
 }
 
 Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, const std::string& outside,
-             int maxInfluences, double threshold, int threads) {
+             int maxInfluences, double threshold, int threads, const std::string& influenceChoice) {
   PolygonMesh model;
   model.points = toPoints(points, "points");
   setFaces(model, faces);
@@ -163,6 +163,11 @@ Weights bind(const Bake& bake, const Doubles& points, const py::object& faces, c
   options.outside = parsePolicy(outside);
   if (maxInfluences < 0) throw py::value_error("max_influences must be >= 0 (0: all)");
   options.maxInfluences = maxInfluences;
+  try {
+    options.influenceChoice = influenceChoiceNamed(influenceChoice);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
   options.threshold = threshold;
   options.pointsName = "points";
   options.bakeName = bake.file.path();
@@ -346,9 +351,11 @@ PYBIND11_MODULE(cagebake, m) {
 
   m.def("bind", &bind, py::arg("bake"), py::arg("points"), py::arg("faces") = py::none(), py::arg("outside") = "nearest",
         py::arg("max_influences") = 0, py::arg("threshold") = HarmonicBindOptions::kDefaultThreshold, py::arg("threads") = 0,
+        py::arg("influence_choice") = "auto",
         "Harmonic weights at each point (N, 3) sampled from the bake; no solve. outside: 'nearest' (weights of the "
         "nearest inside sample), 'mvc' (mean value coordinates) or 'error' (ValueError naming the first point). "
-        "max_influences: keep at most K per point, the K largest refitted (influence_limit.h; 0: all). faces: optional polygons, kept for save().");
+        "max_influences: keep at most K per point (0: all), chosen by influence_choice: 'auto' (fit where the cage has "
+        ">= 4K vertices, else largest), 'fit' (the K largest refitted) or 'largest' (renormalised); influence_limit.h. faces: optional polygons, kept for save().");
 
   m.def("deform", &deform, py::arg("weights"), py::arg("posed"), py::arg("threads") = 0,
         "Deformed points (P, 3) for a posed cage (V, 3): x + sum_i w_i (c'_i - c_i) (harmonic, mean value), Green's "

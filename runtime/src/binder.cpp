@@ -179,7 +179,8 @@ std::size_t bindPoint(const HarmonicBakeFile& bake, const detail::CageSurfaceInd
     }
   }
   // --max-influences with the fit (influence_limit.h): the thresholded row, then its K weights.
-  const bool fit = options.maxInfluences > 0 && options.influenceChoice == InfluenceChoice::Fit;
+  const bool fit = options.maxInfluences > 0 &&
+                   resolveInfluenceChoice(options.influenceChoice, V, options.maxInfluences) == InfluenceChoice::Fit;
   std::size_t n = 0;
   if (haveRow) {
     n = sparsify(acc.data(), V, options.threshold, fit ? 0 : options.maxInfluences, w.scratch.data(), w.cols.data(), w.vals.data());

@@ -157,9 +157,26 @@ std::size_t limitRowInfluences(const std::vector<Vec3>& cage, double lengthScale
     if (outVals != vals) std::copy(vals, vals + n, outVals);
     return n;
   }
-  if (choice == InfluenceChoice::Largest || K > kMaxFitInfluences)
+  if (resolveInfluenceChoice(choice, cage.size(), K) == InfluenceChoice::Largest || K > kMaxFitInfluences)
     return keepLargest(cols, vals, n, K, outCols, outVals, workspace.order);
   return fitRow(cage, lengthScale, x, cols, vals, n, K, outCols, outVals, workspace.order);
+}
+
+InfluenceChoice resolveInfluenceChoice(InfluenceChoice choice, std::size_t cageVertices, int K) {
+  if (choice != InfluenceChoice::Auto) return choice;
+  return cageVertices >= std::size_t(kAutoFitVerticesPerInfluence) * std::size_t(std::max(K, 0)) ? InfluenceChoice::Fit
+                                                                                                  : InfluenceChoice::Largest;
+}
+
+InfluenceChoice influenceChoiceNamed(const std::string& name) {
+  if (name == "fit") return InfluenceChoice::Fit;
+  if (name == "largest") return InfluenceChoice::Largest;
+  if (name == "auto") return InfluenceChoice::Auto;
+  throw std::invalid_argument("influence choice must be fit, largest or auto, got '" + name + "'");
+}
+
+const char* influenceChoiceName(InfluenceChoice choice) {
+  return choice == InfluenceChoice::Fit ? "fit" : choice == InfluenceChoice::Largest ? "largest" : "auto";
 }
 
 SparseRows limitInfluences(const BoundWeights& weights, int K, InfluenceChoice choice) {

@@ -51,7 +51,7 @@ def main():
             run(a.cagebake, "bind", bake, model, "-o", weights, "--quiet")
         for k in (4, 8, 16):
             out = os.path.join(a.out, f"{name}_k{k}.glb")
-            j = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),
+            j = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k), "--influence-choice", "fit",
                                "--poses", os.path.join(QMVC, f"{name}_Cage_Deformed.obj"), "--json"))
             t = j["truncation"]
             auto = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),

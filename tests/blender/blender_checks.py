@@ -108,12 +108,16 @@ def case_live(addon_dir, source, model_path, cage_path, poses_json, out):
         s.bake_path = source
     bpy.context.view_layer.objects.active = model
     # What the Bind operator does (the zip case runs the operator itself), timed in two parts.
-    t = time.perf_counter()
+    # Wall and CPU seconds (process_time: every thread of this Blender, which is idle but for us).
+    t, c = time.perf_counter(), time.process_time()
     weights = addon.ops.bind_weights(addon.module_path.load_cagebake(), cage, model, s.method, s.bake_path)
-    bind_seconds = time.perf_counter() - t
+    bind_seconds, bind_cpu = time.perf_counter() - t, time.process_time() - c
+    c = time.process_time()
     _, rig_seconds = addon.rig.build_rig(cage, model, weights)
+    rig_cpu = time.process_time() - c
     addon.rig.register_handlers()
-    summary = {"bind_seconds": bind_seconds, "rig_seconds": rig_seconds,
+    summary = {"bind_seconds": bind_seconds, "rig_seconds": rig_seconds, "bind_cpu_seconds": bind_cpu,
+               "rig_cpu_seconds": rig_cpu,
                "groups": len(model.vertex_groups), "bones": len(model["cagebake_rig"].data.bones),
                "modifiers": [m.type for m in model.modifiers]}
     update_seconds = []

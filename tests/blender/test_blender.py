@@ -140,7 +140,8 @@ def case_live(work, qmvc, tmp, bake=None, weights=None):
             json.dumps(order), tmp)
     s = json.load(open(os.path.join(tmp, "summary.json")))
     assert s["bones"] == 118 and s["groups"] == 118 and s["modifiers"] == ["ARMATURE"], s
-    print(f"Ogre: bind {s['bind_seconds']:.2f} s (from {os.path.basename(bake)}) + rig {s['rig_seconds']:.2f} s; "
+    print(f"Ogre: bind {s['bind_seconds']:.2f} s (CPU {s['bind_cpu_seconds']:.2f} s, from {os.path.basename(bake)}) + rig "
+          f"{s['rig_seconds']:.2f} s (CPU {s['rig_cpu_seconds']:.2f} s); "
           f"pose updates {', '.join(f'{t:.3f}' for t in s['update_seconds'])} s (bar: rig the Ogre <= 5 s, measured)")
     weights = weights or os.path.join(work, "ogre.cbw")
     return all([compare(f"live rig, cage moved to {os.path.basename(p)}", np.load(os.path.join(tmp, f"pose{i}.npy")),

@@ -38,7 +38,7 @@ BoundWeights blobWeights(std::size_t count) {
 TEST(InfluenceLimit, FitKeepsAPartitionOfUnityWithNonNegativeWeightsOnTheLargest) {
   const BoundWeights full = blobWeights(400);
   for (int k : {1, 4, 8, 16}) {
-    const SparseRows fit = limitInfluences(full, k);
+    const SparseRows fit = limitInfluences(full, k, InfluenceChoice::Fit);
     const SparseRows top = limitInfluences(full, k, InfluenceChoice::Largest);
     ASSERT_EQ(fit.rows(), full.vertexWeights.rows());
     for (std::size_t p = 0; p < fit.rows(); ++p) {
@@ -66,7 +66,7 @@ TEST(InfluenceLimit, FitKeepsAPartitionOfUnityWithNonNegativeWeightsOnTheLargest
 TEST(InfluenceLimit, FitNeverReproducesThePointWorseThanTopK) {
   const BoundWeights full = blobWeights(400);
   for (int k : {2, 4, 8}) {
-    const SparseRows fit = limitInfluences(full, k);
+    const SparseRows fit = limitInfluences(full, k, InfluenceChoice::Fit);
     const SparseRows top = limitInfluences(full, k, InfluenceChoice::Largest);
     double fitMax = 0.0, topMax = 0.0;
     for (std::size_t p = 0; p < fit.rows(); ++p) {
@@ -153,12 +153,34 @@ TEST(InfluenceLimit, BindMaxInfluencesIsTheFitOfTheFullBind) {
   model.points = testing::samplePoints(b.cage, 300, true, 0.0, 32);
   const BoundWeights full = bindHarmonic(b.file, model, HarmonicBindOptions{});
   HarmonicBindOptions eight;
-  eight.maxInfluences = 8;
+  eight.maxInfluences = 8;  // the default choice, auto: the fit (162 >= 4 x 8 cage vertices)
   const BoundWeights bound = bindHarmonic(b.file, model, eight);
-  const SparseRows fit = limitInfluences(full, 8);
+  const SparseRows fit = limitInfluences(full, 8, InfluenceChoice::Fit);
   ASSERT_EQ(bound.vertexWeights.offsets, fit.offsets);
   ASSERT_EQ(bound.vertexWeights.columns, fit.columns);
   for (std::size_t e = 0; e < fit.values.size(); ++e) EXPECT_NEAR(bound.vertexWeights.values[e], fit.values[e], 1e-12);
+}
+
+// Auto (the default of bind and export) is the fit where the cage has >= 4K vertices, else
+// top-K, row for row: bitwise the rows of the choice it resolves to.
+TEST(InfluenceLimit, AutoIsTheFitOnLargeCagesAndTopKOnSmallOnes) {
+  EXPECT_EQ(resolveInfluenceChoice(InfluenceChoice::Auto, 118, 8), InfluenceChoice::Fit);
+  EXPECT_EQ(resolveInfluenceChoice(InfluenceChoice::Auto, 32, 8), InfluenceChoice::Fit);
+  EXPECT_EQ(resolveInfluenceChoice(InfluenceChoice::Auto, 31, 8), InfluenceChoice::Largest);
+  EXPECT_EQ(resolveInfluenceChoice(InfluenceChoice::Auto, 12, 4), InfluenceChoice::Largest);
+  EXPECT_EQ(resolveInfluenceChoice(InfluenceChoice::Fit, 8, 4), InfluenceChoice::Fit);
+  EXPECT_EQ(resolveInfluenceChoice(InfluenceChoice::Largest, 500, 4), InfluenceChoice::Largest);
+  EXPECT_EQ(influenceChoiceNamed("auto"), InfluenceChoice::Auto);
+  EXPECT_STREQ(influenceChoiceName(influenceChoiceNamed("largest")), "largest");
+  EXPECT_THROW(influenceChoiceNamed("best"), std::invalid_argument);
+  const BoundWeights full = blobWeights(300);  // 162 cage vertices: fit up to K = 40
+  for (int k : {8, 40, 41, 48}) {
+    const SparseRows a = limitInfluences(full, k);
+    const SparseRows b = limitInfluences(full, k, k <= 40 ? InfluenceChoice::Fit : InfluenceChoice::Largest);
+    EXPECT_EQ(a.offsets, b.offsets) << "K " << k;
+    EXPECT_EQ(a.columns, b.columns) << "K " << k;
+    EXPECT_EQ(a.values, b.values) << "K " << k;
+  }
 }
 
 TEST(InfluenceLimit, ResultDoesNotDependOnTheThreadCount) {
@@ -166,11 +188,11 @@ TEST(InfluenceLimit, ResultDoesNotDependOnTheThreadCount) {
   SparseRows one, two;
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    one = limitInfluences(full, 8);
+    one = limitInfluences(full, 8, InfluenceChoice::Fit);
   }
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-    two = limitInfluences(full, 8);
+    two = limitInfluences(full, 8, InfluenceChoice::Fit);
   }
   EXPECT_EQ(one.offsets, two.offsets);
   EXPECT_EQ(one.columns, two.columns);

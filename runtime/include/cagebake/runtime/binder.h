@@ -68,7 +68,7 @@ struct HarmonicBindOptions {
   double threshold = kDefaultThreshold;
   // Keep at most this many weights per point, chosen by influenceChoice; 0 keeps every one.
   int maxInfluences = 0;
-  InfluenceChoice influenceChoice = InfluenceChoice::Fit;
+  InfluenceChoice influenceChoice = InfluenceChoice::Auto;
   std::string pointsName;                        // the model's name, for messages
   std::string bakeName;                          // the bake's name, for messages
   std::atomic<std::size_t>* progress = nullptr;  // advanced by finished points
