@@ -132,11 +132,11 @@ int runExport(const ExportOptions& o) {
   Stopwatch costClock;
   const TruncationCost fitCost = truncationCost(bound, fitRows, costPoses);
   const TruncationCost largest = truncationCost(bound, topRows, costPoses);
-  // auto with poses: per vertex, the limit with the smaller max error over them (the error is
-  // linear in the pose, so between two keyframes it stays below the larger of theirs); without
-  // poses, bind's rule (influence_limit.h: fit where the cage has >= 4K vertices).
+  // auto: bind's rule (influence_limit.h: fit where the cage has >= 4K vertices, else largest),
+  // so that the skin is `bind --max-influences K`'s. per-vertex: the limit with the smaller max
+  // error over the poses (the error is linear in the pose, so between two keyframes it stays
+  // below the larger of theirs).
   const std::string used = o.choice != "auto" ? o.choice
-                           : !poses.empty()   ? "per-vertex"
                                               : influenceChoiceName(resolveInfluenceChoice(
                                                     InfluenceChoice::Auto, bound.cageVertices.size(), o.maxInfluences));
   const SparseRows chosen = used == "fit"       ? fitRows
@@ -214,10 +214,10 @@ void registerExport(CLI::App& app, int& exitCode) {
   sub->add_option("--weights-format", options->format, "float (default), unorm8 or unorm16")
       ->check(CLI::IsMember({"float", "unorm8", "unorm16"}));
   sub->add_option("--influence-choice", options->choice,
-                  "Which K weights: auto (default: with --poses, per vertex the smaller max error over them; "
-                  "without, as bind: fit where the cage has >= 4K vertices, else largest), fit (the K largest refitted) "
-                  "or largest (top-K renormalised)")
-      ->check(CLI::IsMember({"fit", "largest", "auto"}));
+                  "Which K weights: auto (default, as bind --max-influences: fit where the cage has >= 4K vertices, "
+                  "else largest), fit (the K largest refitted), largest (top-K renormalised) or per-vertex (per vertex "
+                  "the one with the smaller max error over the poses, or the test pose)")
+      ->check(CLI::IsMember({"auto", "fit", "largest", "per-vertex"}));
   sub->add_option("--poses", options->poses, "Posed cages: one animation keyframe each");
   sub->add_option("--fps", options->fps, "Keyframes per second of the animation (default 24)")->check(finiteNumber(1e-6));
   addCommonOptions(*sub, options->common);

@@ -95,6 +95,9 @@ class CAGEBAKE_OT_bind(bpy.types.Operator):
         if model is None or model.type != "MESH" or cage is None or model == cage:
             self.report({"ERROR"}, "make the model the active object and choose a different cage object")
             return {"CANCELLED"}
+        if context.mode != "OBJECT":
+            self.report({"ERROR"}, "bind in Object Mode (the rig's bones are made in the armature's Edit Mode)")
+            return {"CANCELLED"}
         try:
             t = time.perf_counter()
             weights = bind_weights(load_cagebake(), cage, model, s.method, s.bake_path, s.max_influences)

@@ -120,8 +120,9 @@ def build_rig(cage, model, weights, name=None):
     mod.use_vertex_groups = True
     mod.use_bone_envelopes = False
     mod.use_deform_preserve_volume = False
-    while model.modifiers.find(MODIFIER_NAME) > 0:  # first in the stack: it deforms the bound rest points
-        bpy.ops.object.modifier_move_up({"object": model}, modifier=MODIFIER_NAME)
+    with bpy.context.temp_override(object=model):  # first in the stack: it deforms the bound rest points
+        while model.modifiers.find(MODIFIER_NAME) > 0:
+            bpy.ops.object.modifier_move_up(modifier=MODIFIER_NAME)
     model["cagebake_rig"] = arm
     sync_rig(arm)
     return arm, time.perf_counter() - t0

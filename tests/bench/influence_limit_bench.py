@@ -56,7 +56,7 @@ def main():
             t = j["truncation"]
             auto = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),
                                   "--poses", os.path.join(QMVC, f"{name}_Cage_Deformed.obj"),
-                                  "--influence-choice", "auto", "--json"))["truncation"]
+                                  "--influence-choice", "per-vertex", "--json"))["truncation"]
             gain = t["top_k_max_relative"] / t["max_relative"] if t["max_relative"] > 0 else float("nan")
             print(f"{name:<11} {k:>3} {t['max_relative']:>10.3e} {t['rms_relative']:>10.3e} "
                   f"{t['top_k_max_relative']:>10.3e} {t['top_k_rms_relative']:>10.3e} {gain:>8.2f}x"

@@ -195,14 +195,15 @@ TEST_F(CliExport, WeightsFollowTheGltfQuantisationRules) {
   }
 }
 
-// --influence-choice: fit and largest write what they say; auto picks, per vertex, the one with
-// the smaller error over the poses, so its max error is at most the smaller of the two. The
+// --influence-choice: fit and largest write what they say; per-vertex picks, per vertex, the one
+// with the smaller error over the poses, so its max error is at most the smaller of the two;
+// auto (the default) is bind's rule: the fit on the Ogre (118 >= 4 x 8 cage vertices). The
 // reported cost is that of the written (quantised) weights: float rounding, 1e-6 here.
-TEST_F(CliExport, InfluenceChoiceAutoKeepsTheCheaperLimit) {
+TEST_F(CliExport, InfluenceChoicePerVertexKeepsTheCheaperLimit) {
   if (!haveOgre_) GTEST_SKIP() << "shared test data not found: " << qmvc_;
   const std::string bake = ogreBake(), model = qmvc_ + "/Ogre.obj", posed = qmvc_ + "/Ogre_Cage_Deformed.obj";
   ASSERT_EQ(run({"bind", bake, model, "-o", path("full.cbw"), "--quiet"}).exitCode, 0);
-  for (const char* choice : {"fit", "largest", "auto"}) {
+  for (const char* choice : {"fit", "largest", "per-vertex", "auto"}) {
     const RunResult r = run({"export", path("full.cbw"), model, "-o", path("c.glb"), "--max-influences", "8", "--poses", posed,
                              "--influence-choice", choice, "--json"});
     ASSERT_EQ(r.exitCode, 0) << r.describe();
@@ -211,8 +212,9 @@ TEST_F(CliExport, InfluenceChoiceAutoKeepsTheCheaperLimit) {
     const double fit = t["fit_max_relative"].get<double>(), top = t["top_k_max_relative"].get<double>();
     EXPECT_EQ(j["influence_choice"], choice);
     const double written = t["max_relative"].get<double>();
-    if (std::string(choice) == "fit") {
+    if (std::string(choice) == "fit" || std::string(choice) == "auto") {
       EXPECT_NEAR(written, fit, 1e-6);
+      EXPECT_EQ(j["influence_choice_used"], "fit");
     } else if (std::string(choice) == "largest") {
       EXPECT_NEAR(written, top, 1e-6);
     } else {

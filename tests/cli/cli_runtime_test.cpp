@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "cagebake/grids/weights_file.h"
+#include "cagebake/runtime/influence_limit.h"
 #include "cli_fixtures.h"
 
 namespace cagebake_cli_test {
@@ -123,6 +124,35 @@ TEST_F(CliRuntime, OutsideMvcGivesMeanValueCoordinatesThere) {
   }
   // Mean value coordinates reproduce the outside points too: the whole file is linearly precise.
   EXPECT_LE(json(r)["max_linear_error_relative"].get<double>(), 1e-5);
+}
+
+// --outside mvc rows are limited by the same --influence-choice as the harmonic rows: the rows of
+// limitInfluences on the full mean value rows (fit, largest; auto on this 8-vertex cage at K = 3
+// is largest: 8 < 4 x 3).
+TEST_F(CliRuntime, OutsideMvcRowsAreLimitedByTheSameChoice) {
+  const std::string bake = cubeBake(), model = mixedModel(), m = path("m.cbw");
+  ASSERT_EQ(run({"bind", cubeCage(), model, "-o", m, "--method", "mvc", "--quiet"}).exitCode, 0);
+  const cagebake::BoundWeights mvc = cagebake::readWeightsFile(m);
+  for (const char* choice : {"fit", "largest", "auto"}) {
+    const std::string w = path(std::string("h_") + choice + ".cbw");
+    const RunResult r = run({"bind", bake, model, "-o", w, "--outside", "mvc", "--max-influences", "3", "--influence-choice",
+                             choice, "--json"});
+    ASSERT_EQ(r.exitCode, 0) << r.describe();
+    const bool fit = std::string(choice) == "fit";
+    EXPECT_EQ(json(r)["influence_choice_used"], fit ? "fit" : "largest") << choice;
+    const cagebake::SparseRows want =
+        cagebake::limitInfluences(mvc, 3, fit ? cagebake::InfluenceChoice::Fit : cagebake::InfluenceChoice::Largest);
+    const cagebake::BoundWeights h = cagebake::readWeightsFile(w);
+    for (std::size_t p : {3, 5}) {
+      ASSERT_EQ(h.vertexWeights.offsets[p + 1] - h.vertexWeights.offsets[p], want.offsets[p + 1] - want.offsets[p]) << choice;
+      ASSERT_LE(want.offsets[p + 1] - want.offsets[p], 3u);
+      for (auto k = want.offsets[p]; k < want.offsets[p + 1]; ++k) {
+        const auto e = h.vertexWeights.offsets[p] + (k - want.offsets[p]);
+        EXPECT_EQ(h.vertexWeights.columns[e], want.columns[k]) << choice << " point " << p;
+        EXPECT_NEAR(h.vertexWeights.values[e], want.values[k], 1e-12) << choice << " point " << p;
+      }
+    }
+  }
 }
 
 TEST_F(CliRuntime, MaxInfluences) {
