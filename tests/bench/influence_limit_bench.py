@@ -51,12 +51,12 @@ def main():
             run(a.cagebake, "bind", bake, model, "-o", weights, "--quiet")
         for k in (4, 8, 16):
             out = os.path.join(a.out, f"{name}_k{k}.glb")
-            j = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),
+            j = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k), "--influence-choice", "fit",
                                "--poses", os.path.join(QMVC, f"{name}_Cage_Deformed.obj"), "--json"))
             t = j["truncation"]
             auto = json.loads(run(a.cagebake, "export", weights, model, "-o", out, "--max-influences", str(k),
                                   "--poses", os.path.join(QMVC, f"{name}_Cage_Deformed.obj"),
-                                  "--influence-choice", "auto", "--json"))["truncation"]
+                                  "--influence-choice", "per-vertex", "--json"))["truncation"]
             gain = t["top_k_max_relative"] / t["max_relative"] if t["max_relative"] > 0 else float("nan")
             print(f"{name:<11} {k:>3} {t['max_relative']:>10.3e} {t['rms_relative']:>10.3e} "
                   f"{t['top_k_max_relative']:>10.3e} {t['top_k_rms_relative']:>10.3e} {gain:>8.2f}x"
