@@ -18,7 +18,7 @@ struct VerifyBakeOptions {
   CLI::Option* jsonOption = nullptr;
   CLI::Option *minWeight = nullptr, *maxWeight = nullptr, *maxResidual = nullptr, *maxOutsideFraction = nullptr,
               *maxWeightDifference = nullptr, *maxRmsWeightDifference = nullptr, *maxDeformationDifference = nullptr,
-              *maxBandUnityError = nullptr, *maxBandLinearError = nullptr, *modelOption = nullptr, *againstOption = nullptr, *reportOption = nullptr, *reportVerticesOption = nullptr;
+              *maxBandUnityError = nullptr, *maxBandLinearError = nullptr, *maxInterfaceJump = nullptr, *maxBarycentricError = nullptr, *modelOption = nullptr, *againstOption = nullptr, *reportOption = nullptr, *reportVerticesOption = nullptr;
 };
 
 // Adds the bake options (--model, --against, --report, --report-vertices, the bake

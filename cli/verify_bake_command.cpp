@@ -15,6 +15,7 @@
 #include "cagebake/runtime/harmonic_bake_file.h"
 #include "cagebake/verify/bake_report.h"
 #include "verify_bake.h"
+#include "verify_levels.h"
 
 namespace cagebake::cli {
 namespace {
@@ -89,6 +90,14 @@ void addVerifyBakeOptions(CLI::App& sub, VerifyBakeOptions& o) {
                                         "Bake: largest allowed |sum w v - x| / diagonal at exterior-band samples")
                                ->check(finiteNumber(0.0))
                                ->capture_default_str();
+  o.maxInterfaceJump = sub.add_option("--max-interface-jump", t.maxInterfaceJump,
+                                      "Bake, adaptive: largest allowed jump of the weights across a level interface")
+                             ->check(finiteNumber(0.0))
+                             ->capture_default_str();
+  o.maxBarycentricError = sub.add_option("--max-barycentric-error", t.maxBarycentricError,
+                                         "Bake of a tetrahedron: largest allowed |w_i - barycentric lambda_i|")
+                                ->check(finiteNumber(0.0))
+                                ->capture_default_str();
   o.modelOption = sub.add_option("--model", o.model, "Bake: also check the bake at this model's points (mesh or .xyz)");
   o.maxOutsideFraction = sub.add_option("--max-outside-fraction", t.maxOutsideFraction,
                                         "Bake, with --model: largest allowed fraction of model points outside the cage")
@@ -136,7 +145,7 @@ void resolveVerifyArguments(std::string& file, CommonOptions& common, VerifyBake
 
 void rejectBakeOnlyOptions(const std::string& file, const VerifyBakeOptions& o) {
   for (CLI::Option* opt : {o.modelOption, o.againstOption, o.reportOption, o.reportVerticesOption, o.minWeight, o.maxWeight,
-                           o.maxResidual, o.maxBandUnityError, o.maxBandLinearError, o.maxOutsideFraction,
+                           o.maxResidual, o.maxBandUnityError, o.maxBandLinearError, o.maxInterfaceJump, o.maxBarycentricError, o.maxOutsideFraction,
                            o.maxWeightDifference, o.maxRmsWeightDifference,
                            o.maxDeformationDifference})
     if (opt && opt->count() > 0)
@@ -183,6 +192,22 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   std::vector<BakeCheck> checks = sampleChecks(table, samples, th);
   for (BakeCheck& c : residualChecks(residuals)) checks.push_back(std::move(c));
 
+  // The runtime's view (bind, the adaptive probes): the file opened once.
+  std::optional<HarmonicBakeFile> runtimeBake;
+  const auto opened = [&]() -> const HarmonicBakeFile& {
+    if (!runtimeBake) runtimeBake.emplace(HarmonicBakeFile::open(file));
+    return *runtimeBake;
+  };
+  // Version 2: continuity across the level interfaces, stored and as the runtime samples it.
+  std::optional<InterfaceFigures> interfaces;
+  std::optional<RuntimeProbeFigures> probes;
+  if (!table.coarse.empty()) {
+    interfaces = measureInterfaces(table);
+    for (BakeCheck& c : interfaceChecks(table, *interfaces, th)) checks.push_back(std::move(c));
+    probes = measureRuntimeProbes(opened(), table, cage);
+    for (BakeCheck& c : runtimeProbeChecks(*probes, th)) checks.push_back(std::move(c));
+  }
+
   std::optional<ModelFigures> model;
   if (!o.model.empty()) {
     const PolygonMesh mesh = readMeshAndWarn(common, o.model);
@@ -191,7 +216,7 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
     bindOptions.threshold = 0.0;
     bindOptions.outside = OutsidePolicy::Defer;
     bindOptions.pointsName = o.model;
-    const HarmonicBinding bound = bindHarmonicPoints(HarmonicBakeFile::open(file), mesh.points, bindOptions);
+    const HarmonicBinding bound = bindHarmonicPoints(opened(), mesh.points, bindOptions);
     model = measureModel(table, cage, o.model, mesh.points, BoundRows{&bound.weights, &bound.flags});
     for (BakeCheck& c : modelChecks(*model, th)) checks.push_back(std::move(c));
   }
@@ -233,6 +258,25 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
     add("resolution, voxel size", std::to_string(L.resolution) + ", " + scientific(L.voxelSize));
     add("samples (dims)", std::to_string(L.dims[0]) + " x " + std::to_string(L.dims[1]) + " x " + std::to_string(L.dims[2]));
     add("interior samples / valued samples", std::to_string(samples.interiorSamples) + " / " + std::to_string(samples.valuedSamples));
+    if (!table.coarse.empty()) {
+      add("format version, levels", std::to_string(m.formatVersion) + ", " + std::to_string(table.levels()));
+      for (const LevelSampleFigures& l : samples.levels)
+        add("level " + std::to_string(l.level) + " (voxel " + scientific(std::ldexp(L.voxelSize, l.level)) +
+                "): stored / interior samples, max |sum w - 1|, min w, max |sum w v - x| / diagonal",
+            std::to_string(l.storedSamples) + " / " + std::to_string(l.interiorSamples) + ", " + scientific(l.maxUnityError) +
+                ", " + scientific(l.minWeight) + ", " + scientific(l.maxLinearError));
+      add("level interfaces: nodes compared (coincident / hanging), max jump",
+          std::to_string(interfaces->comparedNodes) + " (" + std::to_string(interfaces->coincidentNodes) + " / " +
+              std::to_string(interfaces->hangingNodes) + "), " + scientific(interfaces->maxJump));
+      add("runtime probes: interface pairs (across levels), max jump",
+          std::to_string(probes->pairs) + " (" + std::to_string(probes->pairsAcrossLevels) + "), " + scientific(probes->maxJump));
+      add("runtime probes: points bound, max |sum w - 1|, max linear error, min w; raw (deep points) max |sum w - 1|, linear",
+          std::to_string(probes->points.size()) + ", " + scientific(probes->bound.maxUnityError) + ", " +
+              scientific(probes->bound.maxLinearError) + ", " + scientific(probes->bound.minWeight) + "; " +
+              std::to_string(probes->deepPoints) + ": " + scientific(probes->rawMaxUnityError) + ", " +
+              scientific(probes->rawMaxLinearError));
+    }
+    if (samples.tetrahedron) add("tetrahedron: max |w_i - barycentric lambda_i|", scientific(samples.maxBarycentricError));
     add("tolerance, residual target", scientific(m.tolerance) + ", " + scientific(m.residualTarget));
     add("max residual, max iterations", scientific(m.maxResidual) + ", " + std::to_string(m.maxIterations));
     add("bake's own max |sum w - 1|, max |sum w v - x| (metadata, double solution)",
@@ -264,6 +308,12 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                       {"cage_vertices", m.cageVertices.size()},
                       {"cage_triangles", m.cageTriangles.size()},
                       {"cage_fingerprint", m.cageFingerprint},
+                      {"format_version", m.formatVersion},
+                      {"levels", levelFiguresJson(samples, table)},
+                      {"interfaces", interfaces ? interfaceJson(*interfaces, table) : nlohmann::json(nullptr)},
+                      {"runtime_probes", probes ? runtimeProbeJson(*probes) : nlohmann::json(nullptr)},
+                      {"tetrahedron_max_barycentric_error",
+                       samples.tetrahedron ? nlohmann::json(samples.maxBarycentricError) : nlohmann::json(nullptr)},
                       {"resolution", L.resolution},
                       {"voxel_size", L.voxelSize},
                       {"dims", {L.dims[0], L.dims[1], L.dims[2]}},
@@ -274,10 +324,13 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                       {"non_finite", samples.nonFinite},
                       {"max_unity_error", samples.maxUnityError},
                       {"worst_unity_sample", sampleJson(table, samples.worstUnitySample)},
+                      {"worst_unity_level", samples.worstUnityLevel},
                       {"min_weight", samples.minWeight},
                       {"max_weight", samples.maxWeight},
                       {"max_linear_error_relative", samples.maxLinearError},
                       {"worst_linear_sample", sampleJson(table, samples.worstLinearSample)},
+                      {"worst_linear_level", samples.worstLinearLevel},
+                      {"min_weight_level", samples.minWeightLevel},
                       {"band_samples", samples.bandSamples},
                       {"band_max_unity_error", samples.bandMaxUnityError},
                       {"worst_band_unity_sample", sampleJson(table, samples.worstBandUnitySample)},
@@ -298,6 +351,8 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
                         {"max_linear_error", th.maxLinearError},
                         {"max_band_unity_error", th.maxBandUnityError},
                         {"max_band_linear_error", th.maxBandLinearError},
+                        {"max_interface_jump", th.maxInterfaceJump},
+                        {"max_barycentric_error", th.maxBarycentricError},
                         {"max_residual", residuals.threshold},
                         {"max_outside_fraction", th.maxOutsideFraction},
                         {"max_weight_difference", th.maxWeightDifference},

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <array>
 #include <sstream>
 
 #include "cagebake/grids/error.h"
@@ -38,6 +39,13 @@ std::vector<Vec3> centredVertices(const Cage& cage) {
 
 BakeCheck makeCheck(std::string key, std::string name, std::string quantity, double value, double threshold,
                     std::string where = {}, bool lowerBound = false) {
+  return makeBakeCheck(std::move(key), std::move(name), std::move(quantity), value, threshold, std::move(where), lowerBound);
+}
+
+}  // namespace
+
+BakeCheck makeBakeCheck(std::string key, std::string name, std::string quantity, double value, double threshold,
+                        std::string where, bool lowerBound) {
   BakeCheck c;
   c.key = std::move(key);
   c.name = std::move(name);
@@ -50,8 +58,6 @@ BakeCheck makeCheck(std::string key, std::string name, std::string quantity, dou
   return c;
 }
 
-}  // namespace
-
 std::string BakeCheck::failureText() const {
   return name + ": " + quantity + " = " + scientific(value) + (where.empty() ? "" : " " + where) +
          (lowerBound ? " is below " : " exceeds ") + scientific(threshold);
@@ -61,10 +67,14 @@ std::string scientific(double v, int digits) {
   return formatScientific(v, digits);  // std::scientific in the C locale, whatever the process's
 }
 
-std::string sampleText(const BakeGridTable& table, std::int64_t sample) {
+std::string sampleText(const BakeGridTable& table, std::int64_t sample, int level) {
   if (sample < 0) return "(none)";
   const auto c = table.coordinates(sample);
-  return "(" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
+  std::string text = "(" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
+  if (level > 0)
+    text += " (level " + std::to_string(level) + " node (" + std::to_string(c[0] >> level) + ", " +
+            std::to_string(c[1] >> level) + ", " + std::to_string(c[2] >> level) + "))";
+  return text;
 }
 
 Cage cageOfBake(const BakeGridTable& table) {
@@ -146,6 +156,56 @@ void measureBandSample(const BakeGridTable& t, std::int64_t r, const std::vector
 
 }  // namespace
 
+namespace {
+
+// Barycentric coordinates of x in the tetrahedral cage (its 4 vertices; Cramer's rule).
+std::array<double, 4> tetBarycentric(const Cage& cage, const Vec3& x) {
+  const Vec3 &a = cage.vertices[0], &b = cage.vertices[1], &c = cage.vertices[2], &d = cage.vertices[3];
+  const double volume = dot(b - a, cross(c - a, d - a));
+  const double lb = dot(x - a, cross(c - a, d - a)) / volume, lc = dot(b - a, cross(x - a, d - a)) / volume,
+               ld = dot(b - a, cross(c - a, x - a)) / volume;
+  return {1.0 - lb - lc - ld, lb, lc, ld};
+}
+
+// One interior sample's figures (stored weights w at world position x) into f and its level's.
+struct InteriorMeasure {
+  const std::vector<Vec3>& centred;
+  Vec3 centre;
+  const Cage& cage;
+  SampleFigures& f;
+
+  void operator()(const float* w, std::size_t V, const Vec3& x, std::int64_t s, int level, LevelSampleFigures& lf) const {
+    if (lf.interiorSamples++ == 0) lf.minWeight = lf.maxWeight = w[0];
+    ++f.interiorSamples;
+    double sum = 0.0;
+    for (std::size_t i = 0; i < V; ++i) {
+      const double v = w[i];
+      sum += v;
+      if (!(v >= f.minWeight)) f.minWeight = v, f.minWeightSample = s, f.minWeightVertex = i, f.minWeightLevel = level;
+      if (!(v <= f.maxWeight)) f.maxWeight = v, f.maxWeightSample = s, f.maxWeightVertex = i, f.maxWeightLevel = level;
+      lf.minWeight = std::min(lf.minWeight, v);
+      lf.maxWeight = std::max(lf.maxWeight, v);
+    }
+    const double unity = std::abs(sum - 1.0);
+    if (!(unity <= f.maxUnityError)) f.maxUnityError = unity, f.worstUnitySample = s, f.worstUnityLevel = level;
+    if (!(unity <= lf.maxUnityError)) lf.maxUnityError = unity;
+    const double linear = linearResidual(w, centred, x - centre) / cage.diagonal;
+    f.linearErrors.push_back(linear);
+    if (!(linear <= f.maxLinearError)) f.maxLinearError = linear, f.worstLinearSample = s, f.worstLinearLevel = level;
+    if (!(linear <= lf.maxLinearError)) lf.maxLinearError = linear;
+    if (f.tetrahedron) {
+      const auto lambda = tetBarycentric(cage, x);
+      for (std::size_t i = 0; i < 4; ++i) {
+        const double e = std::abs(double(w[i]) - lambda[i]);
+        if (!(e <= f.maxBarycentricError))
+          f.maxBarycentricError = e, f.worstBarycentricSample = s, f.worstBarycentricLevel = level;
+      }
+    }
+  }
+};
+
+}  // namespace
+
 SampleFigures measureSamples(const BakeGridTable& t, const Cage& cage) {
   SampleFigures f;
   const std::size_t V = t.vertexCount;
@@ -153,9 +213,14 @@ SampleFigures measureSamples(const BakeGridTable& t, const Cage& cage) {
   const Vec3 centre = boxCentre(cage);
   const double diagonal = cage.diagonal;
   f.valuedSamples = std::size_t(t.rows());
+  f.tetrahedron = V == 4 && cage.triangles.size() == 4;
   const std::vector<std::uint8_t> cut = surfaceCells(t, cage);
   f.minWeight = std::numeric_limits<double>::infinity();
   f.maxWeight = -std::numeric_limits<double>::infinity();
+  const InteriorMeasure interior{centred, centre, cage, f};
+  f.levels.resize(std::size_t(t.levels()));
+  LevelSampleFigures& fine = f.levels[0];
+  fine.storedSamples = std::size_t(t.rows());
   for (std::int64_t r = 0; r < t.rows(); ++r) {
     const float* w = t.row(r);
     for (std::size_t i = 0; i < V; ++i)
@@ -164,23 +229,159 @@ SampleFigures measureSamples(const BakeGridTable& t, const Cage& cage) {
       measureBandSample(t, r, centred, centre, diagonal, cut, f);
       continue;
     }
-    ++f.interiorSamples;
     const std::int64_t s = t.rowSample[std::size_t(r)];
-    double sum = 0.0;
-    for (std::size_t i = 0; i < V; ++i) {
-      const double x = w[i];
-      sum += x;
-      if (!(x >= f.minWeight)) f.minWeight = x, f.minWeightSample = s, f.minWeightVertex = i;
-      if (!(x <= f.maxWeight)) f.maxWeight = x, f.maxWeightSample = s, f.maxWeightVertex = i;
-    }
-    const double unity = std::abs(sum - 1.0);
-    if (!(unity <= f.maxUnityError)) f.maxUnityError = unity, f.worstUnitySample = s;
-    const double linear = linearResidual(w, centred, t.position(s) - centre) / diagonal;
-    f.linearErrors.push_back(linear);
-    if (!(linear <= f.maxLinearError)) f.maxLinearError = linear, f.worstLinearSample = s;
+    interior(w, V, t.position(s), s, 0, fine);
   }
+  // Coarse levels: every stored node is a node of the solved field inside the cage (the band is
+  // level 0's), checked as an interior sample whatever cage.sdf's sign there.
+  for (const BakeLevelTable& level : t.coarse) {
+    LevelSampleFigures& lf = f.levels[std::size_t(level.level)];
+    lf.level = level.level;
+    lf.storedSamples = std::size_t(level.rows());
+    for (std::int64_t r = 0; r < level.rows(); ++r) {
+      const float* w = level.row(r);
+      for (std::size_t i = 0; i < V; ++i)
+        if (!std::isfinite(w[i])) ++f.nonFinite;
+      const auto c = level.fineCoordinates(r);
+      const std::int64_t s = t.flatIndex(c[0], c[1], c[2]);
+      interior(w, V, t.position(s), s, level.level, lf);
+    }
+  }
+  f.valuedSamples = 0;
+  for (const LevelSampleFigures& lf : f.levels) f.valuedSamples += lf.storedSamples;
   if (f.interiorSamples == 0) f.minWeight = f.maxWeight = 0.0;
   return f;
+}
+
+namespace {
+
+// The level-k leaf cell whose closed box holds fine sample p (lowest key first), or false.
+bool leafHolding(const BakeLevelTable& level, const std::array<std::int32_t, 3>& p, std::array<std::int32_t, 3>& leaf) {
+  const int k = level.level, side = 1 << k;
+  std::int32_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    hi[a] = p[std::size_t(a)] >> k;
+    lo[a] = (p[std::size_t(a)] & (side - 1)) == 0 ? hi[a] - 1 : hi[a];
+  }
+  for (std::int32_t z = lo[2]; z <= hi[2]; ++z)
+    for (std::int32_t y = lo[1]; y <= hi[1]; ++y)
+      for (std::int32_t x = lo[0]; x <= hi[0]; ++x)
+        if (level.isLeaf(x, y, z)) {
+          leaf = {x, y, z};
+          return true;
+        }
+  return false;
+}
+
+// Level k's trilinear field at fine sample p inside its leaf cell `leaf` into out[0 .. V).
+void coarseField(const BakeLevelTable& level, const std::array<std::int32_t, 3>& leaf, const std::array<std::int32_t, 3>& p,
+                 std::vector<double>& out) {
+  const double side = double(1 << level.level);
+  double f[3];
+  for (int a = 0; a < 3; ++a) f[a] = (p[std::size_t(a)] - (double(leaf[std::size_t(a)]) * side)) / side;
+  std::fill(out.begin(), out.end(), 0.0);
+  for (int c = 0; c < 8; ++c) {
+    const double t = ((c & 1) ? f[0] : 1.0 - f[0]) * ((c & 2) ? f[1] : 1.0 - f[1]) * ((c & 4) ? f[2] : 1.0 - f[2]);
+    if (!(t > 0.0)) continue;
+    const std::int64_t r = level.rowAt(leaf[0] + (c & 1), leaf[1] + ((c >> 1) & 1), leaf[2] + (c >> 2));
+    const float* w = level.row(r);  // every leaf corner is stored (loadBakeGrids checks it)
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] += t * double(w[i]);
+  }
+}
+
+struct NodeJump {
+  double jump = -1.0;  // < 0: in no coarser leaf
+  std::size_t vertex = 0;
+  int coarseLevel = 0;
+  bool coincident = false;
+};
+
+// One stored node (level j, fine sample p, weights w) against every coarser level holding it.
+NodeJump nodeJump(const BakeGridTable& t, int j, const std::array<std::int32_t, 3>& p, const float* w,
+                  std::vector<double>& field) {
+  NodeJump out;
+  for (const BakeLevelTable& level : t.coarse) {
+    if (level.level <= j) continue;
+    std::array<std::int32_t, 3> leaf;
+    if (!leafHolding(level, p, leaf)) continue;
+    coarseField(level, leaf, p, field);
+    const int mask = (1 << level.level) - 1;
+    const bool coincident = !(p[0] & mask) && !(p[1] & mask) && !(p[2] & mask);
+    for (std::size_t i = 0; i < field.size(); ++i) {
+      const double d = std::abs(double(w[i]) - field[i]);
+      if (!(d <= out.jump)) out.jump = d, out.vertex = i, out.coarseLevel = level.level, out.coincident = coincident;
+    }
+    if (out.jump < 0.0) out.jump = 0.0, out.coarseLevel = level.level, out.coincident = coincident;  // V = 0
+  }
+  return out;
+}
+
+}  // namespace
+
+InterfaceFigures measureInterfaces(const BakeGridTable& t) {
+  InterfaceFigures f;
+  if (t.coarse.empty()) return f;
+  for (int j = 0; j + 1 < t.levels(); ++j) {
+    const BakeLevelTable* level = j == 0 ? nullptr : &t.coarse[std::size_t(j - 1)];
+    const std::int64_t rows = j == 0 ? t.rows() : level->rows();
+    std::vector<NodeJump> jumps(static_cast<std::size_t>(rows));
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, 1024), [&](const tbb::blocked_range<std::int64_t>& range) {
+      std::vector<double> field(t.vertexCount);
+      for (std::int64_t r = range.begin(); r < range.end(); ++r) {
+        const std::array<std::int32_t, 3> p = j == 0 ? t.coordinates(t.rowSample[std::size_t(r)]) : level->fineCoordinates(r);
+        jumps[std::size_t(r)] = nodeJump(t, j, p, j == 0 ? t.row(r) : level->row(r), field);
+      }
+    });
+    for (std::int64_t r = 0; r < rows; ++r) {  // in row order: deterministic
+      const NodeJump& n = jumps[std::size_t(r)];
+      if (n.jump < 0.0) continue;
+      ++f.comparedNodes;
+      (n.coincident ? f.coincidentNodes : f.hangingNodes) += 1;
+      if (!(n.jump <= f.maxJump)) {
+        const auto p = j == 0 ? t.coordinates(t.rowSample[std::size_t(r)]) : level->fineCoordinates(r);
+        f.maxJump = n.jump, f.worstSample = t.flatIndex(p[0], p[1], p[2]), f.worstLevel = j, f.worstCoarseLevel = n.coarseLevel,
+        f.worstVertex = n.vertex;
+      }
+    }
+  }
+  return f;
+}
+
+std::vector<InterfaceProbe> interfaceProbes(const BakeGridTable& t, std::size_t count, unsigned seed) {
+  std::vector<InterfaceProbe> out;
+  std::size_t leaves = 0;
+  for (const BakeLevelTable& level : t.coarse) leaves += level.leafKeys.size();
+  if (leaves == 0 || count == 0) return out;
+  std::mt19937 random(seed);
+  const auto unit = [&random] { return (double(random()) + 0.5) / 4294967296.0; };  // (0, 1)
+  const BakeGridLayout& L = t.layout();
+  for (std::size_t attempt = 0; attempt < 32 * count && out.size() < count; ++attempt) {
+    std::size_t pick = std::size_t(random()) % leaves;
+    const BakeLevelTable* level = nullptr;
+    for (const BakeLevelTable& l : t.coarse) {
+      if (pick < l.leafKeys.size()) {
+        level = &l;
+        break;
+      }
+      pick -= l.leafKeys.size();
+    }
+    const auto c = BakeLevelTable::unpack(level->leafKeys[pick]);
+    const int face = int(random() % 6u), axis = face >> 1, side = face & 1;
+    std::array<std::int32_t, 3> across = c;
+    across[std::size_t(axis)] += side ? 1 : -1;
+    if (level->isLeaf(across[0], across[1], across[2])) continue;  // the same level on both sides
+    double u[3] = {unit(), unit(), unit()};
+    u[axis] = side ? 1.0 : 0.0;
+    const double h = std::ldexp(L.voxelSize, level->level);
+    InterfaceProbe probe;
+    probe.point = {L.origin.x + h * (c[0] + u[0]), L.origin.y + h * (c[1] + u[1]), L.origin.z + h * (c[2] + u[2])};
+    double n[3] = {0, 0, 0};
+    n[axis] = side ? 1.0 : -1.0;
+    probe.normal = {n[0], n[1], n[2]};
+    probe.coarseLevel = level->level;
+    out.push_back(probe);
+  }
+  return out;
 }
 
 ResidualFigures measureResiduals(const BakeGridTable& t, double maxResidual) {
@@ -199,11 +400,75 @@ ResidualFigures measureResiduals(const BakeGridTable& t, double maxResidual) {
   return r;
 }
 
+namespace {
+
+// The runtime rule on one level (runtime/bake_levels.cpp storedCorners): the cell of level-index
+// position u, when every corner with t_c > 0 is stored; raw gets sum t_c w_c / sum t_c.
+template <class RowAt, class RowOf>
+bool levelCell(const double u[3], const std::array<std::int32_t, 3>& dims, const RowAt& rowAt, const RowOf& rowOf,
+               std::size_t V, std::vector<double>& raw) {
+  std::int32_t base[3];
+  double f[3];
+  for (int a = 0; a < 3; ++a) {
+    if (!(u[a] > -1.0 && u[a] < double(dims[std::size_t(a)]))) return false;
+    const double b = std::floor(u[a]);
+    base[a] = std::int32_t(b);
+    f[a] = u[a] - b;
+  }
+  std::int64_t rows[8];
+  double ts[8], present = 0.0;
+  int n = 0;
+  for (int c = 0; c < 8; ++c) {
+    const double t = ((c & 1) ? f[0] : 1.0 - f[0]) * ((c & 2) ? f[1] : 1.0 - f[1]) * ((c & 4) ? f[2] : 1.0 - f[2]);
+    if (!(t > 0.0)) continue;
+    const std::int64_t row = rowAt(base[0] + (c & 1), base[1] + ((c >> 1) & 1), base[2] + (c >> 2));
+    if (row < 0) return false;
+    rows[n] = row;
+    ts[n++] = t;
+    present += t;
+  }
+  if (n == 0) return false;
+  std::fill(raw.begin(), raw.end(), 0.0);
+  for (int k = 0; k < n; ++k) {
+    const float* w = rowOf(rows[k]);
+    for (std::size_t i = 0; i < V; ++i) raw[i] += ts[k] / present * double(w[i]);
+  }
+  return true;
+}
+
+// Version 2: the finest level whose cell at x has every needed corner (-1: none); raw set.
+int adaptiveCell(const BakeGridTable& t, const Vec3& x, std::vector<double>& raw) {
+  const BakeGridLayout& L = t.layout();
+  const double u[3] = {(x.x - L.origin.x) / L.voxelSize, (x.y - L.origin.y) / L.voxelSize, (x.z - L.origin.z) / L.voxelSize};
+  const std::size_t V = t.vertexCount;
+  if (levelCell(u, L.dims, [&t](std::int32_t i, std::int32_t j, std::int32_t k) { return t.rowAt(i, j, k); },
+                [&t](std::int64_t r) { return t.row(r); }, V, raw))
+    return 0;
+  for (const BakeLevelTable& level : t.coarse) {
+    const double scale = std::ldexp(1.0, -level.level);
+    const double uk[3] = {u[0] * scale, u[1] * scale, u[2] * scale};
+    if (levelCell(uk, level.dims, [&level](std::int32_t i, std::int32_t j, std::int32_t k) { return level.rowAt(i, j, k); },
+                  [&level](std::int64_t r) { return level.row(r); }, V, raw))
+      return level.level;
+  }
+  return -1;
+}
+
+}  // namespace
+
 int trilinearWeights(const BakeGridTable& t, const Vec3& x, std::vector<double>& raw, std::vector<double>& normalised) {
   const std::size_t V = t.vertexCount;
   const BakeGridLayout& L = t.layout();
   raw.assign(V, 0.0);
   normalised.assign(V, 0.0);
+  if (!t.coarse.empty() && adaptiveCell(t, x, raw) >= 0) {
+    double sum = 0.0;
+    for (double w : raw) sum += w;
+    if (sum != 0.0 && std::isfinite(sum))
+      for (std::size_t i = 0; i < V; ++i) normalised[i] = raw[i] / sum;
+    return 8;
+  }
+  raw.assign(V, 0.0);
   const double u[3] = {(x.x - L.origin.x) / L.voxelSize, (x.y - L.origin.y) / L.voxelSize, (x.z - L.origin.z) / L.voxelSize};
   std::int32_t base[3];
   double frac[3];
@@ -314,7 +579,8 @@ GoldenFigures compareWithGolden(const BakeGridTable& t, const BakeGridTable& g, 
   GoldenFigures f;
   f.file = g.path;
   const BakeGridLayout &a = t.layout(), &b = g.layout();
-  f.sameLayout = a.voxelSize == b.voxelSize && a.origin == b.origin && a.dims == b.dims;
+  // Version 2 (either bake): compared through the runtime rule (trilinearWeights), not sample by sample.
+  f.sameLayout = a.voxelSize == b.voxelSize && a.origin == b.origin && a.dims == b.dims && t.coarse.empty() && g.coarse.empty();
   const std::size_t V = t.vertexCount;
   f.poses = kGoldenPoses;
   std::vector<std::vector<Vec3>> poses;
@@ -327,12 +593,25 @@ GoldenFigures compareWithGolden(const BakeGridTable& t, const BakeGridTable& g, 
     double maxDeform = 0.0, deformSquares = 0.0;
     int worstPose = 0;
   };
-  std::vector<RowResult> results(std::size_t(t.rows()));
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, t.rows(), 256), [&](const tbb::blocked_range<std::int64_t>& range) {
+  // Rows: level 0's, then every coarse level's stored nodes (version 2), all interior.
+  struct Item {
+    std::int64_t sample;
+    const float* w;
+  };
+  std::vector<Item> items;
+  for (std::int64_t r = 0; r < t.rows(); ++r)
+    if (t.rowInside[std::size_t(r)]) items.push_back({t.rowSample[std::size_t(r)], t.row(r)});
+  for (const BakeLevelTable& level : t.coarse)
+    for (std::int64_t r = 0; r < level.rows(); ++r) {
+      const auto c = level.fineCoordinates(r);
+      items.push_back({t.flatIndex(c[0], c[1], c[2]), level.row(r)});
+    }
+  const std::int64_t itemCount = std::int64_t(items.size());
+  std::vector<RowResult> results(items.size());
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, itemCount, 256), [&](const tbb::blocked_range<std::int64_t>& range) {
     std::vector<double> raw, normalised, golden(V);
     for (std::int64_t r = range.begin(); r < range.end(); ++r) {
-      if (!t.rowInside[std::size_t(r)]) continue;
-      const std::int64_t s = t.rowSample[std::size_t(r)];
+      const std::int64_t s = items[std::size_t(r)].sample;
       if (f.sameLayout) {
         const std::int32_t gr = g.rowOfSample[std::size_t(s)];
         if (gr < 0 || !g.rowInside[std::size_t(gr)]) continue;
@@ -344,7 +623,7 @@ GoldenFigures compareWithGolden(const BakeGridTable& t, const BakeGridTable& g, 
       }
       RowResult& out = results[std::size_t(r)];
       out.common = true;
-      const float* w = t.row(r);
+      const float* w = items[std::size_t(r)].w;
       for (std::size_t i = 0; i < V; ++i) {
         const double d = std::abs(double(w[i]) - golden[i]);
         out.sumSquares += d * d;
@@ -360,9 +639,8 @@ GoldenFigures compareWithGolden(const BakeGridTable& t, const BakeGridTable& g, 
     }
   });
   double sumSquares = 0.0, deformSquares = 0.0;
-  for (std::int64_t r = 0; r < t.rows(); ++r) {
+  for (std::int64_t r = 0; r < itemCount; ++r) {
     const RowResult& x = results[std::size_t(r)];
-    if (!t.rowInside[std::size_t(r)]) continue;
     if (!x.common) {
       ++f.skippedSamples;
       continue;
@@ -370,7 +648,7 @@ GoldenFigures compareWithGolden(const BakeGridTable& t, const BakeGridTable& g, 
     ++f.commonSamples;
     sumSquares += x.sumSquares;
     deformSquares += x.deformSquares;
-    const std::int64_t s = t.rowSample[std::size_t(r)];
+    const std::int64_t s = items[std::size_t(r)].sample;
     if (!(x.maxDiff <= f.maxWeightDifference)) f.maxWeightDifference = x.maxDiff, f.worstSample = s, f.worstVertex = x.worstVertex;
     if (!(x.maxDeform <= f.maxDeformationDifference))
       f.maxDeformationDifference = x.maxDeform, f.worstDeformationSample = s, f.worstPose = x.worstPose;
@@ -386,19 +664,35 @@ std::vector<BakeCheck> sampleChecks(const BakeGridTable& t, const SampleFigures&
   std::vector<BakeCheck> c;
   c.push_back(makeCheck("finite_weights", "finite weights", "stored weights that are NaN or infinite", double(s.nonFinite), 0.0));
   c.push_back(makeCheck("partition_of_unity", "partition of unity", "max |sum w - 1|", s.maxUnityError, th.maxUnityError,
-                        "at sample " + sampleText(t, s.worstUnitySample)));
+                        "at sample " + sampleText(t, s.worstUnitySample, s.worstUnityLevel)));
   c.push_back(makeCheck("min_weight", "min weight", "min w_i", s.minWeight, th.minWeight,
-                        "at sample " + sampleText(t, s.minWeightSample) + " (vertex " + std::to_string(s.minWeightVertex) + ")", true));
+                        "at sample " + sampleText(t, s.minWeightSample, s.minWeightLevel) + " (vertex " +
+                            std::to_string(s.minWeightVertex) + ")",
+                        true));
   c.push_back(makeCheck("max_weight", "max weight", "max w_i", s.maxWeight, th.maxWeight,
-                        "at sample " + sampleText(t, s.maxWeightSample) + " (vertex " + std::to_string(s.maxWeightVertex) + ")"));
+                        "at sample " + sampleText(t, s.maxWeightSample, s.maxWeightLevel) + " (vertex " +
+                            std::to_string(s.maxWeightVertex) + ")"));
   c.push_back(makeCheck("linear_precision", "linear precision", "max |sum w v - x| / diagonal", s.maxLinearError,
-                        th.maxLinearError, "at sample " + sampleText(t, s.worstLinearSample)));
+                        th.maxLinearError, "at sample " + sampleText(t, s.worstLinearSample, s.worstLinearLevel)));
+  if (s.tetrahedron)
+    c.push_back(makeCheck("tetrahedron_barycentric", "tetrahedron barycentric", "max |w_i - lambda_i|", s.maxBarycentricError,
+                          th.maxBarycentricError, "at sample " + sampleText(t, s.worstBarycentricSample, s.worstBarycentricLevel)));
   c.push_back(makeCheck("band_partition_of_unity", "band partition of unity", "max |sum w - 1| at band samples",
                         s.bandMaxUnityError, th.maxBandUnityError, "at sample " + sampleText(t, s.worstBandUnitySample)));
   c.push_back(makeCheck("band_linear_precision", "band linear precision", "max |sum w v - x| / diagonal at band samples read from inside",
                         s.bandMaxLinearError, th.maxBandLinearError, "at sample " + sampleText(t, s.worstBandLinearSample)));
   if (s.interiorSamples == 0)
     c.push_back(makeCheck("interior_samples", "interior samples", "interior samples", 0.0, 1.0, "", true));
+  return c;
+}
+
+std::vector<BakeCheck> interfaceChecks(const BakeGridTable& t, const InterfaceFigures& f, const BakeThresholds& th) {
+  std::vector<BakeCheck> c;
+  c.push_back(makeCheck("interface_continuity", "interface continuity",
+                        "max |w_i - coarser level's field| at nodes on level interfaces", f.maxJump, th.maxInterfaceJump,
+                        f.worstSample < 0 ? std::string()
+                                          : "at sample " + sampleText(t, f.worstSample, f.worstLevel) + " against level " +
+                                                std::to_string(f.worstCoarseLevel) + " (vertex " + std::to_string(f.worstVertex) + ")"));
   return c;
 }
 

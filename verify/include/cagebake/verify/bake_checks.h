@@ -34,6 +34,12 @@ struct BakeThresholds {
   double minWeight = -1e-7;              // --min-weight: smallest w_i at interior samples
   double maxWeight = 1.0 + 1e-7;         // --max-weight: largest w_i at interior samples
   double maxLinearError = 1e-5;          // --max-linear-error: relative to the diagonal
+  // Version 2: the stored value of a node on a level interface (a hanging node, or a node where
+  // a finer and a coarser level coincide) against the coarser level's trilinear field there, and
+  // the runtime's weights just either side of an interface; float storage makes ~1e-7.
+  double maxInterfaceJump = 1e-6;        // --max-interface-jump
+  // A tetrahedral cage (4 vertices): harmonic coordinates are its barycentric coordinates.
+  double maxBarycentricError = 1e-5;     // --max-barycentric-error: max |w_i - lambda_i|
   double maxResidual = -1.0;             // --max-residual: < 0 means the file's residual_target
   double maxOutsideFraction = 0.0;       // --max-outside-fraction: model points without bake data
   // Against a golden bake: regression bars (the same cage and options agree to the solver's
@@ -60,7 +66,15 @@ struct BakeCheck {
 // The rest cage of the bake's metadata, validated (Error(DataError, path) when it is not a cage).
 Cage cageOfBake(const BakeGridTable& table);
 
-// Over every interior sample, from the stored (float) weights.
+// Over every interior sample, from the stored (float) weights. Version 2: level 0's rows and
+// every stored node of the coarse levels (all of which the runtime samples inside the cage);
+// a worst sample of a coarse level is given by its fine sample and the level (*Level fields).
+struct LevelSampleFigures {
+  int level = 0;
+  std::size_t storedSamples = 0;    // rows of the level (level 0: interior + band)
+  std::size_t interiorSamples = 0;
+  double maxUnityError = 0.0, minWeight = 0.0, maxWeight = 0.0, maxLinearError = 0.0;
+};
 struct SampleFigures {
   std::size_t interiorSamples = 0;
   std::size_t valuedSamples = 0;       // rows: interior + band
@@ -72,7 +86,14 @@ struct SampleFigures {
   std::size_t minWeightVertex = 0, maxWeightVertex = 0;
   double maxLinearError = 0.0;         // relative to the diagonal
   std::int64_t worstLinearSample = -1;
-  std::vector<double> linearErrors;    // per interior sample in row order, relative
+  int worstUnityLevel = 0, minWeightLevel = 0, maxWeightLevel = 0, worstLinearLevel = 0;
+  std::vector<LevelSampleFigures> levels;  // one per level (version 1: level 0 only)
+  // Tetrahedral cages only (4 vertices): max |w_i - lambda_i| (barycentric) at interior samples.
+  bool tetrahedron = false;
+  double maxBarycentricError = 0.0;
+  std::int64_t worstBarycentricSample = -1;
+  int worstBarycentricLevel = 0;
+  std::vector<double> linearErrors;    // per interior sample in row order (level 0, then coarse levels), relative
   // The exterior band (valued samples with cage.sdf >= 0: what trilinear sampling reads beside
   // the surface), from the stored values too.
   std::size_t bandSamples = 0;
@@ -89,6 +110,34 @@ struct SampleFigures {
 };
 SampleFigures measureSamples(const BakeGridTable& table, const Cage& cage);
 
+// Version 2: continuity across level interfaces, from the stored values. Every stored node of a
+// level j whose position lies in (or on) a leaf cell of a coarser level k is compared with level
+// k's trilinear field there (the 8 corners of that leaf): a node coinciding with a level-k node
+// (every coordinate a multiple of 2^k) must hold the same values, a hanging node (on a leaf's face
+// or edge) their interpolation. This is what makes the runtime's sampling continuous: inside a
+// leaf it reads that leaf's corners, and a finer cell beside it reads nodes that agree with them
+// on the shared face.
+struct InterfaceFigures {
+  std::size_t comparedNodes = 0;     // nodes in or on a coarser leaf cell
+  std::size_t coincidentNodes = 0;   // of which at a coarser level's node
+  std::size_t hangingNodes = 0;      // of which on a face or edge
+  double maxJump = 0.0;              // max |w_i(node) - coarse field_i(node)|
+  std::int64_t worstSample = -1;     // fine flat index of the worst node
+  int worstLevel = 0, worstCoarseLevel = 0;
+  std::size_t worstVertex = 0;
+};
+InterfaceFigures measureInterfaces(const BakeGridTable& table);
+
+// Version 2: points on level interfaces for the runtime checks (cagebake verify, docs/verify.md):
+// on a face of a coarse leaf cell whose neighbour across it is not a leaf of the same level, at a
+// uniformly random position on the face (mt19937, fixed seed: deterministic), with the face's
+// outward unit normal. Up to `count` (fewer when the bake has fewer such faces to draw from).
+struct InterfaceProbe {
+  Vec3 point, normal;
+  int coarseLevel = 1;
+};
+std::vector<InterfaceProbe> interfaceProbes(const BakeGridTable& table, std::size_t count, unsigned seed = 15u);
+
 // The solver's figures from the metadata.
 struct ResidualFigures {
   double residualTarget = 0.0;             // the file's residual_target
@@ -103,6 +152,9 @@ ResidualFigures measureResiduals(const BakeGridTable& table, double maxResidual)
 // Trilinear weights at a world position from the stored grids (OpenVDB's BoxSampler rule: the
 // 8 samples of the cell around x, a missing sample reading 0). `raw` gets the 8-corner blend,
 // `normalised` raw / sum(raw). Returns the number of corners with stored values (0: no data).
+// Version 2: the runtime's rule (runtime/bake_levels.h): the finest level whose cell holding x
+// has every corner with a non-zero trilinear weight stored (8 is returned), else level 0's
+// valued corners as above.
 int trilinearWeights(const BakeGridTable& table, const Vec3& x, std::vector<double>& raw,
                      std::vector<double>& normalised);
 
@@ -162,12 +214,17 @@ std::vector<Vec3> testPoseDisplacement(const Cage& cage, int pose);
 
 // The checks, in report order.
 std::vector<BakeCheck> sampleChecks(const BakeGridTable& table, const SampleFigures& s, const BakeThresholds& t);
+// Version 2 only: interface_continuity (stored values).
+std::vector<BakeCheck> interfaceChecks(const BakeGridTable& table, const InterfaceFigures& f, const BakeThresholds& t);
+// A check as the others are built (for the CLI's runtime checks).
+BakeCheck makeBakeCheck(std::string key, std::string name, std::string quantity, double value, double threshold,
+                        std::string where = {}, bool lowerBound = false);
 std::vector<BakeCheck> residualChecks(const ResidualFigures& r);
 std::vector<BakeCheck> modelChecks(const ModelFigures& m, const BakeThresholds& t);
 std::vector<BakeCheck> goldenChecks(const BakeGridTable& table, const GoldenFigures& g, const BakeThresholds& t);
 
-// "(i, j, k)" of a flat sample index.
-std::string sampleText(const BakeGridTable& table, std::int64_t sample);
+// "(i, j, k)" of a flat sample index; with level > 0 also " (level k node (I, J, K))".
+std::string sampleText(const BakeGridTable& table, std::int64_t sample, int level = 0);
 
 // A figure as verify's messages and report print it: scientific, `digits` after the point
 // ("1.23e-07" for 3).

@@ -17,11 +17,19 @@
 //
 // Memory: 5 bytes per grid sample (dims product) plus 4 V + 9 bytes per row.
 //
+// Version 2 (adaptive, docs/formats.md "Bake, version 2"): the rows above are level 0's, read
+// from the grids w.<i>_level_0; an interior fine sample that lies in (or on) a coarse level's
+// leaf cell and that level 0 does not store gets no row (the coarse level holds the field
+// there). Levels 1.. are `coarse` (BakeLevelTable: rows over their stored nodes, and their leaf
+// cells from leaves_level_<k>), 4 V + 17 bytes per stored node plus 8 bytes per leaf cell.
+//
 // Errors (cagebake::Error): NoInput (66) when the file cannot be opened; DataError (65) when
 // it is not an OpenVDB file or not a cagebake bake, the metadata is inconsistent (including a
 // stored cage that does not match its fingerprint), a grid w.<i> or cage.sdf is missing or not a
 // float grid, a grid's transform is not the layout's, a grid fails its checksum, or a grid stores
-// values outside the layout's samples.
+// values outside the layout's samples. Version 2 also: a level's grid w.<i>_level_<k> or
+// leaves_level_<k> missing, mistyped, with another transform than the level's, failing its
+// checksum or storing values off the level; a leaf cell with a corner its level does not store.
 #pragma once
 
 #include <array>
@@ -34,6 +42,37 @@
 
 namespace cagebake {
 
+// One coarse level k >= 1 of a version-2 bake: node (I, J, K) of the level is fine sample
+// 2^k (I, J, K) (world origin + voxelSize 2^k (I, J, K)). Keys pack (I, J, K) as
+// I + 2^21 J + 2^42 K, so increasing key is the fine lattice's flat order.
+struct BakeLevelTable {
+  int level = 1;
+  std::array<std::int32_t, 3> dims{};        // nodes per axis: ((fine dims - 1) >> k) + 1
+  std::vector<std::uint64_t> nodeKeys;       // rows: stored nodes (any weight grid), increasing
+  std::vector<std::uint8_t> rowInside;       // rows: 1 where cage.sdf < 0 at the node
+  std::vector<float> weights;                // rows x V: stored w_i (0 where pruned)
+  std::vector<std::uint64_t> leafKeys;       // leaf cells by smallest corner, increasing
+  std::size_t vertexCount = 0;
+
+  static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
+    return std::uint64_t(i) | (std::uint64_t(j) << 21) | (std::uint64_t(k) << 42);
+  }
+  static std::array<std::int32_t, 3> unpack(std::uint64_t key) {
+    return {std::int32_t(key & 0x1fffff), std::int32_t((key >> 21) & 0x1fffff), std::int32_t(key >> 42)};
+  }
+  std::int64_t rows() const { return std::int64_t(nodeKeys.size()); }
+  const float* row(std::int64_t r) const { return weights.data() + std::size_t(r) * vertexCount; }
+  // The row of node (I, J, K), -1 when it is not stored or off the level.
+  std::int64_t rowAt(std::int32_t i, std::int32_t j, std::int32_t k) const;
+  bool isLeaf(std::int32_t i, std::int32_t j, std::int32_t k) const;
+  // The fine sample coordinates of a row's node.
+  std::array<std::int32_t, 3> fineCoordinates(std::int64_t r) const {
+    auto c = unpack(nodeKeys[std::size_t(r)]);
+    for (auto& x : c) x <<= level;
+    return c;
+  }
+};
+
 struct BakeGridTable {
   std::string path;
   BakeMetadata metadata;
@@ -45,7 +84,11 @@ struct BakeGridTable {
   std::vector<float> weights;             // rows x V: stored w_i, row-major
   std::vector<std::size_t> activeVoxels;  // V: values stored by grid w.<i>
   std::size_t insideSamples = 0;
-  std::size_t insideWithoutWeights = 0;   // interior samples no weight grid stores
+  std::size_t insideWithoutWeights = 0;   // interior samples no weight grid stores (nor a coarse level covers)
+  std::vector<BakeLevelTable> coarse;     // version 2: levels 1 .. levels - 1 (empty for version 1)
+  std::size_t coveredSamples = 0;         // version 2: interior fine samples left to the coarse levels
+
+  int levels() const { return 1 + int(coarse.size()); }
 
   std::int64_t rows() const { return std::int64_t(rowSample.size()); }
   const float* row(std::int64_t r) const { return weights.data() + std::size_t(r) * vertexCount; }
