@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <map>
 
 #include "cagebake/grids/weights_file.h"
 #include "cli_fixtures.h"
@@ -101,8 +102,23 @@ TEST_F(CliAdaptive, DamagedFileIsOneLineError) {
   expectError(run({"bind", damaged, model, "-o", path("w.cbw")}), 65, damaged, {"has no grid 'w.5_level_2'"});
 }
 
-TEST_F(CliAdaptive, VerifySaysItChecksVersionOneOnly) {
-  expectError(run({"verify", file_}), 65, file_, {"adaptive bake (format version 2)"});
+// The synthetic data are linear and sum to 1 but are not the cage's coordinates: verify reads
+// every level, finds them continuous across the interfaces and a partition of unity, and fails
+// linear precision (exit 1), level by level.
+TEST_F(CliAdaptive, VerifyChecksEveryLevelOfASyntheticBake) {
+  const RunResult r = run({"verify", file_, "--json"});
+  ASSERT_EQ(r.exitCode, 1) << r.describe();
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["levels"].size(), 3u);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_EQ(j["levels"][k]["stored_samples"].get<std::size_t>(), bake_.levels[std::size_t(k)].nodes.size()) << "level " << k;
+  EXPECT_GT(j["interfaces"]["hanging_nodes"].get<long>(), 0);
+  std::map<std::string, bool> passed;
+  for (const auto& c : j["checks"]) passed[c["key"].get<std::string>()] = c["passed"].get<bool>();
+  EXPECT_TRUE(passed.at("partition_of_unity"));
+  EXPECT_TRUE(passed.at("interface_continuity"));
+  EXPECT_TRUE(passed.at("runtime_interface_continuity"));
+  EXPECT_FALSE(passed.at("linear_precision"));
 }
 
 }  // namespace

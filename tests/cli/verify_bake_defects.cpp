@@ -19,10 +19,19 @@ void plantBakeDefect(const std::string& in, const std::string& out, DefectSpec& 
   file.open(false);
   openvdb::GridPtrVecPtr grids = file.getGrids();
   file.close();
-  const std::string name = cagebake::weightGridName(spec.vertex, meta.cageVertices.size());
-  openvdb::FloatGrid::Ptr target;
-  for (const auto& g : *grids)
-    if (g->getName() == name) target = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+  const std::size_t V = meta.cageVertices.size();
+  const auto gridName = [&](std::size_t vertex, int level) {
+    const std::string base = cagebake::weightGridName(vertex, V);
+    return level < 0 ? base : cagebake::levelGridName(base, level);
+  };
+  const auto findFloat = [&](const std::string& name) {
+    openvdb::FloatGrid::Ptr out;
+    for (const auto& g : *grids)
+      if (g->getName() == name) out = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+    return out;
+  };
+  const std::string name = gridName(spec.vertex, spec.kind == BakeDefect::BreakInterface ? 0 : spec.level);
+  openvdb::FloatGrid::Ptr target = findFloat(name);
   ASSERT_TRUE(target) << "no grid " << name << " in " << in;
 
   switch (spec.kind) {
@@ -67,6 +76,64 @@ void plantBakeDefect(const std::string& in, const std::string& out, DefectSpec& 
       cagebake::Vec3& v = meta.cageVertices[spec.vertex];
       v = v + cagebake::Vec3{spec.offset[0], spec.offset[1], spec.offset[2]};
       if (spec.kind == BakeDefect::MoveCageVertex) meta.cageFingerprint = cagebake::cageFingerprint(meta.cageVertices, meta.cageTriangles);
+      break;
+    }
+    case BakeDefect::ScaleLargestValue: {
+      openvdb::Coord best;
+      float largest = -1.0f;
+      for (auto it = target->tree().cbeginValueOn(); it; ++it)
+        if (std::fabs(*it) > largest) largest = std::fabs(*it), best = it.getCoord();
+      ASSERT_GT(largest, 0.0f) << "no value in " << name;
+      auto accessor = target->getAccessor();
+      accessor.setValue(best, float(accessor.getValue(best) * spec.factor));
+      const int scale = spec.level > 0 ? 1 << spec.level : 1;
+      spec.sample = {best.x() * scale, best.y() * scale, best.z() * scale};
+      break;
+    }
+    case BakeDefect::BreakInterface: {
+      // A parallelogram of cage vertices: v_a + v_d = v_b + v_c.
+      std::array<std::size_t, 4> q{};
+      bool found = false;
+      const auto& v = meta.cageVertices;
+      for (std::size_t a = 0; a < V && !found; ++a)
+        for (std::size_t b = 0; b < V && !found; ++b)
+          for (std::size_t c = b + 1; c < V && !found; ++c)
+            for (std::size_t d = a + 1; d < V && !found; ++d) {
+              if (a == b || a == c || d == b || d == c) continue;
+              const cagebake::Vec3 e = v[a] + v[d] - v[b] - v[c];
+              if (std::fabs(e.x) + std::fabs(e.y) + std::fabs(e.z) < 1e-12) q = {a, b, c, d}, found = true;
+            }
+      ASSERT_TRUE(found) << "the cage has no parallelogram of vertices";
+      openvdb::MaskGrid::Ptr leaves;
+      for (const auto& g : *grids)
+        if (g->getName() == cagebake::leafMaskGridName(1)) leaves = openvdb::gridPtrCast<openvdb::MaskGrid>(g);
+      ASSERT_TRUE(leaves) << "no leaves_level_1 in " << in;
+      const auto leafAccessor = leaves->getConstAccessor();
+      const auto onLeaf = [&](const openvdb::Coord& p) {  // p in the closed box of a level-1 leaf
+        int lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) hi[a] = p[a] >> 1, lo[a] = (p[a] & 1) ? hi[a] : hi[a] - 1;
+        for (int z = lo[2]; z <= hi[2]; ++z)
+          for (int y = lo[1]; y <= hi[1]; ++y)
+            for (int x = lo[0]; x <= hi[0]; ++x)
+              if (leafAccessor.isValueOn(openvdb::Coord(x, y, z))) return true;
+        return false;
+      };
+      std::array<openvdb::FloatGrid::Ptr, 4> g;
+      for (int k = 0; k < 4; ++k) g[std::size_t(k)] = findFloat(gridName(q[std::size_t(k)], 0));
+      openvdb::Coord node;
+      bool hanging = false;
+      for (auto it = g[0]->tree().cbeginValueOn(); it && !hanging; ++it) {
+        const openvdb::Coord p = it.getCoord();
+        if (((p.x() & 1) || (p.y() & 1) || (p.z() & 1)) && onLeaf(p)) node = p, hanging = true;
+      }
+      ASSERT_TRUE(hanging) << "no hanging node of level 0 on a level-1 leaf in " << in;
+      const double sign[4] = {1.0, -1.0, -1.0, 1.0};
+      for (int k = 0; k < 4; ++k) {
+        auto accessor = g[std::size_t(k)]->getAccessor();
+        accessor.setValue(node, float(double(accessor.getValue(node)) + sign[k] * spec.factor));
+        cagebake::setGridChecksum(*g[std::size_t(k)]);
+      }
+      spec.sample = {node.x(), node.y(), node.z()};
       break;
     }
     case BakeDefect::MissedTolerance: {

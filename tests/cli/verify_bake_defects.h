@@ -18,6 +18,13 @@ enum class BakeDefect {
   MoveCageVertex,     // rest cage vertex `vertex` moved by `offset` in the metadata, fingerprint recomputed
   StaleFingerprint,   // the same, but the old fingerprint kept (a damaged file)
   MissedTolerance,    // max_residual and residual_per_vertex[vertex] set to `factor` x residual_target
+  // Version 2 (with `level` >= 0 the grid is w.<vertex>_level_<level>; ScaleGrid and SetValue too):
+  ScaleLargestValue,  // the stored value of the grid with the largest |value| times `factor`; `sample` gets its fine
+                      // sample coordinates
+  BreakInterface,     // at the first hanging node of level 0 on a level-1 leaf cell (leaf order), + factor at cage
+                      // vertices a and d and - factor at b and c, where v_a + v_d = v_b + v_c (a parallelogram of the
+                      // cage): the partition of unity and linear precision stay exact, only the continuity breaks;
+                      // `sample` gets the node
 };
 
 struct DefectSpec {
@@ -27,6 +34,7 @@ struct DefectSpec {
   double value = 0.0;
   std::array<int, 3> sample{};       // index coordinates; {-1, -1, -1}: the centre of the grid
   std::array<double, 3> offset{0.05, 0.0, 0.0};
+  int level = -1;                    // version 2: the grid's level (-1: version 1's w.<vertex>)
 };
 
 // Reads `in`, writes the defective copy to `out`. Aborts the test (gtest fatal failure) on error.
