@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
 
 #include "cli_verify_bake_fixture.h"
 
@@ -83,6 +84,40 @@ TEST_F(CliVerifyReport, WritesIndexWithChecksFiguresAndPictures) {
   EXPECT_EQ(readFile(dir + "/index.html"), readFile(path("again/index.html")));
 }
 
+// Version 2 (the cube at 40 with 3 levels, explicit --levels): each slice gets a third picture,
+// its samples by level; the mid-plane pictures show the levels inside, every level present on
+// the middle planes (the cube's core is coarse), and the legend names each level.
+TEST_F(CliVerifyReport, AdaptiveReportShowsTheLevels) {
+  const std::string b = bake("cube3", 40, unitCube(), {"--levels", "3"}), dir = path("report");
+  ASSERT_EQ(run({"verify", b, "--report", dir, "--quiet"}).exitCode, 0);
+  const std::string html = readFile(dir + "/index.html");
+  const std::vector<std::string> images = imageSources(html);
+  EXPECT_EQ(images.size(), 4u * 3 + 3 + 2) << html;
+  int levelPictures = 0;
+  for (const std::string& src : images) {
+    EXPECT_TRUE(isPng(readFile(dir + "/" + src))) << src;
+    levelPictures += src.find("_levels.png") != std::string::npos || src.rfind("levels_", 0) == 0;
+  }
+  EXPECT_EQ(levelPictures, 4 + 3);
+  EXPECT_NE(html.find("<p id=\"levels-legend\">Adaptive bake, 3 levels"), std::string::npos) << html;
+  for (const char* level : {"level 0 (voxel 0.025)", "level 1 (voxel 0.05)", "level 2 (voxel 0.1)"})
+    EXPECT_NE(html.find(level), std::string::npos) << level;
+  for (const char* axis : {"x", "y", "z"}) {
+    const std::size_t at = html.find("<figure id=\"levels-" + std::string(axis) + "\">");
+    ASSERT_NE(at, std::string::npos) << axis;
+    const std::size_t counts = html.find("samples per level: ", at), end = html.find('.', counts);
+    ASSERT_NE(counts, std::string::npos);
+    std::stringstream in(html.substr(counts + 19, end - counts - 19));
+    std::string item;
+    int levels = 0;
+    while (std::getline(in, item, ',')) {
+      EXPECT_GT(std::stol(item), 0) << axis << ": " << html.substr(counts, end - counts);
+      ++levels;
+    }
+    EXPECT_EQ(levels, 3) << axis;
+  }
+}
+
 TEST_F(CliVerifyReport, ReportVerticesChooseTheSlices) {
   const std::string b = bake("cube", 16), dir = path("r");
   const RunResult r = run({"verify", b, "--report", dir + "/", "--report-vertices", "5,0,5"});
@@ -111,14 +146,12 @@ TEST_F(CliVerifyReport, ReportDirectoryThatCannotBeWrittenIsExit73BeforeAnyWork)
   expectError(run({"verify", b, "--report", path("no/such/dir")}), 73, "dir", {"does not exist"});
 }
 
-TEST_F(CliVerifyReport, PageRendersInHeadlessChromium) {
-  const auto found = shell("command -v chromium");
-  if (found.first != 0) GTEST_SKIP() << "chromium not installed (Debian package chromium; scripts/setup.sh installs it)";
-  const std::string b = bake("lprism", 20, lPrism()), dir = path("report");
-  ASSERT_EQ(run({"verify", b, "--report", dir, "--quiet"}).exitCode, 0);
-  const std::string url = "file://" + dir + "/index.html", shot = path("shot.png");
+// Renders DIR/index.html in headless Chromium: a screenshot of the page with its pictures, and
+// the DOM after loading with every one of `images` loaded and decoded.
+void expectRendered(const std::string& dir, const std::string& profile, const std::string& shot, int images) {
+  const std::string url = "file://" + dir + "/index.html";
   const std::string chromium = "timeout 90 chromium --headless --disable-gpu --no-sandbox --no-first-run "
-                               "--user-data-dir='" + path("chromium-profile") + "' --enable-logging=stderr --v=0 ";
+                               "--user-data-dir='" + profile + "' --enable-logging=stderr --v=0 ";
   const auto screenshot = shell(chromium + "--screenshot='" + shot + "' --window-size=1200,1600 '" + url + "'");
   ASSERT_EQ(screenshot.first, 0) << screenshot.second;
   ASSERT_TRUE(fileExists(shot)) << screenshot.second;
@@ -131,12 +164,30 @@ TEST_F(CliVerifyReport, PageRendersInHeadlessChromium) {
   const auto dom = shell(chromium + "--dump-dom '" + url + "'");
   ASSERT_EQ(dom.first, 0) << dom.second;
   EXPECT_NE(dom.second.find("<table id=\"checks\">"), std::string::npos) << dom.second.substr(0, 3000);
-  EXPECT_NE(dom.second.find("data-images=\"10 0\""), std::string::npos) << dom.second.substr(0, 3000);
+  EXPECT_NE(dom.second.find("data-images=\"" + std::to_string(images) + " 0\""), std::string::npos)
+      << dom.second.substr(0, 3000);
   for (const std::string& out : {screenshot.second, dom.second}) {
     EXPECT_EQ(out.find("Uncaught"), std::string::npos) << out;
     EXPECT_EQ(out.find("ERR_FILE_NOT_FOUND"), std::string::npos) << out;
     EXPECT_EQ(out.find("Failed to load resource"), std::string::npos) << out;
   }
+}
+
+TEST_F(CliVerifyReport, PageRendersInHeadlessChromium) {
+  const auto found = shell("command -v chromium");
+  if (found.first != 0) GTEST_SKIP() << "chromium not installed (Debian package chromium; scripts/setup.sh installs it)";
+  const std::string b = bake("lprism", 20, lPrism()), dir = path("report");
+  ASSERT_EQ(run({"verify", b, "--report", dir, "--quiet"}).exitCode, 0);
+  expectRendered(dir, path("chromium-profile"), path("shot.png"), 10);
+}
+
+// Version 2: the levels pictures too (4 slices x 3, 3 mid-planes, colour bar, histogram).
+TEST_F(CliVerifyReport, AdaptivePageRendersInHeadlessChromium) {
+  const auto found = shell("command -v chromium");
+  if (found.first != 0) GTEST_SKIP() << "chromium not installed (Debian package chromium; scripts/setup.sh installs it)";
+  const std::string a = bake("lprism3", 24, lPrism(), {"--levels", "3"}), dir2 = path("report2");
+  ASSERT_EQ(run({"verify", a, "--report", dir2, "--quiet"}).exitCode, 0);
+  expectRendered(dir2, path("chromium-profile2"), path("shot2.png"), 17);
 }
 
 }  // namespace

@@ -318,6 +318,22 @@ NodeJump nodeJump(const BakeGridTable& t, int j, const std::array<std::int32_t, 
 
 }  // namespace
 
+int sampleLevel(const BakeGridTable& t, const std::array<std::int32_t, 3>& p, std::vector<double>& w) {
+  const std::int64_t r = t.rowAt(p[0], p[1], p[2]);
+  if (r >= 0 && t.rowInside[std::size_t(r)]) {
+    w.assign(t.row(r), t.row(r) + t.vertexCount);
+    return 0;
+  }
+  for (const BakeLevelTable& level : t.coarse) {
+    std::array<std::int32_t, 3> leaf;
+    if (!leafHolding(level, p, leaf)) continue;
+    w.resize(t.vertexCount);
+    coarseField(level, leaf, p, w);
+    return level.level;
+  }
+  return -1;
+}
+
 InterfaceFigures measureInterfaces(const BakeGridTable& t) {
   InterfaceFigures f;
   if (t.coarse.empty()) return f;

@@ -82,6 +82,22 @@ SliceFrame frameOf(const WeightSlice& s) {
   return f;
 }
 
+// A dark line on the pixel edge between two interior samples of different levels.
+void drawLevelOutlines(const WeightSlice& s, const SliceFrame& f, RgbImage& img) {
+  const auto levelAt = [&](int u, int v) { return s.level[std::size_t(v) * std::size_t(s.width) + std::size_t(u)]; };
+  constexpr Rgb kLine = {20, 20, 20};
+  for (int v = 0; v < s.height; ++v)
+    for (int u = 0; u < s.width; ++u) {
+      const int a = levelAt(u, v);
+      if (a < 0) continue;
+      const int x0 = u * f.scale, y0 = (s.height - 1 - v) * f.scale;
+      if (u + 1 < s.width && levelAt(u + 1, v) >= 0 && levelAt(u + 1, v) != a)  // right edge
+        img.fillRect(x0 + f.scale - 1, y0, x0 + f.scale + 1, y0 + f.scale, kLine);
+      if (v + 1 < s.height && levelAt(u, v + 1) >= 0 && levelAt(u, v + 1) != a)  // top edge (v up)
+        img.fillRect(x0, y0 - 1, x0 + f.scale, y0 + 1, kLine);
+    }
+}
+
 RgbImage drawSlice(const WeightSlice& s, const std::vector<double>& values, double negativeScale, double deadZone,
                    const BakeGridTable& table, const Cage& cage) {
   const SliceFrame f = frameOf(s);
@@ -93,6 +109,7 @@ RgbImage drawSlice(const WeightSlice& s, const std::vector<double>& values, doub
       const int y0 = (s.height - 1 - v) * f.scale;
       img.fillRect(u * f.scale, y0, (u + 1) * f.scale, y0 + f.scale, weightColour(values[k], negativeScale, deadZone));
     }
+  if (s.levels > 1) drawLevelOutlines(s, f, img);
   const auto px = [&](double u) { return (u + 0.5) * f.scale; };
   const auto py = [&](double v) { return (s.height - v - 0.5) * f.scale; };
   for (const auto& seg : s.segments) img.line(px(seg[0]), py(seg[1]), px(seg[2]), py(seg[3]), kBlack, 3.0);
@@ -107,6 +124,25 @@ RgbImage drawSlice(const WeightSlice& s, const std::vector<double>& values, doub
     img.line(cx + 6 * std::cos(a0), cy + 6 * std::sin(a0), cx + 6 * std::cos(a1), cy + 6 * std::sin(a1), kBlack, 3.0);
     img.line(cx + 6 * std::cos(a0), cy + 6 * std::sin(a0), cx + 6 * std::cos(a1), cy + 6 * std::sin(a1), {255, 0, 255}, 1.5);
   }
+  return img;
+}
+
+// The samples coloured by level, the outlines and the cage's cross-section over them.
+RgbImage drawLevels(const WeightSlice& s) {
+  const SliceFrame f = frameOf(s);
+  RgbImage img(f.width, f.height, kOutside);
+  for (int v = 0; v < s.height; ++v)
+    for (int u = 0; u < s.width; ++u) {
+      const int level = s.level[std::size_t(v) * std::size_t(s.width) + std::size_t(u)];
+      if (level < 0) continue;
+      const int y0 = (s.height - 1 - v) * f.scale;
+      img.fillRect(u * f.scale, y0, (u + 1) * f.scale, y0 + f.scale, levelColour(level, s.levels));
+    }
+  drawLevelOutlines(s, f, img);
+  const auto px = [&](double u) { return (u + 0.5) * f.scale; };
+  const auto py = [&](double v) { return (s.height - v - 0.5) * f.scale; };
+  for (const auto& seg : s.segments) img.line(px(seg[0]), py(seg[1]), px(seg[2]), py(seg[3]), kBlack, 3.0);
+  for (const auto& seg : s.segments) img.line(px(seg[0]), py(seg[1]), px(seg[2]), py(seg[3]), kWhite, 1.2);
   return img;
 }
 
@@ -215,15 +251,25 @@ const char* kAxisNames[] = {"x", "y", "z"};
 
 }  // namespace
 
+Rgb levelColour(int level, int levels) {
+  // Warm (fine) to cool (coarse), distinct from the weights' viridis.
+  static constexpr Rgb kLevels[] = {{253, 174, 97}, {255, 255, 191}, {171, 217, 233}, {44, 123, 182}, {60, 60, 140}};
+  if (levels <= 1) return kLevels[0];
+  return ramp(kLevels, double(level) / double(levels - 1));
+}
+
 Rgb weightColour(double w, double negativeScale, double deadZone) {
   if (!std::isfinite(w)) return {255, 0, 255};
   if (w < -deadZone) return ramp(kReds, -w / negativeScale);
   return ramp(kViridis, std::max(0.0, w));
 }
 
+namespace {
+void fillPlane(const BakeGridTable& t, const Cage& cage, WeightSlice& s, bool withValues);
+}  // namespace
+
 WeightSlice makeWeightSlice(const BakeGridTable& t, const Cage& cage, std::size_t vertex) {
   const BakeGridLayout& L = t.layout();
-  const std::size_t V = t.vertexCount;
   WeightSlice s;
   s.vertex = vertex;
   const Vec3& p = cage.vertices[vertex];
@@ -259,6 +305,18 @@ WeightSlice makeWeightSlice(const BakeGridTable& t, const Cage& cage, std::size_
   s.axisU = bestAxis == 0 ? 1 : 0;
   s.axisV = bestAxis == 2 ? 1 : 2;
   s.storedInPlane = best;
+  fillPlane(t, cage, s, true);
+  return s;
+}
+
+namespace {
+
+// The samples, levels, weights of `vertex` (withValues) and the cage's cross-section of the plane
+// s.axis = s.index (s.axisU, s.axisV set).
+void fillPlane(const BakeGridTable& t, const Cage& cage, WeightSlice& s, bool withValues) {
+  const BakeGridLayout& L = t.layout();
+  const std::size_t V = t.vertexCount;
+  const std::size_t vertex = s.vertex;
   s.position = component(L.origin, s.axis) + L.voxelSize * s.index;
   s.width = L.dims[std::size_t(s.axisU)];
   s.height = L.dims[std::size_t(s.axisV)];
@@ -266,18 +324,25 @@ WeightSlice makeWeightSlice(const BakeGridTable& t, const Cage& cage, std::size_
   s.inside.assign(n, 0);
   s.bake.assign(n, 0.0);
   s.mvc.assign(n, 0.0);
+  s.level.assign(n, -1);
+  s.levels = t.levels();
+  s.levelSamples.assign(std::size_t(s.levels), 0);
   std::vector<Vec3> points;
   std::vector<std::size_t> pixelOf;
+  std::vector<double> w;
   for (int v = 0; v < s.height; ++v)
     for (int u = 0; u < s.width; ++u) {
-      std::int32_t c[3];
-      c[s.axis] = s.index, c[s.axisU] = u, c[s.axisV] = v;
-      const std::int64_t r = t.rowAt(c[0], c[1], c[2]);
-      if (r < 0 || !t.rowInside[std::size_t(r)]) continue;
+      std::array<std::int32_t, 3> c;
+      c[std::size_t(s.axis)] = s.index, c[std::size_t(s.axisU)] = u, c[std::size_t(s.axisV)] = v;
+      const int level = sampleLevel(t, c, w);
+      if (level < 0) continue;
       const std::size_t k = std::size_t(v) * std::size_t(s.width) + std::size_t(u);
       s.inside[k] = 1;
-      s.bake[k] = t.row(r)[vertex];
-      points.push_back(t.position(t.rowSample[std::size_t(r)]));
+      s.level[k] = std::int8_t(level);
+      ++s.levelSamples[std::size_t(level)];
+      if (!withValues) continue;
+      s.bake[k] = w[vertex];
+      points.push_back(t.position(t.flatIndex(c[0], c[1], c[2])));
       pixelOf.push_back(k);
     }
   if (!points.empty()) {
@@ -316,6 +381,17 @@ WeightSlice makeWeightSlice(const BakeGridTable& t, const Cage& cage, std::size_
     if (hits.size() >= 2 && (hits[0][0] != hits[1][0] || hits[0][1] != hits[1][1]))
       s.segments.push_back({hits[0][0], hits[0][1], hits[1][0], hits[1][1]});
   }
+}
+
+}  // namespace
+
+WeightSlice makeLevelSlice(const BakeGridTable& t, const Cage& cage, int axis) {
+  WeightSlice s;
+  s.axis = axis;
+  s.index = t.layout().dims[std::size_t(axis)] / 2;
+  s.axisU = axis == 0 ? 1 : 0;
+  s.axisV = axis == 2 ? 1 : 2;
+  fillPlane(t, cage, s, false);
   return s;
 }
 
@@ -359,7 +435,14 @@ std::unique_ptr<CreatedDirectory> writeBakeReport(const std::string& dir, const 
   for (const WeightSlice& s : slices) {
     writePng(output("slice_" + vertexName(s.vertex) + "_bake.png"), drawSlice(s, s.bake, negativeScale, in.deadZone, t, cage));
     writePng(output("slice_" + vertexName(s.vertex) + "_mvc.png"), drawSlice(s, s.mvc, negativeScale, in.deadZone, t, cage));
+    if (t.levels() > 1) writePng(output("slice_" + vertexName(s.vertex) + "_levels.png"), drawLevels(s));
   }
+  std::vector<WeightSlice> levelSlices;  // version 2: the mid-planes, where the coarse levels are
+  if (t.levels() > 1)
+    for (int axis = 0; axis < 3; ++axis) {
+      levelSlices.push_back(makeLevelSlice(t, cage, axis));
+      writePng(output(std::string("levels_") + kAxisNames[axis] + ".png"), drawLevels(levelSlices.back()));
+    }
   writePng(output("colorbar.png"), drawColourBar(negativeScale, in.deadZone));
   int zeros = 0, firstDecade = 0, lastDecade = 0;
   std::size_t tallest = 0;
@@ -414,7 +497,22 @@ std::unique_ptr<CreatedDirectory> writeBakeReport(const std::string& dir, const 
        "ring: the vertex. Negative values are red (|w| &le; "
     << scientific(in.deadZone, 1) << " is drawn as 0).</p>\n";
   h << "<p><img src=\"colorbar.png\" width=\"480\" height=\"46\" alt=\"colour scale from -" << shortNumber(negativeScale)
-    << " (red) through 0 to 1\"></p>\n<div class=\"slices\">\n";
+    << " (red) through 0 to 1\"></p>\n";
+  if (t.levels() > 1) {
+    h << "<p id=\"levels-legend\">Adaptive bake, " << t.levels()
+      << " levels: in coarse regions the pictures show the coarse level's trilinear field at the samples, the "
+         "dark lines outline each level's region, and the third picture colours the samples by the level the runtime "
+         "samples there:";
+    for (int k = 0; k < t.levels(); ++k) {
+      const Rgb c = levelColour(k, t.levels());
+      char colour[8];
+      std::snprintf(colour, sizeof colour, "#%02x%02x%02x", c[0], c[1], c[2]);
+      h << " <span style=\"background:" << colour << ";padding:0 6px;border:1px solid #999\">level " << k << " (voxel "
+        << shortNumber(std::ldexp(t.layout().voxelSize, k)) << ")</span>";
+    }
+    h << ".</p>\n";
+  }
+  h << "<div class=\"slices\">\n";
   for (const WeightSlice& s : slices) {
     const SliceFrame f = frameOf(s);
     const std::string name = vertexName(s.vertex);
@@ -422,14 +520,40 @@ std::unique_ptr<CreatedDirectory> writeBakeReport(const std::string& dir, const 
       << "<div><img src=\"slice_" << name << "_bake.png\" width=\"" << f.width << "\" height=\"" << f.height
       << "\" alt=\"harmonic w" << s.vertex << "\">harmonic (bake)</div>\n"
       << "<div><img src=\"slice_" << name << "_mvc.png\" width=\"" << f.width << "\" height=\"" << f.height
-      << "\" alt=\"mean value lambda" << s.vertex << "\">mean value</div>\n</div>\n"
+      << "\" alt=\"mean value lambda" << s.vertex << "\">mean value</div>\n";
+    if (s.levels > 1)
+      h << "<div><img src=\"slice_" << name << "_levels.png\" width=\"" << f.width << "\" height=\"" << f.height
+        << "\" alt=\"levels of the slice of w" << s.vertex << "\">levels</div>\n";
+    h << "</div>\n"
       << "<figcaption>cage vertex " << s.vertex << ": plane " << kAxisNames[s.axis] << " = " << shortNumber(s.position)
       << " (sample index " << s.index << "), " << kAxisNames[s.axisU] << " to the right, " << kAxisNames[s.axisV]
       << " up; " << s.storedInPlane << " stored values in the plane. Bake: " << shortNumber(s.bakeMin) << " &hellip; "
-      << shortNumber(s.bakeMax) << "; mean value: " << shortNumber(s.mvcMin) << " &hellip; " << shortNumber(s.mvcMax)
-      << ".</figcaption>\n</figure>\n";
+      << shortNumber(s.bakeMax) << "; mean value: " << shortNumber(s.mvcMin) << " &hellip; " << shortNumber(s.mvcMax) << ".";
+    if (s.levels > 1) {
+      h << " Samples per level:";
+      for (std::size_t k = 0; k < s.levelSamples.size(); ++k) h << (k ? ", " : " ") << s.levelSamples[k];
+      h << ".";
+    }
+    h << "</figcaption>\n</figure>\n";
   }
   h << "</div>\n";
+
+  if (!levelSlices.empty()) {
+    h << "<h2>Levels on the mid-planes</h2>\n<p>The samples of the middle plane along each axis, coloured by the "
+         "level the runtime samples there (legend above), dark lines between levels, the cage's cross-section in "
+         "white.</p>\n<div class=\"slices\">\n";
+    for (const WeightSlice& s : levelSlices) {
+      const SliceFrame f = frameOf(s);
+      h << "<figure id=\"levels-" << kAxisNames[s.axis] << "\"><img src=\"levels_" << kAxisNames[s.axis] << ".png\" width=\""
+        << f.width << "\" height=\"" << f.height << "\" alt=\"levels on the plane " << kAxisNames[s.axis] << " = "
+        << shortNumber(s.position) << "\">\n<figcaption>plane " << kAxisNames[s.axis] << " = " << shortNumber(s.position)
+        << " (sample index " << s.index << "), " << kAxisNames[s.axisU] << " to the right, " << kAxisNames[s.axisV]
+        << " up; samples per level:";
+      for (std::size_t k = 0; k < s.levelSamples.size(); ++k) h << (k ? ", " : " ") << s.levelSamples[k];
+      h << ".</figcaption></figure>\n";
+    }
+    h << "</div>\n";
+  }
 
   h << "<h2>Linear-precision error over interior samples</h2>\n"
     << "<figure id=\"histogram\"><img src=\"linear_error_histogram.png\" width=\"" << histogram.width << "\" height=\""

@@ -158,6 +158,12 @@ ResidualFigures measureResiduals(const BakeGridTable& table, double maxResidual)
 int trilinearWeights(const BakeGridTable& table, const Vec3& x, std::vector<double>& raw,
                      std::vector<double>& normalised);
 
+// Version 2: the level the runtime samples at fine sample `fine` and its weights there: 0 when
+// level 0 stores an interior row there (w = that row); else the finest coarse level with a leaf
+// cell holding the sample (w = that leaf's trilinear field there); -1 otherwise (w untouched).
+// For version 1: 0 at interior rows, else -1.
+int sampleLevel(const BakeGridTable& table, const std::array<std::int32_t, 3>& fine, std::vector<double>& w);
+
 // Inside the closed cage: generalised winding number > 1/2 (sum of the triangles' solid angles).
 bool insideCage(const Cage& cage, const Vec3& x);
 

@@ -7,9 +7,14 @@
 //                         stores most values at interior samples), interior samples only, the
 //                         cage's cross-section drawn over it
 //   slice_w<i>_mvc.png    mean value coordinate lambda_i (bake/mean_value.h) at the same samples
+//   slice_w<i>_levels.png version 2 (adaptive) only: the same samples coloured by the level the
+//                         runtime samples there (level 0 the finest; the legend in index.html)
+//   levels_<x|y|z>.png    version 2 only: the middle sample plane along each axis coloured by level
 //   colorbar.png          the shared colour scale (negative values in red, [0, 1] in viridis)
 //   linear_error_histogram.png   log10 of the linear-precision error over interior samples
 //
+// Version 2: the slice's samples in coarse regions show the coarse level's trilinear field, and
+// the weight pictures outline each level's region (a dark line between samples of two levels).
 // One pixel per sample, magnified by a whole factor (at most 16) to about 360 pixels.
 // Everything is deterministic: the same bake and options give the same files.
 #pragma once
@@ -41,6 +46,11 @@ struct WeightSlice {
   // width x height, row v (from the bottom) then u: 1 at interior samples.
   std::vector<std::uint8_t> inside;
   std::vector<double> bake, mvc;  // w_vertex (stored) and lambda_vertex at interior samples, 0 elsewhere
+  // Per sample: the level the runtime samples there (sampleLevel), -1 outside. Version 2: the
+  // samples of coarse regions count as interior (inside = 1), with the coarse field as `bake`.
+  std::vector<std::int8_t> level;
+  int levels = 1;                 // the bake's levels
+  std::vector<std::size_t> levelSamples;  // per level: samples of the plane it holds
   double bakeMin = 0, bakeMax = 0, mvcMin = 0, mvcMax = 0;  // over interior samples
   // The cage's cross-section: segments (u0, v0, u1, v1) in sample units of axisU / axisV
   // (u = (x_axisU - origin_axisU) / voxelSize). Triangles lying in the plane add none; their
@@ -48,10 +58,16 @@ struct WeightSlice {
   std::vector<std::array<double, 4>> segments;
 };
 WeightSlice makeWeightSlice(const BakeGridTable& table, const Cage& cage, std::size_t vertex);
+// The middle sample plane along `axis` (index dims / 2): inside, level and segments only (no
+// weights; vertex 0 nominally), for the levels pictures.
+WeightSlice makeLevelSlice(const BakeGridTable& table, const Cage& cage, int axis);
 
 // The `count` vertices with the largest support (interior samples where w_i >= 1e-3; ties to
 // the smaller index), largest first.
 std::vector<std::size_t> largestSupportVertices(const BakeGridTable& table, std::size_t count);
+
+// The colour of level k in the levels picture (0 the finest), of `levels`.
+Rgb levelColour(int level, int levels);
 
 // Colours: w < -deadZone red (darker for larger |w|, full at -negativeScale), [0, 1] viridis.
 Rgb weightColour(double w, double negativeScale, double deadZone);
