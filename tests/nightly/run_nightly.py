@@ -4,7 +4,7 @@ its model from the bake, deform it by its pose, and compare the figures with sto
 
 Usage:
   run_nightly.py --cagebake BIN [--manifest FILE] [--reference FILE] [--out DIR]
-                 [--resolution N] [--update-reference] [--synthetic]
+                 [--resolution N] [--update-reference | --update-missing] [--synthetic] [--only REGEX]
 Exit 0 when every entry passes, 1 when a check fails, 2 on a setup error. Writes DIR/nightly.json
 (every figure and check) and, per entry, the bake, weights, deformed model and verify report.
 """
@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -27,6 +28,7 @@ TOLERANCES = {
     "deformed_bbox": ("abs_diag", 1e-6),
     "mean_displacement": ("rel", 1e-5),
     "points_outside": ("rel", 0.0),   # model points outside the cage (the real models poke out a little)
+    "level_samples": ("rel", 0.0),    # adaptive rows: stored samples per level (the layout is deterministic)
 }
 # Real models may poke out of hand-made cages: verify allows this fraction of points outside
 # (Ogre: 90 of 26,155); the exact count is compared with the reference instead.
@@ -70,11 +72,19 @@ def diag(lo, hi):
     return math.sqrt(sum((h - l) ** 2 for l, h in zip(lo, hi)))
 
 
+# Adaptive (version-2) rows of the synthetic cages: NAME_L<levels>, baked with --levels (explicit,
+# whatever the default bake is). The re-entrant prisms grade toward their 270-degree edges.
+SYNTHETIC_ADAPTIVE = {"synthetic_u_prism": 4, "synthetic_l_prism": 3}
+
+
 def synthetic(out):
-    """Synthetic cages written at run time: (name, cage, model, pose)."""
+    """Synthetic cages written at run time: (name, cage, model, pose, bake options)."""
     sys.path.insert(0, HERE)
     import synthetic_cages
-    return synthetic_cages.write_all(os.path.join(out, "synthetic"))
+    entries = [(*e, []) for e in synthetic_cages.write_all(os.path.join(out, "synthetic"))]
+    entries += [("%s_L%d" % (e[0], SYNTHETIC_ADAPTIVE[e[0]]), *e[1:4], ["--levels", str(SYNTHETIC_ADAPTIVE[e[0]])])
+                for e in entries if e[0] in SYNTHETIC_ADAPTIVE]
+    return entries
 
 
 def read_manifest(path):
@@ -86,11 +96,11 @@ def read_manifest(path):
             if not line:
                 continue
             fields = line.split()
-            if len(fields) != 4:
-                sys.exit("%s:%d: expected 'name cage model pose'" % (path, n))
-            name, *files = fields
+            if len(fields) < 4:
+                sys.exit("%s:%d: expected 'name cage model pose [bake options]'" % (path, n))
+            name, files, options = fields[0], fields[1:4], fields[4:]
             files = [p if os.path.isabs(p) else os.path.normpath(os.path.join(base, p)) for p in files]
-            entries.append((name, *files))
+            entries.append((name, *files, options))
     return entries
 
 
@@ -125,28 +135,33 @@ def main():
     ap.add_argument("--out", default="nightly-out")
     ap.add_argument("--resolution", type=int, default=128)
     ap.add_argument("--update-reference", action="store_true")
+    ap.add_argument("--update-missing", action="store_true",
+                    help="add reference figures for the entries that have none, keep every other entry's")
+    ap.add_argument("--only", help="run only the entries whose name matches this regular expression")
     ap.add_argument("--synthetic", action="store_true", help="also bake the synthetic cages")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     entries = read_manifest(a.manifest) if a.manifest != "none" else []
     if a.synthetic:
         entries += synthetic(a.out)
-    missing = [f for e in entries for f in e[1:] if not os.path.exists(f)]
+    if a.only:
+        entries = [e for e in entries if re.search(a.only, e[0])]
+    missing = [f for e in entries for f in e[1:4] if not os.path.exists(f)]
     if missing:
         print("nightly: missing inputs: " + ", ".join(missing), file=sys.stderr)
         return 2
     reference = {}
-    if os.path.exists(a.reference) and not a.update_reference:
+    if os.path.exists(a.reference) and (not a.update_reference or a.update_missing):
         reference = json.load(open(a.reference))
     log = open(os.path.join(a.out, "nightly.log"), "w")
     results, checks = {}, []
     t_start = time.time()
-    for name, cage, model, pose in entries:
+    for name, cage, model, pose, options in entries:
         d = os.path.join(a.out, name)
         os.makedirs(d, exist_ok=True)
         bake, weights, deformed = os.path.join(d, "bake.vdb"), os.path.join(d, "weights.cbw"), os.path.join(d, "deformed.obj")
         fig = {}
-        p, t = run([a.cagebake, "bake", cage, "-o", bake, "--resolution", str(a.resolution), "--json", "--quiet"], log)
+        p, t = run([a.cagebake, "bake", cage, "-o", bake, "--resolution", str(a.resolution), *options, "--json", "--quiet"], log)
         ok = p.returncode == 0
         checks.append({"entry": name, "check": "bake exit 0", "pass": ok, "value": p.returncode})
         if ok:
@@ -160,6 +175,12 @@ def main():
             vp, _ = run([a.cagebake, "verify", bake, "--model", model, *VERIFY_OPTIONS, "--json", os.path.join(d, "verify.json"),
                          "--quiet"], log)
             checks.append({"entry": name, "check": "verify exit 0", "pass": vp.returncode == 0, "value": vp.returncode})
+            if vp.returncode in (0, 1) and os.path.exists(os.path.join(d, "verify.json")):
+                vj = json.load(open(os.path.join(d, "verify.json")))
+                if vj.get("format_version") == 2:  # adaptive: every level verified, interfaces included
+                    fig["level_samples"] = [lv["stored_samples"] for lv in vj["levels"]]
+                    fig["interface_max_jump"] = vj["interfaces"]["max_jump"]
+                    fig["runtime_interface_max_jump"] = vj["runtime_probes"]["max_interface_jump"]
             bp, t = run([a.cagebake, "bind", bake, model, "-o", weights, "--json", "--quiet"], log)
             checks.append({"entry": name, "check": "bind exit 0", "pass": bp.returncode == 0, "value": bp.returncode})
             if bp.returncode == 0:
@@ -182,17 +203,24 @@ def main():
         for key, bar in BARS.items():
             if key in fig:
                 checks.append({"entry": name, "check": key + " <= %g" % bar, "pass": fig[key] <= bar, "value": fig[key]})
-        if not a.update_reference:
+        if not a.update_reference and not (a.update_missing and name not in reference):
             compare(name, fig, reference, checks)
         results[name] = fig
         print("nightly: %-16s %s" % (name, "ok" if all(c["pass"] for c in checks if c["entry"] == name) else "FAILED"), flush=True)
     summary = {"entries": results, "checks": checks, "seconds": time.time() - t_start,
                "passed": all(c["pass"] for c in checks), "resolution": a.resolution}
     json.dump(summary, open(os.path.join(a.out, "nightly.json"), "w"), indent=2)
-    if a.update_reference:
+    if a.update_reference or a.update_missing:
         keep = {n: {k: v for k, v in f.items() if k in TOLERANCES or k == "diagonal"} for n, f in results.items()}
+        if a.update_missing:  # only entries without reference figures; the others stay as they were
+            added = {n: f for n, f in keep.items() if n not in reference}
+            keep = dict(reference, **added)
+            print("nightly: added reference figures for " + (", ".join(sorted(added)) or "no entry"))
         json.dump(keep, open(a.reference, "w"), indent=2, sort_keys=True)
         print("nightly: wrote reference figures to " + a.reference)
+        if a.update_missing and not all(c["pass"] for c in checks):
+            print("nightly: some checks failed (the figures were recorded anyway)", file=sys.stderr)
+            return 1
         return 0
     for c in checks:
         if not c["pass"]:
