@@ -431,12 +431,14 @@ PYBIND11_MODULE(cagebake, m) {
   const char* bakeDoc =
       "Bakes harmonic coordinates and writes the .vdb at path, as 'cagebake bake' (the same options, checks, errors "
       "and bytes). progress(solved, total) is called between blocks; returning False cancels (cagebake.Cancelled, "
-      "nothing written). Returns a summary dict.";
+      "nothing written). levels >= 2 bakes adaptively (a version-2 file, as 'cagebake bake --levels'; band: fine voxels "
+      "around the cage, as --band; grading=False as --no-grading). Returns a summary dict.";
   m.def("bake", [bakeOptions](const std::string& cagePath, const std::string& path, int resolution, double tolerance,
                               int maxIterations, double prune, const py::object& maxMemory, bool allowInexact,
-                              bool edgeRefinement, int threads, const py::object& progress) {
+                              bool edgeRefinement, int threads, const py::object& progress, int levels, int band, bool grading) {
     HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
     checkHarmonicFileOptions(path, o);
+    const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
     checkOutputWritable(path, {cagePath});
     std::optional<Cage> cage;
     MeshReadReport report;  // the reader's warnings (skipped OBJ statements), as the CLI's
@@ -446,22 +448,26 @@ PYBIND11_MODULE(cagebake, m) {
     }
     std::vector<std::string> warnings = report.warnings;
     for (const std::string& w : cageWarnings(*cage)) warnings.push_back(w);
-    return python::bakeToFile(*cage, cagePath, std::move(warnings), path, std::move(o), progress, threads);
+    return python::bakeToFile(*cage, cagePath, std::move(warnings), path, std::move(o), progress, threads, adaptive);
   }, py::arg("cage"), py::arg("path"), py::arg("resolution") = 128, py::arg("tolerance") = 1e-6,
         py::arg("max_iterations") = 200, py::arg("prune") = 1e-9, py::arg("max_memory") = py::none(),
         py::arg("allow_inexact") = false, py::arg("edge_refinement") = true, py::arg("threads") = 0,
-        py::arg("progress") = py::none(), bakeDoc);
+        py::arg("progress") = py::none(), py::arg("levels") = 1, py::arg("band") = AdaptiveBakeOptions{}.bandWidth,
+        py::arg("grading") = true, bakeDoc);
   m.def("bake", [bakeOptions](const Doubles& cageVertices, const Indices& cageTriangles, const std::string& path,
                               int resolution, double tolerance, int maxIterations, double prune, const py::object& maxMemory,
-                              bool allowInexact, bool edgeRefinement, int threads, const py::object& progress) {
+                              bool allowInexact, bool edgeRefinement, int threads, const py::object& progress, int levels,
+                              int band, bool grading) {
     HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
     checkHarmonicFileOptions(path, o);
+    const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
     const Cage cage = cageOf(cageVertices, cageTriangles);
-    return python::bakeToFile(cage, "cage", cageWarnings(cage), path, std::move(o), progress, threads);
+    return python::bakeToFile(cage, "cage", cageWarnings(cage), path, std::move(o), progress, threads, adaptive);
   }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("path"), py::arg("resolution") = 128,
         py::arg("tolerance") = 1e-6, py::arg("max_iterations") = 200, py::arg("prune") = 1e-9,
         py::arg("max_memory") = py::none(), py::arg("allow_inexact") = false, py::arg("edge_refinement") = true,
-        py::arg("threads") = 0, py::arg("progress") = py::none(), bakeDoc);
+        py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("levels") = 1,
+        py::arg("band") = AdaptiveBakeOptions{}.bandWidth, py::arg("grading") = true, bakeDoc);
 
   m.def("load_mesh", [](const std::string& path) {
     MeshReadReport report;

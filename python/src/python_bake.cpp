@@ -12,6 +12,9 @@
 #include <optional>
 #include <thread>
 
+#include "cagebake/grids/error.h"
+#include "cagebake/runtime/harmonic_bake_file.h"
+
 namespace py = pybind11;
 
 namespace cagebake::python {
@@ -85,6 +88,10 @@ py::dict summary(const std::string& path, const HarmonicFileResult& r, std::vect
   d["block_lanes"] = r.blockLanes;
   d["edge_refinement"] = r.edgeRefinement;
   d["estimated_bytes"] = r.estimatedBytes;
+  // The written file's (the writer sets the version-2 fields on its own copy of the metadata).
+  const BakeMetadata written = readHarmonicBakeMetadata(path);
+  d["format_version"] = written.formatVersion;
+  d["levels"] = written.levels;
   for (const std::string& w : r.warnings) warnings.push_back(w);
   d["warnings"] = warnings;
   d["notes"] = notes;
@@ -94,8 +101,19 @@ py::dict summary(const std::string& path, const HarmonicFileResult& r, std::vect
 
 }  // namespace
 
+AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edgeRefinement) {
+  AdaptiveBakeOptions a;  // as cli/bake_command.cpp
+  a.levels = levels;
+  a.bandWidth = band;
+  a.grading = grading && edgeRefinement;
+  if (levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(levels));
+  if (levels > 1) checkAdaptiveBakeOptions(a);
+  return a;
+}
+
 py::dict bakeToFile(const Cage& cage, const std::string& cageName, std::vector<std::string> warnings,
-                    const std::string& path, HarmonicFileOptions options, const py::object& progress, int threads) {
+                    const std::string& path, HarmonicFileOptions options, const py::object& progress, int threads,
+                    const AdaptiveBakeOptions& adaptive) {
   if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
   if (!progress.is_none() && !PyCallable_Check(progress.ptr())) throw py::type_error("progress must be callable or None");
   checkHarmonicFileOptions(path, options);  // usage errors before a thread is started
@@ -115,7 +133,8 @@ py::dict bakeToFile(const Cage& cage, const std::string& cageName, std::vector<s
     if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
     std::thread worker([&] {
       try {
-        result = bakeHarmonicFile(cage, cageName, path, options);
+        result = adaptive.levels > 1 ? bakeAdaptiveFile(cage, cageName, path, options, adaptive)
+                                     : bakeHarmonicFile(cage, cageName, path, options);
       } catch (...) {
         failure = std::current_exception();
       }

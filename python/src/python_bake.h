@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cagebake/bake/adaptive_bake.h"
 #include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/grids/cage.h"
 
@@ -17,9 +18,15 @@ namespace cagebake::python {
 // the GIL held, at each of the bake's safe points (interrupter.h); returning False cancels,
 // and so does an exception it raises (re-raised here) or Ctrl-C (KeyboardInterrupt).
 // A cancelled bake raises cagebake.Cancelled (or the callback's exception) and writes nothing.
-// Returns the summary dict documented in docs/python.md.
+// adaptive.levels >= 2 bakes adaptively (bakeAdaptiveFile, a version-2 file), as `cagebake bake
+// --levels`; 1 is the uniform bake. Returns the summary dict documented in docs/python.md.
 pybind11::dict bakeToFile(const Cage& cage, const std::string& cageName, std::vector<std::string> warnings,
                           const std::string& path, HarmonicFileOptions options, const pybind11::object& progress,
-                          int threads);
+                          int threads, const AdaptiveBakeOptions& adaptive);
+
+// The adaptive options of cagebake.bake(levels=, band=, grading=) as `cagebake bake --levels
+// --band [--no-grading]` makes them (grading is off without edge refinement too). Throws
+// Error(Usage) as the CLI does (ValueError in Python).
+AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edgeRefinement);
 
 }  // namespace cagebake::python

@@ -178,6 +178,95 @@ class Bake(unittest.TestCase):
             cagebake.bake(self.vertices, self.triangles[:-1], self.path("e.vdb"))
 
 
+# The unit cube, 12 outward triangles: at resolution 40 with 3 levels its core is coarse (levels 1
+# and 2 store nodes), so the adaptive bake has real level interfaces.
+CUBE_VERTICES = np.array([[x, y, z] for z in (0.0, 1.0) for y in (0.0, 1.0) for x in (0.0, 1.0)])
+CUBE_TRIANGLES = np.array([[0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 5], [0, 5, 4],
+                           [2, 6, 7], [2, 7, 3], [0, 4, 6], [0, 6, 2], [1, 3, 7], [1, 7, 5]])
+
+
+class AdaptiveBake(unittest.TestCase):
+    """cagebake.bake(levels=, band=, grading=) as `cagebake bake --levels --band [--no-grading]`
+    (explicit levels, whatever the default bake is), and open_bake / bind on the version-2 file."""
+
+    @classmethod
+    def setUpClass(cls):
+        if not CAGEBAKE:
+            raise unittest.SkipTest("CAGEBAKE_BIN is not set")
+        cls.dir = tempfile.mkdtemp(prefix="cagebake-python-adaptive-")
+        cls.cube = os.path.join(cls.dir, "cube.obj")
+        cagebake.save_mesh(cls.cube, CUBE_VERTICES, CUBE_TRIANGLES)
+        cls.cli_bake = os.path.join(cls.dir, "cli_l3.vdb")
+        run("bake", cls.cube, "-o", cls.cli_bake, "--resolution", 40, "--levels", 3, "--quiet")
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def path(self, name):
+        return os.path.join(self.dir, name)
+
+    def test_adaptive_bake_is_byte_identical_to_the_cli(self):
+        out = self.path("py_l3.vdb")
+        summary = cagebake.bake(self.cube, out, resolution=40, levels=3)
+        self.assertTrue(filecmp.cmp(out, self.cli_bake, shallow=False), "levels=3 differs from cagebake bake --levels 3")
+        self.assertEqual(summary["format_version"], 2)
+        self.assertEqual(summary["levels"], 3)
+        arrays = self.path("py_l3_arrays.vdb")
+        cagebake.bake(CUBE_VERTICES, CUBE_TRIANGLES, arrays, resolution=40, levels=3, threads=1)
+        self.assertTrue(filecmp.cmp(arrays, self.cli_bake, shallow=False), "the bake from arrays differs")
+        # band and grading as --band and --no-grading.
+        cli_out = self.path("cli_b6.vdb")
+        run("bake", self.cube, "-o", cli_out, "--resolution", 40, "--levels", 3, "--band", 6, "--no-grading", "--quiet")
+        mine = self.path("py_b6.vdb")
+        cagebake.bake(self.cube, mine, resolution=40, levels=3, band=6, grading=False)
+        self.assertTrue(filecmp.cmp(mine, cli_out, shallow=False), "band=6, grading=False differs from the CLI")
+        self.assertFalse(filecmp.cmp(mine, self.cli_bake, shallow=False), "band and grading changed nothing")
+        # levels=1 is the uniform bake, byte for byte the CLI's.
+        uniform_cli, uniform = self.path("cli_l1.vdb"), self.path("py_l1.vdb")
+        run("bake", self.cube, "-o", uniform_cli, "--resolution", 24, "--levels", 1, "--quiet")
+        self.assertEqual(cagebake.bake(self.cube, uniform, resolution=24, levels=1)["format_version"], 1)
+        self.assertTrue(filecmp.cmp(uniform, uniform_cli, shallow=False))
+
+    def test_bad_levels_or_band_are_the_cli_errors(self):
+        for args, kwargs in ((["--levels", 0], {"levels": 0}), (["--levels", 3, "--band", 1], {"levels": 3, "band": 1})):
+            with self.subTest(args=args):
+                r = cli("bake", self.cube, "-o", self.path("e.vdb"), *args, "--quiet")
+                self.assertEqual(r.returncode, 64, r.stderr)
+                with self.assertRaises(ValueError) as caught:
+                    cagebake.bake(self.cube, self.path("e.vdb"), **kwargs)
+                self.assertEqual(str(caught.exception), r.stderr.splitlines()[0].replace("cagebake: error: ", ""))
+                self.assertFalse(os.path.exists(self.path("e.vdb")))
+
+    def test_open_bake_and_bind_read_the_levels(self):
+        b = cagebake.open_bake(self.cli_bake)
+        meta = b.metadata
+        self.assertEqual(meta["format_version"], 2)
+        self.assertEqual(meta["levels"], 3)
+        info = __import__("json").loads(run("info", self.cli_bake, "--json").stdout)
+        self.assertEqual(meta["level_samples"], [l["samples"] for l in info["level_samples"]])
+        self.assertTrue(all(n > 0 for n in meta["level_samples"]))
+        # Points across the whole inside, coarse core and level interfaces included.
+        rng = np.random.default_rng(15)
+        points = 0.0125 + 0.975 * rng.random((500, 3))
+        model = self.path("points.xyz")
+        cagebake.save_mesh(model, points)
+        points = cagebake.load_mesh(model)[0]
+        w = cagebake.bind(b, points, threshold=0.0)
+        dense = w.dense()
+        self.assertLessEqual(np.abs(dense.sum(axis=1) - 1.0).max(), 1e-6)
+        self.assertLessEqual(np.linalg.norm(dense @ CUBE_VERTICES - points, axis=1).max(), 1e-5 * np.sqrt(3.0))
+        self.assertGreaterEqual(dense.min(), -1e-7)
+        # The same file as cagebake bind's.
+        mine, theirs = self.path("py.cbw"), self.path("cli.cbw")
+        cagebake.bind(b, points).save(mine)
+        run("bind", self.cli_bake, model, "-o", theirs, "--quiet")
+        self.assertTrue(filecmp.cmp(mine, theirs, shallow=False), "bind on a version-2 bake differs from cagebake bind")
+        # The raw trilinear samples read the coarse levels too (no zero rows in the core).
+        raw = b.sample(points)
+        self.assertLessEqual(np.abs(raw.sum(axis=1) - 1.0).max(), 1e-6)
+
+
 class ClosedFormBinds(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
