@@ -4,6 +4,7 @@
 // level and at an interface fail with exit 1, each located; --model and --against read the levels.
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <map>
 
 #include "cli_verify_bake_fixture.h"
@@ -147,6 +148,24 @@ TEST_F(CliVerifyAdaptive, TetrahedronIsCheckedAgainstBarycentricCoordinates) {
   const std::string good = bake("tet1", 40, tetrahedron(), {"--levels", "1"});
   const std::string bad = defective(good, "tet_scaled.vdb", {BakeDefect::ScaleGrid, 1, 1.001});
   EXPECT_NE(failureOf(run({"verify", bad}), "tetrahedron barycentric"), "");
+}
+
+// OpenVDB's own tool opens a version-2 bake made by the CLI and lists every level's grids with
+// their level metadata (skipped, saying so, when Debian's libopenvdb-tools is missing).
+TEST_F(CliVerifyAdaptive, OpensInVdbPrint) {
+  const char* tool = "/usr/bin/vdb_print";
+  if (!fileExists(tool)) GTEST_SKIP() << tool << " not installed (Debian package libopenvdb-tools): not tested";
+  const std::string b = adaptiveCube();
+  std::FILE* p = popen((std::string(tool) + " -l -m '" + b + "' 2>&1").c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string text;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
+  EXPECT_EQ(pclose(p), 0) << text;
+  for (const char* name : {"w.0_level_0", "w.7_level_0", "w.0_level_1", "w.7_level_2", "leaves_level_0", "leaves_level_2",
+                           "cage.sdf", "cagebake.format_version: 2", "cagebake.levels: 3", "MultiResGrid_Level: 2"})
+    EXPECT_NE(text.find(name), std::string::npos) << name << " missing in:\n" << text.substr(0, 3000);
 }
 
 }  // namespace
