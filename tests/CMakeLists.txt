@@ -70,7 +70,7 @@ target_include_directories(cagebake_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids
   cagebake_mesh_io GTest::gtest_main TBB::tbb)
 # The verify library (docs/verify.md): checks, slices, pictures.
-target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
+target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp unit/verify_adaptive_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 # Held-out cages of the near-surface tests (runtime_surface_heldout_test.cpp).
 target_compile_definitions(cagebake_unit_tests PRIVATE

@@ -3,6 +3,7 @@
 // failure lines of a run.
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -32,12 +33,14 @@ inline TestMesh lPrism() {
 
 class CliVerifyBake : public CliTest {
  protected:
-  // Bakes `cage` (written as <name>.obj) to <name>.vdb.
+  // Bakes `cage` (written as <name>.obj) to <name>.vdb: the uniform (version-1) bake unless
+  // `extra` gives --levels, whatever the default bake is (the planted defects name v1's grids).
   std::string bake(const std::string& name, int resolution, const TestMesh& cage = unitCube(),
                    const std::vector<std::string>& extra = {}) {
     const std::string obj = input(name + ".obj", cage.obj()), out = path(name + ".vdb");
     std::vector<std::string> args = {"bake", obj, "-o", out, "--resolution", std::to_string(resolution), "--quiet"};
     args.insert(args.end(), extra.begin(), extra.end());
+    if (std::find(extra.begin(), extra.end(), "--levels") == extra.end()) args.insert(args.end(), {"--levels", "1"});
     const RunResult r = runCagebake(args);
     EXPECT_EQ(r.exitCode, 0) << "setup bake failed\n" << r.describe();
     return out;
