@@ -168,4 +168,5 @@ endif()
 add_test(NAME nightly_bakes
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nightly/run_nightly.py
     --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
-set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
+# 3600: with the adaptive rows it took 2114 s at load 30 (quiet: ~3 minutes CPU).
+set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 3600)
