@@ -70,7 +70,7 @@ target_include_directories(cagebake_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_grids
   cagebake_mesh_io GTest::gtest_main TBB::tbb)
 # The verify library (docs/verify.md): checks, slices, pictures.
-target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp)
+target_sources(cagebake_unit_tests PRIVATE unit/verify_checks_test.cpp unit/verify_adaptive_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 # Held-out cages of the near-surface tests (runtime_surface_heldout_test.cpp).
 target_compile_definitions(cagebake_unit_tests PRIVATE
@@ -193,4 +193,5 @@ endif()
 add_test(NAME nightly_bakes
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nightly/run_nightly.py
     --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
-set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
+# 3600: with the adaptive rows it took 2114 s at load 30 (quiet: ~3 minutes CPU).
+set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 3600)
