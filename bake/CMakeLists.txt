@@ -13,6 +13,7 @@ add_library(cagebake_bake
   src/composite_mgpcg.cpp
   src/bake_domain.cpp
   src/cage_voxelizer.cpp
+  src/sample_blocks.cpp
   src/exterior_band.cpp
   src/band_planner.cpp
   src/surface_cells.cpp

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adaptive_layout.h"
+#include "band_planner.h"
 #include "cagebake/bake/cage_sdf.h"
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/harmonic_bake.h"
@@ -26,6 +27,7 @@
 #include "composite_mgpcg.h"
 #include "composite_prolongation.h"
 #include "composite_system.h"
+#include "sparse_voxelizer.h"
 
 namespace cagebake {
 namespace {
@@ -34,6 +36,9 @@ using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr double kProcessBytes = 48.0 * 1024 * 1024;  // as bake_pipeline.cpp
+// The sparse voxeliser's surface blocks reach this far (samples) from the cage: >= the band
+// planner's width (2) and the clipped cells' corners (1), sparse_voxelizer.h / band_planner.h.
+constexpr int kSurfaceReach = 4;
 
 // Where a stored value of a level comes from: a composite node (Free, Hanging, Dirichlet: the
 // solve) or, for level 0's exterior samples, a valued sample of the band plan.
@@ -45,8 +50,8 @@ struct StoredSource {
 // Everything the block loop reads, built once.
 struct AdaptivePlan {
   BakeDomain domain;
-  CageVoxelization vox;
-  harmonic::LaplaceSystem uniform;  // level 0's rows near the cage, for the band planner only
+  SparseCageVoxelization vox;
+  harmonic::LaplaceSystem uniform;  // empty: ValuedSamples::evaluate's argument (the compacted band reads none of it)
   harmonic::ValuedSamples valued;   // the uniform bake's valued samples and band recipes
   harmonic::AdaptiveLayout layout;
   harmonic::CompositeSystem system;
@@ -57,6 +62,7 @@ struct AdaptivePlan {
   openvdb::FloatGrid::Ptr sdf;  // cage.sdf, made from the full band plan
   SignFixes signFixes;
   std::int64_t uniformUnknowns = 0;
+  double voxelBytes = 0;  // the voxelisation's classes, cuts and crossings (freed before the solve)
   double secondsLayout = 0, secondsComposite = 0, secondsHierarchy = 0, secondsPlanBand = 0, secondsSdf = 0;
 };
 
@@ -132,60 +138,6 @@ void mapValuedToNodes(AdaptivePlan& p) {
   });
 }
 
-// The band plan restricted to what the band's values need: its Band samples and the samples
-// their recipes read (near the cage), renumbered; Unknown samples' source becomes their own
-// index (evaluateBand fills x per valued sample). Keeps the block buffers O(surface), not
-// O(volume) as the full plan (every interior sample) would.
-harmonic::ValuedSamples compactBand(const harmonic::ValuedSamples& v) {
-  using RK = harmonic::ValuedSamples::RecipeKind;
-  std::vector<std::int32_t> index(v.size(), -1);
-  auto mark = [&](std::int32_t i) {
-    if (i >= 0) index[std::size_t(i)] = 0;
-  };
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (v.kind[i] == harmonic::ValuedKind::Band) index[i] = 0;
-  for (const auto& rc : v.recipes)
-    for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
-      if (rc.kind == RK::Ghost) mark(v.ghostTerms[std::size_t(t)].inside);
-      if (rc.kind == RK::Line || rc.kind == RK::Mean) {
-        mark(v.lineTerms[std::size_t(t)].near);
-        mark(v.lineTerms[std::size_t(t)].far);
-      }
-      if (rc.kind == RK::Plane) {
-        mark(v.planeTerms[std::size_t(t)].a);
-        mark(v.planeTerms[std::size_t(t)].b);
-        mark(v.planeTerms[std::size_t(t)].c);
-      }
-    }
-  harmonic::ValuedSamples r;
-  static_cast<harmonic::BandCounts&>(r) = static_cast<const harmonic::BandCounts&>(v);
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (index[i] < 0) continue;
-    index[i] = std::int32_t(r.samples.size());
-    r.samples.push_back(v.samples[i]);
-    r.kind.push_back(v.kind[i]);
-    r.source.push_back(v.kind[i] == harmonic::ValuedKind::Unknown ? index[i] : v.source[i]);
-  }
-  auto at = [&](std::int32_t i) { return i < 0 ? i : index[std::size_t(i)]; };
-  r.recipes = v.recipes;
-  for (auto& rc : r.recipes) rc.target = at(rc.target);
-  r.ghostTerms = v.ghostTerms;
-  for (auto& g : r.ghostTerms) g.inside = at(g.inside);
-  r.lineTerms = v.lineTerms;
-  for (auto& l : r.lineTerms) {
-    l.near = at(l.near);
-    l.far = at(l.far);
-  }
-  r.planeTerms = v.planeTerms;
-  for (auto& q : r.planeTerms) {
-    q.a = at(q.a);
-    q.b = at(q.b);
-    q.c = at(q.c);
-  }
-  r.wallTerms = v.wallTerms;
-  return r;
-}
-
 // MG levels past the layout's (merged coarser levels) until the box is ~8 coarse cells across:
 // with only the layout's levels the coarsest matrix can be large (WireSphere at 256, 4 levels:
 // 27000 rows, a 29 s sparse factorisation; the solver stops at <= 512 rows anyway).
@@ -211,46 +163,55 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   AdaptivePlan p;
   p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
   auto t0 = Clock::now();
-  p.vox = voxelizeCage(cage, p.domain, bo.tinyTheta);
+  p.vox = voxelizeCageSparse(cage, p.domain, bo.tinyTheta, kSurfaceReach);
   stats.secondsVoxelize = secondsSince(t0);
-  t0 = Clock::now();
-  p.uniform = harmonic::buildLaplaceSystem(p.vox.system);
-  p.uniformUnknowns = p.uniform.unknownCount;
-  {
-    const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, p.domain);
-    const std::vector<harmonic::WallCut> walls = wallCuts(p.vox, cage);
-    const harmonic::ValuedSamples full = harmonic::planValuedSamples(p.uniform, p.vox.system.cuts, 2, &clipped, &walls);
-    p.secondsPlanBand = secondsSince(t0);
-    // cage.sdf's sign fixes read the full plan (every interior sample), as version 1's.
-    t0 = Clock::now();
-    p.sdf = makeCageSignedDistance(cage, gridLayoutOf(p.domain), full, p.signFixes);
-    p.secondsSdf = secondsSince(t0);
-    t0 = Clock::now();
-    p.valued = compactBand(full);
-  }
-  p.uniform = harmonic::LaplaceSystem{};  // the band's evaluation does not read it
-  p.secondsPlanBand += secondsSince(t0);
   t0 = Clock::now();
   harmonic::AdaptiveLayoutOptions lo;
   lo.maxLevels = a.levels;
   lo.bandWidth = a.bandWidth;
   lo.demand = reentrantDemand(cage, p.domain, a);
-  p.layout = harmonic::buildAdaptiveLayout(p.vox.system, lo);
+  p.layout = harmonic::buildAdaptiveLayout(p.vox.input(), lo);
   p.secondsLayout = secondsSince(t0);
   t0 = Clock::now();
-  p.system = harmonic::buildCompositeSystem(p.vox.system, p.layout);
+  p.system = harmonic::buildCompositeSystem(p.vox.input(), p.layout);
   p.secondsComposite = secondsSince(t0);
+  // The uniform bake's unknowns: its inside samples less the tiny-theta rule's (the same rule).
+  p.uniformUnknowns = p.vox.insideSamples - std::int64_t(p.system.promotedSamples.size());
+  t0 = Clock::now();
+  {
+    const std::vector<std::int64_t> clipped = surfaceCellCornerSamples(cage, p.domain);
+    const std::vector<harmonic::WallCut> walls = wallCuts(p.vox, cage);
+    p.voxelBytes = double(p.vox.classes.bytes() + p.vox.cuts.size() * sizeof(harmonic::Cut));
+    for (const auto& ax : p.vox.axes) p.voxelBytes += double(ax.crossings.size() * sizeof(AxisCrossing) + ax.lineStart.size() * 8);
+    const harmonic::ValuedSamples near =
+        harmonic::planValuedSamplesSparse(p.vox.classes, p.system.dirichlet, p.vox.cuts, 2, clipped, &walls);
+    p.secondsPlanBand = secondsSince(t0);
+    t0 = Clock::now();
+    const auto& classes = p.vox.classes;
+    const auto inside = [&](std::int64_t s) {
+      const std::int64_t nx = p.domain.dims[0], ny = p.domain.dims[1];
+      return classes.at(s % nx, (s / nx) % ny, s / (nx * ny)) != harmonic::SampleClass::Outside;
+    };
+    p.sdf = makeCageSignedDistanceBand(cage, gridLayoutOf(p.domain), near, inside, p.signFixes);
+    p.secondsSdf = secondsSince(t0);
+    t0 = Clock::now();
+    p.valued = harmonic::compactBand(near);
+  }
+  p.secondsPlanBand += secondsSince(t0);
   t0 = Clock::now();
   p.hierarchy = harmonic::buildCompositeHierarchy(p.system, p.layout, multigridLevels(p.domain, a.levels));
   p.secondsHierarchy = secondsSince(t0);
+  p.system.matrix = harmonic::CsrMatrix{};  // the hierarchy holds its copy (A_0), which the solver reads
   // The classes and cuts are not needed any more (the band plan and the system hold theirs).
-  std::vector<harmonic::Cut>().swap(p.vox.system.cuts);
-  std::vector<harmonic::SampleClass>().swap(p.vox.system.classes);
+  std::vector<harmonic::Cut>().swap(p.vox.cuts);
+  p.vox.classes = harmonic::BlockClasses{};
+  p.vox.axes = {};
   buildStoredTables(p, cageName);
+  std::vector<harmonic::StoredNode>().swap(p.system.stored);  // now in p.levels / p.sources
   mapValuedToNodes(p);
   stats.samples = p.domain.sampleCount();
   stats.insideSamples = p.vox.insideSamples;
-  stats.repairedSegments = p.vox.repairedSegments;
+  stats.repairedSegments = 0;  // the sparse voxeliser has none (sparse_voxelizer.h)
   stats.crossings = p.vox.boundaryValues.rows();
   stats.unknowns = p.system.unknownCount;
   stats.dirichletSamples = std::int64_t(p.system.dirichlet.size());
@@ -269,12 +230,32 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
 // values (floats, vertex-major), the output grids (estimateBakeGridBytes: an upper bound, the
 // adaptive grids hold fewer leaves). Widest block of 16, 8, 4, 1 that fits; 0 if none.
 double planBytes(const AdaptivePlan& p) {
-  double bytes = double(p.domain.sampleCount()) * (4 + 1 + 7);  // unknownOfSample, classes, band mask
+  double bytes = p.voxelBytes;  // freed before the solve, but the plan's peak holds it beside the rest
   bytes += double(p.valued.size()) * 40;
-  bytes += double(p.system.nodes.size()) * 40 + double(p.system.matrix.value.size()) * 12;
+  bytes += double(p.system.nodes.size()) * 40;
   for (const auto& P : p.hierarchy.prolongation) bytes += double(P.value.size()) * 12 + double(P.rows) * 8;
-  bytes += double(p.system.matrix.value.size()) * 12;  // the hierarchy's copy of A_0
+  bytes += double(p.hierarchy.matrix.value.size()) * 12;  // A_0 (the system's copy is freed)
   return bytes;
+}
+
+// The output grids (writeAdaptiveBakeFile holds them all): per weight grid and level, OpenVDB
+// leaves (8^3 floats and masks, ~2.2 KB) over the 8^3 blocks holding stored nodes (counted), and
+// the internal nodes any grid allocates (estimateBakeGridBytes' figures); cage.sdf about level 0's.
+double adaptiveGridBytes(const AdaptivePlan& p, const Cage& cage) {
+  double leaves = 0.0, levelNodes = 0.0;
+  for (std::size_t l = 0; l < p.levels.size(); ++l) {
+    std::vector<std::uint64_t> blocks;
+    blocks.reserve(p.levels[l].nodes.size() / 64 + 1);
+    for (const auto& n : p.levels[l].nodes)
+      blocks.push_back(harmonic::packKey(n[0] >> 3, n[1] >> 3, n[2] >> 3));
+    std::sort(blocks.begin(), blocks.end());
+    leaves += double(std::unique(blocks.begin(), blocks.end()) - blocks.begin());
+    double spans128 = 1.0;
+    for (int k = 0; k < 3; ++k) spans128 *= std::ceil(double(p.domain.dims[std::size_t(k)] >> l) / 128.0);
+    levelNodes += spans128 * 33800.0 + 274500.0 + 4096.0;
+  }
+  const double sdf = 1.05 * (double(p.sdf ? p.sdf->memUsage() : 0));
+  return 1.05 * (leaves * 2200.0 + levelNodes) * double(cage.vertexCount()) + sdf;
 }
 
 double blockBytes(const AdaptivePlan& p, int lanes, std::size_t vertices) {
@@ -537,7 +518,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                 "scale the cage up (and the model with it) or lower --resolution");
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
   // Refuse before the dense voxelisation when its part alone is over the limit.
-  const double early = double(estimateVoxelizationBytes(cage, domain)) + double(domain.sampleCount()) * 12 + kProcessBytes;
+  const double early = double(estimateSparseVoxelizationBytes(cage, domain, kSurfaceReach)) + kProcessBytes;
   if (early > limit)
     throw Error(ExitCode::Resources, cageName,
                 "an adaptive bake at resolution " + std::to_string(o.resolution) + " needs about " + formatBytes(early) +
@@ -551,7 +532,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                             "world units, everywhere)",
                             domain.resolution, domain.voxelSize),
                 "raise --resolution");
-  const double fixed = planBytes(p) + double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;
+  const double fixed = planBytes(p) + adaptiveGridBytes(p, cage) + kProcessBytes;
   double estimate = 0.0;
   const int lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, limit, estimate);
   if (lanes == 0)

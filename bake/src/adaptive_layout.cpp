@@ -34,14 +34,42 @@ Keys collectBySlab(std::int32_t count, const Body& body) {
 }
 
 struct ClassView {
-  const SampleClass* classes;
+  ClassLookup classes;
   std::array<std::int32_t, 3> dims;
-  SampleClass at(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    if (i < 0 || j < 0 || k < 0 || i >= dims[0] || j >= dims[1] || k >= dims[2]) return SampleClass::Outside;
-    return classes[i + std::int64_t(dims[0]) * (j + std::int64_t(dims[1]) * k)];
-  }
+  SampleClass at(std::int64_t i, std::int64_t j, std::int64_t k) const { return classes.at(i, j, k); }
   bool unknown(std::int64_t i, std::int64_t j, std::int64_t k) const { return at(i, j, k) == SampleClass::Unknown; }
 };
+
+// Sparse classes: boundary cells have corners of two classes, hence a crossing on an edge, hence
+// a corner in a surface block; so only the cells with a corner in one are scanned.
+Keys scanBoundaryCellsNearSurface(const ClassView& cv) {
+  const BlockClasses& bc = *cv.classes.blocks;
+  const auto& d = cv.dims;
+  std::vector<std::int64_t> surface;
+  for (std::int64_t b = 0; b < bc.blockCount(); ++b)
+    if (bc.table[std::size_t(b)] >= 0) surface.push_back(b);
+  std::vector<Keys> found(surface.size());
+  tbb::parallel_for(std::size_t(0), surface.size(), [&](std::size_t n) {
+    const std::int64_t b = surface[n];
+    const std::int64_t bx = b % bc.blocks[0], by = (b / bc.blocks[0]) % bc.blocks[1], bz = b / (std::int64_t(bc.blocks[0]) * bc.blocks[1]);
+    const std::int64_t lo[3] = {kClassBlockSide * bx - 1, kClassBlockSide * by - 1, kClassBlockSide * bz - 1};
+    for (std::int64_t k = std::max<std::int64_t>(lo[2], 0); k < std::min<std::int64_t>(lo[2] + kClassBlockSide + 1, d[2] - 1); ++k)
+      for (std::int64_t j = std::max<std::int64_t>(lo[1], 0); j < std::min<std::int64_t>(lo[1] + kClassBlockSide + 1, d[1] - 1); ++j)
+        for (std::int64_t i = std::max<std::int64_t>(lo[0], 0); i < std::min<std::int64_t>(lo[0] + kClassBlockSide + 1, d[0] - 1); ++i) {
+          bool u = false, o = false;
+          for (int c = 0; c < 8; ++c) {
+            const bool isU = cv.unknown(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2));
+            u |= isU;
+            o |= !isU;
+          }
+          if (u && o) found[n].push_back(packKey(i, j, k));
+        }
+  });
+  Keys out;
+  for (const Keys& f : found) out.insert(out.end(), f.begin(), f.end());
+  sortUnique(out);
+  return out;
+}
 
 // Fine cells that are active (wantBoundary false) or boundary cells (true), sorted.
 Keys scanFineCells(const ClassView& cv, bool wantBoundary) {
@@ -70,12 +98,13 @@ Keys scanFineCells(const ClassView& cv, bool wantBoundary) {
 
 // Boundary cells: active cells with a non-Unknown corner, plus the 4 cells around every cut
 // segment between two Unknown samples.
-Keys boundaryCells(const LaplaceSystemInput& in, const ClassView& cv) {
-  Keys s = scanFineCells(cv, true);
-  const std::int64_t sampleCount = std::int64_t(in.nx) * in.ny * in.nz;
-  for (const Cut& cut : in.cuts) {
+Keys boundaryCells(const SystemInputView& in, const ClassView& cv) {
+  Keys s = cv.classes.blocks ? scanBoundaryCellsNearSurface(cv) : scanFineCells(cv, true);
+  const std::int64_t nx = in.dims[0], ny = in.dims[1], nz = in.dims[2];
+  const std::int64_t sampleCount = nx * ny * nz;
+  for (const Cut& cut : *in.cuts) {
     if (cut.sample < 0 || cut.sample >= sampleCount || cut.direction < 0 || cut.direction >= kDirections) continue;
-    const std::int64_t x = cut.sample % in.nx, y = (cut.sample / in.nx) % in.ny, z = cut.sample / (std::int64_t(in.nx) * in.ny);
+    const std::int64_t x = cut.sample % nx, y = (cut.sample / nx) % ny, z = cut.sample / (nx * ny);
     const int axis = cut.direction >> 1;
     std::array<std::int64_t, 3> p{x, y, z};
     std::array<std::int64_t, 3> q = p;
@@ -87,7 +116,7 @@ Keys boundaryCells(const LaplaceSystemInput& in, const ClassView& cv) {
       std::array<std::int64_t, 3> cell = lo;
       cell[std::size_t(a1)] -= (c & 1);
       cell[std::size_t(a2)] -= (c >> 1);
-      if (cell[0] < 0 || cell[1] < 0 || cell[2] < 0 || cell[0] + 1 >= in.nx || cell[1] + 1 >= in.ny || cell[2] + 1 >= in.nz)
+      if (cell[0] < 0 || cell[1] < 0 || cell[2] < 0 || cell[0] + 1 >= nx || cell[1] + 1 >= ny || cell[2] + 1 >= nz)
         continue;
       s.push_back(packKey(cell[0], cell[1], cell[2]));
     }
@@ -192,17 +221,14 @@ Keys childrenOf(const Keys& parents, const std::array<std::int32_t, 3>& extent) 
   return out;
 }
 
-void validate(const LaplaceSystemInput& in, const AdaptiveLayoutOptions& o) {
-  if (in.nx <= 1 || in.ny <= 1 || in.nz <= 1) throw std::invalid_argument("buildAdaptiveLayout: the grid has no cells");
-  if (std::int64_t(in.classes.size()) != std::int64_t(in.nx) * in.ny * in.nz)
-    throw std::invalid_argument("buildAdaptiveLayout: classes has " + std::to_string(in.classes.size()) +
-                                " entries, the grid " + std::to_string(std::int64_t(in.nx) * in.ny * in.nz));
+void validate(const SystemInputView& in, const AdaptiveLayoutOptions& o) {
+  if (in.dims[0] <= 1 || in.dims[1] <= 1 || in.dims[2] <= 1) throw std::invalid_argument("buildAdaptiveLayout: the grid has no cells");
   if (o.maxLevels < 1 || o.maxLevels > 16)
     throw std::invalid_argument("buildAdaptiveLayout: maxLevels " + std::to_string(o.maxLevels) + " outside [1, 16]");
   if (o.bandWidth < 1) throw std::invalid_argument("buildAdaptiveLayout: bandWidth must be >= 1");
   if (o.levelWidth < 0) throw std::invalid_argument("buildAdaptiveLayout: levelWidth must be >= 0");
   const std::int64_t limit = (std::int64_t(1) << kKeyBits) - (std::int64_t(1) << o.maxLevels) - 2;
-  if (in.nx >= limit || in.ny >= limit || in.nz >= limit)
+  if (in.dims[0] >= limit || in.dims[1] >= limit || in.dims[2] >= limit)
     throw std::invalid_argument("buildAdaptiveLayout: grid too large for 21-bit keys");
   for (const LevelDemand& d : o.demand)
     for (int a = 0; a < 3; ++a)
@@ -251,10 +277,20 @@ std::int64_t AdaptiveLayout::leafCount() const {
 }
 
 AdaptiveLayout buildAdaptiveLayout(const LaplaceSystemInput& in, const AdaptiveLayoutOptions& o) {
+  SystemInputView view;
+  try {
+    view = SystemInputView::of(in);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("buildAdaptiveLayout: ") + e.what());
+  }
+  return buildAdaptiveLayout(view, o);
+}
+
+AdaptiveLayout buildAdaptiveLayout(const SystemInputView& in, const AdaptiveLayoutOptions& o) {
   validate(in, o);
   AdaptiveLayout layout;
-  layout.dims = {in.nx, in.ny, in.nz};
-  const ClassView cv{in.classes.data(), layout.dims};
+  layout.dims = in.dims;
+  const ClassView cv{in.classes, layout.dims};
   const int levels = o.maxLevels;
   layout.leaves.resize(std::size_t(levels));
   if (levels == 1) {

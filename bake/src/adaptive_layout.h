@@ -44,6 +44,7 @@
 #include <vector>
 
 #include "cagebake/bake/laplace_system.h"
+#include "sample_blocks.h"
 
 namespace cagebake::harmonic {
 
@@ -105,6 +106,9 @@ struct AdaptiveLayout {
 // [1, 16], bandWidth < 1, levelWidth < 0, a demand box with lo > hi or maxLevel < 0, or dims too
 // large for the keys (>= 2^21 - 2^maxLevels).
 AdaptiveLayout buildAdaptiveLayout(const LaplaceSystemInput& input, const AdaptiveLayoutOptions& options);
+// The same on a class view (sample_blocks.h): with BlockClasses only the cells near surface blocks
+// are scanned for boundary cells (the same set: a boundary cell has a corner in a surface block).
+AdaptiveLayout buildAdaptiveLayout(const SystemInputView& input, const AdaptiveLayoutOptions& options);
 
 // Demand boxes grading the layout toward line segments (re-entrant edges, in fine index
 // coordinates): level l is allowed only at distance r >= c 2^(l / (1 - mu)) fine voxels from a

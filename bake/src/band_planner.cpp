@@ -3,9 +3,11 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 namespace cagebake::harmonic {
 namespace {
@@ -40,10 +42,41 @@ constexpr int kAxisStep[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {
 }  // namespace
 
 BandPlanner::BandPlanner(const LaplaceSystem& system, const std::vector<Cut>& cuts, const std::vector<WallCut>* walls)
-    : sys_(system), cuts_(cuts), walls_(walls), dims_{system.nx, system.ny, system.nz}, total_(dims_[0] * dims_[1] * dims_[2]) {}
+    : dirichlet_(system.dirichlet),
+      unknownOfSample_(&system.unknownOfSample),
+      cuts_(cuts),
+      walls_(walls),
+      dims_{system.nx, system.ny, system.nz},
+      total_(dims_[0] * dims_[1] * dims_[2]) {
+  classes_.dims = {system.nx, system.ny, system.nz};
+  classes_.dense = system.classes.data();
+}
+
+BandPlanner::BandPlanner(const BlockClasses& classes, const std::vector<DirichletSample>& dirichlet,
+                         const std::vector<Cut>& cuts, const std::vector<WallCut>* walls)
+    : dirichlet_(dirichlet),
+      cuts_(cuts),
+      walls_(walls),
+      dims_{classes.dims[0], classes.dims[1], classes.dims[2]},
+      total_(dims_[0] * dims_[1] * dims_[2]),
+      blocks_(&classes) {
+  classes_.dims = classes.dims;
+  classes_.blocks = &classes;
+}
+
+ValuedSamples BandPlanner::planSparse(int width, const std::vector<std::int64_t>& alsoValued) {
+  if (!blocks_) throw std::logic_error("BandPlanner::planSparse needs block classes");
+  indexSamplesSparse(width, alsoValued);
+  return planPasses();
+}
 
 ValuedSamples BandPlanner::plan(int width, const std::vector<std::uint8_t>* alsoValued) {
+  if (blocks_) throw std::logic_error("BandPlanner::plan needs dense classes");
   indexSamples(bandMask(width, alsoValued));
+  return planPasses();
+}
+
+ValuedSamples BandPlanner::planPasses() {
   classifyInterior();
   ghostPass();
   wallPass(true);  // opposite-sided walls first: the line passes then extrapolate from their exact values
@@ -95,16 +128,17 @@ void BandPlanner::classifyInterior() {
   pass_.assign(count, kUnset);
   for (std::size_t i = 0; i < count; ++i) {
     const std::int64_t s = v_.samples[i];
-    if (sys_.classes[std::size_t(s)] == SampleClass::Unknown) {
+    if (classes_.of(s) == SampleClass::Unknown) {
       v_.kind[i] = ValuedKind::Unknown;
-      v_.source[i] = sys_.unknownOfSample[std::size_t(s)];
+      v_.source[i] = unknownOfSample_ ? (*unknownOfSample_)[std::size_t(s)] : -1;
       pass_[i] = 0;
     } else {
       v_.kind[i] = ValuedKind::Band;
     }
   }
-  for (const DirichletSample& d : sys_.dirichlet) {
-    const std::int32_t i = valuedOf_[std::size_t(d.sample)];
+  for (const DirichletSample& d : dirichlet_) {
+    const std::int32_t i = valuedOf(d.sample);
+    if (i < 0) continue;  // sparse: never (a Dirichlet sample has a tiny cut, so an exterior neighbour)
     v_.kind[std::size_t(i)] = ValuedKind::Dirichlet;
     v_.source[std::size_t(i)] = d.valueRow;
     pass_[std::size_t(i)] = 0;
@@ -152,9 +186,9 @@ void BandPlanner::ghostPass() {
     if (!interior(c.sample)) continue;
     const std::int64_t e = c.sample + strides[c.direction];  // in the grid: the margin keeps cuts away from its edge
     if (interior(e)) continue;
-    const std::int32_t band = valuedOf_[std::size_t(e)];
+    const std::int32_t band = valuedOf(e);
     if (band < 0) continue;
-    pending_.push_back({band, {valuedOf_[std::size_t(c.sample)], c.theta, c.valueRow}});
+    pending_.push_back({band, {valuedOf(c.sample), c.theta, c.valueRow}});
   }
   std::stable_sort(pending_.begin(), pending_.end(), [](const Pending& a, const Pending& b) { return a.band < b.band; });
   for (std::size_t p = 0; p < pending_.size();) {
@@ -176,7 +210,7 @@ void BandPlanner::wallPass(bool oppositeOnly) {
   std::vector<std::pair<std::int32_t, ValuedSamples::WallTerm>> found;
   for (const WallCut& w : *walls_) {
     if (oppositeOnly && !w.opposite) continue;
-    const std::int32_t i = valuedOf_[std::size_t(w.sample)];
+    const std::int32_t i = valuedOf(w.sample);
     if (i < 0 || pass_[std::size_t(i)] != kUnset || !(w.theta2 > w.theta1)) continue;
     const double a = w.theta1 / (w.theta2 - w.theta1);
     if (a <= ValuedSamples::kMaxWallAmplification) found.push_back({i, {w.row1, w.row2, a}});
@@ -205,7 +239,7 @@ void BandPlanner::linePasses() {
       forEachDirection([&](int dx, int dy, int dz) {
         if (!inGrid(c, 2, dx, dy, dz)) return;
         const std::int64_t step = stepOf(dx, dy, dz);
-        const std::int32_t a = valuedOf_[std::size_t(s + step)], b = valuedOf_[std::size_t(s + 2 * step)];
+        const std::int32_t a = valuedOf(s + step), b = valuedOf(s + 2 * step);
         if (!valuedBefore(a, current) || !valuedBefore(b, current)) return;
         v_.lineTerms.push_back({a, b});
       });
@@ -225,9 +259,9 @@ void BandPlanner::reachPass() {
     forEachDirection([&](int dx, int dy, int dz) {
       const std::int64_t step = stepOf(dx, dy, dz);
       for (int m = 1; m <= std::min(best, ValuedSamples::kMaxReach) && inGrid(c, m + 1, dx, dy, dz); ++m) {
-        const std::int32_t a = valuedOf_[std::size_t(s + m * step)];
+        const std::int32_t a = valuedOf(s + m * step);
         if (!valuedBefore(a, reach)) continue;  // walk on to the first early sample
-        const std::int32_t b = valuedOf_[std::size_t(s + (m + 1) * step)];
+        const std::int32_t b = valuedOf(s + (m + 1) * step);
         if (valuedBefore(b, reach)) {
           if (m < best) {  // a nearer direction: drop the farther ones found so far
             best = m;
@@ -267,7 +301,7 @@ void BandPlanner::planePasses() {
     const std::int64_t valued = valuePass(RecipeKind::Plane, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
       const auto earlier = [&](int dx, int dy, int dz) -> std::int32_t {
         if (!inGrid(c, 1, dx, dy, dz)) return -1;
-        const std::int32_t k = valuedOf_[std::size_t(s + stepOf(dx, dy, dz))];
+        const std::int32_t k = valuedOf(s + stepOf(dx, dy, dz));
         return valuedBefore(k, current) ? k : -1;
       };
       for (int d1 = 0; d1 < 6; ++d1)
@@ -293,7 +327,7 @@ void BandPlanner::meanPasses() {
     v_.averagedBand += valuePass(RecipeKind::Mean, current, [&](std::int64_t s, const std::int64_t* c, std::int32_t) {
       forEachDirection([&](int dx, int dy, int dz) {
         if (!inGrid(c, 1, dx, dy, dz)) return;
-        const std::int32_t a = valuedOf_[std::size_t(s + stepOf(dx, dy, dz))];
+        const std::int32_t a = valuedOf(s + stepOf(dx, dy, dz));
         if (valuedBefore(a, current)) v_.lineTerms.push_back({a, -1});
       });
     });
@@ -338,6 +372,142 @@ void BandPlanner::dropUnresolved() {
 // A band sample's source is its recipe's index.
 void BandPlanner::linkRecipes() {
   for (std::size_t r = 0; r < v_.recipes.size(); ++r) v_.source[std::size_t(v_.recipes[r].target)] = std::int32_t(r);
+}
+
+}  // namespace cagebake::harmonic
+
+namespace cagebake::harmonic {
+
+// Sparse: every valued sample lies in a surface block (within `width` <= reach of the surface, or
+// a clipped cell's corner), so each surface block is scanned with a halo of H samples: exterior
+// samples within `width` of an interior one, interior samples within 2 of an exterior one (all a
+// recipe can read: ghost, line, plane and mean terms read E's 2-neighbourhood, the reach pass the
+// first interior sample along a ray of exterior ones and the next), and the alsoValued samples.
+void BandPlanner::indexSamplesSparse(int width, const std::vector<std::int64_t>& alsoValued) {
+  const BlockClasses& bc = *blocks_;
+  constexpr int B = kClassBlockSide;
+  const int H = std::max(width, 2), S = B + 2 * H;
+  std::vector<std::int64_t> surface;
+  for (std::int64_t b = 0; b < bc.blockCount(); ++b)
+    if (bc.table[std::size_t(b)] >= 0) surface.push_back(b);
+  std::vector<std::vector<std::int64_t>> found(surface.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, surface.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<std::uint8_t> in(std::size_t(S) * S * S), a(in.size()), b(in.size()), nearInterior(in.size()),
+        nearExterior(in.size());
+    for (std::size_t n = r.begin(); n != r.end(); ++n) {
+      const std::int64_t blk = surface[n];
+      const std::int64_t o[3] = {B * (blk % bc.blocks[0]) - H, B * ((blk / bc.blocks[0]) % bc.blocks[1]) - H,
+                                 B * (blk / (std::int64_t(bc.blocks[0]) * bc.blocks[1])) - H};
+      for (int z = 0; z < S; ++z)
+        for (int y = 0; y < S; ++y)
+          for (int x = 0; x < S; ++x)
+            in[std::size_t(x + S * (y + S * z))] = bc.at(o[0] + x, o[1] + y, o[2] + z) != SampleClass::Outside;
+      // Chebyshev dilation of `want` (1: interior, 0: exterior) by w into out, separable.
+      const auto dilate = [&](std::uint8_t want, int w, std::vector<std::uint8_t>& out) {
+        for (std::size_t k = 0; k < in.size(); ++k) out[k] = in[k] == want;
+        const int strides[3] = {1, S, S * S};
+        for (int axis = 0; axis < 3; ++axis) {
+          std::vector<std::uint8_t>& tmp = (&out == &a) ? b : a;
+          for (int z = 0; z < S; ++z)
+            for (int y = 0; y < S; ++y)
+              for (int x = 0; x < S; ++x) {
+                const int c[3] = {x, y, z};
+                const std::size_t k = std::size_t(x + S * (y + S * z));
+                std::uint8_t v = 0;
+                for (int d = std::max(-w, -c[axis]); d <= w && c[axis] + d < S && !v; ++d) v = out[k + std::size_t(d * strides[axis])];
+                tmp[k] = v;
+              }
+          out.swap(tmp);
+        }
+      };
+      dilate(1, width, nearInterior);
+      dilate(0, 2, nearExterior);
+      for (int z = H; z < H + B; ++z)
+        for (int y = H; y < H + B; ++y)
+          for (int x = H; x < H + B; ++x) {
+            const std::int64_t i = o[0] + x, j = o[1] + y, k = o[2] + z;
+            if (i >= dims_[0] || j >= dims_[1] || k >= dims_[2]) continue;
+            const std::size_t q = std::size_t(x + S * (y + S * z));
+            if (in[q] ? nearExterior[q] : nearInterior[q]) found[n].push_back(i + dims_[0] * (j + dims_[1] * k));
+          }
+    }
+  });
+  for (const auto& f : found) v_.samples.insert(v_.samples.end(), f.begin(), f.end());
+  for (std::int64_t s : alsoValued) {
+    if (s < 0 || s >= total_) throw std::invalid_argument("planValuedSamplesSparse: an alsoValued sample is outside the grid");
+    v_.samples.push_back(s);
+  }
+  tbb::parallel_sort(v_.samples.begin(), v_.samples.end());
+  v_.samples.erase(std::unique(v_.samples.begin(), v_.samples.end()), v_.samples.end());
+  blockValued_.assign(bc.stored.size(), -1);
+  for (std::size_t n = 0; n < v_.samples.size(); ++n) {
+    const std::int64_t s = v_.samples[n];
+    const std::int64_t i = s % dims_[0], j = (s / dims_[0]) % dims_[1], k = s / (dims_[0] * dims_[1]);
+    const std::int32_t t = bc.table[std::size_t(bc.blockIndex(i / B, j / B, k / B))];
+    if (t < 0) throw std::logic_error("planValuedSamplesSparse: a valued sample outside the surface blocks (reach too small)");
+    blockValued_[std::size_t(t) * kClassBlockVolume + std::size_t(i % B + B * (j % B + B * (k % B)))] = std::int32_t(n);
+  }
+}
+
+ValuedSamples planValuedSamplesSparse(const BlockClasses& classes, const std::vector<DirichletSample>& dirichlet,
+                                      const std::vector<Cut>& cuts, int width, const std::vector<std::int64_t>& alsoValued,
+                                      const std::vector<WallCut>* walls) {
+  BandPlanner planner(classes, dirichlet, cuts, walls);
+  return planner.planSparse(width, alsoValued);
+}
+
+// The band plan restricted to what the band's values need: its Band samples and the samples
+// their recipes read (near the cage), renumbered; Unknown samples' source becomes their own
+// index (evaluateBand fills x per valued sample). Keeps the block buffers O(surface), not
+// O(volume) as the full plan (every interior sample) would.
+ValuedSamples compactBand(const ValuedSamples& v) {
+  using RK = ValuedSamples::RecipeKind;
+  std::vector<std::int32_t> index(v.size(), -1);
+  auto mark = [&](std::int32_t i) {
+    if (i >= 0) index[std::size_t(i)] = 0;
+  };
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (v.kind[i] == ValuedKind::Band) index[i] = 0;
+  for (const auto& rc : v.recipes)
+    for (std::int32_t t = rc.termBegin; t < rc.termEnd; ++t) {
+      if (rc.kind == RK::Ghost) mark(v.ghostTerms[std::size_t(t)].inside);
+      if (rc.kind == RK::Line || rc.kind == RK::Mean) {
+        mark(v.lineTerms[std::size_t(t)].near);
+        mark(v.lineTerms[std::size_t(t)].far);
+      }
+      if (rc.kind == RK::Plane) {
+        mark(v.planeTerms[std::size_t(t)].a);
+        mark(v.planeTerms[std::size_t(t)].b);
+        mark(v.planeTerms[std::size_t(t)].c);
+      }
+    }
+  ValuedSamples r;
+  static_cast<BandCounts&>(r) = static_cast<const BandCounts&>(v);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (index[i] < 0) continue;
+    index[i] = std::int32_t(r.samples.size());
+    r.samples.push_back(v.samples[i]);
+    r.kind.push_back(v.kind[i]);
+    r.source.push_back(v.kind[i] == ValuedKind::Unknown ? index[i] : v.source[i]);
+  }
+  auto at = [&](std::int32_t i) { return i < 0 ? i : index[std::size_t(i)]; };
+  r.recipes = v.recipes;
+  for (auto& rc : r.recipes) rc.target = at(rc.target);
+  r.ghostTerms = v.ghostTerms;
+  for (auto& g : r.ghostTerms) g.inside = at(g.inside);
+  r.lineTerms = v.lineTerms;
+  for (auto& l : r.lineTerms) {
+    l.near = at(l.near);
+    l.far = at(l.far);
+  }
+  r.planeTerms = v.planeTerms;
+  for (auto& q : r.planeTerms) {
+    q.a = at(q.a);
+    q.b = at(q.b);
+    q.c = at(q.c);
+  }
+  r.wallTerms = v.wallTerms;
+  return r;
 }
 
 }  // namespace cagebake::harmonic

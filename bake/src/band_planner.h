@@ -6,6 +6,7 @@
 #pragma once
 
 #include "cagebake/bake/exterior_band.h"
+#include "sample_blocks.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -18,10 +19,16 @@ class BandPlanner {
  public:
   // See planValuedSamples; the arguments must outlive the planner.
   BandPlanner(const LaplaceSystem& system, const std::vector<Cut>& cuts, const std::vector<WallCut>* walls);
+  // Sparse (planValuedSamplesSparse): the voxeliser's block classes and the tiny-theta rule's
+  // Dirichlet samples (sorted by sample; CompositeSystem::dirichlet).
+  BandPlanner(const BlockClasses& classes, const std::vector<DirichletSample>& dirichlet, const std::vector<Cut>& cuts,
+              const std::vector<WallCut>* walls);
 
   // The valued samples within `width` of the interior (plus alsoValued), with their recipes.
   // Throws std::invalid_argument when alsoValued is not one byte per sample.
   ValuedSamples plan(int width, const std::vector<std::uint8_t>* alsoValued);
+  // The same from block classes; alsoValued: flat sample indices.
+  ValuedSamples planSparse(int width, const std::vector<std::int64_t>& alsoValued);
 
  private:
   using Recipe = ValuedSamples::Recipe;
@@ -37,6 +44,8 @@ class BandPlanner {
   // The passes, in order.
   std::vector<std::uint8_t> bandMask(int width, const std::vector<std::uint8_t>* alsoValued) const;
   void indexSamples(const std::vector<std::uint8_t>& mask);
+  void indexSamplesSparse(int width, const std::vector<std::int64_t>& alsoValued);
+  ValuedSamples planPasses();  // classifyInterior .. linkRecipes
   void classifyInterior();
   void ghostPass();
   void wallPass(bool oppositeOnly);
@@ -57,7 +66,15 @@ class BandPlanner {
   void addGhost(std::size_t p, std::size_t q, std::uint8_t value);
   std::int32_t termCount(RecipeKind kind) const;
 
-  bool interior(std::int64_t s) const { return sys_.classes[std::size_t(s)] != SampleClass::Outside; }
+  bool interior(std::int64_t s) const { return classes_.of(s) != SampleClass::Outside; }
+  // Valued index of sample s (in the grid), -1 if none.
+  std::int32_t valuedOf(std::int64_t s) const {
+    if (!blocks_) return valuedOf_[std::size_t(s)];
+    constexpr int B = kClassBlockSide;
+    const std::int64_t i = s % dims_[0], j = (s / dims_[0]) % dims_[1], k = s / (dims_[0] * dims_[1]);
+    const std::int32_t t = blocks_->table[std::size_t(blocks_->blockIndex(i / B, j / B, k / B))];
+    return t < 0 ? -1 : blockValued_[std::size_t(t) * kClassBlockVolume + std::size_t(i % B + B * (j % B + B * (k % B)))];
+  }
   void coordinatesOf(std::int64_t s, std::int64_t c[3]) const {
     c[0] = s % dims_[0];
     c[1] = (s / dims_[0]) % dims_[1];
@@ -72,11 +89,15 @@ class BandPlanner {
   // Whether valued index k (-1: not valued) got its value before pass `before`.
   bool valuedBefore(std::int32_t k, std::uint8_t before) const { return k >= 0 && pass_[std::size_t(k)] < before; }
 
-  const LaplaceSystem& sys_;
+  ClassLookup classes_;
+  const std::vector<DirichletSample>& dirichlet_;
+  const std::vector<std::int32_t>* unknownOfSample_ = nullptr;  // dense only
   const std::vector<Cut>& cuts_;
   const std::vector<WallCut>* walls_;
   std::int64_t dims_[3];
   std::int64_t total_;
+  const BlockClasses* blocks_ = nullptr;  // sparse: valuedOf reads blockValued_ (512 per surface block)
+  std::vector<std::int32_t> blockValued_;
 
   ValuedSamples v_;
   std::vector<std::int32_t> valuedOf_;  // per sample: its valued index, -1 if none
@@ -86,5 +107,22 @@ class BandPlanner {
   std::vector<std::pair<std::size_t, std::size_t>> lightGhosts_;
   std::int64_t remaining_ = 0;  // valued samples without a value yet
 };
+
+// planValuedSamples on the sparse voxeliser's classes (sparse_voxelizer.h): the same band samples
+// and recipes, but of the interior only the samples within 2 (Chebyshev) of an exterior sample are
+// valued (every interior sample a recipe reads; planValuedSamples values them all), so its memory
+// grows with the surface. Unknown samples' source is -1 (there is no uniform unknown numbering).
+// Restricted to the samples a recipe reads (as adaptive_bake.cpp's compactBand does), both
+// plans are the same arrays. alsoValued: flat sample indices (any order, duplicates allowed).
+// Throws std::invalid_argument for an alsoValued sample outside the grid and std::logic_error
+// when a valued sample lies outside the surface blocks (a voxelisation reach below max(width, 2)).
+ValuedSamples planValuedSamplesSparse(const BlockClasses& classes, const std::vector<DirichletSample>& dirichlet,
+                                      const std::vector<Cut>& cuts, int width, const std::vector<std::int64_t>& alsoValued,
+                                      const std::vector<WallCut>* walls);
+
+// The plan restricted to its Band samples and the samples their recipes read (near the cage),
+// renumbered, in sample order; Unknown samples' source becomes their own index (the caller fills
+// x per valued sample). Keeps an adaptive bake's band buffers O(surface).
+ValuedSamples compactBand(const ValuedSamples& v);
 
 }  // namespace cagebake::harmonic

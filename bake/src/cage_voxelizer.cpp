@@ -1,6 +1,9 @@
 // Exact axis-line rasterisation of the cage, sample classification and cuts (cage_voxelizer.h).
 #include "cagebake/bake/cage_voxelizer.h"
 
+#include "cagebake/bake/surface_cells.h"
+#include "sparse_voxelizer.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -166,28 +169,52 @@ LineGeometry lineGeometry(const BakeDomain& d, int a, std::int64_t line) {
   return {coords[0] + strides[1] * coords[1] + strides[2] * coords[2], strides[a], d.dims[a]};
 }
 
-// Calls emit(cut) for every cut of the line; returns the number of repaired segments.
-template <class Emit>
-std::int64_t cutsOfLine(const CageVoxelization& vox, int a, std::int64_t line, Emit&& emit) {
-  const AxisCrossings& ax = vox.axes[std::size_t(a)];
-  const LineGeometry g = lineGeometry(vox.domain, a, line);
+// Calls f(i, lo, hi) for the segments (i, i + 1) of a line, with [lo, hi) its crossings in the
+// closed interval [i, i + 1]: every segment, or (withCrossingsOnly) only those with a crossing
+// (a crossing at floor f lies on segment f, and also on f - 1 when it is exactly at sample f).
+// Both visit segments in increasing i with the same windows, so they agree where both call f.
+template <class F>
+void forEachSegment(const AxisCrossings& ax, std::int64_t line, std::int32_t length, bool withCrossingsOnly, F&& f) {
   const std::int64_t begin = ax.lineStart[std::size_t(line)], end = ax.lineStart[std::size_t(line) + 1];
-  const auto& classes = vox.system.classes;
-  const auto inside = [&](std::int32_t i) { return classes[std::size_t(g.base + g.stride * i)] == harmonic::SampleClass::Unknown; };
-  const std::int32_t plus = 2 * a + 1, minus = 2 * a;
-  std::int64_t repaired = 0, lo = begin, hi = begin;
-  for (std::int32_t i = 0; i + 1 < g.length; ++i) {
+  std::int64_t lo = begin, hi = begin;
+  const auto visit = [&](std::int32_t i) {
     while (lo < end && !ax.crossings[std::size_t(lo)].atOrAfter(i)) ++lo;
     if (hi < lo) hi = lo;
     while (hi < end && ax.crossings[std::size_t(hi)].atOrBefore(i + 1)) ++hi;
+    f(i, lo, hi);
+  };
+  if (!withCrossingsOnly) {
+    for (std::int32_t i = 0; i + 1 < length; ++i) visit(i);
+    return;
+  }
+  std::int64_t last = -1;
+  for (std::int64_t c = begin; c < end; ++c) {
+    const AxisCrossing& x = ax.crossings[std::size_t(c)];
+    for (std::int64_t i = x.onSample ? x.floorPosition - 1 : x.floorPosition; i <= x.floorPosition; ++i)
+      if (i > last && i >= 0 && i + 1 < length) {
+        visit(std::int32_t(i));
+        last = i;
+      }
+  }
+}
+
+// Calls emit(cut) for every cut of the line; returns the number of repaired segments.
+// inside(i): whether sample i of the line is Unknown; rowBase: the boundary row of crossing 0.
+template <class Inside, class Emit>
+std::int64_t cutsOfLine(const AxisCrossings& ax, const LineGeometry& g, int a, std::int64_t line, std::int64_t rowBase,
+                        bool withCrossingsOnly, Inside&& inside, Emit&& emit) {
+  const std::int64_t begin = ax.lineStart[std::size_t(line)], end = ax.lineStart[std::size_t(line) + 1];
+  const std::int32_t plus = 2 * a + 1, minus = 2 * a;
+  std::int64_t repaired = 0;
+  forEachSegment(ax, line, g.length, withCrossingsOnly, [&](std::int32_t i, std::int64_t lo, std::int64_t hi) {
     const bool inA = inside(i), inB = inside(i + 1);
-    if (!inA && !inB) continue;
+    if (!inA && !inB) return;
     const std::int64_t sA = g.base + g.stride * i, sB = sA + g.stride;
     if (lo < hi) {
       const double tA = std::clamp(ax.crossings[std::size_t(lo)].position - i, 0.0, 1.0);
       const double tB = std::clamp((i + 1) - ax.crossings[std::size_t(hi - 1)].position, 0.0, 1.0);
-      if (inA) emit(harmonic::Cut{sA, plus, tA, std::int32_t(vox.rowOf(a, lo))});
-      if (inB) emit(harmonic::Cut{sB, minus, tB, std::int32_t(vox.rowOf(a, hi - 1))});
+      if (inA) emit(harmonic::Cut{sA, plus, tA, std::int32_t(rowBase + lo)});
+      if (inB) emit(harmonic::Cut{sB, minus, tB, std::int32_t(rowBase + hi - 1)});
     } else if (inA != inB) {
       // A rounding tie between axes: take the nearest crossing on the line.
       std::int64_t best = -1;
@@ -201,49 +228,91 @@ std::int64_t cutsOfLine(const CageVoxelization& vox, int a, std::int64_t line, E
         throw std::logic_error("voxelizeCage: sample " + std::to_string(inA ? sA : sB) +
                                " is inside but its axis line " + std::to_string(a) + " never crosses the cage");
       const double t = ax.crossings[std::size_t(best)].position;
-      const std::int32_t row = std::int32_t(vox.rowOf(a, best));
+      const std::int32_t row = std::int32_t(rowBase + best);
       if (inA) emit(harmonic::Cut{sA, plus, std::clamp(t - i, 0.0, 1.0), row});
       else emit(harmonic::Cut{sB, minus, std::clamp((i + 1) - t, 0.0, 1.0), row});
       ++repaired;
     }
-  }
+  });
   return repaired;
+}
+
+// Cuts of every line of every axis, count then fill (deterministic order); returns the repairs.
+template <class InsideOf>
+std::int64_t collectCuts(const BakeDomain& domain, const std::array<AxisCrossings, 3>& axes, bool withCrossingsOnly,
+                         InsideOf&& insideOf, std::vector<harmonic::Cut>& cuts) {
+  std::int64_t repairedTotal = 0, rowBase = 0;
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const AxisCrossings& ax = axes[std::size_t(a)];
+    const std::int64_t lines = std::int64_t(domain.dims[b]) * domain.dims[c];
+    std::vector<std::int64_t> start(std::size_t(lines) + 1, 0);
+    std::vector<std::int64_t> repaired(std::size_t(lines), 0);
+    const auto run = [&](std::int64_t l, auto&& emit) {
+      const LineGeometry g = lineGeometry(domain, a, l);
+      return cutsOfLine(ax, g, a, l, rowBase, withCrossingsOnly, [&](std::int32_t i) { return insideOf(g, i); }, emit);
+    };
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
+        std::int64_t n = 0;
+        repaired[std::size_t(l)] = run(l, [&](const harmonic::Cut&) { ++n; });
+        start[std::size_t(l) + 1] = n;
+      }
+    });
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    const std::size_t first = cuts.size();
+    cuts.resize(first + std::size_t(start[std::size_t(lines)]));
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
+      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
+        std::size_t at = first + std::size_t(start[std::size_t(l)]);
+        run(l, [&](const harmonic::Cut& cut) { cuts[at++] = cut; });
+      }
+    });
+    repairedTotal += std::accumulate(repaired.begin(), repaired.end(), std::int64_t(0));
+    rowBase += std::int64_t(ax.crossings.size());
+  }
+  return repairedTotal;
+}
+
+// The axis segments between two exterior samples with >= 2 crossings (wallCuts' rule).
+template <class OutsideOf>
+std::vector<harmonic::WallCut> collectWalls(const BakeDomain& domain, const std::array<AxisCrossings, 3>& axes,
+                                            const Cage& cage, bool withCrossingsOnly, OutsideOf&& outsideOf) {
+  std::vector<harmonic::WallCut> walls;
+  const auto opposite = [&](const AxisCrossing& c1, const AxisCrossing& c2) {
+    return dot(cage.normals[std::size_t(c1.triangle)], cage.normals[std::size_t(c2.triangle)]) < harmonic::kMaxOppositeWallCosine;
+  };
+  std::int64_t rowBase = 0;
+  for (int a = 0; a < 3; ++a) {
+    const AxisCrossings& ax = axes[std::size_t(a)];
+    const std::int64_t lines = std::int64_t(ax.lineStart.size()) - 1;
+    for (std::int64_t line = 0; line < lines; ++line) {
+      if (ax.lineStart[std::size_t(line) + 1] - ax.lineStart[std::size_t(line)] < 2) continue;
+      const LineGeometry g = lineGeometry(domain, a, line);
+      forEachSegment(ax, line, g.length, withCrossingsOnly, [&](std::int32_t i, std::int64_t lo, std::int64_t hi) {
+        if (hi - lo < 2) return;
+        if (!outsideOf(g, i) || !outsideOf(g, i + 1)) return;
+        const std::int64_t sA = g.base + g.stride * i, sB = sA + g.stride;
+        const auto& X = ax.crossings;
+        walls.push_back({sA, X[std::size_t(lo)].position - i, X[std::size_t(lo) + 1].position - i, std::int32_t(rowBase + lo),
+                         std::int32_t(rowBase + lo + 1), opposite(X[std::size_t(lo)], X[std::size_t(lo) + 1])});
+        walls.push_back({sB, (i + 1) - X[std::size_t(hi) - 1].position, (i + 1) - X[std::size_t(hi) - 2].position,
+                         std::int32_t(rowBase + hi - 1), std::int32_t(rowBase + hi - 2),
+                         opposite(X[std::size_t(hi) - 1], X[std::size_t(hi) - 2])});
+      });
+    }
+    rowBase += std::int64_t(ax.crossings.size());
+  }
+  return walls;
 }
 
 }  // namespace
 
 std::vector<harmonic::WallCut> wallCuts(const CageVoxelization& vox, const Cage& cage) {
-  std::vector<harmonic::WallCut> walls;
-  const auto opposite = [&](const AxisCrossing& c1, const AxisCrossing& c2) {
-    return dot(cage.normals[std::size_t(c1.triangle)], cage.normals[std::size_t(c2.triangle)]) < harmonic::kMaxOppositeWallCosine;
-  };
   const auto& classes = vox.system.classes;
-  for (int a = 0; a < 3; ++a) {
-    const AxisCrossings& ax = vox.axes[std::size_t(a)];
-    const std::int64_t lines = std::int64_t(ax.lineStart.size()) - 1;
-    for (std::int64_t line = 0; line < lines; ++line) {
-      const std::int64_t begin = ax.lineStart[std::size_t(line)], end = ax.lineStart[std::size_t(line) + 1];
-      if (end - begin < 2) continue;
-      const LineGeometry g = lineGeometry(vox.domain, a, line);
-      std::int64_t lo = begin, hi = begin;
-      for (std::int32_t i = 0; i + 1 < g.length; ++i) {
-        while (lo < end && !ax.crossings[std::size_t(lo)].atOrAfter(i)) ++lo;
-        if (hi < lo) hi = lo;
-        while (hi < end && ax.crossings[std::size_t(hi)].atOrBefore(i + 1)) ++hi;
-        if (hi - lo < 2) continue;
-        const std::int64_t sA = g.base + g.stride * i, sB = sA + g.stride;
-        if (classes[std::size_t(sA)] != harmonic::SampleClass::Outside || classes[std::size_t(sB)] != harmonic::SampleClass::Outside)
-          continue;
-        const auto& X = ax.crossings;
-        walls.push_back({sA, X[std::size_t(lo)].position - i, X[std::size_t(lo) + 1].position - i, std::int32_t(vox.rowOf(a, lo)),
-                         std::int32_t(vox.rowOf(a, lo + 1)), opposite(X[std::size_t(lo)], X[std::size_t(lo) + 1])});
-        walls.push_back({sB, (i + 1) - X[std::size_t(hi) - 1].position, (i + 1) - X[std::size_t(hi) - 2].position,
-                         std::int32_t(vox.rowOf(a, hi - 1)), std::int32_t(vox.rowOf(a, hi - 2)),
-                         opposite(X[std::size_t(hi) - 1], X[std::size_t(hi) - 2])});
-      }
-    }
-  }
-  return walls;
+  return collectWalls(vox.domain, vox.axes, cage, false, [&](const LineGeometry& g, std::int32_t i) {
+    return classes[std::size_t(g.base + g.stride * i)] == harmonic::SampleClass::Outside;
+  });
 }
 
 std::int64_t CageVoxelization::rowOf(int a, std::int64_t c) const {
@@ -263,15 +332,52 @@ std::size_t estimateVoxelizationBytes(const Cage& cage, const BakeDomain& domain
   return std::size_t(domain.sampleCount()) + std::size_t(projected * 1.1 * perCrossing + 3 * 8.0 * domain.dims[0] * domain.dims[1]);
 }
 
-CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double tinyTheta) {
-  CageVoxelization vox;
-  vox.domain = domain;
+namespace {
+
+std::array<AxisCrossings, 3> rasterizeCage(const Cage& cage, const BakeDomain& domain) {
   std::vector<std::array<std::int64_t, 3>> snapped(cage.vertexCount());
   for (std::size_t v = 0; v < snapped.size(); ++v) {
     const Vec3 q = domain.toIndex(cage.vertices[v]);
     snapped[v] = {std::llround(q.x * kFixedScale), std::llround(q.y * kFixedScale), std::llround(q.z * kFixedScale)};
   }
-  for (int a = 0; a < 3; ++a) vox.axes[std::size_t(a)] = rasterizeAxis(cage, snapped, domain, a);
+  std::array<AxisCrossings, 3> axes;
+  for (int a = 0; a < 3; ++a) axes[std::size_t(a)] = rasterizeAxis(cage, snapped, domain, a);
+  return axes;
+}
+
+// One row per crossing (axis 0 first), the 3 hat-function values of its triangle.
+harmonic::BoundaryValues boundaryValuesOf(const Cage& cage, const std::array<AxisCrossings, 3>& axes) {
+  std::int64_t rows = 0;
+  for (const auto& ax : axes) rows += std::int64_t(ax.crossings.size());
+  harmonic::BoundaryValues bv;
+  bv.columns = std::int32_t(cage.vertexCount());
+  bv.rowStart.resize(std::size_t(rows) + 1);
+  bv.column.resize(std::size_t(rows) * 3);
+  bv.value.resize(std::size_t(rows) * 3);
+  for (std::int64_t r = 0; r <= rows; ++r) bv.rowStart[std::size_t(r)] = 3 * r;
+  std::int64_t base = 0;
+  for (int a = 0; a < 3; ++a) {
+    const auto& cr = axes[std::size_t(a)].crossings;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cr.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t c = r.begin(); c != r.end(); ++c) {
+        const auto& tri = cage.triangles[std::size_t(cr[c].triangle)];
+        for (int k = 0; k < 3; ++k) {
+          bv.column[std::size_t(3 * (base + std::int64_t(c)) + k)] = std::int32_t(tri[std::size_t(k)]);
+          bv.value[std::size_t(3 * (base + std::int64_t(c)) + k)] = cr[c].bary[std::size_t(k)];
+        }
+      }
+    });
+    base += std::int64_t(cr.size());
+  }
+  return bv;
+}
+
+}  // namespace
+
+CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double tinyTheta) {
+  CageVoxelization vox;
+  vox.domain = domain;
+  vox.axes = rasterizeCage(cage, domain);
 
   // Classification along the x lines.
   auto& sys = vox.system;
@@ -296,54 +402,165 @@ CageVoxelization voxelizeCage(const Cage& cage, const BakeDomain& domain, double
   });
   vox.insideSamples = std::count(sys.classes.begin(), sys.classes.end(), harmonic::SampleClass::Unknown);
 
-  // Boundary values: one row per crossing.
-  std::int64_t rows = 0;
-  for (const auto& ax : vox.axes) rows += std::int64_t(ax.crossings.size());
-  auto& bv = vox.boundaryValues;
-  bv.columns = std::int32_t(cage.vertexCount());
-  bv.rowStart.resize(std::size_t(rows) + 1);
-  bv.column.resize(std::size_t(rows) * 3);
-  bv.value.resize(std::size_t(rows) * 3);
-  for (std::int64_t r = 0; r <= rows; ++r) bv.rowStart[std::size_t(r)] = 3 * r;
-  for (int a = 0; a < 3; ++a) {
-    const auto& cr = vox.axes[std::size_t(a)].crossings;
-    const std::int64_t base = vox.rowOf(a, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cr.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t c = r.begin(); c != r.end(); ++c) {
-        const auto& tri = cage.triangles[std::size_t(cr[c].triangle)];
-        for (int k = 0; k < 3; ++k) {
-          bv.column[std::size_t(3 * (base + std::int64_t(c)) + k)] = std::int32_t(tri[std::size_t(k)]);
-          bv.value[std::size_t(3 * (base + std::int64_t(c)) + k)] = cr[c].bary[std::size_t(k)];
-        }
-      }
-    });
-  }
+  vox.boundaryValues = boundaryValuesOf(cage, vox.axes);
 
   // Cuts, line by line: count, then fill at fixed offsets (deterministic order).
-  for (int a = 0; a < 3; ++a) {
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    const std::int64_t lines = std::int64_t(domain.dims[b]) * domain.dims[c];
-    std::vector<std::int64_t> start(std::size_t(lines) + 1, 0);
-    std::vector<std::int64_t> repaired(std::size_t(lines), 0);
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
-      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
-        std::int64_t n = 0;
-        repaired[std::size_t(l)] = cutsOfLine(vox, a, l, [&](const harmonic::Cut&) { ++n; });
-        start[std::size_t(l) + 1] = n;
-      }
-    });
-    std::partial_sum(start.begin(), start.end(), start.begin());
-    const std::size_t first = sys.cuts.size();
-    sys.cuts.resize(first + std::size_t(start[std::size_t(lines)]));
-    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, lines, 64), [&](const tbb::blocked_range<std::int64_t>& r) {
-      for (std::int64_t l = r.begin(); l != r.end(); ++l) {
-        std::size_t at = first + std::size_t(start[std::size_t(l)]);
-        cutsOfLine(vox, a, l, [&](const harmonic::Cut& cut) { sys.cuts[at++] = cut; });
-      }
-    });
-    vox.repairedSegments += std::accumulate(repaired.begin(), repaired.end(), std::int64_t(0));
-  }
+  vox.repairedSegments = collectCuts(domain, vox.axes, false, [&](const LineGeometry& g, std::int32_t i) {
+    return sys.classes[std::size_t(g.base + g.stride * i)] == harmonic::SampleClass::Unknown;
+  }, sys.cuts);
   return vox;
+}
+
+// ---- The sparse voxelisation (sparse_voxelizer.h) ----
+namespace {
+
+using harmonic::BlockClasses;
+using harmonic::SampleClass;
+constexpr int kB = harmonic::kClassBlockSide;
+
+// 1 per block that some triangle comes within `reach` samples of (its block box, widened by
+// reach and a hair, touches the triangle).
+std::vector<std::uint8_t> surfaceBlockMask(const Cage& cage, const BakeDomain& d, const BlockClasses& bc, int reach) {
+  std::vector<std::vector<std::int64_t>> hits(cage.triangleCount());
+  const double half = 0.5 * (kB - 1) + reach + 1e-6;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cage.triangleCount(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      const auto& tri = cage.triangles[t];
+      const Vec3 p[3] = {d.toIndex(cage.vertices[tri[0]]), d.toIndex(cage.vertices[tri[1]]), d.toIndex(cage.vertices[tri[2]])};
+      std::int64_t lo[3], hi[3];
+      for (int a = 0; a < 3; ++a) {
+        const double mn = std::min({p[0][a], p[1][a], p[2][a]}) - reach - 1.0, mx = std::max({p[0][a], p[1][a], p[2][a]}) + reach + 1.0;
+        lo[a] = std::clamp<std::int64_t>(std::int64_t(std::floor(mn / kB)), 0, bc.blocks[std::size_t(a)] - 1);
+        hi[a] = std::clamp<std::int64_t>(std::int64_t(std::floor(mx / kB)), 0, bc.blocks[std::size_t(a)] - 1);
+      }
+      for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+            const Vec3 centre(kB * double(x) + 0.5 * (kB - 1), kB * double(y) + 0.5 * (kB - 1), kB * double(z) + 0.5 * (kB - 1));
+            if (triangleTouchesBox(p[0] - centre, p[1] - centre, p[2] - centre, half)) hits[t].push_back(bc.blockIndex(x, y, z));
+          }
+    }
+  });
+  std::vector<std::uint8_t> mask(std::size_t(bc.blockCount()), 0);
+  for (const auto& h : hits)
+    for (std::int64_t b : h) mask[std::size_t(b)] = 1;
+  return mask;
+}
+
+// x-line winding classes, visited at increasing i (voxelizeCage's rule: inside when the winding
+// of the crossings at or before i is > 0).
+struct WindingWalk {
+  const AxisCrossings& xs;
+  std::int64_t c, end;
+  int winding = 0;
+  WindingWalk(const AxisCrossings& x, std::int64_t line) : xs(x), c(x.lineStart[std::size_t(line)]), end(x.lineStart[std::size_t(line) + 1]) {}
+  SampleClass at(std::int32_t i) {
+    for (; c < end && xs.crossings[std::size_t(c)].atOrBefore(i); ++c) winding -= xs.crossings[std::size_t(c)].sign;
+    return winding > 0 ? SampleClass::Unknown : SampleClass::Outside;
+  }
+};
+
+BlockClasses classifyBlocks(const Cage& cage, const BakeDomain& d, const AxisCrossings& xs, int reach) {
+  BlockClasses bc;
+  bc.dims = d.dims;
+  for (int a = 0; a < 3; ++a) bc.blocks[std::size_t(a)] = (d.dims[std::size_t(a)] + kB - 1) / kB;
+  const std::vector<std::uint8_t> surface = surfaceBlockMask(cage, d, bc, reach);
+  bc.table.assign(surface.size(), 0);
+  std::int32_t stored = 0;
+  for (std::size_t b = 0; b < surface.size(); ++b) bc.table[b] = surface[b] ? stored++ : -1;
+  bc.stored.assign(std::size_t(stored) * harmonic::kClassBlockVolume, SampleClass::Outside);
+  const std::int64_t rows = std::int64_t(bc.blocks[1]) * bc.blocks[2];
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, rows, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
+    for (std::int64_t row = r.begin(); row != r.end(); ++row) {
+      const std::int64_t by = row % bc.blocks[1], bz = row / bc.blocks[1];
+      const std::int64_t first = bc.blockIndex(0, by, bz);
+      // Other blocks: the class of their first sample.
+      WindingWalk w(xs, kB * by + d.dims[1] * kB * bz);
+      bool anySurface = false;
+      for (std::int64_t bx = 0; bx < bc.blocks[0]; ++bx) {
+        std::int32_t& t = bc.table[std::size_t(first + bx)];
+        const SampleClass c = w.at(std::int32_t(kB * bx));
+        if (t < 0) t = -1 - std::int32_t(c);
+        else anySurface = true;
+      }
+      if (!anySurface) continue;
+      for (std::int64_t k = kB * bz; k < std::min<std::int64_t>(kB * (bz + 1), d.dims[2]); ++k)
+        for (std::int64_t j = kB * by; j < std::min<std::int64_t>(kB * (by + 1), d.dims[1]); ++j) {
+          WindingWalk line(xs, j + d.dims[1] * k);
+          const std::size_t local = std::size_t(kB * ((j - kB * by) + kB * (k - kB * bz)));
+          for (std::int64_t bx = 0; bx < bc.blocks[0]; ++bx) {
+            const std::int32_t t = bc.table[std::size_t(first + bx)];
+            if (t < 0) continue;
+            SampleClass* out = bc.stored.data() + std::size_t(t) * harmonic::kClassBlockVolume + local;
+            for (std::int64_t i = kB * bx; i < std::min<std::int64_t>(kB * (bx + 1), d.dims[0]); ++i) out[i - kB * bx] = line.at(std::int32_t(i));
+          }
+        }
+    }
+  });
+  return bc;
+}
+
+// Class of sample i of a line through the block table.
+SampleClass classOnLine(const BlockClasses& bc, const BakeDomain& d, const LineGeometry& g, std::int32_t i) {
+  const std::int64_t s = g.base + g.stride * i;
+  return bc.at(s % d.dims[0], (s / d.dims[0]) % d.dims[1], s / (std::int64_t(d.dims[0]) * d.dims[1]));
+}
+
+}  // namespace
+
+std::int64_t SparseCageVoxelization::rowOf(int a, std::int64_t c) const {
+  std::int64_t offset = 0;
+  for (int k = 0; k < a; ++k) offset += std::int64_t(axes[std::size_t(k)].crossings.size());
+  return offset + c;
+}
+
+harmonic::SystemInputView SparseCageVoxelization::input() const {
+  harmonic::SystemInputView v;
+  v.dims = domain.dims;
+  v.classes.dims = domain.dims;
+  v.classes.blocks = &classes;
+  v.cuts = &cuts;
+  v.tinyTheta = tinyTheta;
+  return v;
+}
+
+std::size_t estimateSparseVoxelizationBytes(const Cage& cage, const BakeDomain& domain, int reach) {
+  double area = 0.0, projected = 0.0;
+  for (std::size_t t = 0; t < cage.triangleCount(); ++t) {
+    area += cage.areas[t];
+    projected += cage.areas[t] * (std::fabs(cage.normals[t].x) + std::fabs(cage.normals[t].y) + std::fabs(cage.normals[t].z));
+  }
+  const double h2 = domain.voxelSize * domain.voxelSize;
+  // Surface blocks: the surface's area in blocks times the slab it sweeps (8 + 2 reach thick),
+  // twice for blocks the surface cuts obliquely; 512 bytes each.
+  const double side = double(harmonic::kClassBlockSide);
+  const double surfaceBlocks = 2.0 * (area / h2) / (side * side) * ((side + 2.0 * reach) / side) + 64.0;
+  const double blocks = double(domain.sampleCount()) / (side * side * side);
+  const double perCrossing = 56 + 48 + 44 + 48;  // as estimateVoxelizationBytes
+  return std::size_t(blocks * 4 + surfaceBlocks * (harmonic::kClassBlockVolume + 64) + projected / h2 * 1.1 * perCrossing +
+                     3 * 16.0 * domain.dims[0] * domain.dims[1]);
+}
+
+SparseCageVoxelization voxelizeCageSparse(const Cage& cage, const BakeDomain& domain, double tinyTheta, int reach) {
+  if (reach < 1) throw std::invalid_argument("voxelizeCageSparse: reach must be >= 1, got " + std::to_string(reach));
+  SparseCageVoxelization vox;
+  vox.domain = domain;
+  vox.tinyTheta = tinyTheta;
+  vox.reach = reach;
+  vox.axes = rasterizeCage(cage, domain);
+  vox.classes = classifyBlocks(cage, domain, vox.axes[0], reach);
+  vox.insideSamples = vox.classes.count(SampleClass::Unknown);
+  vox.boundaryValues = boundaryValuesOf(cage, vox.axes);
+  collectCuts(domain, vox.axes, true, [&](const LineGeometry& g, std::int32_t i) {
+    return classOnLine(vox.classes, domain, g, i) == SampleClass::Unknown;
+  }, vox.cuts);
+  return vox;
+}
+
+std::vector<harmonic::WallCut> wallCuts(const SparseCageVoxelization& vox, const Cage& cage) {
+  return collectWalls(vox.domain, vox.axes, cage, true, [&](const LineGeometry& g, std::int32_t i) {
+    return classOnLine(vox.classes, vox.domain, g, i) == SampleClass::Outside;
+  });
 }
 
 }  // namespace cagebake

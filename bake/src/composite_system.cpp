@@ -24,7 +24,7 @@ std::string sampleName(std::int64_t s, std::int32_t nx, std::int32_t ny) {
 // LaplaceSystem's level-0 boundary rules, kept sparse: cut validation, the tiny-theta promotion,
 // the Dirichlet table and the effective (smallest-theta) cut per (sample, direction).
 struct LevelZeroBoundary {
-  const LaplaceSystemInput* in = nullptr;
+  const SystemInputView* in = nullptr;
   std::vector<std::int64_t> promoted;                             // sorted
   std::vector<DirichletSample> dirichlet;                         // sorted by sample
   std::vector<std::pair<std::int64_t, std::int32_t>> effective;  // (6 sample + d, cut), sorted
@@ -32,7 +32,7 @@ struct LevelZeroBoundary {
 
   SampleClass classOf(std::int64_t s) const {
     if (std::binary_search(promoted.begin(), promoted.end(), s)) return SampleClass::Dirichlet;
-    return in->classes[std::size_t(s)];
+    return in->classes.of(s);
   }
   std::int32_t dirichletRow(std::int64_t s) const {
     auto it = std::lower_bound(dirichlet.begin(), dirichlet.end(), s,
@@ -41,14 +41,15 @@ struct LevelZeroBoundary {
   }
 };
 
-LevelZeroBoundary prepareBoundary(const LaplaceSystemInput& in) {
-  const std::int64_t sampleCount = std::int64_t(in.nx) * in.ny * in.nz;
-  const auto name = [&](std::int64_t s) { return sampleName(s, in.nx, in.ny); };
+LevelZeroBoundary prepareBoundary(const SystemInputView& in) {
+  const std::int64_t sampleCount = std::int64_t(in.dims[0]) * in.dims[1] * in.dims[2];
+  const auto name = [&](std::int64_t s) { return sampleName(s, in.dims[0], in.dims[1]); };
+  const std::vector<Cut>& cuts = *in.cuts;
   LevelZeroBoundary b;
   b.in = &in;
   std::vector<std::int32_t> order;
-  for (std::size_t c = 0; c < in.cuts.size(); ++c) {
-    const Cut& cut = in.cuts[c];
+  for (std::size_t c = 0; c < cuts.size(); ++c) {
+    const Cut& cut = cuts[c];
     if (cut.sample < 0 || cut.sample >= sampleCount)
       throw std::invalid_argument("buildCompositeSystem: cut " + std::to_string(c) + " names sample " +
                                   std::to_string(cut.sample) + " outside the grid");
@@ -60,43 +61,35 @@ LevelZeroBoundary prepareBoundary(const LaplaceSystemInput& in) {
                                   std::to_string(cut.theta) + " outside [0, 1]");
     if (cut.valueRow < 0)
       throw std::invalid_argument("buildCompositeSystem: cut at sample " + name(cut.sample) + " has a negative value row");
-    if (in.classes[std::size_t(cut.sample)] == SampleClass::Unknown) order.push_back(std::int32_t(c));
+    if (in.classes.of(cut.sample) == SampleClass::Unknown) order.push_back(std::int32_t(c));
     else ++b.ignored;
   }
   std::sort(order.begin(), order.end(), [&](std::int32_t x, std::int32_t y) {
-    const Cut& a = in.cuts[std::size_t(x)];
-    const Cut& c = in.cuts[std::size_t(y)];
+    const Cut& a = cuts[std::size_t(x)];
+    const Cut& c = cuts[std::size_t(y)];
     if (a.sample != c.sample) return a.sample < c.sample;
     if (a.direction != c.direction) return a.direction < c.direction;
     if (a.theta != c.theta) return a.theta < c.theta;
     return x < y;
   });
-  b.dirichlet = in.dirichlet;
+  if (in.dirichlet) b.dirichlet = *in.dirichlet;
   for (std::size_t k = 0; k < order.size();) {  // tiny theta: the smallest cut of a sample decides
-    const std::int64_t s = in.cuts[std::size_t(order[k])].sample;
+    const std::int64_t s = cuts[std::size_t(order[k])].sample;
     std::size_t end = k;
     std::int32_t best = order[k];
-    while (end < order.size() && in.cuts[std::size_t(order[end])].sample == s) {
-      if (in.cuts[std::size_t(order[end])].theta < in.cuts[std::size_t(best)].theta) best = order[end];
+    while (end < order.size() && cuts[std::size_t(order[end])].sample == s) {
+      if (cuts[std::size_t(order[end])].theta < cuts[std::size_t(best)].theta) best = order[end];
       ++end;
     }
-    if (in.cuts[std::size_t(best)].theta < in.tinyTheta) {
+    if (cuts[std::size_t(best)].theta < in.tinyTheta) {
       b.promoted.push_back(s);
-      b.dirichlet.push_back({s, in.cuts[std::size_t(best)].valueRow});
+      b.dirichlet.push_back({s, cuts[std::size_t(best)].valueRow});
     }
     k = end;
   }
   std::sort(b.dirichlet.begin(), b.dirichlet.end(),
             [](const DirichletSample& x, const DirichletSample& y) { return x.sample < y.sample; });
-  const std::int64_t dirichletClasses =
-      tbb::parallel_reduce(tbb::blocked_range<std::int64_t>(0, sampleCount, 1 << 16), std::int64_t(0),
-                           [&](const tbb::blocked_range<std::int64_t>& r, std::int64_t n) {
-                             for (std::int64_t s = r.begin(); s < r.end(); ++s)
-                               n += in.classes[std::size_t(s)] == SampleClass::Dirichlet;
-                             return n;
-                           },
-                           [](std::int64_t x, std::int64_t y) { return x + y; }) +
-      std::int64_t(b.promoted.size());
+  const std::int64_t dirichletClasses = in.classes.count(SampleClass::Dirichlet) + std::int64_t(b.promoted.size());
   for (std::size_t k = 0; k < b.dirichlet.size(); ++k) {
     const DirichletSample& d = b.dirichlet[k];
     if (d.sample < 0 || d.sample >= sampleCount)
@@ -114,7 +107,7 @@ LevelZeroBoundary prepareBoundary(const LaplaceSystemInput& in) {
     throw std::invalid_argument("buildCompositeSystem: " + std::to_string(dirichletClasses) + " Dirichlet samples but " +
                                 std::to_string(b.dirichlet.size()) + " Dirichlet values");
   for (std::int32_t c : order) {  // sorted by theta within (sample, direction): the first wins
-    const Cut& cut = in.cuts[std::size_t(c)];
+    const Cut& cut = cuts[std::size_t(c)];
     if (std::binary_search(b.promoted.begin(), b.promoted.end(), cut.sample)) {
       ++b.ignored;
       continue;
@@ -198,7 +191,7 @@ struct NodeCuts {
   const Cut* at(const LevelZeroBoundary& bnd, std::int32_t v, int d) const {
     if (!((mask[std::size_t(v)] >> d) & 1u)) return nullptr;
     for (std::size_t e = std::size_t(first[std::size_t(v)]);; ++e)
-      if (bnd.effective[e].first % 6 == d) return &bnd.in->cuts[std::size_t(bnd.effective[e].second)];
+      if (bnd.effective[e].first % 6 == d) return &(*bnd.in->cuts)[std::size_t(bnd.effective[e].second)];
   }
 };
 
@@ -226,6 +219,7 @@ class RowAssembler {
   // Appends row i's sorted columns/values and terms; returns the cut count of the row.
   std::int64_t row(std::int32_t i, std::vector<std::int32_t>& cols, std::vector<double>& vals,
                    std::vector<std::int32_t>& termRows, std::vector<double>& termWeights) {
+    if (stencilRow(i, cols, vals)) return 0;
     entries_.clear();
     constrained_.clear();
     const std::int32_t n = sys_.nodeOfUnknown[std::size_t(i)];
@@ -278,6 +272,47 @@ class RowAssembler {
   }
 
  private:
+  // The fast path (most rows: the interior of each level and level 0's band away from the cage):
+  // a node of one level l whose 8 level-l cells are all leaves, no hanging node depending on it,
+  // no cut (level 0), and 6 Free neighbours. Its row is the 7-point stencil with weight 2^l per
+  // edge (4 leaves x 2^l / 4), which is what the general path sums to: the same entries, and the
+  // diagonal a sum of equal dyadic weights, exact in any order. Returns false to leave the row
+  // (and any error it holds) to the general path.
+  bool stencilRow(std::int32_t i, std::vector<std::int32_t>& cols, std::vector<double>& vals) const {
+    if (depStart_[std::size_t(i)] != depStart_[std::size_t(i) + 1]) return false;
+    const std::int32_t n = sys_.nodeOfUnknown[std::size_t(i)];
+    const std::uint16_t levels = sys_.nodes.cornerLevels[std::size_t(n)];
+    if (levels == 0 || (levels & (levels - 1)) != 0) return false;
+    const int l = __builtin_ctz(levels);
+    if (l == 0 && cuts_.mask[std::size_t(n)]) return false;
+    const std::uint64_t key = sys_.nodes.nodes.keys[std::size_t(n)];
+    const std::int64_t p[3] = {keyX(key), keyY(key), keyZ(key)};
+    if (leafCellMask(leaves_[std::size_t(l)], p[0] >> l, p[1] >> l, p[2] >> l) != 0xFF) return false;
+    const std::int64_t s = std::int64_t(1) << l;
+    std::pair<std::int32_t, double> e[7];
+    for (int d = 0; d < kDirections; ++d) {
+      std::int64_t q[3] = {p[0], p[1], p[2]};
+      q[d >> 1] += (d & 1) ? s : -s;
+      const std::int32_t guess = d == 0 ? n - 1 : n + 1;
+      const bool adjacent = l == 0 && d < 2 && guess >= 0 && guess < sys_.nodes.size() &&
+                            sys_.nodes.nodes.keys[std::size_t(guess)] == packKey(q[0], q[1], q[2]);
+      const std::int32_t m = adjacent ? guess : sys_.nodes.find(q[0], q[1], q[2]);
+      if (m < 0 || sys_.kind[std::size_t(m)] != NodeKind::Free) return false;
+      if (l == 0 && cuts_.at(bnd_, m, d ^ 1)) return false;  // one-sided cut: the general path says so
+      e[d] = {sys_.unknownOfNode[std::size_t(m)], -edgeWeightFromMask(0xFF, l, d)};
+    }
+    double diag = 0.0;
+    for (int d = 0; d < kDirections; ++d) diag -= e[d].second;
+    e[6] = {i, diag};
+    for (int a = 1; a < 7; ++a)  // insertion sort by column (distinct columns)
+      for (int b = a; b > 0 && e[b].first < e[b - 1].first; --b) std::swap(e[b], e[b - 1]);
+    for (const auto& [c, v] : e) {
+      cols.push_back(c);
+      vals.push_back(v);
+    }
+    return true;
+  }
+
   // f(level, direction, weight, neighbour node, fine key of the edge's lower end) for every leaf
   // edge at node n, levels ascending, directions 0..5.
   template <class F>
@@ -431,6 +466,10 @@ void assembleRows(CompositeSystem& sys, const AdaptiveLayout& layout, const Leve
   tbb::parallel_for(std::int32_t(0), blocks, [&](std::int32_t b) {
     RowAssembler rows(sys, layout, bnd, cuts, depStart, dep);
     Block& o = out[std::size_t(b)];
+    o.cols.reserve(std::size_t(kRowBlock) * 8);  // most rows are 7-point stencils: no regrowth
+    o.vals.reserve(std::size_t(kRowBlock) * 8);
+    o.rowEnd.reserve(std::size_t(kRowBlock));
+    o.termEnd.reserve(std::size_t(kRowBlock));
     for (std::int32_t i = b * kRowBlock; i < std::min(n, (b + 1) * kRowBlock); ++i) {
       o.cuts += rows.row(i, o.cols, o.vals, o.termRows, o.termWeights);
       o.rowEnd.push_back(std::int64_t(o.cols.size()));
@@ -482,6 +521,11 @@ CompositeSystem buildCompositeSystem(const LaplaceSystemInput& input, const Adap
     throw std::invalid_argument("buildCompositeSystem: the layout was built for another grid");
   if (std::int64_t(input.classes.size()) != std::int64_t(input.nx) * input.ny * input.nz)
     throw std::invalid_argument("buildCompositeSystem: classes has the wrong size");
+  return buildCompositeSystem(SystemInputView::of(input), layout);
+}
+
+CompositeSystem buildCompositeSystem(const SystemInputView& input, const AdaptiveLayout& layout) {
+  if (layout.dims != input.dims) throw std::invalid_argument("buildCompositeSystem: the layout was built for another grid");
   const LevelZeroBoundary bnd = prepareBoundary(input);
   CompositeSystem sys;
   sys.dims = layout.dims;

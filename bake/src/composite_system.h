@@ -89,5 +89,8 @@ struct CompositeSystem {
 // layout does not keep the cut cells at level 0 with full-weight edges (a cut, Dirichlet or
 // Outside neighbour on an edge of weight != 1, or a cut on a sample that is not a level-0 node).
 CompositeSystem buildCompositeSystem(const LaplaceSystemInput& input, const AdaptiveLayout& layout);
+// The same on a class view (sample_blocks.h, e.g. the sparse voxeliser's); the view's arrays must
+// outlive the call only (the system keeps no pointer to them).
+CompositeSystem buildCompositeSystem(const SystemInputView& input, const AdaptiveLayout& layout);
 
 }  // namespace cagebake::harmonic

@@ -121,8 +121,22 @@ double leafEdgeWeight(const std::vector<SparseCells>& leaves, int level, std::in
 std::uint8_t leafCellMask(const SparseCells& cells, std::int64_t x, std::int64_t y, std::int64_t z) {
   std::uint8_t mask = 0;
   if (cells.size() == 0) return 0;
-  for (int c = 0; c < 8; ++c)
-    if (cells.contains(x - 1 + (c & 1), y - 1 + ((c >> 1) & 1), z - 1 + (c >> 2))) mask |= std::uint8_t(1u << c);
+  // One search per (y, z) row: cells x - 1 and x are neighbours in it (the composite assembly's
+  // hot path; the same bits as 8 contains calls).
+  for (int r = 0; r < 4; ++r) {
+    const std::int64_t yy = y - 1 + (r & 1), zz = z - 1 + (r >> 1);
+    if (yy < 0 || zz < 0 || yy >= cells.extent[1] || zz >= cells.extent[2]) continue;
+    const std::int64_t row = yy + std::int64_t(cells.extent[1]) * zz;
+    const auto first = cells.keys.begin() + cells.rowStart[std::size_t(row)];
+    const auto last = cells.keys.begin() + cells.rowStart[std::size_t(row) + 1];
+    auto it = std::lower_bound(first, last, packKey(std::max<std::int64_t>(x - 1, 0), yy, zz));
+    for (int a = 0; a < 2; ++a) {
+      const std::int64_t xx = x - 1 + a;
+      if (xx < 0 || xx >= cells.extent[0]) continue;
+      while (it != last && *it < packKey(xx, yy, zz)) ++it;
+      if (it != last && *it == packKey(xx, yy, zz)) mask |= std::uint8_t(1u << (a + 2 * r));
+    }
+  }
   return mask;
 }
 

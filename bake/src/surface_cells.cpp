@@ -28,10 +28,13 @@ bool triangleTouchesBox(const Vec3& a, const Vec3& b, const Vec3& c, double half
   return true;
 }
 
-std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain& domain) {
+namespace {
+
+// Calls corner(s) for the 8 corners of every cell a triangle touches (repeats included).
+template <class Corner>
+void forEachSurfaceCellCorner(const Cage& cage, const BakeDomain& domain, Corner&& corner) {
   const std::int64_t dims[3] = {domain.dims[0], domain.dims[1], domain.dims[2]};
-  std::vector<std::uint8_t> mark(std::size_t(domain.sampleCount()), 0);
-  if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2) return mark;  // no cells (never for a real domain)
+  if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2) return;  // no cells (never for a real domain)
   // A hair over half a voxel: a triangle exactly on a cell face touches both cells.
   constexpr double kHalf = 0.5 + 1e-9;
   for (const Triangle& t : cage.triangles) {
@@ -69,12 +72,36 @@ std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain&
           const Vec3 centre(double(cell[0]) + 0.5, double(cell[1]) + 0.5, double(cell[2]) + 0.5);
           if (!triangleTouchesBox(p[0] - centre, p[1] - centre, p[2] - centre, kHalf)) continue;
           for (int k = 0; k < 8; ++k)
-            mark[std::size_t(domain.flatIndex(std::int32_t(cell[0] + (k & 1)), std::int32_t(cell[1] + ((k >> 1) & 1)),
-                                              std::int32_t(cell[2] + (k >> 2))))] = 1;
+            corner(domain.flatIndex(std::int32_t(cell[0] + (k & 1)), std::int32_t(cell[1] + ((k >> 1) & 1)),
+                                    std::int32_t(cell[2] + (k >> 2))));
         }
       }
   }
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain& domain) {
+  std::vector<std::uint8_t> mark(std::size_t(domain.sampleCount()), 0);
+  forEachSurfaceCellCorner(cage, domain, [&](std::int64_t s) { mark[std::size_t(s)] = 1; });
   return mark;
+}
+
+std::vector<std::int64_t> surfaceCellCornerSamples(const Cage& cage, const BakeDomain& domain) {
+  std::vector<std::int64_t> out;
+  std::size_t unique = 0;
+  const auto compact = [&] {
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    unique = out.size();
+  };
+  // Neighbouring cells share corners (~8 repeats each): compact whenever the list doubles.
+  forEachSurfaceCellCorner(cage, domain, [&](std::int64_t s) {
+    out.push_back(s);
+    if (out.size() >= 2 * unique + (1u << 20)) compact();
+  });
+  compact();
+  return out;
 }
 
 }  // namespace cagebake

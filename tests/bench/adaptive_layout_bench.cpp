@@ -21,6 +21,7 @@
 #include "cagebake/grids/mesh_io.h"
 #include "composite_prolongation.h"
 #include "composite_system.h"
+#include "sparse_voxelizer.h"
 
 using namespace cagebake;
 
@@ -56,7 +57,8 @@ void row(const std::string& path, const Cage& cage, int n, const harmonic::Adapt
   double cVox = 0, cLayout = 0, cSystem = 0, cMg = 0;
   since(t);
   const BakeDomain d = makeBakeDomain(cage, n);
-  const CageVoxelization vox = voxelizeCage(cage, d);
+  // The sparse voxeliser (the adaptive bake's; the same classes and cuts as voxelizeCage).
+  const SparseCageVoxelization vox = voxelizeCageSparse(cage, d);
   const double tVox = since(t, &cVox);
   harmonic::AdaptiveLayoutOptions o = base;
   if (grade > 0.0) {
@@ -67,9 +69,9 @@ void row(const std::string& path, const Cage& cage, int n, const harmonic::Adapt
     }
     o.demand = harmonic::gradedSegmentDemand(segments, grade, 0.5, o.maxLevels);
   }
-  const harmonic::AdaptiveLayout layout = harmonic::buildAdaptiveLayout(vox.system, o);
+  const harmonic::AdaptiveLayout layout = harmonic::buildAdaptiveLayout(vox.input(), o);
   const double tLayout = since(t, &cLayout);
-  const harmonic::CompositeSystem sys = harmonic::buildCompositeSystem(vox.system, layout);
+  const harmonic::CompositeSystem sys = harmonic::buildCompositeSystem(vox.input(), layout);
   const double tSystem = since(t, &cSystem);
   std::vector<std::int64_t> perLevel(std::size_t(layout.levels()), 0);
   for (std::int32_t v : sys.nodeOfUnknown) {
@@ -100,6 +102,7 @@ void row(const std::string& path, const Cage& cage, int n, const harmonic::Adapt
   }
   std::printf("\n  wall s: voxelise %.2f layout %.2f system %.2f prolongations %.2f; CPU s: %.2f %.2f %.2f %.2f; peak RSS %.0f MB\n",
               tVox, tLayout, tSystem, tMg, cVox, cLayout, cSystem, cMg, peakRssMb());
+  std::printf("  composite system: %.2f CPU us per unknown\n", 1e6 * cSystem / double(std::max(sys.unknownCount, 1)));
   std::fflush(stdout);
 }
 

@@ -7,6 +7,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <functional>
 
 #include "cagebake/bake/exterior_band.h"
 #include "cagebake/grids/bake_file.h"
@@ -23,5 +24,17 @@ struct SignFixes {
 openvdb::FloatGrid::Ptr makeCageSignedDistance(const Cage& cage, const BakeGridLayout& layout,
                                                const harmonic::ValuedSamples& valued, SignFixes& fixes,
                                                float exteriorVoxels = 3.0f);
+
+// The adaptive bake's cage.sdf: a narrow band, `exteriorVoxels` outside and `interiorVoxels`
+// inside the surface (OpenVDB's sparse level set; the deep interior is inactive tiles at minus
+// the background), so its memory grows with the surface. Signs as makeCageSignedDistance's:
+// every active voxel that `inside(flat sample index)` calls outside is made positive, and every
+// non-Band sample of `valued` (planValuedSamplesSparse: the interior samples within 2 of an
+// exterior one) negative. Interior samples deeper than that keep OpenVDB's sign (its flood fill
+// is only fragile next to the surface and inside sub-voxel features, which lie in the band).
+openvdb::FloatGrid::Ptr makeCageSignedDistanceBand(const Cage& cage, const BakeGridLayout& layout,
+                                                   const harmonic::ValuedSamples& valued,
+                                                   const std::function<bool(std::int64_t)>& inside, SignFixes& fixes,
+                                                   float exteriorVoxels = 3.0f, float interiorVoxels = 3.0f);
 
 }  // namespace cagebake

@@ -19,6 +19,8 @@ namespace cagebake {
 // One byte per sample of the domain (flat index order): 1 at every corner of a trilinear cell
 // that some cage triangle touches (conservative: touching counts), else 0.
 std::vector<std::uint8_t> surfaceCellCorners(const Cage& cage, const BakeDomain& domain);
+// The same samples as a sorted list of flat indices (memory ~ the surface, not the box).
+std::vector<std::int64_t> surfaceCellCornerSamples(const Cage& cage, const BakeDomain& domain);
 
 // Whether triangle (a, b, c) touches the axis-aligned box of half-width `half` centred at the
 // origin (separating axes: the 3 box axes, the triangle's normal, the 9 edge-axis crosses).
