@@ -6,7 +6,8 @@
 # (/usr/bin/time -v), the file size, and the machine's load before each run (the machine is
 # shared: CPU seconds and RSS are the stable figures). docs/harmonic.md "Adaptive bake".
 # Usage: tests/bench/adaptive_scale.sh [BUILD_DIR] [OUT_DIR]
-#   env: CASES="WireSphere:256 WireSphere:512 ManHead:1024 Ogre:512" LEVELS=5 THREADS=2 UNIFORM=1
+#   env: CASES="WireSphere:256:u WireSphere:512 ManHead:1024 Ogre:512:u" (":u": also the uniform bake)
+#        LEVELS=5 THREADS=2 UNIFORM=1 (0: no uniform bakes at all)
 #        REF_BIN=/path/to/other/cagebake (also bake the adaptive case with it and compare the weight
 #        grids bitwise with tests/bench/vdb_grids_equal.cpp, cage.sdf skipped)
 set -euo pipefail
@@ -14,7 +15,7 @@ cd "$(dirname "$0")/../.."
 build="${1:-build}"
 out="${2:-$(mktemp -d)}"
 data="${CAGEBAKE_SHARED_DATA:-../shared/data}/qmvc"
-cases="${CASES:-WireSphere:256 WireSphere:512 ManHead:256 ManHead:512 ManHead:1024 Ogre:256 Ogre:512}"
+cases="${CASES:-WireSphere:256:u WireSphere:512:u ManHead:256:u ManHead:512 ManHead:1024 Ogre:256:u Ogre:512:u}"
 levels="${LEVELS:-5}"
 threads="${THREADS:-2}"
 uniform="${UNIFORM:-1}"
@@ -49,7 +50,7 @@ run() {  # bin tag cage n levels
   report "$out/$tag.json" "$out/$tag.time" "$tag"
 }
 for c in $cases; do
-  cage="${c%%:*}" n="${c##*:}"
+  IFS=: read -r cage n flag <<<"$c"
   run "$build/bin/cagebake" "${cage}_${n}_L${levels}" "$cage" "$n" "$levels"
   if [ -n "${REF_BIN:-}" ]; then
     run "$REF_BIN" "${cage}_${n}_L${levels}_ref" "$cage" "$n" "$levels"
@@ -58,6 +59,6 @@ for c in $cases; do
       "$build/vdb_grids_equal" "$out/${cage}_${n}_L${levels}.vdb" "$out/${cage}_${n}_L${levels}_ref.vdb" --skip cage.sdf || true
     fi
   fi
-  [ "$uniform" = 1 ] && run "$build/bin/cagebake" "${cage}_${n}_uniform" "$cage" "$n" 1
+  if [ "$uniform" = 1 ] && [ "${flag:-}" = u ]; then run "$build/bin/cagebake" "${cage}_${n}_uniform" "$cage" "$n" 1; fi
   rm -f "$out"/*.vdb
 done
