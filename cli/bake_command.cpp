@@ -27,6 +27,9 @@ struct BakeOptions {
   bool noEdgeRefinement = false;
   int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
   int band = AdaptiveBakeOptions{}.bandWidth;
+  int levelWidth = AdaptiveBakeOptions{}.levelWidth;
+  double grade = AdaptiveBakeOptions{}.gradeVoxels;
+  double uniformCoverage = AdaptiveBakeOptions{}.uniformCoverage;
   bool noGrading = false;
 };
 
@@ -53,6 +56,9 @@ int runBake(const BakeOptions& o) {
   AdaptiveBakeOptions adaptive;
   adaptive.levels = o.levels;
   adaptive.bandWidth = o.band;
+  adaptive.levelWidth = o.levelWidth;
+  adaptive.gradeVoxels = o.grade;
+  adaptive.uniformCoverage = o.uniformCoverage;
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
   if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
@@ -133,6 +139,15 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--levels", options->levels,
                   "Grid levels: 1 (default) the uniform bake; >= 2 an adaptive bake (version-2 file, in progress)");
   sub->add_option("--band", options->band, "Adaptive: fine voxels of the finest level around the cage (default 4)");
+  sub->add_option("--level-width", options->levelWidth,
+                  "Adaptive: cells of each coarser level before the next one starts (default " +
+                      std::to_string(AdaptiveBakeOptions{}.levelWidth) + ")");
+  sub->add_option("--grade", options->grade,
+                  "Adaptive: graded refinement toward re-entrant edges, level l only at >= C 4^l fine voxels from them (default C = " +
+                      std::to_string(int(AdaptiveBakeOptions{}.gradeVoxels)) + ")");
+  sub->add_option("--uniform-coverage", options->uniformCoverage,
+                  "Adaptive: bake uniformly (version 1) when the finest level would cover at least this share of the cage's cells "
+                  "(thin cages; default 0.9, above 1 never)");
   sub->add_flag("--no-grading", options->noGrading,
                 "Adaptive: no graded refinement toward re-entrant edges (--no-edge-refinement also turns it off)");
   sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");

@@ -57,8 +57,18 @@ struct AdaptivePlan {
   openvdb::FloatGrid::Ptr sdf;  // cage.sdf, made from the full band plan
   SignFixes signFixes;
   std::int64_t uniformUnknowns = 0;
+  double fineCoverage = 1.0;  // share of the active fine cells in level-0 leaves
   double secondsLayout = 0, secondsComposite = 0, secondsHierarchy = 0, secondsPlanBand = 0, secondsSdf = 0;
 };
+
+// The share of the active fine cells that level-0 leaves cover (1: a uniform layout). The
+// composite solve costs ~1.6x the uniform one per unknown and its assembly more, so a layout
+// that saves little is slower than the uniform bake at the same resolution, and less accurate.
+double fineCoverage(const harmonic::AdaptiveLayout& layout) {
+  double all = 0.0;
+  for (int l = 0; l < layout.levels(); ++l) all += double(layout.leaves[l].size()) * double(std::int64_t(1) << (3 * l));
+  return all > 0.0 ? double(layout.leaves[0].size()) / all : 1.0;
+}
 
 // Re-entrant edges in fine index coordinates, graded demand boxes (adaptive_layout.h).
 std::vector<harmonic::LevelDemand> reentrantDemand(const Cage& cage, const BakeDomain& d, const AdaptiveBakeOptions& a) {
@@ -213,6 +223,18 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   auto t0 = Clock::now();
   p.vox = voxelizeCage(cage, p.domain, bo.tinyTheta);
   stats.secondsVoxelize = secondsSince(t0);
+  // The layout first (it reads only the classes and cuts): a layout that is (almost) all level 0
+  // is baked uniformly instead (bakeAdaptiveFile), before any other part of the plan is paid for.
+  t0 = Clock::now();
+  harmonic::AdaptiveLayoutOptions lo;
+  lo.maxLevels = a.levels;
+  lo.bandWidth = a.bandWidth;
+  lo.levelWidth = a.levelWidth;
+  lo.demand = reentrantDemand(cage, p.domain, a);
+  p.layout = harmonic::buildAdaptiveLayout(p.vox.system, lo);
+  p.secondsLayout = secondsSince(t0);
+  p.fineCoverage = fineCoverage(p.layout);
+  if (p.fineCoverage >= a.uniformCoverage) return p;
   t0 = Clock::now();
   p.uniform = harmonic::buildLaplaceSystem(p.vox.system);
   p.uniformUnknowns = p.uniform.unknownCount;
@@ -230,13 +252,6 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   }
   p.uniform = harmonic::LaplaceSystem{};  // the band's evaluation does not read it
   p.secondsPlanBand += secondsSince(t0);
-  t0 = Clock::now();
-  harmonic::AdaptiveLayoutOptions lo;
-  lo.maxLevels = a.levels;
-  lo.bandWidth = a.bandWidth;
-  lo.demand = reentrantDemand(cage, p.domain, a);
-  p.layout = harmonic::buildAdaptiveLayout(p.vox.system, lo);
-  p.secondsLayout = secondsSince(t0);
   t0 = Clock::now();
   p.system = harmonic::buildCompositeSystem(p.vox.system, p.layout);
   p.secondsComposite = secondsSince(t0);
@@ -423,6 +438,7 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   nlohmann::ordered_json j;
   j["levels"] = a.levels;
   j["band"] = a.bandWidth;
+  j["level_width"] = a.levelWidth;
   j["grading"] = a.grading;
   j["grade_voxels"] = a.gradeVoxels;
   j["uniform_unknowns"] = p.uniformUnknowns;
@@ -511,6 +527,12 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
     throw Error(ExitCode::Usage, "--levels", "must be in [1, 16] (1: the uniform bake), got " + std::to_string(a.levels));
   if (a.bandWidth < 2 || a.bandWidth > 64)
     throw Error(ExitCode::Usage, "--band", "must be in [2, 64] fine voxels, got " + std::to_string(a.bandWidth));
+  if (!(a.uniformCoverage >= 0.0))
+    throw Error(ExitCode::Usage, "--uniform-coverage", "must be >= 0 (above 1: never bake uniformly)");
+  if (a.levelWidth < 0 || a.levelWidth > 64)
+    throw Error(ExitCode::Usage, "--level-width", "must be in [0, 64] cells, got " + std::to_string(a.levelWidth));
+  if (!(a.gradeVoxels > 0.0 && a.gradeVoxels <= 1024.0))
+    throw Error(ExitCode::Usage, "--grade", "must be in (0, 1024] fine voxels, got " + std::to_string(a.gradeVoxels));
 }
 
 HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
@@ -544,6 +566,16 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                     " for its voxelisation alone, over the limit of " + formatBytes(limit),
                 "lower --resolution or raise --max-memory");
   AdaptivePlan p = planAdaptive(cage, cageName, bo, a, bake.stats);
+  if (p.fineCoverage >= a.uniformCoverage) {
+    // Thin cages (the Ogre up to 128 is all level 0): the uniform bake, version 1.
+    const double coverage = p.fineCoverage;
+    p = AdaptivePlan{};  // free the voxelisation before the uniform bake makes its own
+    if (o.note)
+      o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
+                         "uniformly (version 1)",
+                         o.resolution, 100.0 * coverage, 100.0 * a.uniformCoverage));
+    return bakeHarmonicFile(cage, cageName, output, o);
+  }
   bake.domain = p.domain;
   if (p.system.unknownCount == 0 && p.system.dirichlet.empty())
     throw Error(ExitCode::DataError, cageName,

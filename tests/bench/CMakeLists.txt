@@ -112,3 +112,9 @@ target_link_libraries(cagebake_bench_adaptive_runtime PRIVATE cagebake_runtime T
 # First touch of fresh memory, 4 KiB against huge pages (grids/huge_pages.h): built by default,
 # not registered with ctest, not run by CI. Run: build/bin/cagebake_bench_page_touch [MiB]
 add_executable(cagebake_bench_page_touch page_touch.cpp)
+
+# Independent Q1 FEM reference for axis-aligned prism cages (docs/harmonic.md "Adaptive bake:
+# accuracy"): tensor mesh fitted to every face, graded toward re-entrant corners, z modes + Eigen
+# sparse Cholesky. Built by default, not run by CI. Run: build/bin/cagebake_prism_fem CAGE POINTS.xyz --h 0.01
+add_executable(cagebake_prism_fem prism_fem_reference.cpp)
+target_link_libraries(cagebake_prism_fem PRIVATE cagebake_mesh_io Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -121,10 +121,34 @@ TEST_F(CliAdaptiveBake, LevelsOneIsTheUniformBake) {
   EXPECT_EQ(nlohmann::json::parse(info.out)["format_version"], 1);
 }
 
+// A slab 4 voxels thick: the band covers it all, the layout has one level, and the adaptive bake
+// is the uniform one (version 1, the same bytes): the composite solve would only be slower.
+TEST_F(CliAdaptiveBake, ThinCageIsBakedUniformly) {
+  TestMesh slab = unitCube();
+  for (Point& v : slab.vertices) v[2] *= 0.1;
+  const std::string cage = input("slab.obj", slab.obj());
+  const std::string adaptive = path("slab_a.vdb"), uniform = path("slab_u.vdb");
+  const RunResult a = run({"bake", cage, "-o", adaptive, "--resolution", "40", "--levels", "4"});
+  const RunResult u = run({"bake", cage, "-o", uniform, "--resolution", "40", "--levels", "1", "--quiet"});
+  ASSERT_EQ(a.exitCode, 0) << a.describe();
+  ASSERT_EQ(u.exitCode, 0) << u.describe();
+  EXPECT_NE(a.out.find("baked uniformly (version 1)"), std::string::npos) << a.out;
+  EXPECT_TRUE(readFile(adaptive) == readFile(uniform)) << "the files differ";
+  // Above 1: never routed, a version-2 file.
+  const RunResult forced = run({"bake", cage, "-o", path("slab_f.vdb"), "--resolution", "40", "--levels", "4",
+                                "--uniform-coverage", "2", "--quiet"});
+  ASSERT_EQ(forced.exitCode, 0) << forced.describe();
+  EXPECT_EQ(nlohmann::json::parse(run({"info", path("slab_f.vdb"), "--json"}).out)["format_version"], 2);
+}
+
 TEST_F(CliAdaptiveBake, BadLevelsOrBandIsAUsageError) {
   expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "0"}), 64, "--levels", {"must be in [1, 16]"});
   expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--band", "1"}), 64, "--band",
               {"must be in [2, 64]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--level-width", "-1"}), 64, "--level-width",
+              {"must be in [0, 64]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--grade", "0"}), 64, "--grade",
+              {"must be in (0, 1024]"});
   EXPECT_FALSE(fileExists(path("x.vdb")));
 }
 

@@ -28,16 +28,24 @@ namespace cagebake {
 struct AdaptiveBakeOptions {
   int levels = 4;             // >= 2 (1 is the uniform bake: call bakeHarmonicFile)
   int bandWidth = 4;          // fine voxels of level 0 around every boundary cell, >= 2
+  int levelWidth = 0;         // cells of each level >= 1 before the next coarser (adaptive_layout.h (b)), >= 0
   bool grading = true;        // graded demand toward re-entrant edges (cell size ~ r^(1 - mu))
   double gradeVoxels = 4.0;   // c of gradedSegmentDemand: level l at >= c 4^l fine voxels
   double gradeMu = 0.5;
   double reentrantDegrees = 210.0;  // interior dihedral above which an edge is re-entrant
+  // Bake uniformly (bakeHarmonicFile, version 1) when level-0 leaves would cover at least this
+  // share of the active fine cells: thin cages, where the composite solve is slower than the
+  // uniform one and no more accurate (> 1: never).
+  double uniformCoverage = 0.9;
 };
 
 // Checks the adaptive options: Error(Usage, "--levels" | "--band", ...).
 void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& adaptive);
 
-// Bakes `cage` adaptively and writes `output` (version 2) atomically. Same options, errors and
+// Bakes `cage` adaptively and writes `output` (version 2) atomically. When the layout's level 0
+// covers at least adaptive.uniformCoverage of the active cells, it returns bakeHarmonicFile(cage,
+// cageName, output, options) instead (a version-1 file, bitwise today's uniform bake) and says so
+// through options.note. Same options, errors and
 // exit codes as bakeHarmonicFile (Resources when the estimate is over options.maxMemoryBytes,
 // before the solver's hierarchy is allocated; CheckFailed for a lane that misses its residual
 // or weights that miss the accuracy check, unless allowInexact), plus checkAdaptiveBakeOptions.
