@@ -13,7 +13,8 @@ random points inside the cage at least 2% of the bounding-box diagonal from its 
 point-triangle distances). Reference: build/bin/cagebake_prism_fem (tests/bench/
 prism_fem_reference.cpp: Q1 FEM on a face-fitted tensor mesh graded toward the re-entrant
 corners, nothing in common with the bake's discretisation) at each --fem-h; the finest is the
-reference and its error bar is |w(h) - w(2h)| / 3 (second order, measured ~4x per halving),
+reference and its error bar is |w(h) - w(h')| / ((h'/h)^2 - 1) for the last two (second order,
+measured ~4x per halving),
 max over points and vertices. Each variant is `cagebake bake` arguments (default: uniform =
 "--levels 1", adaptive = "--levels 4"); each bake is bound at the points with `cagebake bind`
 (CSV) and compared: max / p99 / median over points of max_i |w_i - w_i^ref|.
@@ -137,9 +138,11 @@ def main():
                 print("# FEM %s h %s: %.1f s wall, %.1f s CPU, %.0f MiB" % (name, h, wall, cpu, peak), flush=True)
             refs.append(np.array(json.load(open(path))["w"]))
         ref = refs[-1]
-        bar = float(np.max(np.abs(refs[-1] - refs[-2]))) / 3.0 if len(refs) > 1 else float("nan")
+        hs = [float(h) for h in a.fem_h.split(",")]
+        # second order: w(h2) - w = (w(h1) - w(h2)) / ((h1 / h2)^2 - 1)
+        bar = float(np.max(np.abs(refs[-1] - refs[-2]))) / ((hs[-2] / hs[-1]) ** 2 - 1) if len(refs) > 1 else float("nan")
         lin = float(np.max(np.abs(ref @ np.array(V, dtype=float) - P)))
-        print("\n## %s: %d points, FEM h %s, reference error bar %.1e (|w(h) - w(2h)| / 3), linear precision %.1e\n"
+        print("\n## %s: %d points, FEM h %s, reference error bar %.1e (|w(h) - w(h')| / ((h'/h)^2 - 1)), linear precision %.1e\n"
               % (name, len(P), a.fem_h.split(",")[-1], bar, lin))
         print("| variant | N | unknowns | max err | p99 | median | wall s | CPU s | peak MiB |")
         print("|---|---|---|---|---|---|---|---|---|")

@@ -12,6 +12,7 @@ The Ogre's default points are the three worst points of docs/bake.md "Accuracy" 
 voxels from a re-entrant crease, >= 2% of the diagonal from the surface). Cached in DIR.
 """
 import argparse
+import hashlib
 import json
 import os
 import subprocess
@@ -45,7 +46,8 @@ def main():
     P = np.array([[float(c) for c in p.split(",")] for p in a.points])
     xyz = os.path.join(a.out, stem + "_wos_points.xyz")
     np.savetxt(xyz, P, fmt="%.17g")
-    wos = os.path.join(a.out, "%s_wos_%s_%d.json" % (stem, a.walks, abs(hash(tuple(a.points))) % 100000))
+    key = hashlib.sha1(" ".join(a.points).encode()).hexdigest()[:8]
+    wos = os.path.join(a.out, "%s_wos_%s_%s.json" % (stem, a.walks, key))
     if not os.path.exists(wos):
         wall, cpu, peak = run_timed([os.path.join(a.build, "bin", "cagebake_wos"), a.cage] + a.points + ["--walks", a.walks],
                                     wos, wos + ".log")

@@ -24,7 +24,9 @@
 
 namespace cagebake {
 
-// Provisional defaults (docs/harmonic.md "Adaptive bake"): not yet chosen by accuracy per unknown.
+// Defaults measured by accuracy per unknown on L and U prisms against an independent FEM
+// (docs/harmonic.md "Adaptive bake: accuracy and defaults"): wider bands, level widths or c buy
+// the median, not the max, which near re-entrant edges is the plain grid's at N.
 struct AdaptiveBakeOptions {
   int levels = 4;             // >= 2 (1 is the uniform bake: call bakeHarmonicFile)
   int bandWidth = 4;          // fine voxels of level 0 around every boundary cell, >= 2
