@@ -47,7 +47,8 @@ if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
 endif()
 # cagebake_bake_vdb: the OpenVDB side of a bake (signed distance grid); kept apart so the
 # solver and the closed forms build without OpenVDB headers.
-add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp src/bake_pipeline.cpp src/adaptive_bake.cpp)
+add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp src/bake_pipeline.cpp src/adaptive_bake.cpp
+  src/partial_bake.cpp src/merge_bake.cpp)  # the last two: farm bakes (docs/farm.md)
 cagebake_public_includes(cagebake_bake_vdb ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 

@@ -8,7 +8,10 @@ add_executable(cagebake
   export_command.cpp
   info_command.cpp
   verify_command.cpp
-  verify_bake_command.cpp)
+  verify_bake_command.cpp
+  merge_command.cpp
+  verify_partial_command.cpp
+  plan_command.cpp)
 target_compile_definitions(cagebake PRIVATE CAGEBAKE_VERSION="${CAGEBAKE_VERSION}")
 target_link_libraries(cagebake PRIVATE cagebake_bake cagebake_bake_vdb cagebake_runtime cagebake_verify cagebake_mesh_io
   CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)

@@ -28,6 +28,7 @@ struct BakeOptions {
   int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
   int band = AdaptiveBakeOptions{}.bandWidth;
   bool noGrading = false;
+  std::string vertices;  // a partial bake (docs/farm.md)
 };
 
 double peakRssBytes() {
@@ -56,6 +57,9 @@ int runBake(const BakeOptions& o) {
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
   if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
+  options.vertices = o.vertices;
+  if (!o.vertices.empty() && o.levels > 1)
+    throw Error(ExitCode::Usage, "--vertices", "partial bakes are uniform (version 1) only: drop --levels");
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 
@@ -111,7 +115,9 @@ int runBake(const BakeOptions& o) {
                        {"estimated_bytes", estimate},
                        {"peak_rss_bytes", peakRssBytes()},
                        {"file_bytes", fileBytes},
-                       {"seconds_total", clock.seconds()}});
+                       {"seconds_total", clock.seconds()},
+                       {"partial", meta.partial},
+                       {"part_vertices", {meta.partFirst, meta.partLast}}});
   return 0;
 }
 
@@ -135,6 +141,9 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--band", options->band, "Adaptive: fine voxels of the finest level around the cage (default 4)");
   sub->add_flag("--no-grading", options->noGrading,
                 "Adaptive: no graded refinement toward re-entrant edges (--no-edge-refinement also turns it off)");
+  sub->add_option("--vertices", options->vertices,
+                  "A partial bake of cage vertices A-B (0-based, both included) or of part i/n (0-based, balanced "
+                  "by solver blocks), for cagebake merge (docs/farm.md)");
   sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runBake(*options); });

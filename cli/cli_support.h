@@ -98,5 +98,7 @@ void registerInfo(CLI::App& app, int& exitCode);
 void registerVerify(CLI::App& app, int& exitCode);
 void registerBake(CLI::App& app, int& exitCode);
 void registerExport(CLI::App& app, int& exitCode);
+void registerMerge(CLI::App& app, int& exitCode);  // docs/farm.md
+void registerPlan(CLI::App& app, int& exitCode);
 
 }  // namespace cagebake::cli

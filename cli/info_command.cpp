@@ -92,6 +92,12 @@ nlohmann::json describeBake(const std::string& path) {
     j["level_samples"] = std::move(levels);
   }
   if (!solver.is_discarded()) j["solver"] = solver;
+  j["partial"] = m.partial;  // docs/farm.md: one cage-vertex range of a whole bake
+  if (m.partial) {
+    j["part_vertices"] = {m.partFirst, m.partLast};
+    j["part_of"] = nlohmann::json::parse(m.partBake, nullptr, false);
+    j["part_note"] = "a partial bake: merge it with the other parts (cagebake merge) before binding";
+  }
   return j;
 }
 

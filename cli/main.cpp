@@ -87,11 +87,13 @@ int main(int argc, char** argv) {
   cagebake::cli::registerInfo(app, exitCode);
   cagebake::cli::registerBake(app, exitCode);
   cagebake::cli::registerVerify(app, exitCode);
+  cagebake::cli::registerMerge(app, exitCode);
+  cagebake::cli::registerPlan(app, exitCode);
   try {
     maybeInjectFault();
     app.parse(argc, argv);
     if (app.get_subcommands().empty())
-      throw CLI::ParseError("a subcommand is required: bake, bind, deform, export, info or verify", CLI::ExitCodes::RequiredError);
+      throw CLI::ParseError("a subcommand is required: bake, bind, deform, export, info, verify, merge or plan", CLI::ExitCodes::RequiredError);
     return exitCode;
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

@@ -41,6 +41,8 @@ void emitVerifyJson(const CommonOptions& common, const VerifyBakeOptions& option
 
 // Runs the bake checks; unity/linear are the shared --max-unity-error / --max-linear-error
 // when given. Returns 0 or 1 (a check failed); throws cagebake::Error otherwise.
+// A partial bake (docs/farm.md): the checks one part allows (verify_partial_command.cpp).
+int runVerifyPartial(const std::string& file, const CommonOptions& common, const VerifyBakeOptions& options);
 int runVerifyBake(const std::string& file, const CommonOptions& common, const VerifyBakeOptions& options,
                   std::optional<double> maxUnityError, std::optional<double> maxLinearError);
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
 #include "cagebake/runtime/binder.h"
@@ -172,6 +173,7 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   if (!o.jsonReport.empty()) checkOutputWritable(o.jsonReport, inputs);
   if (!reportDir.empty()) checkReportDirectory(reportDir);
 
+  if (readBakeMetadata(file).partial) return runVerifyPartial(file, common, o);  // docs/farm.md
   const BakeGridTable table = loadBakeGrids(file);
   const Cage cage = cageOfBake(table);
   std::vector<std::size_t> reportVertices;

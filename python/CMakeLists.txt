@@ -34,3 +34,5 @@ set(CAGEBAKE_INSTALL_PYTHONDIR "${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_M
 cagebake_install_rpath(cagebake_python ${CAGEBAKE_INSTALL_PYTHONDIR})
 install(TARGETS cagebake_python LIBRARY DESTINATION ${CAGEBAKE_INSTALL_PYTHONDIR} COMPONENT python)
 install(FILES cagebake_weights.py DESTINATION ${CAGEBAKE_INSTALL_PYTHONDIR} COMPONENT python)
+# The farm driver (docs/farm.md): python3 -m cagebake.farm, found through the module's __path__.
+install(FILES cagebake/farm.py cagebake/farm_tasks.py DESTINATION ${CAGEBAKE_INSTALL_PYTHONDIR}/cagebake COMPONENT python)

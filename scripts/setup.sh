@@ -15,6 +15,7 @@ packages=(
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
   libtinygltf-dev  # cagebake export's glTF writer (export/), and the tests that read it back
+  python3-distributed  # the farm driver, python3 -m cagebake.farm, and its cluster test (docs/farm.md)
 )
 
 # The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests

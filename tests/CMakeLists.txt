@@ -169,3 +169,15 @@ add_test(NAME nightly_bakes
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nightly/run_nightly.py
     --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
 set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
+
+# --- farm bakes (docs/farm.md): partial bakes, merge, plan, the Dask driver ---
+foreach(mode splits bad)
+  add_test(NAME farm_merge_${mode} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_merge.py ${mode})
+  set_tests_properties(farm_merge_${mode} PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+    LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 180)
+endforeach()
+add_test(NAME farm_dask_cluster COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_dask_cluster.py)
+set_tests_properties(farm_dask_cluster PROPERTIES
+  ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_DATA=${PROJECT_SOURCE_DIR}/../shared/data;PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
+  LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <string>
 
+#include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/byte_size.h"
 #include "cagebake/grids/error.h"
@@ -113,6 +114,15 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageNam
   write.pruneTolerance = o.prune;
   write.allowInexact = o.allowInexact;
   write.toolVersion = o.toolVersion;
+  if (!o.vertices.empty()) {  // a partial bake (partial_bake.h): the whole bake's blocks and plan
+    const VertexRange range = parseVertexRange(o.vertices, int(cage.vertexCount()), plan.options.blockLanes);
+    write.partial = true;
+    write.bake.firstVertex = range.first;
+    write.bake.lastVertex = range.last;
+    write.partBake = partBakeIdentity(o.toolVersion, cageFingerprint(cage), int(cage.vertexCount()), o.resolution,
+                                      o.tolerance, o.maxIterations, o.prune, plan.edgeRefinement, plan.options.blockLanes,
+                                      o.allowInexact);
+  }
   result.write = writeHarmonicBake(cage, cageName, output, write);
   if (!result.write.inexactMessage.empty())
     result.warnings.push_back(result.write.inexactMessage + " (--allow-inexact: written anyway)");
@@ -120,6 +130,12 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageNam
     result.warnings.push_back("the refined patch around re-entrant edges could not be built (" +
                               result.write.bake.stats.refinementError + "); baked on the plain grid");
   return result;
+}
+
+HarmonicFilePlan planHarmonicFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o) {
+  const MemoryPlan plan = planMemory(cage, cageName, o);
+  const BakeDomain domain = makeBakeDomain(cage, o.resolution);
+  return {plan.options.blockLanes, plan.edgeRefinement, plan.estimate, double(estimateBakeGridBytes(cage, domain))};
 }
 
 }  // namespace cagebake

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
 
@@ -80,7 +81,15 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
 
   openvdb::GridPtrVec grids;
   grids.reserve(cage.vertexCount() + 1);
-  result.bake = bakeHarmonic(cage, options.bake, [&](int vertex, const double* values, const HarmonicBake& b) {
+  HarmonicBakeOptions bakeOptions = options.bake;
+  PartialCheckSums partChecks;  // a partial bake's block sums (partial_bake.h)
+  if (options.partial)
+    bakeOptions.blockSums = [&](const BakeBlock& block, const double* unity, const double* linear, const HarmonicBake& b) {
+      partChecks.add(block, unity, linear, b);
+    };
+  const int vFirst = options.partial ? options.bake.firstVertex : 0;
+  const int vLast = options.partial && options.bake.lastVertex >= 0 ? options.bake.lastVertex : int(cage.vertexCount()) - 1;
+  result.bake = bakeHarmonic(cage, bakeOptions, [&](int vertex, const double* values, const HarmonicBake& b) {
     const auto start = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < b.valued.size(); ++i)
       if (!std::isfinite(values[i]))
@@ -105,7 +114,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   const double target = options.bake.tolerance * options.bake.residualFactor;
 
   int worst = -1;
-  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
+  for (std::size_t v = std::size_t(vFirst); v <= std::size_t(vLast); ++v)
     if (!bake.vertexReports[v].converged &&
         (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
       worst = int(v);
@@ -125,7 +134,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   // (Ogre), so this only catches a defect or an ill-conditioned cage the residual target misses.
   const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
   const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
-  if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
+  if (!options.partial && !(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
     const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
                                             "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
                                             bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
@@ -135,9 +144,11 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   }
 
   auto t0 = std::chrono::steady_clock::now();
-  auto sdf = makeCageSignedDistance(cage, layout, bake.valued, result.signFixes);
-  setGridChecksum(*sdf);
-  grids.push_back(sdf);
+  if (!options.partial || vFirst == 0) {  // a partial bake: the part with vertex 0 carries it
+    auto sdf = makeCageSignedDistance(cage, layout, bake.valued, result.signFixes);
+    setGridChecksum(*sdf);
+    grids.push_back(sdf);
+  }
   result.secondsSdf = secondsSince(t0);
 
   BakeMetadata& meta = result.metadata;
@@ -154,6 +165,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   meta.maxUnityError = bake.stats.maxUnityError;
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, result.signFixes);
+  if (options.partial) fillPartialMetadata(meta, bake, result.signFixes, {vFirst, vLast}, options.partBake, partChecks);
   t0 = std::chrono::steady_clock::now();
   writeBakeFile(output, meta, grids);
   result.secondsWrite = secondsSince(t0);

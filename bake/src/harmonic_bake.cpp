@@ -221,7 +221,16 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.vertexReports.resize(std::size_t(vertices));
   bake.stats.secondsBuffers = secondsSince(t0);
 
-  for (int first = 0; first < vertices; first += laneWidth) {
+  // A partial bake solves the whole-bake blocks that hold a vertex of its range (harmonic_bake.h).
+  const int lastVertex = options.lastVertex < 0 ? vertices - 1 : std::min(options.lastVertex, vertices - 1);
+  const int firstVertex = std::max(0, options.firstVertex);
+  if (firstVertex > lastVertex) throw std::invalid_argument("empty vertex range");
+  detail::Buffer<double> blockUnity, blockLinear;  // the block's partial check sums (blockSums)
+  if (options.blockSums) {
+    detail::parallelAssign(blockUnity, valuedCount, 0.0);
+    detail::parallelAssign(blockLinear, 3 * valuedCount, 0.0);
+  }
+  for (int first = firstVertex / laneWidth * laneWidth; first <= lastVertex; first += laneWidth) {
     const int lanes = std::min(laneWidth, vertices - first);
     t0 = std::chrono::steady_clock::now();
     system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
@@ -259,32 +268,51 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
     }
     bake.blocks.push_back({first, lanes, report.iterations, blockSeconds});
     bake.stats.maxIterations = std::max(bake.stats.maxIterations, report.iterations);
-    for (int l = 0; l < lanes; ++l) {
-      const Vec3 v = cage.vertices[std::size_t(first + l)] - centre;
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+    // The check sums: the block's own (from 0, in lane order), then added to the bake's in block
+    // order, so that partial bakes merged block by block give the same bits (harmonic_bake.h).
+    std::vector<Vec3> laneVertex(static_cast<std::size_t>(lanes));
+    for (int l = 0; l < lanes; ++l) laneVertex[std::size_t(l)] = cage.vertices[std::size_t(first + l)] - centre;
+    const bool keepBlock = bool(options.blockSums);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        double u = 0.0, lx = 0.0, ly = 0.0, lz = 0.0;
+        for (int l = 0; l < lanes; ++l) {
           const double w = values[i * std::size_t(lanes) + std::size_t(l)];
-          column[i] = w;
-          unity[i] += w;
-          linear[3 * i] += w * v.x;
-          linear[3 * i + 1] += w * v.y;
-          linear[3 * i + 2] += w * v.z;
+          const Vec3& v = laneVertex[std::size_t(l)];
+          u += w;
+          lx += w * v.x;
+          ly += w * v.y;
+          lz += w * v.z;
         }
+        if (keepBlock) {
+          blockUnity[i] = u;
+          blockLinear[3 * i] = lx;
+          blockLinear[3 * i + 1] = ly;
+          blockLinear[3 * i + 2] = lz;
+        }
+        unity[i] += u;
+        linear[3 * i] += lx;
+        linear[3 * i + 1] += ly;
+        linear[3 * i + 2] += lz;
+      }
+    });
+    if (keepBlock) options.blockSums(bake.blocks.back(), blockUnity.data(), blockLinear.data(), bake);
+    for (int l = 0; l < lanes; ++l) {
+      if (first + l < firstVertex || first + l > lastVertex) continue;  // solved for its block only
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) column[i] = values[i * std::size_t(lanes) + std::size_t(l)];
       });
       sink(first + l, column.data(), bake);
     }
-    if (options.progress) options.progress(first + lanes, vertices, report.iterations);
-    checkInterrupted(options, int(100.0 * (first + lanes) / vertices));
+    const int done = std::min(first + lanes, lastVertex + 1) - firstVertex, total = lastVertex + 1 - firstVertex;
+    if (options.progress) options.progress(done, total, report.iterations);
+    checkInterrupted(options, int(100.0 * done / total));
   }
 
   double unityError = 0.0, linearError = 0.0;
   for (std::size_t i = 0; i < valuedCount; ++i) {
     if (bake.valued.kind[i] == harmonic::ValuedKind::Band) continue;
-    std::int32_t si, sj, sk;
-    bake.domain.coordinates(bake.valued.samples[i], si, sj, sk);
-    const Vec3 p = bake.domain.toWorld(Vec3(si, sj, sk)) - centre;
-    unityError = std::max(unityError, std::fabs(unity[i] - 1.0));
-    linearError = std::max(linearError, norm(Vec3(linear[3 * i], linear[3 * i + 1], linear[3 * i + 2]) - p));
+    foldSampleCheck(bake.domain, bake.valued.samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
   }
   bake.stats.maxUnityError = unityError;
   bake.stats.maxLinearError = linearError;

@@ -450,6 +450,13 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
     }
   }
 
+  if (m.partial) {  // docs/farm.md
+    meta.insertMeta(key("part_first_vertex"), openvdb::Int64Metadata(m.partFirst));
+    meta.insertMeta(key("part_last_vertex"), openvdb::Int64Metadata(m.partLast));
+    meta.insertMeta(key("part_bake"), openvdb::StringMetadata(m.partBake));
+    meta.insertMeta(key("part_checks"), openvdb::StringMetadata(m.partChecks));
+  }
+
   AtomicOutput out(path);
   try {
     CheckedArchiveWriter().writeFile(out.temporaryPath(), path, grids, meta);
@@ -529,6 +536,15 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.maxLinearError = meta.template get<double>(path, "max_linear_error");
   m.statsJson = meta.template get<std::string>(path, "solver_stats");
   if (m.formatVersion == kBakeFormatVersionAdaptive) parseLevels(path, meta, m);
+  if (meta.has(key("part_bake"))) {  // a partial bake (docs/farm.md)
+    m.partial = true;
+    m.partFirst = meta.template get<std::int64_t>(path, "part_first_vertex");
+    m.partLast = meta.template get<std::int64_t>(path, "part_last_vertex");
+    m.partBake = meta.template get<std::string>(path, "part_bake");
+    m.partChecks = meta.template get<std::string>(path, "part_checks");
+    if (m.partFirst < 0 || m.partFirst > m.partLast || m.partLast >= nv)
+      bad(path, fmt::format("partial bake: vertex range {}-{} is not in the cage's 0-{}", m.partFirst, m.partLast, nv - 1));
+  }
   return m;
 }
 

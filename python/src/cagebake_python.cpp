@@ -215,6 +215,9 @@ py::array_t<double> deform(const Weights& w, const Doubles& posed, int threads) 
 PYBIND11_MODULE(cagebake, m) {
   m.doc() = "cagebake: cage-based deformation (harmonic bakes, mean value and Green coordinates). See docs/python.md.";
   m.attr("__version__") = CAGEBAKE_VERSION;
+  // Pure-Python submodules (cagebake.farm, docs/farm.md) live in a cagebake/ directory on
+  // sys.path (python/cagebake in the source tree, beside this module when installed).
+  m.attr("__path__") = py::module_::import("pkgutil").attr("extend_path")(py::list(), "cagebake");
 
   // cagebake::Error -> Python: missing input FileNotFoundError, unwritable output OSError,
   // everything else ValueError; the message is "<file>: <what>".

@@ -496,6 +496,10 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   impl->metadata = index.metadata;
   const BakeMetadata& meta = impl->metadata;
   const std::size_t V = meta.cageVertices.size();
+  if (meta.partial)  // docs/farm.md
+    bad(path, fmt::format("a partial bake (cage vertices {}-{} of 0-{}): merge the parts first", meta.partFirst,
+                          meta.partLast, V - 1),
+        "cagebake merge PART.vdb... -o BAKE.vdb");
   std::vector<std::size_t> entries(V);
   std::set<std::string> expected;
   // Version 2 (adaptive): level 0 is read as a version-1 bake from "w.<i>_level_0"; the coarse

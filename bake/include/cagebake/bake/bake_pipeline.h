@@ -38,7 +38,20 @@ struct HarmonicFileOptions {
   Interrupter* interrupter = nullptr;
   // One line per decision of the memory plan ("memory: solving 8 cage vertices at a time ...").
   std::function<void(const std::string&)> note;
+  // Non-empty: a partial bake of these cage vertices, "A-B" or "i/n" (partial_bake.h, docs/farm.md).
+  std::string vertices;
 };
+
+// The memory plan bakeHarmonicFile makes, without baking (cagebake plan): the block width, the
+// edge refinement, the estimated peak and the part of it that is output grids (one per vertex
+// plus cage.sdf). Throws the Usage and Resources errors of bakeHarmonicFile.
+struct HarmonicFilePlan {
+  int blockLanes = 0;
+  std::string edgeRefinement;
+  double estimatedBytes = 0.0;
+  double gridBytes = 0.0;
+};
+HarmonicFilePlan planHarmonicFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& options);
 
 struct HarmonicFileResult {
   BakeWriteResult write;        // the bake's statistics, metadata and timings

@@ -18,6 +18,10 @@ struct BakeWriteOptions {
   double pruneTolerance = 1e-9;  // |w| below it is not stored
   bool allowInexact = false;     // write even if a vertex misses the residual target
   std::string toolVersion;
+  // A partial bake of cage vertices bake.firstVertex..bake.lastVertex (partial_bake.h): no
+  // accuracy check (the merge makes it), cage.sdf only with vertex 0, cagebake.part_* metadata.
+  bool partial = false;
+  std::string partBake;  // partBakeIdentity(...)
 };
 
 struct BakeWriteResult {

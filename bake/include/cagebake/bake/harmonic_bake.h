@@ -3,6 +3,8 @@
 // caller receives each vertex's values through a sink (the CLI turns them into grids).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -16,6 +18,15 @@
 #include "cagebake/grids/cage.h"
 
 namespace cagebake {
+
+struct HarmonicBake;
+
+struct BakeBlock {
+  int firstVertex = 0;
+  int lanes = 0;
+  int iterations = 0;
+  double seconds = 0.0;  // assembling and solving this block
+};
 
 struct HarmonicBakeOptions {
   int resolution = 128;
@@ -38,13 +49,16 @@ struct HarmonicBakeOptions {
   // Asked after the voxelisation, after the system and after every block (then after progress);
   // true stops the bake with Cancelled (interrupter.h). Not owned; null: never interrupted.
   Interrupter* interrupter = nullptr;
-};
-
-struct BakeBlock {
+  // A partial bake (docs/farm.md): only the blocks of lane-width vertices that hold a vertex of
+  // [firstVertex, lastVertex] (inclusive; lastVertex < 0: the last) are solved, whole, so every
+  // block and lane report is the whole bake's; the sink sees only vertices of the range.
   int firstVertex = 0;
-  int lanes = 0;
-  int iterations = 0;
-  double seconds = 0.0;  // assembling and solving this block
+  int lastVertex = -1;
+  // Called after every solved block with its partial check sums over the valued samples, in
+  // valued order: unity[i] = sum over the block's lanes of w, linear[3i..3i+2] = sum of
+  // w (v - c) (c the bounding-box centre), each summed from 0 in lane order. The bake's own
+  // sums add these block by block in block order, so a merge of parts reproduces them exactly.
+  std::function<void(const BakeBlock&, const double* unity, const double* linear, const HarmonicBake&)> blockSums;
 };
 
 struct HarmonicBakeStats {
@@ -75,6 +89,18 @@ struct HarmonicBakeStats {
   double secondsBuffers = 0.0;  // allocating the solve's workspace and block buffers
   std::size_t estimatedBytes = 0;
 };
+
+// The a-posteriori figures of one interior sample (harmonic_bake.cpp and the merge of partial
+// bakes use this one definition, so both give the same bits): |unity - 1| and
+// |linear - (x - c)|, x the sample's world position, c `centre`.
+inline void foldSampleCheck(const BakeDomain& domain, std::int64_t sample, const Vec3& centre, double unity,
+                            const double* linear, double& unityError, double& linearError) {
+  std::int32_t si, sj, sk;
+  domain.coordinates(sample, si, sj, sk);
+  const Vec3 p = domain.toWorld(Vec3(si, sj, sk)) - centre;
+  unityError = std::max(unityError, std::fabs(unity - 1.0));
+  linearError = std::max(linearError, norm(Vec3(linear[0], linear[1], linear[2]) - p));
+}
 
 struct HarmonicBake {
   BakeDomain domain;

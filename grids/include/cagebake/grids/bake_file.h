@@ -49,6 +49,13 @@ struct BakeMetadata {
   int levels = 1;                         // cagebake.levels: level 0 (finest) .. levels - 1
   std::vector<std::int64_t> levelSamples; // cagebake.level_<k>_samples: stored nodes of level k
   std::vector<std::int64_t> levelLeaves;  // cagebake.level_<k>_leaves: leaf cells of level k
+  // A partial bake (docs/farm.md; cagebake.part_* metadata, present only then): cage vertices
+  // partFirst..partLast (inclusive) of the whole bake partBake names (partial_bake.h). Its
+  // max_unity_error and max_linear_error are -1 (known only once merged).
+  bool partial = false;
+  std::int64_t partFirst = 0, partLast = -1;
+  std::string partBake;    // cagebake.part_bake: the whole bake's identity (canonical JSON)
+  std::string partChecks;  // cagebake.part_checks: the blocks' check sums (binary, partial_bake.h)
 };
 
 // "w.<index>", the index zero-padded to the width of the largest index (vertexCount - 1).

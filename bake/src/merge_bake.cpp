@@ -1,0 +1,336 @@
+// cagebake merge (merge_bake.h): partial bakes into the whole bake, bit for bit.
+#include "cagebake/bake/merge_bake.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <map>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cagebake/bake/bake_writer.h"
+#include "cagebake/bake/partial_bake.h"
+#include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/bake_file_vdb.h"
+#include "cagebake/grids/error.h"
+
+namespace cagebake {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Part {
+  std::string path;
+  BakeFileIndex index;
+  nlohmann::json stats;      // its solver_stats
+  nlohmann::json identity;   // its cagebake.part_bake
+  PartialCheckSums checks;
+  std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order
+  openvdb::FloatGrid::Ptr sdf;                   // with vertex 0 only
+  std::string range() const {
+    return fmt::format("cage vertices {}-{}", index.metadata.partFirst, index.metadata.partLast);
+  }
+};
+
+[[noreturn]] void bad(const Part& p, const std::string& what) { throw Error(ExitCode::DataError, p.path, p.range() + ": " + what); }
+
+// The metadata, identity and statistics of one part; the grid table checked against its range.
+Part indexPart(const std::string& path) {
+  Part p;
+  p.path = path;
+  p.index = readBakeFileIndex(path);
+  const BakeMetadata& m = p.index.metadata;
+  if (!m.partial)
+    throw Error(ExitCode::DataError, path, "not a partial bake (a whole bake, or one without cagebake.part_* metadata)",
+                "merge the files cagebake bake --vertices wrote");
+  p.identity = nlohmann::json::parse(m.partBake, nullptr, false);
+  p.stats = nlohmann::json::parse(m.statsJson, nullptr, false);
+  if (p.identity.is_discarded() || p.stats.is_discarded()) bad(p, "unreadable part metadata (damaged file)");
+  const std::size_t V = m.cageVertices.size();
+  std::size_t expected = std::size_t(m.partLast - m.partFirst + 1) + (m.partFirst == 0 ? 1 : 0);
+  for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) {
+    const std::string name = weightGridName(std::size_t(v), V);
+    if (std::none_of(p.index.grids.begin(), p.index.grids.end(), [&](const BakeGridEntry& e) { return e.name == name; }))
+      bad(p, "has no grid " + name + " (incomplete or damaged part)");
+  }
+  if (m.partFirst == 0 && std::none_of(p.index.grids.begin(), p.index.grids.end(),
+                                       [](const BakeGridEntry& e) { return e.name == kSignedDistanceGridName; }))
+    bad(p, "has no grid cage.sdf (the part with vertex 0 carries it)");
+  if (p.index.grids.size() != expected) bad(p, fmt::format("holds {} grids, expected {}", p.index.grids.size(), expected));
+  return p;
+}
+
+// The first difference between this part's bake and the reference part's, or "".
+std::string foreignKey(const Part& p, const Part& ref) {
+  for (auto it = ref.identity.begin(); it != ref.identity.end(); ++it)
+    if (!p.identity.contains(it.key()) || p.identity[it.key()] != it.value())
+      return fmt::format("{} is {} here, {} in {}", it.key(), p.identity.value(it.key(), nlohmann::json()).dump(),
+                         it.value().dump(), ref.path);
+  if (p.identity.size() != ref.identity.size()) return "its identity has other fields than " + ref.path + "'s";
+  for (const char* k : {"voxels", "refined", "crossings", "cuts", "repaired_segments", "levels"})
+    if (p.stats.value(k, nlohmann::json()) != ref.stats.value(k, nlohmann::json()))
+      return fmt::format("its grid's solver figure '{}' differs from {}'s", k, ref.path);
+  return "";
+}
+
+// Exact cover of 0..V-1, parts sorted by first vertex.
+void checkCover(const std::vector<Part>& parts, std::int64_t V) {
+  std::int64_t next = 0;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const BakeMetadata& m = parts[k].index.metadata;
+    if (m.partFirst > next)
+      bad(parts[k], fmt::format("no part holds cage vertices {}-{} (each vertex must be in exactly one part)", next,
+                                m.partFirst - 1));
+    if (m.partFirst < next)
+      bad(parts[k], fmt::format("overlaps {} of {} (each vertex must be in exactly one part)", parts[k - 1].range(),
+                                parts[k - 1].path));
+    next = m.partLast + 1;
+  }
+  if (next < V)
+    bad(parts.back(), fmt::format("no part holds cage vertices {}-{} (each vertex must be in exactly one part)", next, V - 1));
+}
+
+// Every grid of every part, read and checksummed in parallel.
+void readGrids(std::vector<Part>& parts) {
+  struct Job {
+    Part* part;
+    std::size_t entry;
+  };
+  std::vector<Job> jobs;
+  std::vector<std::unique_ptr<BakeGridReader>> readers;
+  for (Part& p : parts) {
+    readers.push_back(std::make_unique<BakeGridReader>(p.path, p.index));
+    p.weights.resize(std::size_t(p.index.metadata.partLast - p.index.metadata.partFirst + 1));
+    for (std::size_t g = 0; g < p.index.grids.size(); ++g) jobs.push_back({&p, g});
+  }
+  std::vector<std::exception_ptr> failures(jobs.size());
+  tbb::enumerable_thread_specific<BakeGridReader::Scratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t j = r.begin(); j != r.end(); ++j) {
+      Part& p = *jobs[j].part;
+      const std::size_t reader = std::size_t(&p - parts.data());
+      try {
+        const BakeGridEntry& e = p.index.grids[jobs[j].entry];
+        auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(readers[reader]->read(jobs[j].entry, scratch.local()));
+        if (!grid) bad(p, "grid " + e.name + " is not a float grid");
+        checkGridChecksum(p.path, *grid);
+        if (e.name == kSignedDistanceGridName) {
+          p.sdf = grid;
+          continue;
+        }
+        const auto vm = std::dynamic_pointer_cast<const openvdb::Int64Metadata>((*grid)["cagebake.vertex"]);
+        const std::int64_t v = vm ? vm->value() : -1;
+        if (v < p.index.metadata.partFirst || v > p.index.metadata.partLast ||
+            e.name != weightGridName(std::size_t(v), p.index.metadata.cageVertices.size()))
+          bad(p, "grid " + e.name + " is not a weight grid of its range");
+        p.weights[std::size_t(v - p.index.metadata.partFirst)] = grid;
+      } catch (...) {
+        failures[j] = std::current_exception();
+      }
+    }
+  });
+  for (const auto& f : failures)
+    if (f) std::rethrow_exception(f);
+}
+
+// The whole bake's statistics from the parts' (bake_writer.cpp's solverStatsJson gives the text).
+HarmonicBake mergedStatistics(const std::vector<Part>& parts, std::int64_t V) {
+  HarmonicBake bake;
+  const nlohmann::json& s = parts.front().stats;
+  auto& st = bake.stats;
+  const auto& vox = s.at("voxels");
+  st.samples = vox.at("samples");
+  st.insideSamples = vox.at("inside");
+  st.unknowns = vox.at("unknowns");
+  st.dirichletSamples = vox.at("dirichlet");
+  st.bandSamples = vox.at("band");
+  st.wallBand = vox.at("band_wall");
+  st.thinGhostBand = vox.at("band_thin_ghost");
+  st.planeBand = vox.at("band_plane");
+  st.averagedBand = vox.at("band_averaged");
+  st.unresolvedBand = vox.at("band_unresolved");
+  st.refinedUnknowns = s.at("refined").at("unknowns");
+  st.refinedSamples = s.at("refined").at("samples");
+  st.refinementOverBudget = s.at("refined").at("over_budget");
+  st.crossings = s.at("crossings");
+  st.cuts = s.at("cuts");
+  st.repairedSegments = s.at("repaired_segments");
+  st.levels = s.at("levels");
+  std::map<int, BakeBlock> blocks;  // by first vertex: a block two parts share is listed once
+  bake.vertexReports.resize(std::size_t(V));
+  for (const Part& p : parts) {
+    for (const auto& b : p.stats.at("blocks")) {
+      const BakeBlock block{b.at("first_vertex").get<int>(), b.at("lanes").get<int>(), b.at("iterations").get<int>(), 0.0};
+      const auto [it, added] = blocks.emplace(block.firstVertex, block);
+      if (!added && (it->second.lanes != block.lanes || it->second.iterations != block.iterations))
+        bad(p, fmt::format("its block at vertex {} differs from another part's (foreign or damaged part)", block.firstVertex));
+    }
+    const auto& its = p.stats.at("iterations_per_vertex");
+    const auto& res = p.stats.at("residual_per_vertex");
+    const std::int64_t first = p.index.metadata.partFirst, n = p.index.metadata.partLast - first + 1;
+    if (std::int64_t(its.size()) != n || std::int64_t(res.size()) != n) bad(p, "per-vertex figures do not match its range");
+    for (std::int64_t k = 0; k < n; ++k) {
+      auto& r = bake.vertexReports[std::size_t(first + k)];
+      r.iterations = its[std::size_t(k)];
+      r.residual = res[std::size_t(k)];
+      st.maxResidual = std::max(st.maxResidual, r.residual);
+    }
+  }
+  for (const auto& [first, b] : blocks) {
+    bake.blocks.push_back(b);
+    st.maxIterations = std::max(st.maxIterations, b.iterations);
+  }
+  return bake;
+}
+
+// max |sum w - 1| and max |sum w v - x| folded from the blocks' sums in block order, as
+// bakeHarmonic folds them (harmonic_bake.h).
+void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout& layout, HarmonicBake& bake) {
+  const std::vector<std::int64_t>& samples = parts.front().checks.samples;
+  std::map<int, const PartialCheckSums::Block*> blocks;
+  for (const Part& p : parts) {
+    if (p.checks.samples != samples) bad(p, "its interior samples differ from " + parts.front().path + "'s (foreign part)");
+    for (const auto& b : p.checks.blocks) {
+      if (b.unity.size() != samples.size()) bad(p, "check sums of the wrong size (damaged part)");
+      blocks.emplace(b.firstVertex, &b);
+    }
+  }
+  if (blocks.size() != bake.blocks.size()) bad(parts.front(), "the parts' check sums do not cover every block");
+  const std::size_t n = samples.size();
+  std::vector<double> unity(n, 0.0), linear(3 * n, 0.0);
+  for (const auto& [first, b] : blocks)
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        unity[i] += b->unity[i];
+        for (int a = 0; a < 3; ++a) linear[3 * i + std::size_t(a)] += b->linear[3 * i + std::size_t(a)];
+      }
+    });
+  BakeDomain domain;
+  domain.resolution = layout.resolution;
+  domain.margin = layout.margin;
+  domain.voxelSize = layout.voxelSize;
+  domain.origin = layout.origin;
+  domain.dims = layout.dims;
+  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
+  double unityError = 0.0, linearError = 0.0;
+  for (std::size_t i = 0; i < n; ++i) foldSampleCheck(domain, samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
+  bake.stats.maxUnityError = unityError;
+  bake.stats.maxLinearError = linearError;
+}
+
+}  // namespace
+
+MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::string& output) {
+  initializeOpenVdb();
+  if (paths.empty()) throw Error(ExitCode::Usage, "merge", "no parts given");
+  if (output.size() < 5 || output.substr(output.size() - 4) != ".vdb")
+    throw Error(ExitCode::Usage, output, "a bake is written as OpenVDB: the output must end in .vdb");
+  checkOutputWritable(output, paths);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Part> parts;
+  for (const std::string& path : paths) parts.push_back(indexPart(path));
+  for (std::size_t k = 1; k < parts.size(); ++k) {
+    const std::string diff = foreignKey(parts[k], parts.front());
+    if (!diff.empty()) bad(parts[k], "belongs to another bake: " + diff);
+  }
+  std::stable_sort(parts.begin(), parts.end(),
+                   [](const Part& a, const Part& b) { return a.index.metadata.partFirst < b.index.metadata.partFirst; });
+  const BakeMetadata& first = parts.front().index.metadata;
+  const std::int64_t V = std::int64_t(first.cageVertices.size());
+  checkCover(parts, V);
+  for (Part& p : parts) {
+    p.checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
+    std::string().swap(p.index.metadata.partChecks);
+  }
+  readGrids(parts);
+
+  MergeResult result;
+  result.cageVertices = int(V);
+  const Cage cage = makeCage(TriangleMesh{first.cageVertices, first.cageTriangles}, parts.front().path);
+  HarmonicBake bake;
+  try {
+    bake = mergedStatistics(parts, V);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(ExitCode::DataError, parts.front().path, std::string("partial bake: unreadable solver statistics (") + e.what() + ")");
+  }
+  foldChecks(parts, cage, first.layout, bake);
+  result.secondsRead = secondsSince(t0);
+
+  // The whole bake's accuracy check (bake_writer.cpp), on the folded figures.
+  const double unityAllowed = first.tolerance, linearAllowed = 10.0 * first.tolerance;
+  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
+  if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
+    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
+                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
+                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+    if (!parts.front().identity.value("allow_inexact", false))
+      throw Error(ExitCode::CheckFailed, parts.front().path, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+    result.warnings.push_back(message + " (--allow-inexact: written anyway)");
+  }
+
+  SignFixes fixes;
+  const auto& f = parts.front().stats.at("sdf_sign_fixes");
+  fixes.madeInside = f.at("made_inside");
+  fixes.madeOutside = f.at("made_outside");
+  openvdb::GridPtrVec grids;
+  grids.reserve(std::size_t(V) + 1);
+  for (const Part& p : parts)
+    for (const auto& g : p.weights) grids.push_back(g);
+  grids.push_back(parts.front().sdf);
+
+  BakeMetadata meta = first;
+  meta.partial = false;
+  meta.partFirst = 0;
+  meta.partLast = -1;
+  meta.partBake.clear();
+  meta.partChecks.clear();
+  meta.maxResidual = bake.stats.maxResidual;
+  meta.maxIterations = bake.stats.maxIterations;
+  meta.maxUnityError = bake.stats.maxUnityError;
+  meta.maxLinearError = bake.stats.maxLinearError;
+  meta.statsJson = solverStatsJson(bake, fixes);
+  const auto tw = std::chrono::steady_clock::now();
+  writeBakeFile(output, meta, grids);
+  result.secondsWrite = secondsSince(tw);
+  result.metadata = std::move(meta);
+  return result;
+}
+
+PartialBakeCheck checkPartialBake(const std::string& path) {
+  initializeOpenVdb();
+  std::vector<Part> parts;
+  parts.push_back(indexPart(path));
+  Part& p = parts.front();
+  const PartialCheckSums checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
+  std::string().swap(p.index.metadata.partChecks);
+  readGrids(parts);
+  PartialBakeCheck r;
+  r.metadata = p.index.metadata;
+  r.grids = p.index.grids.size();
+  r.checkBlocks = checks.blocks.size();
+  try {
+    const auto& res = p.stats.at("residual_per_vertex");
+    if (std::int64_t(res.size()) != r.metadata.partLast - r.metadata.partFirst + 1) bad(p, "per-vertex figures do not match its range");
+    for (std::size_t k = 0; k < res.size(); ++k) {
+      const double x = res[k].get<double>();
+      const std::int64_t v = r.metadata.partFirst + std::int64_t(k);
+      if (x > r.maxResidual || r.worstVertex < 0) {
+        r.maxResidual = std::max(r.maxResidual, x);
+        if (x >= r.maxResidual) r.worstVertex = v;
+      }
+      if (x > r.metadata.residualTarget) r.unconverged.push_back(v);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    bad(p, std::string("unreadable solver statistics (") + e.what() + ")");
+  }
+  return r;
+}
+
+}  // namespace cagebake

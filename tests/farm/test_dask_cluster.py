@@ -1,0 +1,187 @@
+#!/usr/bin/python3
+"""A real Dask cluster on 127.0.0.1 (docs/farm.md): dask-scheduler and two dask-worker processes
+started and stopped by this test.
+
+  1. python3 -m cagebake.farm bake on the cluster is cmp-identical to the whole bake;
+  2. python3 -m cagebake.farm nightly of a two-entry manifest gives the figures, checks and exit
+     code of run_nightly.py on one machine;
+  3. a worker killed by its pid during a part: the part is retried on the other worker and the
+     result is still cmp-identical;
+  4. no process and no temporary file is left behind.
+Exit 77 (skipped) with a message when Dask (python3-distributed) is missing.
+Env: CAGEBAKE_BIN, CAGEBAKE_DATA, PYTHONPATH with python/ (for cagebake.farm).
+"""
+import filecmp
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+BIN = os.path.abspath(os.environ.get("CAGEBAKE_BIN", "build/bin/cagebake"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+SOURCE = os.path.dirname(os.path.dirname(HERE))
+DATA = os.environ.get("CAGEBAKE_DATA", os.path.join(SOURCE, "..", "shared", "data"))
+QMVC = os.path.join(DATA, "qmvc")
+failures = []
+procs = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def children(pid):
+    """Pids whose parent is pid."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                stat = open("/proc/%s/stat" % d).read()
+                if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                    out.append(int(d))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+def comm(pid):
+    try:
+        return open("/proc/%d/comm" % pid).read().strip()
+    except OSError:
+        return ""
+
+
+def start_cluster(tmp):
+    port = free_port()
+    addr = "tcp://127.0.0.1:%d" % port
+    log = open(os.path.join(tmp, "cluster.log"), "w")
+    procs.append(subprocess.Popen(["/usr/bin/dask-scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                   "--dashboard-address", ":0"], stdout=log, stderr=subprocess.STDOUT))
+    workers = []
+    for k in range(2):
+        w = subprocess.Popen(["/usr/bin/dask-worker", addr, "--nthreads", "1", "--no-nanny", "--name", "w%d" % k,
+                              "--dashboard-address", ":0", "--local-directory", os.path.join(tmp, "w%d" % k)],
+                             stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
+        procs.append(w)
+        workers.append(w)
+    from distributed import Client
+    with Client(addr, timeout="60s") as c:
+        c.wait_for_workers(2, timeout=90)
+    return addr, workers
+
+
+def farm(*args, **kw):
+    return subprocess.Popen(["/usr/bin/python3", "-m", "cagebake.farm", *args, "--cagebake", BIN],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def leftovers(d):
+    return [n for n in os.listdir(d) if ".attempt-" in n or ".tmp-" in n] if os.path.isdir(d) else []
+
+
+def main():
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        print("skipped: Dask (python3-distributed) is not installed: scripts/setup.sh installs it")
+        return 77
+    cage = os.path.join(QMVC, "SpikyBox_Cage.obj")
+    if not os.path.exists(cage):
+        print("skipped: %s is missing" % cage)
+        return 77
+    tmp = tempfile.mkdtemp(prefix="cagebake-dask-")
+    try:
+        addr, workers = start_cluster(tmp)
+        opts = ["--resolution", "40"]
+        whole = os.path.join(tmp, "whole.vdb")
+        subprocess.run([BIN, "bake", cage, "-o", whole, *opts, "--quiet"], check=True)
+
+        # 1. a farm bake on the cluster
+        out, work = os.path.join(tmp, "farm.vdb"), os.path.join(tmp, "work")
+        p = farm("bake", cage, "-o", out, "--parts", "3", "--work", work, "--scheduler", addr, *opts)
+        so, se = p.communicate(timeout=300)
+        check(p.returncode == 0 and filecmp.cmp(out, whole, shallow=False),
+              "farm bake (3 parts, 2 workers) is cmp-identical to the whole bake (exit %d)" % p.returncode)
+        check("[3/3 parts done]" in se, "progress shows parts done")
+        check(not os.path.exists(work), "the parts and the work directory are removed after the merge")
+
+        # 2. the nightly suite's entries as tasks, against run_nightly.py on one machine
+        manifest = os.path.join(tmp, "manifest.txt")
+        with open(manifest, "w") as f:
+            for name in ("SpikyBox", "WireSphere"):
+                f.write("%s %s %s %s\n" % (name, os.path.join(QMVC, name + "_Cage.obj"), os.path.join(QMVC, name + ".obj"),
+                                           os.path.join(QMVC, name + "_Cage_Deformed.obj")))
+        one, dist = os.path.join(tmp, "n1"), os.path.join(tmp, "n2")
+        script = os.path.join(SOURCE, "tests", "nightly", "run_nightly.py")
+        r1 = subprocess.run(["/usr/bin/python3", script, "--cagebake", BIN, "--manifest", manifest, "--out", one,
+                             "--resolution", "32"], capture_output=True, text=True)
+        p = farm("nightly", manifest, "--out", dist, "--resolution", "32", "--scheduler", addr)
+        so, se = p.communicate(timeout=300)
+        j1, j2 = (json.load(open(os.path.join(d, "nightly.json"))) for d in (one, dist))
+        strip = lambda e: {n: {k: v for k, v in f.items() if "seconds" not in k and k != "peak_rss_bytes"} for n, f in e.items()}
+        check(p.returncode == r1.returncode, "farm nightly exit %d == run_nightly.py exit %d" % (p.returncode, r1.returncode))
+        check(strip(j2["entries"]) == strip(j1["entries"]) and j2["checks"] == j1["checks"]
+              and j2["passed"] == j1["passed"], "farm nightly.json has run_nightly.py's figures and checks")
+        check(all(os.path.exists(os.path.join(dist, n, "bake.vdb")) for n in ("SpikyBox", "WireSphere")),
+              "per-entry outputs are in OUT/NAME/")
+        check(not leftovers(dist), "no attempt directories left in the nightly output")
+
+        # 3. kill a worker by its pid while it runs a part
+        out2, work2 = os.path.join(tmp, "killed.vdb"), os.path.join(tmp, "work2")
+        p = farm("bake", cage, "-o", out2, "--parts", "2", "--work", work2, "--scheduler", addr, *opts)
+        victim = None
+        deadline = time.time() + 120
+        while victim is None and time.time() < deadline and p.poll() is None:
+            for w in workers:
+                if any(comm(c) == "cagebake" for c in children(w.pid)):
+                    victim = w
+                    break
+            time.sleep(0.05)
+        if victim is not None:
+            time.sleep(0.5)  # well inside the part (grid built, solving)
+            orphans = [c for c in children(victim.pid) if comm(c) == "cagebake"]
+            os.kill(victim.pid, signal.SIGKILL)
+            victim.wait()
+        so, se = p.communicate(timeout=300)
+        check(victim is not None, "a worker was killed by its pid during a part")
+        check(p.returncode == 0 and filecmp.cmp(out2, whole, shallow=False),
+              "after the kill the farm bake is still cmp-identical (exit %d: %s)" % (p.returncode, se.strip()[-300:]))
+        time.sleep(1.0)
+        alive = [c for c in (orphans if victim else []) if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]
+        check(not alive, "the killed worker's cagebake did not outlive it")
+        check(not os.path.exists(work2) and not leftovers(tmp), "no partial or temporary file is left")
+    finally:
+        for pr in reversed(procs):
+            if pr.poll() is None:
+                pr.terminate()
+        for pr in reversed(procs):
+            try:
+                pr.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                pr.kill()
+                pr.wait()
+        strays = [c for pr in procs for c in children(pr.pid)]
+        shutil.rmtree(tmp, ignore_errors=True)
+    check(not strays, "no process left behind")
+    for f in failures:
+        print("FAILED: " + f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

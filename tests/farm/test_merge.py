@@ -1,0 +1,130 @@
+#!/usr/bin/python3
+"""Partial bakes and cagebake merge (docs/farm.md), through the CLI.
+
+  test_merge.py splits     : splits into 1, 2, 3 and 7 parts (i/n and uneven A-B ranges) merge
+                             cmp-identical to the whole bake; info and verify accept a part
+  test_merge.py bad        : every bad merge case exits 65 naming the file and the vertex range,
+                             and writes nothing; bind refuses a part; bad --vertices exit 64
+Env: CAGEBAKE_BIN (the cagebake executable), CAGEBAKE_DATA (../shared/data).
+"""
+import filecmp
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+BIN = os.environ.get("CAGEBAKE_BIN", "build/bin/cagebake")
+DATA = os.environ.get("CAGEBAKE_DATA", os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data"))
+# The Ogre: 118 cage vertices (8 blocks of 16, the last of 6), re-entrant edges (the refined
+# patch runs); about 1 s per bake at 24.
+CAGE = os.path.join(DATA, "qmvc", "Ogre_Cage.obj")
+OPTS = ["--resolution", "24", "--threads", "2", "--quiet"]
+failures = []
+
+
+def run(*args, expect=0):
+    p = subprocess.run([BIN, *args], capture_output=True, text=True)
+    if p.returncode != expect:
+        failures.append("%s: exit %d, expected %d: %s" % (" ".join(args), p.returncode, expect, p.stderr.strip()))
+    return p
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def splits(tmp):
+    whole = os.path.join(tmp, "whole.vdb")
+    run("bake", CAGE, "-o", whole, *OPTS)
+    info = json.loads(run("info", CAGE, "--json").stdout)
+    V = info["vertices"]
+    cases = {
+        "1/1": ["0/1"],
+        "2/2": ["0/2", "1/2"],
+        "3/3": ["0/3", "1/3", "2/3"],
+        "7/7": ["%d/7" % i for i in range(7)],
+        # Uneven ranges, not on block boundaries: the boundary blocks are solved by both parts.
+        "uneven 2": ["0-36", "37-%d" % (V - 1)],
+        "uneven 3": ["0-0", "1-50", "51-%d" % (V - 1)],
+        "uneven 7": ["0-5", "6-17", "18-18", "19-40", "41-63", "64-80", "81-%d" % (V - 1)],
+    }
+    for name, ranges in cases.items():
+        parts = []
+        for k, r in enumerate(ranges):
+            part = os.path.join(tmp, "p%d.vdb" % k)
+            run("bake", CAGE, "--vertices", r, "-o", part, *OPTS)
+            parts.append(part)
+        merged = os.path.join(tmp, "merged.vdb")
+        # Parts in reverse order: merge sorts them by range.
+        run("merge", *reversed(parts), "-o", merged, "--quiet")
+        check(os.path.exists(merged) and filecmp.cmp(merged, whole, shallow=False),
+              "%s parts (%s) merge cmp-identical to the whole bake" % (name, " ".join(ranges)))
+        if name == "3/3":
+            j = json.loads(run("info", parts[1], "--json").stdout)
+            check(j.get("partial") is True and j.get("part_vertices") == [int(x) for x in j["part_vertices"]],
+                  "info says a part is partial, with its range")
+            v = run("verify", parts[1], "--json", os.path.join(tmp, "v.json"), "--quiet")
+            vj = json.load(open(os.path.join(tmp, "v.json"))) if os.path.exists(os.path.join(tmp, "v.json")) else {}
+            check(v.returncode == 0 and vj.get("partial") is True, "verify accepts a part and says it is partial")
+        for p in parts + [merged]:
+            if os.path.exists(p):
+                os.remove(p)
+
+
+def bad(tmp):
+    opts = OPTS
+    a, b, c = (os.path.join(tmp, n) for n in ("a.vdb", "b.vdb", "c.vdb"))
+    run("bake", CAGE, "--vertices", "0-47", "-o", a, *opts)
+    run("bake", CAGE, "--vertices", "48-117", "-o", b, *opts)
+    run("bake", CAGE, "--vertices", "40-60", "-o", c, *opts)
+    foreign = os.path.join(tmp, "foreign.vdb")
+    run("bake", CAGE, "--vertices", "48-117", "-o", foreign, "--resolution", "20", "--threads", "2", "--quiet")
+    whole = os.path.join(tmp, "whole.vdb")
+    run("bake", CAGE, "-o", whole, *opts)
+    damaged = os.path.join(tmp, "damaged.vdb")
+    data = bytearray(open(b, "rb").read())
+    data[len(data) - 5000] ^= 0x10  # inside the last weight grid's compressed values
+    open(damaged, "wb").write(data)
+    out = os.path.join(tmp, "out.vdb")
+    cases = [
+        ("missing part", [a], a, "48-117"),
+        ("missing first part", [b], b, "0-47"),
+        ("overlapping parts", [a, b, c], c, "40-60"),
+        ("foreign part (other resolution)", [a, foreign], foreign, "48-117"),
+        ("a whole bake given as a part", [a, whole], whole, "not a partial bake"),
+        ("damaged part", [a, damaged], damaged, ""),
+    ]
+    for name, parts, named, text in cases:
+        p = run("merge", *parts, "-o", out, "--quiet", expect=65)
+        line = p.stderr.strip().splitlines()[0] if p.stderr.strip() else ""
+        check(p.returncode == 65 and named in line and text in line and not os.path.exists(out)
+              and not any(f.startswith(".out.vdb") for f in os.listdir(tmp)),
+              "%s: exit 65 naming %s and '%s', nothing written (%s)" % (name, os.path.basename(named), text, line))
+    p = run("bind", a, os.path.join(DATA, "qmvc", "Ogre.obj"), "-o", os.path.join(tmp, "w.cbw"), expect=65)
+    check(p.returncode == 65 and "partial bake" in p.stderr, "bind refuses a partial bake (exit 65)")
+    for bad_range in ["5-3", "0-118", "x", "8/8", "0/9", "1-2-3", "-1-3"]:
+        p = run("bake", CAGE, "--vertices", bad_range, "-o", os.path.join(tmp, "bad.vdb"), *opts, expect=64)
+        check(p.returncode == 64 and not os.path.exists(os.path.join(tmp, "bad.vdb")), "--vertices %s: exit 64" % bad_range)
+
+
+def main():
+    mode = sys.argv[1] if len(sys.argv) > 1 else "splits"
+    if not os.path.exists(CAGE):
+        print("skipped: %s is missing" % CAGE)
+        return 77
+    tmp = tempfile.mkdtemp(prefix="cagebake-merge-")
+    try:
+        {"splits": splits, "bad": bad}[mode](tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    for f in failures:
+        print("FAILED: " + f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
