@@ -171,7 +171,7 @@ add_test(NAME nightly_bakes
 set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
 
 # --- farm bakes (docs/farm.md): partial bakes, merge, plan, the Dask driver ---
-foreach(mode splits bad)
+foreach(mode splits uneven bad)
   add_test(NAME farm_merge_${mode} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_merge.py ${mode})
   set_tests_properties(farm_merge_${mode} PROPERTIES
     ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_DATA=${PROJECT_SOURCE_DIR}/../shared/data"

@@ -131,6 +131,10 @@ void readGrids(std::vector<Part>& parts) {
             e.name != weightGridName(std::size_t(v), p.index.metadata.cageVertices.size()))
           bad(p, "grid " + e.name + " is not a weight grid of its range");
         p.weights[std::size_t(v - p.index.metadata.partFirst)] = grid;
+      } catch (const Error& e) {  // a damaged grid: name the part's range too
+        const std::string what = e.what();
+        failures[j] = what.rfind(p.range(), 0) == 0 ? std::current_exception()
+                                                    : std::make_exception_ptr(Error(e.code(), p.path, p.range() + ": " + what, e.hint()));
       } catch (...) {
         failures[j] = std::current_exception();
       }

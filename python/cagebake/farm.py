@@ -74,8 +74,6 @@ def plan(args, work):
 
 
 def bake(args):
-    from distributed import as_completed
-    from cagebake import farm_tasks
     made_work = not os.path.isdir(args.work)
     os.makedirs(args.work, exist_ok=True)
     work = os.path.abspath(args.work)
@@ -87,46 +85,73 @@ def bake(args):
     client, cluster = client_for(args)
     code = 0
     try:
-        futures = {}
-        for part in parts:
-            f = client.submit(farm_tasks.bake_part, part["argv"], part["output"], args.part_threads,
-                              key="cagebake-part-%d-%s" % (part["index"], os.urandom(4).hex()), pure=False,
-                              retries=args.retries)
-            futures[f] = part
-        done = 0
-        for f in as_completed(list(futures)):
-            part = futures[f]
-            r = f.result()
-            done += 1
-            a, b = part["vertices"]
-            if r["returncode"] != 0:
-                print(r["stderr"], file=sys.stderr)
-                say(args, "part %d (vertices %d-%d) failed with exit %d" % (part["index"], a, b, r["returncode"]))
-                code = code or r["returncode"]
-                continue
-            say(args, "part %d (vertices %d-%d) done in %.1f s on %s [%d/%d parts done]" % (
-                part["index"], a, b, r["seconds"], r["host"], done, len(parts)))
+        code = run_parts(args, client, parts)
+    except Exception as e:  # a task that raised (after its retries), a lost scheduler
+        print("farm: error: %s: %s" % (args.cage, e), file=sys.stderr)
+        code = 70
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+    finish(args, work, made_work, parts, p, code, t0)
+    return code if code else merge_parts(args, p, parts, t0)
+
+
+def run_parts(args, client, parts):
+    """Submits one task per part; returns the first failed part's exit code, or 0."""
+    from distributed import as_completed
+    from cagebake import farm_tasks
+    code = 0
+    futures = {}
+    for part in parts:
+        f = client.submit(farm_tasks.bake_part, part["argv"], part["output"], args.part_threads,
+                          key="cagebake-part-%d-%s" % (part["index"], os.urandom(4).hex()), pure=False,
+                          retries=args.retries)
+        futures[f] = part
+    done = 0
+    for f in as_completed(list(futures)):
+        part = futures[f]
+        r = f.result()
+        done += 1
+        a, b = part["vertices"]
+        if r["returncode"] != 0:
+            print(r["stderr"], file=sys.stderr)
+            say(args, "part %d (vertices %d-%d) failed with exit %d" % (part["index"], a, b, r["returncode"]))
+            code = code or r["returncode"]
+            continue
+        say(args, "part %d (vertices %d-%d) done in %.1f s on %s [%d/%d parts done]" % (
+            part["index"], a, b, r["seconds"], r["host"], done, len(parts)))
+    return code
+
+
+def finish(args, work, made_work, parts, p, code, t0):
+    """Removes what attempts left; on failure also the parts and a work directory made here."""
     # Temporaries of attempts whose worker died (cagebake removes its own on SIGTERM).
     for name in os.listdir(work):
         if name.startswith(".part-") and ".attempt-" in name:
             os.remove(os.path.join(work, name))
-    if code == 0:
-        m = subprocess.run(p["merge"]["argv"] + ["--quiet"], capture_output=True, text=True)
-        sys.stderr.write(m.stderr)
-        code = m.returncode
-        if code == 0:
-            say(args, "merged %d parts -> %s in %.1f s in all" % (len(parts), args.output, time.time() - t0))
-    if not args.keep_parts:
-        for part in parts:
-            if os.path.exists(part["output"]):
-                os.remove(part["output"])
-        if made_work and not os.listdir(work):
-            os.rmdir(work)
-    return code
+    args.made_work = made_work
+    if code != 0:
+        remove_parts(args, work, parts)
+
+
+def remove_parts(args, work, parts):
+    if args.keep_parts:
+        return
+    for part in parts:
+        if os.path.exists(part["output"]):
+            os.remove(part["output"])
+    if args.made_work and os.path.isdir(work) and not os.listdir(work):
+        os.rmdir(work)
+
+
+def merge_parts(args, p, parts, t0):
+    m = subprocess.run(p["merge"]["argv"] + ["--quiet"], capture_output=True, text=True)
+    sys.stderr.write(m.stderr)
+    if m.returncode == 0:
+        say(args, "merged %d parts -> %s in %.1f s in all" % (len(parts), args.output, time.time() - t0))
+    remove_parts(args, os.path.abspath(args.work), parts)
+    return m.returncode
 
 
 def nightly(args):
@@ -197,7 +222,10 @@ def main(argv=None):
     b.add_argument("--retries", type=int, default=2, help="retries of a part whose task failed (default 2)")
     b.add_argument("--keep-parts", action="store_true")
     for name, n in BAKE_OPTIONS:
-        b.add_argument(name, nargs=None if n else 0, default=None, action="store" if n else "store_true")
+        if n:
+            b.add_argument(name, default=None, help="as cagebake bake")
+        else:
+            b.add_argument(name, action="store_true", help="as cagebake bake")
     add_cluster_options(b)
     n = sub.add_parser("nightly", help="the nightly suite, one task per entry")
     n.add_argument("manifest", nargs="?", default=None, help="default: tests/nightly/manifest.txt with the synthetic cages")

@@ -3,32 +3,26 @@
 Each task runs the cagebake CLI (or tests/nightly/run_nightly.py) in a subprocess and publishes
 its result only by renaming a complete file or directory into place, so a task retried after its
 worker died leaves nothing partial behind. The subprocess gets SIGTERM when the worker dies
-(PR_SET_PDEATHSIG), and cagebake removes its own temporary file on SIGTERM. This module is
+(PR_SET_PDEATHSIG, via setpriv), and cagebake removes its own temporary file on SIGTERM. This module is
 pickled by value (cloudpickle), so workers need only the CLI, not this package.
 """
-import ctypes
 import json
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import time
 import uuid
 
-try:
-    _LIBC = ctypes.CDLL(None, use_errno=True)
-except OSError:  # not Linux: no parent-death signal
-    _LIBC = None
-
-
-def _die_with_parent():
-    if _LIBC is not None:
-        _LIBC.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+# The parent-death signal (PR_SET_PDEATHSIG) set by util-linux's setpriv, which then execs the
+# command: no preexec_fn in the worker's threaded process (not fork-safe).
+SETPRIV = "/usr/bin/setpriv"
 
 
 def _run(argv, cwd=None):
-    return subprocess.run(argv, capture_output=True, text=True, cwd=cwd, preexec_fn=_die_with_parent)
+    if os.access(SETPRIV, os.X_OK):
+        argv = [SETPRIV, "--pdeathsig", "TERM", "--", *argv]
+    return subprocess.run(argv, capture_output=True, text=True, cwd=cwd)
 
 
 def bake_part(argv, output, threads):

@@ -100,14 +100,14 @@ def main():
     except ImportError:
         print("skipped: Dask (python3-distributed) is not installed: scripts/setup.sh installs it")
         return 77
-    cage = os.path.join(QMVC, "SpikyBox_Cage.obj")
+    cage = os.path.join(QMVC, "Ogre_Cage.obj")
     if not os.path.exists(cage):
         print("skipped: %s is missing" % cage)
         return 77
     tmp = tempfile.mkdtemp(prefix="cagebake-dask-")
     try:
         addr, workers = start_cluster(tmp)
-        opts = ["--resolution", "40"]
+        opts = ["--resolution", "32"]
         whole = os.path.join(tmp, "whole.vdb")
         subprocess.run([BIN, "bake", cage, "-o", whole, *opts, "--quiet"], check=True)
 

@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Partial bakes and cagebake merge (docs/farm.md), through the CLI.
 
-  test_merge.py splits     : splits into 1, 2, 3 and 7 parts (i/n and uneven A-B ranges) merge
+  test_merge.py splits     : splits into 1, 2, 3 and 7 parts (i/n, balanced by blocks) merge
                              cmp-identical to the whole bake; info and verify accept a part
+  test_merge.py uneven     : uneven 2-, 3- and 7-part ranges off the block boundaries, the same
   test_merge.py bad        : every bad merge case exits 65 naming the file and the vertex range,
                              and writes nothing; bind refuses a part; bad --vertices exit 64
 Env: CAGEBAKE_BIN (the cagebake executable), CAGEBAKE_DATA (../shared/data).
@@ -37,22 +38,24 @@ def check(ok, what):
         failures.append(what)
 
 
-def splits(tmp):
+def splits(tmp, mode):
     whole = os.path.join(tmp, "whole.vdb")
     run("bake", CAGE, "-o", whole, *OPTS)
     info = json.loads(run("info", CAGE, "--json").stdout)
     V = info["vertices"]
-    cases = {
+    balanced = {
         "1/1": ["0/1"],
         "2/2": ["0/2", "1/2"],
         "3/3": ["0/3", "1/3", "2/3"],
         "7/7": ["%d/7" % i for i in range(7)],
+    }
+    uneven = {
         # Uneven ranges, not on block boundaries: the boundary blocks are solved by both parts.
         "uneven 2": ["0-36", "37-%d" % (V - 1)],
         "uneven 3": ["0-0", "1-50", "51-%d" % (V - 1)],
         "uneven 7": ["0-5", "6-17", "18-18", "19-40", "41-63", "64-80", "81-%d" % (V - 1)],
     }
-    for name, ranges in cases.items():
+    for name, ranges in (balanced if mode == "splits" else uneven).items():
         parts = []
         for k, r in enumerate(ranges):
             part = os.path.join(tmp, "p%d.vdb" % k)
@@ -75,7 +78,7 @@ def splits(tmp):
                 os.remove(p)
 
 
-def bad(tmp):
+def bad(tmp, mode):
     opts = OPTS
     a, b, c = (os.path.join(tmp, n) for n in ("a.vdb", "b.vdb", "c.vdb"))
     run("bake", CAGE, "--vertices", "0-47", "-o", a, *opts)
@@ -96,7 +99,7 @@ def bad(tmp):
         ("overlapping parts", [a, b, c], c, "40-60"),
         ("foreign part (other resolution)", [a, foreign], foreign, "48-117"),
         ("a whole bake given as a part", [a, whole], whole, "not a partial bake"),
-        ("damaged part", [a, damaged], damaged, ""),
+        ("damaged part", [a, damaged], damaged, "48-117"),
     ]
     for name, parts, named, text in cases:
         p = run("merge", *parts, "-o", out, "--quiet", expect=65)
@@ -118,7 +121,7 @@ def main():
         return 77
     tmp = tempfile.mkdtemp(prefix="cagebake-merge-")
     try:
-        {"splits": splits, "bad": bad}[mode](tmp)
+        {"splits": splits, "uneven": splits, "bad": bad}[mode](tmp, mode)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     for f in failures:
