@@ -120,7 +120,8 @@ def run_parts(args, client, parts):
             code = code or r["returncode"]
             continue
         say(args, "part %d (vertices %d-%d) done in %.1f s on %s [%d/%d parts done]" % (
-            part["index"], a, b, r["seconds"], r["host"], done, len(parts)))
+            part["index"], a, b, r["seconds"], r["host"] + (" (worker %s)" % r["worker"] if r.get("worker") else ""),
+            done, len(parts)))
     return code
 
 

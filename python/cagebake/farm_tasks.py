@@ -25,6 +25,14 @@ def _run(argv, cwd=None):
     return subprocess.run(argv, capture_output=True, text=True, cwd=cwd)
 
 
+def _worker_name():
+    try:
+        from distributed import get_worker
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return ""
+
+
 def bake_part(argv, output, threads):
     """One `cagebake bake --vertices` command line (cagebake plan's argv, whose value after -o is
     `output`), into a private name beside it, renamed to `output` when complete. Returns a dict:
@@ -35,7 +43,8 @@ def bake_part(argv, output, threads):
     argv[argv.index("-o") + 1] = attempt
     argv += ["--threads", str(threads), "--json", "--quiet"]
     p = _run(argv)
-    result = {"returncode": p.returncode, "stderr": p.stderr.strip(), "host": socket.gethostname(), "pid": os.getpid()}
+    result = {"returncode": p.returncode, "stderr": p.stderr.strip(), "host": socket.gethostname(), "pid": os.getpid(),
+              "worker": _worker_name()}
     if p.returncode == 0:
         os.replace(attempt, output)
         try:

@@ -31,8 +31,11 @@ failures = []
 procs = []
 
 
+T0 = time.time()
+
+
 def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    print(("ok   " if ok else "FAIL ") + what + "  [%.1f s]" % (time.time() - T0), flush=True)
     if not ok:
         failures.append(what)
 
@@ -107,7 +110,8 @@ def main():
     tmp = tempfile.mkdtemp(prefix="cagebake-dask-")
     try:
         addr, workers = start_cluster(tmp)
-        opts = ["--resolution", "32"]
+        print("cluster of 2 workers up at %s  [%.1f s]" % (addr, time.time() - T0), flush=True)
+        opts = ["--resolution", "24"]
         whole = os.path.join(tmp, "whole.vdb")
         subprocess.run([BIN, "bake", cage, "-o", whole, *opts, "--quiet"], check=True)
 
@@ -129,8 +133,8 @@ def main():
         one, dist = os.path.join(tmp, "n1"), os.path.join(tmp, "n2")
         script = os.path.join(SOURCE, "tests", "nightly", "run_nightly.py")
         r1 = subprocess.run(["/usr/bin/python3", script, "--cagebake", BIN, "--manifest", manifest, "--out", one,
-                             "--resolution", "32"], capture_output=True, text=True)
-        p = farm("nightly", manifest, "--out", dist, "--resolution", "32", "--scheduler", addr)
+                             "--resolution", "24"], capture_output=True, text=True)
+        p = farm("nightly", manifest, "--out", dist, "--resolution", "24", "--scheduler", addr)
         so, se = p.communicate(timeout=300)
         j1, j2 = (json.load(open(os.path.join(d, "nightly.json"))) for d in (one, dist))
         strip = lambda e: {n: {k: v for k, v in f.items() if "seconds" not in k and k != "peak_rss_bytes"} for n, f in e.items()}
@@ -153,12 +157,16 @@ def main():
                     break
             time.sleep(0.05)
         if victim is not None:
-            time.sleep(0.5)  # well inside the part (grid built, solving)
+            time.sleep(0.3)  # inside the part (a part takes about 1 s at 24)
             orphans = [c for c in children(victim.pid) if comm(c) == "cagebake"]
             os.kill(victim.pid, signal.SIGKILL)
             victim.wait()
         so, se = p.communicate(timeout=300)
         check(victim is not None, "a worker was killed by its pid during a part")
+        survivor = [w for w in workers if w is not victim]
+        names = {w.pid: "w%d" % k for k, w in enumerate(workers)}
+        check(victim is not None and se.count("(worker %s)" % names[survivor[0].pid]) == 2,
+              "both parts finished on the surviving worker (the killed one's part was retried there)")
         check(p.returncode == 0 and filecmp.cmp(out2, whole, shallow=False),
               "after the kill the farm bake is still cmp-identical (exit %d: %s)" % (p.returncode, se.strip()[-300:]))
         time.sleep(1.0)
