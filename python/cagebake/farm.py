@@ -191,6 +191,11 @@ def nightly(args):
         client.close()
         if cluster is not None:
             cluster.close()
+    # What attempts on a lost worker left (their private directories, staged outputs).
+    for d in {work, os.path.abspath(args.out)}:
+        for name in os.listdir(d):
+            if ".attempt-" in name and name.startswith("."):
+                shutil.rmtree(os.path.join(d, name), ignore_errors=True)
     figures, checks, log = {}, [], []
     for name, *_ in entries:  # manifest order, as run_nightly.py
         r = results[name]

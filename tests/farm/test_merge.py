@@ -76,6 +76,17 @@ def splits(tmp, mode):
         for p in parts + [merged]:
             if os.path.exists(p):
                 os.remove(p)
+    if mode == "uneven":  # cagebake plan's command lines, run as a farm manager would (no shell)
+        work = os.path.join(tmp, "plan parts")  # a space: the argv arrays need no quoting
+        j = json.loads(run("plan", CAGE, "--parts", "3", "-o", os.path.join(tmp, "planned.vdb"), "--work", work,
+                           "--cagebake", BIN, "--resolution", "24", "--json").stdout)
+        subprocess.run(j["setup"]["argv"], check=True)
+        for part in j["parts"]:
+            subprocess.run(part["argv"] + ["--quiet"], check=True)
+        subprocess.run(j["merge"]["argv"] + ["--quiet"], check=True)
+        check(filecmp.cmp(os.path.join(tmp, "planned.vdb"), whole, shallow=False) and
+              all(p["memory_bytes"] > 0 for p in j["parts"]) and len(j["parts"]) == 3,
+              "cagebake plan's 3 part lines and merge give the whole bake, with memory per part")
 
 
 def bad(tmp, mode):
