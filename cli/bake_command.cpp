@@ -31,6 +31,7 @@ struct BakeOptions {
   double grade = AdaptiveBakeOptions{}.gradeVoxels;
   double uniformCoverage = AdaptiveBakeOptions{}.uniformCoverage;
   bool noGrading = false;
+  std::string vertices;  // a partial bake (docs/farm.md)
 };
 
 double peakRssBytes() {
@@ -62,6 +63,9 @@ int runBake(const BakeOptions& o) {
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
   if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
+  options.vertices = o.vertices;
+  if (!o.vertices.empty() && o.levels > 1)
+    throw Error(ExitCode::Usage, "--vertices", "partial bakes are uniform (version 1) only: drop --levels");
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 
@@ -117,7 +121,9 @@ int runBake(const BakeOptions& o) {
                        {"estimated_bytes", estimate},
                        {"peak_rss_bytes", peakRssBytes()},
                        {"file_bytes", fileBytes},
-                       {"seconds_total", clock.seconds()}});
+                       {"seconds_total", clock.seconds()},
+                       {"partial", meta.partial},
+                       {"part_vertices", {meta.partFirst, meta.partLast}}});
   return 0;
 }
 
@@ -150,6 +156,9 @@ void registerBake(CLI::App& app, int& exitCode) {
                   "(thin cages; default 0.9, above 1 never)");
   sub->add_flag("--no-grading", options->noGrading,
                 "Adaptive: no graded refinement toward re-entrant edges (--no-edge-refinement also turns it off)");
+  sub->add_option("--vertices", options->vertices,
+                  "A partial bake of cage vertices A-B (0-based, both included) or of part i/n (0-based, balanced "
+                  "by solver blocks), for cagebake merge (docs/farm.md)");
   sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runBake(*options); });

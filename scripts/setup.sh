@@ -16,6 +16,7 @@ packages=(
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
   libtinygltf-dev  # cagebake export's glTF writer (export/), and the tests that read it back
   blender          # the Blender add-on's headless tests (blender/, tests/blender/; Blender 3.4, Python 3.11)
+  python3-distributed  # the farm driver, python3 -m cagebake.farm, and its cluster test (docs/farm.md)
 )
 
 # The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests

@@ -196,3 +196,15 @@ add_test(NAME nightly_bakes
     --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
 # 3600: with the adaptive rows it took 2114 s at load 30 (quiet: ~3 minutes CPU).
 set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 3600)
+
+# --- farm bakes (docs/farm.md): partial bakes, merge, plan, the Dask driver ---
+foreach(mode splits uneven bad)
+  add_test(NAME farm_merge_${mode} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_merge.py ${mode})
+  set_tests_properties(farm_merge_${mode} PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+    LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 180)
+endforeach()
+add_test(NAME farm_dask_cluster COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_dask_cluster.py)
+set_tests_properties(farm_dask_cluster PROPERTIES
+  ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_DATA=${PROJECT_SOURCE_DIR}/../shared/data;PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
+  LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
