@@ -49,7 +49,8 @@ endif()
 # solver and the closed forms build without OpenVDB headers.
 add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp src/bake_pipeline.cpp src/adaptive_bake.cpp)
 cagebake_public_includes(cagebake_bake_vdb ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file PRIVATE nlohmann_json::nlohmann_json fmt::fmt
+  cagebake_runtime)  # the table section is the runtime's table, built by its own code (writeBakeTable)
 
 # Installed as cagebake::bake and cagebake::bake_vdb (one header tree).
 cagebake_install_library(cagebake_bake bake HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)

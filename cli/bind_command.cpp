@@ -136,6 +136,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                        {"min_weight", checks.minWeight},
                        {"max_weight", checks.maxWeight},
                        {"bake_valued_samples", bake.stats().valuedSamples},
+                       {"bake_table", bake.stats().table},
                        {"seconds_open", openSeconds},
                        {"seconds_open_read", bake.stats().secondsRead},
                        {"seconds_open_table", bake.stats().secondsTable},

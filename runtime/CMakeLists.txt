@@ -10,9 +10,10 @@ add_library(cagebake_runtime
   src/binder.cpp
   src/influence_limit.cpp
   src/surface_blend.cpp
-  src/harmonic_bake_file.cpp)
+  src/harmonic_bake_file.cpp
+  src/bake_table.cpp)
 cagebake_public_includes(cagebake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb PRIVATE fmt::fmt)
+target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb PRIVATE fmt::fmt ZLIB::ZLIB)
 
 # Installed as cagebake::runtime: its link line is grids, bake_file, OpenVDB and TBB only
 # (tests/consumer checks it).

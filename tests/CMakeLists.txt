@@ -169,3 +169,6 @@ add_test(NAME nightly_bakes
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nightly/run_nightly.py
     --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
 set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
+# The bake's table section (runtime/src/bake_table.cpp): the test re-seals damaged sections with zlib's CRC-32.
+target_sources(cagebake_unit_tests PRIVATE unit/runtime_bake_table_test.cpp)
+target_link_libraries(cagebake_unit_tests PRIVATE ZLIB::ZLIB)

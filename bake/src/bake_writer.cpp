@@ -10,6 +10,7 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/runtime/harmonic_bake_file_vdb.h"
 
 namespace cagebake {
 namespace {
@@ -155,7 +156,12 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, result.signFixes);
   t0 = std::chrono::steady_clock::now();
-  writeBakeFile(output, meta, grids);
+  if (options.writeTable) {
+    meta.tableVersion = kBakeTableVersion;
+    writeBakeFile(output, meta, grids, [&](std::ostream& os) { writeBakeTable(os, meta, grids); });
+  } else {
+    writeBakeFile(output, meta, grids);
+  }
   result.secondsWrite = secondsSince(t0);
   return result;
 }

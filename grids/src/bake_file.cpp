@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <type_traits>
 #include <mutex>
@@ -271,11 +272,12 @@ void replaceUuidWithContentHash(const std::string& path) {
 class CheckedArchiveWriter : public openvdb::io::Archive {
  public:
   void writeFile(const std::string& path, const std::string& target, const openvdb::GridPtrVec& grids,
-                 const openvdb::MetaMap& meta) const {
+                 const openvdb::MetaMap& meta, const BakeTrailerWriter& trailer) const {
     std::ofstream os(path, std::ios::out | std::ios::binary | std::ios::trunc);
     if (!os) throw Error(ExitCode::CannotCreate, target, std::string("cannot write: ") + std::strerror(errno));
     errno = 0;  // what a failed write leaves here is the reason
     Archive::write(os, grids, /*seekable=*/true, meta);
+    if (trailer && os) trailer(os);  // after the last grid, where OpenVDB's readers never look
     os.close();
     if (os.fail())
       throw Error(ExitCode::CannotCreate, target,
@@ -414,7 +416,8 @@ void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) 
   if (storedGridChecksum(path, grid) != gridChecksum(grid)) throwGridChecksumMismatch(path, grid);
 }
 
-void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids) {
+void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids,
+                   const BakeTrailerWriter& trailer) {
   initializeOpenVdb();
   openvdb::MetaMap meta;
   meta.insertMeta(key("format"), openvdb::StringMetadata(kBakeFormatName));
@@ -440,6 +443,9 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   meta.insertMeta(key("max_unity_error"), openvdb::DoubleMetadata(m.maxUnityError));
   meta.insertMeta(key("max_linear_error"), openvdb::DoubleMetadata(m.maxLinearError));
   meta.insertMeta(key("solver_stats"), openvdb::StringMetadata(m.statsJson));
+  // Only with the trailer that writes the section: a bake read and written again (tests, tools)
+  // without one is a bake without a table, read from its grids.
+  if (m.tableVersion > 0 && trailer) meta.insertMeta(key("table"), openvdb::Int32Metadata(m.tableVersion));
   if (m.formatVersion == kBakeFormatVersionAdaptive) {
     meta.insertMeta(key("levels"), openvdb::Int32Metadata(m.levels));
     for (int k = 0; k < m.levels; ++k) {
@@ -452,7 +458,7 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
 
   AtomicOutput out(path);
   try {
-    CheckedArchiveWriter().writeFile(out.temporaryPath(), path, grids, meta);
+    CheckedArchiveWriter().writeFile(out.temporaryPath(), path, grids, meta, trailer);
     replaceUuidWithContentHash(out.temporaryPath());
   } catch (const openvdb::Exception& e) {
     throw Error(ExitCode::CannotCreate, path, std::string("cannot write the bake: ") + e.what());
@@ -529,6 +535,12 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.maxLinearError = meta.template get<double>(path, "max_linear_error");
   m.statsJson = meta.template get<std::string>(path, "solver_stats");
   if (m.formatVersion == kBakeFormatVersionAdaptive) parseLevels(path, meta, m);
+  if (meta.has(key("table"))) {
+    m.tableVersion = meta.template get<std::int32_t>(path, "table");
+    if (m.tableVersion != kBakeTableVersion)
+      bad(path, fmt::format("bake metadata 'cagebake.table' is {} (this build reads table section {})", m.tableVersion,
+                            kBakeTableVersion));
+  }
   return m;
 }
 

@@ -135,7 +135,7 @@ std::int64_t BakeSamples::nearestInsideRow(const Vec3& u) const {
 
 std::size_t BakeSamples::bytes() const {
   return blockSlot.size() * sizeof(std::int32_t) + slotRow.size() * sizeof(std::int32_t) +
-         slotSdf.size() * sizeof(float) + slotCellCut.size() + rowSample.size() * sizeof(std::int64_t) + rowWeights.size() * sizeof(float) +
+         slotSdf.size() * sizeof(float) + slotCellCut.size() + rowSample.size() * sizeof(std::int64_t) + rowSample.size() * vertexCount * sizeof(float) +
          rowInside.size() + boundaryRows.size() * (sizeof(std::int32_t) + 3 * sizeof(std::int32_t) + 1) + coarseBytes();
 }
 

@@ -18,12 +18,15 @@
 #include <algorithm>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <ostream>
 #include <set>
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/vec3.h"
 #include "adaptive_bake_file.h"
+#include "bake_table.h"
 #include "cagebake/grids/huge_pages.h"
 
 namespace cagebake {
@@ -246,14 +249,20 @@ struct TableBuild {
   }
 };
 
-// Slots, in block order: blocks with weights, their 26 neighbours and blocks with cut cells.
-void assignSlots(TableBuild& t, const std::vector<GridValues>& grids, const std::vector<std::int64_t>& cut) {
+// Blocks with weights (2, else 0), dense over blockDims: those holding a leaf of any weight grid.
+std::vector<std::uint8_t> valuedBlocks(const BakeSamples& s, const std::vector<GridValues>& grids) {
+  std::vector<std::uint8_t> kind(std::size_t(std::int64_t(s.blockDims[0]) * s.blockDims[1] * s.blockDims[2]), 0);
+  for (const GridValues& g : grids)
+    for (std::int64_t b : g.block) kind[std::size_t(b)] = 2;
+  return kind;
+}
+
+// Slots, in block order: blocks with weights (kind 2), their 26 neighbours and blocks with cut
+// cells.
+void assignSlots(TableBuild& t, std::vector<std::uint8_t> kind, const std::vector<std::int64_t>& cut) {
   BakeSamples& s = t.s;
   const std::int64_t bx = s.blockDims[0], by = s.blockDims[1], bz = s.blockDims[2];
   const std::size_t blocks = std::size_t(bx * by * bz);
-  std::vector<std::uint8_t> kind(blocks, 0);  // 2: weights, 1: neighbour or cut cell
-  for (const GridValues& g : grids)
-    for (std::int64_t b : g.block) kind[std::size_t(b)] = 2;
   for (std::int64_t k = 0; k < bz; ++k)
     for (std::int64_t j = 0; j < by; ++j)
       for (std::int64_t i = 0; i < bx; ++i) {
@@ -314,14 +323,16 @@ void fillWeights(TableBuild& t, const std::vector<GridValues>& grids, BakeFileSt
       slotLeaf[std::size_t(s.blockSlot[std::size_t(grids[g].block[l])]) * V + g] = std::int32_t(l);
   // Fresh zero pages, not written here: each slot's rows are first touched by the thread that
   // fills them (a pruned weight keeps its 0).
-  s.rowWeights = {};
-  s.rowWeights.resize(rows * V);
+  auto store = std::make_shared<std::vector<float, detail::ZeroPageAllocator<float>>>();
+  store->resize(rows * V);
+  float* const table = store->data();
+  s.rowWeights = std::shared_ptr<const float>(store, table);
+  s.rowWeightsMapped = false;
   std::vector<double> slotUnityError(slots, 0.0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, slots, 4), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t slot = r.begin(); slot != r.end(); ++slot) {
       if (!t.slotValued[slot]) continue;
       const std::int32_t* slotRows = s.slotRow.data() + slot * BakeSamples::kBlockVolume;
-      float* table = s.rowWeights.data();
       for (std::size_t g = 0; g < V; ++g) {
         const std::int32_t l = slotLeaf[slot * V + g];
         if (l < 0) continue;
@@ -332,7 +343,7 @@ void fillWeights(TableBuild& t, const std::vector<GridValues>& grids, BakeFileSt
       double worst = 0.0;
       for (int n = 0; n < BakeSamples::kBlockVolume; ++n) {
         if (slotRows[n] < 0) continue;
-        const float* w = s.rowWeights.data() + std::size_t(slotRows[n]) * V;
+        const float* w = table + std::size_t(slotRows[n]) * V;
         double sum = 0.0;
         for (std::size_t g = 0; g < V; ++g) sum += w[g];
         worst = std::max(worst, std::fabs(sum - 1.0));
@@ -395,18 +406,11 @@ void markInside(TableBuild& t, BakeFileStats& stats, const detail::CoarseLevels*
   if (stats.insideSamples == 0) bad(t.path, "the bake has no inside sample (cage.sdf is never negative)");
 }
 
-void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<GridValues>& grids,
-                  const FloatGrid& sdf, const std::vector<std::int64_t>& cut, BakeSamples& s, BakeFileStats& stats,
-                  const detail::CoarseLevels* coarse) {
-  s.layout = meta.layout;
-  s.vertexCount = grids.size();
-  for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
-  TableBuild t{path, meta.layout, s, {}, {}};
-  stats.cutCells = cut.size();
-  assignSlots(t, grids, cut);
-  assignRows(t, grids);
-  fillWeights(t, grids, stats);
-  fillSignedDistance(t, sdf);
+// What both ways of opening share after the rows, weights and cage.sdf: the cut-cell flags, the
+// inside flags (with their consistency check) and the boundary search structure.
+void finishSamples(TableBuild& t, const std::vector<std::int64_t>& cut, BakeFileStats& stats,
+                   const detail::CoarseLevels* coarse) {
+  BakeSamples& s = t.s;
   detail::assignOnHugePages(s.slotCellCut, t.slotOrigin.size() * BakeSamples::kBlockVolume, std::uint8_t(0));
   for (std::int64_t f : cut) {
     const Coord c = t.cellCoord(f);
@@ -417,6 +421,73 @@ void buildSamples(const std::string& path, const BakeMetadata& meta, const std::
   s.buildBoundary();
   stats.valuedSamples = s.rowSample.size();
   stats.boundarySamples = s.boundaryRows.size();
+}
+
+void buildSamples(const std::string& path, const BakeMetadata& meta, const std::vector<GridValues>& grids,
+                  const FloatGrid& sdf, const std::vector<std::int64_t>& cut, BakeSamples& s, BakeFileStats& stats,
+                  const detail::CoarseLevels* coarse) {
+  s.layout = meta.layout;
+  s.vertexCount = grids.size();
+  for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  TableBuild t{path, meta.layout, s, {}, {}};
+  stats.cutCells = cut.size();
+  assignSlots(t, valuedBlocks(s, grids), cut);
+  assignRows(t, grids);
+  fillWeights(t, grids, stats);
+  fillSignedDistance(t, sdf);
+  finishSamples(t, cut, stats, coarse);
+}
+
+// The table section's rows, weights and cage.sdf (bake_table.h), checked so that they are what
+// the grids' path builds: rows strictly in (block, local index) order within the layout (each
+// is a slot's), slots derived from the rows' blocks and the cut cells exactly as from the grids
+// and equal to the stored ones. The weights stay in the mapped section.
+void buildSamplesFromTable(const std::string& path, const BakeMetadata& meta, const detail::BakeTableSection& table,
+                           const std::vector<std::int64_t>& cut, BakeSamples& s, BakeFileStats& stats) {
+  s.layout = meta.layout;
+  s.vertexCount = std::size_t(table.vertexCount);
+  for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  TableBuild t{path, meta.layout, s, {}, {}};
+  stats.cutCells = cut.size();
+  const BakeGridLayout& L = meta.layout;
+  const std::int64_t samples = std::int64_t(L.dims[0]) * L.dims[1] * L.dims[2];
+  if (table.rows > std::uint64_t(std::numeric_limits<std::int32_t>::max()))
+    bad(path, "the bake has too many samples for this build");
+  const std::size_t rows = std::size_t(table.rows);
+  std::vector<std::uint8_t> kind(std::size_t(std::int64_t(s.blockDims[0]) * s.blockDims[1] * s.blockDims[2]), 0);
+  std::vector<std::int64_t> key(rows);  // block x 512 + local index
+  std::int64_t previous = -1;
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::int64_t f = table.rowSample[r];
+    if (f < 0 || f >= samples) bad(path, fmt::format("the bake's table section has a sample off the layout (row {})", r));
+    const Coord c = t.cellCoord(f);
+    const std::size_t b = t.blockIndex(c);
+    key[r] = std::int64_t(b) * BakeSamples::kBlockVolume + BakeSamples::localIndex(c.x(), c.y(), c.z());
+    if (key[r] <= previous) bad(path, fmt::format("the bake's table section has its rows out of order (row {})", r));
+    previous = key[r];
+    kind[b] = 2;
+  }
+  assignSlots(t, std::move(kind), cut);
+  const std::size_t slots = t.slotOrigin.size();
+  bool sameSlots = slots == table.slots;
+  for (std::size_t k = 0; k < slots && sameSlots; ++k) sameSlots = std::int64_t(t.blockIndex(t.slotOrigin[k])) == table.slotBlock[k];
+  if (!sameSlots) bad(path, "the bake's table section has other blocks than its rows and the cage give (damaged file)");
+  detail::assignOnHugePages(s.slotRow, slots * BakeSamples::kBlockVolume, std::int32_t(-1));
+  detail::reserveOnHugePages(s.rowSample, rows);
+  s.rowSample.assign(table.rowSample, table.rowSample + rows);
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::int64_t b = key[r] / BakeSamples::kBlockVolume, n = key[r] % BakeSamples::kBlockVolume;
+    s.slotRow[std::size_t(s.blockSlot[std::size_t(b)]) * BakeSamples::kBlockVolume + std::size_t(n)] = std::int32_t(r);
+  }
+  s.rowWeights = std::shared_ptr<const float>(table.mapping, table.weights);
+  s.rowWeightsMapped = true;
+  stats.weightVoxels = std::size_t(table.weightVoxels);
+  stats.maxSampleUnityError = table.maxSampleUnityError;
+  s.outsideSdf = table.outsideSdf;
+  if (!(s.outsideSdf > 0.0f)) bad(path, "grid 'cage.sdf' has a background that is not positive (outside)");
+  detail::reserveOnHugePages(s.slotSdf, slots * BakeSamples::kBlockVolume);
+  s.slotSdf.assign(table.slotSdf, table.slotSdf + slots * BakeSamples::kBlockVolume);
+  finishSamples(t, cut, stats, nullptr);
 }
 
 }  // namespace
@@ -485,6 +556,51 @@ void readWeightGrids(const std::string& path, const BakeMetadata& meta, const Ba
 
 }  // namespace
 
+namespace {
+
+// The grid table's type for a float grid (what OpenVDB's descriptor would check as it decodes).
+void checkFloatEntry(const std::string& path, const BakeGridEntry& e) {
+  if (e.type != FloatGrid::gridType())
+    bad(path, fmt::format("grid '{}' is not a float grid (it holds {})", e.name, e.type));
+}
+
+// A bake with a table section (bake_table.h): the weights are mapped from it, not decoded from
+// the grids; the cut cells are computed alongside its checksums.
+void openFromTable(const std::string& path, const BakeFileIndex& index,
+                   const std::vector<std::size_t>& entries, std::size_t sdfEntry, HarmonicBakeFile::Impl& impl,
+                   std::chrono::steady_clock::time_point start) {
+  for (std::size_t e : entries) checkFloatEntry(path, index.grids[e]);
+  checkFloatEntry(path, index.grids[sdfEntry]);
+  const BakeMetadata& meta = impl.metadata;
+  impl.stats.table = true;
+  impl.stats.weightGrids = entries.size();
+  std::vector<std::int64_t> cut;
+  std::exception_ptr cutFailure;
+  detail::BakeTableSection table;
+  tbb::task_group alongside;
+  alongside.run([&] {
+    try {
+      cut = cutCells(meta);
+    } catch (...) {
+      cutFailure = std::current_exception();
+    }
+  });
+  try {
+    table = detail::readBakeTableSection(path, index, &impl.stats.secondsChecksum);
+  } catch (...) {
+    alongside.wait();
+    throw;
+  }
+  alongside.wait();
+  if (cutFailure) std::rethrow_exception(cutFailure);
+  impl.stats.secondsRead = seconds(start);
+  const auto tableStart = std::chrono::steady_clock::now();
+  buildSamplesFromTable(path, meta, table, cut, impl.samples, impl.stats);
+  impl.stats.secondsTable = seconds(tableStart);
+}
+
+}  // namespace
+
 HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptions& options) {
   initializeOpenVdb();
   auto impl = std::make_shared<Impl>();
@@ -516,6 +632,10 @@ HarmonicBakeFile HarmonicBakeFile::open(const std::string& path, const OpenOptio
   expected.insert(kSignedDistanceGridName);
   for (const BakeGridEntry& e : index.grids)
     if (!expected.count(e.name)) ++impl->stats.otherGrids;
+  if (meta.tableVersion > 0 && !adaptive && !options.keepGrids && !options.ignoreTable) {
+    openFromTable(path, index, entries, std::size_t(sdfEntry), *impl, start);
+    return HarmonicBakeFile(std::move(impl));
+  }
 
   std::array<std::int32_t, 3> blockDims{};
   for (int a = 0; a < 3; ++a) blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
@@ -583,6 +703,39 @@ const std::vector<openvdb::FloatGrid::ConstPtr>& bakeWeightGrids(const HarmonicB
 openvdb::FloatGrid::ConstPtr bakeSignedDistanceGrid(const HarmonicBakeFile& bake) { return bake.impl().sdfGrid; }
 
 BakeMetadata readHarmonicBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
+
+void writeBakeTable(std::ostream& os, const BakeMetadata& meta, const openvdb::GridPtrVec& grids) {
+  const std::size_t V = meta.cageVertices.size();
+  std::map<std::string, std::size_t> vertexOf;
+  for (std::size_t v = 0; v < V; ++v) vertexOf[weightGridName(v, V)] = v;
+  std::vector<FloatGrid::ConstPtr> weights(V);
+  FloatGrid::ConstPtr sdf;
+  for (const openvdb::GridBase::Ptr& g : grids) {
+    FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(g);
+    if (!grid) continue;
+    if (grid->tree().hasActiveTiles()) {  // as open() reads them: voxels (cagebake writes none)
+      grid = grid->deepCopy();
+      grid->tree().voxelizeActiveTiles();
+    }
+    if (grid->getName() == kSignedDistanceGridName) sdf = grid;
+    const auto v = vertexOf.find(grid->getName());
+    if (v != vertexOf.end()) weights[v->second] = grid;
+  }
+  const std::string path = "(table section)";
+  for (std::size_t v = 0; v < V; ++v)
+    if (!weights[v]) throw Error(ExitCode::Internal, path, "internal error: no weight grid " + weightGridName(v, V));
+  if (!sdf) throw Error(ExitCode::Internal, path, "internal error: no grid cage.sdf");
+  std::array<std::int32_t, 3> blockDims{};
+  for (int a = 0; a < 3; ++a) blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  detail::HugePageArena arena;
+  std::vector<GridValues> values(V);
+  for (std::size_t v = 0; v < V; ++v)
+    values[v] = extractValues(path, weightGridName(v, V), *weights[v], meta.layout, blockDims, arena, false);
+  BakeSamples samples;
+  BakeFileStats stats;
+  buildSamples(path, meta, values, *sdf, cutCells(meta), samples, stats, nullptr);
+  detail::writeBakeTableSection(os, samples, stats.weightVoxels, stats.maxSampleUnityError);
+}
 
 bool hasOpenVdbMagic(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

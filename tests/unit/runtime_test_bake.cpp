@@ -117,6 +117,9 @@ std::string writeDamagedBake(const Cage& cage, int resolution, const std::string
       break;
     }
   }
+  // Without the table section (io::File writes none): an older bake's layout, so that each
+  // defect is met where it lies, in the grids.
+  meta->removeMeta("cagebake.table");
   openvdb::io::File out(path);
   out.write(grids, *meta);
   out.close();

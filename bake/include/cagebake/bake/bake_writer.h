@@ -18,6 +18,10 @@ struct BakeWriteOptions {
   double pruneTolerance = 1e-9;  // |w| below it is not stored
   bool allowInexact = false;     // write even if a vertex misses the residual target
   std::string toolVersion;
+  // Append the table section (docs/formats.md "Table section"): bind maps the opened bake's
+  // sample table from it instead of decoding the weight grids; the file grows by rows x V x 4
+  // bytes (the Ogre at 128: 51 -> 116 MB).
+  bool writeTable = true;
 };
 
 struct BakeWriteResult {

@@ -49,7 +49,13 @@ struct BakeMetadata {
   int levels = 1;                         // cagebake.levels: level 0 (finest) .. levels - 1
   std::vector<std::int64_t> levelSamples; // cagebake.level_<k>_samples: stored nodes of level k
   std::vector<std::int64_t> levelLeaves;  // cagebake.level_<k>_leaves: leaf cells of level k
+  // cagebake.table (optional): 1 when the file ends with the table section, the opened bake's
+  // sample table as raw, block-checksummed arrays that bind reads instead of decoding the weight
+  // grids (docs/formats.md "Table section"); 0 (absent) in older files and version-2 bakes.
+  int tableVersion = 0;
 };
+
+constexpr int kBakeTableVersion = 1;  // the table section this build writes and reads
 
 // "w.<index>", the index zero-padded to the width of the largest index (vertexCount - 1).
 std::string weightGridName(std::size_t vertex, std::size_t vertexCount);

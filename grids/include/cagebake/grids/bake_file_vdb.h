@@ -6,6 +6,8 @@
 
 #include <cstdint>
 #include <exception>
+#include <functional>
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -81,9 +83,16 @@ std::uint64_t gridChecksum(const openvdb::MaskGrid& grid);
 void setGridChecksum(openvdb::MaskGrid& grid);
 void checkGridChecksum(const std::string& path, const openvdb::MaskGrid& grid);
 
-// Writes the grids and the metadata to `path` atomically (temporary file + rename).
+// Writes bytes after the last grid (the table section, runtime/harmonic_bake_file_vdb.h); may
+// throw, which writeBakeFile lets through (nothing is left behind).
+using BakeTrailerWriter = std::function<void(std::ostream&)>;
+
+// Writes the grids and the metadata to `path` atomically (temporary file + rename), then
+// `trailer` (if given) after the last grid; the metadata gets cagebake.table when
+// meta.tableVersion > 0 and a trailer is given (which must then write that section).
 // Throws Error(CannotCreate, path, ...) when it cannot be written (nothing is left behind).
-void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
+void writeBakeFile(const std::string& path, const BakeMetadata& meta, const openvdb::GridPtrVec& grids,
+                   const BakeTrailerWriter& trailer = {});
 
 // Reads and checks the file-level metadata (format name and version, cage, layout) with
 // cagebake's own strict parser of the OpenVDB header and metadata (every length checked against

@@ -12,6 +12,14 @@
 // OpenOptions::keepGrids asks to keep them (tests, benchmarks). Sampling (binder.h) reads only
 // the table: no OpenVDB header, no accessor, thread-safe and deterministic.
 //
+// A bake with a table section (cagebake.table, docs/formats.md "Table section": what
+// `cagebake bake` writes since that section exists) is opened from it instead: the section is
+// mapped read-only (its weights stay in the page cache, rowWeightsMapped), its CRC-32 blocks
+// checked in parallel and its rows and slots checked against the layout and the cage; the
+// grids are not decoded (keepGrids or ignoreTable decode them; both ways give the same table,
+// bitwise). Its errors are DataError too ("the bake's table section ..."). The file must not be
+// truncated or rewritten in place while a bake opened from it lives (cagebake writes by rename).
+//
 // Errors (cagebake::Error): NoInput (66) when the file cannot be opened; DataError (65) when it
 // is not an OpenVDB file, not a cagebake bake, another format version, has inconsistent
 // metadata, no grid offsets, a missing or mistyped grid, a grid that fails its checksum or
@@ -74,9 +82,12 @@ struct BakeSamples {
 
   // Rows: one per valued sample, ordered by block then local index.
   std::vector<std::int64_t> rowSample;  // flat sample index i + dims[0] (j + dims[1] k)
-  // rows x vertexCount, the stored w_i (0 where pruned). Fresh zero pages, filled in parallel
-  // (grids/huge_pages.h): no one-thread zeroing pass over the table.
-  std::vector<float, detail::ZeroPageAllocator<float>> rowWeights;
+  // rows x vertexCount, the stored w_i (0 where pruned). Either fresh zero pages filled in
+  // parallel (grids/huge_pages.h: no one-thread zeroing pass), or, for a bake with a table
+  // section, that section of the file mapped read-only (no copy, no fresh page). Shared by
+  // copies of BakeSamples (which keep the memory or the mapping alive).
+  std::shared_ptr<const float> rowWeights;
+  bool rowWeightsMapped = false;  // the file's table section (docs/formats.md "Table section")
   std::vector<std::uint8_t> rowInside;  // cage.sdf < 0 at the sample (an interior sample)
 
   // Inside samples with an axis neighbour that is not inside: the only candidates for the
@@ -89,7 +100,7 @@ struct BakeSamples {
   void buildBoundary();
 
   std::size_t rows() const { return rowSample.size(); }
-  const float* weights(std::int64_t row) const { return rowWeights.data() + std::size_t(row) * vertexCount; }
+  const float* weights(std::int64_t row) const { return rowWeights.get() + std::size_t(row) * vertexCount; }
 
   // The row of sample (i, j, k), -1 when it has no weights or is off the grid.
   std::int64_t rowAt(std::int32_t i, std::int32_t j, std::int32_t k) const {
@@ -130,6 +141,7 @@ struct BakeSamples {
 };
 
 struct BakeFileStats {
+  bool table = false;                  // read from the file's table section, not decoded from the grids
   std::size_t weightGrids = 0;
   std::size_t otherGrids = 0;          // grids that are neither w.<i> nor cage.sdf (ignored)
   std::size_t weightVoxels = 0;        // active voxels over all weight grids
@@ -147,7 +159,9 @@ struct BakeFileStats {
 class HarmonicBakeFile {
  public:
   struct OpenOptions {
-    bool keepGrids = false;  // keep the OpenVDB grids (harmonic_bake_file_vdb.h)
+    bool keepGrids = false;  // keep the OpenVDB grids (harmonic_bake_file_vdb.h); implies decoding them
+    // Decode the weight grids even when the file has a table section (tests compare the two).
+    bool ignoreTable = false;
   };
 
   static HarmonicBakeFile open(const std::string& path, const OpenOptions& options);
