@@ -1,5 +1,6 @@
 // cagebake bind CAGE MODEL -o WEIGHTS --method mvc|green [--outside extend|error]
 // cagebake bind BAKE.vdb MODEL -o WEIGHTS [--outside error|nearest|mvc] [--max-influences K]
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -38,6 +39,14 @@ constexpr double kBakeBytesPerFileByte = 5.0;
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
 bool isBake(const std::string& path) { return hasExtension(path, "vdb") || hasOpenVdbMagic(path); }
 
+// User + system seconds of the whole process so far (all threads): the open's CPU cost, which
+// another process's load on the machine disturbs far less than its wall time.
+double processCpuSeconds() {
+  struct rusage u {};
+  ::getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double fileBytes(const std::string& path) {
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
@@ -70,8 +79,9 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                 "raise --max-memory or bind the model in parts");
 
   Stopwatch openClock;
+  const double openCpuStart = processCpuSeconds();
   const HarmonicBakeFile bake = HarmonicBakeFile::open(o.cage);
-  const double openSeconds = openClock.seconds();
+  const double openSeconds = openClock.seconds(), openCpuSeconds = processCpuSeconds() - openCpuStart;
 
   HarmonicBindOptions options;
   options.outside = outside == "error" ? OutsidePolicy::Error : outside == "mvc" ? OutsidePolicy::Defer : OutsidePolicy::Nearest;
@@ -141,6 +151,7 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                        {"seconds_open_read", bake.stats().secondsRead},
                        {"seconds_open_table", bake.stats().secondsTable},
                        {"seconds_open_checksums_cpu", bake.stats().secondsChecksum},
+                       {"seconds_open_cpu", openCpuSeconds},
                        {"seconds", bindSeconds},
                        {"seconds_total", clock.seconds()}});
   return 0;

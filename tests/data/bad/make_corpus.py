@@ -38,6 +38,33 @@ def write(name, data):
         f.write(data.encode() if isinstance(data, str) else data)
 
 
+def strip_table(b):
+    """The bake without its table section: the bytes up to the last grid's end (from the OpenVDB
+    grid table), with cagebake.table renamed so that no reader looks for the section."""
+    at = 8 + 4 + 4 + 4 + 1 + 36  # magic, file version, library version, offsets flag, UUID
+
+    def u32():
+        nonlocal at
+        at += 4
+        return int.from_bytes(b[at - 4:at], "little")
+
+    def skip():  # a length-prefixed string
+        nonlocal at
+        n = u32()
+        at += n
+
+    for _ in range(u32()):  # file metadata: name, type, value
+        for _ in range(3):
+            skip()
+    end = 0
+    for _ in range(u32()):  # grid descriptors: name, type, instance parent, 3 offsets
+        for _ in range(3):
+            skip()
+        end = int.from_bytes(b[at + 16:at + 24], "little")
+        at = end
+    return b[:end].replace(b"cagebake.table", b"cagebake.tabl_")
+
+
 def main():
     binary = sys.argv[1]
     rnd = random.Random(20261212)
@@ -129,6 +156,16 @@ def main():
         write("text.cbw", "this is not a weights file\n")
         write("wrong_magic.cbw", b"XXXXXXXX" + w[8:])
         b = open(bake, "rb").read()
+        # The table section after the grids (docs/formats.md "Table section"): damaged there, a
+        # bind fails on its checksum or footer; the cases below that damage the grids use the
+        # bake without it (an older bake's layout, which is read from its grids).
+        if b[-32:-24] == b"CBKTEND1":
+            start = int.from_bytes(b[-24:-16], "little")
+            tflip = bytearray(b)
+            tflip[start + 4096 + 10] ^= 0x04  # a weight of the first row
+            write("table_bit_flipped.vdb", bytes(tflip))
+            write("table_truncated.vdb", b[:-1])
+            b = strip_table(b)
         write("truncated.vdb", b[: len(b) // 3])
         write("empty.vdb", b"")
         write("garbage.vdb", bytes(rnd.randrange(256) for _ in range(2048)))
