@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstring>
 #include <ostream>
+#include <utility>
 #include <vector>
 
 #include "cagebake/grids/error.h"
@@ -170,16 +171,16 @@ void writeBakeTableSection(std::ostream& os, const BakeSamples& s, std::uint64_t
   os.write(reinterpret_cast<const char*>(tail.data()), std::streamsize(tail.size()));
 }
 
-BakeTableSection readBakeTableSection(const std::string& path, const BakeFileIndex& index, double* checksumSeconds) {
+namespace {
+
+// The footer's section start and length, checked against the file (closes fd on an error).
+std::pair<std::uint64_t, std::uint64_t> readFooter(const std::string& path, const BakeFileIndex& index, int fd) {
   const std::uint64_t fileBytes = index.fileBytes;
   std::uint64_t gridsEnd = 0;
   for (const BakeGridEntry& e : index.grids) gridsEnd = std::max(gridsEnd, e.endOffset);
-  if (fileBytes < gridsEnd + kHeaderBytes + kFooterBytes) damaged(path, "is missing or damaged at the end of the file (cagebake.table is set)");
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw Error(ExitCode::NoInput, path, fmt::format("cannot open: {}", std::strerror(errno)));
   unsigned char footer[kFooterBytes];
-  const bool read = readAt(fd, footer, sizeof footer, fileBytes - kFooterBytes);
-  if (!read || std::memcmp(footer, kFooterMagic, sizeof kFooterMagic) != 0) {
+  if (fileBytes < gridsEnd + kHeaderBytes + kFooterBytes || !readAt(fd, footer, sizeof footer, fileBytes - kFooterBytes) ||
+      std::memcmp(footer, kFooterMagic, sizeof kFooterMagic) != 0) {
     ::close(fd);
     damaged(path, "is missing or damaged at the end of the file (cagebake.table is set)");
   }
@@ -189,6 +190,27 @@ BakeTableSection readBakeTableSection(const std::string& path, const BakeFileInd
     ::close(fd);
     damaged(path, "has a damaged footer (its offsets disagree with the file)");
   }
+  return {start, bytes};
+}
+
+int openForReading(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(ExitCode::NoInput, path, fmt::format("cannot open: {}", std::strerror(errno)));
+  return fd;
+}
+
+}  // namespace
+
+void checkBakeTableFooter(const std::string& path, const BakeFileIndex& index) {
+  const int fd = openForReading(path);
+  readFooter(path, index, fd);
+  ::close(fd);
+}
+
+BakeTableSection readBakeTableSection(const std::string& path, const BakeFileIndex& index, double* checksumSeconds) {
+  const std::uint64_t fileBytes = index.fileBytes;
+  const int fd = openForReading(path);
+  const auto [start, bytes] = readFooter(path, index, fd);
   const std::uint64_t page = std::uint64_t(::sysconf(_SC_PAGESIZE));
   const std::uint64_t mapStart = start / page * page;
   auto mapping = std::make_shared<Mapping>();

@@ -41,4 +41,8 @@ void writeBakeTableSection(std::ostream& os, const BakeSamples& s, std::uint64_t
 // the file cannot be read; *checksumSeconds gets the CRC time summed over threads.
 BakeTableSection readBakeTableSection(const std::string& path, const BakeFileIndex& index, double* checksumSeconds);
 
+// Only the footer (what `cagebake info` checks: a file cut short or extended is refused without
+// reading the section). Throws as readBakeTableSection does for the footer.
+void checkBakeTableFooter(const std::string& path, const BakeFileIndex& index);
+
 }  // namespace cagebake::detail

@@ -748,6 +748,8 @@ BakeFileSummary describeBakeFile(const std::string& path) {
   initializeOpenVdb();
   BakeFileSummary out;
   out.metadata = readBakeMetadata(path);  // strict, before OpenVDB reads anything
+  // A bake cut short (or extended) past its grids is damaged too: its table section's footer.
+  if (out.metadata.tableVersion > 0) detail::checkBakeTableFooter(path, readBakeFileIndex(path));
   try {
     openvdb::io::File file(path);
     file.setCopyMaxBytes(0);
