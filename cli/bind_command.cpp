@@ -36,6 +36,9 @@ struct BindOptions {
 // bind from the 128 bakes of the QMVC models: 4.2 to 4.8 bytes per byte of file, 10.5 for the
 // smallest, 9.7 MB, where the process's fixed ~50 MB dominate).
 constexpr double kBakeBytesPerFileByte = 5.0;
+// A bake with a table section (docs/formats.md): the section is mapped, not decoded (the Ogre's
+// 128 bake, 117 MB: peak 157 MB for the whole bind, 1.34 bytes per byte of file).
+constexpr double kTableBakeBytesPerFileByte = 1.5;
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
 bool isBake(const std::string& path) { return hasExtension(path, "vdb") || hasOpenVdbMagic(path); }
 
@@ -71,7 +74,8 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   PolygonMesh model = readMeshAndWarn(o.common, o.model);
   const std::size_t points = model.points.size(), vertices = meta.cageVertices.size();
   const std::size_t columns = o.maxInfluences > 0 ? std::min<std::size_t>(vertices, std::size_t(o.maxInfluences)) : vertices;
-  const double needed = kBakeBytesPerFileByte * fileBytes(o.cage) + estimateClosedFormBindBytes(points, columns);
+  const double perFileByte = meta.tableVersion > 0 ? kTableBakeBytesPerFileByte : kBakeBytesPerFileByte;
+  const double needed = perFileByte * fileBytes(o.cage) + estimateClosedFormBindBytes(points, columns);
   if (needed > double(memoryLimit))
     throw Error(ExitCode::Resources, o.model,
                 "binding " + std::to_string(points) + " points from a bake of " + formatBytes(fileBytes(o.cage)) +
