@@ -60,7 +60,8 @@ MemoryPlan planMemory(const Cage& cage, const std::string& cageName, const Harmo
     if (o.note) o.note(line);
   };
   const BakeDomain domain = makeBakeDomain(cage, options.resolution, options.margin);
-  const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;  // grids + process
+  // grids + the table section written beside them + process
+  const double fixedBytes = double(estimateBakeGridBytes(cage, domain)) + double(estimateBakeTableBytes(cage, domain)) + kProcessBytes;
   const double withPatch = double(estimateHarmonicBakeBytes(cage, domain, options)) + fixedBytes;
   if (options.refineReentrant && withPatch > limit) {
     note("memory: no refined patch around re-entrant edges (with it the bake would need about " + formatBytes(withPatch) +

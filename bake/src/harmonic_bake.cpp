@@ -50,6 +50,26 @@ int harmonicBlockWidth(const Cage& cage, const HarmonicBakeOptions& options) {
   return harmonic::Mgpcg::kernelWidthAtMost(std::max(1, std::min(options.blockLanes, int(cage.vertexCount()))));
 }
 
+namespace {
+
+// Leaves over the valued region (the cage's volume, plus 1.7 leaves per 8 x 8 voxels of surface
+// for the band: measured 0.64-1.67 on six cages at 32-128), at most every leaf of the box.
+double estimatedValuedLeaves(const Cage& cage, const BakeDomain& domain) {
+  const double h = domain.voxelSize;
+  double boxLeaves = 1.0;
+  for (int k = 0; k < 3; ++k) boxLeaves *= std::ceil(double(domain.dims[std::size_t(k)]) / 8.0);
+  return std::min(boxLeaves, cageVolume(cage) / (h * h * h * 512.0) + 1.7 * cageArea(cage) / (h * h * 64.0));
+}
+
+}  // namespace
+
+std::size_t estimateBakeTableBytes(const Cage& cage, const BakeDomain& domain) {
+  // While the table section is written (writeBakeTable): every weight grid's active values
+  // copied out, and the table's rows x V floats, each at most 512 floats per valued leaf and
+  // vertex.
+  return std::size_t(2.0 * estimatedValuedLeaves(cage, domain) * 512.0 * 4.0 * double(cage.vertexCount()));
+}
+
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain) {
   // Per grid (one per cage vertex, and cage.sdf): OpenVDB leaves (8^3 floats and masks, ~2.2 KB)
   // over the valued region (the cage's volume, plus 1.7 leaves per 8 x 8 voxels of surface for
@@ -122,7 +142,8 @@ int widestBlockWithin(const Cage& cage, const BakeDomain& domain, HarmonicBakeOp
 int highestResolutionWithin(const Cage& cage, const HarmonicBakeOptions& options, double limitBytes) {
   auto fits = [&](int resolution) {
     const BakeDomain domain = makeBakeDomain(cage, resolution, options.margin);
-    return widestBlockWithin(cage, domain, options, double(estimateBakeGridBytes(cage, domain)), limitBytes) > 0;
+    return widestBlockWithin(cage, domain, options,
+                             double(estimateBakeGridBytes(cage, domain) + estimateBakeTableBytes(cage, domain)), limitBytes) > 0;
   };
   int lo = kMinResolution, hi = std::max(options.resolution, kMinResolution);
   if (!fits(lo)) return 0;

@@ -90,6 +90,9 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
 // Bytes of the output grids (OpenVDB), one per vertex plus cage.sdf: leaves over the cage's
 // volume and surface band, and the internal nodes every grid allocates (see the definition).
 std::size_t estimateBakeGridBytes(const Cage& cage, const BakeDomain& domain);
+// Bytes of writing the table section beside those grids (bake_writer.h writeTable): the grids'
+// values copied out and the dense table, 2 x 2 KB per valued leaf and cage vertex.
+std::size_t estimateBakeTableBytes(const Cage& cage, const BakeDomain& domain);
 
 // Vertices solved together when memory allows: options.blockLanes capped at the vertex count,
 // rounded down to a width with a compiled solver kernel (1, 4, 8, 16, 32, 64), so that only the
