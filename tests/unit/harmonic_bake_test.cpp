@@ -614,7 +614,8 @@ TEST(HarmonicBake, HighestResolutionWithinIsTheLastThatFits) {
     const BakeDomain d = makeBakeDomain(cage, resolution, o.margin);
     HarmonicBakeOptions w = o;
     w.blockLanes = 1;
-    return double(estimateHarmonicBakeBytes(cage, d, w)) + double(estimateBakeGridBytes(cage, d));
+    return double(estimateHarmonicBakeBytes(cage, d, w)) + double(estimateBakeGridBytes(cage, d)) +
+           double(estimateBakeTableBytes(cage, d));  // the table section written beside the grids
   };
   const double limit = least(150);
   const int r = highestResolutionWithin(cage, o, limit);
