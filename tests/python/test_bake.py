@@ -86,13 +86,14 @@ class Bake(unittest.TestCase):
             cagebake.bake(self.vertices, self.triangles, out, resolution=28, tolerance=1e-7, prune=1e-6,
                           edge_refinement=False, threads=threads)
             self.assertTrue(filecmp.cmp(out, cli_out, shallow=False), "threads=%d differs from the CLI" % threads)
-        # Under a memory limit that narrows the blocks (recorded in the solver statistics) too.
+        # Under a memory limit that narrows the blocks (recorded in the solver statistics) too
+        # (61M: 4 vertices at a time, with the table section's bytes in the estimate).
         narrow_cli = self.path("cli_narrow.vdb")
         r = run("bake", BAR_CAGE, "-o", narrow_cli, "--resolution", 28, "--tolerance", "1e-7", "--prune", "1e-6",
-                "--no-edge-refinement", "--max-memory", "59M")
+                "--no-edge-refinement", "--max-memory", "61M")
         narrow = self.path("py_narrow.vdb")
         summary = cagebake.bake(self.vertices, self.triangles, narrow, resolution=28, tolerance=1e-7, prune=1e-6,
-                                edge_refinement=False, max_memory="59M")
+                                edge_refinement=False, max_memory="61M")
         self.assertTrue(filecmp.cmp(narrow, narrow_cli, shallow=False))
         self.assertEqual([n for n in summary["notes"]], [l for l in r.stdout.splitlines() if l.startswith("memory:")])
 
@@ -101,7 +102,7 @@ class Bake(unittest.TestCase):
         out = self.path("progress.vdb")
         # 59 MiB: blocks of 4 of the 16 cage vertices (the memory plan; "memory:" note).
         summary = cagebake.bake(self.vertices, self.triangles, out, resolution=28, edge_refinement=False,
-                                max_memory="59M", progress=lambda done, total: calls.append((done, total)))
+                                max_memory="61M", progress=lambda done, total: calls.append((done, total)))
         self.assertTrue(os.path.exists(out))
         self.assertEqual(summary["block_lanes"], 4)
         total = len(self.vertices)
