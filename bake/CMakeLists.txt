@@ -51,7 +51,8 @@ endif()
 add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp src/bake_pipeline.cpp src/adaptive_bake.cpp
   src/partial_bake.cpp src/merge_bake.cpp)  # the last two: farm bakes (docs/farm.md)
 cagebake_public_includes(cagebake_bake_vdb ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(cagebake_bake_vdb PUBLIC cagebake_bake cagebake_bake_file PRIVATE nlohmann_json::nlohmann_json fmt::fmt
+  cagebake_runtime)  # the table section is the runtime's table, built by its own code (writeBakeTable)
 
 # Installed as cagebake::bake and cagebake::bake_vdb (one header tree).
 cagebake_install_library(cagebake_bake bake HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)

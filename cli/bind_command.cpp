@@ -1,5 +1,6 @@
 // cagebake bind CAGE MODEL -o WEIGHTS --method mvc|green [--outside extend|error]
 // cagebake bind BAKE.vdb MODEL -o WEIGHTS [--outside error|nearest|mvc] [--max-influences K]
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -35,8 +36,19 @@ struct BindOptions {
 // bind from the 128 bakes of the QMVC models: 4.2 to 4.8 bytes per byte of file, 10.5 for the
 // smallest, 9.7 MB, where the process's fixed ~50 MB dominate).
 constexpr double kBakeBytesPerFileByte = 5.0;
+// A bake with a table section (docs/formats.md): the section is mapped, not decoded (the Ogre's
+// 128 bake, 117 MB: peak 157 MB for the whole bind, 1.34 bytes per byte of file).
+constexpr double kTableBakeBytesPerFileByte = 1.5;
 // A harmonic bake: a name ending in .vdb, or a file that starts with the OpenVDB magic.
 bool isBake(const std::string& path) { return hasExtension(path, "vdb") || hasOpenVdbMagic(path); }
+
+// User + system seconds of the whole process so far (all threads): the open's CPU cost, which
+// another process's load on the machine disturbs far less than its wall time.
+double processCpuSeconds() {
+  struct rusage u {};
+  ::getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 double fileBytes(const std::string& path) {
   struct stat st {};
@@ -62,7 +74,8 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   PolygonMesh model = readMeshAndWarn(o.common, o.model);
   const std::size_t points = model.points.size(), vertices = meta.cageVertices.size();
   const std::size_t columns = o.maxInfluences > 0 ? std::min<std::size_t>(vertices, std::size_t(o.maxInfluences)) : vertices;
-  const double needed = kBakeBytesPerFileByte * fileBytes(o.cage) + estimateClosedFormBindBytes(points, columns);
+  const double perFileByte = meta.tableVersion > 0 ? kTableBakeBytesPerFileByte : kBakeBytesPerFileByte;
+  const double needed = perFileByte * fileBytes(o.cage) + estimateClosedFormBindBytes(points, columns);
   if (needed > double(memoryLimit))
     throw Error(ExitCode::Resources, o.model,
                 "binding " + std::to_string(points) + " points from a bake of " + formatBytes(fileBytes(o.cage)) +
@@ -70,8 +83,9 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                 "raise --max-memory or bind the model in parts");
 
   Stopwatch openClock;
+  const double openCpuStart = processCpuSeconds();
   const HarmonicBakeFile bake = HarmonicBakeFile::open(o.cage);
-  const double openSeconds = openClock.seconds();
+  const double openSeconds = openClock.seconds(), openCpuSeconds = processCpuSeconds() - openCpuStart;
 
   HarmonicBindOptions options;
   options.outside = outside == "error" ? OutsidePolicy::Error : outside == "mvc" ? OutsidePolicy::Defer : OutsidePolicy::Nearest;
@@ -140,10 +154,12 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
                        {"min_weight", checks.minWeight},
                        {"max_weight", checks.maxWeight},
                        {"bake_valued_samples", bake.stats().valuedSamples},
+                       {"bake_table", bake.stats().table},
                        {"seconds_open", openSeconds},
                        {"seconds_open_read", bake.stats().secondsRead},
                        {"seconds_open_table", bake.stats().secondsTable},
                        {"seconds_open_checksums_cpu", bake.stats().secondsChecksum},
+                       {"seconds_open_cpu", openCpuSeconds},
                        {"seconds", bindSeconds},
                        {"seconds_total", clock.seconds()}});
   return 0;

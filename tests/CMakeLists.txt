@@ -208,3 +208,6 @@ add_test(NAME farm_dask_cluster COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_
 set_tests_properties(farm_dask_cluster PROPERTIES
   ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;CAGEBAKE_DATA=${PROJECT_SOURCE_DIR}/../shared/data;PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
   LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+# The bake's table section (runtime/src/bake_table.cpp): the test re-seals damaged sections with zlib's CRC-32.
+target_sources(cagebake_unit_tests PRIVATE unit/runtime_bake_table_test.cpp)
+target_link_libraries(cagebake_unit_tests PRIVATE ZLIB::ZLIB)

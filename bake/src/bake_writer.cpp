@@ -11,6 +11,7 @@
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/runtime/harmonic_bake_file_vdb.h"
 
 namespace cagebake {
 namespace {
@@ -167,7 +168,12 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   meta.statsJson = solverStatsJson(bake, result.signFixes);
   if (options.partial) fillPartialMetadata(meta, bake, result.signFixes, {vFirst, vLast}, options.partBake, partChecks);
   t0 = std::chrono::steady_clock::now();
-  writeBakeFile(output, meta, grids);
+  if (options.writeTable && !options.partial) {  // a part's table would be partial: the merge writes it
+    meta.tableVersion = kBakeTableVersion;
+    writeBakeFile(output, meta, grids, [&](std::ostream& os) { writeBakeTable(os, meta, grids); });
+  } else {
+    writeBakeFile(output, meta, grids);
+  }
   result.secondsWrite = secondsSince(t0);
   return result;
 }

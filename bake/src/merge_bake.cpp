@@ -18,6 +18,7 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/runtime/harmonic_bake_file_vdb.h"
 
 namespace cagebake {
 namespace {
@@ -301,7 +302,9 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, fixes);
   const auto tw = std::chrono::steady_clock::now();
-  writeBakeFile(output, meta, grids);
+  // As the whole bake's writer (bake_writer.cpp): the table section follows the grids.
+  meta.tableVersion = kBakeTableVersion;
+  writeBakeFile(output, meta, grids, [&](std::ostream& os) { writeBakeTable(os, meta, grids); });
   result.secondsWrite = secondsSince(tw);
   result.metadata = std::move(meta);
   return result;

@@ -22,6 +22,10 @@ struct BakeWriteOptions {
   // accuracy check (the merge makes it), cage.sdf only with vertex 0, cagebake.part_* metadata.
   bool partial = false;
   std::string partBake;  // partBakeIdentity(...)
+  // Append the table section (docs/formats.md "Table section"): bind maps the opened bake's
+  // sample table from it instead of decoding the weight grids; the file grows by rows x V x 4
+  // bytes (the Ogre at 128: 51 -> 116 MB).
+  bool writeTable = true;
 };
 
 struct BakeWriteResult {

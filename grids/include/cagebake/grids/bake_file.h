@@ -56,7 +56,13 @@ struct BakeMetadata {
   std::int64_t partFirst = 0, partLast = -1;
   std::string partBake;    // cagebake.part_bake: the whole bake's identity (canonical JSON)
   std::string partChecks;  // cagebake.part_checks: the blocks' check sums (binary, partial_bake.h)
+  // cagebake.table (optional): 1 when the file ends with the table section, the opened bake's
+  // sample table as raw, block-checksummed arrays that bind reads instead of decoding the weight
+  // grids (docs/formats.md "Table section"); 0 (absent) in older files and version-2 bakes.
+  int tableVersion = 0;
 };
+
+constexpr int kBakeTableVersion = 1;  // the table section this build writes and reads
 
 // "w.<index>", the index zero-padded to the width of the largest index (vertexCount - 1).
 std::string weightGridName(std::size_t vertex, std::size_t vertexCount);
