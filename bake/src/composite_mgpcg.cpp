@@ -29,17 +29,11 @@ using composite::CsrView;
 
 namespace {
 
-constexpr int compiledWidth(int lanes) { return lanes <= 1 ? 1 : lanes <= 4 ? 4 : lanes <= 8 ? 8 : 16; }
+constexpr int compiledWidth(int lanes) { return multigrid::compiledWidthOf<1, 4, 8, 16>(lanes); }
 
 template <class F>
 void dispatchLanes(int lanes, F&& f) {
-  switch (lanes) {
-    case 1: f(std::integral_constant<int, 1>{}); break;
-    case 4: f(std::integral_constant<int, 4>{}); break;
-    case 8: f(std::integral_constant<int, 8>{}); break;
-    case 16: f(std::integral_constant<int, 16>{}); break;
-    default: throw std::logic_error("CompositeMgpcg: no kernel for " + std::to_string(lanes) + " lanes");
-  }
+  multigrid::dispatchWidth<1, 4, 8, 16>("CompositeMgpcg", lanes, std::forward<F>(f));
 }
 
 composite::SmootherKind kindOf(CompositeSmoother s) {
@@ -111,15 +105,6 @@ void colourRows(const CsrMatrix& A, std::vector<std::int32_t>& colourStart, std:
   rows.resize(std::size_t(n));
   std::vector<std::int32_t> next(colourStart.begin(), colourStart.end() - 1);
   for (std::int32_t i = 0; i < n; ++i) rows[std::size_t(next[std::size_t(colour[std::size_t(i)])]++)] = i;
-}
-
-// Rows of `from` lanes copied into rows of `to` lanes (the first min of the two; zeros after).
-void copyRows(const double* src, std::size_t from, double* dst, std::size_t to, std::size_t n) {
-  const std::size_t m = std::min(from, to);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::copy(src + i * from, src + i * from + m, dst + i * to);
-    std::fill(dst + i * to + m, dst + (i + 1) * to, 0.0);
-  }
 }
 
 std::size_t vectorsBytes(const std::vector<std::int64_t>& n, std::size_t L, std::size_t realSize) {
@@ -442,7 +427,7 @@ void CompositeMgpcg::applyPreconditioner(const double* r, double* z, Workspace& 
   std::vector<double> padded;
   if (L != P) {
     padded.resize(n * P);
-    copyRows(r, L, padded.data(), P, n);
+    multigrid::copyLaneRows(r, L, padded.data(), P, n);
     r = padded.data();
   }
   auto run = [&](const auto& h, auto& buf) {
@@ -464,22 +449,12 @@ SolveReport CompositeMgpcg::solve(const double* b, double* x, int lanes, const S
 
 SolveReport CompositeMgpcg::solve(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
   checkWorkspace(ws);
-  if (ws.requested == ws.lanes) return solveCompiled(b, x, ws, control);
-  const std::size_t n = std::size_t(hierarchy_.matrix.rows), L = std::size_t(ws.requested), P = std::size_t(ws.lanes);
-  std::vector<double> bp(n * P), xp(n * P, 0.0);
-  copyRows(b, L, bp.data(), P, n);
-  if (control.initialGuess) copyRows(x, L, xp.data(), P, n);
-  SolveReport report = solveCompiled(bp.data(), xp.data(), ws, control);
-  copyRows(xp.data(), P, x, L, n);
-  report.lanes.resize(L);
-  return report;
+  return multigrid::solvePadded(std::size_t(hierarchy_.matrix.rows), ws.lanes, ws.requested, b, x, control,
+                                [&](const double* bc, double* xc) { return solveCompiled(bc, xc, ws, control); });
 }
 
 SolveReport CompositeMgpcg::solveCompiled(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
-  multigrid::PcgSettings settings;
-  settings.tolerance = options_.tolerance * control.toleranceScale;
-  settings.diagonalScaled = options_.norm == StoppingNorm::DiagonalScaled;
-  settings.maxIterations = options_.maxIterations;
+  const multigrid::PcgSettings settings = multigrid::pcgSettings(options_, control);
   SolveReport report;
   auto run = [&](const auto& h, auto& buf) {
     const composite::CsrOperator A(h.A0, h.diag0.data());

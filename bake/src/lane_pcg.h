@@ -28,6 +28,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -40,6 +42,60 @@ struct PcgSettings {
   bool diagonalScaled = true;   // StoppingNorm::DiagonalScaled (else Plain)
   int maxIterations = 200;
 };
+
+// Lane widths with compiled kernels (Widths ascending): the smallest of them >= lanes (the
+// largest above them all), and f(std::integral_constant<int, W>) for the one equal to lanes
+// (std::logic_error naming `solver` for another).
+template <int... Widths>
+constexpr int compiledWidthOf(int lanes) {
+  constexpr int widths[] = {Widths...};
+  for (int w : widths)
+    if (lanes <= w) return w;
+  return widths[sizeof...(Widths) - 1];
+}
+template <int... Widths, class F>
+void dispatchWidth(const char* solver, int lanes, F&& f) {
+  const bool found = ((lanes == Widths ? (f(std::integral_constant<int, Widths>{}), true) : false) || ...);
+  if (!found) throw std::logic_error(std::string(solver) + ": no kernel for " + std::to_string(lanes) + " lanes");
+}
+
+// The stopping test of a solver's options (tolerance, norm, maxIterations: MgpcgOptions and
+// CompositeMgpcgOptions) for one solve's control.
+template <class Options>
+PcgSettings pcgSettings(const Options& options, const SolveControl& control) {
+  PcgSettings s;
+  s.tolerance = options.tolerance * control.toleranceScale;
+  s.diagonalScaled = options.norm == StoppingNorm::DiagonalScaled;
+  s.maxIterations = options.maxIterations;
+  return s;
+}
+
+// Rows of `from` lanes copied into rows of `to` lanes (the first min of the two; zeros after).
+inline void copyLaneRows(const double* src, std::size_t from, double* dst, std::size_t to, std::size_t n) {
+  const std::size_t m = std::min(from, to);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::copy(src + i * from, src + i * from + m, dst + i * to);
+    std::fill(dst + i * to + m, dst + (i + 1) * to, 0.0);
+  }
+}
+
+// Solves `lanes` right-hand sides b, x (n x lanes) with solveCompiled(b, x) -> SolveReport,
+// which runs at the compiled `width` >= lanes. Another width runs zero-padded to it: the
+// padding lanes have b = 0, so they take no iterations and leave the others' arithmetic alone;
+// the report keeps the first `lanes` lanes.
+template <class SolveCompiled>
+SolveReport solvePadded(std::size_t n, int width, int lanes, const double* b, double* x, const SolveControl& control,
+                        SolveCompiled&& solveCompiled) {
+  if (lanes == width) return solveCompiled(b, x);
+  const std::size_t L = std::size_t(lanes), P = std::size_t(width);
+  std::vector<double> bp(n * P), xp(n * P, 0.0);
+  copyLaneRows(b, L, bp.data(), P, n);
+  if (control.initialGuess) copyLaneRows(x, L, xp.data(), P, n);
+  SolveReport report = solveCompiled(bp.data(), xp.data());
+  copyLaneRows(xp.data(), P, x, L, n);
+  report.lanes.resize(L);
+  return report;
+}
 
 // CG's vectors (n x lanes, double) and per-lane scalars.
 struct PcgBuffers {

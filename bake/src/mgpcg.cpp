@@ -29,20 +29,10 @@ constexpr int kMaxLanes = 64;
 // Calls f(std::integral_constant<int, L>) for the compiled lane widths (1, 4, 8, 16, 32, 64:
 // vector kernels, lane_vector.h); compiledWidth: the smallest of them >= lanes. Workspaces are
 // always of a compiled width (other widths are zero-padded to one, see Mgpcg::solve).
-constexpr int compiledWidth(int lanes) {
-  return lanes <= 1 ? 1 : lanes <= 4 ? 4 : lanes <= 8 ? 8 : lanes <= 16 ? 16 : lanes <= 32 ? 32 : 64;
-}
+constexpr int compiledWidth(int lanes) { return multigrid::compiledWidthOf<1, 4, 8, 16, 32, 64>(lanes); }
 template <class F>
 void dispatchLanes(int lanes, F&& f) {
-  switch (lanes) {
-    case 1: f(std::integral_constant<int, 1>{}); break;
-    case 4: f(std::integral_constant<int, 4>{}); break;
-    case 8: f(std::integral_constant<int, 8>{}); break;
-    case 16: f(std::integral_constant<int, 16>{}); break;
-    case 32: f(std::integral_constant<int, 32>{}); break;
-    case 64: f(std::integral_constant<int, 64>{}); break;
-    default: throw std::logic_error("Mgpcg: no kernel for " + std::to_string(lanes) + " lanes");
-  }
+  multigrid::dispatchWidth<1, 4, 8, 16, 32, 64>("Mgpcg", lanes, std::forward<F>(f));
 }
 
 // Calls f(lane width constant, V-cycle preconditioner) for the workspace's width and the
@@ -61,15 +51,6 @@ void withVcycle(const multigrid::MultigridHierarchy& h, const multigrid::Coarses
       f(lc, multigrid::Vcycle<L, multigrid::DampedJacobiSmoother>(h, coarsest, smoother, buffers));
     }
   });
-}
-
-// Rows of `from` lanes copied into rows of `to` lanes (the first min of the two; zeros after).
-void copyRows(const double* src, std::size_t from, double* dst, std::size_t to, std::size_t n) {
-  const std::size_t m = std::min(from, to);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::copy(src + i * from, src + i * from + m, dst + i * to);
-    std::fill(dst + i * to + m, dst + (i + 1) * to, 0.0);
-  }
 }
 
 // Refuses options outside their documented ranges (std::invalid_argument); returns them with
@@ -188,7 +169,7 @@ void Mgpcg::applyPreconditioner(const double* r, double* z, Workspace& ws) const
   std::vector<double> padded;
   if (L != P) {
     padded.resize(n * P);
-    copyRows(r, L, padded.data(), P, n);
+    multigrid::copyLaneRows(r, L, padded.data(), P, n);
     r = padded.data();
   }
   withVcycle(*hierarchy_, *coarsest_, options_, ws.lanes, ws.vcycle, [&](auto, const auto& vcycle) {
@@ -205,24 +186,13 @@ SolveReport Mgpcg::solve(const double* b, double* x, int lanes, const SolveContr
 
 SolveReport Mgpcg::solve(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
   checkWorkspace(ws);
-  if (ws.requested == ws.lanes) return solveCompiled(b, x, ws, control);
-  // A width without a kernel runs zero-padded to the next compiled one: the padding lanes have
-  // b = 0, so they take no iterations and leave the others' arithmetic alone.
-  const std::size_t n = std::size_t(hierarchy_->finest().n), L = std::size_t(ws.requested), P = std::size_t(ws.lanes);
-  std::vector<double> bp(n * P), xp(n * P, 0.0);
-  copyRows(b, L, bp.data(), P, n);
-  if (control.initialGuess) copyRows(x, L, xp.data(), P, n);
-  SolveReport report = solveCompiled(bp.data(), xp.data(), ws, control);
-  copyRows(xp.data(), P, x, L, n);
-  report.lanes.resize(L);
-  return report;
+  // A width without a kernel runs zero-padded to the next compiled one (lane_pcg.h solvePadded).
+  return multigrid::solvePadded(std::size_t(hierarchy_->finest().n), ws.lanes, ws.requested, b, x, control,
+                                [&](const double* bc, double* xc) { return solveCompiled(bc, xc, ws, control); });
 }
 
 SolveReport Mgpcg::solveCompiled(const double* b, double* x, Workspace& ws, const SolveControl& control) const {
-  multigrid::PcgSettings settings;
-  settings.tolerance = options_.tolerance * control.toleranceScale;
-  settings.diagonalScaled = options_.norm == StoppingNorm::DiagonalScaled;
-  settings.maxIterations = options_.maxIterations;
+  const multigrid::PcgSettings settings = multigrid::pcgSettings(options_, control);
   const multigrid::LevelOperator A(hierarchy_->finest());
   SolveReport report;
   withVcycle(*hierarchy_, *coarsest_, options_, ws.lanes, ws.vcycle, [&](auto lc, const auto& vcycle) {
