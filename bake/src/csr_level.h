@@ -110,42 +110,30 @@ inline void csrRow(const CsrView<T>& M, const T* x, std::int32_t i, Lanes<L, T>&
 // out = b - M x.
 template <int L, class T>
 void csrResidual(const CsrView<T>& M, const T* x, const T* b, T* out) {
-  forCells(M.rows, [&](std::int32_t i0, std::int32_t i1) {
-    Lanes<L, T> ax, bi;
-    for (std::int32_t i = i0; i < i1; ++i) {
-      csrRow<L>(M, x, i, ax);
-      const std::size_t o = std::size_t(i) * L;
-      detail::loadLanes(bi, b + o);
-      detail::storeLanes(out + o, Lanes<L, T>(bi - ax));
-    }
-  });
+  multigrid::forRowProducts<L, T>(
+      M.rows, [&](std::int32_t i, Lanes<L, T>& ax) { csrRow<L>(M, x, i, ax); },
+      [&](std::size_t o, const Lanes<L, T>& ax) { multigrid::storeResidual<L>(b, out, o, ax); });
 }
 
 // y = M x (the restriction, with M = R).
 template <int L, class T>
 void csrMultiply(const CsrView<T>& M, const T* x, T* y) {
-  forCells(M.rows, [&](std::int32_t i0, std::int32_t i1) {
-    Lanes<L, T> yi;
-    for (std::int32_t i = i0; i < i1; ++i) {
-      csrRow<L>(M, x, i, yi);
-      detail::storeLanes(y + std::size_t(i) * L, yi);
-    }
-  });
+  multigrid::forRowProducts<L, T>(
+      M.rows, [&](std::int32_t i, Lanes<L, T>& yi) { csrRow<L>(M, x, i, yi); },
+      [&](std::size_t o, const Lanes<L, T>& yi) { detail::storeLanes(y + o, yi); });
 }
 
 // y += M x (the prolonged correction, with M = P).
 template <int L, class T>
 void csrMultiplyAdd(const CsrView<T>& M, const T* x, T* y) {
-  forCells(M.rows, [&](std::int32_t i0, std::int32_t i1) {
-    Lanes<L, T> mi, yi;
-    for (std::int32_t i = i0; i < i1; ++i) {
-      csrRow<L>(M, x, i, mi);
-      const std::size_t o = std::size_t(i) * L;
-      detail::loadLanes(yi, y + o);
-      yi += mi;
-      detail::storeLanes(y + o, yi);
-    }
-  });
+  multigrid::forRowProducts<L, T>(
+      M.rows, [&](std::int32_t i, Lanes<L, T>& mi) { csrRow<L>(M, x, i, mi); },
+      [&](std::size_t o, const Lanes<L, T>& mi) {
+        Lanes<L, T> yi;
+        detail::loadLanes(yi, y + o);
+        yi += mi;
+        detail::storeLanes(y + o, yi);
+      });
 }
 
 // The composite operator A_0 in double, as lane_pcg.h's Operator.

@@ -9,6 +9,7 @@
 #pragma once
 
 #include "csr_level.h"
+#include "parallel_buffer.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -36,13 +37,7 @@ struct SmootherVectors {
 // fine level's n x L floats once; not measured separately: below this machine's noise).
 template <class Real>
 void zeroFill(Real* x, std::size_t m) {
-  constexpr std::size_t kChunk = std::size_t(1) << 15;
-  if (m <= kChunk) {
-    std::fill(x, x + m, Real(0));
-    return;
-  }
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, kChunk),
-                    [&](const tbb::blocked_range<std::size_t>& r) { std::fill(x + r.begin(), x + r.end(), Real(0)); });
+  detail::parallelFill(x, m, Real(0), std::size_t(1) << 15);
 }
 
 // out = x + w D^-1 (b - A x) (x == nullptr: x = 0, out = w D^-1 b).

@@ -41,6 +41,27 @@ void forCells(std::int32_t n, F&& f) {
                     [&](const tbb::blocked_range<std::int32_t>& r) { f(r.begin(), r.end()); });
 }
 
+// For every row i of [0, n), in forCells chunks: row(i, v) writes the row's product (A x)_i
+// into v, then emit(o, v) uses it at the row's offset o = i * L (residual, product, update).
+template <int L, class T, class Row, class Emit>
+void forRowProducts(std::int32_t n, Row&& row, Emit&& emit) {
+  forCells(n, [&](std::int32_t i0, std::int32_t i1) {
+    Lanes<L, T> v;
+    for (std::int32_t i = i0; i < i1; ++i) {
+      row(i, v);
+      emit(std::size_t(i) * L, v);
+    }
+  });
+}
+
+// out = b - v at offset o (one row of a residual; emit of forRowProducts).
+template <int L, class T>
+inline void storeResidual(const T* b, T* out, std::size_t o, const Lanes<L, T>& v) {
+  Lanes<L, T> bi;
+  detail::loadLanes(bi, b + o);
+  detail::storeLanes(out + o, Lanes<L, T>(bi - v));
+}
+
 struct MultigridLevel {
   std::int32_t n = 0;
   std::int32_t dims[3] = {0, 0, 0};
@@ -100,15 +121,9 @@ inline void applyRow(const MultigridLevel& lv, const T* x, std::int32_t i, Lanes
 // V-cycle's.
 template <int L, class T>
 void residual(const MultigridLevel& lv, const T* x, const T* b, T* out) {
-  forCells(lv.n, [&](std::int32_t i0, std::int32_t i1) {
-    Lanes<L, T> ax, bi;
-    for (std::int32_t i = i0; i < i1; ++i) {
-      applyRow<L>(lv, x, i, ax);
-      const std::size_t o = std::size_t(i) * L;
-      detail::loadLanes(bi, b + o);
-      detail::storeLanes(out + o, Lanes<L, T>(bi - ax));
-    }
-  });
+  forRowProducts<L, T>(
+      lv.n, [&](std::int32_t i, Lanes<L, T>& ax) { applyRow<L>(lv, x, i, ax); },
+      [&](std::size_t o, const Lanes<L, T>& ax) { storeResidual<L>(b, out, o, ax); });
 }
 
 // A level as the operator of lane_pcg.h (in double): the interface a composite-grid operator

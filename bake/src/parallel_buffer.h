@@ -43,20 +43,24 @@ struct DefaultInitAllocator {
 template <class T>
 using Buffer = std::vector<T, DefaultInitAllocator<T>>;
 
+// data[0, n) = value in parallel chunks of `chunk` elements (serially up to one chunk).
+template <class T>
+void parallelFill(T* data, std::size_t n, T value, std::size_t chunk = std::size_t(1) << 16) {
+  if (n <= chunk) {
+    std::fill(data, data + n, value);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, chunk),
+                    [&](const tbb::blocked_range<std::size_t>& r) { std::fill(data + r.begin(), data + r.end(), value); });
+}
+
 // v = n copies of value, written in parallel chunks (each page first touched by one thread).
 template <class T>
 void parallelAssign(Buffer<T>& v, std::size_t n, T value) {
   static_assert(std::is_trivially_copyable_v<T>, "parallelAssign is for flat numeric buffers");
   v.clear();
   v.resize(n);
-  constexpr std::size_t kChunk = std::size_t(1) << 16;  // elements; small buffers stay serial
-  if (n <= kChunk) {
-    std::fill(v.begin(), v.end(), value);
-    return;
-  }
-  T* data = v.data();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kChunk),
-                    [&](const tbb::blocked_range<std::size_t>& r) { std::fill(data + r.begin(), data + r.end(), value); });
+  parallelFill(v.data(), n, value);
 }
 
 }  // namespace cagebake::detail
