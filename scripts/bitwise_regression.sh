@@ -7,6 +7,8 @@
 # 64, the re-entrant and thin ones (L prism, U prism, comb) also at 128, and a box and a plate
 # thinner than half a voxel at 64, then cmp's every pair
 # and every thread count against the first. Prints one line per file; exits 1 if any differs.
+# CAGEBAKE_BITWISE_LEVELS=L adds the four qmvc cages at 64 baked adaptively (--levels L), for
+# refactors of the composite solver.
 set -euo pipefail
 if [ $# -lt 3 ]; then
   echo "usage: $0 BASE_CAGEBAKE NEW_CAGEBAKE OUT_DIR [THREADS...]" >&2
@@ -40,10 +42,15 @@ for c in Ogre ManHead SpikyBox WireSphere; do cases+=("${c}_64 $data/${c}_Cage.o
 cases+=("Ogre_128 $data/Ogre_Cage.obj 128")
 for c in tetrahedron octahedron l_prism u_prism thin_comb icosphere thin_box thin_plate; do cases+=("${c}_64 $out/synthetic/${c}_cage.obj 64"); done
 for c in l_prism u_prism thin_comb; do cases+=("${c}_128 $out/synthetic/${c}_cage.obj 128"); done
+if [ -n "${CAGEBAKE_BITWISE_LEVELS:-}" ]; then
+  for c in Ogre ManHead SpikyBox WireSphere; do
+    cases+=("${c}_64_levels$CAGEBAKE_BITWISE_LEVELS $data/${c}_Cage.obj 64 --levels $CAGEBAKE_BITWISE_LEVELS")
+  done
+fi
 
 fail=0
 for entry in "${cases[@]}"; do
-  read -r name cage res <<<"$entry"
+  read -r name cage res extra <<<"$entry"
   first=""
   for t in "${threads[@]}"; do
     for side in base new; do
@@ -51,7 +58,7 @@ for entry in "${cases[@]}"; do
       [ "$side" = new ] && bin="$new"
       f="$out/${name}_t${t}_${side}.vdb"
       start=$(date +%s.%N)
-      if ! "$bin" bake "$cage" -o "$f" --resolution "$res" --threads "$t" --quiet >"$out/${name}_t${t}_${side}.log" 2>&1; then
+      if ! "$bin" bake "$cage" -o "$f" --resolution "$res" --threads "$t" --quiet ${extra:-} >"$out/${name}_t${t}_${side}.log" 2>&1; then
         echo "FAIL bake $side $name threads $t (see $out/${name}_t${t}_${side}.log)"
         fail=1
         continue

@@ -31,13 +31,15 @@ struct SmootherSchedule {
   int boundarySweeps = 0;
 };
 
-// Full damped-Jacobi sweep: out = x + w D^-1 (b - A x).
+// out_i = x_i + w_i (b - A x)_i on the given cells (cells == nullptr: cells 0..count-1). With
+// out == x it runs in place: Gauss-Seidel on one colour (colourSweep); else damped Jacobi.
 template <int L>
-void jacobiSweep(const MultigridLevel& lv, const VReal* b, const VReal* x, VReal* out) {
+void relaxCells(const MultigridLevel& lv, const VReal* b, const std::int32_t* cells, std::int32_t count, const VReal* x, VReal* out) {
   using V = Lanes<L, VReal>;
-  forCells(lv.n, [&](std::int32_t i0, std::int32_t i1) {
+  forCells(count, [&](std::int32_t k0, std::int32_t k1) {
     V ax, xi, bi;
-    for (std::int32_t i = i0; i < i1; ++i) {
+    for (std::int32_t k = k0; k < k1; ++k) {
+      const std::int32_t i = cells ? cells[k] : k;
       applyRow<L>(lv, x, i, ax);
       const VReal w = lv.wInvDiag[i];
       const std::size_t o = std::size_t(i) * L;
@@ -47,6 +49,12 @@ void jacobiSweep(const MultigridLevel& lv, const VReal* b, const VReal* x, VReal
       detail::storeLanes(out + o, xi);
     }
   });
+}
+
+// Full damped-Jacobi sweep: out = x + w D^-1 (b - A x).
+template <int L>
+void jacobiSweep(const MultigridLevel& lv, const VReal* b, const VReal* x, VReal* out) {
+  relaxCells<L>(lv, b, nullptr, lv.n, x, out);
 }
 
 // Damped Jacobi over the boundary cells only (the corrections staged in tmp, then added).
@@ -80,20 +88,7 @@ void boundaryJacobiSweep(const MultigridLevel& lv, const VReal* b, VReal* x, VRe
 // other colour.
 template <int L>
 void colourSweep(const MultigridLevel& lv, const VReal* b, const std::vector<std::int32_t>& cells, VReal* x) {
-  using V = Lanes<L, VReal>;
-  forCells(static_cast<std::int32_t>(cells.size()), [&](std::int32_t k0, std::int32_t k1) {
-    V ax, xi, bi;
-    for (std::int32_t k = k0; k < k1; ++k) {
-      const std::int32_t i = cells[std::size_t(k)];
-      applyRow<L>(lv, x, i, ax);
-      const VReal w = lv.wInvDiag[i];
-      const std::size_t o = std::size_t(i) * L;
-      detail::loadLanes(xi, x + o);
-      detail::loadLanes(bi, b + o);
-      xi += w * (bi - ax);
-      detail::storeLanes(x + o, xi);
-    }
-  });
+  relaxCells<L>(lv, b, cells.data(), static_cast<std::int32_t>(cells.size()), x, x);
 }
 
 // x = w D^-1 b on the given cells (cells == nullptr: cells 0..count-1; zero: x = 0 there), the
