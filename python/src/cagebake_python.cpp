@@ -263,10 +263,7 @@ PYBIND11_MODULE(cagebake, m) {
         d["tolerance"] = m.tolerance;
         d["residual_target"] = m.residualTarget;
         d["prune_tolerance"] = m.pruneTolerance;
-        d["max_residual"] = m.maxResidual;
-        d["max_iterations"] = m.maxIterations;
-        d["max_unity_error"] = m.maxUnityError;
-        d["max_linear_error"] = m.maxLinearError;
+        python::putSolveFigures(d, m);
         d["solver_stats"] = m.statsJson;
         return d;
       })

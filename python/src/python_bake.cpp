@@ -78,10 +78,7 @@ py::dict summary(const std::string& path, const HarmonicFileResult& r, std::vect
   d["voxel_size"] = m.layout.voxelSize;
   d["dims"] = py::make_tuple(m.layout.dims[0], m.layout.dims[1], m.layout.dims[2]);
   d["unknowns"] = s.unknowns;
-  d["max_iterations"] = s.maxIterations;
-  d["max_residual"] = s.maxResidual;
-  d["max_unity_error"] = s.maxUnityError;
-  d["max_linear_error"] = s.maxLinearError;
+  putSolveFigures(d, s);
   d["block_lanes"] = r.blockLanes;
   d["edge_refinement"] = r.edgeRefinement;
   d["estimated_bytes"] = r.estimatedBytes;

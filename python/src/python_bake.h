@@ -12,6 +12,16 @@
 
 namespace cagebake::python {
 
+// d["max_iterations"], d["max_residual"], d["max_unity_error"], d["max_linear_error"] from a
+// bake's figures (HarmonicBakeStats after a bake, BakeMetadata of an opened one: same names).
+template <class Figures>
+void putSolveFigures(pybind11::dict& d, const Figures& f) {
+  d["max_iterations"] = f.maxIterations;
+  d["max_residual"] = f.maxResidual;
+  d["max_unity_error"] = f.maxUnityError;
+  d["max_linear_error"] = f.maxLinearError;
+}
+
 // Runs bakeHarmonicFile(cage, cageName, path, options) with the GIL released. progress (None
 // or a callable) is called as progress(vertices_solved, total) from the calling thread, with
 // the GIL held, at each of the bake's safe points (interrupter.h); returning False cancels,
