@@ -443,59 +443,25 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   return j;  // no seconds: the file must be the same bytes on every run (phaseSeconds has them)
 }
 
-// The uniform bake's checks (bake_writer.cpp): a lane that missed its residual, weights that
-// miss |sum w - 1| <= tolerance or linear precision <= 10 tolerance x diagonal.
-void checkSolution(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o, const HarmonicBake& bake,
-                   double target, BakeWriteResult& w) {
-  int worst = -1;
-  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
-    if (!bake.vertexReports[v].converged &&
-        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
-      worst = int(v);
-  if (worst >= 0) {
-    const auto& r = bake.vertexReports[std::size_t(worst)];
-    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations (target {:.3g})",
-                                            worst, r.residual, r.iterations, target);
-    if (!o.allowInexact)
-      throw Error(ExitCode::CheckFailed, cageName, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
-    w.inexactMessage = message;
-  }
-  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
-  if (!(bake.stats.maxUnityError <= o.tolerance && linearRelative <= 10.0 * o.tolerance)) {
-    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
-                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
-                                            bake.stats.maxUnityError, o.tolerance, linearRelative, 10.0 * o.tolerance);
-    if (!o.allowInexact)
-      throw Error(ExitCode::CheckFailed, cageName, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
-    w.inexactMessage += (w.inexactMessage.empty() ? "" : "; ") + message;
-  }
-}
-
 HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                       const HarmonicFileOptions& o, const AdaptiveBakeOptions& a, AdaptivePlan& p,
                                       const SolveResult& solved, HarmonicFileResult& result) {
   BakeWriteResult& w = result.write;
-  const HarmonicBake& bake = w.bake;
-  const double target = o.tolerance * HarmonicBakeOptions{}.residualFactor;
-  checkSolution(cage, cageName, o, bake, target, w);
+  // The uniform writer's checks and metadata (bake_writer.h), with its default residual factor
+  // and tinyTheta.
+  BakeWriteOptions wo;
+  wo.bake.tolerance = o.tolerance;
+  wo.pruneTolerance = o.prune;
+  wo.allowInexact = o.allowInexact;
+  wo.toolVersion = o.toolVersion;
+  checkBakeSolution(cage, cageName, wo, w);
   if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
   BakeMetadata& meta = w.metadata;
   meta.layout = gridLayoutOf(p.domain);
   w.signFixes = p.signFixes;
   w.secondsSdf = p.secondsSdf;
-  meta.toolVersion = o.toolVersion;
-  meta.cageVertices = cage.vertices;
-  meta.cageTriangles = cage.triangles;
-  meta.cageFingerprint = cageFingerprint(cage);
-  meta.tolerance = o.tolerance;
-  meta.residualTarget = target;
-  meta.tinyTheta = HarmonicBakeOptions{}.tinyTheta;
-  meta.pruneTolerance = o.prune;
-  meta.maxResidual = bake.stats.maxResidual;
-  meta.maxIterations = bake.stats.maxIterations;
-  meta.maxUnityError = bake.stats.maxUnityError;
-  meta.maxLinearError = bake.stats.maxLinearError;
-  nlohmann::ordered_json stats = nlohmann::ordered_json::parse(solverStatsJson(bake, w.signFixes));
+  fillBakeMetadata(cage, wo, w);
+  nlohmann::ordered_json stats = nlohmann::ordered_json::parse(meta.statsJson);
   stats["adaptive"] = adaptiveJson(p, a, solved);
   meta.statsJson = stats.dump();
   const auto t0 = Clock::now();

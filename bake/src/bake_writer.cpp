@@ -59,6 +59,59 @@ std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes) {
   return j.dump();
 }
 
+void checkBakeSolution(const Cage& cage, const std::string& cagePath, const BakeWriteOptions& options, BakeWriteResult& w) {
+  const HarmonicBake& bake = w.bake;
+  const double target = options.bake.tolerance * options.bake.residualFactor;
+  int worst = -1;
+  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
+    if (!bake.vertexReports[v].converged &&
+        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
+      worst = int(v);
+  if (worst >= 0) {
+    const auto& r = bake.vertexReports[std::size_t(worst)];
+    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations "
+                                            "(target {:.3g})",
+                                            worst, r.residual, r.iterations, target);
+    if (!options.allowInexact)
+      throw Error(ExitCode::CheckFailed, cagePath, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
+    w.inexactMessage = message;
+  }
+  // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
+  // file promises at every interior sample of the double solution, |sum w - 1| <= tolerance and
+  // |sum w v - x| <= 10 tolerance x diagonal (1e-6 and 1e-5 x diagonal by default), before it
+  // is written. The shipped cages at 128 reach |sum w - 1| = 3.5e-9 (WireSphere) to 3.1e-8
+  // (Ogre), so this only catches a defect or an ill-conditioned cage the residual target misses.
+  const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
+  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
+  if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
+    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
+                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
+                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+    if (!options.allowInexact)
+      throw Error(ExitCode::CheckFailed, cagePath, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+    w.inexactMessage += (w.inexactMessage.empty() ? "" : "; ") + message;
+  }
+}
+
+void fillBakeMetadata(const Cage& cage, const BakeWriteOptions& options, BakeWriteResult& w) {
+  const HarmonicBake& bake = w.bake;
+  const double target = options.bake.tolerance * options.bake.residualFactor;
+  BakeMetadata& meta = w.metadata;
+  meta.toolVersion = options.toolVersion;
+  meta.cageVertices = cage.vertices;
+  meta.cageTriangles = cage.triangles;
+  meta.cageFingerprint = cageFingerprint(cage);
+  meta.tolerance = options.bake.tolerance;
+  meta.residualTarget = target;
+  meta.tinyTheta = options.bake.tinyTheta;
+  meta.pruneTolerance = options.pruneTolerance;
+  meta.maxResidual = bake.stats.maxResidual;
+  meta.maxIterations = bake.stats.maxIterations;
+  meta.maxUnityError = bake.stats.maxUnityError;
+  meta.maxLinearError = bake.stats.maxLinearError;
+  meta.statsJson = solverStatsJson(bake, w.signFixes);
+}
+
 BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,
                                   const BakeWriteOptions& options) {
   initializeOpenVdb();
@@ -102,37 +155,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                             domain.resolution, domain.voxelSize),
                 "raise --resolution");
   }
-  const double target = options.bake.tolerance * options.bake.residualFactor;
-
-  int worst = -1;
-  for (std::size_t v = 0; v < bake.vertexReports.size(); ++v)
-    if (!bake.vertexReports[v].converged &&
-        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
-      worst = int(v);
-  if (worst >= 0) {
-    const auto& r = bake.vertexReports[std::size_t(worst)];
-    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations "
-                                            "(target {:.3g})",
-                                            worst, r.residual, r.iterations, target);
-    if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
-    result.inexactMessage = message;
-  }
-  // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
-  // file promises at every interior sample of the double solution, |sum w - 1| <= tolerance and
-  // |sum w v - x| <= 10 tolerance x diagonal (1e-6 and 1e-5 x diagonal by default), before it
-  // is written. The shipped cages at 128 reach |sum w - 1| = 3.5e-9 (WireSphere) to 3.1e-8
-  // (Ogre), so this only catches a defect or an ill-conditioned cage the residual target misses.
-  const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
-  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
-  if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
-    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
-                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
-                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
-    if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
-    result.inexactMessage += (result.inexactMessage.empty() ? "" : "; ") + message;
-  }
+  checkBakeSolution(cage, cagePath, options, result);
 
   auto t0 = std::chrono::steady_clock::now();
   auto sdf = makeCageSignedDistance(cage, layout, bake.valued, result.signFixes);
@@ -140,22 +163,9 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   grids.push_back(sdf);
   result.secondsSdf = secondsSince(t0);
 
-  BakeMetadata& meta = result.metadata;
-  meta.toolVersion = options.toolVersion;
-  meta.cageVertices = cage.vertices;
-  meta.cageTriangles = cage.triangles;
-  meta.cageFingerprint = cageFingerprint(cage);
-  meta.tolerance = options.bake.tolerance;
-  meta.residualTarget = target;
-  meta.tinyTheta = options.bake.tinyTheta;
-  meta.pruneTolerance = options.pruneTolerance;
-  meta.maxResidual = bake.stats.maxResidual;
-  meta.maxIterations = bake.stats.maxIterations;
-  meta.maxUnityError = bake.stats.maxUnityError;
-  meta.maxLinearError = bake.stats.maxLinearError;
-  meta.statsJson = solverStatsJson(bake, result.signFixes);
+  fillBakeMetadata(cage, options, result);
   t0 = std::chrono::steady_clock::now();
-  writeBakeFile(output, meta, grids);
+  writeBakeFile(output, result.metadata, grids);
   result.secondsWrite = secondsSince(t0);
   return result;
 }

@@ -35,6 +35,17 @@ struct BakeWriteResult {
 // std::bad_alloc.
 std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes);
 
+// The checks a solved bake (w.bake) passes before it is written: every vertex reached the
+// residual target (options.bake.tolerance x residualFactor), and at every interior sample
+// |sum w - 1| <= tolerance and |sum w v - x| <= 10 tolerance x diagonal. Throws
+// Error(CheckFailed, cagePath, ...) naming the worst vertex, or the worst errors; with
+// options.allowInexact, sets w.inexactMessage to the same text instead.
+void checkBakeSolution(const Cage& cage, const std::string& cagePath, const BakeWriteOptions& options, BakeWriteResult& w);
+
+// w.metadata's rest cage, fingerprint, tool version, tolerances and the figures of the solve
+// w.bake, with statsJson = solverStatsJson(w.bake, w.signFixes); the layout is the caller's.
+void fillBakeMetadata(const Cage& cage, const BakeWriteOptions& options, BakeWriteResult& w);
+
 // Throws Error(DataError, cagePath, ...) when the voxel size is below OpenVDB's smallest or no
 // sample lies inside the cage; Error(CheckFailed, cagePath, ...) naming the worst vertex when a
 // vertex misses its target, or when the weights miss the accuracy check (unless allowInexact);
