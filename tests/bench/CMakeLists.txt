@@ -67,6 +67,7 @@ target_compile_definitions(cagebake_bench_mesh_read PRIVATE
 # The thin comb against walk on spheres: python3 tests/bench/surface_thin_reference.py build
 add_executable(cagebake_bench_surface surface_bench.cpp)
 target_link_libraries(cagebake_bench_surface PRIVATE cagebake_runtime cagebake_bind cagebake_mesh_io TBB::tbb)
+target_include_directories(cagebake_bench_surface PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../unit)
 target_compile_definitions(cagebake_bench_surface PRIVATE
   CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc"
   CAGEBAKE_BENCH_BAKE_DIR="${CMAKE_BINARY_DIR}/bench-bakes"

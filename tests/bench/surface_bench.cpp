@@ -39,6 +39,7 @@
 #include "cagebake/grids/triangle_geometry.h"
 #include "cagebake/runtime/binder.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
+#include "runtime_surface_probes.h"  // tests/unit: the tests' probe generators
 
 #ifndef CAGEBAKE_BENCH_DATA_DIR
 #define CAGEBAKE_BENCH_DATA_DIR "."
@@ -127,24 +128,10 @@ std::vector<Probe> probes(const Cage& cage, double voxel, std::size_t count, uns
   for (int kind = 0; kind < 2; ++kind)
     for (int mode = 0; mode < 3; ++mode)
       for (std::size_t n = 0; n < count; ++n) {
-        const auto t = std::uint32_t(rng() % cage.triangleCount());
-        double b[3];
-        if (mode == 0) {
-          double a = u(rng), c = u(rng);
-          if (a + c > 1) a = 1 - a, c = 1 - c;
-          b[0] = 1 - a - c, b[1] = a, b[2] = c;
-        } else {
-          const int k = int(rng() % 3), k2 = (k + 1) % 3;
-          b[k] = 1e-3 * u(rng);
-          b[k2] = mode == 2 ? 1e-3 * u(rng) : (1 - b[k]) * u(rng);
-          b[3 - k - k2] = 1 - b[k] - b[k2];
-        }
-        const Triangle& tri = cage.triangles[t];
-        const Vec3 &v0 = cage.vertices[tri[0]], &v1 = cage.vertices[tri[1]], &v2 = cage.vertices[tri[2]];
-        const Vec3 p = b[0] * v0 + b[1] * v1 + b[2] * v2;
+        const testing::OnFace f = testing::randomFacePoint(cage, mode, rng, u);
         const double depth = kind == 0 ? 1e-6 * cage.diagonal * std::max(1e-3, u(rng)) : 2.0 * voxel * u(rng);
-        const Vec3 x = p - depth * triangleNormal(v0, v1, v2);
-        if (inside(x) && distanceToCage(cage, x) > 1e-9 * cage.diagonal) out.push_back({x, kind, t, {b[0], b[1], b[2]}});
+        const Vec3 x = f.point + depth * testing::inwardNormal(cage, f.triangle);
+        if (inside(x) && distanceToCage(cage, x) > 1e-9 * cage.diagonal) out.push_back({x, kind, f.triangle, f.bary});
       }
   const Vec3 lo = cage.boundsMin, hi = cage.boundsMax;
   for (std::size_t n = 0, tries = 0; n < 2 * count && tries < 200 * count; ++tries) {
@@ -211,115 +198,11 @@ struct MedialFigures {
   double worstDepth = 0.0;  // voxels
 };
 
-// Lines crossing the medial surface of every convex cage edge (points equally near both faces,
-// where the closest point jumps): pairs 2e-9 x diagonal apart across it, at depths 0.05 to 2.5
-// voxels on the bisector, at 1/4, 1/2 and 3/4 of the edge.
-MedialFigures medialProbes(const HarmonicBakeFile& bake, const Cage& cage) {
+// The largest change of a weight within each pair (p, p + 1) of points (pairs with a point
+// outside skipped), where (the pair's midpoint) and, given depths (one a pair), how deep.
+MedialFigures pairChanges(const HarmonicBakeFile& bake, const Cage& cage, const std::vector<Vec3>& points,
+                          const std::vector<double>& depths) {
   const std::size_t V = cage.vertexCount();
-  const double h = bake.layout().voxelSize, eta = 1e-9 * cage.diagonal;
-  const auto& T = cage.triangles;
-  const auto inward = [&](std::size_t t) { return -1.0 * triangleNormal(cage.vertices[T[t][0]], cage.vertices[T[t][1]], cage.vertices[T[t][2]]); };
-  std::vector<std::array<double, 4>> scratch;
-  std::vector<Vec3> points;
-  std::vector<double> depths;
-  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
-    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
-      std::uint32_t shared[2];
-      int n = 0, other2 = -1;
-      for (int j = 0; j < 3; ++j) {
-        bool in1 = false;
-        for (int i = 0; i < 3; ++i) in1 |= T[t1][std::size_t(i)] == T[t2][std::size_t(j)];
-        if (in1 && n < 2) shared[n++] = T[t2][std::size_t(j)];
-        else if (!in1) other2 = int(T[t2][std::size_t(j)]);
-      }
-      if (n != 2 || other2 < 0) continue;
-      const Vec3 nA = inward(t1), nB = inward(t2);
-      if (dot(nA, nB) > 0.999) continue;  // coplanar halves of a quad
-      // Convex: t2's third vertex lies on the inner side of t1's plane.
-      if (!(dot(cage.vertices[std::size_t(other2)] - cage.vertices[shared[0]], nA) > 0.0)) continue;
-      const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
-      for (double along : {0.25, 0.5, 0.75}) {
-        const Vec3 e = (1.0 - along) * cage.vertices[shared[0]] + along * cage.vertices[shared[1]];
-        for (double depth : {0.05, 0.2, 0.5, 0.9, 1.3, 1.7, 2.1, 2.5}) {
-          const Vec3 x = e + (depth * h) * bisector;
-          if (windingNumber(cage.vertices, cage.triangles, x, scratch) < 0.5) continue;
-          points.insert(points.end(), {x + eta * across, x - eta * across});
-          depths.push_back(depth);
-        }
-      }
-    }
-  HarmonicBindOptions options;
-  options.threshold = 0.0;
-  options.outside = OutsidePolicy::Defer;
-  const HarmonicBinding bound = bindHarmonicPoints(bake, points, options);
-  MedialFigures f;
-  std::vector<double> a(V), b(V);
-  for (std::size_t p = 0; p + 1 < points.size(); p += 2) {
-    if ((bound.flags[p] | bound.flags[p + 1]) & kPointExtended) continue;
-    for (std::size_t q = 0; q < 2; ++q) {
-      std::vector<double>& row = q ? b : a;
-      std::fill(row.begin(), row.end(), 0.0);
-      for (auto k = bound.weights.offsets[p + q]; k < bound.weights.offsets[p + q + 1]; ++k) row[bound.weights.columns[k]] = bound.weights.values[k];
-    }
-    for (std::size_t i = 0; i < V; ++i)
-      if (std::fabs(a[i] - b[i]) > f.jump) {
-        f.jump = std::fabs(a[i] - b[i]);
-        f.worst = 0.5 * (points[p] + points[p + 1]);
-        f.worstDepth = depths[p / 2];
-      }
-    ++f.pairs;
-  }
-  return f;
-}
-
-// Lines that graze a re-entrant (270-degree) edge: for every re-entrant edge E and every face A
-// whose inward normal ray from some point p of A meets E within 8 voxels (the blend's longest
-// line) before anything else, pairs x = p + d n +- 1e-9 x diagonal sideways (the ray passes E
-// on either side: the first hit jumps from E's walls to farther ones), d = 0.1 to 1.5 voxels.
-// The one place the rule is not continuous by construction (docs/runtime.md).
-MedialFigures grazeProbes(const HarmonicBakeFile& bake, const Cage& cage) {
-  const std::size_t V = cage.vertexCount();
-  const double h = bake.layout().voxelSize, eta = 1e-9 * cage.diagonal, reach = 8.0 * h;
-  const auto& T = cage.triangles;
-  const auto& X = cage.vertices;
-  const auto inward = [&](std::size_t t) { return -1.0 * triangleNormal(X[T[t][0]], X[T[t][1]], X[T[t][2]]); };
-  std::vector<std::array<double, 4>> scratch;
-  std::vector<Vec3> points;
-  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
-    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
-      std::uint32_t shared[2];
-      int n = 0, other2 = -1;
-      for (int j = 0; j < 3; ++j) {
-        bool in1 = false;
-        for (int i = 0; i < 3; ++i) in1 |= T[t1][std::size_t(i)] == T[t2][std::size_t(j)];
-        if (in1 && n < 2) shared[n++] = T[t2][std::size_t(j)];
-        else if (!in1) other2 = int(T[t2][std::size_t(j)]);
-      }
-      if (n != 2 || other2 < 0) continue;
-      if (!(dot(X[std::size_t(other2)] - X[shared[0]], inward(t1)) < -1e-9 * cage.diagonal)) continue;  // not re-entrant
-      const Vec3 dir = normalized(X[shared[1]] - X[shared[0]]);
-      for (double along : {0.25, 0.5, 0.75}) {
-        const Vec3 e = (1.0 - along) * X[shared[0]] + along * X[shared[1]];
-        for (std::size_t a = 0; a < T.size(); ++a) {
-          if (a == t1 || a == t2) continue;
-          const Vec3 nA = inward(a);
-          const double dist = dot(e - X[T[a][0]], nA);
-          if (!(dist > h && dist < reach)) continue;
-          const Vec3 p = e - dist * nA;
-          Vec3 bary;
-          if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * cage.diagonal) continue;
-          if (std::fabs(thickness(cage, p, nA) - dist) > 1e-6 * cage.diagonal) continue;  // E is not what the ray meets first
-          const Vec3 side = cross(dir, nA);
-          if (norm(side) < 1e-3) continue;  // the edge runs along the ray
-          const Vec3 u = normalized(side);
-          for (double depth : {0.1, 0.5, 1.0, 1.5}) {
-            const Vec3 x = p + (depth * h) * nA;
-            if (windingNumber(X, T, x, scratch) < 0.5) continue;
-            points.insert(points.end(), {x + eta * u, x - eta * u});
-          }
-        }
-      }
-    }
   MedialFigures f;
   if (points.empty()) return f;
   HarmonicBindOptions options;
@@ -335,10 +218,83 @@ MedialFigures grazeProbes(const HarmonicBakeFile& bake, const Cage& cage) {
       for (auto k = bound.weights.offsets[p + q]; k < bound.weights.offsets[p + q + 1]; ++k) row[bound.weights.columns[k]] = bound.weights.values[k];
     }
     for (std::size_t i = 0; i < V; ++i)
-      if (std::fabs(a[i] - b[i]) > f.jump) f.jump = std::fabs(a[i] - b[i]), f.worst = 0.5 * (points[p] + points[p + 1]);
+      if (std::fabs(a[i] - b[i]) > f.jump) {
+        f.jump = std::fabs(a[i] - b[i]);
+        f.worst = 0.5 * (points[p] + points[p + 1]);
+        if (!depths.empty()) f.worstDepth = depths[p / 2];
+      }
     ++f.pairs;
   }
   return f;
+}
+
+// Lines crossing the medial surface of every convex cage edge (points equally near both faces,
+// where the closest point jumps): pairs 2e-9 x diagonal apart across it, at depths 0.05 to 2.5
+// voxels on the bisector, at 1/4, 1/2 and 3/4 of the edge.
+MedialFigures medialProbes(const HarmonicBakeFile& bake, const Cage& cage) {
+  const double h = bake.layout().voxelSize, eta = 1e-9 * cage.diagonal;
+  const auto& T = cage.triangles;
+  const auto inward = [&](std::size_t t) { return -1.0 * triangleNormal(cage.vertices[T[t][0]], cage.vertices[T[t][1]], cage.vertices[T[t][2]]); };
+  std::vector<std::array<double, 4>> scratch;
+  std::vector<Vec3> points;
+  std::vector<double> depths;
+  testing::forEachSharedEdge(cage, [&](std::size_t t1, std::size_t t2, const std::uint32_t* shared, std::uint32_t other2) {
+    const Vec3 nA = inward(t1), nB = inward(t2);
+    if (dot(nA, nB) > 0.999) return;  // coplanar halves of a quad
+    // Convex: t2's third vertex lies on the inner side of t1's plane.
+    if (!(dot(cage.vertices[other2] - cage.vertices[shared[0]], nA) > 0.0)) return;
+    const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
+    for (double along : {0.25, 0.5, 0.75}) {
+      const Vec3 e = (1.0 - along) * cage.vertices[shared[0]] + along * cage.vertices[shared[1]];
+      for (double depth : {0.05, 0.2, 0.5, 0.9, 1.3, 1.7, 2.1, 2.5}) {
+        const Vec3 x = e + (depth * h) * bisector;
+        if (windingNumber(cage.vertices, cage.triangles, x, scratch) < 0.5) continue;
+        points.insert(points.end(), {x + eta * across, x - eta * across});
+        depths.push_back(depth);
+      }
+    }
+  });
+  return pairChanges(bake, cage, points, depths);
+}
+
+// Lines that graze a re-entrant (270-degree) edge: for every re-entrant edge E and every face A
+// whose inward normal ray from some point p of A meets E within 8 voxels (the blend's longest
+// line) before anything else, pairs x = p + d n +- 1e-9 x diagonal sideways (the ray passes E
+// on either side: the first hit jumps from E's walls to farther ones), d = 0.1 to 1.5 voxels.
+// The one place the rule is not continuous by construction (docs/runtime.md).
+MedialFigures grazeProbes(const HarmonicBakeFile& bake, const Cage& cage) {
+  const double h = bake.layout().voxelSize, eta = 1e-9 * cage.diagonal, reach = 8.0 * h;
+  const auto& T = cage.triangles;
+  const auto& X = cage.vertices;
+  const auto inward = [&](std::size_t t) { return -1.0 * triangleNormal(X[T[t][0]], X[T[t][1]], X[T[t][2]]); };
+  std::vector<std::array<double, 4>> scratch;
+  std::vector<Vec3> points;
+  testing::forEachSharedEdge(cage, [&](std::size_t t1, std::size_t t2, const std::uint32_t* shared, std::uint32_t other2) {
+    if (!(dot(X[other2] - X[shared[0]], inward(t1)) < -1e-9 * cage.diagonal)) return;  // not re-entrant
+    const Vec3 dir = normalized(X[shared[1]] - X[shared[0]]);
+    for (double along : {0.25, 0.5, 0.75}) {
+      const Vec3 e = (1.0 - along) * X[shared[0]] + along * X[shared[1]];
+      for (std::size_t a = 0; a < T.size(); ++a) {
+        if (a == t1 || a == t2) continue;
+        const Vec3 nA = inward(a);
+        const double dist = dot(e - X[T[a][0]], nA);
+        if (!(dist > h && dist < reach)) continue;
+        const Vec3 p = e - dist * nA;
+        Vec3 bary;
+        if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * cage.diagonal) continue;
+        if (std::fabs(thickness(cage, p, nA) - dist) > 1e-6 * cage.diagonal) continue;  // E is not what the ray meets first
+        const Vec3 side = cross(dir, nA);
+        if (norm(side) < 1e-3) continue;  // the edge runs along the ray
+        const Vec3 u = normalized(side);
+        for (double depth : {0.1, 0.5, 1.0, 1.5}) {
+          const Vec3 x = p + (depth * h) * nA;
+          if (windingNumber(X, T, x, scratch) < 0.5) continue;
+          points.insert(points.end(), {x + eta * u, x - eta * u});
+        }
+      }
+    }
+  });
+  return pairChanges(bake, cage, points, {});
 }
 
 void measureBake(const std::string& name, int resolution, const std::string& bakePath, std::size_t count) {

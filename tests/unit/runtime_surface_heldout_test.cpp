@@ -35,9 +35,7 @@ namespace {
 
 using testing::bindAll;
 using testing::denseRow;
-using testing::facePoints;
 using testing::inwardNormal;
-using testing::maxDifference;
 using testing::OnFace;
 using testing::TestBake;
 
@@ -81,26 +79,16 @@ double thicknessAlong(const Cage& cage, const Vec3& p, const Vec3& n, std::vecto
 // term is the function's; the bar applies to what is left, and on the other cages to the whole.
 void checkFaces(const HeldOut& c, const TestBake& b) {
   const std::size_t V = b.cage.vertexCount();
-  std::mt19937_64 rng(81);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Vec3> points;
   std::vector<OnFace> faces;
-  for (int mode = 0; mode < 3; ++mode)
-    for (const OnFace& f : facePoints(b.cage, 400, mode, 82 + unsigned(mode))) {
-      const Vec3 x = f.point + (1e-6 * b.cage.diagonal * std::max(1e-3, u(rng))) * inwardNormal(b.cage, f.triangle);
-      if (testing::windingNumber(b.cage, x) < 0.5) continue;  // beside a re-entrant edge: outside
-      points.push_back(x);
-      faces.push_back(f);
-    }
+  testing::pointsOnFaces(b.cage, 400, 82, 81, points, faces);
   ASSERT_GT(points.size(), 1000u);
   const HarmonicBinding bound = bindAll(b, points);
   double worst = 0.0, beyondThin = 0.0;
-  std::vector<double> hp(V), hq(V);
+  std::vector<double> hq(V);
   for (std::size_t p = 0; p < points.size(); ++p) {
     ASSERT_FALSE(bound.flags[p] & kPointExtended) << "point " << p;
-    std::fill(hp.begin(), hp.end(), 0.0);
-    const Triangle& t = b.cage.triangles[faces[p].triangle];
-    for (int k = 0; k < 3; ++k) hp[t[std::size_t(k)]] += faces[p].bary[k];
+    const std::vector<double> hp = testing::hatRow(b.cage, faces[p]);
     const double T = thicknessAlong(b.cage, faces[p].point, inwardNormal(b.cage, faces[p].triangle), hq);
     const double s = std::isfinite(T) ? norm(points[p] - faces[p].point) / T : 0.0;
     const std::vector<double> w = denseRow(bound.weights, p, V);
@@ -119,37 +107,19 @@ void checkFaces(const HeldOut& c, const TestBake& b) {
 
 // Within two voxels of faces, edges and vertices (the blend's region), up to three, and anywhere.
 void checkInside(const HeldOut& c, const TestBake& b) {
-  const double h = b.file.layout().voxelSize;
-  std::vector<Vec3> points = testing::samplePoints(b.cage, 600, true, 0.0, 90);
-  std::mt19937_64 rng(91);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (int mode = 0; mode < 3; ++mode)
-    for (const OnFace& f : facePoints(b.cage, 600, mode, 92 + unsigned(mode))) {
-      const double depth = (mode == 0 && u(rng) < 0.3 ? 3.0 : 2.0) * h * u(rng);
-      const Vec3 x = f.point + depth * inwardNormal(b.cage, f.triangle);
-      if (testing::windingNumber(b.cage, x) > 0.5 && testing::distanceToSurface(b.cage, x) > 1e-9 * b.cage.diagonal)
-        points.push_back(x);
-    }
+  const std::vector<Vec3> points = testing::pointsNearFaces(b.cage, b.file.layout().voxelSize, 600, 600, 90, 2.0);
   const HarmonicBinding bound = bindAll(b, points);
-  double minW = 0.0, maxUnity = 0.0, maxLinear = 0.0;
+  testing::RowChecks checks;
   for (std::size_t p = 0; p < points.size(); ++p) {
     ASSERT_FALSE(bound.flags[p] & kPointExtended) << "point " << p;
-    double sum = 0.0;
-    Vec3 y;
-    for (auto k = bound.weights.offsets[p]; k < bound.weights.offsets[p + 1]; ++k) {
-      const double w = bound.weights.values[k];
-      minW = std::min(minW, w);
-      sum += w;
-      y += w * b.cage.vertices[bound.weights.columns[k]];
-    }
-    maxUnity = std::max(maxUnity, std::fabs(sum - 1.0));
-    maxLinear = std::max(maxLinear, norm(y - points[p]) / b.cage.diagonal);
+    checks.add(bound.weights, p, b.cage, points[p]);
   }
-  EXPECT_GE(minW, -1e-7);
-  EXPECT_LE(maxUnity, 1e-12);
-  EXPECT_LE(maxLinear, 1e-5);
+  EXPECT_EQ(checks.nonFinite, 0u);
+  EXPECT_GE(checks.minW, -1e-7);
+  EXPECT_LE(checks.maxUnity, 1e-12);
+  EXPECT_LE(checks.maxLinear, 1e-5);
   std::printf("[ figures  ] %s at %d: min w %.2e, max |sum w - 1| %.2e, linear error / diagonal %.2e (%zu points)\n",
-              c.name, c.resolution, minW, maxUnity, maxLinear, points.size());
+              c.name, c.resolution, checks.minW, checks.maxUnity, checks.maxLinear, points.size());
 }
 
 // Pairs 2e-9 x diagonal apart across the medial surface of every convex edge (where the closest
@@ -159,37 +129,23 @@ void checkInside(const HeldOut& c, const TestBake& b) {
 void checkMedial(const HeldOut& c, const TestBake& b) {
   const std::size_t V = b.cage.vertexCount();
   const double h = b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
-  const auto& T = b.cage.triangles;
   std::vector<Vec3> points;
-  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
-    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
-      std::uint32_t shared[2];
-      int n = 0, other = -1;
-      for (int j = 0; j < 3; ++j) {
-        const std::uint32_t v = T[t2][std::size_t(j)];
-        const bool inFirst = v == T[t1][0] || v == T[t1][1] || v == T[t1][2];
-        if (inFirst && n < 2) shared[n++] = v;
-        else if (!inFirst) other = int(v);
-      }
-      if (n != 2 || other < 0) continue;
-      const Vec3 nA = inwardNormal(b.cage, std::uint32_t(t1)), nB = inwardNormal(b.cage, std::uint32_t(t2));
-      if (dot(nA, nB) > 0.999) continue;  // coplanar halves of a quad
-      if (!(dot(b.cage.vertices[std::size_t(other)] - b.cage.vertices[shared[0]], nA) > 0.0)) continue;  // re-entrant
-      const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
-      for (double along : {0.25, 0.5, 0.75}) {
-        const Vec3 e = (1.0 - along) * b.cage.vertices[shared[0]] + along * b.cage.vertices[shared[1]];
-        for (double depth : {0.05, 0.2, 0.5, 0.9, 1.3, 1.7, 2.1, 2.5}) {
-          const Vec3 x = e + (depth * h) * bisector;
-          if (testing::windingNumber(b.cage, x) < 0.5) continue;
-          points.insert(points.end(), {x + eta * across, x - eta * across});
-        }
+  testing::forEachSharedEdge(b.cage, [&](std::size_t t1, std::size_t t2, const std::uint32_t* shared, std::uint32_t other) {
+    const Vec3 nA = inwardNormal(b.cage, std::uint32_t(t1)), nB = inwardNormal(b.cage, std::uint32_t(t2));
+    if (dot(nA, nB) > 0.999) return;  // coplanar halves of a quad
+    if (!(dot(b.cage.vertices[other] - b.cage.vertices[shared[0]], nA) > 0.0)) return;  // re-entrant
+    const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
+    for (double along : {0.25, 0.5, 0.75}) {
+      const Vec3 e = (1.0 - along) * b.cage.vertices[shared[0]] + along * b.cage.vertices[shared[1]];
+      for (double depth : {0.05, 0.2, 0.5, 0.9, 1.3, 1.7, 2.1, 2.5}) {
+        const Vec3 x = e + (depth * h) * bisector;
+        if (testing::windingNumber(b.cage, x) < 0.5) continue;
+        points.insert(points.end(), {x + eta * across, x - eta * across});
       }
     }
+  });
   ASSERT_GT(points.size(), 100u);
-  const HarmonicBinding bound = bindAll(b, points);
-  double worst = 0.0;
-  for (std::size_t p = 0; p + 1 < points.size(); p += 2)
-    worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+  const double worst = testing::largestPairChange(bindAll(b, points), points.size(), V);
   EXPECT_LE(worst, 1e-5);
   std::printf("[ figures  ] %s at %d: largest change across a convex edge's medial surface (step 2e-9 x diagonal): "
               "%.2e (%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
@@ -207,49 +163,36 @@ void checkGrazes(const HeldOut& c, const TestBake& b) {
   const auto& X = b.cage.vertices;
   std::vector<double> hq(V);
   std::vector<Vec3> points;
-  for (std::size_t t1 = 0; t1 < T.size(); ++t1)
-    for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
-      std::uint32_t shared[2];
-      int n = 0, other = -1;
-      for (int j = 0; j < 3; ++j) {
-        const std::uint32_t v = T[t2][std::size_t(j)];
-        const bool inFirst = v == T[t1][0] || v == T[t1][1] || v == T[t1][2];
-        if (inFirst && n < 2) shared[n++] = v;
-        else if (!inFirst) other = int(v);
-      }
-      if (n != 2 || other < 0) continue;
-      if (!(dot(X[std::size_t(other)] - X[shared[0]], inwardNormal(b.cage, std::uint32_t(t1))) < -1e-9 * b.cage.diagonal)) continue;
-      const Vec3 dir = normalized(X[shared[1]] - X[shared[0]]);
-      for (double along : {0.25, 0.5, 0.75}) {
-        const Vec3 e = (1.0 - along) * X[shared[0]] + along * X[shared[1]];
-        for (std::size_t a = 0; a < T.size(); ++a) {
-          if (a == t1 || a == t2) continue;
-          const Vec3 nA = inwardNormal(b.cage, std::uint32_t(a));
-          const double dist = dot(e - X[T[a][0]], nA);
-          if (!(dist > h && dist < 8.0 * h)) continue;
-          const Vec3 p = e - dist * nA;
-          Vec3 bary;
-          if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * b.cage.diagonal) continue;
-          if (std::fabs(thicknessAlong(b.cage, p, nA, hq) - dist) > 1e-6 * b.cage.diagonal) continue;  // E is not met first
-          const Vec3 side = cross(dir, nA);
-          if (norm(side) < 1e-3) continue;
-          const Vec3 u = normalized(side);
-          for (double depth : {0.1, 0.5, 1.0, 1.5}) {
-            const Vec3 x = p + (depth * h) * nA;
-            if (testing::windingNumber(b.cage, x + eta * u) < 0.5 || testing::windingNumber(b.cage, x - eta * u) < 0.5) continue;
-            points.insert(points.end(), {x + eta * u, x - eta * u});
-          }
+  testing::forEachSharedEdge(b.cage, [&](std::size_t t1, std::size_t t2, const std::uint32_t* shared, std::uint32_t other) {
+    if (!(dot(X[other] - X[shared[0]], inwardNormal(b.cage, std::uint32_t(t1))) < -1e-9 * b.cage.diagonal)) return;
+    const Vec3 dir = normalized(X[shared[1]] - X[shared[0]]);
+    for (double along : {0.25, 0.5, 0.75}) {
+      const Vec3 e = (1.0 - along) * X[shared[0]] + along * X[shared[1]];
+      for (std::size_t a = 0; a < T.size(); ++a) {
+        if (a == t1 || a == t2) continue;
+        const Vec3 nA = inwardNormal(b.cage, std::uint32_t(a));
+        const double dist = dot(e - X[T[a][0]], nA);
+        if (!(dist > h && dist < 8.0 * h)) continue;
+        const Vec3 p = e - dist * nA;
+        Vec3 bary;
+        if (norm(closestPointOnTriangle(p, X[T[a][0]], X[T[a][1]], X[T[a][2]], bary) - p) > 1e-9 * b.cage.diagonal) continue;
+        if (std::fabs(thicknessAlong(b.cage, p, nA, hq) - dist) > 1e-6 * b.cage.diagonal) continue;  // E is not met first
+        const Vec3 side = cross(dir, nA);
+        if (norm(side) < 1e-3) continue;
+        const Vec3 u = normalized(side);
+        for (double depth : {0.1, 0.5, 1.0, 1.5}) {
+          const Vec3 x = p + (depth * h) * nA;
+          if (testing::windingNumber(b.cage, x + eta * u) < 0.5 || testing::windingNumber(b.cage, x - eta * u) < 0.5) continue;
+          points.insert(points.end(), {x + eta * u, x - eta * u});
         }
       }
     }
+  });
   if (c.grazes) {
     ASSERT_GT(points.size(), 10u);
   }
   if (points.empty()) return;
-  const HarmonicBinding bound = bindAll(b, points);
-  double worst = 0.0;
-  for (std::size_t p = 0; p + 1 < points.size(); p += 2)
-    worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+  const double worst = testing::largestPairChange(bindAll(b, points), points.size(), V);
   EXPECT_LE(worst, 1e-5);
   std::printf("[ figures  ] %s at %d: largest change across a line that grazes a re-entrant edge (step 2e-9 x diagonal): "
               "%.2e (%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);

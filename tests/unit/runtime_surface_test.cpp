@@ -44,26 +44,16 @@ TEST(RuntimeSurface, WeightsOnTheCageAreTheHatValues) {
   for (const SurfaceCase& c : surfaceCases()) {
     const TestBake& b = testBake(c.name, c.mesh, c.resolution);
     const std::size_t V = b.cage.vertexCount();
-    std::mt19937_64 rng(41);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
     std::vector<Vec3> points;
     std::vector<OnFace> faces;
-    for (int mode = 0; mode < 3; ++mode)
-      for (const OnFace& f : facePoints(b.cage, 400, mode, 40 + unsigned(mode))) {
-        // Up to 1e-6 x diagonal inside (the bar's "on the face").
-        const Vec3 x = f.point + (1e-6 * b.cage.diagonal * std::max(1e-3, u(rng))) * inwardNormal(b.cage, f.triangle);
-        if (testing::windingNumber(b.cage, x) < 0.5) continue;  // beside a re-entrant edge: outside
-        points.push_back(x);
-        faces.push_back(f);
-      }
+    testing::pointsOnFaces(b.cage, 400, 40, 41, points, faces);  // up to 1e-6 x diagonal inside: the bar's "on the face"
     ASSERT_GT(points.size(), 1000u) << c.name;
     const HarmonicBinding bound = bindAll(b, points);
     double worst = 0.0, worstBefore = 0.0;
     std::vector<double> raw(V);
     for (std::size_t p = 0; p < points.size(); ++p) {
       ASSERT_FALSE(bound.flags[p] & kPointExtended) << c.name << " point " << p;
-      std::vector<double> hat(V, 0.0);
-      for (int k = 0; k < 3; ++k) hat[b.cage.triangles[faces[p].triangle][std::size_t(k)]] += faces[p].bary[k];
+      const std::vector<double> hat = testing::hatRow(b.cage, faces[p]);
       const std::vector<double> w = denseRow(bound.weights, p, V);
       const double present = sampleBakeWeights(b.file.samples(), points[p], raw.data());
       for (std::size_t i = 0; i < V; ++i) {
@@ -82,46 +72,29 @@ TEST(RuntimeSurface, WeightsInsideAreNonNegativeAndReproduceThePoint) {
     const TestBake& b = testBake(c.name, c.mesh, c.resolution);
     const std::size_t V = b.cage.vertexCount();
     const double h = b.file.layout().voxelSize;
-    std::vector<Vec3> points = testing::samplePoints(b.cage, 1000, true, 0.0, 50);
-    std::mt19937_64 rng(51);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
     // Within one voxel of the faces, edges and vertices (and up to 3 voxels: the blend's
-    // inner boundary at 2).
-    for (int mode = 0; mode < 3; ++mode)
-      for (const OnFace& f : facePoints(b.cage, 700, mode, 52 + unsigned(mode))) {
-        const double depth = (mode == 0 && u(rng) < 0.3 ? 3.0 : 1.0) * h * u(rng);
-        const Vec3 x = f.point + depth * inwardNormal(b.cage, f.triangle);
-        if (testing::windingNumber(b.cage, x) > 0.5 && testing::distanceToSurface(b.cage, x) > 1e-9 * b.cage.diagonal)
-          points.push_back(x);
-      }
+    // inner boundary at 2), and anywhere inside.
+    const std::vector<Vec3> points = testing::pointsNearFaces(b.cage, h, 1000, 700, 50, 1.0);
     const HarmonicBinding bound = bindAll(b, points);
-    double minW = 0.0, maxUnity = 0.0, maxLinear = 0.0, minBefore = 0.0;
+    testing::RowChecks checks;
+    double minBefore = 0.0;
     std::size_t inside = 0;
     std::vector<double> raw(V);
     for (std::size_t p = 0; p < points.size(); ++p) {
       if (bound.flags[p] & kPointExtended) continue;  // the bake's inside test disagrees within 1e-9: none expected
       ++inside;
-      double sum = 0.0;
-      Vec3 y;
-      for (auto k = bound.weights.offsets[p]; k < bound.weights.offsets[p + 1]; ++k) {
-        const double w = bound.weights.values[k];
-        ASSERT_TRUE(std::isfinite(w));
-        minW = std::min(minW, w);
-        sum += w;
-        y += w * b.cage.vertices[bound.weights.columns[k]];
-      }
-      maxUnity = std::max(maxUnity, std::fabs(sum - 1.0));
-      maxLinear = std::max(maxLinear, norm(y - points[p]) / b.cage.diagonal);
+      checks.add(bound.weights, p, b.cage, points[p]);
       const double present = sampleBakeWeights(b.file.samples(), points[p], raw.data());
       for (double r : raw) minBefore = std::min(minBefore, r / present);
     }
     EXPECT_EQ(inside, points.size()) << c.name;
-    EXPECT_GE(minW, -1e-7) << c.name;
-    EXPECT_LE(maxUnity, 1e-12) << c.name;
-    EXPECT_LE(maxLinear, 1e-5) << c.name;
+    EXPECT_EQ(checks.nonFinite, 0u) << c.name;
+    EXPECT_GE(checks.minW, -1e-7) << c.name;
+    EXPECT_LE(checks.maxUnity, 1e-12) << c.name;
+    EXPECT_LE(checks.maxLinear, 1e-5) << c.name;
     std::printf("[ figures  ] %s at %d: min w %.2e (plain trilinear %.2e), max |sum w - 1| %.2e, linear error / "
                 "diagonal %.2e, %zu points\n",
-                c.name, c.resolution, minW, minBefore, maxUnity, maxLinear, points.size());
+                c.name, c.resolution, checks.minW, minBefore, checks.maxUnity, checks.maxLinear, points.size());
   }
 }
 
@@ -165,20 +138,6 @@ TEST(RuntimeSurface, WeightsAreContinuousAcrossTheBlendBoundaryAndAtTheSurface) 
   }
 }
 
-}  // namespace
-}  // namespace cagebake
-namespace cagebake {
-namespace {
-
-using testing::bindAll;
-using testing::denseRow;
-using testing::facePoints;
-using testing::inwardNormal;
-using testing::maxDifference;
-using testing::OnFace;
-using testing::TestBake;
-using testing::testBake;
-
 // Random pairs x, x + step (1e-9 x diagonal, random direction) within 2.5 voxels of the faces,
 // edges and vertices: the weights move by ~|grad w| x step, nowhere by a jump.
 TEST(RuntimeSurface, WeightsAreContinuousNearTheSurface) {
@@ -197,10 +156,7 @@ TEST(RuntimeSurface, WeightsAreContinuousNearTheSurface) {
         points.insert(points.end(), {x, x + step});
       }
     ASSERT_GT(points.size(), 4000u) << c.name;
-    const HarmonicBinding bound = bindAll(b, points);
-    double worst = 0.0;
-    for (std::size_t p = 0; p + 1 < points.size(); p += 2)
-      worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+    const double worst = testing::largestPairChange(bindAll(b, points), points.size(), V);
     EXPECT_LE(worst, 1e-5) << c.name;
     std::printf("[ figures  ] %s at %d: largest change over a random step of 1e-9 x diagonal near the surface: %.2e "
                 "(%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
@@ -218,30 +174,19 @@ TEST(RuntimeSurface, MedialSurfacesOfCageEdgesShowNoJump) {
     const std::size_t V = b.cage.vertexCount();
     const double h = b.file.layout().voxelSize, eta = 1e-9 * b.cage.diagonal;
     std::vector<Vec3> points;
-    const auto& T = b.cage.triangles;
-    for (std::size_t t1 = 0; t1 < T.size(); ++t1)
-      for (std::size_t t2 = t1 + 1; t2 < T.size(); ++t2) {
-        std::uint32_t shared[2];
-        int n = 0;
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j)
-            if (T[t1][std::size_t(i)] == T[t2][std::size_t(j)] && n < 2) shared[n++] = T[t1][std::size_t(i)];
-        if (n != 2) continue;
-        const Vec3 nA = inwardNormal(b.cage, std::uint32_t(t1)), nB = inwardNormal(b.cage, std::uint32_t(t2));
-        if (dot(nA, nB) > 0.999) continue;  // the two halves of a quad
-        const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
-        const Vec3 e = 0.5 * (b.cage.vertices[shared[0]] + b.cage.vertices[shared[1]]);
-        for (double depth : {0.1, 0.3, 0.5, 0.7, 0.9, 1.2, 1.6}) {
-          const Vec3 x = e + (depth * h) * bisector;
-          if (testing::windingNumber(b.cage, x) < 0.5) continue;
-          points.insert(points.end(), {x + eta * across, x - eta * across});
-        }
+    testing::forEachSharedEdge(b.cage, [&](std::size_t t1, std::size_t t2, const std::uint32_t* shared, std::uint32_t) {
+      const Vec3 nA = inwardNormal(b.cage, std::uint32_t(t1)), nB = inwardNormal(b.cage, std::uint32_t(t2));
+      if (dot(nA, nB) > 0.999) return;  // the two halves of a quad
+      const Vec3 bisector = normalized(nA + nB), across = normalized(nA - nB);
+      const Vec3 e = 0.5 * (b.cage.vertices[shared[0]] + b.cage.vertices[shared[1]]);
+      for (double depth : {0.1, 0.3, 0.5, 0.7, 0.9, 1.2, 1.6}) {
+        const Vec3 x = e + (depth * h) * bisector;
+        if (testing::windingNumber(b.cage, x) < 0.5) continue;
+        points.insert(points.end(), {x + eta * across, x - eta * across});
       }
+    });
     ASSERT_GT(points.size(), 40u) << c.name;
-    const HarmonicBinding bound = bindAll(b, points);
-    double worst = 0.0;
-    for (std::size_t p = 0; p + 1 < points.size(); p += 2)
-      worst = std::max(worst, maxDifference(denseRow(bound.weights, p, V), denseRow(bound.weights, p + 1, V)));
+    const double worst = testing::largestPairChange(bindAll(b, points), points.size(), V);
     EXPECT_LE(worst, 5e-6) << c.name;
     std::printf("[ figures  ] %s at %d: largest change across the medial surface of an edge (step 2e-9 x diagonal): %.2e "
                 "(%zu pairs)\n", c.name, c.resolution, worst, points.size() / 2);
