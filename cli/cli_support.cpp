@@ -89,6 +89,13 @@ void printJson(const CommonOptions& options, const nlohmann::json& summary) {
   if (options.json) std::cout << summary.dump(2) << "\n";
 }
 
+std::string hintWithFlags(const Error& e) {
+  if (e.hint().empty()) return {};
+  std::string flags;
+  for (const std::string& o : e.options()) flags += (flags.empty() ? "--" : ", --") + o;
+  return flags.empty() ? e.hint() : e.hint() + " (" + flags + ")";
+}
+
 bool hasExtension(const std::string& path, const std::string& ext) {
   if (path.size() <= ext.size()) return false;
   const std::size_t start = path.size() - ext.size();

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "cagebake/grids/cage.h"
+#include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh.h"
 #include "cagebake/grids/weights.h"
 
@@ -49,6 +50,9 @@ std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& 
 void say(const CommonOptions& options, const std::string& message);
 // The --json summary on stdout.
 void printJson(const CommonOptions& options, const nlohmann::json& summary);
+
+// An error's hint with the options it names as flags: "<hint> (--a, --b)" ("" without a hint).
+std::string hintWithFlags(const Error& e);
 
 // True when `path` ends in "." + ext (case-insensitive).
 bool hasExtension(const std::string& path, const std::string& ext);

@@ -15,7 +15,8 @@ namespace {
 
 int report(const cagebake::Error& e) {
   std::cerr << "cagebake: error: " << (e.file().empty() ? "" : e.file() + ": ") << e.what() << "\n";
-  if (!e.hint().empty()) std::cerr << "hint: " << e.hint() << "\n";
+  const std::string hint = cagebake::cli::hintWithFlags(e);
+  if (!hint.empty()) std::cerr << "hint: " << hint << "\n";
   return static_cast<int>(e.code());
 }
 

@@ -500,7 +500,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                 fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
                             "cage is too small)",
                             domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
-                "scale the cage up (and the model with it) or lower --resolution");
+                "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
   // Refuse before the dense voxelisation when its part alone is over the limit.
   const double early = double(estimateVoxelizationBytes(cage, domain)) + double(domain.sampleCount()) * 12 + kProcessBytes;
@@ -508,7 +508,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
     throw Error(ExitCode::Resources, cageName,
                 "an adaptive bake at resolution " + std::to_string(o.resolution) + " needs about " + formatBytes(early) +
                     " for its voxelisation alone, over the limit of " + formatBytes(limit),
-                "lower --resolution or raise --max-memory");
+                "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
   AdaptivePlan p = planAdaptive(cage, cageName, bo, a, bake.stats);
   bake.domain = p.domain;
   if (p.system.unknownCount == 0 && p.system.dirichlet.empty())
@@ -516,7 +516,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                 fmt::format("no grid sample lies inside the cage at resolution {} (it is thinner than a voxel, {:.3g} "
                             "world units, everywhere)",
                             domain.resolution, domain.voxelSize),
-                "raise --resolution");
+                "raise the resolution", {"resolution"});
   const double fixed = planBytes(p) + double(estimateBakeGridBytes(cage, domain)) + kProcessBytes;
   double estimate = 0.0;
   const int lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, limit, estimate);
@@ -526,7 +526,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                     std::to_string(p.system.unknownCount) + " unknowns over " + std::to_string(a.levels) +
                     " levels) needs about " + formatBytes(estimate) + " even solving one cage vertex at a time, over the limit of " +
                     formatBytes(limit),
-                "lower --resolution or raise --max-memory");
+                "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
   result.blockLanes = lanes;
   result.edgeRefinement = a.grading ? "graded" : "off";
   result.estimatedBytes = estimate;

@@ -40,9 +40,10 @@ struct MemoryPlan {
                   std::to_string(domain.dims[1]) + " x " + std::to_string(domain.dims[2]) + " samples, " +
                   std::to_string(cage.vertexCount()) + " weight grids) needs about " + formatBytes(least) +
                   " even solving one cage vertex at a time, over the limit of " + formatBytes(limit),
-              fitting > 0 ? "--resolution " + std::to_string(fitting) +
-                                " fits (memory grows with the cube of the resolution), or raise --max-memory"
-                          : std::string("raise --max-memory: not even --resolution " + std::to_string(kMinResolution) + " fits"));
+              fitting > 0 ? "resolution " + std::to_string(fitting) +
+                                " fits (memory grows with the cube of the resolution), or raise the memory limit"
+                          : "raise the memory limit: not even resolution " + std::to_string(kMinResolution) + " fits",
+              {"resolution", "max-memory"});
 }
 
 // Blocks of fewer cage vertices need less memory (the weights do not change): the widest that

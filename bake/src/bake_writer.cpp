@@ -73,7 +73,8 @@ void checkBakeSolution(const Cage& cage, const std::string& cagePath, const Bake
                                             "(target {:.3g})",
                                             worst, r.residual, r.iterations, target);
     if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
+      throw Error(ExitCode::CheckFailed, cagePath, message, "allow more iterations or a larger tolerance, or write it inexact",
+                  {"max-iterations", "tolerance", "allow-inexact"});
     w.inexactMessage = message;
   }
   // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
@@ -88,7 +89,8 @@ void checkBakeSolution(const Cage& cage, const std::string& cagePath, const Bake
                                             "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
                                             bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
     if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+      throw Error(ExitCode::CheckFailed, cagePath, message, "lower the tolerance (e.g. 1e-7), or write it inexact",
+                  {"tolerance", "allow-inexact"});
     w.inexactMessage += (w.inexactMessage.empty() ? "" : "; ") + message;
   }
 }
@@ -122,7 +124,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                 fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
                             "cage is too small)",
                             domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
-                "scale the cage up (and the model with it) or lower --resolution");
+                "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
   }
   BakeGridLayout& layout = result.metadata.layout;
   layout.resolution = domain.resolution;
@@ -153,7 +155,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                 fmt::format("no grid sample lies inside the cage at resolution {} (it is thinner than a voxel, {:.3g} "
                             "world units, everywhere)",
                             domain.resolution, domain.voxelSize),
-                "raise --resolution");
+                "raise the resolution", {"resolution"});
   }
   checkBakeSolution(cage, cagePath, options, result);
 

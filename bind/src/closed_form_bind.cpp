@@ -81,7 +81,7 @@ BoundWeights bindGreen(const Cage& cage, PolygonMesh model, const ClosedFormBind
       if (options.outside == GreenOutside::Error)
         throw Error(ExitCode::DataError, options.modelName,
                     "model point " + std::to_string(p) + " is outside the cage " + options.cageName,
-                    "fix the cage or bind with --outside extend");
+                    "fix the cage or bind with the outside policy extend", {"outside"});
       bound.pointFlags[p] = kPointExtended;
       ++counts.extended;
     } else if (r.kinds[p] == PointKind::NearSurface) {

@@ -365,7 +365,7 @@ HarmonicBinding bindHarmonicPoints(const HarmonicBakeFile& bake, const std::vect
                 "model point " + std::to_string(p) + " " + formatPoint(points[p]) + " is outside the cage of " +
                     (options.bakeName.empty() ? bake.path() : options.bakeName) + " (" + std::to_string(rep.outside) +
                     " points are)",
-                "fix the cage or bind with --outside nearest or --outside mvc");
+                "fix the cage or bind with the outside policy nearest or mvc", {"outside"});
   }
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (report) *report = rep;

@@ -75,18 +75,19 @@ TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
   const RunResult r = run({"bake", cubeCage(), "-o", path("big.vdb"), "--resolution", "1024", "--max-memory", "64M"});
   expectError(r, 69, "cube.obj", {"resolution 1024", "needs about", "even solving one cage vertex at a time", "over the limit of 64.0 MiB"});
   // The hint names the highest resolution that fits the same limit: it bakes, one more does not.
-  const std::string::size_type at = r.err.find("hint: --resolution ");
+  const std::string::size_type at = r.err.find("hint: resolution ");
   ASSERT_NE(at, std::string::npos) << r.err;
-  const int fits = std::atoi(r.err.c_str() + at + std::strlen("hint: --resolution "));
+  const int fits = std::atoi(r.err.c_str() + at + std::strlen("hint: resolution "));
   ASSERT_GT(fits, 16);
   ASSERT_LT(fits, 1024);
   EXPECT_EQ(run({"bake", cubeCage(), "-o", path("fits.vdb"), "--resolution", std::to_string(fits), "--max-memory", "64M", "--quiet"}).exitCode, 0);
   const RunResult over = run({"bake", cubeCage(), "-o", path("over.vdb"), "--resolution", std::to_string(fits + 1), "--max-memory", "64M"});
   expectError(over, 69, "cube.obj", {"needs about"});
-  EXPECT_NE(over.err.find("hint: --resolution " + std::to_string(fits) + " fits"), std::string::npos) << over.err;
+  EXPECT_NE(over.err.find("hint: resolution " + std::to_string(fits) + " fits"), std::string::npos) << over.err;
+  EXPECT_NE(over.err.find("or raise the memory limit (--resolution, --max-memory)"), std::string::npos) << over.err;
   const RunResult tiny = run({"bake", cubeCage(), "-o", path("tiny.vdb"), "--max-memory", "1K"});
   expectError(tiny, 69, "cube.obj", {"needs about"});
-  EXPECT_NE(tiny.err.find("hint: raise --max-memory: not even --resolution 4 fits"), std::string::npos) << tiny.err;
+  EXPECT_NE(tiny.err.find("hint: raise the memory limit: not even resolution 4 fits (--resolution, --max-memory)"), std::string::npos) << tiny.err;
 }
 
 // A UV sphere with many vertices: at a low resolution its weight grids are mostly OpenVDB's
@@ -233,7 +234,7 @@ TEST_F(CliBake, CageWithNoInsideSampleIsRefused) {
   const std::string cage = input("plate.obj", plate.obj());
   const RunResult r = run({"bake", cage, "-o", path("plate.vdb"), "--resolution", "32"});
   expectError(r, 65, "plate.obj", {"no grid sample lies inside the cage at resolution 32", "thinner than a voxel"});
-  EXPECT_NE(r.err.find("hint: raise --resolution"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("hint: raise the resolution (--resolution)"), std::string::npos) << r.err;
 }
 
 // A write that fails part way (here a file-size limit, as a full disk would) must not leave a

@@ -2,9 +2,11 @@
 //
 // Every failure the user can cause is an Error carrying the documented exit code
 // (docs/cli.md, shared conventions), the file it concerns, a one-line message and an
-// optional hint. The CLI prints it as
+// optional hint. A library's hint says in words what would fix it, and names the options it is
+// about (their names as the CLI spells them without the dashes: "max-memory"), so that each
+// front end names them its own way. The CLI prints it as
 //   cagebake: error: <file>: <message>
-//   hint: <hint>
+//   hint: <hint> (--<option>, ...)
 #pragma once
 
 #include <cstring>
@@ -12,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <vector>
 
 namespace cagebake {
 
@@ -28,17 +31,20 @@ enum class ExitCode : int {
 
 class Error : public std::runtime_error {
  public:
-  Error(ExitCode code, std::string file, const std::string& message, std::string hint = {})
-      : std::runtime_error(message), code_(code), file_(std::move(file)), hint_(std::move(hint)) {}
+  Error(ExitCode code, std::string file, const std::string& message, std::string hint = {},
+        std::vector<std::string> options = {})
+      : std::runtime_error(message), code_(code), file_(std::move(file)), hint_(std::move(hint)), options_(std::move(options)) {}
 
   ExitCode code() const { return code_; }
   const std::string& file() const { return file_; }
   const std::string& hint() const { return hint_; }
+  const std::vector<std::string>& options() const { return options_; }  // the hint's options
 
  private:
   ExitCode code_;
   std::string file_;
   std::string hint_;
+  std::vector<std::string> options_;
 };
 
 // True when a thread could not be started: std::system_error EAGAIN or ENOMEM (std::thread),
