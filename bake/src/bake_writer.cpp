@@ -61,6 +61,66 @@ std::string solverStatsJson(const HarmonicBake& bake, const SignFixes& fixes) {
   return j.dump();
 }
 
+void checkBakeSolution(const Cage& cage, const std::string& cagePath, const BakeWriteOptions& options, BakeWriteResult& w) {
+  const HarmonicBake& bake = w.bake;
+  const double target = options.bake.tolerance * options.bake.residualFactor;
+  // A partial bake (options.partial) checks its own vertices; the accuracy check needs every
+  // vertex's weights, so only the merge makes it.
+  const std::size_t vFirst = options.partial ? std::size_t(options.bake.firstVertex) : 0;
+  const std::size_t vEnd = options.partial && options.bake.lastVertex >= 0 ? std::size_t(options.bake.lastVertex) + 1
+                                                                            : bake.vertexReports.size();
+  int worst = -1;
+  for (std::size_t v = vFirst; v < vEnd; ++v)
+    if (!bake.vertexReports[v].converged &&
+        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
+      worst = int(v);
+  if (worst >= 0) {
+    const auto& r = bake.vertexReports[std::size_t(worst)];
+    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations "
+                                            "(target {:.3g})",
+                                            worst, r.residual, r.iterations, target);
+    if (!options.allowInexact)
+      throw Error(ExitCode::CheckFailed, cagePath, message, "allow more iterations or a larger tolerance, or write it inexact",
+                  {"max-iterations", "tolerance", "allow-inexact"});
+    w.inexactMessage = message;
+  }
+  // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
+  // file promises at every interior sample of the double solution, |sum w - 1| <= tolerance and
+  // |sum w v - x| <= 10 tolerance x diagonal (1e-6 and 1e-5 x diagonal by default), before it
+  // is written. The shipped cages at 128 reach |sum w - 1| = 3.5e-9 (WireSphere) to 3.1e-8
+  // (Ogre), so this only catches a defect or an ill-conditioned cage the residual target misses.
+  const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
+  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
+  if (!options.partial && !(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
+    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
+                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
+                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+    if (!options.allowInexact)
+      throw Error(ExitCode::CheckFailed, cagePath, message, "lower the tolerance (e.g. 1e-7), or write it inexact",
+                  {"tolerance", "allow-inexact"});
+    w.inexactMessage += (w.inexactMessage.empty() ? "" : "; ") + message;
+  }
+}
+
+void fillBakeMetadata(const Cage& cage, const BakeWriteOptions& options, BakeWriteResult& w) {
+  const HarmonicBake& bake = w.bake;
+  const double target = options.bake.tolerance * options.bake.residualFactor;
+  BakeMetadata& meta = w.metadata;
+  meta.toolVersion = options.toolVersion;
+  meta.cageVertices = cage.vertices;
+  meta.cageTriangles = cage.triangles;
+  meta.cageFingerprint = cageFingerprint(cage);
+  meta.tolerance = options.bake.tolerance;
+  meta.residualTarget = target;
+  meta.tinyTheta = options.bake.tinyTheta;
+  meta.pruneTolerance = options.pruneTolerance;
+  meta.maxResidual = bake.stats.maxResidual;
+  meta.maxIterations = bake.stats.maxIterations;
+  meta.maxUnityError = bake.stats.maxUnityError;
+  meta.maxLinearError = bake.stats.maxLinearError;
+  meta.statsJson = solverStatsJson(bake, w.signFixes);
+}
+
 BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,
                                   const BakeWriteOptions& options) {
   initializeOpenVdb();
@@ -71,7 +131,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                 fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
                             "cage is too small)",
                             domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
-                "scale the cage up (and the model with it) or lower --resolution");
+                "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
   }
   BakeGridLayout& layout = result.metadata.layout;
   layout.resolution = domain.resolution;
@@ -110,39 +170,9 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                 fmt::format("no grid sample lies inside the cage at resolution {} (it is thinner than a voxel, {:.3g} "
                             "world units, everywhere)",
                             domain.resolution, domain.voxelSize),
-                "raise --resolution");
+                "raise the resolution", {"resolution"});
   }
-  const double target = options.bake.tolerance * options.bake.residualFactor;
-
-  int worst = -1;
-  for (std::size_t v = std::size_t(vFirst); v <= std::size_t(vLast); ++v)
-    if (!bake.vertexReports[v].converged &&
-        (worst < 0 || bake.vertexReports[v].residual > bake.vertexReports[std::size_t(worst)].residual))
-      worst = int(v);
-  if (worst >= 0) {
-    const auto& r = bake.vertexReports[std::size_t(worst)];
-    const std::string message = fmt::format("cage vertex {} did not converge: residual {:.3g} after {} iterations "
-                                            "(target {:.3g})",
-                                            worst, r.residual, r.iterations, target);
-    if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, message, "raise --max-iterations or --tolerance, or pass --allow-inexact");
-    result.inexactMessage = message;
-  }
-  // The stopping rule bounds residuals, not errors (docs/harmonic.md "Stopping"): check what the
-  // file promises at every interior sample of the double solution, |sum w - 1| <= tolerance and
-  // |sum w v - x| <= 10 tolerance x diagonal (1e-6 and 1e-5 x diagonal by default), before it
-  // is written. The shipped cages at 128 reach |sum w - 1| = 3.5e-9 (WireSphere) to 3.1e-8
-  // (Ogre), so this only catches a defect or an ill-conditioned cage the residual target misses.
-  const double unityAllowed = options.bake.tolerance, linearAllowed = 10.0 * options.bake.tolerance;
-  const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
-  if (!options.partial && !(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
-    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
-                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
-                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
-    if (!options.allowInexact)
-      throw Error(ExitCode::CheckFailed, cagePath, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
-    result.inexactMessage += (result.inexactMessage.empty() ? "" : "; ") + message;
-  }
+  checkBakeSolution(cage, cagePath, options, result);
 
   auto t0 = std::chrono::steady_clock::now();
   if (!options.partial || vFirst == 0) {  // a partial bake: the part with vertex 0 carries it
@@ -152,20 +182,8 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   }
   result.secondsSdf = secondsSince(t0);
 
+  fillBakeMetadata(cage, options, result);
   BakeMetadata& meta = result.metadata;
-  meta.toolVersion = options.toolVersion;
-  meta.cageVertices = cage.vertices;
-  meta.cageTriangles = cage.triangles;
-  meta.cageFingerprint = cageFingerprint(cage);
-  meta.tolerance = options.bake.tolerance;
-  meta.residualTarget = target;
-  meta.tinyTheta = options.bake.tinyTheta;
-  meta.pruneTolerance = options.pruneTolerance;
-  meta.maxResidual = bake.stats.maxResidual;
-  meta.maxIterations = bake.stats.maxIterations;
-  meta.maxUnityError = bake.stats.maxUnityError;
-  meta.maxLinearError = bake.stats.maxLinearError;
-  meta.statsJson = solverStatsJson(bake, result.signFixes);
   if (options.partial) fillPartialMetadata(meta, bake, result.signFixes, {vFirst, vLast}, options.partBake, partChecks);
   t0 = std::chrono::steady_clock::now();
   if (options.writeTable && !options.partial) {  // a part's table would be partial: the merge writes it
