@@ -49,6 +49,7 @@ if(CAGEBAKE_FIND_OPENVDB)
 endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # the composite solver's coarsest solve (Debian libeigen3-dev)
 find_package(PNG REQUIRED)  # the verify report's pictures (Debian libpng-dev)
+find_package(embree 3 REQUIRED)  # positive mean value coordinates' occlusion rays (Debian libembree-dev)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CAGEBAKE_VERSION "${PROJECT_VERSION}")

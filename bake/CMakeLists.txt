@@ -1,6 +1,9 @@
 # cagebake_bake: the offline computations (closed-form coordinates now, the harmonic baker later).
 add_library(cagebake_bake
   src/mean_value.cpp
+  src/positive_mean_value.cpp
+  src/pmvc_visible_part.cpp
+  src/cage_occlusion.cpp
   src/green.cpp
   src/green_lipman.cpp
   src/laplace_system.cpp
@@ -26,6 +29,9 @@ cagebake_public_includes(cagebake_bake ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
 # Eigen (header-only): the composite solver's coarsest direct solve (composite_coarsest.cpp only).
 target_link_libraries(cagebake_bake PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
+# Embree 3 (Debian libembree-dev): the occlusion rays of positive mean value coordinates
+# (cage_occlusion.cpp only).
+target_link_libraries(cagebake_bake PRIVATE embree)
 # Optionally compile the solver's lane loops for the building machine's vector unit
 # (docs/harmonic.md "Performance": Ogre at 128 0.73 s against 0.87-0.96 s with AVX-512 here).
 # Off by default: such a binary stops with an illegal instruction on an older CPU. No fused

@@ -1,4 +1,4 @@
-// cagebake bind CAGE MODEL -o WEIGHTS --method mvc|green [--outside extend|error]
+// cagebake bind CAGE MODEL -o WEIGHTS --method mvc|green|pmvc [--outside extend|error] [--pmvc-samples N]
 // cagebake bind BAKE.vdb MODEL -o WEIGHTS [--outside error|nearest|mvc] [--max-influences K]
 #include <sys/stat.h>
 
@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cagebake/bake/positive_mean_value.h"
 #include "cagebake/bind/closed_form_bind.h"
 #include "cagebake/bind/harmonic_outside.h"
 #include "cagebake/grids/atomic_file.h"
@@ -28,6 +29,8 @@ struct BindOptions {
   std::string cage, model, output, method, outside, maxMemory;
   int maxInfluences = 0;
   bool maxInfluencesGiven = false;
+  long long pmvcSamples = PositiveMeanValueCoordinates::kDefaultSamples;
+  bool pmvcSamplesGiven = false;
   std::string influenceChoice = "fit";
 };
 
@@ -48,6 +51,8 @@ int runBindFromBake(const BindOptions& o, Stopwatch& clock) {
   if (!o.method.empty())
     throw Error(ExitCode::Usage, "--method",
                 "a harmonic bake is bound with harmonic coordinates; --method is for binding to a cage mesh");
+  if (o.pmvcSamplesGiven)
+    throw Error(ExitCode::Usage, "--pmvc-samples", "--pmvc-samples applies to --method pmvc (binding to a cage mesh)");
   const std::string outside = o.outside.empty() ? "nearest" : o.outside;
   if (outside == "extend")
     throw Error(ExitCode::Usage, "--outside",
@@ -151,12 +156,18 @@ int runBind(const BindOptions& o) {
   if (isBake(o.cage)) return runBindFromBake(o, clock);
   if (o.maxInfluencesGiven)
     throw Error(ExitCode::Usage, "--max-influences", "--max-influences applies to binding from a harmonic bake (.vdb)");
+  if (o.pmvcSamplesGiven && o.method != "pmvc")
+    throw Error(ExitCode::Usage, "--pmvc-samples", "--pmvc-samples applies to --method pmvc");
+  if (o.pmvcSamples < PositiveMeanValueCoordinates::kMinSamples || o.pmvcSamples > PositiveMeanValueCoordinates::kMaxSamples)
+    throw Error(ExitCode::Usage, "--pmvc-samples",
+                "must be in [" + std::to_string(PositiveMeanValueCoordinates::kMinSamples) + ", " +
+                    std::to_string(PositiveMeanValueCoordinates::kMaxSamples) + "], got " + std::to_string(o.pmvcSamples));
   if (o.outside == "nearest" || o.outside == "mvc")
     throw Error(ExitCode::Usage, "--outside",
                 "--outside " + o.outside + " applies to binding from a harmonic bake (.vdb); Green takes extend or error");
   if (o.method.empty())
-    throw Error(ExitCode::Usage, o.cage, "--method is required when binding to a cage mesh", "--method mvc|green");
-  const bool green = o.method == "green";
+    throw Error(ExitCode::Usage, o.cage, "--method is required when binding to a cage mesh", "--method mvc|green|pmvc");
+  const bool green = o.method == "green", positive = o.method == "pmvc";
   const std::string outside = o.outside.empty() ? (green ? "extend" : "") : o.outside;
   if (!green && !outside.empty())
     throw Error(ExitCode::Usage, "--outside",
@@ -188,12 +199,19 @@ int runBind(const BindOptions& o) {
   {
     Progress progress(o.common, "bind", points);
     options.progress = progress.counter();
-    bound = green ? bindGreen(cage, std::move(model), options, &report) : bindMeanValue(cage, std::move(model), options, &report);
+    bound = green      ? bindGreen(cage, std::move(model), options, &report)
+            : positive ? bindPositiveMeanValue(cage, std::move(model), std::uint32_t(o.pmvcSamples), options, &report)
+                       : bindMeanValue(cage, std::move(model), options, &report);
     progress.finish();
   }
   const double bindSeconds = clock.seconds();
   const std::size_t extended = report.extended, nearSurface = report.nearSurface;
-  if (extended) warn(o.common, o.model, std::to_string(extended) + " points outside the cage were extended (--outside extend)");
+  if (extended && positive)
+    warn(o.common, o.model,
+         std::to_string(extended) + " points outside the cage got positive mean value coordinates of the faces seen "
+                                    "from outside (flagged extended)");
+  else if (extended)
+    warn(o.common, o.model, std::to_string(extended) + " points outside the cage were extended (--outside extend)");
 
   if (isCsvPath(o.output)) writeWeightsCsv(o.output, bound);
   else writeWeightsFile(o.output, bound);
@@ -201,7 +219,10 @@ int runBind(const BindOptions& o) {
   const WeightChecks checks = checkWeights(bound);
   say(o.common, "bound " + std::to_string(points) + " points to " + std::to_string(cage.vertexCount()) +
                     " cage vertices with " + o.method + " in " + std::to_string(bindSeconds) + " s -> " + o.output);
-  printJson(o.common, {{"command", "bind"},
+  nlohmann::json extra = nlohmann::json::object();
+  if (positive)
+    extra = {{"pmvc_samples", o.pmvcSamples}, {"pmvc_error_bound", report.errorBound}, {"pmvc_rays", report.rays}};
+  nlohmann::json summary = {{"command", "bind"},
                        {"method", o.method},
                        {"cage", o.cage},
                        {"model", o.model},
@@ -218,7 +239,9 @@ int runBind(const BindOptions& o) {
                        {"min_weight", checks.minWeight},
                        {"max_weight", checks.maxWeight},
                        {"seconds", bindSeconds},
-                       {"seconds_total", clock.seconds()}});
+                       {"seconds_total", clock.seconds()}};
+  summary.update(extra);
+  printJson(o.common, summary);
   return 0;
 }
 
@@ -230,8 +253,13 @@ void registerBind(CLI::App& app, int& exitCode) {
   sub->add_option("cage", options->cage, "Rest cage mesh, or a harmonic bake (.vdb) from 'cagebake bake'")->required();
   sub->add_option("model", options->model, "Model mesh or .xyz point list")->required();
   sub->add_option("-o,--output", options->output, "Weights file (binary; .csv for dense text)")->required();
-  sub->add_option("--method", options->method, "Closed-form coordinates: mvc or green")
-      ->check(CLI::IsMember({"mvc", "green"}));
+  sub->add_option("--method", options->method,
+                  "Closed-form coordinates: mvc, green or pmvc (positive mean value coordinates)")
+      ->check(CLI::IsMember({"mvc", "green", "pmvc"}));
+  CLI::Option* pmvcSamples = sub->add_option(
+      "--pmvc-samples", options->pmvcSamples,
+      "pmvc: sphere resolution N; visibility is exact except in leaves of 4 pi / N sr (default " +
+          std::to_string(PositiveMeanValueCoordinates::kDefaultSamples) + ")");
   sub->add_option("--outside", options->outside,
                   "Points outside the cage. Green: extend (default) or error; bake: nearest (default), mvc or error")
       ->check(CLI::IsMember({"extend", "error", "nearest", "mvc"}));
@@ -243,8 +271,9 @@ void registerBind(CLI::App& app, int& exitCode) {
       ->check(CLI::IsMember({"fit", "largest"}));
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
   addCommonOptions(*sub, options->common);
-  sub->callback([options, influences, &exitCode] {
+  sub->callback([options, influences, pmvcSamples, &exitCode] {
     options->maxInfluencesGiven = influences->count() > 0;
+    options->pmvcSamplesGiven = pmvcSamples->count() > 0;
     exitCode = runBind(*options);
   });
 }

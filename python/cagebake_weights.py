@@ -20,7 +20,7 @@ MAGIC = b"CAGEBKWT"
 FORMAT_VERSION = 1
 HEADER_BYTES = 96
 TRAILER_BYTES = 4
-METHODS = {0: "harmonic", 1: "mvc", 2: "green"}
+METHODS = {0: "harmonic", 1: "mvc", 2: "green", 3: "pmvc"}
 MAX_COUNT = 1 << 40  # larger counts are corrupt headers
 
 # Point flags (point_flags values).

@@ -15,6 +15,7 @@ packages=(
   libpng-dev  # verify --report's pictures
   chromium    # the report's test renders it headless (CliVerifyReport.PageRendersInHeadlessChromium)
   libtinygltf-dev  # cagebake export's glTF writer (export/), and the tests that read it back
+  libembree-dev    # positive mean value coordinates' occlusion rays (bake/src/cage_occlusion.cpp)
 )
 
 # The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests

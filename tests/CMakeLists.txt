@@ -51,6 +51,7 @@ add_executable(cagebake_unit_tests
   unit/quadrature.cpp
   unit/cage_model_test.cpp
   unit/mean_value_test.cpp
+  unit/positive_mean_value_test.cpp
   unit/green_test.cpp
   unit/deformer_test.cpp
   unit/harmonic_solver_test.cpp
@@ -169,3 +170,13 @@ add_test(NAME nightly_bakes
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nightly/run_nightly.py
     --cagebake $<TARGET_FILE:cagebake> --synthetic --out ${CMAKE_BINARY_DIR}/nightly)
 set_tests_properties(nightly_bakes PROPERTIES LABELS nightly TIMEOUT 1200)
+
+# --- positive mean value coordinates from Python and the CLI (tests/python/test_pmvc.py) ---
+if(TARGET cagebake_python)
+  add_test(NAME python_pmvc
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_pmvc.py)
+  set_tests_properties(python_pmvc PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
+    LABELS python
+    TIMEOUT 120)
+endif()

@@ -7,6 +7,7 @@
 #include "cagebake/bake/closed_form_reach.h"
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
+#include "cagebake/bake/positive_mean_value.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/number_text.h"
 #include "finite_check.h"
@@ -63,6 +64,29 @@ BoundWeights bindMeanValue(const Cage& cage, PolygonMesh model, const ClosedForm
   bound.faceWeights.offsets.assign(points + 1, 0);
   bound.model = std::move(model);
   if (report) *report = {};
+  return bound;
+}
+
+BoundWeights bindPositiveMeanValue(const Cage& cage, PolygonMesh model, std::uint32_t samples,
+                                   const ClosedFormBindOptions& options, ClosedFormBindReport* report) {
+  requireFinitePoints(model.points, options.modelName);
+  requireWithinReach(cage, model.points, options.modelName, "positive mean value coordinates", kMeanValueReach);
+  const std::size_t points = model.points.size(), V = cage.vertexCount();
+  BoundWeights bound = startBinding(cage, WeightMethod::PositiveMeanValue, points);
+  PositiveMeanValueCoordinates::Result r = PositiveMeanValueCoordinates(cage, samples).evaluate(model.points, options.progress);
+  detail::requireFinite(r.lambda, V, "positive mean value coordinate", options.modelName);
+  ClosedFormBindReport counts;
+  for (std::size_t p = 0; p < points; ++p)
+    if (!r.inside[p]) {
+      bound.pointFlags[p] = kPointExtended;
+      ++counts.extended;
+    }
+  counts.errorBound = r.maxErrorBound;
+  counts.rays = r.rays;
+  bound.vertexWeights = detail::denseToRows(std::move(r.lambda), points, V);
+  bound.faceWeights.offsets.assign(points + 1, 0);
+  bound.model = std::move(model);
+  if (report) *report = counts;
   return bound;
 }
 

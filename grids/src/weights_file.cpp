@@ -107,6 +107,7 @@ const char* methodName(WeightMethod m) {
     case WeightMethod::Harmonic: return "harmonic";
     case WeightMethod::MeanValue: return "mvc";
     case WeightMethod::Green: return "green";
+    case WeightMethod::PositiveMeanValue: return "pmvc";
   }
   return "unknown";
 }
@@ -205,7 +206,7 @@ BoundWeights readWeightsFile(const std::string& path) {
     throw Error(ExitCode::DataError, path,
                 fmt::format("unsupported weights format version {} (this build reads version {})", h.version,
                             kWeightsFormatVersion));
-  if (h.method > 2) corrupt(path, fmt::format("unknown method {}", h.method));
+  if (h.method > 3) corrupt(path, fmt::format("unknown method {}", h.method));
   for (std::uint64_t c : {h.cageVertices, h.cageTriangles, h.points, h.faces, h.faceIndices, h.vertexNonZeros, h.faceNonZeros})
     if (c > kMaxCount) corrupt(path, fmt::format("implausible count {} in the header", c));
   const std::uint64_t expected = kHeaderBytes + bodyBytes(h) + 4;

@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <tbb/global_control.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <condition_variable>
 #include <memory>
@@ -18,6 +20,7 @@
 #include "cagebake/bake/closed_form_reach.h"
 #include "cagebake/bake/green.h"
 #include "cagebake/bake/mean_value.h"
+#include "cagebake/bake/positive_mean_value.h"
 #include "cagebake/bind/closed_form_bind.h"
 #include "cagebake/bind/harmonic_outside.h"
 #include "cagebake/grids/byte_size.h"
@@ -372,6 +375,64 @@ PYBIND11_MODULE(cagebake, m) {
     return out;
   }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("threads") = 0,
         "Mean value coordinates (P, V) of the points for a closed triangle cage (validated as by 'cagebake bind').");
+
+  // Positive mean value coordinates (bake/positive_mean_value.h): (lambda (P, V), inside (P,) bool,
+  // error_bound (P,)); the bind below writes them as a weights file.
+  m.def("positive_mean_value", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points,
+                                  long long samples, int threads) {
+    const Cage cage = cageOf(cageVertices, cageTriangles);
+    const std::vector<Vec3> x = toPoints(points, "points");
+    requireWithinReach(cage, x, "points", "positive mean value coordinates", kMeanValueReach);
+    if (samples < PositiveMeanValueCoordinates::kMinSamples || samples > PositiveMeanValueCoordinates::kMaxSamples)
+      throw py::value_error("samples must be in [" + std::to_string(PositiveMeanValueCoordinates::kMinSamples) + ", " +
+                            std::to_string(PositiveMeanValueCoordinates::kMaxSamples) + "], got " + std::to_string(samples));
+    const std::size_t nv = cage.vertexCount();
+    py::array_t<double> lambda({py::ssize_t(x.size()), py::ssize_t(nv)});
+    py::array_t<bool> inside(py::ssize_t(x.size()));
+    py::array_t<double> bound(py::ssize_t(x.size()));
+    {
+      double* l = lambda.mutable_data();
+      bool* in = inside.mutable_data();
+      double* b = bound.mutable_data();
+      py::gil_scoped_release release;
+      const auto limit = limitThreads(threads);
+      const PositiveMeanValueCoordinates pmvc(cage, std::uint32_t(samples));
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+        PositiveMeanValueCoordinates::Workspace ws(cage);
+        PositiveMeanValueCoordinates::PointReport report;
+        for (std::size_t p = r.begin(); p != r.end(); ++p) {
+          pmvc.evaluate(x[p], l + p * nv, ws, &report);
+          in[p] = report.inside;
+          b[p] = report.errorBound;
+        }
+      });
+    }
+    return py::make_tuple(lambda, inside, bound);
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"),
+        py::arg("samples") = PositiveMeanValueCoordinates::kDefaultSamples, py::arg("threads") = 0,
+        "Positive mean value coordinates (Lipman et al. 2007): (lambda (P, V) >= 0 with rows summing to 1, inside (P,) "
+        "bool, error_bound (P,): a bound on each row's L1 error from the sphere resolution `samples`). Points outside "
+        "get the integral over the faces seen from outside.");
+
+  m.def("bind_positive_mean_value", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points,
+                                       const py::object& faces, long long samples, int threads) {
+    const Cage cage = cageOf(cageVertices, cageTriangles);
+    PolygonMesh model;
+    model.points = toPoints(points, "points");
+    setFaces(model, faces);
+    if (samples < PositiveMeanValueCoordinates::kMinSamples || samples > PositiveMeanValueCoordinates::kMaxSamples)
+      throw py::value_error("samples must be in [" + std::to_string(PositiveMeanValueCoordinates::kMinSamples) + ", " +
+                            std::to_string(PositiveMeanValueCoordinates::kMaxSamples) + "], got " + std::to_string(samples));
+    Weights w;
+    {
+      py::gil_scoped_release release;
+      const auto limit = limitThreads(threads);
+      w.bound = bindPositiveMeanValue(cage, std::move(model), std::uint32_t(samples));
+    }
+    return w;
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("points"), py::arg("faces") = py::none(),
+        py::arg("samples") = PositiveMeanValueCoordinates::kDefaultSamples, py::arg("threads") = 0,
+        "Weights (method 'pmvc') as 'cagebake bind CAGE MODEL --method pmvc --pmvc-samples SAMPLES'.");
 
   m.def("green", [](const Doubles& cageVertices, const Indices& cageTriangles, const Doubles& points, int threads) {
     const Cage cage = cageOf(cageVertices, cageTriangles);

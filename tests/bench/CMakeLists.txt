@@ -112,3 +112,10 @@ target_link_libraries(cagebake_bench_adaptive_runtime PRIVATE cagebake_runtime T
 # First touch of fresh memory, 4 KiB against huge pages (grids/huge_pages.h): built by default,
 # not registered with ctest, not run by CI. Run: build/bin/cagebake_bench_page_touch [MiB]
 add_executable(cagebake_bench_page_touch page_touch.cpp)
+
+# Positive mean value coordinates beside mean value coordinates (docs/coordinates.md "Positive
+# mean value coordinates"): built by default, not registered with ctest.
+# Run: build/bin/cagebake_bench_pmvc [--threads N] [--samples S] [--reference R] [--repeat K] [MODEL...]
+add_executable(cagebake_bench_pmvc pmvc_bench.cpp)
+target_link_libraries(cagebake_bench_pmvc PRIVATE cagebake_bake cagebake_mesh_io TBB::tbb)
+target_compile_definitions(cagebake_bench_pmvc PRIVATE CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc")

@@ -26,8 +26,10 @@ struct ClosedFormBindOptions {
 };
 
 struct ClosedFormBindReport {
-  std::size_t extended = 0;     // Green: points outside the cage, extended
+  std::size_t extended = 0;     // Green, PMVC: points outside the cage, extended
   std::size_t nearSurface = 0;  // Green: points on or near the cage's surface
+  double errorBound = 0.0;      // PMVC: the largest bound on |lambda - exact|_1 over the points
+  std::uint64_t rays = 0;       // PMVC: occlusion rays cast
 };
 
 // Error(DataError, modelName, "model point P (x, y, z) is D cage diagonals from the cage's
@@ -49,6 +51,15 @@ BoundWeights bindMeanValue(const Cage& cage, PolygonMesh model, const ClosedForm
 // (kGreenReach, 1e8 diagonals), Error(Internal) for a non-finite coordinate, std::bad_alloc.
 BoundWeights bindGreen(const Cage& cage, PolygonMesh model, const ClosedFormBindOptions& options = {},
                        ClosedFormBindReport* report = nullptr);
+
+// Positive mean value coordinates (Lipman et al. 2007; bake/positive_mean_value.h) at the given
+// sphere resolution (`samples`, PositiveMeanValueCoordinates::kDefaultSamples by default). Points
+// outside the cage get the same integral over the faces seen from outside and are flagged
+// kPointExtended. Throws the reach error (kMeanValueReach), Error(DataError) for a non-finite
+// point, std::invalid_argument for samples out of range, Error(Internal) for a non-finite
+// coordinate or an Embree failure, std::bad_alloc.
+BoundWeights bindPositiveMeanValue(const Cage& cage, PolygonMesh model, std::uint32_t samples,
+                                   const ClosedFormBindOptions& options = {}, ClosedFormBindReport* report = nullptr);
 
 // Bytes a closed-form bind of `points` points over `columns` coordinates needs at its peak
 // (dense rows while computing plus the sparse copy written): the CLI's --max-memory estimate.

@@ -10,9 +10,11 @@
 
 namespace cagebake {
 
-enum class WeightMethod : std::uint32_t { Harmonic = 0, MeanValue = 1, Green = 2 };
+// PositiveMeanValue: positive mean value coordinates (bake/positive_mean_value.h); like
+// MeanValue, vertex weights only.
+enum class WeightMethod : std::uint32_t { Harmonic = 0, MeanValue = 1, Green = 2, PositiveMeanValue = 3 };
 
-const char* methodName(WeightMethod m);  // "harmonic", "mvc", "green"
+const char* methodName(WeightMethod m);  // "harmonic", "mvc", "green", "pmvc"
 
 // Compressed sparse rows: row r holds columns[offsets[r] .. offsets[r+1]) and values.
 struct SparseRows {
