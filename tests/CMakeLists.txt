@@ -76,6 +76,8 @@ target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 # Held-out cages of the near-surface tests (runtime_surface_heldout_test.cpp).
 target_compile_definitions(cagebake_unit_tests PRIVATE
   CAGEBAKE_SURFACE_CAGES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bench/surface_cages")
+# The QMVC Ogre of the positive mean value convergence test (positive_mean_value_test.cpp).
+target_compile_definitions(cagebake_unit_tests PRIVATE CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # --- adaptive grid tests (docs/harmonic.md "Adaptive levels") ---

@@ -6,6 +6,21 @@
 #include "cagebake/grids/error.h"
 
 namespace cagebake::detail {
+namespace {
+
+// The query's context: Embree's, then the face whose hits do not count.
+struct OcclusionContext {
+  RTCIntersectContext context;
+  unsigned ignore;
+};
+
+void skipIgnoredFace(const RTCFilterFunctionNArguments* args) {
+  const auto* query = reinterpret_cast<const OcclusionContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i)
+    if (args->valid[i] == -1 && RTCHitN_primID(args->hit, args->N, i) == query->ignore) args->valid[i] = 0;
+}
+
+}  // namespace
 
 CageOcclusion::CageOcclusion(const Cage& cage, double margin)
     : origin_(0.5 * (cage.boundsMin + cage.boundsMax)), margin_(margin) {
@@ -16,7 +31,8 @@ CageOcclusion::CageOcclusion(const Cage& cage, double margin)
   RTCScene scene = rtcNewScene(device);
   scene_ = scene;
   // Robust: watertight edge tests, so a ray through a shared edge hits one of its triangles.
-  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+  // Context filter: each query names a face to skip.
+  rtcSetSceneFlags(scene, RTCSceneFlags(RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION));
   rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -48,13 +64,15 @@ CageOcclusion::~CageOcclusion() {
   if (device_) rtcReleaseDevice(static_cast<RTCDevice>(device_));
 }
 
-bool CageOcclusion::occluded(const Vec3& from, const Vec3& to) const {
+bool CageOcclusion::occluded(const Vec3& from, const Vec3& to, std::uint32_t ignore) const {
   const Vec3 d = to - from;
   const double length = norm(d);
   if (length <= 2.0 * margin_) return false;
   const Vec3 o = from - origin_;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+  OcclusionContext query;
+  rtcInitIntersectContext(&query.context);
+  query.context.filter = skipIgnoredFace;
+  query.ignore = ignore;
   RTCRay ray;
   ray.org_x = float(o.x);
   ray.org_y = float(o.y);
@@ -69,7 +87,7 @@ bool CageOcclusion::occluded(const Vec3& from, const Vec3& to) const {
   ray.mask = 0xFFFFFFFFu;
   ray.id = 0;
   ray.flags = 0;
-  rtcOccluded1(static_cast<RTCScene>(scene_), &context, &ray);
+  rtcOccluded1(static_cast<RTCScene>(scene_), &query.context, &ray);
   return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
 }
 

@@ -23,9 +23,11 @@ class CageOcclusion {
   CageOcclusion(const CageOcclusion&) = delete;
   CageOcclusion& operator=(const CageOcclusion&) = delete;
 
-  // True when some cage triangle crosses the open segment (from, to), shortened by the margin
-  // at both ends. Segments shorter than twice the margin are never occluded.
-  bool occluded(const Vec3& from, const Vec3& to) const;
+  // True when some cage triangle other than `ignore` (the target's own face: a point within the
+  // float rounding of that face's plane would graze it) crosses the open segment (from, to),
+  // shortened by the margin at both ends. Segments shorter than twice the margin are never
+  // occluded.
+  bool occluded(const Vec3& from, const Vec3& to, std::uint32_t ignore) const;
 
  private:
   void* device_ = nullptr;  // RTCDevice

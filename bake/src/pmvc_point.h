@@ -49,7 +49,7 @@ class PmvcPoint {
   void collectFaceArcs(std::uint32_t t, const detail::CornerFrame& f, const FacePiece& face);
   // Adds the closed-form integral of a (piece of a) face; returns what it added.
   double addTriangle(std::uint32_t t, const Vec3 p[3], const Vec3 bary[3], const detail::CornerFrame& f, bool add);
-  bool visible(const Vec3& target);
+  bool visible(std::uint32_t t, const Vec3& target);  // a ray from x to a point on face t
 
   const PositiveMeanValueCoordinates& c_;
   PositiveMeanValueCoordinates::Workspace& ws_;

@@ -22,9 +22,9 @@ Vec3 centroid(const Vec3 p[3]) { return (1.0 / 3.0) * (p[0] + p[1] + p[2]); }
 
 }  // namespace
 
-bool PmvcPoint::visible(const Vec3& target) {
+bool PmvcPoint::visible(std::uint32_t t, const Vec3& target) {
   ++rays_;
-  return !c_.occlusion_->occluded(x_, target);
+  return !c_.occlusion_->occluded(x_, target, t);
 }
 
 double PmvcPoint::addTriangle(std::uint32_t t, const Vec3 p[3], const Vec3 bary[3], const detail::CornerFrame& f,
@@ -177,7 +177,7 @@ void PmvcPoint::split(std::uint32_t t, const FacePiece& piece, const detail::Cor
     seen[c] = false;
     if (std::abs(area) <= 1e-12 * whole) continue;
     ++cellsWithArea;
-    seen[c] = visible((1.0 / cell.count) * mid);
+    seen[c] = visible(t, (1.0 / cell.count) * mid);
     visibleCells += seen[c];
   }
   if (visibleCells == 0) return;
@@ -259,13 +259,13 @@ void PmvcPoint::refine(std::uint32_t t, const FacePiece& piece, int depth, std::
   }
   const std::size_t end = ws_.arcStack.size();
   if (end == begin) {
-    addTriangle(t, piece.p, piece.bary, f, visible(centroid(piece.p)));
+    addTriangle(t, piece.p, piece.bary, f, visible(t, centroid(piece.p)));
   } else if (end - begin <= std::size_t(kSplitArcs)) {
     split(t, piece, f, begin, end);
   } else if (depth >= kMaxDepth || std::abs(detail::solidAngle(f.u[0], f.u[1], f.u[2])) <= c_.leafSolidAngle_) {
     // A leaf: whole or nothing by its centroid; the whole piece bounds the error.
     ++leaves_;
-    ambiguous_ += addTriangle(t, piece.p, piece.bary, f, visible(centroid(piece.p)));
+    ambiguous_ += addTriangle(t, piece.p, piece.bary, f, visible(t, centroid(piece.p)));
   } else {
     // Four children by the edge midpoints, all oriented as the parent.
     const Vec3 mp[3] = {0.5 * (piece.p[0] + piece.p[1]), 0.5 * (piece.p[1] + piece.p[2]), 0.5 * (piece.p[2] + piece.p[0])};

@@ -5,6 +5,7 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "cagebake/bake/mean_value.h"
@@ -40,7 +41,7 @@ void expectPositiveAndUnity(const Cage& cage, const std::vector<Vec3>& points, c
   const std::size_t nv = cage.vertexCount();
   for (std::size_t p = 0; p < points.size(); ++p) {
     const double* l = r.lambda.data() + p * nv;
-    ASSERT_TRUE(testing::allFinite(l, nv)) << name << " point " << p;
+    ASSERT_TRUE(testing::allFinite(l, nv)) << name << " point " << p << " at " << points[p].x << " " << points[p].y << " " << points[p].z;
     EXPECT_LE(testing::unityError(l, nv), kUnity) << name << " point " << p;
     for (std::size_t j = 0; j < nv; ++j) ASSERT_GE(l[j], 0.0) << name << " point " << p << " vertex " << j;
   }
@@ -186,29 +187,35 @@ TEST(PositiveMeanValue, AgreesWithABruteForceQuadratureOfTheVisiblePart) {
 }
 
 TEST(PositiveMeanValue, ConvergesAsTheSphereResolutionIsRefined) {
-  // Against a fine resolution (2^22), on the U prism (limbs 0.05 apart: long contours): the
-  // error never exceeds the a-posteriori bound, and shrinks as the resolution grows.
-  const Cage cage = makeCage(testing::uPrismMesh(), "u");
-  const auto points = testing::samplePoints(cage, 40, true, 0.0, 41);
+  // The Ogre (every 131st model point): its bumpy cage leaves pieces cut by more than four arcs,
+  // decided by one ray at the finest level. Against a fine resolution (2^22) the error never
+  // exceeds the a-posteriori bound, and the worst error shrinks as the resolution grows.
+  const std::string data = CAGEBAKE_SHARED_DATA "/qmvc/";
+  const Cage cage = loadCage(data + "Ogre_Cage.obj");
+  const std::vector<Vec3> all = readMesh(data + "Ogre.obj").points;
+  std::vector<Vec3> points;
+  for (std::size_t p = 0; p < all.size(); p += 131) points.push_back(all[p]);
   const std::size_t nv = cage.vertexCount();
   const auto reference = PositiveMeanValueCoordinates(cage, 1u << 22).evaluate(points);
-  double previous = 1e300;
-  for (std::uint32_t samples : {64u, 1024u, 16384u, 262144u}) {
+  std::vector<double> worst;
+  for (std::uint32_t samples : {256u, 4096u, 65536u}) {
     const PositiveMeanValueCoordinates pmvc(cage, samples);
     PositiveMeanValueCoordinates::Workspace ws(cage);
     std::vector<double> l(nv);
-    double worst = 0.0;
+    double w = 0.0;
     for (std::size_t p = 0; p < points.size(); ++p) {
       PositiveMeanValueCoordinates::PointReport report;
       pmvc.evaluate(points[p], l.data(), ws, &report);
       const double error = rowL1(l.data(), reference.lambda.data() + p * nv, nv);
       EXPECT_LE(error, report.errorBound + 1e-12) << samples << " point " << p;
-      worst = std::max(worst, error);
+      w = std::max(w, error);
     }
-    EXPECT_LE(worst, previous) << samples;
-    previous = worst;
+    worst.push_back(w);
   }
-  EXPECT_LE(previous, 1e-4);
+  EXPECT_GT(worst[0], 0.0);  // the case is not trivial
+  EXPECT_LT(worst[1], worst[0]);
+  EXPECT_LT(worst[2], worst[1]);
+  std::printf("worst L1 error at 256 / 4096 / 65536 samples: %.3g / %.3g / %.3g\n", worst[0], worst[1], worst[2]);
 }
 
 TEST(PositiveMeanValue, SameBitsForAnyThreadCount) {
