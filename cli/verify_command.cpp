@@ -1,4 +1,5 @@
 // cagebake verify WEIGHTS: numerical checks of a weights file (docs/cli.md).
+#include <limits>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -41,7 +42,12 @@ int runVerify(const VerifyOptions& o) {
   // outside policy's weights do not reproduce their point).
   const bool harmonic = w.method == WeightMethod::Harmonic;
   const double maxUnityError = harmonic && !o.unityGiven ? kHarmonicUnityError : o.maxUnityError;
-  const double maxLinearError = harmonic && !o.linearGiven ? kHarmonicLinearError : o.maxLinearError;
+  // Positive mean value coordinates give up linear precision where visibility cuts the cage
+  // (docs/coordinates.md): checked only when asked, and positivity instead.
+  const bool positive = w.method == WeightMethod::PositiveMeanValue;
+  const double maxLinearError = harmonic && !o.linearGiven ? kHarmonicLinearError
+                                : positive && !o.linearGiven ? std::numeric_limits<double>::infinity()
+                                                             : o.maxLinearError;
   const double linearError = harmonic ? c.maxLinearErrorUnextended : c.maxLinearError;
   const std::size_t linearPoint = harmonic ? c.worstLinearUnextendedPoint : c.worstLinearPoint;
   std::vector<std::string> failures;
@@ -54,6 +60,8 @@ int runVerify(const VerifyOptions& o) {
     failures.push_back("linear precision: max |sum w c - x| / diagonal = " + scientific(linearError) + " at point " +
                        std::to_string(linearPoint) + (harmonic ? " (points inside the cage)" : "") + " exceeds " +
                        scientific(maxLinearError));
+  if (positive && !(c.minWeight >= 0.0))
+    failures.push_back("positivity: min w = " + scientific(c.minWeight) + " is negative (positive mean value coordinates)");
   for (const std::string& f : failures) std::cerr << "cagebake: check failed: " << o.file << ": " << f << "\n";
   emitVerifyJson(o.common, o.bake, {{"command", "verify"},
                        {"file", o.file},

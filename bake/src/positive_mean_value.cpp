@@ -155,7 +155,17 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
     if (ws.candidate[t]) point.addFace(t);
   double sum = 0.0;
   for (std::size_t j = 0; j < nv; ++j) sum += lambda[j];
-  const double inverse = 1.0 / sum;  // > 0: every point sees some face
+  if (!(sum > 0.0)) {
+    // Every point sees some face; should every ray still miss (a cage thinner than the ray
+    // margin around x), fall back to all the faces x is below, still >= 0 and normalised.
+    std::fill(lambda, lambda + nv, 0.0);
+    PmvcPoint all(*this, ws, x, side, true, lambda);
+    for (std::uint32_t t = 0; t < nt; ++t)
+      if (ws.candidate[t]) all.addFace(t);
+    sum = 0.0;
+    for (std::size_t j = 0; j < nv; ++j) sum += lambda[j];
+  }
+  const double inverse = 1.0 / sum;
   for (std::size_t j = 0; j < nv; ++j) lambda[j] *= inverse;
   if (report) {
     report->inside = inside;

@@ -13,15 +13,16 @@
 //
 // How it is computed, and what is exact (docs/coordinates.md "Positive mean value coordinates"):
 // from x, the visible part of a face changes only across the spherical images of the cage's
-// contour edges (edges between a face x is below and one it is not). A face (or a piece of one
-// after midpoint subdivision) that no contour arc crosses is wholly visible or wholly hidden:
-// one occlusion ray (Embree) to its centroid decides, and a visible one adds its closed-form
-// mean value integral. A piece crossed by one arc from side to side is clipped exactly by the
-// arc's plane, one ray per side. Only pieces holding an arc's end or several arcs are subdivided,
-// down to a solid angle of 4 pi / samples ("leaves"); a leaf counts whole or not at all by its
-// centroid ray. So the result is exact (to rounding) except in those leaves, whose total weight
-// bounds the error: |lambda - lambda_exact|_1 <= errorBound (reported per point; measured figures
-// in the docs).
+// contour edges (edges between a face x is below and one it is not). Per face, only contour
+// edges that reach into its cone in front of its plane, and whose faces can hide it, count. A
+// face (or a piece of one after midpoint subdivision) that none cuts is wholly visible or wholly
+// hidden: one occlusion ray (Embree) to its centroid decides, and a visible one adds its
+// closed-form mean value integral. A piece cut by at most 4 arcs is split exactly by their
+// planes (through x) into convex cells, one ray and one closed form each. Pieces cut by more are
+// subdivided, down to a solid angle of 4 pi / samples ("leaves"); a leaf counts whole or not at
+// all by its centroid ray. So the result is exact (to rounding) except in those leaves, whose
+// total weight bounds the error: |lambda - lambda_exact|_1 <= errorBound (reported per point;
+// measured figures in the docs).
 //
 // Guarantees (tested): lambda_i >= 0 and |sum lambda - 1| <= 1e-12 at every point; equal to mean
 // value coordinates to rounding where x sees every face whole; interpolation on the surface: a
