@@ -64,7 +64,7 @@ def _check_rows(path, name, offsets, columns, values, column_limit):
 def read_weights(path):
     """Reads a binary weights file into a dict of numpy arrays (little-endian dtypes).
 
-    Keys: format_version, method ("harmonic", "mvc" or "green"), cage_vertices (V,3) f8,
+    Keys: format_version, method ("harmonic", "mvc", "green" or "pmvc"), cage_vertices (V,3) f8,
     cage_triangles (T,3) u4, cage_fingerprint (16 hex digits), points (P,3) f8,
     face_offsets (F+1,) u4, face_indices (I,) u4, vertex_weights and face_weights as
     (offsets (P+1,) u8, columns (NNZ,) u4, values (NNZ,) f8) compressed sparse rows,

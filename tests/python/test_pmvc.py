@@ -186,10 +186,13 @@ class Cli(unittest.TestCase):
         d = self.cli("deform", out, posed, "-o", deformed)
         self.assertEqual(d.returncode, 0, d.stderr)
         np.testing.assert_allclose(np.loadtxt(deformed), lam @ (self.v * [1.5, 1, 1]), rtol=0, atol=1e-9)
-        # verify: positivity and unity, not linear precision (lost where visibility cuts the U).
+        # verify: positivity and unity. Linear precision holds inside (the first hits cover the
+        # whole sphere, so sum W_i (v_i - x) = integral of w dw = 0) though PMVC is not MVC here.
         ver = self.cli("verify", out, "--json")
         self.assertEqual(ver.returncode, 0, ver.stderr)
-        self.assertGreater(json.loads(ver.stdout)["max_linear_error_relative"], 1e-6)
+        self.assertLessEqual(json.loads(ver.stdout)["max_linear_error_relative"], 1e-9)
+        mvc, = [cagebake.mean_value(self.v, self.f, self.points)]
+        self.assertGreater(np.abs(lam - mvc).sum(axis=1).max(), 0.1)
         # export: every weight >= 0, so the skin needs no clamping.
         mesh = os.path.join(self.dir, "model.obj")
         with open(mesh, "w") as fh:

@@ -28,8 +28,9 @@
 // value coordinates to rounding where x sees every face whole; interpolation on the surface: a
 // point within kSurfaceTolerance * diagonal of a triangle gets that triangle's barycentric
 // coordinates, of a vertex that vertex's unit weight. Outside the cage the same integral over
-// the faces seen from outside (still >= 0, sum 1; no linear precision). Linear precision
-// sum lambda_i v_i = x is lost wherever visibility cuts the cage.
+// the faces seen from outside (still >= 0, sum 1; no linear precision). Inside, linear
+// precision sum lambda_i v_i = x holds in exact arithmetic (the first hits cover the whole
+// sphere, so sum W_i (v_i - x) = integral of w dw = 0); the leaves' error breaks it slightly.
 //
 // TBB-parallel over points; bitwise the same result for any thread count (each row is computed
 // on its own, and the rays are deterministic).
