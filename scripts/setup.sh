@@ -17,6 +17,7 @@ packages=(
   libtinygltf-dev  # cagebake export's glTF writer (export/), and the tests that read it back
   blender          # the Blender add-on's headless tests (blender/, tests/blender/; Blender 3.4, Python 3.11)
   python3-distributed  # the farm driver, python3 -m cagebake.farm, and its cluster test (docs/farm.md)
+  libembree-dev    # positive mean value coordinates' occlusion rays (bake/src/cage_occlusion.cpp)
 )
 
 # The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests

@@ -51,6 +51,7 @@ add_executable(cagebake_unit_tests
   unit/quadrature.cpp
   unit/cage_model_test.cpp
   unit/mean_value_test.cpp
+  unit/positive_mean_value_test.cpp
   unit/green_test.cpp
   unit/deformer_test.cpp
   unit/harmonic_solver_test.cpp
@@ -75,6 +76,8 @@ target_link_libraries(cagebake_unit_tests PRIVATE cagebake_verify PNG::PNG)
 # Held-out cages of the near-surface tests (runtime_surface_heldout_test.cpp).
 target_compile_definitions(cagebake_unit_tests PRIVATE
   CAGEBAKE_SURFACE_CAGES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bench/surface_cages")
+# The QMVC Ogre of the positive mean value convergence test (positive_mean_value_test.cpp).
+target_compile_definitions(cagebake_unit_tests PRIVATE CAGEBAKE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 gtest_discover_tests(cagebake_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # --- adaptive grid tests (docs/harmonic.md "Adaptive levels") ---
@@ -211,3 +214,13 @@ set_tests_properties(farm_dask_cluster PROPERTIES
 # The bake's table section (runtime/src/bake_table.cpp): the test re-seals damaged sections with zlib's CRC-32.
 target_sources(cagebake_unit_tests PRIVATE unit/runtime_bake_table_test.cpp)
 target_link_libraries(cagebake_unit_tests PRIVATE ZLIB::ZLIB)
+
+# --- positive mean value coordinates from Python and the CLI (tests/python/test_pmvc.py) ---
+if(TARGET cagebake_python)
+  add_test(NAME python_pmvc
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_pmvc.py)
+  set_tests_properties(python_pmvc PROPERTIES
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python"
+    LABELS python
+    TIMEOUT 120)
+endif()

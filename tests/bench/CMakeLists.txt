@@ -119,3 +119,10 @@ add_executable(cagebake_bench_page_touch page_touch.cpp)
 # sparse Cholesky. Built by default, not run by CI. Run: build/bin/cagebake_prism_fem CAGE POINTS.xyz --h 0.01
 add_executable(cagebake_prism_fem prism_fem_reference.cpp)
 target_link_libraries(cagebake_prism_fem PRIVATE cagebake_mesh_io Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+# Positive mean value coordinates beside mean value coordinates (docs/coordinates.md "Positive
+# mean value coordinates"): built by default, not registered with ctest.
+# Run: build/bin/cagebake_bench_pmvc [--threads N] [--samples S] [--reference R] [--repeat K] [MODEL...]
+add_executable(cagebake_bench_pmvc pmvc_bench.cpp)
+target_link_libraries(cagebake_bench_pmvc PRIVATE cagebake_bake cagebake_mesh_io TBB::tbb)
+target_compile_definitions(cagebake_bench_pmvc PRIVATE CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc")
