@@ -13,6 +13,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
 #include "cagebake/runtime/binder.h"
+#include "cagebake/runtime/bake_samples_compare.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
 #include "cagebake/verify/bake_report.h"
 #include "verify_bake.h"
@@ -163,6 +164,25 @@ void emitVerifyJson(const CommonOptions& common, const VerifyBakeOptions& o, con
   writeFileAtomically(o.jsonReport, document.dump(2) + "\n", "cannot write the JSON report");
 }
 
+// The table section (docs/formats.md "Table section") against the weight grids, bit for bit:
+// bind reads the section, so one that disagrees with the grids (even freshly sealed) fails.
+static BakeCheck tableSectionCheck(const std::string& file) {
+  const HarmonicBakeFile section = HarmonicBakeFile::open(file);
+  HarmonicBakeFile::OpenOptions fromGrids;
+  fromGrids.ignoreTable = true;
+  const HarmonicBakeFile grids = HarmonicBakeFile::open(file, fromGrids);
+  const BakeSamplesDifference d = compareBakeSamples(section.samples(), grids.samples());
+  BakeCheck c;
+  c.key = "table_section";
+  c.name = "table section";
+  c.quantity = "entries differing from the weight grids";
+  c.value = double(d.differingWeights + d.differingOther);
+  c.threshold = 0.0;
+  c.where = d.first.empty() ? "" : "(" + d.first + ")";
+  c.passed = d.same();
+  return c;
+}
+
 int runVerifyBake(const std::string& file, const CommonOptions& common, const VerifyBakeOptions& o,
                   std::optional<double> maxUnityError, std::optional<double> maxLinearError) {
   const auto threads = limitThreads(common);
@@ -193,6 +213,8 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   const ResidualFigures residuals = measureResiduals(table, th.maxResidual);
   std::vector<BakeCheck> checks = sampleChecks(table, samples, th);
   for (BakeCheck& c : residualChecks(residuals)) checks.push_back(std::move(c));
+  // A bake with a table section: bind reads the section, every check above reads the grids.
+  if (table.metadata.tableVersion > 0) checks.push_back(tableSectionCheck(file));
 
   // The runtime's view (bind, the adaptive probes): the file opened once.
   std::optional<HarmonicBakeFile> runtimeBake;

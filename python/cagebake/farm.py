@@ -166,13 +166,15 @@ def nightly(args):
     entries = run_nightly.read_manifest(manifest) if manifest != "none" else []
     if synthetic:
         entries += run_nightly.synthetic(args.out)
-    missing = [f for e in entries for f in e[1:] if not os.path.exists(f)]
+    # (name, cage, model, pose, [bake options]) as run_nightly.read_manifest gives them.
+    missing = [f for e in entries for f in e[1:4] if not os.path.exists(f)]
     if missing:
         print("nightly: missing inputs: " + ", ".join(missing), file=sys.stderr)
         return 2
     work = os.path.abspath(args.work or args.out)
     os.makedirs(work, exist_ok=True)
-    entries = [(n, *[os.path.abspath(f) for f in files]) for n, *files in entries]
+    # Flattened for the task's one-line manifest: name cage model pose [options...].
+    entries = [(e[0], *[os.path.abspath(f) for f in e[1:4]], *e[4]) for e in entries]
     t_start = time.time()
     client, cluster = client_for(args)
     results = {}

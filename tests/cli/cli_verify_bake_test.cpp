@@ -50,7 +50,7 @@ TEST_F(CliVerifyBake, JsonListsEveryCheckWithItsDefaultThreshold) {
   }
   EXPECT_EQ(keys, (std::vector<std::string>{"finite_weights", "partition_of_unity", "min_weight", "max_weight",
                                             "linear_precision", "band_partition_of_unity", "band_linear_precision",
-                                            "residual", "convergence"}));
+                                            "residual", "convergence", "table_section"}));
   EXPECT_EQ(t["max_band_unity_error"], 1e-5);
   EXPECT_EQ(t["max_band_linear_error"], 1e-4);
   EXPECT_GT(j["band_samples"].get<long>(), 0);

@@ -57,9 +57,9 @@ TEST_F(CliVerifyReport, WritesIndexWithChecksFiguresAndPictures) {
   EXPECT_NE(html.find("<table id=\"checks\">"), std::string::npos);
   EXPECT_NE(html.find("<table id=\"figures\">"), std::string::npos);
   for (const char* key : {"finite_weights", "partition_of_unity", "min_weight", "max_weight", "linear_precision",
-                          "band_partition_of_unity", "band_linear_precision", "residual", "convergence"})
+                          "band_partition_of_unity", "band_linear_precision", "residual", "convergence", "table_section"})
     EXPECT_NE(html.find("<tr class=\"pass\" data-check=\"" + std::string(key) + "\">"), std::string::npos) << key;
-  EXPECT_NE(html.find("all 9 checks passed"), std::string::npos);
+  EXPECT_NE(html.find("all 10 checks passed"), std::string::npos);
   // Self-contained: no network, no external style sheet or script.
   for (const char* forbidden : {"http:", "https:", "<link", "<script src", "@import", "url("})
     EXPECT_EQ(html.find(forbidden), std::string::npos) << forbidden;
@@ -185,7 +185,7 @@ TEST_F(CliVerifyReport, PageRendersInHeadlessChromium) {
 TEST_F(CliVerifyReport, AdaptivePageRendersInHeadlessChromium) {
   const auto found = shell("command -v chromium");
   if (found.first != 0) GTEST_SKIP() << "chromium not installed (Debian package chromium; scripts/setup.sh installs it)";
-  const std::string a = bake("lprism3", 24, lPrism(), {"--levels", "3"}), dir2 = path("report2");
+  const std::string a = bake("lprism3", 24, lPrism(), {"--levels", "3", "--uniform-coverage", "2"}), dir2 = path("report2");
   ASSERT_EQ(run({"verify", a, "--report", dir2, "--quiet"}).exitCode, 0);
   expectRendered(dir2, path("chromium-profile2"), path("shot2.png"), 17);
 }

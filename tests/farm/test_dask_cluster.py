@@ -146,8 +146,12 @@ def main():
         check(not leftovers(dist), "no attempt directories left in the nightly output")
 
         # 3. kill a worker by its pid while it runs a part
+        # At 48 a part takes ~1 s on a quiet machine (0.2 s at 24: it could end before the kill).
+        kill_opts = ["--resolution", "48"]
+        whole48 = os.path.join(tmp, "whole48.vdb")
+        subprocess.run([BIN, "bake", cage, "-o", whole48, *kill_opts, "--quiet"], check=True)
         out2, work2 = os.path.join(tmp, "killed.vdb"), os.path.join(tmp, "work2")
-        p = farm("bake", cage, "-o", out2, "--parts", "2", "--work", work2, "--scheduler", addr, *opts)
+        p = farm("bake", cage, "-o", out2, "--parts", "2", "--work", work2, "--scheduler", addr, *kill_opts)
         victim = None
         deadline = time.time() + 120
         while victim is None and time.time() < deadline and p.poll() is None:
@@ -157,7 +161,7 @@ def main():
                     break
             time.sleep(0.05)
         if victim is not None:
-            time.sleep(0.3)  # inside the part (a part takes about 1 s at 24)
+            time.sleep(0.1)  # inside the part
             orphans = [c for c in children(victim.pid) if comm(c) == "cagebake"]
             os.kill(victim.pid, signal.SIGKILL)
             victim.wait()
@@ -167,7 +171,7 @@ def main():
         names = {w.pid: "w%d" % k for k, w in enumerate(workers)}
         check(victim is not None and se.count("(worker %s)" % names[survivor[0].pid]) == 2,
               "both parts finished on the surviving worker (the killed one's part was retried there)")
-        check(p.returncode == 0 and filecmp.cmp(out2, whole, shallow=False),
+        check(p.returncode == 0 and filecmp.cmp(out2, whole48, shallow=False),
               "after the kill the farm bake is still cmp-identical (exit %d: %s)" % (p.returncode, se.strip()[-300:]))
         time.sleep(1.0)
         alive = [c for c in (orphans if victim else []) if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]

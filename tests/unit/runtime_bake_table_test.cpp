@@ -12,6 +12,7 @@
 
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/runtime/bake_samples_compare.h"
 #include "cagebake/runtime/binder.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
 #include "runtime_test_bake.h"
@@ -200,6 +201,28 @@ TEST(RuntimeBakeTable, RefusesDamagedSections) {
   // The file's grids are untouched by all of these: read from them, every one opens.
   writeBytes(path, bytes);
   EXPECT_EQ(openFromGrids(path).samples().rows(), rows);
+}
+
+// A section sealed with fresh checksums but holding another weight opens (the checksums and the
+// structure hold) and binds from it: only the comparison with the grids, which verify makes
+// (cli/verify_bake_command.cpp, check table_section), finds it.
+TEST(RuntimeBakeTable, ComparisonWithTheGridsFindsAResealedWeight) {
+  const testing::TestBake& b = testing::testBake("cube", testing::cubeMesh(), 24);
+  EXPECT_TRUE(compareBakeSamples(HarmonicBakeFile::open(b.path).samples(), openFromGrids(b.path).samples()).same());
+  std::string bytes = readBytes(b.path);
+  const std::size_t footer = bytes.size() - 32;
+  const std::size_t start = std::size_t(at<std::uint64_t>(bytes, footer + 8));
+  const std::uint64_t V = at<std::uint64_t>(bytes, start + 16);
+  const std::size_t weight = start + 4096 + 4 * std::size_t(V + 1);  // row 1, cage vertex 1
+  put<float>(bytes, weight, -at<float>(bytes, weight) - 0.25f);
+  resealSection(bytes);
+  const std::string path = testing::testTempDir() + "/resealed_table.vdb";
+  writeBytes(path, bytes);
+  const BakeSamplesDifference d = compareBakeSamples(HarmonicBakeFile::open(path).samples(), openFromGrids(path).samples());
+  EXPECT_FALSE(d.same());
+  EXPECT_EQ(d.differingWeights, 1u);
+  EXPECT_EQ(d.differingOther, 0u);
+  EXPECT_NE(d.first.find("1 stored weights differ, the first at sample"), std::string::npos) << d.first;
 }
 
 }  // namespace
