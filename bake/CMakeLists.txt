@@ -25,9 +25,12 @@ add_library(cagebake_bake
   src/adaptive_layout.cpp
   src/octree_nodes.cpp
   src/composite_system.cpp
-  src/composite_prolongation.cpp)
+  src/composite_prolongation.cpp
+  src/control_handles.cpp)
 cagebake_public_includes(cagebake_bake ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_bake PUBLIC cagebake_grids TBB::tbb)
+# nlohmann-json (header-only): the control handle file and metadata (control_handles.cpp).
+target_link_libraries(cagebake_bake PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 # Eigen (header-only): the composite solver's coarsest direct solve (composite_coarsest.cpp only).
 target_link_libraries(cagebake_bake PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
 # Embree 3 (Debian libembree-dev): the occlusion rays of positive mean value coordinates

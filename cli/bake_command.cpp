@@ -32,6 +32,7 @@ struct BakeOptions {
   double uniformCoverage = AdaptiveBakeOptions{}.uniformCoverage;
   bool noGrading = false;
   std::string vertices;  // a partial bake (docs/farm.md)
+  std::string controls;  // interior control handles (docs/handles.md)
 };
 
 double peakRssBytes() {
@@ -64,6 +65,11 @@ int runBake(const BakeOptions& o) {
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
   if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
   options.vertices = o.vertices;
+  options.controls = o.controls;
+  if (!o.controls.empty() && o.levels > 1)
+    throw Error(ExitCode::Usage, "--controls", "control handles are baked uniformly (version 1) only: drop --levels");
+  if (!o.controls.empty() && !o.vertices.empty())
+    throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
   if (!o.vertices.empty() && o.levels > 1)
     throw Error(ExitCode::Usage, "--vertices", "partial bakes are uniform (version 1) only: drop --levels");
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
@@ -100,7 +106,9 @@ int runBake(const BakeOptions& o) {
   for (const auto& [phase, seconds] : baked.phaseSeconds) solver["seconds"][phase] = seconds;
   const BakeMetadata& meta = result.metadata;
 
-  say(o.common, "baked " + std::to_string(cage.vertexCount()) + " harmonic coordinates on " +
+  const std::size_t controls = result.metadata.cageVertices.size();  // cage + handle vertices
+  say(o.common, "baked " + std::to_string(controls) + " harmonic coordinates" +
+                    (controls > cage.vertexCount() ? " (" + std::to_string(controls - cage.vertexCount()) + " of handle vertices)" : "") + " on " +
                     std::to_string(bake.stats.unknowns) + " interior voxels (" + std::to_string(bake.stats.maxIterations) +
                     " iterations) in " + std::to_string(clock.seconds()) + " s -> " + o.output);
   printJson(o.common, {{"command", "bake"},
@@ -109,6 +117,7 @@ int runBake(const BakeOptions& o) {
                        {"cage_vertices", cage.vertexCount()},
                        {"cage_triangles", cage.triangleCount()},
                        {"cage_fingerprint", meta.cageFingerprint},
+                       {"handle_vertices", meta.cageVertices.size() - cage.vertexCount()},
                        {"resolution", o.resolution},
                        {"voxel_size", layout.voxelSize},
                        {"dims", {layout.dims[0], layout.dims[1], layout.dims[2]}},
@@ -159,6 +168,9 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--vertices", options->vertices,
                   "A partial bake of cage vertices A-B (0-based, both included) or of part i/n (0-based, balanced "
                   "by solver blocks), for cagebake merge (docs/farm.md)");
+  sub->add_option("--controls", options->controls,
+                  "Interior control handles (JSON points and polylines inside the cage, docs/handles.md): each handle "
+                  "vertex gets a weight grid after the cage's");
   sub->add_flag("--allow-inexact", options->allowInexact, "Write the bake even if a vertex misses its residual target or the weights their accuracy check");
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runBake(*options); });

@@ -61,14 +61,17 @@ Cage loadCageAndWarn(const CommonOptions& options, const std::string& path) {
 // vertices: posed_cage.h). A point list supplies positions only. Deformation uses the rest
 // triangles with the posed positions, so a reordered posed cage deforms bitwise as the rest
 // order does.
-std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound) {
-  const PolygonMesh posed = readMeshAndWarn(common, path);
+std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound,
+                                const std::vector<Vec3>& handles) {
+  PolygonMesh posed = readMeshAndWarn(common, path);
+  posed.points.insert(posed.points.end(), handles.begin(), handles.end());  // docs/handles.md
   const std::size_t nv = bound.cageVertices.size();
   if (posed.points.size() != nv)
     throw Error(ExitCode::DataError, path,
-                "posed cage has " + std::to_string(posed.points.size()) + " vertices, the rest cage has " +
-                    std::to_string(nv),
-                "pose the cage the weights were bound to");
+                "posed cage has " + std::to_string(posed.points.size() - handles.size()) + " vertices" +
+                    (handles.empty() ? "" : " plus " + std::to_string(handles.size()) + " posed handle vertices") +
+                    ", the rest cage has " + std::to_string(nv) + " (control vertices: the cage's, then any handles')",
+                "pose the cage the weights were bound to; a bake with control handles also needs --controls POSED_HANDLES");
   if (posed.faceCount() > 0) {
     if (!samePosedTopology(posed, nv, bound.cageTriangles))
       throw Error(ExitCode::DataError, path,

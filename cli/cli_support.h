@@ -45,7 +45,9 @@ PolygonMesh readMeshAndWarn(const CommonOptions& options, const std::string& pat
 Cage loadCageAndWarn(const CommonOptions& options, const std::string& path);
 // A posed cage for `bound`'s rest cage: the same vertex count and, when it has faces, the same
 // oriented triangles (in any order, each from any vertex: posed_cage.h). DataError otherwise.
-std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound);
+// `handles`: posed control handle vertices (docs/handles.md), appended after the cage's.
+std::vector<Vec3> loadPosedCage(const CommonOptions& common, const std::string& path, const BoundWeights& bound,
+                                const std::vector<Vec3>& handles = {});
 // A one-line human summary on stdout, unless --quiet or --json.
 void say(const CommonOptions& options, const std::string& message);
 // The --json summary on stdout.

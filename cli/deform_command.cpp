@@ -11,6 +11,7 @@
 #include "cagebake/grids/posed_cage.h"
 #include "cagebake/grids/weights_file.h"
 #include "cagebake/runtime/deformer.h"
+#include "cagebake/bake/control_handles.h"
 #include "cli_support.h"
 
 namespace cagebake::cli {
@@ -20,6 +21,7 @@ struct DeformOptions {
   CommonOptions common;
   std::string weights, output, cache;
   std::vector<std::string> poses;
+  std::vector<std::string> controls;  // posed control handles, one per pose (docs/handles.md)
   double fps = 24.0;
 };
 
@@ -66,13 +68,19 @@ int runDeform(const DeformOptions& o) {
   const std::string& target = o.cache.empty() ? o.output : o.cache;
   std::vector<std::string> inputs = {o.weights};
   inputs.insert(inputs.end(), o.poses.begin(), o.poses.end());
+  inputs.insert(inputs.end(), o.controls.begin(), o.controls.end());
   checkOutputWritable(target, inputs);
   const BoundWeights bound = readWeightsFile(o.weights);
   if (cageFingerprint(bound.cageVertices, bound.cageTriangles) != bound.cageFingerprint)
     throw Error(ExitCode::DataError, o.weights, "the stored rest cage does not match its fingerprint");
   // Every pose is read and checked before anything is deformed or written.
   std::vector<std::vector<Vec3>> posed;
-  for (const std::string& p : o.poses) posed.push_back(loadPosedCage(o.common, p, bound));
+  if (!o.controls.empty() && o.controls.size() != o.poses.size())
+    throw Error(ExitCode::Usage, "--controls", "give one posed handle file per posed cage (" + std::to_string(o.poses.size()) +
+                                                   "), got " + std::to_string(o.controls.size()));
+  for (std::size_t k = 0; k < o.poses.size(); ++k)
+    posed.push_back(loadPosedCage(o.common, o.poses[k], bound,
+                                  o.controls.empty() ? std::vector<Vec3>{} : loadControlHandles(o.controls[k]).vertices));
 
   Stopwatch deformClock;
   std::vector<std::vector<Vec3>> frames;
@@ -119,6 +127,8 @@ void registerDeform(CLI::App& app, int& exitCode) {
   sub->add_option("posed_cage", options->poses, "Posed cages: same topology as the rest cage (one for -o)")->required();
   sub->add_option("-o,--output", options->output, "Deformed model (mesh or .xyz), for one posed cage");
   sub->add_option("--cache", options->cache, "Point cache of every posed cage in order: .pc2 or .mdd (docs/formats.md)");
+  sub->add_option("--controls", options->controls,
+                  "Posed control handles (the bake's handle file, moved), one per posed cage (docs/handles.md)");
   sub->add_option("--fps", options->fps, "Frames per second stored in an .mdd cache's times (default 24)")
       ->check(finiteNumber(1e-6));
   addCommonOptions(*sub, options->common);

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <memory>
 
+#include "cagebake/bake/control_handles.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
@@ -92,6 +93,22 @@ nlohmann::json describeBake(const std::string& path) {
     j["level_samples"] = std::move(levels);
   }
   if (!solver.is_discarded()) j["solver"] = solver;
+  if (!m.handlesJson.empty()) {  // docs/handles.md: control vertices V.. are handle vertices
+    const ControlHandles h = decodeControlHandles(m.handlesJson, m.cageVertices, path);
+    auto at = [&](std::uint32_t k) {
+      const Vec3& p = h.vertices[k];
+      return nlohmann::json{{"control_vertex", h.cageVertexCount + k}, {"position", {p.x, p.y, p.z}}};
+    };
+    nlohmann::json points = nlohmann::json::array(), lines = nlohmann::json::array();
+    for (std::uint32_t k : h.points) points.push_back(at(k));
+    for (const auto& l : h.polylines) {
+      nlohmann::json line = nlohmann::json::array();
+      for (std::uint32_t k : l) line.push_back(at(k));
+      lines.push_back(std::move(line));
+    }
+    j["handles"] = {{"cage_vertex_count", h.cageVertexCount}, {"handle_vertices", h.size()},
+                    {"points", std::move(points)}, {"polylines", std::move(lines)}};
+  }
   j["partial"] = m.partial;  // docs/farm.md: one cage-vertex range of a whole bake
   if (m.partial) {
     j["part_vertices"] = {m.partFirst, m.partLast};

@@ -16,6 +16,7 @@
 #include "cagebake/runtime/bake_samples_compare.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
 #include "cagebake/verify/bake_report.h"
+#include "cagebake/bake/control_handles.h"
 #include "verify_bake.h"
 #include "verify_levels.h"
 
@@ -204,6 +205,11 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
 
   if (readBakeMetadata(file).partial) return runVerifyPartial(file, common, o);  // docs/farm.md
   const BakeGridTable table = loadBakeGrids(file);
+  // Control handles (docs/handles.md): the handle samples' rows hold MVC(s) - MVC(p), so cage
+  // weights dip below 0 near handles; the maximum principle bounds them by the rows' smallest entry.
+  if (!table.metadata.handlesJson.empty() && !(o.minWeight && o.minWeight->count() > 0))
+    th.minWeight = std::min(th.minWeight, decodeControlHandles(table.metadata.handlesJson, table.metadata.cageVertices, file).minValue -
+                                              1e-6);
   const Cage cage = cageOfBake(table);
   std::vector<std::size_t> reportVertices;
   if (!reportDir.empty())

@@ -18,6 +18,7 @@ packages=(
   blender          # the Blender add-on's headless tests (blender/, tests/blender/; Blender 3.4, Python 3.11)
   python3-distributed  # the farm driver, python3 -m cagebake.farm, and its cluster test (docs/farm.md)
   libembree-dev    # positive mean value coordinates' occlusion rays (bake/src/cage_occlusion.cpp)
+  python3-matplotlib  # docs/images/handles_*.png (scripts/render_handles_figure.py; not needed by the tests)
 )
 
 # The Khronos glTF validator (npm package gltf-validator, pinned) for the export tests

@@ -224,3 +224,15 @@ if(TARGET cagebake_python)
     LABELS python
     TIMEOUT 120)
 endif()
+
+# --- interior control handles of harmonic bakes (tests/python/test_handles.py, docs/handles.md) ---
+# CLI always; the Python-module case skips (with its reason) when the module is not built. ~10 s.
+set(CAGEBAKE_HANDLES_PYTHONPATH "${PROJECT_SOURCE_DIR}/python")
+if(TARGET cagebake_python)
+  set(CAGEBAKE_HANDLES_PYTHONPATH "$<TARGET_FILE_DIR:cagebake_python>:${PROJECT_SOURCE_DIR}/python")
+endif()
+add_test(NAME python_handles COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_handles.py)
+set_tests_properties(python_handles PROPERTIES
+  ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>;PYTHONPATH=${CAGEBAKE_HANDLES_PYTHONPATH}"
+  LABELS python
+  TIMEOUT 120)

@@ -2,8 +2,10 @@
 #include "cagebake/bake/bake_pipeline.h"
 
 #include <cctype>
+#include <memory>
 #include <string>
 
+#include "cagebake/bake/control_handles.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/byte_size.h"
@@ -99,11 +101,40 @@ void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptio
   if (!(o.prune >= 0.0 && o.prune < 1e-3)) throw Error(ExitCode::Usage, "--prune", "must be in [0, 1e-3)");
 }
 
-HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageName, const std::string& output,
-                                    const HarmonicFileOptions& o) {
-  checkHarmonicFileOptions(output, o);
+namespace {
+
+// Interior control handles (docs/handles.md): read and checked against the cage at the bake's
+// voxel size, then the control cage (the cage's vertices, then the handles').
+struct ControlSetup {
+  ControlHandles handles;
+  Cage control;
+};
+
+ControlSetup setUpControls(const Cage& cage, const HarmonicFileOptions& o) {
+  if (!o.vertices.empty())
+    throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
+  ControlSetup s;
+  s.handles = loadControlHandles(o.controls);
+  checkControlHandles(cage, s.handles, makeBakeDomain(cage, o.resolution).voxelSize, o.controls);
+  s.control = makeControlCage(cage, s.handles);
+  return s;
+}
+
+}  // namespace
+
+HarmonicFileResult bakeHarmonicFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& oIn) {
+  checkHarmonicFileOptions(output, oIn);
   checkOutputWritable(output, {cageName});
+  std::unique_ptr<ControlSetup> controls;
+  HarmonicFileOptions o = oIn;
+  if (!o.controls.empty()) {
+    controls = std::make_unique<ControlSetup>(setUpControls(cageIn, o));
+    o.edgeRefinement = false;  // the patch's finer grid knows no handles
+  }
+  const Cage& cage = controls ? controls->control : cageIn;
   MemoryPlan plan = planMemory(cage, cageName, o);
+  if (controls) plan.edgeRefinement = "off (control handles)";
 
   HarmonicFileResult result;
   result.blockLanes = plan.options.blockLanes;
@@ -116,6 +147,10 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageNam
   write.pruneTolerance = o.prune;
   write.allowInexact = o.allowInexact;
   write.toolVersion = o.toolVersion;
+  if (controls) {
+    write.bake.handles = &controls->handles;
+    write.bake.handlesPath = o.controls;
+  }
   if (!o.vertices.empty()) {  // a partial bake (partial_bake.h): the whole bake's blocks and plan
     const VertexRange range = parseVertexRange(o.vertices, int(cage.vertexCount()), plan.options.blockLanes);
     write.partial = true;

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cagebake/bake/control_handles.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
@@ -119,6 +120,8 @@ void fillBakeMetadata(const Cage& cage, const BakeWriteOptions& options, BakeWri
   meta.maxUnityError = bake.stats.maxUnityError;
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, w.signFixes);
+  if (options.bake.handles)
+    meta.handlesJson = encodeControlHandles(*options.bake.handles, bake.stats.handleMinValue);  // docs/handles.md
 }
 
 BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath, const std::string& output,

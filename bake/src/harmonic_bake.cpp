@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "cagebake/bake/cage_voxelizer.h"
+#include "cagebake/bake/control_handles.h"
 #include "cagebake/bake/laplace_system.h"
 #include "cagebake/bake/surface_cells.h"
 #include "parallel_buffer.h"
@@ -170,6 +171,8 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.stats.insideSamples = vox.insideSamples;
   bake.stats.repairedSegments = vox.repairedSegments;
   bake.stats.crossings = vox.boundaryValues.rows();
+  if (options.handles)
+    bake.stats.handleSamples = addHandleSamples(cage, *options.handles, vox, options.handlesPath, bake.stats.handleMinValue);
   bake.stats.secondsVoxelize = secondsSince(t0);
   checkInterrupted(options, 0);
 
@@ -187,7 +190,7 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   // The refined patch around re-entrant edges (reentrant_patch.h). It only improves the
   // accuracy, so a patch that cannot be built (memory) leaves the plain solution.
   std::unique_ptr<ReentrantPatch> patch;
-  if (options.refineReentrant) {
+  if (options.refineReentrant && !options.handles) {
     const auto tr = std::chrono::steady_clock::now();
     try {
       patch = std::make_unique<ReentrantPatch>(cage, bake.domain, vox.system, system, vox.boundaryValues, bake.valued, mg,

@@ -445,6 +445,7 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   meta.insertMeta(key("solver_stats"), openvdb::StringMetadata(m.statsJson));
   // Only with the trailer that writes the section: a bake read and written again (tests, tools)
   // without one is a bake without a table, read from its grids.
+  if (!m.handlesJson.empty()) meta.insertMeta(key("handles"), openvdb::StringMetadata(m.handlesJson));
   if (m.tableVersion > 0 && trailer) meta.insertMeta(key("table"), openvdb::Int32Metadata(m.tableVersion));
   if (m.formatVersion == kBakeFormatVersionAdaptive) {
     meta.insertMeta(key("levels"), openvdb::Int32Metadata(m.levels));
@@ -541,6 +542,7 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.maxUnityError = meta.template get<double>(path, "max_unity_error");
   m.maxLinearError = meta.template get<double>(path, "max_linear_error");
   m.statsJson = meta.template get<std::string>(path, "solver_stats");
+  if (meta.has(key("handles"))) m.handlesJson = meta.template get<std::string>(path, "handles");
   if (m.formatVersion == kBakeFormatVersionAdaptive) parseLevels(path, meta, m);
   if (meta.has(key("part_bake"))) {  // a partial bake (docs/farm.md)
     m.partial = true;

@@ -276,6 +276,8 @@ PYBIND11_MODULE(cagebake, m) {
         d["prune_tolerance"] = m.pruneTolerance;
         python::putSolveFigures(d, m);
         d["solver_stats"] = m.statsJson;
+        // docs/handles.md: the cagebake.handles JSON (control vertex indices), None without handles
+        d["handles"] = m.handlesJson.empty() ? py::object(py::none()) : py::object(py::str(m.handlesJson));
         return d;
       })
       .def("inside", [](const Bake& b, const Doubles& points) {
@@ -503,10 +505,14 @@ PYBIND11_MODULE(cagebake, m) {
       "around the cage, as --band; grading=False as --no-grading). Returns a summary dict.";
   m.def("bake", [bakeOptions](const std::string& cagePath, const std::string& path, int resolution, double tolerance,
                               int maxIterations, double prune, const py::object& maxMemory, bool allowInexact,
-                              bool edgeRefinement, int threads, const py::object& progress, int levels, int band, bool grading) {
+                              bool edgeRefinement, int threads, const py::object& progress, int levels, int band, bool grading,
+                              const std::string& controls) {
     HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
     checkHarmonicFileOptions(path, o);
     const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
+    o.controls = controls;  // docs/handles.md, as --controls
+    if (!controls.empty() && levels > 1)
+      throw Error(ExitCode::Usage, "--controls", "control handles are baked uniformly (version 1) only: drop --levels");
     checkOutputWritable(path, {cagePath});
     std::optional<Cage> cage;
     MeshReadReport report;  // the reader's warnings (skipped OBJ statements), as the CLI's
@@ -521,7 +527,7 @@ PYBIND11_MODULE(cagebake, m) {
         py::arg("max_iterations") = 200, py::arg("prune") = 1e-9, py::arg("max_memory") = py::none(),
         py::arg("allow_inexact") = false, py::arg("edge_refinement") = true, py::arg("threads") = 0,
         py::arg("progress") = py::none(), py::arg("levels") = 1, py::arg("band") = AdaptiveBakeOptions{}.bandWidth,
-        py::arg("grading") = true, bakeDoc);
+        py::arg("grading") = true, py::arg("controls") = "", bakeDoc);
   m.def("bake", [bakeOptions](const Doubles& cageVertices, const Indices& cageTriangles, const std::string& path,
                               int resolution, double tolerance, int maxIterations, double prune, const py::object& maxMemory,
                               bool allowInexact, bool edgeRefinement, int threads, const py::object& progress, int levels,

@@ -40,6 +40,10 @@ struct HarmonicFileOptions {
   std::function<void(const std::string&)> note;
   // Non-empty: a partial bake of these cage vertices, "A-B" or "i/n" (partial_bake.h, docs/farm.md).
   std::string vertices;
+  // Non-empty: interior control handles read from this file (control_handles.h, docs/handles.md).
+  // The bake is then of the control cage (V + H weight grids), without the re-entrant patch;
+  // not with `vertices` (Error(Usage, "--controls")).
+  std::string controls;
 };
 
 // The memory plan bakeHarmonicFile makes, without baking (cagebake plan): the block width, the
@@ -74,7 +78,8 @@ void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptio
 // even one cage vertex at a time is over the memory limit (with the resolution that fits as
 // the hint); Error(CannotCreate) when the output cannot be written; Error(CheckFailed) when the
 // solve or the accuracy check fails (unless allowInexact); Error(DataError) for a cage too
-// small or thin for the resolution; Cancelled when the interrupter says so; std::bad_alloc.
+// small or thin for the resolution, or (naming options.controls) for a handle outside the cage,
+// crossing it or within 2 voxels of it; Error(NoInput) for an unreadable handle file; Cancelled when the interrupter says so; std::bad_alloc.
 // The file is bitwise the same for any thread count.
 HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                     const HarmonicFileOptions& options);

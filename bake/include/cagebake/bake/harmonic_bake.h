@@ -20,6 +20,7 @@
 namespace cagebake {
 
 struct HarmonicBake;
+struct ControlHandles;
 
 struct BakeBlock {
   int firstVertex = 0;
@@ -59,13 +60,21 @@ struct HarmonicBakeOptions {
   // w (v - c) (c the bounding-box centre), each summed from 0 in lane order. The bake's own
   // sums add these block by block in block order, so a merge of parts reproduces them exactly.
   std::function<void(const BakeBlock&, const double* unity, const double* linear, const HarmonicBake&)> blockSums;
+  // Interior control handles (control_handles.h): the cage given to bakeHarmonic is then the
+  // control cage (makeControlCage) and the handles' samples become Dirichlet (addHandleSamples;
+  // errors name handlesPath). No re-entrant patch with handles (its finer grid knows no
+  // handles). Not owned; null: no handles (the bake is bitwise what it was without this).
+  const ControlHandles* handles = nullptr;
+  std::string handlesPath;
 };
 
 struct HarmonicBakeStats {
   std::int64_t samples = 0;           // grid samples (dims product)
   std::int64_t insideSamples = 0;     // classified inside
   std::int64_t unknowns = 0;          // solved for
-  std::int64_t dirichletSamples = 0;  // inside samples on the surface (tiny-theta rule)
+  std::int64_t dirichletSamples = 0;  // inside samples on the surface (tiny-theta rule), and handle samples
+  std::int64_t handleSamples = 0;     // samples made Dirichlet by control handles
+  double handleMinValue = 0.0;        // the smallest entry of their value rows (control_handles.h)
   std::int64_t bandSamples = 0;       // exterior samples with extrapolated values
   std::int64_t wallBand = 0;          // band samples from the two crossings of a sub-voxel wall
   std::int64_t thinGhostBand = 0;     // band samples by small-theta ghost values (thin features)

@@ -60,6 +60,10 @@ struct BakeMetadata {
   // sample table as raw, block-checksummed arrays that bind reads instead of decoding the weight
   // grids (docs/formats.md "Table section"); 0 (absent) in older files and version-2 bakes.
   int tableVersion = 0;
+  // cagebake.handles (optional; docs/handles.md): interior control handles, whose vertices are
+  // the cage vertices from handles' cage_vertex_count on (referenced by no triangle), as
+  // canonical JSON (control_handles.h encodeControlHandles); empty (absent) without handles.
+  std::string handlesJson;
 };
 
 constexpr int kBakeTableVersion = 1;  // the table section this build writes and reads
