@@ -8,8 +8,9 @@ A box cage 3 x 1 x 1 baked at resolution 48 (h = 1/16) with a point handle near 
   cage and handle vertices <= 1e-5 x diagonal; bound weights at 4000 random interior points too;
 - moving every handle vertex by d moves model points on the handles by d (to 1e-4 x diagonal),
   with the cage at rest; moving only the cage moves them as the cage's weights say;
-- points beyond the cage's other side (x >= 2.6, 1.9 from the point handle) move by at most
-  0.01 |d| (the handles' weights decay: measured max 2.9e-3 there, see docs/handles.md);
+- points beyond the cage's other side (x >= 2.6, 0.8 past the polyline) move by at most the
+  duct's decay bound (4/pi)^2 exp(-pi sqrt(2) (x - x0)) |d| (measured 1.6% of |d|; docs/handles.md);
+- a non-convex L prism with a polyline around its re-entrant corner: the same checks;
 - a handle outside the cage, crossing it, or within 2 voxels of it: exit 65, one line
   `cagebake: error: <handles file>: ...`, no output; --levels 2 or --vertices with --controls:
   exit 64;
@@ -237,6 +238,48 @@ class Handles(unittest.TestCase):
         out = os.path.join(self.dir, "py.vdb")
         cagebake.bake(self.cage, out, resolution=24, controls=self.handles)
         self.assertEqual(json.loads(cagebake.open_bake(out).metadata["handles"])["polylines"], [[9, 10, 11]])
+
+
+def l_prism_obj(path):
+    """An L-shaped prism ([0,2]x[0,1] u [0,1]x[0,2]) x [0,1]: non-convex, one re-entrant edge."""
+    ring = [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]  # counter-clockwise seen from +z
+    v = [(x, y, 0.0) for x, y in ring] + [(x, y, 1.0) for x, y in ring]
+    n = len(ring)
+    faces = [[(3 - k) % n for k in range(n)], [n + (3 + k) % n for k in range(n)]]  # bottom, top: fans from (1, 1)
+    faces += [[k, (k + 1) % n, n + (k + 1) % n, n + k] for k in range(n)]
+    with open(path, "w") as f:
+        f.writelines("v %.17g %.17g %.17g\n" % p for p in v)
+        for face in faces:
+            for k in range(1, len(face) - 1):
+                f.write("f %d %d %d\n" % (face[0] + 1, face[k] + 1, face[k + 1] + 1))
+
+
+@unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
+class HandlesInANonConvexCage(unittest.TestCase):
+    def test_checks_and_pull_around_the_corner(self):
+        d = tempfile.mkdtemp(prefix="cagebake_handles_l_")
+        try:
+            cage, bake = os.path.join(d, "l.obj"), os.path.join(d, "l.vdb")
+            l_prism_obj(cage)
+            line = [[1.5, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 1.5, 0.5]]
+            write_json(os.path.join(d, "h.json"), {"polylines": [line]})
+            diagonal = float(np.sqrt(2 * 2 + 2 * 2 + 1))
+            s = json.loads(run("bake", cage, "-o", bake, "--resolution", "32", "--controls", os.path.join(d, "h.json"),
+                               "--json").stdout)
+            self.assertLessEqual(s["solver"]["max_unity_error"], 1e-5)
+            self.assertLessEqual(s["solver"]["max_linear_error"], 1e-5 * diagonal)
+            self.assertTrue(json.loads(run("verify", bake, "--json").stdout)["passed"])
+            pts = np.array([(1 - t) * np.array(a) + t * np.array(b) for a, b in zip(line[:-1], line[1:])
+                            for t in np.linspace(0, 1, 9)])
+            write_xyz(os.path.join(d, "m.xyz"), pts)
+            run("bind", bake, os.path.join(d, "m.xyz"), "-o", os.path.join(d, "m.cbw"))
+            move = np.array([0.03, 0.02, -0.04])
+            write_json(os.path.join(d, "p.json"), {"polylines": [(np.array(line) + move).tolist()]})
+            run("deform", os.path.join(d, "m.cbw"), cage, "--controls", os.path.join(d, "p.json"), "-o", os.path.join(d, "o.xyz"))
+            moved = read_xyz(os.path.join(d, "o.xyz"))
+            self.assertLessEqual(np.max(np.linalg.norm(moved - pts - move, axis=1)), 1e-4 * diagonal)
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
 
 
 if __name__ == "__main__":
