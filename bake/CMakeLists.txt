@@ -21,6 +21,7 @@ add_library(cagebake_bake
   src/band_planner.cpp
   src/surface_cells.cpp
   src/reentrant_patch.cpp
+  src/adaptive_patch.cpp
   src/harmonic_bake.cpp
   src/adaptive_layout.cpp
   src/octree_nodes.cpp

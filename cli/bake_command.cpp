@@ -31,6 +31,7 @@ struct BakeOptions {
   double grade = AdaptiveBakeOptions{}.gradeVoxels;
   double uniformCoverage = AdaptiveBakeOptions{}.uniformCoverage;
   bool noGrading = false;
+  bool noReentrantPatch = false;
   std::string vertices;  // a partial bake (docs/farm.md)
 };
 
@@ -61,6 +62,7 @@ int runBake(const BakeOptions& o) {
   adaptive.gradeVoxels = o.grade;
   adaptive.uniformCoverage = o.uniformCoverage;
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
+  adaptive.patch = !o.noReentrantPatch && !o.noEdgeRefinement;
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
   if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
   options.vertices = o.vertices;
@@ -156,6 +158,8 @@ void registerBake(CLI::App& app, int& exitCode) {
                   "(thin cages; default 0.9, above 1 never)");
   sub->add_flag("--no-grading", options->noGrading,
                 "Adaptive: no graded refinement toward re-entrant edges (--no-edge-refinement also turns it off)");
+  sub->add_flag("--no-reentrant-patch", options->noReentrantPatch,
+                "Adaptive: no 2x patch around re-entrant edges in the finest level (--no-edge-refinement also turns it off)");
   sub->add_option("--vertices", options->vertices,
                   "A partial bake of cage vertices A-B (0-based, both included) or of part i/n (0-based, balanced "
                   "by solver blocks), for cagebake merge (docs/farm.md)");

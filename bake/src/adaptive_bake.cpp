@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adaptive_layout.h"
+#include "adaptive_patch.h"
 #include "band_planner.h"
 #include "cagebake/bake/cage_sdf.h"
 #include "cagebake/bake/cage_voxelizer.h"
@@ -59,6 +60,7 @@ struct AdaptivePlan {
   std::vector<std::vector<StoredSource>> sources;  // [level][stored]
   std::vector<AdaptiveBakeLevel> levels;           // nodes and leaves; values filled by the blocks
   std::vector<std::int32_t> nodeOfValued;          // per valued Unknown/Dirichlet sample: its node, or -1
+  std::unique_ptr<AdaptivePatch> patch;            // the 2x re-entrant patch (adaptive_patch.h), or null
   openvdb::FloatGrid::Ptr sdf;  // cage.sdf, made from the full band plan
   SignFixes signFixes;
   std::int64_t uniformUnknowns = 0;
@@ -168,6 +170,26 @@ BakeGridLayout gridLayoutOf(const BakeDomain& d) {
   return layout;
 }
 
+// The 2x re-entrant patch (adaptive_patch.h), while the classes are held. It only improves the
+// accuracy, so a patch that cannot be built leaves the plain solution (as the uniform bake's).
+void buildPatch(AdaptivePlan& p, const Cage& cage, const AdaptiveBakeOptions& a, int mgLevels, HarmonicBakeStats& stats) {
+  const auto t0 = Clock::now();
+  const std::vector<Segment> segments = reentrantEdges(cage, a.reentrantDegrees);
+  try {
+    p.patch = std::make_unique<AdaptivePatch>(cage, p.domain, segments, p.vox, p.layout, p.system, p.valued, mgLevels,
+                                              a.patchOptions);
+    stats.refinedUnknowns = p.patch->fineUnknowns();
+    stats.refinedSamples = p.patch->innerCount();
+    stats.refinementOverBudget = p.patch->overBudget();
+    if (p.patch->empty()) p.patch.reset();
+  } catch (const std::exception& e) {  // bad_alloc, or a patch that fails its checks
+    p.patch.reset();
+    stats.refinedUnknowns = stats.refinedSamples = 0;
+    stats.refinementError = e.what();
+  }
+  stats.secondsRefine += secondsSince(t0);
+}
+
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
                           const AdaptiveBakeOptions& a, HarmonicBakeStats& stats) {
   AdaptivePlan p;
@@ -183,6 +205,12 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   lo.bandWidth = a.bandWidth;
   lo.levelWidth = a.levelWidth;
   lo.demand = reentrantDemand(cage, p.domain, a);
+  if (a.patch) {
+    // The patch lives in level 0: keep its reach there when the grading does not already.
+    const std::vector<harmonic::LevelDemand> d = adaptivePatchDemand(
+        reentrantEdges(cage, a.reentrantDegrees), p.domain, a.patchOptions, a.grading ? 4.0 * a.gradeVoxels : 0.0, a.levels);
+    lo.demand.insert(lo.demand.end(), d.begin(), d.end());
+  }
   p.layout = harmonic::buildAdaptiveLayout(p.vox.input(), lo);
   p.secondsLayout = secondsSince(t0);
   p.fineCoverage = fineCoverage(p.layout);
@@ -217,6 +245,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.hierarchy = harmonic::buildCompositeHierarchy(p.system, p.layout, multigridLevels(p.domain, a.levels));
   p.secondsHierarchy = secondsSince(t0);
   p.system.matrix = harmonic::CsrMatrix{};  // the hierarchy holds its copy (A_0), which the solver reads
+  if (a.patch) buildPatch(p, cage, a, multigridLevels(p.domain, a.levels), stats);
   // The classes and cuts are not needed any more (the band plan and the system hold theirs).
   std::vector<harmonic::Cut>().swap(p.vox.cuts);
   p.vox.classes = harmonic::BlockClasses{};
@@ -250,6 +279,7 @@ double planBytes(const AdaptivePlan& p) {
   bytes += double(p.system.nodes.size()) * 40;
   for (const auto& P : p.hierarchy.prolongation) bytes += double(P.value.size()) * 12 + double(P.rows) * 8;
   bytes += double(p.hierarchy.matrix.value.size()) * 12;  // A_0 (the system's copy is freed)
+  if (p.patch) bytes += p.patch->heldBytes();
   return bytes;
 }
 
@@ -281,6 +311,7 @@ double blockBytes(const AdaptivePlan& p, int lanes, std::size_t vertices) {
   bytes += double(p.system.nodes.size()) * lanes * 8;            // node values
   bytes += double(p.valued.size()) * (lanes * 16 + 32);          // band x and out, sums
   bytes += double(stored) * (double(vertices) * 4 + 32);          // stored floats, sums
+  if (p.patch) bytes += p.patch->solveBytes(lanes);              // its two solvers and vectors
   return bytes;
 }
 
@@ -379,6 +410,13 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
   const harmonic::CompositeMgpcg solver(p.hierarchy, mo);
   out.secondsSetup = secondsSince(t0);
   out.mgLevels = solver.levelCount();
+  if (p.patch) {
+    harmonic::MgpcgOptions fo;  // the uniform bake's patch solver (harmonic_bake.cpp)
+    fo.tolerance = mo.tolerance;
+    fo.maxIterations = mo.maxIterations;
+    p.patch->prepare(fo, mo);
+    out.secondsSetup = secondsSince(t0);
+  }
   const int vertices = int(cage.vertexCount());
   std::vector<double> b(std::size_t(p.system.unknownCount) * laneWidth), x(b.size());
   std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * laneWidth), bandX, band;
@@ -392,12 +430,30 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
     const int lanes = std::min(laneWidth, vertices - first);
     t0 = Clock::now();
     p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
-    const harmonic::SolveReport report = solver.solve(b.data(), x.data(), lanes);
-    const double blockSeconds = secondsSince(t0);
+    // With a patch this solve only gives the ring values and the second solve's start, so it
+    // stops kRingResidualScale earlier (as the uniform bake's, docs/harmonic.md "Re-entrant edges").
+    harmonic::SolveControl control;
+    if (p.patch) control.toleranceScale = ReentrantPatch::kRingResidualScale;
+    harmonic::SolveReport report = solver.solve(b.data(), x.data(), lanes, control);
+    double blockSeconds = secondsSince(t0);
     stats.secondsSolve += blockSeconds;
     t0 = Clock::now();
     p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
     evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
+    if (p.patch) {
+      stats.secondsBand += secondsSince(t0);
+      t0 = Clock::now();
+      harmonic::SolveReport refined = p.patch->improve(first, lanes, x.data(), nodeValues.data(), band.data());
+      for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
+      refined.iterations += report.iterations;
+      report = std::move(refined);
+      const double refine = secondsSince(t0);
+      stats.secondsRefine += refine;
+      blockSeconds += refine;
+      t0 = Clock::now();
+      p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
+      evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
+    }
     storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
     stats.secondsBand += secondsSince(t0);
     for (int l = 0; l < lanes; ++l) {
@@ -422,6 +478,9 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   j["level_width"] = a.levelWidth;
   j["grading"] = a.grading;
   j["grade_voxels"] = a.gradeVoxels;
+  if (p.patch)
+    j["patch"] = {{"fine_unknowns", p.patch->fineUnknowns()}, {"inner_nodes", p.patch->innerCount()},
+                  {"ring_samples", p.patch->ringCount()}, {"outer_unknowns", p.patch->outerUnknowns()}};
   j["uniform_unknowns"] = p.uniformUnknowns;
   j["composite_unknowns"] = p.system.unknownCount;
   j["hanging_nodes"] = {{"edge", p.system.edgeHangingNodes()}, {"face", p.system.faceHangingNodes()}};
@@ -541,7 +600,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                     formatBytes(limit),
                 "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
   result.blockLanes = lanes;
-  result.edgeRefinement = a.grading ? "graded" : "off";
+  result.edgeRefinement = p.patch ? (a.grading ? "graded, 2x patch" : "2x patch") : (a.grading ? "graded" : "off");
   result.estimatedBytes = estimate;
   bake.stats.estimatedBytes = std::size_t(estimate);
   bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 
@@ -92,6 +93,116 @@ std::vector<Segment> reentrantEdges(const Cage& cage, double minDihedralDegrees)
   return segments;
 }
 
+std::int64_t countSamplesNear(const BakeDomain& domain, const std::vector<Segment>& segments, double radius,
+                              const std::function<bool(std::int64_t)>& counted) {
+  std::vector<std::uint8_t> near(std::size_t(domain.sampleCount()), 0);
+  forEachSampleNear(domain.dims, segments, domain, radius, [&](std::int64_t s, double d2) {
+    if (d2 <= radius * radius && counted(s)) near[std::size_t(s)] = 1;
+  });
+  return std::count(near.begin(), near.end(), std::uint8_t(1));
+}
+
+PatchFineGrid buildPatchFineGrid(const Cage& cage, const BakeDomain& coarse, const std::vector<Segment>& segments,
+                                 double tinyTheta, const ReentrantPatchOptions& options) {
+  PatchFineGrid g;
+  // The fine grid: the coarse samples are its even samples (same origin), cut off above the
+  // patch (the low side keeps the coarse margin, so every x line starts outside the cage).
+  BakeDomain& fine = g.domain;
+  fine = coarse;
+  fine.voxelSize = 0.5 * coarse.voxelSize;
+  const double reach = options.radius + 2.0;
+  for (int a = 0; a < 3; ++a) {
+    double hi = 0.0;
+    for (const Segment& s : segments) {
+      const Vec3 pa = coarse.toIndex(s.a), pb = coarse.toIndex(s.b);
+      const double ca[3] = {pa.x, pa.y, pa.z}, cb[3] = {pb.x, pb.y, pb.z};
+      hi = std::max({hi, ca[a], cb[a]});
+    }
+    const std::int32_t top = std::min<std::int32_t>(coarse.dims[std::size_t(a)] - 1, std::int32_t(std::ceil(hi + reach)));
+    fine.dims[std::size_t(a)] = 2 * top + 1;
+  }
+  CageVoxelization vox = voxelizeCage(cage, fine, tinyTheta);
+  const std::int64_t fx = fine.dims[0], fy = fine.dims[1], fz = fine.dims[2];
+  const std::int64_t total = fine.sampleCount();
+
+  // Squared distance to the nearest re-entrant edge, in coarse voxels, where below reach^2.
+  g.distance2.assign(std::size_t(total), std::numeric_limits<float>::infinity());
+  forEachSampleNear(fine.dims, segments, fine, 2.0 * options.radius, [&](std::int64_t s, double d2) {
+    float& slot = g.distance2[std::size_t(s)];
+    slot = std::min(slot, float(0.25 * d2));  // in coarse voxels
+  });
+
+  // Classes of the patch system: inside samples within the radius are unknowns, their uncut
+  // inside neighbours beyond it the ring (Dirichlet), everything else outside.
+  const double r2 = options.radius * options.radius;
+  const auto& inside = vox.system.classes;
+  std::vector<std::uint8_t> cutMask(std::size_t(total), 0);
+  for (const harmonic::Cut& c : vox.system.cuts) cutMask[std::size_t(c.sample)] |= std::uint8_t(1u << c.direction);
+  std::vector<harmonic::SampleClass> classes(std::size_t(total), harmonic::SampleClass::Outside);
+  for (std::int64_t s = 0; s < total; ++s)
+    if (inside[std::size_t(s)] == harmonic::SampleClass::Unknown && g.distance2[std::size_t(s)] <= r2)
+      classes[std::size_t(s)] = harmonic::SampleClass::Unknown;
+  const std::int64_t strides[6] = {-1, 1, -fx, fx, -fx * fy, fx * fy};
+  g.values = vox.boundaryValues;
+  g.ringRowBase = g.values.rows();
+  std::vector<harmonic::DirichletSample> ring;
+  for (std::int64_t s = 0; s < total; ++s) {
+    if (inside[std::size_t(s)] != harmonic::SampleClass::Unknown || classes[std::size_t(s)] == harmonic::SampleClass::Unknown) continue;
+    const std::int64_t x = s % fx, y = (s / fx) % fy, z = s / (fx * fy);
+    if (x == 0 || y == 0 || z == 0 || x == fx - 1 || y == fy - 1 || z == fz - 1) continue;  // never beside the patch
+    bool touches = false;
+    for (int d = 0; d < 6 && !touches; ++d)
+      touches = classes[std::size_t(s + strides[d])] == harmonic::SampleClass::Unknown && !(cutMask[std::size_t(s)] & (1u << d));
+    if (!touches) continue;
+    ring.push_back({s, g.values.addRow(nullptr, nullptr, 0)});
+  }
+  for (const auto& d : ring) classes[std::size_t(d.sample)] = harmonic::SampleClass::Dirichlet;
+
+  g.input.nx = fine.dims[0];
+  g.input.ny = fine.dims[1];
+  g.input.nz = fine.dims[2];
+  g.input.classes = std::move(classes);
+  g.input.cuts = std::move(vox.system.cuts);
+  g.input.dirichlet = std::move(ring);
+  g.input.tinyTheta = tinyTheta;
+  return g;
+}
+
+void PatchRingCorners::build(const PatchFineGrid& grid, const std::array<std::int32_t, 3>& coarseDims,
+                             const std::function<std::int32_t(std::int64_t)>& indexOf) {
+  const std::int64_t fx = grid.domain.dims[0], fy = grid.domain.dims[1];
+  for (const auto& d : grid.input.dirichlet) {
+    const std::int64_t s = d.sample;
+    const std::int64_t c[3] = {s % fx, (s / fx) % fy, s / (fx * fy)};
+    double sum = 0.0;
+    const std::size_t begin = corner.size();
+    for (int k = 0; k < 8; ++k) {
+      std::int64_t q[3];
+      double w = 1.0;
+      bool used = true;
+      for (int a = 0; a < 3; ++a) {
+        const int bit = (k >> a) & 1;
+        if (c[a] % 2 == 0) {
+          if (bit) used = false;
+          q[a] = c[a] / 2;
+        } else {
+          q[a] = c[a] / 2 + bit;
+          w *= 0.5;
+        }
+      }
+      if (!used) continue;
+      const std::int32_t index = indexOf(q[0] + std::int64_t(coarseDims[0]) * (q[1] + std::int64_t(coarseDims[1]) * q[2]));
+      if (index < 0) continue;
+      corner.push_back(index);
+      weight.push_back(w);
+      sum += w;
+    }
+    if (!(sum > 0.0)) throw std::logic_error("ReentrantPatch: a ring sample has no valued coarse corner");
+    for (std::size_t e = begin; e < weight.size(); ++e) weight[e] /= sum;
+    start.push_back(std::int64_t(corner.size()));
+  }
+}
+
 ReentrantPatch::~ReentrantPatch() = default;
 
 std::int64_t ReentrantPatch::fineUnknowns() const { return fine_ ? fine_->unknownCount : 0; }
@@ -106,116 +217,25 @@ ReentrantPatch::ReentrantPatch(const Cage& cage, const BakeDomain& coarse, const
 
   // Budget: the patch's fine unknowns (~8 per coarse unknown within the radius) may cost at most
   // maxFineUnknownsRatio coarse solves; a cage creased all over (the Ogre: 3.1x) keeps the plain grid.
-  {
-    std::vector<std::uint8_t> near(coarseSystem.unknownOfSample.size(), 0);
-    forEachSampleNear(coarse.dims, segments, coarse, options.radius, [&](std::int64_t s, double d2) {
-      if (d2 <= options.radius * options.radius && coarseSystem.unknownOfSample[std::size_t(s)] >= 0) near[std::size_t(s)] = 1;
-    });
-    const std::int64_t count = std::count(near.begin(), near.end(), std::uint8_t(1));
-    estimatedFineUnknowns_ = 8 * count;
-    if (double(estimatedFineUnknowns_) > options.maxFineUnknownsRatio * double(coarseSystem.unknownCount)) {
-      overBudget_ = true;
-      return;
-    }
+  estimatedFineUnknowns_ = 8 * countSamplesNear(coarse, segments, options.radius, [&](std::int64_t s) {
+                             return coarseSystem.unknownOfSample[std::size_t(s)] >= 0;
+                           });
+  if (double(estimatedFineUnknowns_) > options.maxFineUnknownsRatio * double(coarseSystem.unknownCount)) {
+    overBudget_ = true;
+    return;
   }
 
-  // The fine grid: the coarse samples are its even samples (same origin), cut off above the
-  // patch (the low side keeps the coarse margin, so every x line starts outside the cage).
-  BakeDomain fine = coarse;
-  fine.voxelSize = 0.5 * coarse.voxelSize;
-  const double reach = options.radius + 2.0;
-  for (int a = 0; a < 3; ++a) {
-    double hi = 0.0;
-    for (const Segment& s : segments) {
-      const Vec3 pa = coarse.toIndex(s.a), pb = coarse.toIndex(s.b);
-      const double ca[3] = {pa.x, pa.y, pa.z}, cb[3] = {pb.x, pb.y, pb.z};
-      hi = std::max({hi, ca[a], cb[a]});
-    }
-    const std::int32_t top = std::min<std::int32_t>(coarse.dims[std::size_t(a)] - 1, std::int32_t(std::ceil(hi + reach)));
-    fine.dims[std::size_t(a)] = 2 * top + 1;
-  }
-  CageVoxelization vox = voxelizeCage(cage, fine, coarseInput.tinyTheta);
-  const std::int64_t fx = fine.dims[0], fy = fine.dims[1], fz = fine.dims[2];
-  const std::int64_t total = fine.sampleCount();
-
-  // Squared distance to the nearest re-entrant edge, in coarse voxels, where below reach^2.
-  std::vector<float> distance2(std::size_t(total), std::numeric_limits<float>::infinity());
-  forEachSampleNear(fine.dims, segments, fine, 2.0 * options.radius, [&](std::int64_t s, double d2) {
-    float& slot = distance2[std::size_t(s)];
-    slot = std::min(slot, float(0.25 * d2));  // in coarse voxels
-  });
-
-  // Classes of the patch system: inside samples within the radius are unknowns, their uncut
-  // inside neighbours beyond it the ring (Dirichlet), everything else outside.
-  const double r2 = options.radius * options.radius;
-  const auto& inside = vox.system.classes;
-  std::vector<std::uint8_t> cutMask(std::size_t(total), 0);
-  for (const harmonic::Cut& c : vox.system.cuts) cutMask[std::size_t(c.sample)] |= std::uint8_t(1u << c.direction);
-  std::vector<harmonic::SampleClass> classes(std::size_t(total), harmonic::SampleClass::Outside);
-  for (std::int64_t s = 0; s < total; ++s)
-    if (inside[std::size_t(s)] == harmonic::SampleClass::Unknown && distance2[std::size_t(s)] <= r2)
-      classes[std::size_t(s)] = harmonic::SampleClass::Unknown;
-  const std::int64_t strides[6] = {-1, 1, -fx, fx, -fx * fy, fx * fy};
-  fineValues_ = vox.boundaryValues;
-  ringRowBase_ = fineValues_.rows();
-  std::vector<harmonic::DirichletSample> ring;
-  for (std::int64_t s = 0; s < total; ++s) {
-    if (inside[std::size_t(s)] != harmonic::SampleClass::Unknown || classes[std::size_t(s)] == harmonic::SampleClass::Unknown) continue;
-    const std::int64_t x = s % fx, y = (s / fx) % fy, z = s / (fx * fy);
-    if (x == 0 || y == 0 || z == 0 || x == fx - 1 || y == fy - 1 || z == fz - 1) continue;  // never beside the patch
-    bool touches = false;
-    for (int d = 0; d < 6 && !touches; ++d)
-      touches = classes[std::size_t(s + strides[d])] == harmonic::SampleClass::Unknown && !(cutMask[std::size_t(s)] & (1u << d));
-    if (!touches) continue;
-    ring.push_back({s, fineValues_.addRow(nullptr, nullptr, 0)});
-  }
-  for (const auto& d : ring) classes[std::size_t(d.sample)] = harmonic::SampleClass::Dirichlet;
-
+  PatchFineGrid grid = buildPatchFineGrid(cage, coarse, segments, coarseInput.tinyTheta, options);
+  const std::int64_t fx = grid.domain.dims[0], fy = grid.domain.dims[1], fz = grid.domain.dims[2];
+  const std::vector<float>& distance2 = grid.distance2;
+  fineValues_ = std::move(grid.values);
+  ringRowBase_ = grid.ringRowBase;
   // Each ring sample's trilinear corners among the coarse valued samples.
-  const auto valuedIndex = [&](std::int64_t coarseSample) -> std::int32_t {
+  ring_.build(grid, coarse.dims, [&](std::int64_t coarseSample) -> std::int32_t {
     const auto it = std::lower_bound(valued.samples.begin(), valued.samples.end(), coarseSample);
     return it != valued.samples.end() && *it == coarseSample ? std::int32_t(it - valued.samples.begin()) : -1;
-  };
-  for (const auto& d : ring) {
-    const std::int64_t s = d.sample;
-    const std::int64_t c[3] = {s % fx, (s / fx) % fy, s / (fx * fy)};
-    double sum = 0.0;
-    const std::size_t begin = ringCorner_.size();
-    for (int corner = 0; corner < 8; ++corner) {
-      std::int64_t q[3];
-      double w = 1.0;
-      bool used = true;
-      for (int a = 0; a < 3; ++a) {
-        const int bit = (corner >> a) & 1;
-        if (c[a] % 2 == 0) {
-          if (bit) used = false;
-          q[a] = c[a] / 2;
-        } else {
-          q[a] = c[a] / 2 + bit;
-          w *= 0.5;
-        }
-      }
-      if (!used) continue;
-      const std::int32_t k = valuedIndex(q[0] + std::int64_t(coarse.dims[0]) * (q[1] + std::int64_t(coarse.dims[1]) * q[2]));
-      if (k < 0) continue;
-      ringCorner_.push_back(k);
-      ringWeight_.push_back(w);
-      sum += w;
-    }
-    if (!(sum > 0.0)) throw std::logic_error("ReentrantPatch: a ring sample has no valued coarse corner");
-    for (std::size_t e = begin; e < ringWeight_.size(); ++e) ringWeight_[e] /= sum;
-    ringStart_.push_back(std::int64_t(ringCorner_.size()));
-  }
-
-  harmonic::LaplaceSystemInput fineInput;
-  fineInput.nx = fine.dims[0];
-  fineInput.ny = fine.dims[1];
-  fineInput.nz = fine.dims[2];
-  fineInput.classes = std::move(classes);
-  fineInput.cuts = std::move(vox.system.cuts);
-  fineInput.dirichlet = std::move(ring);
-  fineInput.tinyTheta = coarseInput.tinyTheta;
-  fine_ = std::make_unique<harmonic::LaplaceSystem>(harmonic::buildLaplaceSystem(fineInput));
+  });
+  fine_ = std::make_unique<harmonic::LaplaceSystem>(harmonic::buildLaplaceSystem(grid.input));
   if (fine_->unknownCount == 0) return;
 
   // Inner samples: coarse unknowns well inside the patch whose fine sample is a fine unknown.
@@ -273,9 +293,9 @@ harmonic::SolveReport ReentrantPatch::improve(std::int32_t first, int lanes, dou
       for (std::int64_t k = r.begin(); k != r.end(); ++k) {
         double* o = ringValues.data() + std::size_t(k) * L;
         std::fill(o, o + L, 0.0);
-        for (std::int64_t e = ringStart_[std::size_t(k)]; e < ringStart_[std::size_t(k) + 1]; ++e) {
-          const double* v = values + std::size_t(ringCorner_[std::size_t(e)]) * L;
-          for (std::size_t l = 0; l < L; ++l) o[l] += ringWeight_[std::size_t(e)] * v[l];
+        for (std::int64_t e = ring_.start[std::size_t(k)]; e < ring_.start[std::size_t(k) + 1]; ++e) {
+          const double* v = values + std::size_t(ring_.corner[std::size_t(e)]) * L;
+          for (std::size_t l = 0; l < L; ++l) o[l] += ring_.weight[std::size_t(e)] * v[l];
         }
       }
     });

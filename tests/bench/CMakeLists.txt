@@ -119,6 +119,12 @@ add_executable(cagebake_bench_page_touch page_touch.cpp)
 # sparse Cholesky. Built by default, not run by CI. Run: build/bin/cagebake_prism_fem CAGE POINTS.xyz --h 0.01
 add_executable(cagebake_prism_fem prism_fem_reference.cpp)
 target_link_libraries(cagebake_prism_fem PRIVATE cagebake_mesh_io Eigen3::Eigen nlohmann_json::nlohmann_json)
+# The adaptive bake's 2x re-entrant patch against that reference (L prism at 48, ~8 s quiet):
+# lower error near the edge than without it, sum w / linear precision, verify, --threads 1 == 2.
+add_test(NAME adaptive_reentrant_patch
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/adaptive_patch_check.py $<TARGET_FILE_DIR:cagebake>
+          ${CMAKE_BINARY_DIR}/adaptive_patch_check)
+set_tests_properties(adaptive_reentrant_patch PROPERTIES LABELS cli SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 # Positive mean value coordinates beside mean value coordinates (docs/coordinates.md "Positive
 # mean value coordinates"): built by default, not registered with ctest.

@@ -13,14 +13,13 @@
 //
 // Guarantees: bitwise-identical files for any thread count; |sum w - 1| and linear precision
 // checked at every stored interior node of every level as version 1 checks its samples.
-// Known gaps (docs): the voxelisation, the band planner and its LaplaceSystem are still dense
-// over the bounding box (uniform-bake memory for those parts); no re-entrant 2x patch (grading
-// replaces it).
+// Near re-entrant edges, the uniform bake's 2x patch runs in level 0 (adaptive_patch.h).
 #pragma once
 
 #include <string>
 
 #include "cagebake/bake/bake_pipeline.h"
+#include "cagebake/bake/reentrant_patch.h"
 
 namespace cagebake {
 
@@ -35,6 +34,10 @@ struct AdaptiveBakeOptions {
   double gradeVoxels = 4.0;   // c of gradedSegmentDemand: level l at >= c 4^l fine voxels
   double gradeMu = 0.5;
   double reentrantDegrees = 210.0;  // interior dihedral above which an edge is re-entrant
+  // The uniform bake's 2x patch at re-entrant edges, in level 0 (adaptive_patch.h; docs/harmonic.md
+  // "Adaptive bake: the re-entrant patch"). Its minDihedralDegrees is not read (reentrantDegrees is).
+  bool patch = true;
+  ReentrantPatchOptions patchOptions;
   // Bake uniformly (bakeHarmonicFile, version 1) when level-0 leaves would cover at least this
   // share of the active fine cells: thin cages, where the composite solve is slower than the
   // uniform one and no more accurate (> 1: never).

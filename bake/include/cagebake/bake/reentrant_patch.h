@@ -12,7 +12,9 @@
 // and linear precision to solver accuracy, and w >= 0 wherever the ring values are >= 0.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -40,6 +42,44 @@ struct Segment {
 // Edges whose interior dihedral angle exceeds minDihedralDegrees, as world segments.
 std::vector<Segment> reentrantEdges(const Cage& cage, double minDihedralDegrees);
 
+// The patch's fine-grid machinery, shared by the uniform bake (ReentrantPatch) and the adaptive
+// bake (adaptive_patch.h), which give it their coarse data through `indexOf` below.
+//
+// Samples of the coarse grid `domain` within `radius` voxels of some segment for which
+// counted(sample) holds, each counted once (the patch's budget). Dense byte mask over `domain`.
+std::int64_t countSamplesNear(const BakeDomain& domain, const std::vector<Segment>& segments, double radius,
+                              const std::function<bool(std::int64_t)>& counted);
+
+// The h/2 grid of a patch: its domain starts at the coarse origin (coarse sample s is fine
+// sample 2s) and ends options.radius + 2 coarse voxels past the segments; its system input has
+// the inside fine samples within options.radius coarse voxels of a segment as unknowns and, as
+// Dirichlet samples (input.dirichlet, the *ring*), the inside samples next to them through an
+// uncut segment; `values` holds the fine crossings' rows, then one empty row per ring sample
+// from ringRowBase on (the caller adds the ring values to the right-hand side). Dense over its box.
+struct PatchFineGrid {
+  BakeDomain domain;
+  harmonic::LaplaceSystemInput input;
+  harmonic::BoundaryValues values;
+  std::int32_t ringRowBase = 0;
+  std::vector<float> distance2;  // per fine sample: squared distance to the nearest segment, coarse voxels (inf far)
+};
+PatchFineGrid buildPatchFineGrid(const Cage& cage, const BakeDomain& coarse, const std::vector<Segment>& segments,
+                                 double tinyTheta, const ReentrantPatchOptions& options);
+
+// Each ring sample's trilinear corners on the coarse lattice (CSR over the ring, in
+// input.dirichlet order): indexOf(coarse flat sample) gives the caller's index of a corner's
+// value, or -1 where it has none; the remaining weights are renormalised to sum to 1 (so the
+// ring value is linear-exact where every used corner is). Throws std::logic_error when a ring
+// sample has no corner with a value.
+struct PatchRingCorners {
+  std::vector<std::int64_t> start{0};
+  std::vector<std::int32_t> corner;
+  std::vector<double> weight;
+  std::int64_t count() const { return std::int64_t(start.size()) - 1; }
+  void build(const PatchFineGrid& grid, const std::array<std::int32_t, 3>& coarseDims,
+             const std::function<std::int32_t(std::int64_t)>& indexOf);
+};
+
 class ReentrantPatch {
  public:
   // The first coarse solve of a refined block stops at this times the bake's residual target:
@@ -60,7 +100,7 @@ class ReentrantPatch {
   bool empty() const { return innerCount() == 0; }
   std::int64_t fineUnknowns() const;
   std::int64_t innerCount() const { return std::int64_t(inner_.size()); }
-  std::int64_t ringCount() const { return std::int64_t(ringStart_.size()) - 1; }
+  std::int64_t ringCount() const { return ring_.count(); }
   // 8 x the coarse unknowns within the radius (0 without re-entrant edges), and whether that
   // was over the budget (then the patch is empty).
   std::int64_t estimatedFineUnknowns() const { return estimatedFineUnknowns_; }
@@ -85,9 +125,7 @@ class ReentrantPatch {
   std::unique_ptr<harmonic::LaplaceSystem> fine_;
   std::unique_ptr<harmonic::Mgpcg> fineSolver_;
   std::int32_t ringRowBase_ = 0;
-  std::vector<std::int64_t> ringStart_{0};
-  std::vector<std::int32_t> ringCorner_;
-  std::vector<double> ringWeight_;
+  PatchRingCorners ring_;
   // The coarse system with the inner samples as Dirichlet samples (rows after the coarse ones).
   harmonic::BoundaryValues innerValues_;
   std::unique_ptr<harmonic::LaplaceSystem> outer_;
