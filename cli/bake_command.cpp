@@ -25,6 +25,7 @@ struct BakeOptions {
   double prune = 1e-9;
   bool allowInexact = false;
   bool noEdgeRefinement = false;
+  ReentrantPatchOptions reentrant;  // --edge-dihedral, --edge-radius, --edge-budget
   int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
   int band = AdaptiveBakeOptions{}.bandWidth;
   int levelWidth = AdaptiveBakeOptions{}.levelWidth;
@@ -52,6 +53,7 @@ int runBake(const BakeOptions& o) {
   options.prune = o.prune;
   options.allowInexact = o.allowInexact;
   options.edgeRefinement = !o.noEdgeRefinement;
+  options.reentrant = o.reentrant;
   options.toolVersion = CAGEBAKE_VERSION;
   checkHarmonicFileOptions(o.output, options);
   AdaptiveBakeOptions adaptive;
@@ -142,6 +144,15 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--max-memory", options->maxMemory, "Refuse above this estimate (default: 75% of RAM), e.g. 2G");
   sub->add_flag("--no-edge-refinement", options->noEdgeRefinement,
                 "Solve on the plain grid only, without the 2x patch around re-entrant edges (faster, less accurate near them)");
+  sub->add_option("--edge-dihedral", options->reentrant.minDihedralDegrees,
+                  "Refine around edges whose interior dihedral exceeds this, degrees (default " +
+                      std::to_string(int(ReentrantPatchOptions{}.minDihedralDegrees)) + ")");
+  sub->add_option("--edge-radius", options->reentrant.radius,
+                  "Radius of the 2x patch around re-entrant edges, voxels (default " +
+                      std::to_string(int(ReentrantPatchOptions{}.radius)) + ")");
+  sub->add_option("--edge-budget", options->reentrant.maxFineUnknownsRatio,
+                  "Skip the 2x patch when its unknowns would exceed this many times the grid's (default " +
+                      std::to_string(int(ReentrantPatchOptions{}.maxFineUnknownsRatio)) + ")");
   sub->add_option("--levels", options->levels,
                   "Grid levels: 1 (default) the uniform bake; >= 2 an adaptive bake (version-2 file, in progress)");
   sub->add_option("--band", options->band, "Adaptive: fine voxels of the finest level around the cage (default 4)");

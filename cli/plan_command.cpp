@@ -19,6 +19,7 @@ struct PlanOptions {
   int maxIterations = 200;
   double prune = 1e-9;
   bool allowInexact = false, noEdgeRefinement = false;
+  ReentrantPatchOptions reentrant;  // --edge-dihedral, --edge-radius, --edge-budget
   std::vector<std::string> given;  // the bake options given, forwarded to every part
 };
 
@@ -45,6 +46,7 @@ int runPlan(const PlanOptions& o) {
   options.prune = o.prune;
   options.allowInexact = o.allowInexact;
   options.edgeRefinement = !o.noEdgeRefinement;
+  options.reentrant = o.reentrant;
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkHarmonicFileOptions(o.output, options);
   if (o.parts < 1) throw Error(ExitCode::Usage, "--parts", "must be >= 1");
@@ -107,6 +109,9 @@ void registerPlan(CLI::App& app, int& exitCode) {
   sub->add_flag("--no-edge-refinement", o->noEdgeRefinement, "As cagebake bake")->each([o](const std::string&) {
     o->given.push_back("--no-edge-refinement");
   });
+  sub->add_option("--edge-dihedral", o->reentrant.minDihedralDegrees, "As cagebake bake")->each(forward("--edge-dihedral"));
+  sub->add_option("--edge-radius", o->reentrant.radius, "As cagebake bake")->each(forward("--edge-radius"));
+  sub->add_option("--edge-budget", o->reentrant.maxFineUnknownsRatio, "As cagebake bake")->each(forward("--edge-budget"));
   sub->add_flag("--allow-inexact", o->allowInexact, "As cagebake bake")->each([o](const std::string&) {
     o->given.push_back("--allow-inexact");
   });

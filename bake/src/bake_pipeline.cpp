@@ -2,6 +2,7 @@
 #include "cagebake/bake/bake_pipeline.h"
 
 #include <cctype>
+#include <cstdio>
 #include <string>
 
 #include "cagebake/bake/partial_bake.h"
@@ -56,6 +57,7 @@ MemoryPlan planMemory(const Cage& cage, const std::string& cageName, const Harmo
   options.tolerance = o.tolerance;
   options.maxIterations = o.maxIterations;
   options.refineReentrant = o.edgeRefinement;
+  options.reentrant = o.reentrant;
   plan.edgeRefinement = o.edgeRefinement ? "on" : "off";
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
   auto note = [&](const std::string& line) {
@@ -84,6 +86,19 @@ MemoryPlan planMemory(const Cage& cage, const std::string& cageName, const Harmo
   return plan;
 }
 
+// What a partial bake records of the edge refinement: the plan's word, and the patch's options
+// when they are not the defaults, so that parts baked with other options do not merge.
+std::string edgeRefinementIdentity(const MemoryPlan& plan, const ReentrantPatchOptions& r) {
+  const ReentrantPatchOptions d;
+  if (plan.edgeRefinement != "on" ||
+      (r.minDihedralDegrees == d.minDihedralDegrees && r.radius == d.radius && r.maxFineUnknownsRatio == d.maxFineUnknownsRatio))
+    return plan.edgeRefinement;
+  char text[128];
+  std::snprintf(text, sizeof text, "on (dihedral %.17g, radius %.17g, budget %.17g)", r.minDihedralDegrees, r.radius,
+                r.maxFineUnknownsRatio);
+  return text;
+}
+
 }  // namespace
 
 void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptions& o) {
@@ -97,6 +112,11 @@ void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptio
                     std::to_string(o.resolution));
   if (o.maxIterations < 1) throw Error(ExitCode::Usage, "--max-iterations", "must be >= 1");
   if (!(o.prune >= 0.0 && o.prune < 1e-3)) throw Error(ExitCode::Usage, "--prune", "must be in [0, 1e-3)");
+  const ReentrantPatchOptions& r = o.reentrant;
+  if (!(r.minDihedralDegrees > 180.0 && r.minDihedralDegrees < 360.0))
+    throw Error(ExitCode::Usage, "--edge-dihedral", "must be in (180, 360) degrees");
+  if (!(r.radius >= 3.0 && r.radius <= 32.0)) throw Error(ExitCode::Usage, "--edge-radius", "must be in [3, 32] voxels");
+  if (!(r.maxFineUnknownsRatio >= 0.0)) throw Error(ExitCode::Usage, "--edge-budget", "must be >= 0");
 }
 
 HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageName, const std::string& output,
@@ -122,7 +142,8 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cage, const std::string& cageNam
     write.bake.firstVertex = range.first;
     write.bake.lastVertex = range.last;
     write.partBake = partBakeIdentity(o.toolVersion, cageFingerprint(cage), int(cage.vertexCount()), o.resolution,
-                                      o.tolerance, o.maxIterations, o.prune, plan.edgeRefinement, plan.options.blockLanes,
+                                      o.tolerance, o.maxIterations, o.prune, edgeRefinementIdentity(plan, o.reentrant),
+                                      plan.options.blockLanes,
                                       o.allowInexact);
   }
   result.write = writeHarmonicBake(cage, cageName, output, write);

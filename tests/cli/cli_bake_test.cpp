@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 
 #include "cli_fixtures.h"
 
@@ -131,7 +132,8 @@ TEST_F(CliBake, MemoryEstimateBoundsThePeakOfAManyVertexBake) {
 // The L prism's 270-degree edge gets the refined patch (docs/harmonic.md "Re-entrant edges");
 // --no-edge-refinement turns it off, and a memory limit that the patch would break drops the
 // patch (saying so) before it narrows the blocks.
-TEST_F(CliBake, ReentrantEdgesAreRefinedUnlessTurnedOffOrOverTheMemoryLimit) {
+// The L prism, 0.5 thick: one 270-degree edge along z.
+TestMesh lPrismMesh() {
   TestMesh l;
   const double profile[6][2] = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
   for (double z : {0.0, 0.5})
@@ -145,7 +147,11 @@ TEST_F(CliBake, ReentrantEdgesAreRefinedUnlessTurnedOffOrOverTheMemoryLimit) {
     l.faces.push_back({i, j, j + 6});
     l.faces.push_back({i, j + 6, i + 6});
   }
-  const std::string cage = input("l.obj", l.obj());
+  return l;
+}
+
+TEST_F(CliBake, ReentrantEdgesAreRefinedUnlessTurnedOffOrOverTheMemoryLimit) {
+  const std::string cage = input("l.obj", lPrismMesh().obj());
   const RunResult refined = run({"bake", cage, "-o", path("refined.vdb"), "--resolution", "32", "--json"});
   ASSERT_EQ(refined.exitCode, 0) << refined.describe();
   const auto r = nlohmann::json::parse(refined.out);
@@ -270,6 +276,38 @@ TEST_F(CliBake, BakesTheQmvcCages) {
     EXPECT_EQ(s["voxels"]["band_unresolved"], 0) << name;
     EXPECT_EQ(s["repaired_segments"], 0) << name;
     EXPECT_LE(s["iterations_max"].get<int>(), 30) << name;
+  }
+}
+
+// --edge-dihedral, --edge-radius and --edge-budget reach the patch (docs/cli.md "bake"): a
+// threshold above the L prism's 270 degrees finds no edge, a zero budget skips the patch as over
+// budget, a wider radius (with a budget that admits it) refines more; bad values are usage errors naming the option.
+TEST_F(CliBake, EdgeRefinementOptionsReachThePatch) {
+  const std::string cage = input("l.obj", lPrismMesh().obj());
+  const auto bake = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"bake", cage, "-o", path(name + ".vdb"), "--resolution", "32", "--json", "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exitCode, 0) << r.describe();
+    return r.exitCode == 0 ? nlohmann::json::parse(r.out)["solver"]["refined"] : nlohmann::json();
+  };
+  const auto standard = bake("default", {});
+  const auto steep = bake("steep", {"--edge-dihedral", "280"});
+  const auto none = bake("none", {"--edge-budget", "0"});
+  const auto wide = bake("wide", {"--edge-radius", "8", "--edge-budget", "8"});  // over the default budget at 32
+  ASSERT_GT(standard["unknowns"].get<long>(), 0);
+  EXPECT_EQ(steep["unknowns"], 0);
+  EXPECT_EQ(steep["over_budget"], false);
+  EXPECT_EQ(none["unknowns"], 0);
+  EXPECT_EQ(none["over_budget"], true);
+  EXPECT_EQ(wide["over_budget"], false);
+  EXPECT_GT(wide["unknowns"].get<long>(), standard["unknowns"].get<long>());
+  for (const auto& [flag, value] : std::vector<std::pair<std::string, std::string>>{
+           {"--edge-dihedral", "180"}, {"--edge-dihedral", "360"}, {"--edge-radius", "2"}, {"--edge-budget", "-1"}}) {
+    const RunResult bad = run({"bake", cage, "-o", path("bad.vdb"), "--resolution", "32", flag, value});
+    EXPECT_EQ(bad.exitCode, 64) << flag << " " << value << ": " << bad.describe();
+    EXPECT_NE(bad.err.find(flag), std::string::npos) << bad.err;
+    EXPECT_FALSE(std::filesystem::exists(path("bad.vdb")));
   }
 }
 

@@ -18,6 +18,7 @@
 
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/interrupter.h"
+#include "cagebake/bake/reentrant_patch.h"
 #include "cagebake/grids/cage.h"
 
 namespace cagebake {
@@ -30,6 +31,7 @@ struct HarmonicFileOptions {
   double prune = 1e-9;         // [0, 1e-3)
   bool allowInexact = false;   // write even when a check of the weights fails
   bool edgeRefinement = true;  // the 2x patch around re-entrant edges (dropped first for memory)
+  ReentrantPatchOptions reentrant;  // that patch's edges, radius and budget (reentrant_patch.h)
   std::uint64_t maxMemoryBytes = 0;  // 0: defaultMemoryLimit() (75% of RAM)
   std::string toolVersion;           // the file's cagebake.tool_version
   // progress(vertices solved, total, iterations of the last block), after every block.
