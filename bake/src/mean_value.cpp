@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "cagebake/grids/huge_pages.h"
-#include "cagebake/grids/triangle_geometry.h"
+#include "cage_surface_snap.h"
 
 namespace cagebake {
 
@@ -26,28 +26,9 @@ MeanValueCoordinates::MeanValueCoordinates(const Cage& cage)
 }
 
 bool MeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const {
-  const std::size_t nv = cage_.vertexCount();
-  for (std::size_t j = 0; j < nv; ++j)
-    if (ws.distance[j] <= surfaceTolerance_ && referenced_[j]) {  // unreferenced vertices get no weight
-      std::fill(lambda, lambda + nv, 0.0);
-      lambda[j] = 1.0;
-      return true;
-    }
-  for (std::size_t t = 0; t < cage_.triangleCount(); ++t) {
-    const Triangle& tri = cage_.triangles[t];
-    const Vec3& a = cage_.vertices[tri[0]];
-    ws.height[t] = planeOffset_[t] - dot(cage_.normals[t], x);
-    if (std::abs(ws.height[t]) > surfaceTolerance_) continue;
-    Vec3 bary;
-    const Vec3 c = closestPointOnTriangle(x, a, cage_.vertices[tri[1]], cage_.vertices[tri[2]], bary);
-    if (norm(c - x) > surfaceTolerance_) continue;
-    std::fill(lambda, lambda + nv, 0.0);
-    lambda[tri[0]] = bary.x;
-    lambda[tri[1]] = bary.y;
-    lambda[tri[2]] = bary.z;
-    return true;
-  }
-  return false;
+  for (std::size_t t = 0; t < cage_.triangleCount(); ++t) ws.height[t] = planeOffset_[t] - dot(cage_.normals[t], x);
+  return detail::snapToCageSurface(cage_, x, ws.distance.data(), ws.height.data(), referenced_.data(), surfaceTolerance_,
+                                   lambda);
 }
 
 void MeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws) const {

@@ -12,7 +12,7 @@
 
 #include "cage_occlusion.h"
 #include "cagebake/grids/huge_pages.h"
-#include "cagebake/grids/triangle_geometry.h"
+#include "cage_surface_snap.h"
 #include "pmvc_point.h"
 
 namespace cagebake {
@@ -77,26 +77,8 @@ PositiveMeanValueCoordinates::PositiveMeanValueCoordinates(const Cage& cage, std
 PositiveMeanValueCoordinates::~PositiveMeanValueCoordinates() = default;
 
 bool PositiveMeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const {
-  const std::size_t nv = cage_.vertexCount();
-  for (std::size_t j = 0; j < nv; ++j)
-    if (ws.distance[j] <= surfaceTolerance_ && referenced_[j]) {
-      std::fill(lambda, lambda + nv, 0.0);
-      lambda[j] = 1.0;
-      return true;
-    }
-  for (std::size_t t = 0; t < cage_.triangleCount(); ++t) {
-    if (std::abs(ws.height[t]) > surfaceTolerance_) continue;
-    const Triangle& tri = cage_.triangles[t];
-    Vec3 bary;
-    const Vec3 c = closestPointOnTriangle(x, cage_.vertices[tri[0]], cage_.vertices[tri[1]], cage_.vertices[tri[2]], bary);
-    if (norm(c - x) > surfaceTolerance_) continue;
-    std::fill(lambda, lambda + nv, 0.0);
-    lambda[tri[0]] = bary.x;
-    lambda[tri[1]] = bary.y;
-    lambda[tri[2]] = bary.z;
-    return true;
-  }
-  return false;
+  return detail::snapToCageSurface(cage_, x, ws.distance.data(), ws.height.data(), referenced_.data(), surfaceTolerance_,
+                                   lambda);
 }
 
 void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws, PointReport* report) const {
