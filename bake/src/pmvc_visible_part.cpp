@@ -56,9 +56,8 @@ bool PmvcPoint::cuts(std::uint32_t t, std::uint32_t arc, const detail::CornerFra
   // normals side * (u_k x u_k+1) pointing in), then ask whether what is left reaches in front of
   // t's plane (x's side): only there can it hide part of the piece. Touching the cone (an edge
   // from a corner of the piece going away from it) leaves an empty interval.
-  const Edge& edge = c_.cage_.edges[ws_.contour[arc]];
-  const Vec3 a = c_.cage_.vertices[edge[0]] - x_;
-  const Vec3 ab = c_.cage_.vertices[edge[1]] - c_.cage_.vertices[edge[0]];
+  const Vec3 a{ws_.fromX[arc], ws_.fromY[arc], ws_.fromZ[arc]};
+  const Vec3 ab{ws_.alongX[arc], ws_.alongY[arc], ws_.alongZ[arc]};
   double lo = 0.0, hi = 1.0;
   for (int k = 0; k < 3; ++k) {
     const double g0 = side_ * dot(f.edgeCross[k], a), g1 = side_ * dot(f.edgeCross[k], ab);  // g0 + s g1 >= 0
@@ -197,46 +196,70 @@ void PmvcPoint::split(std::uint32_t t, const FacePiece& piece, const detail::Cor
   }
 }
 
+namespace {
+// The quick rejections of collectFaceArcs for all `arcs` contour arcs, branch-free over the
+// arcs' coordinates so that it vectorises; mask[i] = (outside the cap) + 2 (outside a plane of
+// the cone). Returns how many arcs the cap keeps.
+// Compiled also for AVX2 and AVX-512 (picked at run time); none of them contracts to fused
+// multiply-adds, so every version gives the same bits.
+__attribute__((target_clones("avx512f", "avx2", "default"), noinline)) std::size_t rejectArcs(std::size_t arcs, const PositiveMeanValueCoordinates::Workspace& ws, const Vec3& c, double capCos,
+                       double capSin, double side, const Vec3 edge[3], double* __restrict mask) {
+  const double *__restrict X = ws.arcX.data(), *__restrict Y = ws.arcY.data(), *__restrict Z = ws.arcZ.data();
+  const double *__restrict C = ws.arcCos.data(), *__restrict S = ws.arcSin.data();
+  const double *__restrict AX = ws.fromX.data(), *__restrict AY = ws.fromY.data(), *__restrict AZ = ws.fromZ.data();
+  const double *__restrict BX = ws.alongX.data(), *__restrict BY = ws.alongY.data(), *__restrict BZ = ws.alongZ.data();
+  const Vec3 e0 = edge[0], e1 = edge[1], e2 = edge[2];
+  for (std::size_t i = 0; i < arcs; ++i) {
+    const double cosSum = capCos * C[i] - capSin * S[i];
+    const double sinSum = capSin * C[i] + capCos * S[i];
+    const bool apart = (sinSum > 0.0) & (c.x * X[i] + c.y * Y[i] + c.z * Z[i] < cosSum - 1e-12);
+    // g0 + s g1 >= 0 on the cone's side of plane k (as in cuts()).
+    const double g00 = side * (e0.x * AX[i] + e0.y * AY[i] + e0.z * AZ[i]);
+    const double g01 = side * (e0.x * BX[i] + e0.y * BY[i] + e0.z * BZ[i]);
+    const double g10 = side * (e1.x * AX[i] + e1.y * AY[i] + e1.z * AZ[i]);
+    const double g11 = side * (e1.x * BX[i] + e1.y * BY[i] + e1.z * BZ[i]);
+    const double g20 = side * (e2.x * AX[i] + e2.y * AY[i] + e2.z * AZ[i]);
+    const double g21 = side * (e2.x * BX[i] + e2.y * BY[i] + e2.z * BZ[i]);
+    const bool out = ((g00 < 0.0) & (g00 + g01 < 0.0)) | ((g10 < 0.0) & (g10 + g11 < 0.0)) | ((g20 < 0.0) & (g20 + g21 < 0.0));
+    mask[i] = (apart ? 1.0 : 0.0) + (out ? 2.0 : 0.0);
+  }
+  std::size_t inCap = 0;  // apart: mask 1 or 3
+  for (std::size_t i = 0; i < arcs; ++i) inCap += std::size_t(mask[i] == 0.0 || mask[i] == 2.0);
+  return inCap;
+}
+}  // namespace
+
 void PmvcPoint::collectFaceArcs(std::uint32_t t, const detail::CornerFrame& f, const FacePiece& face) {
-  // A cap around the face (centre c, through its farthest corner) rejects most arcs with one dot
-  // product, in a loop over the arcs' coordinates that vectorises; usable while it is smaller
-  // than a hemisphere. Caps are disjoint when angle(c, c_arc) > r + r_arc, i.e. (r + r_arc < pi)
-  // cos angle < cos(r + r_arc).
+  // Two quick rejections first, in one branch-free loop over the arcs' coordinates (it
+  // vectorises); the exact tests (behind, cuts) run on what is left.
+  // - A cap around the face (centre c, through its farthest corner), usable while it is smaller
+  //   than a hemisphere: caps are disjoint when angle(c, c_arc) > r + r_arc, i.e. (r + r_arc < pi)
+  //   cos angle < cos(r + r_arc). Should it reject every arc, it is not used (as if unusable).
+  // - Both ends of the edge outside one of the cone's planes: cuts() would find an empty interval
+  //   for that plane (g0 < 0 and g0 + g1 < 0 give s = -g0 / g1 outside [0, 1] exactly), so this
+  //   drops only arcs cuts() drops.
+  (void)face;
   const std::size_t arcs = ws_.contour.size();
   const Vec3 m = f.u[0] + f.u[1] + f.u[2];
   const double length = norm(m);
-  const std::size_t first = ws_.arcStack.size();
+  bool useCap = false;
+  Vec3 c{};
+  double capCos = 0.0, capSin = 0.0;
   if (length > 0.0) {
-    const Vec3 c = (1.0 / length) * m;
-    const double capCos = std::min({dot(c, f.u[0]), dot(c, f.u[1]), dot(c, f.u[2])});
-    const double capSin = std::sqrt(std::max(0.0, 1.0 - capCos * capCos));
-    if (capCos > 0.0) {
-      ws_.arcStack.resize(first + arcs);
-      std::uint32_t* out = ws_.arcStack.data() + first;
-      std::size_t kept = 0;
-      const double *X = ws_.arcX.data(), *Y = ws_.arcY.data(), *Z = ws_.arcZ.data();
-      const double *C = ws_.arcCos.data(), *S = ws_.arcSin.data();
-      for (std::size_t i = 0; i < arcs; ++i) {
-        const double cosSum = capCos * C[i] - capSin * S[i];
-        const double sinSum = capSin * C[i] + capCos * S[i];
-        const bool apart = sinSum > 0.0 && c.x * X[i] + c.y * Y[i] + c.z * Z[i] < cosSum - 1e-12;
-        out[kept] = std::uint32_t(i);
-        kept += apart ? 0 : 1;
-      }
-      ws_.arcStack.resize(first + kept);
-    }
+    c = (1.0 / length) * m;
+    capCos = std::min({dot(c, f.u[0]), dot(c, f.u[1]), dot(c, f.u[2])});
+    capSin = std::sqrt(std::max(0.0, 1.0 - capCos * capCos));
+    useCap = capCos > 0.0;
   }
-  if (ws_.arcStack.size() == first)  // no usable cap: every arc
-    for (std::uint32_t i = 0; i < arcs; ++i) ws_.arcStack.push_back(i);
-  // Then the exact tests, compacting in place.
-  std::size_t kept = first;
-  for (std::size_t i = first; i < ws_.arcStack.size(); ++i) {
-    const std::uint32_t arc = ws_.arcStack[i];
+  const std::size_t inCap = rejectArcs(arcs, ws_, c, capCos, capSin, side_, f.edgeCross, ws_.arcMask.data());
+  const double* mask = ws_.arcMask.data();  // 1: outside the cap, 2: outside a plane, 3: both
+  const double reject = useCap && inCap > 0 ? 0.5 : 1.5;  // mask > reject: rejected
+  for (std::uint32_t arc = 0; arc < arcs; ++arc) {
+    if (mask[arc] > reject) continue;
     if (behind(t, arc) || !cuts(t, arc, f)) continue;
-    ws_.arcStack[kept++] = arc;
+    ws_.arcStack.push_back(arc);
+    ws_.arcKind.push_back(kCrosses);
   }
-  ws_.arcStack.resize(kept);
-  ws_.arcKind.resize(kept, kCrosses);
 }
 
 void PmvcPoint::refine(std::uint32_t t, const FacePiece& piece, int depth, std::size_t arcsBegin, std::size_t arcsEnd) {

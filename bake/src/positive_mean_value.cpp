@@ -28,7 +28,9 @@ PositiveMeanValueCoordinates::Workspace::Workspace(const Cage& cage)
       candidate(cage.triangleCount()) {
   contour.reserve(cage.edges.size());
   arcNormal.reserve(cage.edges.size());
-  for (std::vector<double>* v : {&arcX, &arcY, &arcZ, &arcCos, &arcSin}) v->reserve(cage.edges.size());
+  for (std::vector<double>* v : {&arcX, &arcY, &arcZ, &arcCos, &arcSin, &fromX, &fromY, &fromZ, &alongX, &alongY, &alongZ})
+    v->reserve(cage.edges.size());
+  arcMask.resize(cage.edges.size());
   // The top level's list plus one filtered list per subdivision level (at most 16 deep).
   arcStack.reserve(cage.edges.size() * 18);
   arcKind.reserve(cage.edges.size() * 18);
@@ -105,7 +107,9 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
   for (std::size_t t = 0; t < nt; ++t) ws.candidate[t] = side * ws.height[t] > surfaceTolerance_ ? 1 : 0;
   ws.contour.clear();
   ws.arcNormal.clear();
-  for (std::vector<double>* v : {&ws.arcX, &ws.arcY, &ws.arcZ, &ws.arcCos, &ws.arcSin}) v->clear();
+  for (std::vector<double>* v : {&ws.arcX, &ws.arcY, &ws.arcZ, &ws.arcCos, &ws.arcSin, &ws.fromX, &ws.fromY, &ws.fromZ,
+                                 &ws.alongX, &ws.alongY, &ws.alongZ})
+    v->clear();
   for (std::uint32_t e = 0; e < cage_.edges.size(); ++e)
     if (ws.candidate[edgeFaces_[e][0]] != ws.candidate[edgeFaces_[e][1]]) {
       const Vec3& a = ws.unit[cage_.edges[e][0]];
@@ -121,6 +125,14 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
       ws.arcZ.push_back(centre.z);
       ws.arcCos.push_back(length > 0.0 ? dot(centre, a) : -1.0);
       ws.arcSin.push_back(length > 0.0 ? norm(cross(centre, a)) : 0.0);
+      const Vec3 from = cage_.vertices[cage_.edges[e][0]] - x;
+      const Vec3 along = cage_.vertices[cage_.edges[e][1]] - cage_.vertices[cage_.edges[e][0]];
+      ws.fromX.push_back(from.x);
+      ws.fromY.push_back(from.y);
+      ws.fromZ.push_back(from.z);
+      ws.alongX.push_back(along.x);
+      ws.alongY.push_back(along.y);
+      ws.alongZ.push_back(along.z);
     }
   ws.arcStack.clear();
   ws.arcKind.clear();

@@ -84,6 +84,10 @@ class PositiveMeanValueCoordinates {
     // Per contour edge, a cap bounding its arc: the arc's middle (unit; by coordinate, for a
     // vectorised rejection loop) and the cos and sin of half the arc.
     std::vector<double> arcX, arcY, arcZ, arcCos, arcSin;
+    // Per contour edge, by coordinate: its first end from x (v_a - x) and its direction (v_b - v_a),
+    // for the arc rejection loop over a face's cone.
+    std::vector<double> fromX, fromY, fromZ, alongX, alongY, alongZ;
+    std::vector<double> arcMask;          // per contour edge, scratch of that loop
     std::vector<std::uint32_t> arcStack;  // arcs crossing the pieces being refined
     std::vector<std::uint8_t> arcKind;    // beside arcStack: 1 crossing, 2 holds an end
   };
