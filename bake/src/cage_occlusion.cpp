@@ -91,4 +91,68 @@ bool CageOcclusion::occluded(const Vec3& from, const Vec3& to, std::uint32_t ign
   return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
 }
 
+namespace {
+template <class Packet>
+void castPacket(RTCScene scene, OcclusionContext& query, Packet& packet, const int* valid);
+template <>
+void castPacket<RTCRay4>(RTCScene scene, OcclusionContext& query, RTCRay4& packet, const int* valid) {
+  rtcOccluded4(valid, scene, &query.context, &packet);
+}
+template <>
+void castPacket<RTCRay8>(RTCScene scene, OcclusionContext& query, RTCRay8& packet, const int* valid) {
+  rtcOccluded8(valid, scene, &query.context, &packet);
+}
+}  // namespace
+
+template <class Packet, int N>
+void CageOcclusion::occludedPacket(const Vec3& from, const Vec3* to, int n, std::uint32_t ignore, bool* occluded) const {
+  // Lane by lane as the single-ray query does (same origin, direction, tnear and tfar).
+  Packet packet;
+  int valid[N];
+  bool any = false;
+  const Vec3 o = from - origin_;
+  for (int i = 0; i < N; ++i) {
+    valid[i] = 0;
+    packet.org_x[i] = float(o.x);
+    packet.org_y[i] = float(o.y);
+    packet.org_z[i] = float(o.z);
+    packet.time[i] = 0.0f;
+    packet.mask[i] = 0xFFFFFFFFu;
+    packet.id[i] = unsigned(i);
+    packet.flags[i] = 0;
+    packet.dir_x[i] = packet.dir_y[i] = packet.dir_z[i] = 0.0f;
+    packet.tnear[i] = 0.0f;
+    packet.tfar[i] = 0.0f;
+    if (i >= n) continue;
+    const Vec3 d = to[i] - from;
+    const double length = norm(d);
+    if (length <= 2.0 * margin_) continue;
+    valid[i] = -1;
+    any = true;
+    packet.dir_x[i] = float(d.x);
+    packet.dir_y[i] = float(d.y);
+    packet.dir_z[i] = float(d.z);
+    packet.tnear[i] = float(margin_ / length);
+    packet.tfar[i] = float(1.0 - margin_ / length);
+  }
+  if (any) {
+    OcclusionContext query;
+    rtcInitIntersectContext(&query.context);
+    query.context.filter = skipIgnoredFace;
+    query.ignore = ignore;
+    castPacket(static_cast<RTCScene>(scene_), query, packet, valid);
+  }
+  for (int i = 0; i < n; ++i) occluded[i] = valid[i] != 0 && packet.tfar[i] < 0.0f;
+}
+
+void CageOcclusion::occluded(const Vec3& from, const Vec3* to, int n, std::uint32_t ignore, bool* occluded) const {
+  for (int begin = 0; begin < n;) {
+    const int left = n - begin;
+    if (left == 1) occluded[begin] = this->occluded(from, to[begin], ignore);
+    else if (left <= 4) occludedPacket<RTCRay4, 4>(from, to + begin, left, ignore, occluded + begin);
+    else occludedPacket<RTCRay8, 8>(from, to + begin, left < 8 ? left : 8, ignore, occluded + begin);
+    begin += left == 1 ? 1 : left <= 4 ? left : (left < 8 ? left : 8);
+  }
+}
+
 }  // namespace cagebake::detail
