@@ -28,14 +28,8 @@ class CageOcclusion {
   // shortened by the margin at both ends. Segments shorter than twice the margin are never
   // occluded.
   bool occluded(const Vec3& from, const Vec3& to, std::uint32_t ignore) const;
-  // The same for n segments from one point, as Embree ray packets of 4 or 8 (rays from one point
-  // into one face are coherent): occluded[i] for (from, to[i]).
-  void occluded(const Vec3& from, const Vec3* to, int n, std::uint32_t ignore, bool* occluded) const;
 
  private:
-  template <class Packet, int N>
-  void occludedPacket(const Vec3& from, const Vec3* to, int n, std::uint32_t ignore, bool* occluded) const;
-
   void* device_ = nullptr;  // RTCDevice
   void* scene_ = nullptr;   // RTCScene
   Vec3 origin_;             // the translation applied before rounding to float

@@ -164,10 +164,8 @@ void PmvcPoint::split(std::uint32_t t, const FacePiece& piece, const detail::Cor
   }
   const Vec3& n = c_.cage_.normals[t];
   const double whole = std::abs(dot(cross(piece.p[1] - piece.p[0], piece.p[2] - piece.p[0]), n));
-  bool seen[2 * kMaxCells];
-  int withArea[2 * kMaxCells];
-  Vec3 targets[2 * kMaxCells];
-  int cellsWithArea = 0;
+  bool seen[kMaxCells];
+  int visibleCells = 0, cellsWithArea = 0;
   for (int c = 0; c < count; ++c) {
     const Cell& cell = cells[c];
     double area = 0.0;
@@ -177,17 +175,9 @@ void PmvcPoint::split(std::uint32_t t, const FacePiece& piece, const detail::Cor
     // Slivers (a plane through a corner, rounding) carry nothing and have ill-conditioned weights.
     seen[c] = false;
     if (std::abs(area) <= 1e-12 * whole) continue;
-    withArea[cellsWithArea] = c;
-    targets[cellsWithArea++] = (1.0 / cell.count) * mid;
-  }
-  // One ray per cell, cast together (a packet: same origin, nearby directions).
-  bool hidden[2 * kMaxCells];
-  c_.occlusion_->occluded(x_, targets, cellsWithArea, t, hidden);
-  rays_ += std::uint32_t(cellsWithArea);
-  int visibleCells = 0;
-  for (int i = 0; i < cellsWithArea; ++i) {
-    seen[withArea[i]] = !hidden[i];
-    visibleCells += hidden[i] ? 0 : 1;
+    ++cellsWithArea;
+    seen[c] = visible(t, (1.0 / cell.count) * mid);
+    visibleCells += seen[c];
   }
   if (visibleCells == 0) return;
   if (visibleCells == cellsWithArea) {  // all of it: one closed form
