@@ -52,6 +52,9 @@ if(CAGEBAKE_NATIVE_SOLVER AND NOT CAGEBAKE_FUZZ)
   endif()
   set_source_files_properties(src/mgpcg.cpp src/coarsest_solve.cpp src/composite_mgpcg.cpp PROPERTIES COMPILE_OPTIONS "${_solver_flags}")
 endif()
+# pmvc_visible_part.cpp has AVX2/AVX-512 clones of one loop (target_clones); AVX-512 brings
+# FMA, and no fused multiply-adds keeps every clone's bits the portable one's.
+set_source_files_properties(src/pmvc_visible_part.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # cagebake_bake_vdb: the OpenVDB side of a bake (signed distance grid); kept apart so the
 # solver and the closed forms build without OpenVDB headers.
 add_library(cagebake_bake_vdb src/cage_sdf.cpp src/bake_writer.cpp src/bake_pipeline.cpp src/adaptive_bake.cpp

@@ -58,9 +58,18 @@ bool PmvcPoint::cuts(std::uint32_t t, std::uint32_t arc, const detail::CornerFra
   // from a corner of the piece going away from it) leaves an empty interval.
   const Vec3 a{ws_.fromX[arc], ws_.fromY[arc], ws_.fromZ[arc]};
   const Vec3 ab{ws_.alongX[arc], ws_.alongY[arc], ws_.alongZ[arc]};
+  double g0s[3], g1s[3];
+  for (int k = 0; k < 3; ++k) {
+    g0s[k] = side_ * dot(f.edgeCross[k], a);  // g0 + s g1 >= 0 on the cone's side of plane k
+    g1s[k] = side_ * dot(f.edgeCross[k], ab);
+  }
+  // Both ends outside one plane: empty (the interval below would come out empty for it), and
+  // found without a division.
+  for (int k = 0; k < 3; ++k)
+    if (g0s[k] < 0.0 && g0s[k] + g1s[k] < 0.0) return false;
   double lo = 0.0, hi = 1.0;
   for (int k = 0; k < 3; ++k) {
-    const double g0 = side_ * dot(f.edgeCross[k], a), g1 = side_ * dot(f.edgeCross[k], ab);  // g0 + s g1 >= 0
+    const double g0 = g0s[k], g1 = g1s[k];
     if (g1 == 0.0) {
       if (g0 < 0.0) return false;
       continue;
