@@ -31,6 +31,8 @@ class PmvcPoint {
 
   double total() const { return total_; }          // sum of everything added
   double ambiguous() const { return ambiguous_; }  // sum over the leaves' whole pieces
+  // Bound on the L1 change of W from the pieces whose corner split was respread (addTriangle).
+  double spread() const { return spread_; }
   std::uint32_t rays() const { return rays_; }
   std::uint32_t leaves() const { return leaves_; }
 
@@ -57,7 +59,7 @@ class PmvcPoint {
   double side_;
   bool allVisible_;
   double* W_;
-  double total_ = 0.0, ambiguous_ = 0.0;
+  double total_ = 0.0, ambiguous_ = 0.0, spread_ = 0.0;
   std::uint32_t rays_ = 0, leaves_ = 0;
 };
 

@@ -34,12 +34,24 @@ double PmvcPoint::addTriangle(std::uint32_t t, const Vec3 p[3], const Vec3 bary[
   const double twiceArea = dot(cross(p[1] - p[0], p[2] - p[0]), c_.cage_.normals[t]);
   double corner[3];
   detail::meanValueTriangle(f, twiceArea * ws_.height[t], corner);
+  // Each corner is >= 0 in exact arithmetic (the mean vector of a spherical triangle lies in its
+  // cone). On an ill-conditioned piece (a sliver fan triangle of a split cell, or x nearly in
+  // its plane) the split over the corners is not: corners of +-1e-2 were seen on a sliver whose
+  // whole integral is 1e-18. Their sum, the piece's integral, keeps its accuracy, so a piece with
+  // a negative corner keeps that sum, spread over its positive corners; the spreading can move
+  // at most twice the sum (in L1), which goes into the error bound.
+  double raw[3], signedSum = 0.0, positive = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    raw[k] = side_ * corner[k];
+    signedSum += raw[k];
+    positive += std::max(0.0, raw[k]);
+  }
+  const bool spread = positive > signedSum;  // some corner < 0
+  const double scale = !spread ? 1.0 : signedSum > 0.0 ? signedSum / positive : 0.0;
   const Triangle& tri = c_.cage_.triangles[t];
   double sum = 0.0;
   for (int k = 0; k < 3; ++k) {
-    // >= 0 in exact arithmetic (the mean vector of a spherical triangle lies in its cone);
-    // clamping removes rounding of either sign near a face's plane.
-    const double w = std::max(0.0, side_ * corner[k]);
+    const double w = std::max(0.0, raw[k]) * scale;
     sum += w;
     if (add) {
       W_[tri[0]] += w * bary[k].x;
@@ -47,6 +59,7 @@ double PmvcPoint::addTriangle(std::uint32_t t, const Vec3 p[3], const Vec3 bary[
       W_[tri[2]] += w * bary[k].z;
     }
   }
+  if (add && spread) spread_ += 2.0 * sum;
   if (add) total_ += sum;
   return sum;
 }

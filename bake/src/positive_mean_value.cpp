@@ -163,7 +163,8 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
   for (std::size_t j = 0; j < nv; ++j) lambda[j] *= inverse;
   if (report) {
     report->inside = inside;
-    report->errorBound = 2.0 * point.ambiguous() * inverse;
+    // |W - W_exact|_1 <= ambiguous + spread, and |W/S - W*/S*|_1 <= 2 |W - W*|_1 / S.
+    report->errorBound = 2.0 * (point.ambiguous() + point.spread()) * inverse;
     report->rays = point.rays();
     report->leaves = point.leaves();
   }

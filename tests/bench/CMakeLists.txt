@@ -126,3 +126,8 @@ target_link_libraries(cagebake_prism_fem PRIVATE cagebake_mesh_io Eigen3::Eigen 
 add_executable(cagebake_bench_pmvc pmvc_bench.cpp)
 target_link_libraries(cagebake_bench_pmvc PRIVATE cagebake_bake cagebake_mesh_io TBB::tbb)
 target_compile_definitions(cagebake_bench_pmvc PRIVATE CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc")
+# The stated PMVC sampling error against the linear precision exact PMVC keep inside a cage
+# (docs/coordinates.md). Run: build/bin/cagebake_bench_pmvc_bound [--samples S] [--reference R] [MODEL]
+add_executable(cagebake_bench_pmvc_bound pmvc_bound_check.cpp)
+target_link_libraries(cagebake_bench_pmvc_bound PRIVATE cagebake_bake cagebake_mesh_io)
+target_compile_definitions(cagebake_bench_pmvc_bound PRIVATE CAGEBAKE_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/qmvc")

@@ -218,6 +218,44 @@ TEST(PositiveMeanValue, ConvergesAsTheSphereResolutionIsRefined) {
   std::printf("worst L1 error at 256 / 4096 / 65536 samples: %.3g / %.3g / %.3g\n", worst[0], worst[1], worst[2]);
 }
 
+// Inside a closed cage exact PMVC reproduce x, so |sum lambda_i v_i - x| / max_i |v_i - x| is a
+// lower bound on |lambda - lambda_exact|_1 and may not exceed the reported bound. Before the
+// corner respreading of ill-conditioned pieces (pmvc_visible_part.cpp addTriangle), 17 Ogre
+// points broke this (a sliver cell's corners of +-9.5e-3 clamped to one +9.5e-3: point 11110's
+// linear error 2.6e-3 against a bound of 1.7e-4); they are checked here with every 97th point.
+TEST(PositiveMeanValue, LinearPrecisionInsideStaysWithinTheBound) {
+  const std::string data = CAGEBAKE_SHARED_DATA "/qmvc/";
+  const Cage cage = loadCage(data + "Ogre_Cage.obj");
+  const std::vector<Vec3> all = readMesh(data + "Ogre.obj").points;
+  std::vector<std::size_t> ids = {4983,  7241,  9627,  11110, 13183, 16387, 16390, 16436, 21259,
+                                  21443, 21467, 21475, 24138, 24174, 25030, 25261, 25852};
+  for (std::size_t p = 0; p < all.size(); p += 97) ids.push_back(p);
+  const PositiveMeanValueCoordinates pmvc(cage);
+  PositiveMeanValueCoordinates::Workspace ws(cage);
+  const std::size_t nv = cage.vertexCount();
+  std::vector<double> l(nv);
+  std::size_t inside = 0;
+  double worst = 0.0;
+  for (std::size_t p : ids) {
+    PositiveMeanValueCoordinates::PointReport report;
+    pmvc.evaluate(all[p], l.data(), ws, &report);
+    if (!report.inside) continue;
+    ++inside;
+    Vec3 s{};
+    double reach = 0.0;
+    for (std::size_t j = 0; j < nv; ++j) {
+      s = s + l[j] * cage.vertices[j];
+      reach = std::max(reach, norm(cage.vertices[j] - all[p]));
+    }
+    const double linear = norm(s - all[p]) / reach;
+    // 1e-12: the rounding of a sum of 118 weighted vertices (measured ~1e-15 where exact).
+    EXPECT_LE(linear, report.errorBound + 1e-12) << "point " << p;
+    worst = std::max(worst, linear);
+  }
+  EXPECT_GT(inside, 250u);
+  std::printf("%zu inside points, worst linear error / reach %.3g\n", inside, worst);
+}
+
 TEST(PositiveMeanValue, SameBitsForAnyThreadCount) {
   const Cage cage = makeCage(testing::thinCombMesh(), "comb");
   const auto points = testing::samplePoints(cage, 300, true, 0.0, 51);
