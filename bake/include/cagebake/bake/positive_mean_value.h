@@ -20,9 +20,11 @@
 // closed-form mean value integral. A piece cut by at most 4 arcs is split exactly by their
 // planes (through x) into convex cells, one ray and one closed form each. Pieces cut by more are
 // subdivided, down to a solid angle of 4 pi / samples ("leaves"); a leaf counts whole or not at
-// all by its centroid ray. So the result is exact (to rounding) except in those leaves, whose
-// total weight bounds the error: |lambda - lambda_exact|_1 <= errorBound (reported per point;
-// measured figures in the docs).
+// all by its centroid ray. A piece whose closed form splits over its corners with a negative
+// corner (ill-conditioned: a sliver cell, or x nearly in its plane) keeps its sum, spread over
+// its positive corners. So the result is exact (to rounding) except in those leaves and respread
+// pieces, whose weight bounds the error: |lambda - lambda_exact|_1 <= errorBound (reported per
+// point; measured figures in the docs).
 //
 // Guarantees (tested): lambda_i >= 0 and |sum lambda - 1| <= 1e-12 at every point; equal to mean
 // value coordinates to rounding where x sees every face whole; interpolation on the surface: a
@@ -67,7 +69,7 @@ class PositiveMeanValueCoordinates {
   // Per point: where it was, how exact its row is, what it cost.
   struct PointReport {
     bool inside = true;       // winding number: inside the cage (or on it)
-    double errorBound = 0.0;  // bound on |lambda - lambda_exact|_1 from the leaves (0: exact)
+    double errorBound = 0.0;  // bound on |lambda - lambda_exact|_1 from leaves and respread pieces (0: exact)
     std::uint32_t rays = 0;   // occlusion rays cast
     std::uint32_t leaves = 0; // pieces decided by one ray at the finest level
   };
