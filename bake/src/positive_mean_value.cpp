@@ -12,7 +12,7 @@
 
 #include "cage_occlusion.h"
 #include "cagebake/grids/huge_pages.h"
-#include "cagebake/grids/triangle_geometry.h"
+#include "cage_surface_snap.h"
 #include "pmvc_point.h"
 
 namespace cagebake {
@@ -28,7 +28,9 @@ PositiveMeanValueCoordinates::Workspace::Workspace(const Cage& cage)
       candidate(cage.triangleCount()) {
   contour.reserve(cage.edges.size());
   arcNormal.reserve(cage.edges.size());
-  for (std::vector<double>* v : {&arcX, &arcY, &arcZ, &arcCos, &arcSin}) v->reserve(cage.edges.size());
+  for (std::vector<double>* v : {&arcX, &arcY, &arcZ, &arcCos, &arcSin, &fromX, &fromY, &fromZ, &alongX, &alongY, &alongZ})
+    v->reserve(cage.edges.size());
+  arcMask.resize(cage.edges.size());
   // The top level's list plus one filtered list per subdivision level (at most 16 deep).
   arcStack.reserve(cage.edges.size() * 18);
   arcKind.reserve(cage.edges.size() * 18);
@@ -77,26 +79,8 @@ PositiveMeanValueCoordinates::PositiveMeanValueCoordinates(const Cage& cage, std
 PositiveMeanValueCoordinates::~PositiveMeanValueCoordinates() = default;
 
 bool PositiveMeanValueCoordinates::evaluateOnSurface(const Vec3& x, double* lambda, Workspace& ws) const {
-  const std::size_t nv = cage_.vertexCount();
-  for (std::size_t j = 0; j < nv; ++j)
-    if (ws.distance[j] <= surfaceTolerance_ && referenced_[j]) {
-      std::fill(lambda, lambda + nv, 0.0);
-      lambda[j] = 1.0;
-      return true;
-    }
-  for (std::size_t t = 0; t < cage_.triangleCount(); ++t) {
-    if (std::abs(ws.height[t]) > surfaceTolerance_) continue;
-    const Triangle& tri = cage_.triangles[t];
-    Vec3 bary;
-    const Vec3 c = closestPointOnTriangle(x, cage_.vertices[tri[0]], cage_.vertices[tri[1]], cage_.vertices[tri[2]], bary);
-    if (norm(c - x) > surfaceTolerance_) continue;
-    std::fill(lambda, lambda + nv, 0.0);
-    lambda[tri[0]] = bary.x;
-    lambda[tri[1]] = bary.y;
-    lambda[tri[2]] = bary.z;
-    return true;
-  }
-  return false;
+  return detail::snapToCageSurface(cage_, x, ws.distance.data(), ws.height.data(), referenced_.data(), surfaceTolerance_,
+                                   lambda);
 }
 
 void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Workspace& ws, PointReport* report) const {
@@ -123,7 +107,9 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
   for (std::size_t t = 0; t < nt; ++t) ws.candidate[t] = side * ws.height[t] > surfaceTolerance_ ? 1 : 0;
   ws.contour.clear();
   ws.arcNormal.clear();
-  for (std::vector<double>* v : {&ws.arcX, &ws.arcY, &ws.arcZ, &ws.arcCos, &ws.arcSin}) v->clear();
+  for (std::vector<double>* v : {&ws.arcX, &ws.arcY, &ws.arcZ, &ws.arcCos, &ws.arcSin, &ws.fromX, &ws.fromY, &ws.fromZ,
+                                 &ws.alongX, &ws.alongY, &ws.alongZ})
+    v->clear();
   for (std::uint32_t e = 0; e < cage_.edges.size(); ++e)
     if (ws.candidate[edgeFaces_[e][0]] != ws.candidate[edgeFaces_[e][1]]) {
       const Vec3& a = ws.unit[cage_.edges[e][0]];
@@ -139,6 +125,14 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
       ws.arcZ.push_back(centre.z);
       ws.arcCos.push_back(length > 0.0 ? dot(centre, a) : -1.0);
       ws.arcSin.push_back(length > 0.0 ? norm(cross(centre, a)) : 0.0);
+      const Vec3 from = cage_.vertices[cage_.edges[e][0]] - x;
+      const Vec3 along = cage_.vertices[cage_.edges[e][1]] - cage_.vertices[cage_.edges[e][0]];
+      ws.fromX.push_back(from.x);
+      ws.fromY.push_back(from.y);
+      ws.fromZ.push_back(from.z);
+      ws.alongX.push_back(along.x);
+      ws.alongY.push_back(along.y);
+      ws.alongZ.push_back(along.z);
     }
   ws.arcStack.clear();
   ws.arcKind.clear();
@@ -169,7 +163,8 @@ void PositiveMeanValueCoordinates::evaluate(const Vec3& x, double* lambda, Works
   for (std::size_t j = 0; j < nv; ++j) lambda[j] *= inverse;
   if (report) {
     report->inside = inside;
-    report->errorBound = 2.0 * point.ambiguous() * inverse;
+    // |W - W_exact|_1 <= ambiguous + spread, and |W/S - W*/S*|_1 <= 2 |W - W*|_1 / S.
+    report->errorBound = 2.0 * (point.ambiguous() + point.spread()) * inverse;
     report->rays = point.rays();
     report->leaves = point.leaves();
   }
