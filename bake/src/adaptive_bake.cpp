@@ -214,9 +214,11 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   }
   p.secondsPlanBand += secondsSince(t0);
   t0 = Clock::now();
-  p.hierarchy = harmonic::buildCompositeHierarchy(p.system, p.layout, multigridLevels(p.domain, a.levels));
+  // A_0 moves into the hierarchy (no copy: 12 bytes per non-zero), which the solver reads.
+  p.hierarchy.prolongation =
+      harmonic::buildCompositeProlongations(p.system, p.layout, multigridLevels(p.domain, a.levels)).prolongation;
+  std::swap(p.hierarchy.matrix, p.system.matrix);  // the system's is now empty
   p.secondsHierarchy = secondsSince(t0);
-  p.system.matrix = harmonic::CsrMatrix{};  // the hierarchy holds its copy (A_0), which the solver reads
   // The classes and cuts are not needed any more (the band plan and the system hold theirs).
   std::vector<harmonic::Cut>().swap(p.vox.cuts);
   p.vox.classes = harmonic::BlockClasses{};
@@ -240,22 +242,44 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   return p;
 }
 
-// Memory before the solver's hierarchy and the block buffers exist: what the plan holds (measured
-// by its arrays), the solver (CompositeMgpcg::estimateBytes), the block buffers and the stored
-// values (floats, vertex-major), the output grids (estimateBakeGridBytes: an upper bound, the
-// adaptive grids hold fewer leaves). Widest block of 16, 8, 4, 1 that fits; 0 if none.
+// The memory model (estimated after the plan, before the solver and the block buffers exist).
+// The plan's own arrays are held to the end; then three phases follow, each with its own peak,
+// and the estimate is the largest (docs/harmonic.md "Adaptive bake: memory"):
+//   solve: the solver (CompositeMgpcg::estimateBytes: its levels, setup or workspace), a block's
+//          b and x, the stored floats of the earlier blocks;
+//   band:  the solver's levels, the block's x and node values, the band's x and out;
+//   write: the stored floats and the output grids (the solver and the block buffers are gone).
+// The voxelisation is freed before the solve (and guarded by its own early check).
+template <class... V>
+double arrayBytes(const V&... v) {
+  return (0.0 + ... + double(v.capacity() * sizeof(typename V::value_type)));
+}
+double cellsBytes(const harmonic::SparseCells& c) { return arrayBytes(c.keys, c.rowStart); }
+
+// What the plan holds from the estimate to the end, measured by its arrays (capacities).
 double planBytes(const AdaptivePlan& p) {
-  double bytes = p.voxelBytes;  // freed before the solve, but the plan's peak holds it beside the rest
-  bytes += double(p.valued.size()) * 40;
-  bytes += double(p.system.nodes.size()) * 40;
-  for (const auto& P : p.hierarchy.prolongation) bytes += double(P.value.size()) * 12 + double(P.rows) * 8;
-  bytes += double(p.hierarchy.matrix.value.size()) * 12;  // A_0 (the system's copy is freed)
-  return bytes;
+  double bytes = 0.0;
+  for (const auto& c : p.layout.leaves) bytes += cellsBytes(c);
+  const harmonic::CompositeSystem& s = p.system;
+  const harmonic::OctreeNodes& o = s.nodes;
+  bytes += cellsBytes(o.nodes) + arrayBytes(o.cornerLevels, o.hangingOf, o.hangingNode, o.hangingKind, o.constraintStart,
+                                            o.constraintNode, o.constraintWeight);
+  for (std::size_t l = 0; l < o.corners.size(); ++l) bytes += cellsBytes(o.corners[l]) + arrayBytes(o.cornerNode[l]);
+  bytes += arrayBytes(s.kind, s.valueRow, s.unknownOfNode, s.nodeOfUnknown, s.termStart, s.termRow, s.termWeight, s.dirichlet,
+                      s.promotedSamples);
+  const harmonic::BoundaryValues& g = p.vox.boundaryValues;
+  bytes += arrayBytes(g.rowStart, g.column, g.value);
+  bytes += double(p.valued.bytes()) + arrayBytes(p.nodeOfValued);
+  const harmonic::CsrMatrix& A = p.hierarchy.matrix;  // A_0, moved from the system
+  bytes += arrayBytes(A.rowStart, A.column, A.value);
+  for (const auto& P : p.hierarchy.prolongation) bytes += arrayBytes(P.rowStart, P.column, P.value);
+  for (std::size_t l = 0; l < p.levels.size(); ++l) bytes += arrayBytes(p.sources[l], p.levels[l].nodes, p.levels[l].leaves);
+  return bytes + double(p.sdf ? p.sdf->memUsage() : 0);
 }
 
 // The output grids (writeAdaptiveBakeFile holds them all): per weight grid and level, OpenVDB
 // leaves (8^3 floats and masks, ~2.2 KB) over the 8^3 blocks holding stored nodes (counted), and
-// the internal nodes any grid allocates (estimateBakeGridBytes' figures); cage.sdf about level 0's.
+// the internal nodes any grid allocates (estimateBakeGridBytes' figures) (cage.sdf is in planBytes).
 double adaptiveGridBytes(const AdaptivePlan& p, const Cage& cage) {
   double leaves = 0.0, levelNodes = 0.0;
   for (std::size_t l = 0; l < p.levels.size(); ++l) {
@@ -269,25 +293,35 @@ double adaptiveGridBytes(const AdaptivePlan& p, const Cage& cage) {
     for (int k = 0; k < 3; ++k) spans128 *= std::ceil(double(p.domain.dims[std::size_t(k)] >> l) / 128.0);
     levelNodes += spans128 * 33800.0 + 274500.0 + 4096.0;
   }
-  const double sdf = 1.05 * (double(p.sdf ? p.sdf->memUsage() : 0));
-  return 1.05 * (leaves * 2200.0 + levelNodes) * double(cage.vertexCount()) + sdf;
+  return 1.05 * (leaves * 2200.0 + levelNodes) * double(cage.vertexCount());  // cage.sdf: in planBytes
 }
 
-double blockBytes(const AdaptivePlan& p, int lanes, std::size_t vertices) {
+
+struct PhaseBytes {
+  double solve = 0, band = 0, write = 0;
+  double peak() const { return std::max({solve, band, write}); }
+};
+
+// What each phase adds to the plan at a block width of `lanes`.
+PhaseBytes phaseBytes(const AdaptivePlan& p, int lanes, std::size_t vertices, double grids) {
   std::size_t stored = 0;
   for (const auto& l : p.levels) stored += l.nodes.size();
-  double bytes = double(harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, lanes));
-  bytes += double(p.system.unknownCount) * lanes * 16;           // b, x
-  bytes += double(p.system.nodes.size()) * lanes * 8;            // node values
-  bytes += double(p.valued.size()) * (lanes * 16 + 32);          // band x and out, sums
-  bytes += double(stored) * (double(vertices) * 4 + 32);          // stored floats, sums
-  return bytes;
+  const double L = double(lanes), n = double(p.system.unknownCount);
+  const double out = double(stored) * (double(vertices) * 4 + 32);  // stored floats, check sums
+  const auto shapes = harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, lanes);
+  PhaseBytes b;
+  b.solve = double(shapes) + n * L * 16 + out;  // b, x
+  b.band = double(harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, 0)) + n * L * 8 +
+           double(p.system.nodes.size()) * L * 8 + double(p.valued.size()) * (L * 16) + out;
+  b.write = out + grids;
+  return b;
 }
 
-int lanesWithin(const AdaptivePlan& p, const Cage& cage, int requested, double fixed, double limit, double& estimate) {
+int lanesWithin(const AdaptivePlan& p, const Cage& cage, int requested, double fixed, double grids, double limit,
+                double& estimate) {
   for (int lanes : {16, 8, 4, 1}) {
     if (lanes > requested && lanes != 1) continue;
-    estimate = fixed + blockBytes(p, lanes, cage.vertexCount());
+    estimate = fixed + phaseBytes(p, lanes, cage.vertexCount(), grids).peak();
     if (estimate <= limit) return lanes;
   }
   return 0;
@@ -380,8 +414,6 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
   out.secondsSetup = secondsSince(t0);
   out.mgLevels = solver.levelCount();
   const int vertices = int(cage.vertexCount());
-  std::vector<double> b(std::size_t(p.system.unknownCount) * laneWidth), x(b.size());
-  std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * laneWidth), bandX, band;
   CheckSums sums;
   for (const auto& l : p.levels) {
     sums.unity.emplace_back(l.nodes.size(), 0.0);
@@ -391,12 +423,18 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
   for (int first = 0; first < vertices; first += laneWidth) {
     const int lanes = std::min(laneWidth, vertices - first);
     t0 = Clock::now();
+    // Each block's buffers live only as long as they are read, so that the solve's peak (b, x and
+    // the solver's workspace) and the band's (node values and the band) do not add up.
+    std::vector<double> b(std::size_t(p.system.unknownCount) * std::size_t(lanes)), x(b.size());
     p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
     const harmonic::SolveReport report = solver.solve(b.data(), x.data(), lanes);
+    std::vector<double>().swap(b);
     const double blockSeconds = secondsSince(t0);
     stats.secondsSolve += blockSeconds;
     t0 = Clock::now();
+    std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * std::size_t(lanes)), bandX, band;
     p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
+    std::vector<double>().swap(x);
     evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
     storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
     stats.secondsBand += secondsSince(t0);
@@ -516,7 +554,10 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   if (p.fineCoverage >= a.uniformCoverage) {
     // Thin cages (the Ogre up to 128 is all level 0): the uniform bake, version 1.
     const double coverage = p.fineCoverage;
-    p = AdaptivePlan{};  // free the voxelisation before the uniform bake makes its own
+    {  // free the voxelisation before the uniform bake makes its own
+      AdaptivePlan freed;
+      std::swap(p, freed);
+    }
     if (o.note)
       o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
                          "uniformly (version 1)",
@@ -530,9 +571,9 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                             "world units, everywhere)",
                             domain.resolution, domain.voxelSize),
                 "raise the resolution", {"resolution"});
-  const double fixed = planBytes(p) + adaptiveGridBytes(p, cage) + kProcessBytes;
+  const double fixed = planBytes(p) + kProcessBytes;
   double estimate = 0.0;
-  const int lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, limit, estimate);
+  const int lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, adaptiveGridBytes(p, cage), limit, estimate);
   if (lanes == 0)
     throw Error(ExitCode::Resources, cageName,
                 "an adaptive bake at resolution " + std::to_string(o.resolution) + " (" +

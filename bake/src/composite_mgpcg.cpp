@@ -257,7 +257,7 @@ void CompositeMgpcg::build(const CompositeHierarchy& h) {
       L->coarsest = std::make_unique<composite::CoarsestSolve>(A, options_.denseCoarsestBelow);
       break;
     }
-    if (k == 0) lv.A.assign(h.matrix, true);
+    if (k == 0) composite::borrowRounded(lv.A, h.matrix);
     else lv.A.assign(A, false);
     lv.invDiag.resize(d.size());
     for (std::size_t i = 0; i < d.size(); ++i) lv.invDiag[i] = static_cast<Real>(1.0 / d[i]);
@@ -266,7 +266,7 @@ void CompositeMgpcg::build(const CompositeHierarchy& h) {
     const CsrMatrix& P = h.prolongation[k];
     CsrMatrix Pt = transposeCsr(P);
     CsrMatrix next = galerkinProduct(A, P, Pt);
-    lv.prolong.assign(P, true);
+    composite::borrowRounded(lv.prolong, P);
     lv.restriction.assign(Pt, false);
     current = std::move(next);
   }
@@ -348,7 +348,7 @@ std::size_t CompositeMgpcg::estimateBytes(std::int64_t fineNonZeros, const std::
   if (shapes.empty()) return 0;
   const CompositeMgpcgOptions o = validated(options);
   const std::size_t sR = o.precision == VcyclePrecision::Single ? 4 : 8;
-  const std::size_t L = std::size_t(compiledWidth(lanes));
+  const std::size_t L = lanes > 0 ? std::size_t(compiledWidth(lanes)) : 0;
   const double perRow = std::max(27.0, double(fineNonZeros) / double(std::max<std::int64_t>(shapes[0].unknowns, 1)));
   std::vector<std::int64_t> n;
   double held = 0.0, transient = 0.0;
@@ -363,16 +363,18 @@ std::size_t CompositeMgpcg::estimateBytes(std::int64_t fineNonZeros, const std::
     }
     const double nc = double(shapes[k + 1].unknowns), nnzP = double(shapes[k].prolongationNonZeros);
     const double nnzC = std::min(nc * nc, perRow * nc);
-    // A_k (level 0: values only, when rounded), 1/A_ii, colours, P's values, R = P^T
-    held += (k == 0 ? (sR == 8 ? 0.0 : nnz * double(sR)) + nk * 8.0 : nnz * double(4 + sR) + (nk + 1) * 8.0);
-    held += nk * double(sR) + 8.0 * nk + (sR == 8 ? 0.0 : nnzP * double(sR)) + nnzP * double(4 + sR) + (nc + 1) * 8.0;
+    // A_k (level 0 and P_k: borrowed, rounded as read), 1/A_ii, colours, R = P^T
+    held += (k == 0 ? nk * 8.0 : nnz * double(4 + sR) + (nk + 1) * 8.0);
+    held += nk * double(sR) + 8.0 * nk + nnzP * double(4 + sR) + (nc + 1) * 8.0;
     // Setup peak: the double A_k, P^T, the product and its transpose, two scratch rows per thread
     const double step = (k == 0 ? 0.0 : nnz * 12.0 + nk * 8.0) + nnzP * 12.0 + nc * 8.0 + 2.0 * (nnzC * 12.0 + nc * 8.0) + 2.0 * nc * 12.0 * 2.0;
     transient = std::max(transient, step);
   }
+  if (lanes <= 0) return std::size_t(held);
   const double work = double(multigrid::PcgBuffers::bytes(std::int32_t(shapes[0].unknowns), L)) +
                       (L != std::size_t(lanes) ? 2.0 * double(shapes[0].unknowns) * double(L) * 8.0 : 0.0) + double(vectorsBytes(n, L, sR));
-  return std::size_t(held + transient + work);
+  // The setup's transient is gone before a workspace exists (solve makes it).
+  return std::size_t(held + std::max(transient, work));
 }
 
 std::size_t CompositeMgpcg::estimateBytes(const CompositeHierarchy& h, int lanes, const CompositeMgpcgOptions& options) {

@@ -12,7 +12,9 @@
 // maxCoarsestUnknowns rows (or the prolongations run out); that level is factored with Eigen
 // (composite_coarsest.h: dense LLT up to denseCoarsestBelow rows, else SimplicialLDLT).
 // Restriction is R_k = P_k^T. The V-cycle stores its matrices and vectors in Real (float by
-// default: it only preconditions; CG stays in double on the caller's A_0).
+// default: it only preconditions; CG stays in double on the caller's A_0). A_0 and the P_k are
+// not copied: the V-cycle reads the hierarchy's doubles and rounds each to Real as it reads it
+// (the same bits as a rounded copy; P's dyadic weights are exact in float).
 //
 // Preconditioner: one V-cycle, symmetric: per level pre-smoothing from x = 0, r = b - A x, the
 // V-cycle of the next level on R r, x += P x_c, post-smoothing, the adjoint of the pre one
@@ -123,8 +125,9 @@ class CompositeMgpcg {
 
   std::size_t hierarchyBytes() const;          // what the solver holds (not the caller's A_0, P_k)
   std::size_t workspaceBytes(int lanes) const;  // a Workspace of this width
-  // Pre-allocation estimates of hierarchyBytes + workspaceBytes(lanes) + the setup's transient
-  // peak (the double Galerkin product, its transpose, one P^T): from the finest matrix's size
+  // Pre-allocation estimates of hierarchyBytes + the larger of workspaceBytes(lanes) and the
+  // setup's transient peak (the double Galerkin product, its transpose, one P^T; freed before
+  // any workspace exists); lanes = 0: hierarchyBytes alone. From the finest matrix's size
   // and the level shapes (coarse matrices assumed max(27, nnz_0 / n_0) entries per row, capped
   // at n_k^2: the trilinear Galerkin stencil on uniform regions has 27).
   static std::size_t estimateBytes(std::int64_t fineNonZeros, const std::vector<CompositeLevelShape>& levels, int lanes,

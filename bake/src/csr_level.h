@@ -47,6 +47,9 @@ struct CsrView {
   std::vector<std::int32_t> ownColumn;
   std::vector<T> ownValue;
 
+  // Set by borrowRounded: the borrowed double values, rounded to T as each is read (value unset).
+  const double* wideValue = nullptr;
+
   std::int64_t nonZeros() const { return rows ? rowStart[rows] : 0; }
   std::size_t ownBytes() const { return ownRowStart.size() * 8 + ownColumn.size() * 4 + ownValue.size() * sizeof(T); }
 
@@ -70,11 +73,26 @@ struct CsrView {
         return;
       }
     }
+    wideValue = nullptr;
     ownValue.resize(m.value.size());
     for (std::size_t e = 0; e < m.value.size(); ++e) ownValue[e] = static_cast<T>(m.value[e]);
     value = ownValue.data();
   }
 };
+
+// A view of m borrowing its pattern and its double values (m must outlive the view), each value
+// rounded to T where a kernel reads it: the same bits as assign's rounded copy, without the copy
+// (4 bytes per entry in float; level 0's A and the prolongations, whose dyadic weights are exact
+// in float, docs/harmonic.md "Composite solver: memory").
+template <class T>
+void borrowRounded(CsrView<T>& v, const CsrMatrix& m) {
+  v.assign(m, true);
+  if constexpr (!std::is_same_v<T, double>) {
+    std::vector<T>().swap(v.ownValue);
+    v.value = nullptr;
+    v.wideValue = m.value.data();
+  }
+}
 
 template <class Real>
 struct CsrLevel {
@@ -101,6 +119,15 @@ template <int L, class T>
 inline void csrRow(const CsrView<T>& M, const T* x, std::int32_t i, Lanes<L, T>& y) {
   Lanes<L, T> xj;
   y = Lanes<L, T>{};
+  if constexpr (!std::is_same_v<T, double>) {
+    if (M.wideValue) {  // borrowRounded: round each double as assign's copy would have
+      for (std::int64_t e = M.rowStart[i]; e < M.rowStart[i + 1]; ++e) {
+        detail::loadLanes(xj, x + std::size_t(M.column[e]) * L);
+        y += static_cast<T>(M.wideValue[e]) * xj;
+      }
+      return;
+    }
+  }
   for (std::int64_t e = M.rowStart[i]; e < M.rowStart[i + 1]; ++e) {
     detail::loadLanes(xj, x + std::size_t(M.column[e]) * L);
     y += M.value[e] * xj;

@@ -8,6 +8,9 @@
 # Usage: tests/bench/adaptive_scale.sh [BUILD_DIR] [OUT_DIR]
 #   env: CASES="WireSphere:256:u WireSphere:512 ManHead:1024 Ogre:512:u" (":u": also the uniform bake)
 #        LEVELS=5 THREADS=2 UNIFORM=1 (0: no uniform bakes at all)
+#        MAX_MEMORY=6G (--max-memory of every bake: the shared machine's cap per process)
+#        EXTRA="--uniform-coverage 2" (more bake options, e.g. to force the adaptive bake)
+#        BIN=/path/to/cagebake (default BUILD_DIR/bin/cagebake)
 #        REF_BIN=/path/to/other/cagebake (also bake the adaptive case with it and compare the weight
 #        grids bitwise with tests/bench/vdb_grids_equal.cpp, cage.sdf skipped)
 set -euo pipefail
@@ -46,12 +49,12 @@ run() {  # bin tag cage n levels
   local bin="$1" tag="$2" cage="$3" n="$4" l="$5"
   echo "load before $tag: $(cut -d' ' -f1-3 /proc/loadavg)"
   /usr/bin/time -v "$bin" bake "$data/${cage}_Cage.obj" -o "$out/$tag.vdb" --resolution "$n" --levels "$l" \
-    --threads "$threads" --json >"$out/$tag.json" 2>"$out/$tag.time" || true
+    --threads "$threads" --max-memory "${MAX_MEMORY:-6G}" ${EXTRA:-} --json >"$out/$tag.json" 2>"$out/$tag.time" || true
   report "$out/$tag.json" "$out/$tag.time" "$tag"
 }
 for c in $cases; do
   IFS=: read -r cage n flag <<<"$c"
-  run "$build/bin/cagebake" "${cage}_${n}_L${levels}" "$cage" "$n" "$levels"
+  run "${BIN:-$build/bin/cagebake}" "${cage}_${n}_L${levels}" "$cage" "$n" "$levels"
   if [ -n "${REF_BIN:-}" ]; then
     run "$REF_BIN" "${cage}_${n}_L${levels}_ref" "$cage" "$n" "$levels"
     [ -x "$build/vdb_grids_equal" ] || g++ -O1 -std=c++17 tests/bench/vdb_grids_equal.cpp -o "$build/vdb_grids_equal" -lopenvdb -ltbb -lImath-3_1
@@ -59,6 +62,6 @@ for c in $cases; do
       "$build/vdb_grids_equal" "$out/${cage}_${n}_L${levels}.vdb" "$out/${cage}_${n}_L${levels}_ref.vdb" --skip cage.sdf || true
     fi
   fi
-  if [ "$uniform" = 1 ] && [ "${flag:-}" = u ]; then run "$build/bin/cagebake" "${cage}_${n}_uniform" "$cage" "$n" 1; fi
+  if [ "$uniform" = 1 ] && [ "${flag:-}" = u ]; then run "${BIN:-$build/bin/cagebake}" "${cage}_${n}_uniform" "$cage" "$n" 1; fi
   rm -f "$out"/*.vdb
 done

@@ -332,6 +332,10 @@ TEST(CompositeMgpcg, MemoryEstimateBoundsWhatIsAllocated) {
         // The estimate adds the setup's transient peak and assumes 27 entries per coarse row:
         // within 3x of what is held.
         EXPECT_LE(est, 3 * held) << lanes << " lanes";
+        // lanes = 0: the levels held after setup alone (the bake's band phase).
+        const std::size_t levels = CompositeMgpcg::estimateBytes(pb.hierarchy, 0, o);
+        EXPECT_GE(levels, solver.hierarchyBytes());
+        EXPECT_LE(levels, 3 * solver.hierarchyBytes());
         if (lanes == 8)
           std::printf("[ composite ] %d unknowns, 8 lanes, precision %d: held %.1f MB, estimate %.1f MB\n", pb.hierarchy.matrix.rows,
                       int(precision), held / 1e6, est / 1e6);
