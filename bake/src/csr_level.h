@@ -83,7 +83,7 @@ struct CsrView {
 // A view of m borrowing its pattern and its double values (m must outlive the view), each value
 // rounded to T where a kernel reads it: the same bits as assign's rounded copy, without the copy
 // (4 bytes per entry in float; level 0's A and the prolongations, whose dyadic weights are exact
-// in float, docs/harmonic.md "Composite solver: memory").
+// in float, docs/harmonic.md "Composite solver", Memory).
 template <class T>
 void borrowRounded(CsrView<T>& v, const CsrMatrix& m) {
   v.assign(m, true);

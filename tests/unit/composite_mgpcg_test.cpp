@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "composite_mgpcg.h"
+#include "csr_level.h"
 #include "composite_poisson.h"
 #include "galerkin_product.h"
 
@@ -340,6 +341,29 @@ TEST(CompositeMgpcg, MemoryEstimateBoundsWhatIsAllocated) {
           std::printf("[ composite ] %d unknowns, 8 lanes, precision %d: held %.1f MB, estimate %.1f MB\n", pb.hierarchy.matrix.rows,
                       int(precision), held / 1e6, est / 1e6);
       }
+}
+
+// borrowRounded (level 0's A and the P_k in the float V-cycle) rounds each double as it reads it:
+// its products must be the rounded copy's bit for bit, with no value array of its own.
+TEST(CompositeMgpcg, BorrowedRoundedValuesGiveTheRoundedCopysProducts) {
+  const PoissonProblem pb = ballPoisson(15);
+  // A non-dyadic scaling, so that rounding to float matters.
+  CsrMatrix A = pb.hierarchy.matrix;
+  for (double& v : A.value) v *= 1.0 / 3.0;
+  for (const CsrMatrix* M : {static_cast<const CsrMatrix*>(&A), &pb.hierarchy.prolongation[0]}) {
+    composite::CsrView<float> copy, borrowed;
+    copy.assign(*M, true);
+    composite::borrowRounded(borrowed, *M);
+    EXPECT_TRUE(borrowed.ownValue.empty());
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::vector<float> x(std::size_t(M->cols) * 4);
+    for (float& v : x) v = u(rng);
+    std::vector<float> y1(std::size_t(M->rows) * 4), y2(y1.size());
+    composite::csrMultiply<4>(copy, x.data(), y1.data());
+    composite::csrMultiply<4>(borrowed, x.data(), y2.data());
+    EXPECT_EQ(std::memcmp(y1.data(), y2.data(), y1.size() * sizeof(float)), 0);
+  }
 }
 
 TEST(CompositeMgpcg, ZeroRightHandSideTinySystemAndIterationCap) {
