@@ -12,7 +12,8 @@ add_library(cagebake_runtime
   src/surface_blend.cpp
   src/harmonic_bake_file.cpp
   src/bake_samples_compare.cpp
-  src/bake_table.cpp)
+  src/bake_table.cpp
+  src/bake_part_table.cpp)
 cagebake_public_includes(cagebake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_runtime PUBLIC cagebake_grids cagebake_bake_file TBB::tbb PRIVATE fmt::fmt ZLIB::ZLIB)
 

@@ -188,7 +188,11 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   t0 = std::chrono::steady_clock::now();
   if (options.writeTable && !options.partial) {  // a part's table would be partial: the merge writes it
     meta.tableVersion = kBakeTableVersion;
-    writeBakeFile(output, meta, grids, [&](std::ostream& os) { writeBakeTable(os, meta, grids); });
+    writeBakeFile(output, meta, grids, [&](std::ostream& os, const std::string&) { writeBakeTable(os, meta, grids); });
+  } else if (options.writeTable) {  // a part: its table slice, so that merge copies its grids (docs/farm.md)
+    meta.partTableVersion = kBakePartTableVersion;
+    writeBakeFile(output, meta, grids,
+                  [&](std::ostream& os, const std::string& written) { writeBakePartTable(os, written, meta, grids); });
   } else {
     writeBakeFile(output, meta, grids);
   }

@@ -33,8 +33,9 @@ struct Part {
   nlohmann::json stats;      // its solver_stats
   nlohmann::json identity;   // its cagebake.part_bake
   PartialCheckSums checks;
-  std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order
+  std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order (decoded path only)
   openvdb::FloatGrid::Ptr sdf;                   // with vertex 0 only
+  std::shared_ptr<BakePartTable> table;          // its part table (copying path only)
   std::string range() const {
     return fmt::format("cage vertices {}-{}", index.metadata.partFirst, index.metadata.partLast);
   }
@@ -143,6 +144,74 @@ void readGrids(std::vector<Part>& parts) {
   });
   for (const auto& f : failures)
     if (f) std::rethrow_exception(f);
+}
+
+// An Error about part p, with its range in the message (unless it is there already).
+std::exception_ptr withRange(const Part& p, const Error& e) {
+  const std::string what = e.what();
+  return what.rfind(p.range(), 0) == 0 ? std::make_exception_ptr(e)
+                                       : std::make_exception_ptr(Error(e.code(), p.path, p.range() + ": " + what, e.hint()));
+}
+
+// The copying path (every part has a part table): each part mapped with its part table checked,
+// every grid's bytes against the CRC-32 the part recorded when it wrote them (in parallel), and
+// only cage.sdf decoded (the table section needs it) and checksummed. The weight grids are not
+// decoded: their bytes are what the part wrote, which the part checked as it made them.
+void checkPartTables(std::vector<Part>& parts) {
+  for (Part& p : parts) {
+    try {
+      p.table = std::make_shared<BakePartTable>(p.path, p.index);
+    } catch (const Error& e) {
+      std::rethrow_exception(withRange(p, e));
+    }
+  }
+  struct Job {
+    Part* part;
+    std::size_t entry;
+  };
+  std::vector<Job> jobs;
+  for (Part& p : parts)
+    for (std::size_t g = 0; g < p.index.grids.size(); ++g) jobs.push_back({&p, g});
+  std::vector<std::uint8_t> intact(jobs.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t j = r.begin(); j != r.end(); ++j) intact[j] = jobs[j].part->table->gridIntact(jobs[j].entry);
+  });
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    const Part& p = *jobs[j].part;
+    const BakeGridEntry& e = p.index.grids[jobs[j].entry];
+    if (!intact[j]) bad(p, "grid " + e.name + " fails its checksum (damaged file)");
+    if (e.type != openvdb::FloatGrid::gridType() || !e.instanceParent.empty()) bad(p, "grid " + e.name + " is not a float grid");
+  }
+  Part& first = parts.front();
+  const auto sdf = std::find_if(first.index.grids.begin(), first.index.grids.end(),
+                                [](const BakeGridEntry& e) { return e.name == kSignedDistanceGridName; });
+  try {
+    BakeGridReader reader(first.path, first.index);
+    BakeGridReader::Scratch scratch;
+    first.sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(reader.read(std::size_t(sdf - first.index.grids.begin()), scratch));
+    if (!first.sdf) bad(first, "grid cage.sdf is not a float grid");
+    checkGridChecksum(first.path, *first.sdf);
+  } catch (const Error& e) {
+    std::rethrow_exception(withRange(first, e));
+  }
+}
+
+// The grids of the whole bake as the parts stored them: w.<i> in vertex order, then cage.sdf.
+std::vector<CopiedGrid> copiedGrids(const std::vector<Part>& parts) {
+  std::vector<CopiedGrid> out;
+  const std::size_t V = parts.front().index.metadata.cageVertices.size();
+  for (const Part& p : parts) {
+    std::map<std::string, const BakeGridEntry*> byName;
+    for (const BakeGridEntry& e : p.index.grids) byName[e.name] = &e;
+    for (std::int64_t v = p.index.metadata.partFirst; v <= p.index.metadata.partLast; ++v) {
+      const BakeGridEntry& e = *byName.at(weightGridName(std::size_t(v), V));
+      out.push_back({p.table->bytes() + e.descriptorOffset, e, p.path});
+    }
+  }
+  const Part& first = parts.front();
+  for (const BakeGridEntry& e : first.index.grids)
+    if (e.name == kSignedDistanceGridName) out.push_back({first.table->bytes() + e.descriptorOffset, e, first.path});
+  return out;
 }
 
 // The whole bake's statistics from the parts' (bake_writer.cpp's solverStatsJson gives the text).
@@ -254,7 +323,12 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     p.checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
     std::string().swap(p.index.metadata.partChecks);
   }
-  readGrids(parts);
+  // Parts with part tables (every part this build writes) are copied; older parts decoded.
+  const bool copy = std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
+  if (copy)
+    checkPartTables(parts);
+  else
+    readGrids(parts);
 
   MergeResult result;
   result.cageVertices = int(V);
@@ -284,12 +358,6 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   const auto& f = parts.front().stats.at("sdf_sign_fixes");
   fixes.madeInside = f.at("made_inside");
   fixes.madeOutside = f.at("made_outside");
-  openvdb::GridPtrVec grids;
-  grids.reserve(std::size_t(V) + 1);
-  for (const Part& p : parts)
-    for (const auto& g : p.weights) grids.push_back(g);
-  grids.push_back(parts.front().sdf);
-
   BakeMetadata meta = first;
   meta.partial = false;
   meta.partFirst = 0;
@@ -304,7 +372,21 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   const auto tw = std::chrono::steady_clock::now();
   // As the whole bake's writer (bake_writer.cpp): the table section follows the grids.
   meta.tableVersion = kBakeTableVersion;
-  writeBakeFile(output, meta, grids, [&](std::ostream& os) { writeBakeTable(os, meta, grids); });
+  meta.partTableVersion = 0;
+  if (copy) {
+    std::vector<const BakePartTable*> tables;
+    for (const Part& p : parts) tables.push_back(p.table.get());
+    writeBakeFileCopyingGrids(output, meta, copiedGrids(parts), [&](std::ostream& os, const std::string&) {
+      writeBakeTableFromParts(os, meta, tables, *parts.front().sdf);
+    });
+  } else {
+    openvdb::GridPtrVec grids;
+    grids.reserve(std::size_t(V) + 1);
+    for (const Part& p : parts)
+      for (const auto& g : p.weights) grids.push_back(g);
+    grids.push_back(parts.front().sdf);
+    writeBakeFile(output, meta, grids, [&](std::ostream& os, const std::string&) { writeBakeTable(os, meta, grids); });
+  }
   result.secondsWrite = secondsSince(tw);
   result.metadata = std::move(meta);
   return result;

@@ -277,7 +277,10 @@ class CheckedArchiveWriter : public openvdb::io::Archive {
     if (!os) throw Error(ExitCode::CannotCreate, target, std::string("cannot write: ") + std::strerror(errno));
     errno = 0;  // what a failed write leaves here is the reason
     Archive::write(os, grids, /*seekable=*/true, meta);
-    if (trailer && os) trailer(os);  // after the last grid, where OpenVDB's readers never look
+    if (trailer && os) {  // after the last grid, where OpenVDB's readers never look
+      os.flush();         // the trailer may read the grids back from `path`
+      trailer(os, path);
+    }
     os.close();
     if (os.fail())
       throw Error(ExitCode::CannotCreate, target,
@@ -416,9 +419,11 @@ void checkGridChecksum(const std::string& path, const openvdb::FloatGrid& grid) 
   if (storedGridChecksum(path, grid) != gridChecksum(grid)) throwGridChecksumMismatch(path, grid);
 }
 
-void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids,
-                   const BakeTrailerWriter& trailer) {
-  initializeOpenVdb();
+namespace {
+
+// The file-level metadata of bake `m`; cagebake.table / cagebake.part_table only when `trailer`
+// writes that section.
+openvdb::MetaMap bakeMetaMap(const BakeMetadata& m, bool trailer) {
   openvdb::MetaMap meta;
   meta.insertMeta(key("format"), openvdb::StringMetadata(kBakeFormatName));
   meta.insertMeta(key("format_version"), openvdb::Int32Metadata(m.formatVersion));
@@ -461,7 +466,23 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
     meta.insertMeta(key("part_last_vertex"), openvdb::Int64Metadata(m.partLast));
     meta.insertMeta(key("part_bake"), openvdb::StringMetadata(m.partBake));
     meta.insertMeta(key("part_checks"), openvdb::StringMetadata(m.partChecks));
+    if (m.partTableVersion > 0 && trailer) meta.insertMeta(key("part_table"), openvdb::Int32Metadata(m.partTableVersion));
   }
+  return meta;
+}
+
+// The OpenVDB file header (magic, versions, grid offsets, a UUID), as Archive::write starts it.
+class HeaderWriter : public openvdb::io::Archive {
+ public:
+  void header(std::ostream& os) const { writeHeader(os, /*seekable=*/true); }
+};
+
+}  // namespace
+
+void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb::GridPtrVec& grids,
+                   const BakeTrailerWriter& trailer) {
+  initializeOpenVdb();
+  const openvdb::MetaMap meta = bakeMetaMap(m, bool(trailer));
 
   AtomicOutput out(path);
   try {
@@ -470,6 +491,48 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   } catch (const openvdb::Exception& e) {
     throw Error(ExitCode::CannotCreate, path, std::string("cannot write the bake: ") + e.what());
   }
+  out.commit();
+}
+
+void writeBakeFileCopyingGrids(const std::string& path, const BakeMetadata& m, const std::vector<CopiedGrid>& grids,
+                               const BakeTrailerWriter& trailer) {
+  initializeOpenVdb();
+  const openvdb::MetaMap meta = bakeMetaMap(m, bool(trailer));
+  AtomicOutput out(path);
+  {
+    std::ofstream os(out.temporaryPath(), std::ios::out | std::ios::binary | std::ios::trunc);
+    if (!os) throw Error(ExitCode::CannotCreate, path, std::string("cannot write: ") + std::strerror(errno));
+    errno = 0;
+    HeaderWriter().header(os);
+    meta.writeMeta(os);
+    const std::int32_t count = std::int32_t(grids.size());
+    os.write(reinterpret_cast<const char*>(&count), sizeof count);
+    for (const CopiedGrid& g : grids) {
+      // Archive::writeGrid: the descriptor's name, type and instance parent, then the grid's
+      // start, block and end offsets in the file, then the grid. Only those offsets move.
+      const BakeGridEntry& e = g.entry;
+      const std::uint64_t bytes = e.endOffset - e.descriptorOffset, at = e.gridOffset - e.descriptorOffset - 24;
+      std::int64_t offsets[3];
+      if (e.gridOffset < e.descriptorOffset + 24 || e.endOffset < e.gridOffset) bad(g.source, "damaged grid table at grid " + e.name);
+      std::memcpy(offsets, g.bytes + at, sizeof offsets);
+      if (offsets[0] != std::int64_t(e.gridOffset) || offsets[2] != std::int64_t(e.endOffset))
+        bad(g.source, "damaged grid table at grid " + e.name);
+      const std::int64_t shift = std::int64_t(os.tellp()) - std::int64_t(e.descriptorOffset);
+      for (std::int64_t& o : offsets) o += shift;
+      os.write(g.bytes, std::streamsize(at));
+      os.write(reinterpret_cast<const char*>(offsets), sizeof offsets);
+      os.write(g.bytes + at + 24, std::streamsize(bytes - at - 24));
+    }
+    if (trailer && os) {
+      os.flush();
+      trailer(os, out.temporaryPath());
+    }
+    os.close();
+    if (os.fail())
+      throw Error(ExitCode::CannotCreate, path,
+                  std::string("cannot write the bake (") + (errno ? std::strerror(errno) : "write error") + "): no file written");
+  }
+  replaceUuidWithContentHash(out.temporaryPath());
   out.commit();
 }
 
@@ -550,6 +613,12 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
     m.partChecks = meta.template get<std::string>(path, "part_checks");
     if (m.partFirst < 0 || m.partFirst > m.partLast || m.partLast >= nv)
       bad(path, fmt::format("partial bake: vertex range {}-{} is not in the cage's 0-{}", m.partFirst, m.partLast, nv - 1));
+  }
+  if (m.partial && meta.has(key("part_table"))) {
+    m.partTableVersion = meta.template get<std::int32_t>(path, "part_table");
+    if (m.partTableVersion != kBakePartTableVersion)
+      bad(path, fmt::format("bake metadata 'cagebake.part_table' is {} (this build reads part table {})",
+                            m.partTableVersion, kBakePartTableVersion));
   }
   if (meta.has(key("table"))) {
     m.tableVersion = meta.template get<std::int32_t>(path, "table");

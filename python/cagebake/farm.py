@@ -185,7 +185,13 @@ def nightly(args):
                                  retries=args.retries): e[0] for e in entries}
         for f in as_completed(list(futures)):
             name = futures[f]
-            results[name] = r = f.result()
+            try:
+                r = f.result()
+            except Exception as e:  # its retries spent (workers lost each time), a lost scheduler
+                r = {"returncode": 2, "stderr": "task failed: %s: %s" % (type(e).__name__, e), "log": ""}
+                # Whatever an earlier run left under this entry's name is not this run's result.
+                shutil.rmtree(os.path.join(args.out, name), ignore_errors=True)
+            results[name] = r
             ok = r["returncode"] in (0, 1) and all(c["pass"] for c in r.get("checks", []) if c["entry"] == name)
             print("nightly: %-16s %s [%d/%d entries done]" % (name, "ok" if ok else "FAILED", len(results), len(entries)),
                   flush=True)
@@ -193,11 +199,12 @@ def nightly(args):
         client.close()
         if cluster is not None:
             cluster.close()
-    # What attempts on a lost worker left (their private directories, staged outputs).
-    for d in {work, os.path.abspath(args.out)}:
-        for name in os.listdir(d):
-            if ".attempt-" in name and name.startswith("."):
-                shutil.rmtree(os.path.join(d, name), ignore_errors=True)
+        # What attempts on a lost worker left (their private directories, staged outputs), also
+        # when the driver itself is stopped.
+        for d in {work, os.path.abspath(args.out)}:
+            for name in os.listdir(d):
+                if ".attempt-" in name and name.startswith("."):
+                    shutil.rmtree(os.path.join(d, name), ignore_errors=True)
     figures, checks, log = {}, [], []
     for name, *_ in entries:  # manifest order, as run_nightly.py
         r = results[name]
@@ -205,10 +212,14 @@ def nightly(args):
         checks += r.get("checks", [{"entry": name, "check": "run_nightly exit %d" % r["returncode"], "pass": False,
                                     "value": r["stderr"][-400:]}])
         log.append(r.get("log", ""))
-    open(os.path.join(args.out, "nightly.log"), "w").write("".join(log))
     summary = {"entries": figures, "checks": checks, "seconds": time.time() - t_start,
                "passed": all(c["pass"] for c in checks), "resolution": args.resolution}
-    json.dump(summary, open(os.path.join(args.out, "nightly.json"), "w"), indent=2)
+    # Complete or absent: written beside, then renamed.
+    for name, text in (("nightly.log", "".join(log)), ("nightly.json", json.dumps(summary, indent=2))):
+        staged = os.path.join(args.out, ".%s.attempt-%s" % (name, os.urandom(6).hex()))
+        with open(staged, "w") as f:
+            f.write(text)
+        os.replace(staged, os.path.join(args.out, name))
     for c in checks:
         if not c["pass"]:
             print("nightly: check failed: %s: %s (value %s%s)" % (c["entry"], c["check"], c.get("value"),

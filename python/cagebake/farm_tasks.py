@@ -19,10 +19,16 @@ import uuid
 SETPRIV = "/usr/bin/setpriv"
 
 
-def _run(argv, cwd=None):
+def _run(argv, cwd=None, group=False):
+    """Runs argv; it gets SIGTERM when the worker dies. With `group`, in a process group of its own
+    led by a shell that passes that SIGTERM to the whole group, so that grandchildren (the
+    cagebake steps of run_nightly.py) die with the worker too instead of running on as orphans."""
+    if group:
+        # sh is the group's leader ($$ is the group id): on TERM it kills the group, itself included.
+        argv = ["/bin/sh", "-c", 'trap "trap - TERM; kill -TERM -$$" TERM; "$@" & wait $!', "sh", *argv]
     if os.access(SETPRIV, os.X_OK):
         argv = [SETPRIV, "--pdeathsig", "TERM", "--", *argv]
-    return subprocess.run(argv, capture_output=True, text=True, cwd=cwd)
+    return subprocess.run(argv, capture_output=True, text=True, cwd=cwd, start_new_session=group)
 
 
 def _worker_name():
@@ -71,7 +77,7 @@ def nightly_entry(script, cagebake, entry, out, reference, resolution, work):
         run_out = os.path.join(private, "out")
         argv = ["/usr/bin/python3", script, "--cagebake", cagebake, "--manifest", manifest, "--out", run_out,
                 "--reference", reference, "--resolution", str(resolution)]
-        p = _run(argv)
+        p = _run(argv, group=True)
         result = {"returncode": p.returncode, "stdout": p.stdout, "stderr": p.stderr, "host": socket.gethostname()}
         summary = os.path.join(run_out, "nightly.json")
         if os.path.exists(summary):

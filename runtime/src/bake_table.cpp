@@ -27,7 +27,7 @@ constexpr char kMagic[8] = {'C', 'B', 'K', 'T', 'A', 'B', 'L', 'E'};
 constexpr char kFooterMagic[8] = {'C', 'B', 'K', 'T', 'E', 'N', 'D', '1'};
 constexpr std::uint64_t kAlign = 4096;         // the section's start in the file, and its weights
 constexpr std::uint64_t kHeaderBytes = 4096;   // header, then zeros up to the weights
-constexpr std::uint64_t kChunkBytes = 1 << 20;  // one CRC-32 per MiB: checked in parallel
+constexpr std::uint64_t kChunkBytes = kTableChunkBytes;
 constexpr std::uint64_t kFooterBytes = 32;
 
 std::uint64_t alignUp(std::uint64_t x, std::uint64_t a) { return (x + a - 1) / a * a; }
@@ -59,49 +59,6 @@ T get(const unsigned char* at) {
 }
 
 std::uint32_t crc(const unsigned char* p, std::size_t n) { return std::uint32_t(crc32_z(crc32_z(0, nullptr, 0), p, n)); }
-
-// Writes the section's bytes, keeping the CRC-32 of every kChunkBytes chunk.
-class ChunkedWriter {
- public:
-  explicit ChunkedWriter(std::ostream& os) : os_(os) {}
-  void write(const void* data, std::uint64_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    while (n > 0) {
-      const std::uint64_t take = std::min(n, kChunkBytes - used_);
-      crc_ = crc32_z(crc_, p, std::size_t(take));
-      os_.write(reinterpret_cast<const char*>(p), std::streamsize(take));
-      p += take;
-      n -= take;
-      at_ += take;
-      if ((used_ += take) == kChunkBytes) endChunk();
-    }
-  }
-  void zeros(std::uint64_t n) {
-    static const unsigned char z[4096] = {};
-    while (n > 0) {
-      const std::uint64_t take = std::min<std::uint64_t>(n, sizeof z);
-      write(z, take);
-      n -= take;
-    }
-  }
-  void padTo(std::uint64_t offset) { zeros(offset - at_); }
-  std::vector<std::uint32_t> finish() {
-    if (used_ > 0) endChunk();
-    return std::move(crcs_);
-  }
-  std::uint64_t at() const { return at_; }
-
- private:
-  void endChunk() {
-    crcs_.push_back(std::uint32_t(crc_));
-    crc_ = crc32_z(0, nullptr, 0);
-    used_ = 0;
-  }
-  std::ostream& os_;
-  std::uint64_t at_ = 0, used_ = 0;
-  uLong crc_ = crc32_z(0, nullptr, 0);
-  std::vector<std::uint32_t> crcs_;
-};
 
 [[noreturn]] void damaged(const std::string& path, const std::string& what) {
   throw Error(ExitCode::DataError, path, "the bake's table section " + what, "re-bake the cage");

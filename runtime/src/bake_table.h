@@ -7,13 +7,64 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <algorithm>
 #include <memory>
+#include <ostream>
 #include <string>
+#include <vector>
+
+#include <zlib.h>
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
 
 namespace cagebake::detail {
+
+constexpr std::uint64_t kTableChunkBytes = 1 << 20;  // one CRC-32 per MiB: checked in parallel
+
+// Writes the section's bytes, keeping the CRC-32 of every kTableChunkBytes chunk.
+class ChunkedWriter {
+ public:
+  explicit ChunkedWriter(std::ostream& os) : os_(os) {}
+  void write(const void* data, std::uint64_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    while (n > 0) {
+      const std::uint64_t take = std::min(n, kTableChunkBytes - used_);
+      crc_ = ::crc32_z(crc_, p, std::size_t(take));
+      os_.write(reinterpret_cast<const char*>(p), std::streamsize(take));
+      p += take;
+      n -= take;
+      at_ += take;
+      if ((used_ += take) == kTableChunkBytes) endChunk();
+    }
+  }
+  void zeros(std::uint64_t n) {
+    static const unsigned char z[4096] = {};
+    while (n > 0) {
+      const std::uint64_t take = std::min<std::uint64_t>(n, sizeof z);
+      write(z, take);
+      n -= take;
+    }
+  }
+  void padTo(std::uint64_t offset) { zeros(offset - at_); }
+  std::vector<std::uint32_t> finish() {
+    if (used_ > 0) endChunk();
+    return std::move(crcs_);
+  }
+  std::uint64_t at() const { return at_; }
+
+ private:
+  void endChunk() {
+    crcs_.push_back(std::uint32_t(crc_));
+    crc_ = ::crc32_z(0, nullptr, 0);
+    used_ = 0;
+  }
+  std::ostream& os_;
+  std::uint64_t at_ = 0, used_ = 0;
+  uLong crc_ = ::crc32_z(0, nullptr, 0);
+  std::vector<std::uint32_t> crcs_;
+};
+
 
 // What a table section holds. Pointers into the mapping (valid while `mapping` lives).
 struct BakeTableSection {

@@ -26,6 +26,7 @@
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/vec3.h"
 #include "adaptive_bake_file.h"
+#include "bake_part_table.h"
 #include "bake_table.h"
 #include "cagebake/grids/huge_pages.h"
 
@@ -735,6 +736,104 @@ void writeBakeTable(std::ostream& os, const BakeMetadata& meta, const openvdb::G
   std::vector<GridValues> values(V);
   for (std::size_t v = 0; v < V; ++v)
     values[v] = extractValues(path, weightGridName(v, V), *weights[v], meta.layout, blockDims, arena, false);
+  BakeSamples samples;
+  BakeFileStats stats;
+  buildSamples(path, meta, values, *sdf, cutCells(meta), samples, stats, nullptr);
+  detail::writeBakeTableSection(os, samples, stats.weightVoxels, stats.maxSampleUnityError);
+}
+
+namespace {
+
+// The table build's per-grid input from a part table's arrays (copies of the small per-leaf
+// arrays; the values stay in the mapping).
+GridValues gridValuesOf(const detail::PartTableGrid& t) {
+  static_assert(sizeof(LeafT::NodeMaskType) == 64, "a leaf mask is 8 words");
+  GridValues g;
+  g.block.assign(t.block, t.block + t.leaves);
+  g.mask.resize(std::size_t(t.leaves));
+  std::memcpy(static_cast<void*>(g.mask.data()), t.masks, std::size_t(64 * t.leaves));
+  g.first.resize(std::size_t(t.leaves));
+  std::uint64_t k = 0;
+  for (std::size_t l = 0; l < g.mask.size(); ++l) {
+    g.first[l] = k;
+    k += g.mask[l].countOn();
+  }
+  g.values = t.value;
+  g.voxels = std::size_t(t.values);
+  return g;
+}
+
+}  // namespace
+
+void writeBakePartTable(std::ostream& os, const std::string& written, const BakeMetadata& meta,
+                        const openvdb::GridPtrVec& grids) {
+  const std::size_t V = meta.cageVertices.size();
+  const std::int64_t first = meta.partFirst, n = meta.partLast - meta.partFirst + 1;
+  std::map<std::string, std::size_t> slotOf;
+  for (std::int64_t k = 0; k < n; ++k) slotOf[weightGridName(std::size_t(first + k), V)] = std::size_t(k);
+  const std::size_t count = std::size_t(n);
+  std::vector<FloatGrid::ConstPtr> weights(count);
+  for (const openvdb::GridBase::Ptr& g : grids) {
+    const auto it = slotOf.find(g->getName());
+    if (it != slotOf.end()) weights[it->second] = openvdb::gridConstPtrCast<FloatGrid>(g);
+  }
+  const std::string path = "(part table)";
+  std::array<std::int32_t, 3> blockDims{};
+  for (int a = 0; a < 3; ++a) blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  detail::HugePageArena arena;
+  std::vector<GridValues> values(count);
+  std::vector<detail::PartTableGrid> table(count);
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const std::string name = weightGridName(std::size_t(first) + k, V);
+    if (!weights[k] || weights[k]->tree().hasActiveTiles())  // cagebake writes voxels only
+      throw Error(ExitCode::Internal, path, "internal error: no voxel weight grid " + name);
+    values[k] = extractValues(path, name, *weights[k], meta.layout, blockDims, arena, false);
+    table[k] = {values[k].block.size(), values[k].voxels, values[k].block.data(),
+                reinterpret_cast<const std::uint64_t*>(values[k].mask.data()), values[k].values};
+  }
+  // The CRC-32 of every grid's bytes as written, read back from the file (in the page cache).
+  const BakeFileIndex index = readBakeFileIndex(written);
+  std::ifstream in(written, std::ios::binary);
+  std::vector<std::uint32_t> crcs(index.grids.size());
+  std::vector<char> buffer;
+  for (std::size_t g = 0; g < index.grids.size(); ++g) {
+    const BakeGridEntry& e = index.grids[g];
+    buffer.resize(std::size_t(e.endOffset - e.descriptorOffset));
+    in.seekg(std::streamoff(e.descriptorOffset));
+    in.read(buffer.data(), std::streamsize(buffer.size()));
+    if (!in) throw Error(ExitCode::CannotCreate, written, "cannot read the part back for its checksums");
+    crcs[g] = detail::crc32Of(buffer.data(), buffer.size());
+  }
+  detail::writePartTableSection(os, crcs, first, table);
+}
+
+BakePartTable::BakePartTable(const std::string& path, const BakeFileIndex& idx) : index(&idx) {
+  std::uint64_t blocks = 1;
+  for (int a = 0; a < 3; ++a) blocks *= std::uint64_t((idx.metadata.layout.dims[std::size_t(a)] + 7) >> 3);
+  view = std::make_shared<const detail::PartTableView>(detail::mapPartTable(path, idx, blocks));
+}
+
+const char* BakePartTable::bytes() const { return view->file; }
+
+bool BakePartTable::gridIntact(std::size_t entry) const {
+  const BakeGridEntry& e = index->grids.at(entry);
+  return detail::crc32Of(view->file + e.descriptorOffset, e.endOffset - e.descriptorOffset) == view->gridCrcs.at(entry);
+}
+
+void writeBakeTableFromParts(std::ostream& os, const BakeMetadata& meta, const std::vector<const BakePartTable*>& parts,
+                             const openvdb::FloatGrid& sdfGrid) {
+  const std::string path = "(table section)";
+  std::vector<GridValues> values;
+  values.reserve(meta.cageVertices.size());
+  for (const BakePartTable* p : parts)
+    for (const detail::PartTableGrid& t : p->view->grids) values.push_back(gridValuesOf(t));
+  if (values.size() != meta.cageVertices.size()) throw Error(ExitCode::Internal, path, "internal error: parts do not cover the cage");
+  FloatGrid::ConstPtr sdf = sdfGrid.copy();
+  if (sdfGrid.tree().hasActiveTiles()) {  // as writeBakeTable
+    FloatGrid::Ptr voxels = sdfGrid.deepCopy();
+    voxels->tree().voxelizeActiveTiles();
+    sdf = voxels;
+  }
   BakeSamples samples;
   BakeFileStats stats;
   buildSamples(path, meta, values, *sdf, cutCells(meta), samples, stats, nullptr);

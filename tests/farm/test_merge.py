@@ -12,6 +12,7 @@ import filecmp
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -99,10 +100,16 @@ def bad(tmp, mode):
     run("bake", CAGE, "--vertices", "48-117", "-o", foreign, "--resolution", "20", "--threads", "2", "--quiet")
     whole = os.path.join(tmp, "whole.vdb")
     run("bake", CAGE, "-o", whole, *opts)
-    damaged = os.path.join(tmp, "damaged.vdb")
-    data = bytearray(open(b, "rb").read())
-    data[len(data) - 5000] ^= 0x10  # inside the last weight grid's compressed values
-    open(damaged, "wb").write(data)
+    # The part ends with its part table (docs/farm.md "Part table"), whose footer gives its start.
+    data = bytes(open(b, "rb").read())
+    check(data[-32:-24] == b"CBPTEND1", "a part ends with its part table")
+    table_start = struct.unpack("<Q", data[-24:-16])[0]
+    damaged = os.path.join(tmp, "damaged.vdb")  # a bit of the last weight grid's compressed values
+    damaged_table = os.path.join(tmp, "damaged_table.vdb")  # a bit of the part table's values
+    for path, at in ((damaged, table_start - 5000), (damaged_table, (table_start + len(data)) // 2)):
+        d = bytearray(data)
+        d[at] ^= 0x10
+        open(path, "wb").write(d)
     out = os.path.join(tmp, "out.vdb")
     cases = [
         ("missing part", [a], a, "48-117"),
@@ -110,7 +117,8 @@ def bad(tmp, mode):
         ("overlapping parts", [a, b, c], c, "40-60"),
         ("foreign part (other resolution)", [a, foreign], foreign, "48-117"),
         ("a whole bake given as a part", [a, whole], whole, "not a partial bake"),
-        ("damaged part", [a, damaged], damaged, "48-117"),
+        ("damaged part (a grid's bytes)", [a, damaged], damaged, "48-117"),
+        ("damaged part (its part table)", [a, damaged_table], damaged_table, "48-117"),
     ]
     for name, parts, named, text in cases:
         p = run("merge", *parts, "-o", out, "--quiet", expect=65)

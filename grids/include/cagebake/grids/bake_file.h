@@ -60,9 +60,15 @@ struct BakeMetadata {
   // sample table as raw, block-checksummed arrays that bind reads instead of decoding the weight
   // grids (docs/formats.md "Table section"); 0 (absent) in older files and version-2 bakes.
   int tableVersion = 0;
+  // cagebake.part_table (optional, partial bakes only): 1 when the part ends with its table
+  // slice, its weight grids' active values raw plus a CRC-32 of every grid's bytes, so that
+  // merge copies the grids' bytes and builds the table section without decoding them
+  // (docs/farm.md "Part table"); 0 (absent) in older parts, which merge decodes.
+  int partTableVersion = 0;
 };
 
-constexpr int kBakeTableVersion = 1;  // the table section this build writes and reads
+constexpr int kBakeTableVersion = 1;      // the table section this build writes and reads
+constexpr int kBakePartTableVersion = 1;  // the part table this build writes and reads
 
 // "w.<index>", the index zero-padded to the width of the largest index (vertexCount - 1).
 std::string weightGridName(std::size_t vertex, std::size_t vertexCount);

@@ -84,8 +84,9 @@ void setGridChecksum(openvdb::MaskGrid& grid);
 void checkGridChecksum(const std::string& path, const openvdb::MaskGrid& grid);
 
 // Writes bytes after the last grid (the table section, runtime/harmonic_bake_file_vdb.h); may
-// throw, which writeBakeFile lets through (nothing is left behind).
-using BakeTrailerWriter = std::function<void(std::ostream&)>;
+// throw, which writeBakeFile lets through (nothing is left behind). `written` is the path of the
+// file being written, flushed up to the stream's position (a trailer may read the grids back).
+using BakeTrailerWriter = std::function<void(std::ostream& os, const std::string& written)>;
 
 // Writes the grids and the metadata to `path` atomically (temporary file + rename), then
 // `trailer` (if given) after the last grid; the metadata gets cagebake.table when
@@ -118,6 +119,21 @@ struct BakeFileIndex {
   std::vector<BakeGridEntry> grids;  // in file order
   std::uint64_t fileBytes = 0;
 };
+// One grid of another bake file, copied byte for byte: `bytes` holds that file's bytes
+// [entry.descriptorOffset, entry.endOffset) (its descriptor and its grid), `source` names it.
+struct CopiedGrid {
+  const char* bytes = nullptr;
+  BakeGridEntry entry;
+  std::string source;
+};
+// writeBakeFile for grids given as their stored bytes (merge, docs/farm.md): the same file
+// writeBakeFile writes for the decoded grids, in `grids` order (the grid bytes hold no file
+// offset; only the descriptors' offsets move). The caller has checked the bytes. Throws
+// Error(CannotCreate, path, ...) when it cannot be written, Error(DataError, source) when a
+// grid's stored offsets disagree with its entry; nothing is left behind.
+void writeBakeFileCopyingGrids(const std::string& path, const BakeMetadata& meta, const std::vector<CopiedGrid>& grids,
+                               const BakeTrailerWriter& trailer = {});
+
 // readBakeMetadata plus the grid table it checks on the way (one pass over the header, no grid
 // read). Throws what readBakeMetadata throws, and Error(DataError) for a file without grid
 // offsets (cagebake always writes them).

@@ -6,8 +6,11 @@
 #include <openvdb/openvdb.h>
 
 #include <iosfwd>
+#include <memory>
+#include <string>
 #include <vector>
 
+#include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
 
 namespace cagebake {
@@ -23,5 +26,41 @@ openvdb::FloatGrid::ConstPtr bakeSignedDistanceGrid(const HarmonicBakeFile& bake
 // meta.tableVersion is kBakeTableVersion. Throws Error(Internal) when a grid is missing,
 // std::bad_alloc.
 void writeBakeTable(std::ostream& os, const BakeMetadata& meta, const openvdb::GridPtrVec& grids);
+
+// --- Partial bakes' part tables (docs/farm.md "Part table") ---
+
+namespace detail {
+struct PartTableView;
+}
+
+// A partial bake's trailer (grids/bake_file_vdb.h BakeTrailerWriter): the active values of its
+// weight grids `grids` (its range's w.<i>, any order; cage.sdf is skipped) as the table build
+// takes them, and a CRC-32 of the bytes of every grid of `written` (the part's file so far,
+// read back). Throws Error(Internal) when a grid of the range is missing, what
+// readBakeFileIndex throws for `written`, std::bad_alloc.
+void writeBakePartTable(std::ostream& os, const std::string& written, const BakeMetadata& meta,
+                        const openvdb::GridPtrVec& grids);
+
+// A partial bake (metadata.partTableVersion > 0) mapped whole, its part table checked: footer,
+// sizes against the file, its grid table and its range, every MiB's CRC-32 (in parallel), leaf
+// blocks inside the layout. Throws Error(DataError, path, ...) for a missing, truncated or
+// damaged part table, Error(NoInput, path) when it cannot be read.
+class BakePartTable {
+ public:
+  BakePartTable(const std::string& path, const BakeFileIndex& index);
+  // The file's bytes (valid while this object lives).
+  const char* bytes() const;
+  // Whether index.grids[entry]'s bytes [descriptorOffset, endOffset) have the CRC-32 recorded
+  // when the part was written (false: a damaged file).
+  bool gridIntact(std::size_t entry) const;
+  std::shared_ptr<const detail::PartTableView> view;
+  const BakeFileIndex* index = nullptr;
+};
+
+// The whole bake's table section from its parts' tables and cage.sdf: byte for byte what
+// writeBakeTable writes for the parts' grids together. `parts` cover every cage vertex of
+// `meta` once, in vertex order. Throws Error(Internal) when they do not, std::bad_alloc.
+void writeBakeTableFromParts(std::ostream& os, const BakeMetadata& meta, const std::vector<const BakePartTable*>& parts,
+                             const openvdb::FloatGrid& sdf);
 
 }  // namespace cagebake
