@@ -96,7 +96,7 @@ int runBake(const BakeOptions& o) {
   solver["seconds"] = {{"voxelize", bake.stats.secondsVoxelize}, {"system", bake.stats.secondsSystem},
                        {"buffers", bake.stats.secondsBuffers}, {"solve", bake.stats.secondsSolve},       {"band", bake.stats.secondsBand}, {"refine", bake.stats.secondsRefine},
                        {"grids", result.secondsGrids},
-                       {"sdf", result.secondsSdf},               {"write", result.secondsWrite}};
+                       {"sdf", result.secondsSdf},               {"write", result.secondsWrite}, {"table", result.secondsTrailer}};
   for (const auto& [phase, seconds] : baked.phaseSeconds) solver["seconds"][phase] = seconds;
   const BakeMetadata& meta = result.metadata;
 

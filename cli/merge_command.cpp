@@ -21,7 +21,10 @@ int runMerge(const MergeOptions& o) {
   for (const std::string& w : r.warnings) warn(o.common, o.parts.front(), w);
   say(o.common, "merged " + std::to_string(o.parts.size()) + " parts (" + std::to_string(r.cageVertices) +
                     " cage vertices) in " + std::to_string(clock.seconds()) + " s -> " + o.output);
+  nlohmann::json phases = nlohmann::json::object();
+  for (const auto& ph : r.phases) phases[ph.name] = {{"wall", ph.wall}, {"cpu", ph.cpu}};
   printJson(o.common, {{"command", "merge"},
+                       {"phases", phases},
                        {"parts", o.parts},
                        {"output", o.output},
                        {"cage_vertices", r.cageVertices},

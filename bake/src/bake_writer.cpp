@@ -188,11 +188,19 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
   t0 = std::chrono::steady_clock::now();
   if (options.writeTable && !options.partial) {  // a part's table would be partial: the merge writes it
     meta.tableVersion = kBakeTableVersion;
-    writeBakeFile(output, meta, grids, [&](std::ostream& os, const std::string&) { writeBakeTable(os, meta, grids); });
+    writeBakeFile(output, meta, grids, [&](std::ostream& os, const std::string&) {
+      const auto tt = std::chrono::steady_clock::now();
+      writeBakeTable(os, meta, grids);
+      result.secondsTrailer = secondsSince(tt);
+    });
   } else if (options.writeTable) {  // a part: its table slice, so that merge copies its grids (docs/farm.md)
     meta.partTableVersion = kBakePartTableVersion;
     writeBakeFile(output, meta, grids,
-                  [&](std::ostream& os, const std::string& written) { writeBakePartTable(os, written, meta, grids); });
+                  [&](std::ostream& os, const std::string& written) {
+      const auto tt = std::chrono::steady_clock::now();
+      writeBakePartTable(os, written, meta, grids);
+      result.secondsTrailer = secondsSince(tt);
+    });
   } else {
     writeBakeFile(output, meta, grids);
   }

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstring>
 #include <map>
 
@@ -26,6 +27,23 @@ namespace {
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+// Wall and process-CPU time since the last mark (all threads: CPU is what a loaded machine
+// cannot inflate much).
+class PhaseClock {
+ public:
+  void mark(std::vector<MergeResult::Phase>& out, const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    const std::clock_t cpu = std::clock();
+    out.push_back({name, std::chrono::duration<double>(now - wall_).count(), double(cpu - cpu_) / CLOCKS_PER_SEC});
+    wall_ = now;
+    cpu_ = cpu;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point wall_ = std::chrono::steady_clock::now();
+  std::clock_t cpu_ = std::clock();
+};
 
 struct Part {
   std::string path;
@@ -308,6 +326,8 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     throw Error(ExitCode::Usage, output, "a bake is written as OpenVDB: the output must end in .vdb");
   checkOutputWritable(output, paths);
   const auto t0 = std::chrono::steady_clock::now();
+  MergeResult result;
+  PhaseClock clock;
   std::vector<Part> parts;
   for (const std::string& path : paths) parts.push_back(indexPart(path));
   for (std::size_t k = 1; k < parts.size(); ++k) {
@@ -323,14 +343,15 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     p.checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
     std::string().swap(p.index.metadata.partChecks);
   }
+  clock.mark(result.phases, "index");
   // Parts with part tables (every part this build writes) are copied; older parts decoded.
   const bool copy = std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
   if (copy)
     checkPartTables(parts);
   else
     readGrids(parts);
+  clock.mark(result.phases, "check");
 
-  MergeResult result;
   result.cageVertices = int(V);
   const Cage cage = makeCage(TriangleMesh{first.cageVertices, first.cageTriangles}, parts.front().path);
   HarmonicBake bake;
@@ -341,6 +362,7 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   }
   foldChecks(parts, cage, first.layout, bake);
   result.secondsRead = secondsSince(t0);
+  clock.mark(result.phases, "fold");
 
   // The whole bake's accuracy check (bake_writer.cpp), on the folded figures.
   const double unityAllowed = first.tolerance, linearAllowed = 10.0 * first.tolerance;
@@ -377,8 +399,11 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     std::vector<const BakePartTable*> tables;
     for (const Part& p : parts) tables.push_back(p.table.get());
     writeBakeFileCopyingGrids(output, meta, copiedGrids(parts), [&](std::ostream& os, const std::string&) {
+      clock.mark(result.phases, "grids");
       writeBakeTableFromParts(os, meta, tables, *parts.front().sdf);
+      clock.mark(result.phases, "table");
     });
+    clock.mark(result.phases, "seal");
   } else {
     openvdb::GridPtrVec grids;
     grids.reserve(std::size_t(V) + 1);

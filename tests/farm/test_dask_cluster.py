@@ -7,7 +7,9 @@ started and stopped by this test.
      code of run_nightly.py on one machine;
   3. a worker killed by its pid during a part: the part is retried on the other worker and the
      result is still cmp-identical;
-  4. no process and no temporary file is left behind.
+  4. a worker killed by its pid during a nightly entry's cagebake step: that cagebake dies with
+     it (no orphan), the entry is retried on a new worker, the results are still step 2's;
+  5. no process and no temporary file is left behind.
 Exit 77 (skipped) with a message when Dask (python3-distributed) is missing.
 Env: CAGEBAKE_BIN, CAGEBAKE_DATA, PYTHONPATH with python/ (for cagebake.farm).
 """
@@ -62,11 +64,34 @@ def children(pid):
     return out
 
 
+def descendants(pid):
+    out, todo = [], [pid]
+    while todo:
+        kids = children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
 def comm(pid):
     try:
         return open("/proc/%d/comm" % pid).read().strip()
     except OSError:
         return ""
+
+
+def start_worker(tmp, addr, k, log):
+    w = subprocess.Popen(["/usr/bin/dask-worker", addr, "--nthreads", "1", "--no-nanny", "--name", "w%d" % k,
+                          "--dashboard-address", ":0", "--local-directory", os.path.join(tmp, "w%d" % k)],
+                         stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
+    procs.append(w)
+    return w
+
+
+def wait_for_workers(addr, n):
+    from distributed import Client
+    with Client(addr, timeout="60s") as c:
+        c.wait_for_workers(n, timeout=90)
 
 
 def start_cluster(tmp):
@@ -75,17 +100,9 @@ def start_cluster(tmp):
     log = open(os.path.join(tmp, "cluster.log"), "w")
     procs.append(subprocess.Popen(["/usr/bin/dask-scheduler", "--host", "127.0.0.1", "--port", str(port),
                                    "--dashboard-address", ":0"], stdout=log, stderr=subprocess.STDOUT))
-    workers = []
-    for k in range(2):
-        w = subprocess.Popen(["/usr/bin/dask-worker", addr, "--nthreads", "1", "--no-nanny", "--name", "w%d" % k,
-                              "--dashboard-address", ":0", "--local-directory", os.path.join(tmp, "w%d" % k)],
-                             stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
-        procs.append(w)
-        workers.append(w)
-    from distributed import Client
-    with Client(addr, timeout="60s") as c:
-        c.wait_for_workers(2, timeout=90)
-    return addr, workers
+    workers = [start_worker(tmp, addr, k, log) for k in range(2)]
+    wait_for_workers(addr, 2)
+    return addr, workers, log
 
 
 def farm(*args, **kw):
@@ -109,7 +126,7 @@ def main():
         return 77
     tmp = tempfile.mkdtemp(prefix="cagebake-dask-")
     try:
-        addr, workers = start_cluster(tmp)
+        addr, workers, log = start_cluster(tmp)
         print("cluster of 2 workers up at %s  [%.1f s]" % (addr, time.time() - T0), flush=True)
         opts = ["--resolution", "24"]
         whole = os.path.join(tmp, "whole.vdb")
@@ -177,6 +194,37 @@ def main():
         alive = [c for c in (orphans if victim else []) if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]
         check(not alive, "the killed worker's cagebake did not outlive it")
         check(not os.path.exists(work2) and not leftovers(tmp), "no partial or temporary file is left")
+
+        # 4. kill a worker by its pid while it runs a nightly entry: the entry's cagebake (a
+        # grandchild, under run_nightly.py) dies with it, the entry is retried on the other
+        # worker, and the results are still one machine's (step 2).
+        workers = survivor + [start_worker(tmp, addr, 2, log)]
+        wait_for_workers(addr, 2)
+        dist3 = os.path.join(tmp, "n3")
+        p = farm("nightly", manifest, "--out", dist3, "--resolution", "24", "--scheduler", addr)
+        victim, stepped = None, []
+        deadline = time.time() + 120
+        while victim is None and time.time() < deadline and p.poll() is None:
+            for w in workers:
+                stepped = [c for c in descendants(w.pid) if comm(c) == "cagebake"]
+                if stepped:
+                    victim = w
+                    break
+            time.sleep(0.02)
+        if victim is not None:
+            os.kill(victim.pid, signal.SIGKILL)
+            victim.wait()
+        so, se = p.communicate(timeout=300)
+        check(victim is not None, "a worker was killed by its pid during a nightly entry's cagebake step")
+        time.sleep(1.0)
+        alive = [c for c in stepped if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]
+        check(not alive, "the killed worker's nightly cagebake step did not outlive it (no orphan)")
+        j3 = json.load(open(os.path.join(dist3, "nightly.json"))) if os.path.exists(os.path.join(dist3, "nightly.json")) else {}
+        check(p.returncode == r1.returncode and strip(j3.get("entries", {})) == strip(j1["entries"])
+              and j3.get("checks") == j1["checks"],
+              "after the kill the farm nightly still has run_nightly.py's figures, checks and exit code (exit %d: %s)"
+              % (p.returncode, se.strip()[-300:]))
+        check(not leftovers(dist3) and not leftovers(tmp), "no attempt directory or temporary left by the nightly")
     finally:
         for pr in reversed(procs):
             if pr.poll() is None:

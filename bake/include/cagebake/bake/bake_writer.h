@@ -34,6 +34,7 @@ struct BakeWriteResult {
   SignFixes signFixes;
   double secondsGrids = 0.0;  // building the weight grids from the solved values
   double secondsSdf = 0.0, secondsWrite = 0.0;
+  double secondsTrailer = 0.0;  // of secondsWrite: the table section, or a part's part table
   std::string inexactMessage;  // set when a vertex missed its target and allowInexact wrote anyway
 };
 

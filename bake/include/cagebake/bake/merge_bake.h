@@ -16,6 +16,13 @@ struct MergeResult {
   std::vector<std::string> warnings;  // the accuracy check failed, written because of --allow-inexact
   int cageVertices = 0;
   double secondsRead = 0.0, secondsWrite = 0.0;
+  // Wall and process-CPU seconds of each phase, in order (index, check, fold, grids, table, seal;
+  // docs/farm.md "Where a farm bake's time goes").
+  struct Phase {
+    std::string name;
+    double wall = 0.0, cpu = 0.0;
+  };
+  std::vector<Phase> phases;
 };
 
 // Checks, in this order, then writes `output` atomically:
