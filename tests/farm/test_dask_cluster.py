@@ -216,7 +216,8 @@ def main():
             victim.wait()
         so, se = p.communicate(timeout=300)
         check(victim is not None, "a worker was killed by its pid during a nightly entry's cagebake step")
-        time.sleep(1.0)
+        # 0.3 s: the group's SIGTERM ends it at once; an orphan would run on for its step's seconds.
+        time.sleep(0.3)
         alive = [c for c in stepped if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]
         check(not alive, "the killed worker's nightly cagebake step did not outlive it (no orphan)")
         j3 = json.load(open(os.path.join(dist3, "nightly.json"))) if os.path.exists(os.path.join(dist3, "nightly.json")) else {}
