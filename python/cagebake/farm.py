@@ -38,7 +38,7 @@ def default_cagebake():
 
 
 def client_for(args):
-    """(client, cluster) for --scheduler, or a local cluster of --workers processes."""
+    """(client, cluster) for --scheduler, or a local cluster of --workers workers."""
     try:
         import distributed
         import cloudpickle
@@ -49,8 +49,12 @@ def client_for(args):
     cloudpickle.register_pickle_by_value(farm_tasks)  # workers need only the CLI
     if args.scheduler:
         return distributed.Client(args.scheduler, timeout=args.connect_timeout), None
+    # Threads of this process by default: a task only waits for its cagebake subprocess (no GIL
+    # contention), and no worker process has to start and import distributed (seconds of CPU
+    # each, paid before the first part; docs/farm.md).
+    where = {"host": "127.0.0.1"} if args.worker_processes else {}  # threads talk in-process (inproc://)
     cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=args.threads_per_worker,
-                                       processes=True, dashboard_address=None, host="127.0.0.1")
+                                       processes=args.worker_processes, dashboard_address=None, **where)
     return distributed.Client(cluster), cluster
 
 
@@ -58,6 +62,8 @@ def add_cluster_options(ap):
     ap.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: a local cluster)")
     ap.add_argument("--workers", type=int, default=2, help="local cluster: worker processes (default 2)")
     ap.add_argument("--threads-per-worker", type=int, default=1, help="local cluster: threads per worker (default 1)")
+    ap.add_argument("--worker-processes", action="store_true",
+                    help="local cluster: each worker in a process of its own (default: threads of the driver)")
     ap.add_argument("--connect-timeout", default="30s", help="waiting for the scheduler (default 30s)")
     ap.add_argument("--cagebake", default=None, help="the cagebake executable, the same path on every worker")
     ap.add_argument("--quiet", action="store_true")
