@@ -38,7 +38,7 @@ def default_cagebake():
 
 
 def client_for(args):
-    """(client, cluster) for --scheduler, or a local cluster of --workers processes."""
+    """(client, cluster) for --scheduler, or a local cluster of --workers workers."""
     try:
         import distributed
         import cloudpickle
@@ -49,8 +49,12 @@ def client_for(args):
     cloudpickle.register_pickle_by_value(farm_tasks)  # workers need only the CLI
     if args.scheduler:
         return distributed.Client(args.scheduler, timeout=args.connect_timeout), None
+    # Threads of this process by default: a task only waits for its cagebake subprocess (no GIL
+    # contention), and no worker process has to start and import distributed (seconds of CPU
+    # each, paid before the first part; docs/farm.md).
+    where = {"host": "127.0.0.1"} if args.worker_processes else {}  # threads talk in-process (inproc://)
     cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=args.threads_per_worker,
-                                       processes=True, dashboard_address=None, host="127.0.0.1")
+                                       processes=args.worker_processes, dashboard_address=None, **where)
     return distributed.Client(cluster), cluster
 
 
@@ -58,6 +62,8 @@ def add_cluster_options(ap):
     ap.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: a local cluster)")
     ap.add_argument("--workers", type=int, default=2, help="local cluster: worker processes (default 2)")
     ap.add_argument("--threads-per-worker", type=int, default=1, help="local cluster: threads per worker (default 1)")
+    ap.add_argument("--worker-processes", action="store_true",
+                    help="local cluster: each worker in a process of its own (default: threads of the driver)")
     ap.add_argument("--connect-timeout", default="30s", help="waiting for the scheduler (default 30s)")
     ap.add_argument("--cagebake", default=None, help="the cagebake executable, the same path on every worker")
     ap.add_argument("--quiet", action="store_true")
@@ -185,7 +191,13 @@ def nightly(args):
                                  retries=args.retries): e[0] for e in entries}
         for f in as_completed(list(futures)):
             name = futures[f]
-            results[name] = r = f.result()
+            try:
+                r = f.result()
+            except Exception as e:  # its retries spent (workers lost each time), a lost scheduler
+                r = {"returncode": 2, "stderr": "task failed: %s: %s" % (type(e).__name__, e), "log": ""}
+                # Whatever an earlier run left under this entry's name is not this run's result.
+                shutil.rmtree(os.path.join(args.out, name), ignore_errors=True)
+            results[name] = r
             ok = r["returncode"] in (0, 1) and all(c["pass"] for c in r.get("checks", []) if c["entry"] == name)
             print("nightly: %-16s %s [%d/%d entries done]" % (name, "ok" if ok else "FAILED", len(results), len(entries)),
                   flush=True)
@@ -193,11 +205,12 @@ def nightly(args):
         client.close()
         if cluster is not None:
             cluster.close()
-    # What attempts on a lost worker left (their private directories, staged outputs).
-    for d in {work, os.path.abspath(args.out)}:
-        for name in os.listdir(d):
-            if ".attempt-" in name and name.startswith("."):
-                shutil.rmtree(os.path.join(d, name), ignore_errors=True)
+        # What attempts on a lost worker left (their private directories, staged outputs), also
+        # when the driver itself is stopped.
+        for d in {work, os.path.abspath(args.out)}:
+            for name in os.listdir(d):
+                if ".attempt-" in name and name.startswith("."):
+                    shutil.rmtree(os.path.join(d, name), ignore_errors=True)
     figures, checks, log = {}, [], []
     for name, *_ in entries:  # manifest order, as run_nightly.py
         r = results[name]
@@ -205,10 +218,14 @@ def nightly(args):
         checks += r.get("checks", [{"entry": name, "check": "run_nightly exit %d" % r["returncode"], "pass": False,
                                     "value": r["stderr"][-400:]}])
         log.append(r.get("log", ""))
-    open(os.path.join(args.out, "nightly.log"), "w").write("".join(log))
     summary = {"entries": figures, "checks": checks, "seconds": time.time() - t_start,
                "passed": all(c["pass"] for c in checks), "resolution": args.resolution}
-    json.dump(summary, open(os.path.join(args.out, "nightly.json"), "w"), indent=2)
+    # Complete or absent: written beside, then renamed.
+    for name, text in (("nightly.log", "".join(log)), ("nightly.json", json.dumps(summary, indent=2))):
+        staged = os.path.join(args.out, ".%s.attempt-%s" % (name, os.urandom(6).hex()))
+        with open(staged, "w") as f:
+            f.write(text)
+        os.replace(staged, os.path.join(args.out, name))
     for c in checks:
         if not c["pass"]:
             print("nightly: check failed: %s: %s (value %s%s)" % (c["entry"], c["check"], c.get("value"),
