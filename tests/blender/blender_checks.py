@@ -22,6 +22,9 @@ import time
 import bpy
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+import cli_harness  # noqa: E402
+
 
 def args():
     argv = sys.argv
@@ -29,16 +32,8 @@ def args():
 
 
 def read_obj(path):
-    verts, faces = [], []
-    with open(path) as f:
-        for line in f:
-            t = line.split()
-            if not t:
-                continue
-            if t[0] == "v":
-                verts.append([float(x) for x in t[1:4]])
-            elif t[0] == "f":
-                faces.append([int(x.split("/")[0]) - 1 for x in t[1:]])
+    """Vertices as an (N, 3) float64 array and 0-based faces (cli_harness.read_obj)."""
+    verts, faces = cli_harness.read_obj(path)
     return np.array(verts, dtype=np.float64), faces
 
 

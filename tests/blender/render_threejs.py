@@ -72,7 +72,7 @@ def main():
     three = os.path.join(os.environ.get("CAGEBAKE_NODE_DIR", os.path.join(HERE, "..", "..", "tools", "node")), "node_modules", "three")
     if not os.path.isfile(os.path.join(three, "build", "three.module.js")):
         tb.skip(f"three.js is not installed in {three} (run scripts/setup.sh; needs npm)")
-    qmvc = os.path.join(os.environ.get("CAGEBAKE_SHARED_DATA", os.path.join(HERE, "..", "..", "..", "shared", "data")), "qmvc")
+    qmvc = tb.shared_data("qmvc")
     if not os.path.isfile(os.path.join(qmvc, "Ogre.obj")):
         tb.skip(f"shared test data not found: {qmvc}")
     if not os.path.isfile(os.path.join(work, "ogre.cbw")):

@@ -30,21 +30,12 @@ import tempfile
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SKIP = 77
+sys.path.insert(0, os.path.join(HERE, "..", "support"))
+from cli_harness import cli, compare, diagonal, shared_data, skip, write_obj  # noqa: E402
+import cli_harness  # noqa: E402
+
 TOLERANCE = 1e-5  # x the rest cage's diagonal (issue 16's bar)
 BAKE = "ogre64.vdb"  # the fixture's bake of the Ogre's cage
-
-
-def skip(why):
-    print(f"SKIPPED: {why}")
-    sys.exit(SKIP)
-
-
-def cli(*args):
-    r = subprocess.run([os.environ["CAGEBAKE_BIN"], *args], capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"cagebake {' '.join(args)} failed ({r.returncode}): {r.stderr}")
-    return r.stdout
 
 
 def blender(*args, env=None):
@@ -57,27 +48,9 @@ def blender(*args, env=None):
 
 
 def read_obj(path):
-    verts, faces = [], []
-    with open(path) as f:
-        for line in f:
-            t = line.split()
-            if t and t[0] == "v":
-                verts.append([float(x) for x in t[1:4]])
-            elif t and t[0] == "f":
-                faces.append([int(x.split("/")[0]) for x in t[1:]])
+    """Vertices as an (N, 3) array and 0-based faces (cli_harness.read_obj)."""
+    verts, faces = cli_harness.read_obj(path)
     return np.array(verts), faces
-
-
-def write_obj(path, verts, faces):
-    with open(path, "w") as f:
-        for v in verts:
-            f.write("v %.17g %.17g %.17g\n" % tuple(v))
-        for face in faces:
-            f.write("f " + " ".join(map(str, face)) + "\n")
-
-
-def diagonal(verts):
-    return float(np.linalg.norm(verts.max(axis=0) - verts.min(axis=0)))
 
 
 def deformed(weights, pose, tmp, name):
@@ -96,13 +69,6 @@ def ogre_poses(qmvc, tmp):
     turned = os.path.join(tmp, "Ogre_Cage_Turned.obj")
     write_obj(turned, (rest - c) @ r.T + c, faces)
     return [os.path.join(qmvc, "Ogre_Cage.obj"), os.path.join(qmvc, "Ogre_Cage_Deformed.obj"), turned], diagonal(rest)
-
-
-def compare(label, got, ref, diag, tolerance):
-    assert got.shape == ref.shape, (label, got.shape, ref.shape)
-    err = float(np.linalg.norm(got - ref, axis=1).max()) / diag
-    print(f"{label}: max distance {err:.3g} x diagonal (bar {tolerance:g})")
-    return err <= tolerance
 
 
 def case_gltf(k, work, qmvc, tmp):
@@ -196,7 +162,7 @@ def main():
     exe = os.environ.get("BLENDER") or shutil.which("blender")
     if not exe:
         skip("blender is not installed (Debian package blender; scripts/setup.sh installs it)")
-    qmvc = os.path.join(os.environ.get("CAGEBAKE_SHARED_DATA", os.path.join(HERE, "..", "..", "..", "shared", "data")), "qmvc")
+    qmvc = shared_data("qmvc")
     if case != "zip" and not os.path.isfile(os.path.join(qmvc, "Ogre.obj")):
         skip(f"shared test data not found: {qmvc}")
     module_dir = os.environ.get("CAGEBAKE_PYTHON_MODULE_DIR", "")

@@ -21,40 +21,14 @@ import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SKIP = 77
-
-
-def skip(why):
-    print(f"SKIPPED: {why}")
-    sys.exit(SKIP)
-
-
-def run(*args):
-    r = subprocess.run([os.environ["CAGEBAKE_BIN"], *args], capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"cagebake {' '.join(args)} failed ({r.returncode}): {r.stderr}")
-    return r.stdout
-
-
-def read_obj(path):
-    """Vertices and polygon faces (0-based) of an OBJ file."""
-    verts, faces = [], []
-    with open(path) as f:
-        for line in f:
-            t = line.split()
-            if not t:
-                continue
-            if t[0] == "v":
-                verts.append(tuple(float(x) for x in t[1:4]))
-            elif t[0] == "f":
-                faces.append([int(x.split("/")[0]) - 1 for x in t[1:]])
-    return verts, faces
+sys.path.insert(0, os.path.join(HERE, "..", "support"))
+from cli_harness import cli as run, fan_triangles, read_obj, shared_data, skip, write_obj  # noqa: E402
 
 
 def split_triangles(verts, faces):
     """Fan-triangulates, then splits every triangle into 4 at its edge midpoints (the surface is
     unchanged). Deterministic: midpoints numbered in the order their edges are met."""
-    tris = [(f[0], f[i], f[i + 1]) for f in faces for i in range(1, len(f) - 1)]
+    tris = fan_triangles(faces)
     verts = list(verts)
     mid = {}
 
@@ -70,14 +44,6 @@ def split_triangles(verts, faces):
         ab, bc, ca = m(a, b), m(b, c), m(c, a)
         out += [(a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca)]
     return verts, out
-
-
-def write_obj(path, verts, tris):
-    with open(path, "w") as f:
-        for v in verts:
-            f.write("v %.17g %.17g %.17g\n" % v)
-        for t in tris:
-            f.write("f %d %d %d\n" % (t[0] + 1, t[1] + 1, t[2] + 1))
 
 
 def sphere_model(path, centre, radius, rings=40, segments=50):
@@ -99,11 +65,7 @@ def sphere_model(path, centre, radius, rings=40, segments=50):
     for i in range(1, rings):
         for j in range(segments):
             faces.append((ring(i, j), ring(i + 1, j), ring(i + 1, j + 1), ring(i, j + 1)))
-    with open(path, "w") as f:
-        for v in verts:
-            f.write("v %.17g %.17g %.17g\n" % v)
-        for face in faces:
-            f.write("f " + " ".join(str(v + 1) for v in face) + "\n")
+    write_obj(path, verts, faces)
 
 
 def big_cage(qmvc, work):
@@ -143,7 +105,7 @@ def prepare_ogre(qmvc, work):
 
 def main():
     case = sys.argv[1]
-    qmvc = os.path.join(os.environ.get("CAGEBAKE_SHARED_DATA", os.path.join(HERE, "..", "..", "..", "shared", "data")), "qmvc")
+    qmvc = shared_data("qmvc")
     if not os.path.isfile(os.path.join(qmvc, "Ogre_Cage.obj")):
         skip(f"shared test data not found: {qmvc}")
     if case == "prepare-ogre":

@@ -18,7 +18,6 @@ Registered in CTest as python_pmvc (label python).
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import unittest
@@ -27,27 +26,19 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "python"))
+sys.path.insert(0, os.path.join(HERE, "..", "support"))
 import cagebake  # noqa: E402
 import cagebake_weights  # noqa: E402
+import cli_harness as h  # noqa: E402
 
-CAGEBAKE = os.environ.get("CAGEBAKE_BIN", "")
+CAGEBAKE = h.cagebake_bin()
 CAGES = os.path.join(HERE, "..", "bench", "surface_cages")
 
 
 def read_obj(path):
-    v, f = [], []
-    with open(path) as fh:
-        for line in fh:
-            p = line.split()
-            if not p:
-                continue
-            if p[0] == "v":
-                v.append([float(x) for x in p[1:4]])
-            elif p[0] == "f":
-                idx = [int(x.split("/")[0]) - 1 for x in p[1:]]
-                for k in range(1, len(idx) - 1):
-                    f.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(v), np.array(f, dtype=np.int64)
+    """Vertices (N, 3) and fan triangles (M, 3, 0-based) of an OBJ file (cli_harness.read_obj)."""
+    v, f = h.read_obj(path)
+    return np.array(v), np.array(h.fan_triangles(f), dtype=np.int64)
 
 
 def winding(v, f, x):
@@ -158,7 +149,7 @@ class Cli(unittest.TestCase):
         shutil.rmtree(cls.dir)
 
     def cli(self, *args):
-        return subprocess.run([CAGEBAKE] + [str(a) for a in args], capture_output=True, text=True)
+        return h.run_cli(*args)
 
     def test_bind_writes_pmvc_weights_every_reader_takes(self):
         out = os.path.join(self.dir, "w.cbw")
@@ -177,11 +168,7 @@ class Cli(unittest.TestCase):
         self.assertEqual(info.returncode, 0, info.stderr)
         self.assertIn('"pmvc"', info.stdout)
         posed = os.path.join(self.dir, "posed.obj")
-        with open(posed, "w") as fh:
-            for p in self.v:
-                fh.write("v %.17g %.17g %.17g\n" % (p[0] * 1.5, p[1], p[2]))
-            for t in self.f:
-                fh.write("f %d %d %d\n" % tuple(t + 1))
+        h.write_obj(posed, self.v * [1.5, 1, 1], self.f)
         deformed = os.path.join(self.dir, "deformed.xyz")
         d = self.cli("deform", out, posed, "-o", deformed)
         self.assertEqual(d.returncode, 0, d.stderr)
