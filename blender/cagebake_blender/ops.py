@@ -42,6 +42,27 @@ def _settings(context):
     return context.scene.cagebake
 
 
+# What the cagebake module raises for bad input, missing files and memory (docs/python.md).
+_FAILURES = (ImportError, ValueError, OSError, MemoryError)
+
+
+def _refuse(op, why):
+    """Reports why as the operator's ERROR and cancels it."""
+    op.report({"ERROR"}, why)
+    return {"CANCELLED"}
+
+
+def _run(op, work):
+    """The operators' common end: work() does the job and returns the INFO line; a cagebake
+    failure is reported as the operator's ERROR and cancels it."""
+    try:
+        message = work()
+    except _FAILURES as e:
+        return _refuse(op, str(e))
+    op.report({"INFO"}, message)
+    return {"FINISHED"}
+
+
 def bind_weights(cb, cage, model, method, bake_path="", max_influences=0):
     """cagebake.Weights of `model`'s world vertices for `cage` (world space)."""
     points = rig.world_vertices(model)
@@ -69,18 +90,15 @@ class CAGEBAKE_OT_bake_cage(bpy.types.Operator):
         s = _settings(context)
         cage = s.cage or context.active_object
         if cage is None or cage.type != "MESH":
-            self.report({"ERROR"}, "choose a cage mesh object")
-            return {"CANCELLED"}
-        try:
+            return _refuse(self, "choose a cage mesh object")
+
+        def bake():
             cb = load_cagebake()
             path = bpy.path.abspath(s.bake_path)
             t = time.perf_counter()
             cb.bake(rig.world_vertices(cage), rig.triangles(cage), path, resolution=s.resolution)
-        except (ImportError, ValueError, OSError, MemoryError) as e:
-            self.report({"ERROR"}, str(e))
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"baked {cage.name} at {s.resolution} in {time.perf_counter() - t:.1f} s -> {path}")
-        return {"FINISHED"}
+            return f"baked {cage.name} at {s.resolution} in {time.perf_counter() - t:.1f} s -> {path}"
+        return _run(self, bake)
 
 
 class CAGEBAKE_OT_bind(bpy.types.Operator):
@@ -93,24 +111,20 @@ class CAGEBAKE_OT_bind(bpy.types.Operator):
         s = _settings(context)
         model, cage = context.active_object, s.cage
         if model is None or model.type != "MESH" or cage is None or model == cage:
-            self.report({"ERROR"}, "make the model the active object and choose a different cage object")
-            return {"CANCELLED"}
+            return _refuse(self, "make the model the active object and choose a different cage object")
         if context.mode != "OBJECT":
-            self.report({"ERROR"}, "bind in Object Mode (the rig's bones are made in the armature's Edit Mode)")
-            return {"CANCELLED"}
-        try:
+            return _refuse(self, "bind in Object Mode (the rig's bones are made in the armature's Edit Mode)")
+
+        def bind_and_rig():
             t = time.perf_counter()
             weights = bind_weights(load_cagebake(), cage, model, s.method, s.bake_path, s.max_influences)
             bind_seconds = time.perf_counter() - t
             if s.weights_path:
                 weights.save(bpy.path.abspath(s.weights_path))
             _, rig_seconds = rig.build_rig(cage, model, weights)
-        except (ImportError, ValueError, OSError, MemoryError) as e:
-            self.report({"ERROR"}, str(e))
-            return {"CANCELLED"}
-        rig.register_handlers()
-        self.report({"INFO"}, f"bound {len(weights)} vertices in {bind_seconds:.2f} s, rigged in {rig_seconds:.2f} s")
-        return {"FINISHED"}
+            rig.register_handlers()
+            return f"bound {len(weights)} vertices in {bind_seconds:.2f} s, rigged in {rig_seconds:.2f} s"
+        return _run(self, bind_and_rig)
 
 
 class CAGEBAKE_OT_unrig(bpy.types.Operator):
@@ -141,8 +155,7 @@ class CAGEBAKE_OT_import_glb(bpy.types.Operator):
 
     def execute(self, context):
         if not os.path.isfile(self.filepath):
-            self.report({"ERROR"}, f"{self.filepath}: no such file")
-            return {"CANCELLED"}
+            return _refuse(self, f"{self.filepath}: no such file")
         # import_shading='NORMALS' (the importer's default) fails with Debian's numpy 1.24 (np.bool).
         return bpy.ops.import_scene.gltf(filepath=self.filepath, import_shading="SMOOTH")
 
