@@ -8,7 +8,7 @@ add_library(cagebake_verify
 cagebake_public_includes(cagebake_verify ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cagebake_verify
   PUBLIC cagebake_grids
-  PRIVATE cagebake_bake cagebake_bake_file nlohmann_json::nlohmann_json PNG::PNG TBB::tbb)
+  PRIVATE cagebake_bake cagebake_bake_file cagebake_runtime nlohmann_json::nlohmann_json PNG::PNG TBB::tbb)
 
 # Installed as cagebake::verify.
 cagebake_install_library(cagebake_verify verify HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -16,6 +16,7 @@
 #include "cagebake/grids/mesh.h"
 #include "cagebake/grids/number_text.h"
 #include "cagebake/grids/triangle_geometry.h"
+#include "cagebake/runtime/level_corners.h"
 
 namespace cagebake {
 namespace {
@@ -418,56 +419,22 @@ ResidualFigures measureResiduals(const BakeGridTable& t, double maxResidual) {
 
 namespace {
 
-// The runtime rule on one level (runtime/bake_levels.cpp storedCorners): the cell of level-index
-// position u, when every corner with t_c > 0 is stored; raw gets sum t_c w_c / sum t_c.
-template <class RowAt, class RowOf>
-bool levelCell(const double u[3], const std::array<std::int32_t, 3>& dims, const RowAt& rowAt, const RowOf& rowOf,
-               std::size_t V, std::vector<double>& raw) {
-  std::int32_t base[3];
-  double f[3];
-  for (int a = 0; a < 3; ++a) {
-    if (!(u[a] > -1.0 && u[a] < double(dims[std::size_t(a)]))) return false;
-    const double b = std::floor(u[a]);
-    base[a] = std::int32_t(b);
-    f[a] = u[a] - b;
-  }
-  std::int64_t rows[8];
-  double ts[8], present = 0.0;
-  int n = 0;
-  for (int c = 0; c < 8; ++c) {
-    const double t = ((c & 1) ? f[0] : 1.0 - f[0]) * ((c & 2) ? f[1] : 1.0 - f[1]) * ((c & 4) ? f[2] : 1.0 - f[2]);
-    if (!(t > 0.0)) continue;
-    const std::int64_t row = rowAt(base[0] + (c & 1), base[1] + ((c >> 1) & 1), base[2] + (c >> 2));
-    if (row < 0) return false;
-    rows[n] = row;
-    ts[n++] = t;
-    present += t;
-  }
-  if (n == 0) return false;
-  std::fill(raw.begin(), raw.end(), 0.0);
-  for (int k = 0; k < n; ++k) {
-    const float* w = rowOf(rows[k]);
-    for (std::size_t i = 0; i < V; ++i) raw[i] += ts[k] / present * double(w[i]);
-  }
-  return true;
-}
-
-// Version 2: the finest level whose cell at x has every needed corner (-1: none); raw set.
+// Version 2: the finest level whose cell at x has every needed corner, by the runtime's own
+// lookup (level_corners.h: what bind samples), -1 when none; raw gets sum t_c w_c / sum t_c.
 int adaptiveCell(const BakeGridTable& t, const Vec3& x, std::vector<double>& raw) {
   const BakeGridLayout& L = t.layout();
   const double u[3] = {(x.x - L.origin.x) / L.voxelSize, (x.y - L.origin.y) / L.voxelSize, (x.z - L.origin.z) / L.voxelSize};
+  LevelCorners c;
+  const int picked = levelCorners(u, t, L.dims, t.coarse, c);
+  if (picked < 0) return -1;
+  const BakeLevelTable* coarse = picked > 0 ? &t.coarse[std::size_t(picked - 1)] : nullptr;
   const std::size_t V = t.vertexCount;
-  if (levelCell(u, L.dims, [&t](std::int32_t i, std::int32_t j, std::int32_t k) { return t.rowAt(i, j, k); },
-                [&t](std::int64_t r) { return t.row(r); }, V, raw))
-    return 0;
-  for (const BakeLevelTable& level : t.coarse) {
-    const double scale = std::ldexp(1.0, -level.level);
-    const double uk[3] = {u[0] * scale, u[1] * scale, u[2] * scale};
-    if (levelCell(uk, level.dims, [&level](std::int32_t i, std::int32_t j, std::int32_t k) { return level.rowAt(i, j, k); },
-                  [&level](std::int64_t r) { return level.row(r); }, V, raw))
-      return level.level;
+  std::fill(raw.begin(), raw.end(), 0.0);
+  for (int k = 0; k < c.n; ++k) {
+    const float* w = coarse ? coarse->row(c.rows[k]) : t.row(c.rows[k]);
+    for (std::size_t i = 0; i < V; ++i) raw[i] += c.t[k] * double(w[i]);
   }
-  return -1;
+  return coarse ? coarse->level : 0;
 }
 
 }  // namespace
