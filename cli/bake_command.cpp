@@ -16,15 +16,9 @@
 namespace cagebake::cli {
 namespace {
 
-struct BakeOptions {
+struct BakeOptions : SolveOptions {
   CommonOptions common;
   std::string cage, output, maxMemory;
-  int resolution = 128;
-  double tolerance = 1e-6;
-  int maxIterations = 200;
-  double prune = 1e-9;
-  bool allowInexact = false;
-  bool noEdgeRefinement = false;
   int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
   int band = AdaptiveBakeOptions{}.bandWidth;
   int levelWidth = AdaptiveBakeOptions{}.levelWidth;
@@ -45,13 +39,7 @@ int runBake(const BakeOptions& o) {
   Stopwatch clock;
   // The pipeline is the library's (bake_pipeline.h), as the Python module's cagebake.bake:
   // the same options give the same bytes.
-  HarmonicFileOptions options;
-  options.resolution = o.resolution;
-  options.tolerance = o.tolerance;
-  options.maxIterations = o.maxIterations;
-  options.prune = o.prune;
-  options.allowInexact = o.allowInexact;
-  options.edgeRefinement = !o.noEdgeRefinement;
+  HarmonicFileOptions options = harmonicFileOptionsOf(o);
   options.toolVersion = CAGEBAKE_VERSION;
   checkHarmonicFileOptions(o.output, options);
   AdaptiveBakeOptions adaptive;

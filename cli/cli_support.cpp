@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
 #include "cagebake/grids/number_text.h"
@@ -130,6 +131,17 @@ Progress::Progress(const CommonOptions& options, std::string label, std::size_t 
 Progress::~Progress() {
   stop_ = true;
   if (thread_.joinable()) thread_.join();
+}
+
+HarmonicFileOptions harmonicFileOptionsOf(const SolveOptions& o) {
+  HarmonicFileOptions options;
+  options.resolution = o.resolution;
+  options.tolerance = o.tolerance;
+  options.maxIterations = o.maxIterations;
+  options.prune = o.prune;
+  options.allowInexact = o.allowInexact;
+  options.edgeRefinement = !o.noEdgeRefinement;
+  return options;
 }
 
 }  // namespace cagebake::cli

@@ -20,6 +20,10 @@
 #include "cagebake/grids/mesh.h"
 #include "cagebake/grids/weights.h"
 
+namespace cagebake {
+struct HarmonicFileOptions;  // bake/bake_pipeline.h
+}
+
 namespace cagebake::cli {
 
 // --threads, --quiet, --json: present on every subcommand.
@@ -61,6 +65,19 @@ bool hasExtension(const std::string& path, const std::string& ext);
 using cagebake::defaultMemoryLimit;
 using cagebake::formatBytes;
 using cagebake::parseBytes;
+
+// The solver options `bake` takes and `plan` forwards to every part (docs/cli.md).
+struct SolveOptions {
+  int resolution = 128;
+  double tolerance = 1e-6;
+  int maxIterations = 200;
+  double prune = 1e-9;
+  bool allowInexact = false;
+  bool noEdgeRefinement = false;
+};
+// Those options as the pipeline's (bake_pipeline.h); the rest of HarmonicFileOptions (memory
+// limit, tool version, vertices, callbacks) keeps its default. Throws nothing.
+HarmonicFileOptions harmonicFileOptionsOf(const SolveOptions& o);
 
 // Shows "label: 45% (n/total)" on stderr while alive, only when stderr is a terminal and
 // not --quiet. The worker advances counter(); the display thread polls it.

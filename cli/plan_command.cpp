@@ -10,15 +10,10 @@
 namespace cagebake::cli {
 namespace {
 
-struct PlanOptions {
+struct PlanOptions : SolveOptions {
   CommonOptions common;
   std::string cage, output, work = "parts", cagebake = "cagebake", maxMemory;
   int parts = 2;
-  int resolution = 128;
-  double tolerance = 1e-6;
-  int maxIterations = 200;
-  double prune = 1e-9;
-  bool allowInexact = false, noEdgeRefinement = false;
   std::vector<std::string> given;  // the bake options given, forwarded to every part
 };
 
@@ -38,13 +33,7 @@ std::string shellLine(const std::vector<std::string>& argv) {
 }
 
 int runPlan(const PlanOptions& o) {
-  HarmonicFileOptions options;
-  options.resolution = o.resolution;
-  options.tolerance = o.tolerance;
-  options.maxIterations = o.maxIterations;
-  options.prune = o.prune;
-  options.allowInexact = o.allowInexact;
-  options.edgeRefinement = !o.noEdgeRefinement;
+  HarmonicFileOptions options = harmonicFileOptionsOf(o);
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkHarmonicFileOptions(o.output, options);
   if (o.parts < 1) throw Error(ExitCode::Usage, "--parts", "must be >= 1");
