@@ -15,6 +15,7 @@
 
 #include "adaptive_layout.h"
 #include "band_planner.h"
+#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/cage_sdf.h"
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/harmonic_bake.h"
@@ -156,16 +157,6 @@ int multigridLevels(const BakeDomain& d, int layoutLevels) {
   int m = std::max(layoutLevels, 1);
   while (m < 16 && (extent >> (m - 1)) > 8) ++m;
   return m;
-}
-
-BakeGridLayout gridLayoutOf(const BakeDomain& d) {
-  BakeGridLayout layout;
-  layout.resolution = d.resolution;
-  layout.margin = d.margin;
-  layout.voxelSize = d.voxelSize;
-  layout.origin = d.origin;
-  layout.dims = d.dims;
-  return layout;
 }
 
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,

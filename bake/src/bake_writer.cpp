@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
@@ -134,11 +135,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                 "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
   }
   BakeGridLayout& layout = result.metadata.layout;
-  layout.resolution = domain.resolution;
-  layout.margin = domain.margin;
-  layout.voxelSize = domain.voxelSize;
-  layout.origin = domain.origin;
-  layout.dims = domain.dims;
+  layout = gridLayoutOf(domain);
 
   openvdb::GridPtrVec grids;
   grids.reserve(cage.vertexCount() + 1);
