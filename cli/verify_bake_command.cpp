@@ -166,12 +166,9 @@ void emitVerifyJson(const CommonOptions& common, const VerifyBakeOptions& o, con
 
 // The table section (docs/formats.md "Table section") against the weight grids, bit for bit:
 // bind reads the section, so one that disagrees with the grids (even freshly sealed) fails.
-static BakeCheck tableSectionCheck(const std::string& file) {
-  const HarmonicBakeFile section = HarmonicBakeFile::open(file);
-  HarmonicBakeFile::OpenOptions fromGrids;
-  fromGrids.ignoreTable = true;
-  const HarmonicBakeFile grids = HarmonicBakeFile::open(file, fromGrids);
-  const BakeSamplesDifference d = compareBakeSamples(section.samples(), grids.samples());
+// `grids`: the table the grids give, built from the rows verify decoded (BakeGridTable::gridSamples).
+static BakeCheck tableSectionCheck(const HarmonicBakeFile& section, const BakeSamples& grids) {
+  const BakeSamplesDifference d = compareBakeSamples(section.samples(), grids);
   BakeCheck c;
   c.key = "table_section";
   c.name = "table section";
@@ -203,7 +200,9 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   if (!reportDir.empty()) checkReportDirectory(reportDir);
 
   if (readBakeMetadata(file).partial) return runVerifyPartial(file, common, o);  // docs/farm.md
-  const BakeGridTable table = loadBakeGrids(file);
+  BakeGridLoadOptions loadOptions;
+  loadOptions.gridSamples = true;  // for the table-section check: the weights decoded once
+  const BakeGridTable table = loadBakeGrids(file, loadOptions);
   const Cage cage = cageOfBake(table);
   std::vector<std::size_t> reportVertices;
   if (!reportDir.empty())
@@ -213,15 +212,22 @@ int runVerifyBake(const std::string& file, const CommonOptions& common, const Ve
   const ResidualFigures residuals = measureResiduals(table, th.maxResidual);
   std::vector<BakeCheck> checks = sampleChecks(table, samples, th);
   for (BakeCheck& c : residualChecks(residuals)) checks.push_back(std::move(c));
-  // A bake with a table section: bind reads the section, every check above reads the grids.
-  if (table.metadata.tableVersion > 0) checks.push_back(tableSectionCheck(file));
-
-  // The runtime's view (bind, the adaptive probes): the file opened once.
+  // The runtime's view (bind, the adaptive probes, the table section): the file opened once.
   std::optional<HarmonicBakeFile> runtimeBake;
   const auto opened = [&]() -> const HarmonicBakeFile& {
     if (!runtimeBake) runtimeBake.emplace(HarmonicBakeFile::open(file));
     return *runtimeBake;
   };
+  // A bake with a table section: bind reads the section, every check above reads the grids.
+  if (table.metadata.tableVersion > 0) {
+    if (table.gridSamples) {
+      checks.push_back(tableSectionCheck(opened(), *table.gridSamples));
+    } else {  // version 2 (no section is written for it): the grids' table from the runtime's reader
+      HarmonicBakeFile::OpenOptions fromGrids;
+      fromGrids.ignoreTable = true;
+      checks.push_back(tableSectionCheck(opened(), HarmonicBakeFile::open(file, fromGrids).samples()));
+    }
+  }
   // Version 2: continuity across the level interfaces, stored and as the runtime samples it.
   std::optional<InterfaceFigures> interfaces;
   std::optional<RuntimeProbeFigures> probes;

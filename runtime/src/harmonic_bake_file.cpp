@@ -490,6 +490,50 @@ void buildSamplesFromTable(const std::string& path, const BakeMetadata& meta, co
   finishSamples(t, cut, stats, nullptr);
 }
 
+// BakeSamples from rows already decoded (bakeSamplesOfRows): the steps of buildSamples, with
+// the valued rows sorted into (block, local index) order instead of read from leaf masks.
+void buildSamplesFromRows(const std::string& path, const BakeMetadata& meta, const BakeSampleRows& in,
+                          const FloatGrid& sdf, BakeSamples& s) {
+  s.layout = meta.layout;
+  s.vertexCount = in.vertexCount;
+  for (int a = 0; a < 3; ++a) s.blockDims[std::size_t(a)] = (meta.layout.dims[std::size_t(a)] + 7) >> 3;
+  TableBuild t{path, meta.layout, s, {}, {}};
+  const std::vector<std::int64_t> cut = cutCells(meta);
+  std::vector<std::uint8_t> kind(std::size_t(std::int64_t(s.blockDims[0]) * s.blockDims[1] * s.blockDims[2]), 0);
+  std::vector<std::pair<std::int64_t, std::size_t>> order;  // (block x 512 + local index, input row)
+  for (std::size_t r = 0; r < in.rows; ++r) {
+    if (in.valued && !in.valued[r]) continue;
+    const Coord c = t.cellCoord(in.sample[r]);
+    const std::size_t b = t.blockIndex(c);
+    kind[b] = 2;
+    order.emplace_back(std::int64_t(b) * BakeSamples::kBlockVolume + BakeSamples::localIndex(c.x(), c.y(), c.z()), r);
+  }
+  if (order.size() > std::size_t(std::numeric_limits<std::int32_t>::max()))
+    bad(path, "the bake has too many samples for this build");
+  std::sort(order.begin(), order.end());
+  assignSlots(t, std::move(kind), cut);
+  const std::size_t slots = t.slotOrigin.size(), V = in.vertexCount, rows = order.size();
+  detail::assignOnHugePages(s.slotRow, slots * BakeSamples::kBlockVolume, std::int32_t(-1));
+  detail::reserveOnHugePages(s.rowSample, rows);
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::int64_t b = order[r].first / BakeSamples::kBlockVolume, n = order[r].first % BakeSamples::kBlockVolume;
+    s.slotRow[std::size_t(s.blockSlot[std::size_t(b)]) * BakeSamples::kBlockVolume + std::size_t(n)] = std::int32_t(r);
+    s.rowSample.push_back(in.sample[order[r].second]);
+  }
+  auto store = std::make_shared<std::vector<float, detail::ZeroPageAllocator<float>>>();
+  store->resize(rows * V);
+  float* const table = store->data();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rows, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t row = r.begin(); row != r.end(); ++row)
+      std::memcpy(table + row * V, in.weights + order[row].second * V, V * sizeof(float));
+  });
+  s.rowWeights = std::shared_ptr<const float>(store, table);
+  s.rowWeightsMapped = false;
+  fillSignedDistance(t, sdf);
+  BakeFileStats stats;
+  finishSamples(t, cut, stats, nullptr);
+}
+
 }  // namespace
 
 namespace {
@@ -707,6 +751,13 @@ const std::vector<openvdb::FloatGrid::ConstPtr>& bakeWeightGrids(const HarmonicB
 openvdb::FloatGrid::ConstPtr bakeSignedDistanceGrid(const HarmonicBakeFile& bake) { return bake.impl().sdfGrid; }
 
 BakeMetadata readHarmonicBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
+
+BakeSamples bakeSamplesOfRows(const std::string& path, const BakeMetadata& meta, const BakeSampleRows& rows,
+                              const FloatGrid& sdf) {
+  BakeSamples s;
+  buildSamplesFromRows(path, meta, rows, sdf, s);
+  return s;
+}
 
 void writeBakeTable(std::ostream& os, const BakeMetadata& meta, const openvdb::GridPtrVec& grids) {
   const std::size_t V = meta.cageVertices.size();

@@ -15,6 +15,7 @@
 #include "cagebake/runtime/bake_samples_compare.h"
 #include "cagebake/runtime/binder.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
+#include "cagebake/verify/bake_grid_table.h"
 #include "runtime_test_bake.h"
 #include "test_cages.h"
 
@@ -27,6 +28,13 @@ std::string readBytes(const std::string& path) {
 }
 void writeBytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+// What `verify` compares the section with (BakeGridTable::gridSamples).
+std::shared_ptr<const BakeSamples> gridSamplesOf(const std::string& path) {
+  BakeGridLoadOptions options;
+  options.gridSamples = true;
+  return loadBakeGrids(path, options).gridSamples;
 }
 
 HarmonicBakeFile openFromGrids(const std::string& path) {
@@ -111,6 +119,7 @@ TEST(RuntimeBakeTable, WithoutTheSectionReadsTheGrids) {
   EXPECT_FALSE(b.stats().table);
   EXPECT_EQ(b.metadata().tableVersion, 0);
   expectSameSamples(a.samples(), b.samples(), "without");
+  EXPECT_FALSE(gridSamplesOf(without));  // verify has no section to compare there
   // The section comes after the grids: the file without it is the file with it, up to there
   // (but for the metadata flag and the UUID, which hashes the rest of the file).
   EXPECT_LT(readBytes(without).size(), readBytes(with).size());
@@ -223,6 +232,26 @@ TEST(RuntimeBakeTable, ComparisonWithTheGridsFindsAResealedWeight) {
   EXPECT_EQ(d.differingWeights, 1u);
   EXPECT_EQ(d.differingOther, 0u);
   EXPECT_NE(d.first.find("1 stored weights differ, the first at sample"), std::string::npos) << d.first;
+  // verify's own path to the grids' table (built from its decoded rows) finds it the same way.
+  const BakeSamplesDifference v = compareBakeSamples(HarmonicBakeFile::open(path).samples(), *gridSamplesOf(path));
+  EXPECT_EQ(v.differingWeights, 1u);
+  EXPECT_EQ(v.differingOther, 0u);
+  EXPECT_EQ(v.first, d.first);
+}
+
+// verify decodes the weights once (BakeGridTable) and builds the grids' table from those rows
+// (bakeSamplesOfRows): every array bitwise the one the runtime's own grid reader builds.
+TEST(RuntimeBakeTable, VerifysRowsGiveExactlyTheGridsTable) {
+  for (const auto& [name, mesh, resolution] :
+       {std::tuple{"cube", testing::cubeMesh(), 24}, std::tuple{"l_prism", testing::lPrismMesh(), 32}}) {
+    const testing::TestBake& b = testing::testBake(name, mesh, resolution);
+    const std::shared_ptr<const BakeSamples> rows = gridSamplesOf(b.path);
+    ASSERT_TRUE(rows) << name;
+    expectSameSamples(*rows, openFromGrids(b.path).samples(), name);
+  }
+  // Not asked for, or no table section: none built.
+  const testing::TestBake& b = testing::testBake("cube", testing::cubeMesh(), 24);
+  EXPECT_FALSE(loadBakeGrids(b.path).gridSamples);
 }
 
 }  // namespace

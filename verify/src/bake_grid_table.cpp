@@ -14,6 +14,7 @@
 
 #include "cagebake/grids/bake_file_vdb.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/runtime/harmonic_bake_file_vdb.h"
 
 namespace cagebake {
 namespace {
@@ -156,7 +157,7 @@ bool startsWithOpenVdbMagic(const std::string& path) {
 
 BakeMetadata loadBakeMetadata(const std::string& path) { return readBakeMetadata(path); }
 
-BakeGridTable loadBakeGrids(const std::string& path) {
+BakeGridTable loadBakeGrids(const std::string& path, const BakeGridLoadOptions& options) {
   BakeGridTable t;
   t.path = path;
   initializeOpenVdb();
@@ -235,11 +236,15 @@ BakeGridTable loadBakeGrids(const std::string& path) {
   if (rows > std::size_t(std::numeric_limits<std::int32_t>::max())) bad(path, "the bake has too many samples to verify");
   t.rowSample.reserve(rows);
   t.rowInside.reserve(rows);
+  const bool gridSamples = options.gridSamples && t.metadata.tableVersion > 0 && !adaptive;
+  std::vector<std::uint8_t> rowValued;  // for gridSamples: the rows a weight grid stores
+  if (gridSamples) rowValued.reserve(rows);
   for (std::size_t s = 0; s < samples; ++s) {
     if (!hasRow(mask[s])) continue;
     t.rowOfSample[s] = std::int32_t(t.rowSample.size());
     t.rowSample.push_back(std::int64_t(s));
     t.rowInside.push_back(mask[s] & kInside ? 1 : 0);
+    if (gridSamples) rowValued.push_back(mask[s] & kValued ? 1 : 0);
     if (mask[s] & kInside) ++t.insideSamples;
     if (mask[s] == kInside) ++t.insideWithoutWeights;
   }
@@ -257,6 +262,16 @@ BakeGridTable loadBakeGrids(const std::string& path) {
           t.weights[std::size_t(row) * V + v] = *it;
         }
   });
+  if (gridSamples) {
+    grids.clear();  // the weights are in t.weights now; cage.sdf is still needed
+    BakeSampleRows in;
+    in.rows = t.rowSample.size();
+    in.vertexCount = V;
+    in.sample = t.rowSample.data();
+    in.weights = t.weights.data();
+    in.valued = rowValued.data();
+    t.gridSamples = std::make_shared<const BakeSamples>(bakeSamplesOfRows(path, t.metadata, in, *sdf));
+  }
   return t;
 }
 

@@ -34,6 +34,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@
 #include "cagebake/grids/vec3.h"
 
 namespace cagebake {
+
+struct BakeSamples;  // runtime/harmonic_bake_file.h
 
 // One coarse level k >= 1 of a version-2 bake: node (I, J, K) of the level is fine sample
 // 2^k (I, J, K) (world origin + voxelSize 2^k (I, J, K)). Keys pack (I, J, K) as
@@ -87,6 +90,11 @@ struct BakeGridTable {
   std::size_t insideWithoutWeights = 0;   // interior samples no weight grid stores (nor a coarse level covers)
   std::vector<BakeLevelTable> coarse;     // version 2: levels 1 .. levels - 1 (empty for version 1)
   std::size_t coveredSamples = 0;         // version 2: interior fine samples left to the coarse levels
+  // With BakeGridLoadOptions::gridSamples, on a version-1 bake with a table section: the
+  // runtime's table as its grids give it (bakeSamplesOfRows, runtime/harmonic_bake_file_vdb.h),
+  // built from these rows, for comparing the section with (bitwise what HarmonicBakeFile::open
+  // with ignoreTable builds, without decoding the grids again). Null otherwise.
+  std::shared_ptr<const BakeSamples> gridSamples;
 
   int levels() const { return 1 + int(coarse.size()); }
 
@@ -116,7 +124,15 @@ struct BakeGridTable {
   }
 };
 
-BakeGridTable loadBakeGrids(const std::string& path);
+struct BakeGridLoadOptions {
+  bool gridSamples = false;  // also build BakeGridTable::gridSamples (a table-section bake only)
+};
+
+// gridSamples adds the runtime table's errors (runtime/harmonic_bake_file_vdb.h
+// bakeSamplesOfRows: DataError for an inside sample without weights) and its memory: the
+// weights once more (4 V bytes per valued sample) plus its slots (5 bytes per slot sample).
+BakeGridTable loadBakeGrids(const std::string& path, const BakeGridLoadOptions& options);
+inline BakeGridTable loadBakeGrids(const std::string& path) { return loadBakeGrids(path, BakeGridLoadOptions{}); }
 // Only the file-level metadata (grids/bake_file_vdb.h readBakeMetadata, without OpenVDB headers):
 // cheap, for checks before loading the grids. Same errors.
 BakeMetadata loadBakeMetadata(const std::string& path);
