@@ -111,15 +111,7 @@ TEST(RuntimeBakeFile, NearestInsideSampleIsTheNearest) {
 
 void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
-ExitCode openError(const std::string& path, std::string* message) {
-  try {
-    HarmonicBakeFile::open(path);
-  } catch (const Error& e) {
-    *message = e.what();
-    return e.code();
-  }
-  return ExitCode::Success;
-}
+using testing::openError;
 
 TEST(RuntimeBakeFile, RefusesMissingAndForeignFiles) {
   std::string message;

@@ -125,15 +125,7 @@ TEST(RuntimeBakeTable, WithoutTheSectionReadsTheGrids) {
   EXPECT_LT(readBytes(without).size(), readBytes(with).size());
 }
 
-ExitCode openError(const std::string& path, std::string* message) {
-  try {
-    HarmonicBakeFile::open(path);
-  } catch (const Error& e) {
-    *message = e.what();
-    return e.code();
-  }
-  return ExitCode::Success;
-}
+using testing::openError;
 
 template <class T>
 T at(const std::string& bytes, std::size_t offset) {

@@ -156,4 +156,14 @@ double vdbSignedDistance(const TestBake& bake, const Vec3& x) {
   return sampler.wsSample(openvdb::Vec3d(x.x, x.y, x.z));
 }
 
+ExitCode openError(const std::string& path, std::string* message) {
+  try {
+    HarmonicBakeFile::open(path);
+  } catch (const Error& e) {
+    *message = e.what();
+    return e.code();
+  }
+  return ExitCode::Success;
+}
+
 }  // namespace cagebake::testing

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cagebake/grids/cage.h"
+#include "cagebake/grids/error.h"
 #include "cagebake/runtime/harmonic_bake_file.h"
 
 namespace cagebake::testing {
@@ -33,6 +34,9 @@ enum class BakeDamage {
   NoMetadata, MissingWeightGrid, DoubleWeightGrid, ShiftedTransform, ExtraGrid, InsideWithoutWeights, FlippedValue
 };
 std::string writeDamagedBake(const Cage& cage, int resolution, const std::string& path, BakeDamage damage);
+
+// HarmonicBakeFile::open(path)'s exit code (Success when it opens) and its error's text.
+ExitCode openError(const std::string& path, std::string* message);
 
 // A per-process temporary directory (removed at exit).
 const std::string& testTempDir();
