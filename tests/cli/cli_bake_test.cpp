@@ -59,14 +59,8 @@ TEST_F(CliBake, OpensInOpenVdbsOwnTool) {
   if (!fileExists(tool)) GTEST_SKIP() << "vdb_print not installed (Debian package libopenvdb-tools)";
   const std::string out = path("cube.vdb");
   ASSERT_EQ(run({"bake", cubeCage(), "-o", out, "--resolution", "16", "--quiet"}).exitCode, 0);
-  const std::string command = std::string(tool) + " -l '" + out + "' 2>&1";
-  std::FILE* p = popen(command.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string text;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
-  EXPECT_EQ(pclose(p), 0) << text;
+  const auto [status, text] = shellOutput(std::string(tool) + " -l '" + out + "'");
+  EXPECT_EQ(status, 0) << text;
   for (const char* name : {"w.0", "w.7", "cage.sdf", "cagebake.format: cagebake-harmonic-bake", "cagebake.cage_fingerprint"})
     EXPECT_NE(text.find(name), std::string::npos) << name << " missing in:\n" << text.substr(0, 2000);
 }

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -207,6 +208,17 @@ std::vector<Point> parseXyz(const std::string& text) {
     if (fields >> p[0] >> p[1] >> p[2]) points.push_back(p);
   }
   return points;
+}
+
+std::pair<int, std::string> shellOutput(const std::string& command) {
+  std::FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) return {-1, ""};
+  std::string text;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
 }
 
 std::vector<Point> parseObjVertices(const std::string& text) {

@@ -13,6 +13,7 @@
 #include <array>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace cagebake_cli_test {
@@ -62,6 +63,10 @@ class TempDir {
  private:
   std::string path_;
 };
+
+// Runs a shell command line with stderr joined to stdout (popen): its exit status (-1 when it
+// did not exit normally or could not start) and everything it printed.
+std::pair<int, std::string> shellOutput(const std::string& command);
 
 bool fileExists(const std::string& path);
 void writeFile(const std::string& path, const std::string& contents);

@@ -156,13 +156,8 @@ TEST_F(CliVerifyAdaptive, OpensInVdbPrint) {
   const char* tool = "/usr/bin/vdb_print";
   if (!fileExists(tool)) GTEST_SKIP() << tool << " not installed (Debian package libopenvdb-tools): not tested";
   const std::string b = adaptiveCube();
-  std::FILE* p = popen((std::string(tool) + " -l -m '" + b + "' 2>&1").c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string text;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
-  EXPECT_EQ(pclose(p), 0) << text;
+  const auto [status, text] = shellOutput(std::string(tool) + " -l -m '" + b + "'");
+  EXPECT_EQ(status, 0) << text;
   for (const char* name : {"w.0_level_0", "w.7_level_0", "w.0_level_1", "w.7_level_2", "leaves_level_0", "leaves_level_2",
                            "cage.sdf", "cagebake.format_version: 2", "cagebake.levels: 3", "MultiResGrid_Level: 2"})
     EXPECT_NE(text.find(name), std::string::npos) << name << " missing in:\n" << text.substr(0, 3000);

@@ -1,7 +1,6 @@
 // `cagebake verify BAKE.vdb --report DIR` (docs/verify.md, "Report"): DIR/index.html with the
 // checks table, the figures and PNG pictures next to it, self-contained; and the page as
 // headless Chromium renders it (skipped when Debian's `chromium` is not installed).
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -32,18 +31,6 @@ std::pair<unsigned, unsigned> pngSize(const std::string& bytes) {
            (unsigned(std::uint8_t(bytes[at + 2])) << 8) | unsigned(std::uint8_t(bytes[at + 3]));
   };
   return {be32(16), be32(20)};
-}
-
-// Runs a shell command; returns its exit status and its stdout+stderr.
-std::pair<int, std::string> shell(const std::string& command) {
-  std::FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) return {-1, ""};
-  std::string text;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
 }
 
 class CliVerifyReport : public CliVerifyBake {};
@@ -152,7 +139,7 @@ void expectRendered(const std::string& dir, const std::string& profile, const st
   const std::string url = "file://" + dir + "/index.html";
   const std::string chromium = "timeout 90 chromium --headless --disable-gpu --no-sandbox --no-first-run "
                                "--user-data-dir='" + profile + "' --enable-logging=stderr --v=0 ";
-  const auto screenshot = shell(chromium + "--screenshot='" + shot + "' --window-size=1200,1600 '" + url + "'");
+  const auto screenshot = shellOutput(chromium + "--screenshot='" + shot + "' --window-size=1200,1600 '" + url + "'");
   ASSERT_EQ(screenshot.first, 0) << screenshot.second;
   ASSERT_TRUE(fileExists(shot)) << screenshot.second;
   const std::string png = readFile(shot);
@@ -161,7 +148,7 @@ void expectRendered(const std::string& dir, const std::string& profile, const st
   EXPECT_GT(png.size(), 40000u) << "a blank page is about 5 KB; the report with its pictures far more";
   // The DOM after loading: the checks table is there, and the page's own probe found every
   // picture loaded and decoded (data-images="<images> <broken>").
-  const auto dom = shell(chromium + "--dump-dom '" + url + "'");
+  const auto dom = shellOutput(chromium + "--dump-dom '" + url + "'");
   ASSERT_EQ(dom.first, 0) << dom.second;
   EXPECT_NE(dom.second.find("<table id=\"checks\">"), std::string::npos) << dom.second.substr(0, 3000);
   EXPECT_NE(dom.second.find("data-images=\"" + std::to_string(images) + " 0\""), std::string::npos)
@@ -174,7 +161,7 @@ void expectRendered(const std::string& dir, const std::string& profile, const st
 }
 
 TEST_F(CliVerifyReport, PageRendersInHeadlessChromium) {
-  const auto found = shell("command -v chromium");
+  const auto found = shellOutput("command -v chromium");
   if (found.first != 0) GTEST_SKIP() << "chromium not installed (Debian package chromium; scripts/setup.sh installs it)";
   const std::string b = bake("lprism", 20, lPrism()), dir = path("report");
   ASSERT_EQ(run({"verify", b, "--report", dir, "--quiet"}).exitCode, 0);
@@ -183,7 +170,7 @@ TEST_F(CliVerifyReport, PageRendersInHeadlessChromium) {
 
 // Version 2: the levels pictures too (4 slices x 3, 3 mid-planes, colour bar, histogram).
 TEST_F(CliVerifyReport, AdaptivePageRendersInHeadlessChromium) {
-  const auto found = shell("command -v chromium");
+  const auto found = shellOutput("command -v chromium");
   if (found.first != 0) GTEST_SKIP() << "chromium not installed (Debian package chromium; scripts/setup.sh installs it)";
   const std::string a = bake("lprism3", 24, lPrism(), {"--levels", "3", "--uniform-coverage", "2"}), dir2 = path("report2");
   ASSERT_EQ(run({"verify", a, "--report", dir2, "--quiet"}).exitCode, 0);
