@@ -16,6 +16,7 @@
 #include "adaptive_layout.h"
 #include "adaptive_patch.h"
 #include "band_planner.h"
+#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/cage_sdf.h"
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/harmonic_bake.h"
@@ -158,16 +159,6 @@ int multigridLevels(const BakeDomain& d, int layoutLevels) {
   int m = std::max(layoutLevels, 1);
   while (m < 16 && (extent >> (m - 1)) > 8) ++m;
   return m;
-}
-
-BakeGridLayout gridLayoutOf(const BakeDomain& d) {
-  BakeGridLayout layout;
-  layout.resolution = d.resolution;
-  layout.margin = d.margin;
-  layout.voxelSize = d.voxelSize;
-  layout.origin = d.origin;
-  layout.dims = d.dims;
-  return layout;
 }
 
 // The 2x re-entrant patch (adaptive_patch.h), while the classes are held. It only improves the
