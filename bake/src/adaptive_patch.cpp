@@ -8,25 +8,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "extra_terms.h"
+
 namespace cagebake {
 namespace {
-
-// b[i] += weight x extra[row - base] for every right-hand-side term of `system` whose row is
-// >= base (the inner nodes' rows, appended after the bake's boundary rows).
-void addExtraTerms(const harmonic::CompositeSystem& system, std::int32_t base, const std::vector<double>& extra, int lanes,
-                   double* b) {
-  tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, system.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
-    for (std::int32_t i = r.begin(); i != r.end(); ++i)
-      for (std::int64_t t = system.termStart[std::size_t(i)]; t < system.termStart[std::size_t(i) + 1]; ++t) {
-        const std::int32_t row = system.termRow[std::size_t(t)];
-        if (row < base) continue;
-        const double w = system.termWeight[std::size_t(t)];
-        const double* e = extra.data() + std::size_t(row - base) * std::size_t(lanes);
-        double* o = b + std::size_t(i) * std::size_t(lanes);
-        for (int l = 0; l < lanes; ++l) o[l] += w * e[l];
-      }
-  });
-}
 
 std::int32_t valuedIndexOf(const harmonic::ValuedSamples& v, std::int64_t sample) {
   const auto it = std::lower_bound(v.samples.begin(), v.samples.end(), sample);
@@ -199,7 +184,7 @@ harmonic::SolveReport AdaptivePatch::improve(std::int32_t first, int lanes, doub
   for (std::size_t k = 0; k < inner_.size(); ++k)
     std::copy_n(xFine.data() + std::size_t(innerFine_[k]) * L, L, innerSolution.data() + k * L);
   outer_.assembleRhs(innerValues_, first, lanes, bOuter.data());
-  addExtraTerms(outer_, innerRowBase_, innerSolution, lanes, bOuter.data());
+  detail::addExtraTerms(outer_, innerRowBase_, innerSolution, lanes, bOuter.data());
   // Start from the first solution: only the change near the patch is left to solve.
   const auto copyOuter = [&](bool toOuter) {
     tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, unknownCount_, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {

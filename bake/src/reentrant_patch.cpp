@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "cagebake/bake/cage_voxelizer.h"
+#include "extra_terms.h"
 
 namespace cagebake {
 namespace {
@@ -45,23 +46,6 @@ void forEachSampleNear(const std::array<std::int32_t, 3>& dims, const std::vecto
             f(x + std::int64_t(dims[0]) * (y + std::int64_t(dims[1]) * z), squaredDistanceToSegment(Vec3(double(x), double(y), double(z)), pa, pb));
     });
   }
-}
-
-// b[i] += weight x extra[row - base] for every right-hand-side term of `system` whose row is
-// >= base (the rows of known values appended after the crossings' rows).
-void addExtraTerms(const harmonic::LaplaceSystem& system, std::int32_t base, const std::vector<double>& extra, int lanes,
-                   double* b) {
-  tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, system.unknownCount, 4096), [&](const tbb::blocked_range<std::int32_t>& r) {
-    for (std::int32_t i = r.begin(); i != r.end(); ++i)
-      for (std::int64_t t = system.termStart[std::size_t(i)]; t < system.termStart[std::size_t(i) + 1]; ++t) {
-        const std::int32_t row = system.termRow[std::size_t(t)];
-        if (row < base) continue;
-        const double w = system.termWeight[std::size_t(t)];
-        const double* e = extra.data() + std::size_t(row - base) * std::size_t(lanes);
-        double* o = b + std::size_t(i) * std::size_t(lanes);
-        for (int l = 0; l < lanes; ++l) o[l] += w * e[l];
-      }
-  });
 }
 
 }  // namespace
@@ -300,12 +284,12 @@ harmonic::SolveReport ReentrantPatch::improve(std::int32_t first, int lanes, dou
       }
     });
     fine_->assembleRhs(fineValues_, first, lanes, bFine.data());
-    addExtraTerms(*fine_, ringRowBase_, ringValues, lanes, bFine.data());
+    detail::addExtraTerms(*fine_, ringRowBase_, ringValues, lanes, bFine.data());
     const harmonic::SolveReport fineReport = fineSolver_->solve(bFine.data(), xFine.data(), lanes);
     for (std::size_t k = 0; k < inner_.size(); ++k)
       std::copy_n(xFine.data() + std::size_t(innerFine_[k]) * L, L, innerSolution.data() + k * L);
     outer_->assembleRhs(innerValues_, first, lanes, bOuter.data());
-    addExtraTerms(*outer_, innerRowBase_, innerSolution, lanes, bOuter.data());
+    detail::addExtraTerms(*outer_, innerRowBase_, innerSolution, lanes, bOuter.data());
     // Start from the current coarse solution: only the change near the patch is left to solve.
     copyOuter(x, xOuter.data(), true);
     harmonic::SolveControl warm;
