@@ -17,6 +17,7 @@
 
 #include "bake_table.h"
 #include "cagebake/grids/error.h"
+#include "table_bytes.h"
 
 namespace cagebake::detail {
 namespace {
@@ -24,8 +25,6 @@ namespace {
 constexpr char kMagic[8] = {'C', 'B', 'P', 'T', 'A', 'B', '0', '1'};
 constexpr char kFooterMagic[8] = {'C', 'B', 'P', 'T', 'E', 'N', 'D', '1'};
 constexpr std::uint64_t kHeaderBytes = 64, kFooterBytes = 32, kAlign = 64;
-
-std::uint64_t alignUp(std::uint64_t x, std::uint64_t a) { return (x + a - 1) / a * a; }
 
 // Where each array lies, relative to the section's start.
 struct Layout {
@@ -43,17 +42,6 @@ struct Layout {
   }
 };
 
-template <class T>
-void put(unsigned char* at, T v) {
-  std::memcpy(at, &v, sizeof v);
-}
-template <class T>
-T get(const unsigned char* at) {
-  T v;
-  std::memcpy(&v, at, sizeof v);
-  return v;
-}
-
 [[noreturn]] void damaged(const std::string& path, const std::string& what) {
   throw Error(ExitCode::DataError, path, "its part table " + what, "bake the part again");
 }
@@ -67,11 +55,6 @@ struct Mapping {
 };
 
 }  // namespace
-
-std::uint32_t crc32Of(const void* data, std::uint64_t n) {
-  uLong c = ::crc32_z(0, nullptr, 0);
-  return std::uint32_t(::crc32_z(c, static_cast<const unsigned char*>(data), std::size_t(n)));
-}
 
 void writePartTableSection(std::ostream& os, const std::vector<std::uint32_t>& gridCrcs, std::int64_t firstVertex,
                            const std::vector<PartTableGrid>& grids) {

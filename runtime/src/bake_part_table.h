@@ -43,7 +43,4 @@ struct PartTableView {
 // Error(NoInput, path) when the file cannot be mapped.
 PartTableView mapPartTable(const std::string& path, const BakeFileIndex& index, std::uint64_t blocks);
 
-// zlib's CRC-32 of n bytes (any length).
-std::uint32_t crc32Of(const void* data, std::uint64_t n);
-
 }  // namespace cagebake::detail

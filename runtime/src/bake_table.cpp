@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "cagebake/grids/error.h"
+#include "table_bytes.h"
 
 namespace cagebake::detail {
 namespace {
@@ -29,8 +30,6 @@ constexpr std::uint64_t kAlign = 4096;         // the section's start in the fil
 constexpr std::uint64_t kHeaderBytes = 4096;   // header, then zeros up to the weights
 constexpr std::uint64_t kChunkBytes = kTableChunkBytes;
 constexpr std::uint64_t kFooterBytes = 32;
-
-std::uint64_t alignUp(std::uint64_t x, std::uint64_t a) { return (x + a - 1) / a * a; }
 
 // Where each array lies, relative to the section's start (a function of V, rows and slots only).
 struct Layout {
@@ -46,19 +45,6 @@ struct Layout {
     bytes = footer + kFooterBytes;
   }
 };
-
-template <class T>
-void put(unsigned char* at, T v) {
-  std::memcpy(at, &v, sizeof v);
-}
-template <class T>
-T get(const unsigned char* at) {
-  T v;
-  std::memcpy(&v, at, sizeof v);
-  return v;
-}
-
-std::uint32_t crc(const unsigned char* p, std::size_t n) { return std::uint32_t(crc32_z(crc32_z(0, nullptr, 0), p, n)); }
 
 [[noreturn]] void damaged(const std::string& path, const std::string& what) {
   throw Error(ExitCode::DataError, path, "the bake's table section " + what, "re-bake the cage");
@@ -124,7 +110,7 @@ void writeBakeTableSection(std::ostream& os, const BakeSamples& s, std::uint64_t
   std::memcpy(footer, kFooterMagic, sizeof kFooterMagic);
   put<std::uint64_t>(footer + 8, start + pad);
   put<std::uint64_t>(footer + 16, L.bytes);
-  put<std::uint32_t>(footer + 24, crc(tail.data(), std::size_t(L.footer - L.crcs + 24)));
+  put<std::uint32_t>(footer + 24, crc32Of(tail.data(), std::size_t(L.footer - L.crcs + 24)));
   os.write(reinterpret_cast<const char*>(tail.data()), std::streamsize(tail.size()));
 }
 
@@ -201,7 +187,7 @@ BakeTableSection readBakeTableSection(const std::string& path, const BakeFileInd
     damaged(path, "has sizes that disagree with its length (damaged or truncated)");
   const Layout L(t.vertexCount, t.rows, t.slots);
   // The footer's own CRC (over the CRC table and the footer's first 24 bytes), then every chunk.
-  if (get<std::uint32_t>(p + L.footer + 24) != crc(p + L.crcs, std::size_t(L.footer - L.crcs + 24)))
+  if (get<std::uint32_t>(p + L.footer + 24) != crc32Of(p + L.crcs, std::size_t(L.footer - L.crcs + 24)))
     damaged(path, "fails its checksum (damaged file, in its block table)");
   std::vector<std::uint8_t> bad(std::size_t(L.chunks), 0);
   tbb::enumerable_thread_specific<double> seconds(0.0);
@@ -209,7 +195,7 @@ BakeTableSection readBakeTableSection(const std::string& path, const BakeFileInd
     const auto t0 = std::chrono::steady_clock::now();
     for (std::size_t c = r.begin(); c != r.end(); ++c) {
       const std::uint64_t from = c * kChunkBytes, to = std::min(L.crcs, from + kChunkBytes);
-      bad[c] = crc(p + from, std::size_t(to - from)) != get<std::uint32_t>(p + L.crcs + 4 * c);
+      bad[c] = crc32Of(p + from, std::size_t(to - from)) != get<std::uint32_t>(p + L.crcs + 4 * c);
     }
     seconds.local() += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   });

@@ -27,6 +27,7 @@
 #include "cagebake/grids/vec3.h"
 #include "adaptive_bake_file.h"
 #include "bake_part_table.h"
+#include "table_bytes.h"
 #include "bake_table.h"
 #include "cagebake/grids/huge_pages.h"
 
