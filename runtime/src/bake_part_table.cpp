@@ -46,14 +46,6 @@ struct Layout {
   throw Error(ExitCode::DataError, path, "its part table " + what, "bake the part again");
 }
 
-struct Mapping {
-  void* base = MAP_FAILED;
-  std::size_t bytes = 0;
-  ~Mapping() {
-    if (base != MAP_FAILED) ::munmap(base, bytes);
-  }
-};
-
 }  // namespace
 
 void writePartTableSection(std::ostream& os, const std::vector<std::uint32_t>& gridCrcs, std::int64_t firstVertex,

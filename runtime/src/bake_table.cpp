@@ -61,14 +61,6 @@ bool readAt(int fd, void* out, std::size_t n, std::uint64_t offset) {
   return true;
 }
 
-struct Mapping {
-  void* base = MAP_FAILED;
-  std::size_t bytes = 0;
-  ~Mapping() {
-    if (base != MAP_FAILED) ::munmap(base, bytes);
-  }
-};
-
 }  // namespace
 
 void writeBakeTableSection(std::ostream& os, const BakeSamples& s, std::uint64_t weightVoxels,

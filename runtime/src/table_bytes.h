@@ -1,9 +1,11 @@
 // Byte helpers shared by the table section (bake_table.cpp) and the part table
-// (bake_part_table.cpp): alignment, unaligned little-endian-host reads and writes, CRC-32.
+// (bake_part_table.cpp): alignment, unaligned host-order reads and writes, CRC-32, a mapping.
 #pragma once
 
+#include <sys/mman.h>
 #include <zlib.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 
@@ -27,5 +29,17 @@ T get(const unsigned char* at) {
 inline std::uint32_t crc32Of(const void* data, std::uint64_t n) {
   return std::uint32_t(::crc32_z(::crc32_z(0, nullptr, 0), static_cast<const unsigned char*>(data), std::size_t(n)));
 }
+
+// A read-only mmap, unmapped when it goes (base MAP_FAILED: nothing mapped).
+struct Mapping {
+  void* base = MAP_FAILED;
+  std::size_t bytes = 0;
+  Mapping() = default;
+  Mapping(const Mapping&) = delete;
+  Mapping& operator=(const Mapping&) = delete;
+  ~Mapping() {
+    if (base != MAP_FAILED) ::munmap(base, bytes);
+  }
+};
 
 }  // namespace cagebake::detail
