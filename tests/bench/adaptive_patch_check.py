@@ -44,6 +44,9 @@ def main():
     bindir, out = sys.argv[1], sys.argv[2]
     os.makedirs(out, exist_ok=True)
     exe, fem = os.path.join(bindir, "cagebake"), os.path.join(bindir, "cagebake_prism_fem")
+    if not os.path.exists(fem):  # a build limited to some targets (CAGEBAKE_TARGETS)
+        print("skipped: the FEM reference %s is not built" % fem)
+        sys.exit(77)
     V, F = extrude([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], 0.8)
     cage = os.path.join(out, "l_prism.obj")
     write_obj(cage, V, F)
