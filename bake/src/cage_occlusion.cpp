@@ -2,6 +2,7 @@
 #include "cage_occlusion.h"
 
 #include <embree3/rtcore.h>
+#include <tbb/task_arena.h>
 
 #include "cagebake/grids/error.h"
 
@@ -24,8 +25,10 @@ void skipIgnoredFace(const RTCFilterFunctionNArguments* args) {
 
 CageOcclusion::CageOcclusion(const Cage& cage, double margin)
     : origin_(0.5 * (cage.boundsMin + cage.boundsMax)), margin_(margin) {
-  // One thread-free device: the callers parallelise over points with TBB themselves.
-  RTCDevice device = rtcNewDevice("threads=1,verbose=0");
+  // No "threads=N" in the config: with TBB tasking Embree turns it into a process-wide
+  // tbb::global_control, and "threads=1" serialised every caller's parallel_for over points
+  // while the device lived (PMVC ran on one core whatever --threads said).
+  RTCDevice device = rtcNewDevice("verbose=0");
   if (!device) throw Error(ExitCode::Internal, "embree", "cannot create an Embree device");
   device_ = device;
   RTCScene scene = rtcNewScene(device);
@@ -54,7 +57,8 @@ CageOcclusion::CageOcclusion(const Cage& cage, double margin)
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(scene, geometry);
   rtcReleaseGeometry(geometry);
-  rtcCommitScene(scene);
+  // Build the BVH on this thread only, so its shape never depends on the thread count.
+  tbb::task_arena(1).execute([scene] { rtcCommitScene(scene); });
   if (rtcGetDeviceError(device) != RTC_ERROR_NONE)
     throw Error(ExitCode::Internal, "embree", "Embree could not build the cage's scene");
 }

@@ -271,6 +271,15 @@ TEST(PositiveMeanValue, SameBitsForAnyThreadCount) {
   EXPECT_EQ(one, two);
 }
 
+// Embree's "threads=N" device config installs a process-wide tbb::global_control; "threads=1"
+// once made every PMVC evaluation run on one core whatever --threads said.
+TEST(PositiveMeanValue, LeavesTheProcessThreadLimitAlone) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+  const Cage cage = makeCage(testing::thinCombMesh(), "comb");
+  const PositiveMeanValueCoordinates pmvc(cage);
+  EXPECT_EQ(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism), 2u);
+}
+
 TEST(PositiveMeanValue, RefusesAResolutionOutOfRange) {
   const Cage cage = makeCage(testing::cubeMesh(), "cube");
   EXPECT_THROW(PositiveMeanValueCoordinates(cage, PositiveMeanValueCoordinates::kMinSamples - 1), std::invalid_argument);
