@@ -25,20 +25,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "nightly"))
+from synthetic_cages import box_obj  # noqa: E402
+
 CAGEBAKE, OUT = sys.argv[1], sys.argv[2]
 RESOLUTION = int(sys.argv[3]) if len(sys.argv) > 3 else 64
 SIZE = (2.0, 2.0, 1.0)
 POINT = [0.6, 1.0, 0.5]
 LINE = [[1.4, 0.6, 0.5], [1.4, 1.4, 0.5]]
 LIFT = np.array([0.0, 0.15, 0.0])
-
-
-def box_obj(path):
-    v = [(x * SIZE[0], y * SIZE[1], z * SIZE[2]) for z in (0, 1) for y in (0, 1) for x in (0, 1)]
-    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
-    with open(path, "w") as f:
-        f.writelines("v %.17g %.17g %.17g\n" % p for p in v)
-        f.writelines("f %d %d %d\nf %d %d %d\n" % (a + 1, b + 1, c + 1, a + 1, c + 1, d + 1) for a, b, c, d in quads)
 
 
 def run(*args):
@@ -48,7 +43,7 @@ def run(*args):
 def main():
     d = tempfile.mkdtemp(prefix="handles_figure_")
     cage, bake = os.path.join(d, "box.obj"), os.path.join(d, "box.vdb")
-    box_obj(cage)
+    box_obj(cage, SIZE)
     with open(os.path.join(d, "h.json"), "w") as f:
         json.dump({"points": [POINT], "polylines": [LINE]}, f)
     with open(os.path.join(d, "posed.json"), "w") as f:

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The review mends (branch mends) change no output: bakes (uniform, adaptive, partial + merge),
-# plans, binds on an adaptive bake and verify's JSON are compared byte for byte between this
+# The review mends (branches mends, mends3) change no output: bakes (uniform, adaptive, partial +
+# merge), plans, binds (on uniform and adaptive bakes), a glTF export and verify's JSON are compared byte for byte between this
 # build and a reference build of the merge base (see v1_bind_identical.sh for making one).
 # Usage: [REF_LIBS=DIR] tests/bench/mends_identical.sh REFERENCE_CAGEBAKE [EXTRA_BAKE.vdb...]
 #   (REF_LIBS: the libraries of a copied reference build, its LD_LIBRARY_PATH)
@@ -37,6 +37,21 @@ for i in 0 1 2; do
 done
 both merge merge "$out"/ours.part{0,1,2}.vdb -o @.vdb --quiet
 same "$out/ours.merge.vdb" "$out/ref.merge.vdb" "merge of 3 parts"
+# An adaptive bake with the 2x patch (the L prism at 24 is baked uniformly, at 48 it is not
+# once --uniform-coverage allows it) (mends3).
+both v2p bake "$cages/l_prism_b.obj" -o @.vdb --resolution 48 --levels 3 --uniform-coverage 2 --quiet
+same "$out/ours.v2p.vdb" "$out/ref.v2p.vdb" "adaptive bake with the patch (L prism 48, 3 levels)"
+# The ManHead at 48, uniform and adaptive (3 levels), bound and exported as glTF (mends3).
+both mh bake "$data/ManHead_Cage.obj" -o @.vdb --resolution 48 --quiet
+same "$out/ours.mh.vdb" "$out/ref.mh.vdb" "uniform bake (ManHead 48)"
+both mh3 bake "$data/ManHead_Cage.obj" -o @.vdb --resolution 48 --levels 3 --quiet
+same "$out/ours.mh3.vdb" "$out/ref.mh3.vdb" "adaptive bake (ManHead 48, 3 levels)"
+for b in mh mh3; do
+  both "bind$b" bind "$out/ours.$b.vdb" "$data/ManHead.obj" -o @.cbw --quiet
+  same "$out/ours.bind$b.cbw" "$out/ref.bind$b.cbw" "bind ManHead on $b"
+done
+both gltf export "$out/ours.bindmh.cbw" "$data/ManHead.obj" -o @.glb --poses "$data/ManHead_Cage_Deformed.obj" --quiet
+same "$out/ours.gltf.glb" "$out/ref.gltf.glb" "glTF export of the ManHead (one pose)"
 python3 - "$cages/l_prism_b.obj" "$out/points.xyz" <<'PY'
 import random, sys
 v = [list(map(float, l.split()[1:4])) for l in open(sys.argv[1]) if l.startswith("v ")]

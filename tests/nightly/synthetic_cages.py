@@ -87,6 +87,21 @@ def write_obj(path, v, f=()):
             out.write("f %d %d %d\n" % tuple(i + 1 for i in t))
 
 
+def box(size):
+    """The box [0, size[0]] x [0, size[1]] x [0, size[2]]: 8 vertices and 12 outward triangles
+    (each face's quad split along its first diagonal)."""
+    v = [(x * size[0], y * size[1], z * size[2]) for z in (0, 1) for y in (0, 1) for x in (0, 1)]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    return v, [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+
+
+def box_obj(path, size):
+    """Writes box(size) as an OBJ and returns its vertices."""
+    v, f = box(size)
+    write_obj(path, v, f)
+    return v
+
+
 def cages():
     tet = ([(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)], [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)])
     octa = ([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)],

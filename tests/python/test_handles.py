@@ -32,7 +32,9 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "python"))
+sys.path.insert(0, os.path.join(HERE, "..", "nightly"))
 import cagebake_weights  # noqa: E402
+import synthetic_cages  # noqa: E402
 
 try:
     import cagebake  # noqa: E402
@@ -50,12 +52,7 @@ POLYLINES = [[[1.2, 0.5, 0.3], [1.5, 0.55, 0.7], [1.8, 0.4, 0.5]]]
 
 
 def box_obj(path):
-    v = [(x * SIZE[0], y * SIZE[1], z * SIZE[2]) for z in (0, 1) for y in (0, 1) for x in (0, 1)]
-    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
-    with open(path, "w") as f:
-        f.writelines("v %.17g %.17g %.17g\n" % p for p in v)
-        f.writelines("f %d %d %d\nf %d %d %d\n" % (a + 1, b + 1, c + 1, a + 1, c + 1, d + 1) for a, b, c, d in quads)
-    return np.array(v)
+    return np.array(synthetic_cages.box_obj(path, SIZE))
 
 
 def write_json(path, obj):
