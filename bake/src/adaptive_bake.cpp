@@ -79,11 +79,12 @@ double fineCoverage(const harmonic::AdaptiveLayout& layout) {
   return all > 0.0 ? double(layout.leaves[0].size()) / all : 1.0;
 }
 
-// Re-entrant edges in fine index coordinates, graded demand boxes (adaptive_layout.h).
-std::vector<harmonic::LevelDemand> reentrantDemand(const Cage& cage, const BakeDomain& d, const AdaptiveBakeOptions& a) {
+// The re-entrant edges `edges` in fine index coordinates, graded demand boxes (adaptive_layout.h).
+std::vector<harmonic::LevelDemand> reentrantDemand(const std::vector<Segment>& edges, const BakeDomain& d,
+                                                   const AdaptiveBakeOptions& a) {
   if (!a.grading) return {};
   std::vector<std::array<std::array<double, 3>, 2>> segments;
-  for (const Segment& s : reentrantEdges(cage, a.reentrantDegrees)) {
+  for (const Segment& s : edges) {
     const Vec3 p = d.toIndex(s.a), q = d.toIndex(s.b);
     segments.push_back({std::array<double, 3>{p.x, p.y, p.z}, std::array<double, 3>{q.x, q.y, q.z}});
   }
@@ -161,14 +162,14 @@ int multigridLevels(const BakeDomain& d, int layoutLevels) {
   return m;
 }
 
-// The 2x re-entrant patch (adaptive_patch.h), while the classes are held. It only improves the
-// accuracy, so a patch that cannot be built leaves the plain solution (as the uniform bake's).
-void buildPatch(AdaptivePlan& p, const Cage& cage, const AdaptiveBakeOptions& a, int mgLevels, HarmonicBakeStats& stats) {
+// The 2x re-entrant patch (adaptive_patch.h) around `edges`, while the classes are held. It only
+// improves the accuracy, so a patch that cannot be built leaves the plain solution (as the
+// uniform bake's).
+void buildPatch(AdaptivePlan& p, const Cage& cage, const std::vector<Segment>& edges, const ReentrantPatchOptions& r,
+                int mgLevels, HarmonicBakeStats& stats) {
   const auto t0 = Clock::now();
-  const std::vector<Segment> segments = reentrantEdges(cage, a.reentrantDegrees);
   try {
-    p.patch = std::make_unique<AdaptivePatch>(cage, p.domain, segments, p.vox, p.layout, p.system, p.valued, mgLevels,
-                                              a.patchOptions);
+    p.patch = std::make_unique<AdaptivePatch>(cage, p.domain, edges, p.vox, p.layout, p.system, p.valued, mgLevels, r);
     stats.refinedUnknowns = p.patch->fineUnknowns();
     stats.refinedSamples = p.patch->innerCount();
     stats.refinementOverBudget = p.patch->overBudget();
@@ -181,9 +182,12 @@ void buildPatch(AdaptivePlan& p, const Cage& cage, const AdaptiveBakeOptions& a,
   stats.secondsRefine += secondsSince(t0);
 }
 
+// r: the re-entrant edges (r.minDihedralDegrees), which the grading and the patch both read, and
+// the patch's radius, overlap and budget: the uniform bake's options (HarmonicFileOptions::reentrant).
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
-                          const AdaptiveBakeOptions& a, HarmonicBakeStats& stats) {
+                          const AdaptiveBakeOptions& a, const ReentrantPatchOptions& r, HarmonicBakeStats& stats) {
   AdaptivePlan p;
+  const std::vector<Segment> edges = reentrantEdges(cage, r.minDihedralDegrees);
   p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
   auto t0 = Clock::now();
   p.vox = voxelizeCageSparse(cage, p.domain, bo.tinyTheta, kSurfaceReach);
@@ -195,11 +199,11 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   lo.maxLevels = a.levels;
   lo.bandWidth = a.bandWidth;
   lo.levelWidth = a.levelWidth;
-  lo.demand = reentrantDemand(cage, p.domain, a);
+  lo.demand = reentrantDemand(edges, p.domain, a);
   if (a.patch) {
     // The patch lives in level 0: keep its reach there when the grading does not already.
-    const std::vector<harmonic::LevelDemand> d = adaptivePatchDemand(
-        reentrantEdges(cage, a.reentrantDegrees), p.domain, a.patchOptions, a.grading ? 4.0 * a.gradeVoxels : 0.0, a.levels);
+    const std::vector<harmonic::LevelDemand> d =
+        adaptivePatchDemand(edges, p.domain, r, a.grading ? 4.0 * a.gradeVoxels : 0.0, a.levels);
     lo.demand.insert(lo.demand.end(), d.begin(), d.end());
   }
   p.layout = harmonic::buildAdaptiveLayout(p.vox.input(), lo);
@@ -238,7 +242,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
       harmonic::buildCompositeProlongations(p.system, p.layout, multigridLevels(p.domain, a.levels)).prolongation;
   std::swap(p.hierarchy.matrix, p.system.matrix);  // the system's is now empty
   p.secondsHierarchy = secondsSince(t0);
-  if (a.patch) buildPatch(p, cage, a, multigridLevels(p.domain, a.levels), stats);
+  if (a.patch) buildPatch(p, cage, edges, r, multigridLevels(p.domain, a.levels), stats);
   // The classes and cuts are not needed any more (the band plan and the system hold theirs).
   std::vector<harmonic::Cut>().swap(p.vox.cuts);
   p.vox.classes = harmonic::BlockClasses{};
@@ -603,7 +607,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                 "an adaptive bake at resolution " + std::to_string(o.resolution) + " needs about " + formatBytes(early) +
                     " for its voxelisation alone, over the limit of " + formatBytes(limit),
                 "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
-  AdaptivePlan p = planAdaptive(cage, cageName, bo, a, bake.stats);
+  AdaptivePlan p = planAdaptive(cage, cageName, bo, a, o.reentrant, bake.stats);
   if (p.fineCoverage >= a.uniformCoverage) {
     // Thin cages (the Ogre up to 128 is all level 0): the uniform bake, version 1.
     const double coverage = p.fineCoverage;

@@ -305,5 +305,42 @@ TEST_F(CliBake, EdgeRefinementOptionsReachThePatch) {
   }
 }
 
+// The same options reach the adaptive bake's patch and grading (docs/cli.md "bake"): on the L
+// prism at 32, 3 levels, made adaptive by --uniform-coverage 2, the default and an explicit
+// --edge-dihedral 210 write the same bytes; 280 (above the edge's 270 degrees) finds no edge, so
+// no patch and another file; a smaller radius refines fewer fine unknowns; a zero budget skips
+// the patch as over budget.
+TEST_F(CliBake, EdgeRefinementOptionsReachTheAdaptivePatch) {
+  const std::string cage = input("l.obj", lPrismMesh().obj());
+  const auto bake = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"bake", cage, "-o", path(name + ".vdb"), "--resolution", "32", "--levels", "3",
+                                     "--uniform-coverage", "2", "--json", "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exitCode, 0) << r.describe();
+    return r.exitCode == 0 ? nlohmann::json::parse(r.out)["solver"] : nlohmann::json();
+  };
+  const auto standard = bake("default", {});
+  const auto explicitDefault = bake("explicit", {"--edge-dihedral", "210"});
+  const auto steep = bake("steep", {"--edge-dihedral", "280"});
+  const auto narrow = bake("narrow", {"--edge-radius", "4"});
+  const auto none = bake("none", {"--edge-budget", "0"});
+  ASSERT_TRUE(standard.contains("adaptive")) << "the L prism at 32 must be baked adaptively for this test";
+  ASSERT_TRUE(standard["adaptive"].contains("patch"));
+  const long fine = standard["adaptive"]["patch"]["fine_unknowns"].get<long>();
+  ASSERT_GT(fine, 0);
+  EXPECT_TRUE(readFile(path("default.vdb")) == readFile(path("explicit.vdb")));
+  EXPECT_EQ(explicitDefault["adaptive"]["patch"], standard["adaptive"]["patch"]);
+  EXPECT_FALSE(steep["adaptive"].contains("patch"));
+  EXPECT_EQ(steep["refined"]["unknowns"], 0);
+  EXPECT_EQ(steep["refined"]["over_budget"], false);
+  EXPECT_FALSE(readFile(path("default.vdb")) == readFile(path("steep.vdb")));
+  ASSERT_TRUE(narrow["adaptive"].contains("patch"));
+  EXPECT_GT(narrow["adaptive"]["patch"]["fine_unknowns"].get<long>(), 0);
+  EXPECT_LT(narrow["adaptive"]["patch"]["fine_unknowns"].get<long>(), fine);
+  EXPECT_FALSE(none["adaptive"].contains("patch"));
+  EXPECT_EQ(none["refined"]["over_budget"], true);
+}
+
 }  // namespace
 }  // namespace cagebake_cli_test

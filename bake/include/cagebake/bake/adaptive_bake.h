@@ -19,7 +19,6 @@
 #include <string>
 
 #include "cagebake/bake/bake_pipeline.h"
-#include "cagebake/bake/reentrant_patch.h"
 
 namespace cagebake {
 
@@ -33,11 +32,12 @@ struct AdaptiveBakeOptions {
   bool grading = true;        // graded demand toward re-entrant edges (cell size ~ r^(1 - mu))
   double gradeVoxels = 4.0;   // c of gradedSegmentDemand: level l at >= c 4^l fine voxels
   double gradeMu = 0.5;
-  double reentrantDegrees = 210.0;  // interior dihedral above which an edge is re-entrant
   // The uniform bake's 2x patch at re-entrant edges, in level 0 (adaptive_patch.h; docs/harmonic.md
-  // "Adaptive bake: the re-entrant patch"). Its minDihedralDegrees is not read (reentrantDegrees is).
+  // "Adaptive bake: the re-entrant patch").
   bool patch = true;
-  ReentrantPatchOptions patchOptions;
+  // Which edges are re-entrant (minDihedralDegrees, for the grading and the patch) and the patch's
+  // radius, overlap and budget are not here: they are HarmonicFileOptions::reentrant, the uniform
+  // bake's (cagebake bake --edge-dihedral, --edge-radius, --edge-budget reach both bakes).
   // Bake uniformly (bakeHarmonicFile, version 1) when level-0 leaves would cover at least this
   // share of the active fine cells: thin cages, where the composite solve is slower than the
   // uniform one and no more accurate (> 1: never).
@@ -50,10 +50,12 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& adaptive);
 // Bakes `cage` adaptively and writes `output` (version 2) atomically. When the layout's level 0
 // covers at least adaptive.uniformCoverage of the active cells, it returns bakeHarmonicFile(cage,
 // cageName, output, options) instead (a version-1 file, bitwise today's uniform bake) and says so
-// through options.note. Same options, errors and
-// exit codes as bakeHarmonicFile (Resources when the estimate is over options.maxMemoryBytes,
-// before the solver's hierarchy is allocated; CheckFailed for a lane that misses its residual
-// or weights that miss the accuracy check, unless allowInexact), plus checkAdaptiveBakeOptions.
+// through options.note. Same options, errors and exit codes as bakeHarmonicFile (Resources when
+// the estimate is over options.maxMemoryBytes, before the solver's hierarchy is allocated;
+// CheckFailed for a lane that misses its residual or weights that miss the accuracy check, unless
+// allowInexact), plus checkAdaptiveBakeOptions. options.reentrant is read as the uniform bake
+// reads it: its minDihedralDegrees picks the edges that adaptive.grading grades toward and
+// adaptive.patch refines around, its radius, overlap and budget are the patch's.
 // result.write.metadata is the file's; result.write.bake.stats.unknowns the composite unknowns;
 // the solver JSON has an "adaptive" object (levels, per-level counts, phase seconds).
 HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
