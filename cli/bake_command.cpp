@@ -20,10 +20,7 @@ struct BakeOptions : SolveOptions {
   CommonOptions common;
   std::string cage, output, maxMemory;
   int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
-  int band = AdaptiveBakeOptions{}.bandWidth;
-  int levelWidth = AdaptiveBakeOptions{}.levelWidth;
-  double grade = AdaptiveBakeOptions{}.gradeVoxels;
-  double uniformCoverage = AdaptiveBakeOptions{}.uniformCoverage;
+  AdaptiveBakeOptions adaptive;  // --band, --level-width, --grade, --uniform-coverage (its levels: `levels`)
   bool noGrading = false;
   bool noReentrantPatch = false;
   std::string vertices;  // a partial bake (docs/farm.md)
@@ -44,12 +41,8 @@ int runBake(const BakeOptions& o) {
   HarmonicFileOptions options = harmonicFileOptionsOf(o);
   options.toolVersion = CAGEBAKE_VERSION;
   checkHarmonicFileOptions(o.output, options);
-  AdaptiveBakeOptions adaptive;
+  AdaptiveBakeOptions adaptive = o.adaptive;
   adaptive.levels = o.levels;
-  adaptive.bandWidth = o.band;
-  adaptive.levelWidth = o.levelWidth;
-  adaptive.gradeVoxels = o.grade;
-  adaptive.uniformCoverage = o.uniformCoverage;
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
   adaptive.patch = !o.noReentrantPatch && !o.noEdgeRefinement;
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
@@ -152,14 +145,15 @@ void registerBake(CLI::App& app, int& exitCode) {
                       std::to_string(int(ReentrantPatchOptions{}.maxFineUnknownsRatio)) + ")");
   sub->add_option("--levels", options->levels,
                   "Grid levels: 1 (default) the uniform bake; >= 2 an adaptive bake (version-2 file, in progress)");
-  sub->add_option("--band", options->band, "Adaptive: fine voxels of the finest level around the cage (default 4)");
-  sub->add_option("--level-width", options->levelWidth,
+  sub->add_option("--band", options->adaptive.bandWidth, "Adaptive: fine voxels of the finest level around the cage (default " +
+                      std::to_string(AdaptiveBakeOptions{}.bandWidth) + ")");
+  sub->add_option("--level-width", options->adaptive.levelWidth,
                   "Adaptive: cells of each coarser level before the next one starts (default " +
                       std::to_string(AdaptiveBakeOptions{}.levelWidth) + ")");
-  sub->add_option("--grade", options->grade,
+  sub->add_option("--grade", options->adaptive.gradeVoxels,
                   "Adaptive: graded refinement toward re-entrant edges, level l only at >= C 4^l fine voxels from them (default C = " +
                       std::to_string(int(AdaptiveBakeOptions{}.gradeVoxels)) + ")");
-  sub->add_option("--uniform-coverage", options->uniformCoverage,
+  sub->add_option("--uniform-coverage", options->adaptive.uniformCoverage,
                   "Adaptive: bake uniformly (version 1) when the finest level would cover at least this share of the cage's cells "
                   "(thin cages; default 0.9, above 1 never)");
   sub->add_flag("--no-grading", options->noGrading,

@@ -16,7 +16,6 @@
 #include "adaptive_layout.h"
 #include "adaptive_patch.h"
 #include "band_planner.h"
-#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/cage_sdf.h"
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/harmonic_bake.h"
@@ -230,7 +229,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
       const std::int64_t nx = p.domain.dims[0], ny = p.domain.dims[1];
       return classes.at(s % nx, (s / nx) % ny, s / (nx * ny)) != harmonic::SampleClass::Outside;
     };
-    p.sdf = makeCageSignedDistanceBand(cage, gridLayoutOf(p.domain), near, inside, p.signFixes);
+    p.sdf = makeCageSignedDistanceBand(cage, p.domain, near, inside, p.signFixes);
     p.secondsSdf = secondsSince(t0);
     t0 = Clock::now();
     p.valued = harmonic::compactBand(near);
@@ -549,7 +548,7 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   checkBakeSolution(cage, cageName, wo, w);
   if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
   BakeMetadata& meta = w.metadata;
-  meta.layout = gridLayoutOf(p.domain);
+  meta.layout = p.domain;  // its BakeGridLayout part (bake_domain.h)
   w.signFixes = p.signFixes;
   w.secondsSdf = p.secondsSdf;
   fillBakeMetadata(cage, wo, w);
@@ -583,12 +582,8 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   checkAdaptiveBakeOptions(a);
   checkOutputWritable(output, {cageName});
   initializeOpenVdb();
-  HarmonicBakeOptions bo;
-  bo.resolution = o.resolution;
-  bo.tolerance = o.tolerance;
-  bo.maxIterations = o.maxIterations;
-  bo.progress = o.progress;
-  bo.interrupter = o.interrupter;
+  // The uniform bake's solver options (its patch options are not read: the adaptive patch takes o.reentrant).
+  const HarmonicBakeOptions bo = harmonicBakeOptionsOf(o);
   HarmonicFileResult result;
   BakeWriteResult& w = result.write;
   HarmonicBake& bake = w.bake;

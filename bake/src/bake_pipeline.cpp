@@ -55,11 +55,7 @@ struct MemoryPlan {
 MemoryPlan planMemory(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o) {
   MemoryPlan plan;
   HarmonicBakeOptions& options = plan.options;
-  options.resolution = o.resolution;
-  options.tolerance = o.tolerance;
-  options.maxIterations = o.maxIterations;
-  options.refineReentrant = o.edgeRefinement;
-  options.reentrant = o.reentrant;
+  options = harmonicBakeOptionsOf(o);
   plan.edgeRefinement = o.edgeRefinement ? "on" : "off";
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
   auto note = [&](const std::string& line) {
@@ -102,6 +98,18 @@ std::string edgeRefinementIdentity(const MemoryPlan& plan, const ReentrantPatchO
 }
 
 }  // namespace
+
+HarmonicBakeOptions harmonicBakeOptionsOf(const HarmonicFileOptions& o) {
+  HarmonicBakeOptions options;
+  options.resolution = o.resolution;
+  options.tolerance = o.tolerance;
+  options.maxIterations = o.maxIterations;
+  options.refineReentrant = o.edgeRefinement;
+  options.reentrant = o.reentrant;
+  options.progress = o.progress;
+  options.interrupter = o.interrupter;
+  return options;
+}
 
 void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptions& o) {
   if (!endsInVdb(output))
@@ -161,9 +169,7 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cageIn, const std::string& cageN
   result.edgeRefinement = plan.edgeRefinement;
   result.estimatedBytes = plan.estimate;
   BakeWriteOptions write;
-  write.bake = plan.options;
-  write.bake.progress = o.progress;
-  write.bake.interrupter = o.interrupter;
+  write.bake = plan.options;  // with o's progress and interrupter (harmonicBakeOptionsOf)
   write.pruneTolerance = o.prune;
   write.allowInexact = o.allowInexact;
   write.toolVersion = o.toolVersion;

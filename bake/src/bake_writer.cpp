@@ -8,7 +8,6 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/control_handles.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/bake_file_vdb.h"
@@ -138,7 +137,7 @@ BakeWriteResult writeHarmonicBake(const Cage& cage, const std::string& cagePath,
                 "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
   }
   BakeGridLayout& layout = result.metadata.layout;
-  layout = gridLayoutOf(domain);
+  layout = domain;  // its BakeGridLayout part (bake_domain.h)
 
   openvdb::GridPtrVec grids;
   grids.reserve(cage.vertexCount() + 1);

@@ -14,7 +14,6 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/atomic_file.h"
@@ -305,7 +304,7 @@ void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout
         for (int a = 0; a < 3; ++a) linear[3 * i + std::size_t(a)] += b->linear[3 * i + std::size_t(a)];
       }
     });
-  const BakeDomain domain = bakeDomainOf(layout);
+  const BakeDomain domain{layout};
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   double unityError = 0.0, linearError = 0.0;
   for (std::size_t i = 0; i < n; ++i) foldSampleCheck(domain, samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);

@@ -15,6 +15,7 @@
 #include <cstdint>
 
 #include "cagebake/grids/cage.h"
+#include "cagebake/grids/grid_layout.h"
 #include "cagebake/grids/vec3.h"
 
 namespace cagebake {
@@ -23,13 +24,11 @@ namespace cagebake {
 // voxels smaller than 1.44e-5 world units; a bake needs h >= this (with a little margin).
 constexpr double kMinBakeVoxelSize = 1.5e-5;
 
-struct BakeDomain {
-  int resolution = 0;
-  int margin = 0;
-  double voxelSize = 0.0;
-  Vec3 origin;                          // world position of sample (0, 0, 0)
-  std::array<std::int32_t, 3> dims{};   // samples per axis
-
+// The bake file's layout (grids/grid_layout.h: resolution, margin, voxelSize, origin = the world
+// position of sample (0, 0, 0), dims = samples per axis) with the solver's index arithmetic: a
+// BakeDomain is written as its layout by slicing (`meta.layout = domain`) and made from a file's
+// layout as `BakeDomain{layout}`, exactly.
+struct BakeDomain : BakeGridLayout {
   std::int64_t sampleCount() const { return std::int64_t(dims[0]) * dims[1] * dims[2]; }
   std::int64_t flatIndex(std::int32_t i, std::int32_t j, std::int32_t k) const {
     return i + std::int64_t(dims[0]) * (j + std::int64_t(dims[1]) * k);

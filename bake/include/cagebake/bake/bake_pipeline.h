@@ -75,6 +75,12 @@ struct HarmonicFileResult {
 // in .vdb).
 void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptions& options);
 
+// The solver's options (harmonic_bake.h) for these: resolution, tolerance, maxIterations, the
+// patch (refineReentrant = edgeRefinement, reentrant), progress and interrupter; the rest keep
+// HarmonicBakeOptions' defaults (margin, residual factor, tinyTheta, 16 lanes, the whole cage,
+// no handles). Throws nothing.
+HarmonicBakeOptions harmonicBakeOptionsOf(const HarmonicFileOptions& options);
+
 // Bakes `cage` and writes `output` atomically (nothing is left there on any failure).
 // cageName names the cage in messages. Throws the Usage errors above; Error(Resources) when
 // even one cage vertex at a time is over the memory limit (with the resolution that fits as

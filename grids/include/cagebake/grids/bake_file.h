@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cagebake/grids/grid_layout.h"  // BakeGridLayout
 #include "cagebake/grids/mesh.h"
 #include "cagebake/grids/vec3.h"
 
@@ -18,15 +19,6 @@ constexpr int kBakeFormatVersionAdaptive = 2;   // adaptive bake: one grid per c
 constexpr int kBakeMaxLevels = 16;              // levels a version-2 reader accepts (1 .. this)
 constexpr const char* kSignedDistanceGridName = "cage.sdf";
 
-// Where the samples are: sample (i, j, k) is at origin + voxelSize (i, j, k), OpenVDB index
-// coordinate (i, j, k).
-struct BakeGridLayout {
-  int resolution = 0;
-  int margin = 0;
-  double voxelSize = 0.0;
-  Vec3 origin;
-  std::array<std::int32_t, 3> dims{};
-};
 
 struct BakeMetadata {
   int formatVersion = kBakeFormatVersion;
