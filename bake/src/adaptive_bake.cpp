@@ -181,6 +181,65 @@ void buildPatch(AdaptivePlan& p, const Cage& cage, const std::vector<Segment>& e
   stats.secondsRefine += secondsSince(t0);
 }
 
+// The layout's options: --levels, --band, --level-width, the graded demand toward `edges` and,
+// with the patch, its own level-0 demand where the grading does not already keep level 0.
+harmonic::AdaptiveLayoutOptions layoutOptions(const std::vector<Segment>& edges, const BakeDomain& d,
+                                              const AdaptiveBakeOptions& a, const ReentrantPatchOptions& r) {
+  harmonic::AdaptiveLayoutOptions lo;
+  lo.maxLevels = a.levels;
+  lo.bandWidth = a.bandWidth;
+  lo.levelWidth = a.levelWidth;
+  lo.demand = reentrantDemand(edges, d, a);
+  if (a.patch) {
+    // The patch lives in level 0: keep its reach there when the grading does not already.
+    const std::vector<harmonic::LevelDemand> patch =
+        adaptivePatchDemand(edges, d, r, a.grading ? 4.0 * a.gradeVoxels : 0.0, a.levels);
+    lo.demand.insert(lo.demand.end(), patch.begin(), patch.end());
+  }
+  return lo;
+}
+
+// The uniform bake's band plan on the composite system's Dirichlet samples, cage.sdf from it, and
+// the compacted band (p.valued); the full plan is freed on return.
+void planBand(AdaptivePlan& p, const Cage& cage) {
+  auto t0 = Clock::now();
+  const std::vector<std::int64_t> clipped = surfaceCellCornerSamples(cage, p.domain);
+  const std::vector<harmonic::WallCut> walls = wallCuts(p.vox, cage);
+  p.voxelBytes = double(p.vox.classes.bytes() + p.vox.cuts.size() * sizeof(harmonic::Cut));
+  for (const auto& ax : p.vox.axes) p.voxelBytes += double(ax.crossings.size() * sizeof(AxisCrossing) + ax.lineStart.size() * 8);
+  const harmonic::ValuedSamples near =
+      harmonic::planValuedSamplesSparse(p.vox.classes, p.system.dirichlet, p.vox.cuts, 2, clipped, &walls);
+  p.secondsPlanBand = secondsSince(t0);
+  t0 = Clock::now();
+  const auto& classes = p.vox.classes;
+  const auto inside = [&](std::int64_t s) {
+    const std::int64_t nx = p.domain.dims[0], ny = p.domain.dims[1];
+    return classes.at(s % nx, (s / nx) % ny, s / (nx * ny)) != harmonic::SampleClass::Outside;
+  };
+  p.sdf = makeCageSignedDistanceBand(cage, p.domain, near, inside, p.signFixes);
+  p.secondsSdf = secondsSince(t0);
+  t0 = Clock::now();
+  p.valued = harmonic::compactBand(near);
+  p.secondsPlanBand += secondsSince(t0);
+}
+
+// The plan's counts in the uniform bake's statistics (harmonic_bake.h).
+void fillPlanStats(const AdaptivePlan& p, HarmonicBakeStats& stats) {
+  stats.samples = p.domain.sampleCount();
+  stats.insideSamples = p.vox.insideSamples;
+  stats.repairedSegments = 0;  // the sparse voxeliser has none (sparse_voxelizer.h)
+  stats.crossings = p.vox.boundaryValues.rows();
+  stats.unknowns = p.system.unknownCount;
+  stats.dirichletSamples = std::int64_t(p.system.dirichlet.size());
+  stats.cuts = p.system.cutCount;
+  stats.bandSamples = p.valued.bandSamples;
+  stats.unresolvedBand = p.valued.unresolvedBand;
+  stats.averagedBand = p.valued.averagedBand;
+  stats.thinGhostBand = p.valued.thinGhostBand;
+  stats.wallBand = p.valued.wallBand;
+  stats.planeBand = p.valued.planeBand;
+}
+
 // r: the re-entrant edges (r.minDihedralDegrees), which the grading and the patch both read, and
 // the patch's radius, overlap and budget: the uniform bake's options (HarmonicFileOptions::reentrant).
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
@@ -194,18 +253,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   // The layout first (it reads only the classes and cuts): a layout that is (almost) all level 0
   // is baked uniformly instead (bakeAdaptiveFile), before any other part of the plan is paid for.
   t0 = Clock::now();
-  harmonic::AdaptiveLayoutOptions lo;
-  lo.maxLevels = a.levels;
-  lo.bandWidth = a.bandWidth;
-  lo.levelWidth = a.levelWidth;
-  lo.demand = reentrantDemand(edges, p.domain, a);
-  if (a.patch) {
-    // The patch lives in level 0: keep its reach there when the grading does not already.
-    const std::vector<harmonic::LevelDemand> d =
-        adaptivePatchDemand(edges, p.domain, r, a.grading ? 4.0 * a.gradeVoxels : 0.0, a.levels);
-    lo.demand.insert(lo.demand.end(), d.begin(), d.end());
-  }
-  p.layout = harmonic::buildAdaptiveLayout(p.vox.input(), lo);
+  p.layout = harmonic::buildAdaptiveLayout(p.vox.input(), layoutOptions(edges, p.domain, a, r));
   p.secondsLayout = secondsSince(t0);
   p.fineCoverage = fineCoverage(p.layout);
   if (p.fineCoverage >= a.uniformCoverage) return p;
@@ -214,27 +262,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.secondsComposite = secondsSince(t0);
   // The uniform bake's unknowns: its inside samples less the tiny-theta rule's (the same rule).
   p.uniformUnknowns = p.vox.insideSamples - std::int64_t(p.system.promotedSamples.size());
-  t0 = Clock::now();
-  {
-    const std::vector<std::int64_t> clipped = surfaceCellCornerSamples(cage, p.domain);
-    const std::vector<harmonic::WallCut> walls = wallCuts(p.vox, cage);
-    p.voxelBytes = double(p.vox.classes.bytes() + p.vox.cuts.size() * sizeof(harmonic::Cut));
-    for (const auto& ax : p.vox.axes) p.voxelBytes += double(ax.crossings.size() * sizeof(AxisCrossing) + ax.lineStart.size() * 8);
-    const harmonic::ValuedSamples near =
-        harmonic::planValuedSamplesSparse(p.vox.classes, p.system.dirichlet, p.vox.cuts, 2, clipped, &walls);
-    p.secondsPlanBand = secondsSince(t0);
-    t0 = Clock::now();
-    const auto& classes = p.vox.classes;
-    const auto inside = [&](std::int64_t s) {
-      const std::int64_t nx = p.domain.dims[0], ny = p.domain.dims[1];
-      return classes.at(s % nx, (s / nx) % ny, s / (nx * ny)) != harmonic::SampleClass::Outside;
-    };
-    p.sdf = makeCageSignedDistanceBand(cage, p.domain, near, inside, p.signFixes);
-    p.secondsSdf = secondsSince(t0);
-    t0 = Clock::now();
-    p.valued = harmonic::compactBand(near);
-  }
-  p.secondsPlanBand += secondsSince(t0);
+  planBand(p, cage);
   t0 = Clock::now();
   // A_0 moves into the hierarchy (no copy: 12 bytes per non-zero), which the solver reads.
   p.hierarchy.prolongation =
@@ -249,19 +277,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   buildStoredTables(p, cageName);
   std::vector<harmonic::StoredNode>().swap(p.system.stored);  // now in p.levels / p.sources
   mapValuedToNodes(p);
-  stats.samples = p.domain.sampleCount();
-  stats.insideSamples = p.vox.insideSamples;
-  stats.repairedSegments = 0;  // the sparse voxeliser has none (sparse_voxelizer.h)
-  stats.crossings = p.vox.boundaryValues.rows();
-  stats.unknowns = p.system.unknownCount;
-  stats.dirichletSamples = std::int64_t(p.system.dirichlet.size());
-  stats.cuts = p.system.cutCount;
-  stats.bandSamples = p.valued.bandSamples;
-  stats.unresolvedBand = p.valued.unresolvedBand;
-  stats.averagedBand = p.valued.averagedBand;
-  stats.thinGhostBand = p.valued.thinGhostBand;
-  stats.wallBand = p.valued.wallBand;
-  stats.planeBand = p.valued.planeBand;
+  fillPlanStats(p, stats);
   return p;
 }
 
@@ -431,6 +447,49 @@ struct SolveResult {
   int mgLevels = 0;
 };
 
+// One block of lanes [first, first + lanes): the composite solve, its node and band values, with
+// the patch the Schwarz iteration and the values again, then the level tables and check sums.
+// Each buffer lives only as long as it is read, so that the solve's peak (b, x and the solver's
+// workspace) and the band's (node values and the band) do not add up. Returns the block's
+// report (with the patch: its second solve's, iterations summed with the first's) and adds the
+// phases' seconds to stats; *blockSeconds: the solve's and the refinement's.
+harmonic::SolveReport solveBlock(AdaptivePlan& p, const Cage& cage, const harmonic::CompositeMgpcg& solver, int first,
+                                 int lanes, CheckSums& sums, HarmonicBakeStats& stats, double* blockSeconds) {
+  auto t0 = Clock::now();
+  std::vector<double> b(std::size_t(p.system.unknownCount) * std::size_t(lanes)), x(b.size());
+  p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
+  // With a patch this solve only gives the ring values and the second solve's start, so it
+  // stops kRingResidualScale earlier (as the uniform bake's, docs/harmonic.md "Re-entrant edges").
+  harmonic::SolveControl control;
+  if (p.patch) control.toleranceScale = ReentrantPatch::kRingResidualScale;
+  harmonic::SolveReport report = solver.solve(b.data(), x.data(), lanes, control);
+  std::vector<double>().swap(b);
+  *blockSeconds = secondsSince(t0);
+  stats.secondsSolve += *blockSeconds;
+  t0 = Clock::now();
+  std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * std::size_t(lanes)), bandX, band;
+  p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
+  if (!p.patch) std::vector<double>().swap(x);  // the patch improves x in place below
+  evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
+  if (p.patch) {
+    stats.secondsBand += secondsSince(t0);
+    t0 = Clock::now();
+    harmonic::SolveReport refined = p.patch->improve(first, lanes, x.data(), nodeValues.data(), band.data());
+    for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
+    refined.iterations += report.iterations;
+    report = std::move(refined);
+    const double refine = secondsSince(t0);
+    stats.secondsRefine += refine;
+    *blockSeconds += refine;
+    t0 = Clock::now();
+    p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
+    evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
+  }
+  storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
+  stats.secondsBand += secondsSince(t0);
+  return report;
+}
+
 SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOptions& bo, int laneWidth,
                         HarmonicBakeStats& stats) {
   SolveResult out;
@@ -457,40 +516,8 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
   out.reports.resize(std::size_t(vertices));
   for (int first = 0; first < vertices; first += laneWidth) {
     const int lanes = std::min(laneWidth, vertices - first);
-    t0 = Clock::now();
-    // Each block's buffers live only as long as they are read, so that the solve's peak (b, x and
-    // the solver's workspace) and the band's (node values and the band) do not add up.
-    std::vector<double> b(std::size_t(p.system.unknownCount) * std::size_t(lanes)), x(b.size());
-    p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
-    // With a patch this solve only gives the ring values and the second solve's start, so it
-    // stops kRingResidualScale earlier (as the uniform bake's, docs/harmonic.md "Re-entrant edges").
-    harmonic::SolveControl control;
-    if (p.patch) control.toleranceScale = ReentrantPatch::kRingResidualScale;
-    harmonic::SolveReport report = solver.solve(b.data(), x.data(), lanes, control);
-    std::vector<double>().swap(b);
-    double blockSeconds = secondsSince(t0);
-    stats.secondsSolve += blockSeconds;
-    t0 = Clock::now();
-    std::vector<double> nodeValues(std::size_t(p.system.nodes.size()) * std::size_t(lanes)), bandX, band;
-    p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
-    if (!p.patch) std::vector<double>().swap(x);  // the patch improves x in place below
-    evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
-    if (p.patch) {
-      stats.secondsBand += secondsSince(t0);
-      t0 = Clock::now();
-      harmonic::SolveReport refined = p.patch->improve(first, lanes, x.data(), nodeValues.data(), band.data());
-      for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
-      refined.iterations += report.iterations;
-      report = std::move(refined);
-      const double refine = secondsSince(t0);
-      stats.secondsRefine += refine;
-      blockSeconds += refine;
-      t0 = Clock::now();
-      p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
-      evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
-    }
-    storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
-    stats.secondsBand += secondsSince(t0);
+    double blockSeconds = 0.0;
+    const harmonic::SolveReport report = solveBlock(p, cage, solver, first, lanes, sums, stats, &blockSeconds);
     for (int l = 0; l < lanes; ++l) {
       out.reports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
       out.maxResidual = std::max(out.maxResidual, report.lanes[std::size_t(l)].residual);
@@ -561,6 +588,55 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   return result;
 }
 
+// Refusals before the sparse voxelisation: a voxel below OpenVDB's smallest (DataError), and
+// the voxelisation's own estimate over `limit` (Resources).
+void refuseBeforeVoxelizing(const Cage& cage, const std::string& cageName, const BakeDomain& domain, double limit) {
+  if (!(domain.voxelSize >= kMinBakeVoxelSize))
+    throw Error(ExitCode::DataError, cageName,
+                fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
+                            "cage is too small)",
+                            domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
+                "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
+  const double early = double(estimateSparseVoxelizationBytes(cage, domain, kSurfaceReach)) + kProcessBytes;
+  if (early > limit)
+    throw Error(ExitCode::Resources, cageName,
+                "an adaptive bake at resolution " + std::to_string(domain.resolution) + " needs about " +
+                    formatBytes(early) + " for its voxelisation alone, over the limit of " + formatBytes(limit),
+                "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
+}
+
+// Thin cages (the Ogre up to 128 is all level 0): the uniform bake, version 1, after the plan
+// `p` (its voxelisation) is freed, saying so through o.note.
+HarmonicFileResult bakeUniformInstead(const Cage& cage, const std::string& cageName, const std::string& output,
+                                      const HarmonicFileOptions& o, const AdaptiveBakeOptions& a, AdaptivePlan& p) {
+  const double coverage = p.fineCoverage;
+  {  // free the voxelisation before the uniform bake makes its own
+    AdaptivePlan freed;
+    std::swap(p, freed);
+  }
+  if (o.note)
+    o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
+                       "uniformly (version 1)",
+                       o.resolution, 100.0 * coverage, 100.0 * a.uniformCoverage));
+  return bakeHarmonicFile(cage, cageName, output, o);
+}
+
+// The solve's reports, counts and phase seconds in the result (the plan's seconds and the
+// solver's setup are the uniform bake's "system" seconds).
+void recordSolve(const AdaptivePlan& p, const SolveResult& solved, HarmonicFileResult& result) {
+  HarmonicBake& bake = result.write.bake;
+  bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;
+  bake.stats.secondsSystem += solved.secondsSetup;
+  bake.vertexReports = solved.reports;
+  bake.blocks = solved.blocks;
+  bake.stats.maxIterations = solved.maxIterations;
+  bake.stats.maxResidual = solved.maxResidual;
+  bake.stats.levels = solved.mgLevels;
+  result.phaseSeconds = {{"band_plan", p.secondsPlanBand},   {"layout", p.secondsLayout},
+                         {"composite", p.secondsComposite}, {"hierarchy", p.secondsHierarchy},
+                         {"solver_setup", solved.secondsSetup}};
+}
+
 }  // namespace
 
 void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
@@ -588,34 +664,10 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   BakeWriteResult& w = result.write;
   HarmonicBake& bake = w.bake;
   const BakeDomain domain = makeBakeDomain(cage, bo.resolution, bo.margin);
-  if (!(domain.voxelSize >= kMinBakeVoxelSize))
-    throw Error(ExitCode::DataError, cageName,
-                fmt::format("the voxel size {:.3g} at resolution {} is below OpenVDB's smallest, {:.3g} world units (the "
-                            "cage is too small)",
-                            domain.voxelSize, domain.resolution, kMinBakeVoxelSize),
-                "scale the cage up (and the model with it) or lower the resolution", {"resolution"});
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
-  // Refuse before the dense voxelisation when its part alone is over the limit.
-  const double early = double(estimateSparseVoxelizationBytes(cage, domain, kSurfaceReach)) + kProcessBytes;
-  if (early > limit)
-    throw Error(ExitCode::Resources, cageName,
-                "an adaptive bake at resolution " + std::to_string(o.resolution) + " needs about " + formatBytes(early) +
-                    " for its voxelisation alone, over the limit of " + formatBytes(limit),
-                "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
+  refuseBeforeVoxelizing(cage, cageName, domain, limit);
   AdaptivePlan p = planAdaptive(cage, cageName, bo, a, o.reentrant, bake.stats);
-  if (p.fineCoverage >= a.uniformCoverage) {
-    // Thin cages (the Ogre up to 128 is all level 0): the uniform bake, version 1.
-    const double coverage = p.fineCoverage;
-    {  // free the voxelisation before the uniform bake makes its own
-      AdaptivePlan freed;
-      std::swap(p, freed);
-    }
-    if (o.note)
-      o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
-                         "uniformly (version 1)",
-                         o.resolution, 100.0 * coverage, 100.0 * a.uniformCoverage));
-    return bakeHarmonicFile(cage, cageName, output, o);
-  }
+  if (p.fineCoverage >= a.uniformCoverage) return bakeUniformInstead(cage, cageName, output, o, a, p);
   bake.domain = p.domain;
   if (p.system.unknownCount == 0 && p.system.dirichlet.empty())
     throw Error(ExitCode::DataError, cageName,
@@ -637,17 +689,8 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   result.edgeRefinement = p.patch ? (a.grading ? "graded, 2x patch" : "2x patch") : (a.grading ? "graded" : "off");
   result.estimatedBytes = estimate;
   bake.stats.estimatedBytes = std::size_t(estimate);
-  bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;
   const SolveResult solved = solveBlocks(p, cage, bo, lanes, bake.stats);
-  bake.stats.secondsSystem += solved.secondsSetup;
-  bake.vertexReports = solved.reports;
-  bake.blocks = solved.blocks;
-  bake.stats.maxIterations = solved.maxIterations;
-  bake.stats.maxResidual = solved.maxResidual;
-  bake.stats.levels = solved.mgLevels;
-  result.phaseSeconds = {{"band_plan", p.secondsPlanBand},   {"layout", p.secondsLayout},
-                         {"composite", p.secondsComposite}, {"hierarchy", p.secondsHierarchy},
-                         {"solver_setup", solved.secondsSetup}};
+  recordSolve(p, solved, result);
   return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, result);
 }
 
