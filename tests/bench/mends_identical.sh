@@ -66,6 +66,10 @@ both bindv2 bind "$out/ours.v2.vdb" "$out/points.xyz" -o @.cbw --outside mvc --q
 same "$out/ours.bindv2.cbw" "$out/ref.bindv2.cbw" "bind on the adaptive bake (4000 points)"
 both verifyv1 verify "$out/ours.v1.vdb" --json
 both verifyv2 verify "$out/ours.v2.vdb" --json --model "$out/points.xyz" --max-outside-fraction 1
+# verify's report and --against (mends3: runVerifyBake's figures and JSON moved into functions)
+both verifyagainst verify "$out/ours.mh.vdb" --against "$out/ref.mh.vdb" --json
+both verifyreport verify "$out/ours.v2p.vdb" --model "$out/points.xyz" --max-outside-fraction 1 --report @.report --quiet
+if diff -r "$out/ours.verifyreport.report" "$out/ref.verifyreport.report" >/dev/null; then echo "identical: verify --report (adaptive)"; else echo "DIFFERENT: verify --report (adaptive)"; fails=$((fails + 1)); fi
 for b in "$@"; do
   both "verify_$(basename "$b" .vdb)" verify "$b" --json
 done
