@@ -198,80 +198,64 @@ struct VerifyFigures {
 
 // The report's table of figures (--report DIR), in its order.
 void addReportFigures(const VerifyFigures& f, BakeReportInput& in) {
-  const BakeGridTable& table = f.table;
-  const Cage& cage = f.cage;
-  const SampleFigures& samples = f.samples;
-  const BakeMetadata& m = table.metadata;
+  const BakeMetadata& m = f.table.metadata;
   const BakeGridLayout& L = m.layout;
-  const std::optional<InterfaceFigures>& interfaces = f.interfaces;
-  const std::optional<RuntimeProbeFigures>& probes = f.probes;
-  const std::optional<ModelFigures>& model = f.model;
-  const std::optional<GoldenFigures>& golden = f.golden;
   const auto add = [&in](const std::string& k, const std::string& v) { in.figures.emplace_back(k, v); };
   add("cage vertices / triangles", std::to_string(m.cageVertices.size()) + " / " + std::to_string(m.cageTriangles.size()));
   add("cage fingerprint", m.cageFingerprint);
-  add("cage bounding-box diagonal", scientific(cage.diagonal));
+  add("cage bounding-box diagonal", scientific(f.cage.diagonal));
   add("baked by", "cagebake " + m.toolVersion);
   add("resolution, voxel size", std::to_string(L.resolution) + ", " + scientific(L.voxelSize));
   add("samples (dims)", std::to_string(L.dims[0]) + " x " + std::to_string(L.dims[1]) + " x " + std::to_string(L.dims[2]));
-  add("interior samples / valued samples", std::to_string(samples.interiorSamples) + " / " + std::to_string(samples.valuedSamples));
-  if (!table.coarse.empty()) {
-    add("format version, levels", std::to_string(m.formatVersion) + ", " + std::to_string(table.levels()));
-    for (const LevelSampleFigures& l : samples.levels)
+  add("interior samples / valued samples", std::to_string(f.samples.interiorSamples) + " / " + std::to_string(f.samples.valuedSamples));
+  if (!f.table.coarse.empty()) {
+    add("format version, levels", std::to_string(m.formatVersion) + ", " + std::to_string(f.table.levels()));
+    for (const LevelSampleFigures& l : f.samples.levels)
       add("level " + std::to_string(l.level) + " (voxel " + scientific(std::ldexp(L.voxelSize, l.level)) +
               "): stored / interior samples, max |sum w - 1|, min w, max |sum w v - x| / diagonal",
           std::to_string(l.storedSamples) + " / " + std::to_string(l.interiorSamples) + ", " + scientific(l.maxUnityError) +
               ", " + scientific(l.minWeight) + ", " + scientific(l.maxLinearError));
     add("level interfaces: nodes compared (coincident / hanging), max jump",
-        std::to_string(interfaces->comparedNodes) + " (" + std::to_string(interfaces->coincidentNodes) + " / " +
-            std::to_string(interfaces->hangingNodes) + "), " + scientific(interfaces->maxJump));
+        std::to_string(f.interfaces->comparedNodes) + " (" + std::to_string(f.interfaces->coincidentNodes) + " / " +
+            std::to_string(f.interfaces->hangingNodes) + "), " + scientific(f.interfaces->maxJump));
     add("runtime probes: interface pairs (across levels), max jump",
-        std::to_string(probes->pairs) + " (" + std::to_string(probes->pairsAcrossLevels) + "), " + scientific(probes->maxJump));
+        std::to_string(f.probes->pairs) + " (" + std::to_string(f.probes->pairsAcrossLevels) + "), " + scientific(f.probes->maxJump));
     add("runtime probes: points bound, max |sum w - 1|, max linear error, min w; raw (deep points) max |sum w - 1|, linear",
-        std::to_string(probes->points.size()) + ", " + scientific(probes->bound.maxUnityError) + ", " +
-            scientific(probes->bound.maxLinearError) + ", " + scientific(probes->bound.minWeight) + "; " +
-            std::to_string(probes->deepPoints) + ": " + scientific(probes->rawMaxUnityError) + ", " +
-            scientific(probes->rawMaxLinearError));
+        std::to_string(f.probes->points.size()) + ", " + scientific(f.probes->bound.maxUnityError) + ", " +
+            scientific(f.probes->bound.maxLinearError) + ", " + scientific(f.probes->bound.minWeight) + "; " +
+            std::to_string(f.probes->deepPoints) + ": " + scientific(f.probes->rawMaxUnityError) + ", " +
+            scientific(f.probes->rawMaxLinearError));
   }
-  if (samples.tetrahedron) add("tetrahedron: max |w_i - barycentric lambda_i|", scientific(samples.maxBarycentricError));
+  if (f.samples.tetrahedron) add("tetrahedron: max |w_i - barycentric lambda_i|", scientific(f.samples.maxBarycentricError));
   add("tolerance, residual target", scientific(m.tolerance) + ", " + scientific(m.residualTarget));
   add("max residual, max iterations", scientific(m.maxResidual) + ", " + std::to_string(m.maxIterations));
   add("bake's own max |sum w - 1|, max |sum w v - x| (metadata, double solution)",
       scientific(m.maxUnityError) + ", " + scientific(m.maxLinearError));
-  add("stored weights: max |sum w - 1|, min w, max w", scientific(samples.maxUnityError) + ", " +
-                                                            scientific(samples.minWeight) + ", " + scientific(samples.maxWeight));
-  add("stored weights: max |sum w v - x| / diagonal", scientific(samples.maxLinearError));
-  add("exterior band (" + std::to_string(samples.bandSamples) + " samples): max |sum w - 1|, max |sum w v - x| / diagonal, "
+  add("stored weights: max |sum w - 1|, min w, max w", scientific(f.samples.maxUnityError) + ", " +
+                                                            scientific(f.samples.minWeight) + ", " + scientific(f.samples.maxWeight));
+  add("stored weights: max |sum w v - x| / diagonal", scientific(f.samples.maxLinearError));
+  add("exterior band (" + std::to_string(f.samples.bandSamples) + " samples): max |sum w - 1|, max |sum w v - x| / diagonal, "
       "min w, max w",
-      scientific(samples.bandMaxUnityError) + ", " + scientific(samples.bandMaxLinearError) + ", " +
-          scientific(samples.bandMinWeight) + ", " + scientific(samples.bandMaxWeight));
-  if (model)
-    add("model " + model->file, std::to_string(model->points) + " points, " + std::to_string(model->outside) +
-                                    " outside the cage, " + std::to_string(model->withoutData) +
-                                    " without bake data; max linear error " + scientific(model->maxLinearError));
-  if (golden)
-    add("golden " + golden->file,
-        std::string(golden->sameLayout ? "same layout" : "other layout (trilinear)") + ", " +
-            std::to_string(golden->commonSamples) + " common interior samples; max |dw| " +
-            scientific(golden->maxWeightDifference) + ", rms " + scientific(golden->rmsWeightDifference) +
-            ", max deformation difference " + scientific(golden->maxDeformationDifference) + " x diagonal over " +
-            std::to_string(golden->poses) + " poses");
+      scientific(f.samples.bandMaxUnityError) + ", " + scientific(f.samples.bandMaxLinearError) + ", " +
+          scientific(f.samples.bandMinWeight) + ", " + scientific(f.samples.bandMaxWeight));
+  if (f.model)
+    add("model " + f.model->file, std::to_string(f.model->points) + " points, " + std::to_string(f.model->outside) +
+                                    " outside the cage, " + std::to_string(f.model->withoutData) +
+                                    " without bake data; max linear error " + scientific(f.model->maxLinearError));
+  if (f.golden)
+    add("golden " + f.golden->file,
+        std::string(f.golden->sameLayout ? "same layout" : "other layout (trilinear)") + ", " +
+            std::to_string(f.golden->commonSamples) + " common interior samples; max |dw| " +
+            scientific(f.golden->maxWeightDifference) + ", rms " + scientific(f.golden->rmsWeightDifference) +
+            ", max deformation difference " + scientific(f.golden->maxDeformationDifference) + " x diagonal over " +
+            std::to_string(f.golden->poses) + " poses");
 }
 
 // The --json document (docs/cli.md "verify").
 nlohmann::json verifyBakeJson(const VerifyFigures& f, const std::string& file, const std::string& reportDir,
                               const std::vector<BakeCheck>& checks, const std::vector<std::string>& failures) {
-  const BakeGridTable& table = f.table;
-  const Cage& cage = f.cage;
-  const SampleFigures& samples = f.samples;
-  const BakeMetadata& m = table.metadata;
+  const BakeMetadata& m = f.table.metadata;
   const BakeGridLayout& L = m.layout;
-  const BakeThresholds& th = f.th;
-  const ResidualFigures& residuals = f.residuals;
-  const std::optional<InterfaceFigures>& interfaces = f.interfaces;
-  const std::optional<RuntimeProbeFigures>& probes = f.probes;
-  const std::optional<ModelFigures>& model = f.model;
-  const std::optional<GoldenFigures>& golden = f.golden;
   nlohmann::json j = {{"command", "verify"},
                       {"kind", "bake"},
                       {"file", file},
@@ -279,55 +263,55 @@ nlohmann::json verifyBakeJson(const VerifyFigures& f, const std::string& file, c
                       {"cage_triangles", m.cageTriangles.size()},
                       {"cage_fingerprint", m.cageFingerprint},
                       {"format_version", m.formatVersion},
-                      {"levels", levelFiguresJson(samples, table)},
-                      {"interfaces", interfaces ? interfaceJson(*interfaces, table) : nlohmann::json(nullptr)},
-                      {"runtime_probes", probes ? runtimeProbeJson(*probes) : nlohmann::json(nullptr)},
+                      {"levels", levelFiguresJson(f.samples, f.table)},
+                      {"interfaces", f.interfaces ? interfaceJson(*f.interfaces, f.table) : nlohmann::json(nullptr)},
+                      {"runtime_probes", f.probes ? runtimeProbeJson(*f.probes) : nlohmann::json(nullptr)},
                       {"tetrahedron_max_barycentric_error",
-                       samples.tetrahedron ? nlohmann::json(samples.maxBarycentricError) : nlohmann::json(nullptr)},
+                       f.samples.tetrahedron ? nlohmann::json(f.samples.maxBarycentricError) : nlohmann::json(nullptr)},
                       {"resolution", L.resolution},
                       {"voxel_size", L.voxelSize},
                       {"dims", {L.dims[0], L.dims[1], L.dims[2]}},
-                      {"diagonal", cage.diagonal},
-                      {"interior_samples", samples.interiorSamples},
-                      {"valued_samples", samples.valuedSamples},
-                      {"interior_samples_without_weights", table.insideWithoutWeights},
-                      {"non_finite", samples.nonFinite},
-                      {"max_unity_error", samples.maxUnityError},
-                      {"worst_unity_sample", sampleJson(table, samples.worstUnitySample)},
-                      {"worst_unity_level", samples.worstUnityLevel},
-                      {"min_weight", samples.minWeight},
-                      {"max_weight", samples.maxWeight},
-                      {"max_linear_error_relative", samples.maxLinearError},
-                      {"worst_linear_sample", sampleJson(table, samples.worstLinearSample)},
-                      {"worst_linear_level", samples.worstLinearLevel},
-                      {"min_weight_level", samples.minWeightLevel},
-                      {"band_samples", samples.bandSamples},
-                      {"band_max_unity_error", samples.bandMaxUnityError},
-                      {"worst_band_unity_sample", sampleJson(table, samples.worstBandUnitySample)},
-                      {"band_max_linear_error_relative", samples.bandMaxLinearError},
-                      {"worst_band_linear_sample", sampleJson(table, samples.worstBandLinearSample)},
-                      {"band_samples_read_from_inside", samples.bandReadableSamples},
-                      {"band_other_max_linear_error_relative", samples.bandUnreadMaxLinearError},
-                      {"band_min_weight", samples.bandMinWeight},
-                      {"band_max_weight", samples.bandMaxWeight},
-                      {"residual_target", residuals.residualTarget},
-                      {"residual_threshold", residuals.threshold},
-                      {"max_residual", residuals.maxResidual},
-                      {"unconverged_vertices", residuals.unconverged},
+                      {"diagonal", f.cage.diagonal},
+                      {"interior_samples", f.samples.interiorSamples},
+                      {"valued_samples", f.samples.valuedSamples},
+                      {"interior_samples_without_weights", f.table.insideWithoutWeights},
+                      {"non_finite", f.samples.nonFinite},
+                      {"max_unity_error", f.samples.maxUnityError},
+                      {"worst_unity_sample", sampleJson(f.table, f.samples.worstUnitySample)},
+                      {"worst_unity_level", f.samples.worstUnityLevel},
+                      {"min_weight", f.samples.minWeight},
+                      {"max_weight", f.samples.maxWeight},
+                      {"max_linear_error_relative", f.samples.maxLinearError},
+                      {"worst_linear_sample", sampleJson(f.table, f.samples.worstLinearSample)},
+                      {"worst_linear_level", f.samples.worstLinearLevel},
+                      {"min_weight_level", f.samples.minWeightLevel},
+                      {"band_samples", f.samples.bandSamples},
+                      {"band_max_unity_error", f.samples.bandMaxUnityError},
+                      {"worst_band_unity_sample", sampleJson(f.table, f.samples.worstBandUnitySample)},
+                      {"band_max_linear_error_relative", f.samples.bandMaxLinearError},
+                      {"worst_band_linear_sample", sampleJson(f.table, f.samples.worstBandLinearSample)},
+                      {"band_samples_read_from_inside", f.samples.bandReadableSamples},
+                      {"band_other_max_linear_error_relative", f.samples.bandUnreadMaxLinearError},
+                      {"band_min_weight", f.samples.bandMinWeight},
+                      {"band_max_weight", f.samples.bandMaxWeight},
+                      {"residual_target", f.residuals.residualTarget},
+                      {"residual_threshold", f.residuals.threshold},
+                      {"max_residual", f.residuals.maxResidual},
+                      {"unconverged_vertices", f.residuals.unconverged},
                       {"thresholds",
-                       {{"max_unity_error", th.maxUnityError},
-                        {"min_weight", th.minWeight},
-                        {"max_weight", th.maxWeight},
-                        {"max_linear_error", th.maxLinearError},
-                        {"max_band_unity_error", th.maxBandUnityError},
-                        {"max_band_linear_error", th.maxBandLinearError},
-                        {"max_interface_jump", th.maxInterfaceJump},
-                        {"max_barycentric_error", th.maxBarycentricError},
-                        {"max_residual", residuals.threshold},
-                        {"max_outside_fraction", th.maxOutsideFraction},
-                        {"max_weight_difference", th.maxWeightDifference},
-                        {"max_rms_weight_difference", th.maxRmsWeightDifference},
-                        {"max_deformation_difference", th.maxDeformationDifference}}},
+                       {{"max_unity_error", f.th.maxUnityError},
+                        {"min_weight", f.th.minWeight},
+                        {"max_weight", f.th.maxWeight},
+                        {"max_linear_error", f.th.maxLinearError},
+                        {"max_band_unity_error", f.th.maxBandUnityError},
+                        {"max_band_linear_error", f.th.maxBandLinearError},
+                        {"max_interface_jump", f.th.maxInterfaceJump},
+                        {"max_barycentric_error", f.th.maxBarycentricError},
+                        {"max_residual", f.residuals.threshold},
+                        {"max_outside_fraction", f.th.maxOutsideFraction},
+                        {"max_weight_difference", f.th.maxWeightDifference},
+                        {"max_rms_weight_difference", f.th.maxRmsWeightDifference},
+                        {"max_deformation_difference", f.th.maxDeformationDifference}}},
                       {"checks", nlohmann::json::array()},
                       {"model", nullptr},
                       {"against", nullptr},
@@ -335,30 +319,30 @@ nlohmann::json verifyBakeJson(const VerifyFigures& f, const std::string& file, c
                       {"passed", failures.empty()},
                       {"failures", failures}};
   for (const BakeCheck& c : checks) j["checks"].push_back(checkJson(c));
-  if (model)
-    j["model"] = {{"file", model->file},
-                  {"points", model->points},
-                  {"points_outside", model->outside},
-                  {"points_without_data", model->withoutData},
-                  {"outside_fraction", model->outsideFraction},
-                  {"max_linear_error_relative", model->maxLinearError},
-                  {"worst_linear_point", model->worstLinearPoint},
-                  {"max_raw_unity_error", model->maxRawUnityError},
-                  {"min_weight", model->minWeight},
-                  {"min_weight_point", model->minWeightPoint},
-                  {"max_unity_error", model->maxUnityError}};
-  if (golden)
-    j["against"] = {{"file", golden->file},
-                    {"same_layout", golden->sameLayout},
-                    {"common_samples", golden->commonSamples},
-                    {"skipped_samples", golden->skippedSamples},
-                    {"max_weight_difference", golden->maxWeightDifference},
-                    {"worst_sample", sampleJson(table, golden->worstSample)},
-                    {"worst_vertex", golden->worstVertex},
-                    {"rms_weight_difference", golden->rmsWeightDifference},
-                    {"poses", golden->poses},
-                    {"max_deformation_difference_relative", golden->maxDeformationDifference},
-                    {"rms_deformation_difference_relative", golden->rmsDeformationDifference}};
+  if (f.model)
+    j["model"] = {{"file", f.model->file},
+                  {"points", f.model->points},
+                  {"points_outside", f.model->outside},
+                  {"points_without_data", f.model->withoutData},
+                  {"outside_fraction", f.model->outsideFraction},
+                  {"max_linear_error_relative", f.model->maxLinearError},
+                  {"worst_linear_point", f.model->worstLinearPoint},
+                  {"max_raw_unity_error", f.model->maxRawUnityError},
+                  {"min_weight", f.model->minWeight},
+                  {"min_weight_point", f.model->minWeightPoint},
+                  {"max_unity_error", f.model->maxUnityError}};
+  if (f.golden)
+    j["against"] = {{"file", f.golden->file},
+                    {"same_layout", f.golden->sameLayout},
+                    {"common_samples", f.golden->commonSamples},
+                    {"skipped_samples", f.golden->skippedSamples},
+                    {"max_weight_difference", f.golden->maxWeightDifference},
+                    {"worst_sample", sampleJson(f.table, f.golden->worstSample)},
+                    {"worst_vertex", f.golden->worstVertex},
+                    {"rms_weight_difference", f.golden->rmsWeightDifference},
+                    {"poses", f.golden->poses},
+                    {"max_deformation_difference_relative", f.golden->maxDeformationDifference},
+                    {"rms_deformation_difference_relative", f.golden->rmsDeformationDifference}};
   return j;
 }
 
