@@ -103,6 +103,7 @@ AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edg
   a.levels = levels;
   a.bandWidth = band;
   a.grading = grading && edgeRefinement;
+  a.patch = edgeRefinement;  // as the CLI's --no-edge-refinement: no grading, no 2x patch
   if (levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(levels));
   if (levels > 1) checkAdaptiveBakeOptions(a);
   return a;
