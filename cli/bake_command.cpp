@@ -3,7 +3,9 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
+#include <string>
 
 #include "cagebake/bake/adaptive_bake.h"
 #include "cagebake/bake/bake_pipeline.h"
@@ -22,6 +24,10 @@ struct BakeOptions : SolveOptions {
   int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
   int band = AdaptiveBakeOptions{}.bandWidth;
   int levelWidth = AdaptiveBakeOptions{}.levelWidth;
+  double bandDiagonal = AdaptiveBakeOptions{}.bandDiagonal;
+  double edgeGrade = AdaptiveBakeOptions{}.edgeGradeVoxels;
+  double levelGrowth = AdaptiveBakeOptions{}.levelGrowth;
+  double alignEdges = AdaptiveBakeOptions{}.alignEdges;
   double grade = AdaptiveBakeOptions{}.gradeVoxels;
   double uniformCoverage = AdaptiveBakeOptions{}.uniformCoverage;
   bool noGrading = false;
@@ -36,6 +42,13 @@ double peakRssBytes() {
   return double(usage.ru_maxrss) * 1024.0;  // Linux reports KiB
 }
 
+// A default for a help line: 0.03, 4 (not std::to_string's 0.030000).
+std::string shortNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
 int runBake(const BakeOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
@@ -48,6 +61,10 @@ int runBake(const BakeOptions& o) {
   adaptive.levels = o.levels;
   adaptive.bandWidth = o.band;
   adaptive.levelWidth = o.levelWidth;
+  adaptive.bandDiagonal = o.bandDiagonal;
+  adaptive.edgeGradeVoxels = o.edgeGrade;
+  adaptive.levelGrowth = o.levelGrowth;
+  adaptive.alignEdges = o.alignEdges;
   adaptive.gradeVoxels = o.grade;
   adaptive.uniformCoverage = o.uniformCoverage;
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
@@ -156,6 +173,18 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--level-width", options->levelWidth,
                   "Adaptive: cells of each coarser level before the next one starts (default " +
                       std::to_string(AdaptiveBakeOptions{}.levelWidth) + ")");
+  sub->add_option("--band-diagonal", options->bandDiagonal,
+                  "Adaptive: the finest level reaches at least this fraction of the bounding-box diagonal from the cage "
+                  "(a band of fixed world width; default " + shortNumber(AdaptiveBakeOptions{}.bandDiagonal) + ")");
+  sub->add_option("--edge-grade", options->edgeGrade,
+                  "Adaptive: graded refinement toward every cage edge, level l only at >= C 4^l fine voxels from one "
+                  "(default C = " + shortNumber(AdaptiveBakeOptions{}.edgeGradeVoxels) + ", 0 off)");
+  sub->add_option("--level-growth", options->levelGrowth,
+                  "Adaptive: each coarser level starts at least this many times as far from the cage as the last "
+                  "(4: cells ~ sqrt(distance); default " + shortNumber(AdaptiveBakeOptions{}.levelGrowth) + ", 0 off)");
+  sub->add_option("--align-edges", options->alignEdges,
+                  "Adaptive: shift the grid by up to half a voxel so that axis-aligned re-entrant edges fall this fraction "
+                  "of a voxel above a sample row, in [0, 1) (default: no shift)");
   sub->add_option("--grade", options->grade,
                   "Adaptive: graded refinement toward re-entrant edges, level l only at >= C 4^l fine voxels from them (default C = " +
                       std::to_string(int(AdaptiveBakeOptions{}.gradeVoxels)) + ")");

@@ -67,6 +67,7 @@ struct AdaptivePlan {
   std::int64_t uniformUnknowns = 0;
   double voxelBytes = 0;  // the voxelisation's classes, cuts and crossings (freed before the solve)
   double fineCoverage = 1.0;  // share of the active fine cells in level-0 leaves
+  int bandVoxels = 0;         // the layout's band, fine voxels (bandVoxels())
   double secondsLayout = 0, secondsComposite = 0, secondsHierarchy = 0, secondsPlanBand = 0, secondsSdf = 0;
 };
 
@@ -89,6 +90,19 @@ std::vector<harmonic::LevelDemand> reentrantDemand(const Cage& cage, const BakeD
   }
   if (segments.empty()) return {};
   return harmonic::gradedSegmentDemand(segments, a.gradeVoxels, a.gradeMu, a.levels);
+}
+
+// edgeGradeVoxels: every cage edge (the hat functions' kinks, convex and flat ones included), in
+// fine index coordinates, as graded demand boxes (level l at >= c 4^l fine voxels from it).
+std::vector<harmonic::LevelDemand> edgeDemand(const Cage& cage, const BakeDomain& d, const AdaptiveBakeOptions& a) {
+  if (!(a.edgeGradeVoxels > 0.0)) return {};
+  std::vector<std::array<std::array<double, 3>, 2>> segments;
+  for (const auto& e : cage.edges) {
+    const Vec3 p = d.toIndex(cage.vertices[e[0]]), q = d.toIndex(cage.vertices[e[1]]);
+    segments.push_back({std::array<double, 3>{p.x, p.y, p.z}, std::array<double, 3>{q.x, q.y, q.z}});
+  }
+  if (segments.empty()) return {};
+  return harmonic::gradedSegmentDemand(segments, a.edgeGradeVoxels, a.gradeMu, a.levels);
 }
 
 std::int32_t valuedIndexOf(const harmonic::ValuedSamples& v, std::int64_t sample) {
@@ -181,10 +195,51 @@ void buildPatch(AdaptivePlan& p, const Cage& cage, const AdaptiveBakeOptions& a,
   stats.secondsRefine += secondsSince(t0);
 }
 
+// The band in fine voxels: bandWidth, or more for a band of bandDiagonal world width.
+int bandVoxels(const Cage& cage, const BakeDomain& d, const AdaptiveBakeOptions& a) {
+  return std::max(a.bandWidth, int(std::ceil(a.bandDiagonal * cage.diagonal / d.voxelSize - 1e-9)));
+}
+
+// How far coordinate c of the axis falls from `target` (a fraction of a voxel above the sample
+// row below it), in voxels, circularly, on a grid shifted by `shift` voxels.
+double offTarget(double c, double origin, double h, double shift, double target) {
+  const double g = (c - origin) / h - shift, f = g - std::floor(g) - target;
+  return std::min(std::abs(f), 1.0 - std::abs(f));
+}
+
+// alignEdges: per axis, the shift in (-1/2, 1/2] voxel (in 1/32 steps; 0 wins ties) that brings
+// the coordinates of the re-entrant edges perpendicular to that axis closest to `target` (the
+// largest distance over them). The margin keeps >= margin - 1 samples around the box.
+BakeDomain alignedDomain(BakeDomain d, const std::vector<Segment>& edges, double target) {
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> at;
+    for (const Segment& s : edges) {
+      const Vec3 e = s.b - s.a;
+      if (std::abs(e[axis]) <= 1e-9 * norm(e)) at.push_back(s.a[axis]);
+    }
+    if (at.empty()) continue;
+    auto worst = [&](double shift) {
+      double w = 0.0;
+      for (double c : at) w = std::max(w, offTarget(c, d.origin[axis], d.voxelSize, shift, target));
+      return w;
+    };
+    double best = 0.0, bestWorst = worst(0.0);
+    for (int k = -15; k <= 16; ++k) {
+      const double shift = k / 32.0, w = worst(shift);
+      if (w < bestWorst - 1e-9 || (w <= bestWorst + 1e-9 && std::abs(shift) < std::abs(best))) best = shift, bestWorst = w;
+    }
+    Vec3 o = d.origin;
+    (axis == 0 ? o.x : axis == 1 ? o.y : o.z) += best * d.voxelSize;
+    d.origin = o;
+  }
+  return d;
+}
+
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
                           const AdaptiveBakeOptions& a, HarmonicBakeStats& stats) {
   AdaptivePlan p;
   p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
+  if (a.alignEdges >= 0.0) p.domain = alignedDomain(p.domain, reentrantEdges(cage, a.reentrantDegrees), a.alignEdges);
   auto t0 = Clock::now();
   p.vox = voxelizeCageSparse(cage, p.domain, bo.tinyTheta, kSurfaceReach);
   stats.secondsVoxelize = secondsSince(t0);
@@ -193,9 +248,15 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   t0 = Clock::now();
   harmonic::AdaptiveLayoutOptions lo;
   lo.maxLevels = a.levels;
-  lo.bandWidth = a.bandWidth;
+  p.bandVoxels = bandVoxels(cage, p.domain, a);
+  lo.bandWidth = p.bandVoxels;
   lo.levelWidth = a.levelWidth;
+  lo.levelGrowth = a.levelGrowth;
   lo.demand = reentrantDemand(cage, p.domain, a);
+  {
+    const std::vector<harmonic::LevelDemand> e = edgeDemand(cage, p.domain, a);
+    lo.demand.insert(lo.demand.end(), e.begin(), e.end());
+  }
   if (a.patch) {
     // The patch lives in level 0: keep its reach there when the grading does not already.
     const std::vector<harmonic::LevelDemand> d = adaptivePatchDemand(
@@ -508,6 +569,12 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   j["levels"] = a.levels;
   j["band"] = a.bandWidth;
   j["level_width"] = a.levelWidth;
+  // The interface options only when used, so that a bake without them keeps its bytes.
+  if (a.bandDiagonal > 0.0) j["band_diagonal"] = a.bandDiagonal, j["band_voxels"] = p.bandVoxels;
+  if (a.levelGrowth > 0.0) j["level_growth"] = a.levelGrowth;
+  if (a.edgeGradeVoxels > 0.0) j["edge_grade_voxels"] = a.edgeGradeVoxels;
+  if (a.alignEdges >= 0.0)
+    j["align_edges"] = a.alignEdges, j["origin"] = {p.domain.origin.x, p.domain.origin.y, p.domain.origin.z};
   j["grading"] = a.grading;
   j["grade_voxels"] = a.gradeVoxels;
   if (p.patch)
@@ -569,6 +636,15 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
     throw Error(ExitCode::Usage, "--uniform-coverage", "must be >= 0 (above 1: never bake uniformly)");
   if (a.levelWidth < 0 || a.levelWidth > 64)
     throw Error(ExitCode::Usage, "--level-width", "must be in [0, 64] cells, got " + std::to_string(a.levelWidth));
+  if (!(a.bandDiagonal >= 0.0 && a.bandDiagonal <= 0.5))
+    throw Error(ExitCode::Usage, "--band-diagonal",
+                fmt::format("must be in [0, 0.5] (a fraction of the diagonal), got {}", a.bandDiagonal));
+  if (!(a.edgeGradeVoxels >= 0.0 && a.edgeGradeVoxels <= 1024.0))
+    throw Error(ExitCode::Usage, "--edge-grade", fmt::format("must be in [0, 1024] fine voxels, got {}", a.edgeGradeVoxels));
+  if (!(a.levelGrowth >= 0.0 && a.levelGrowth <= 64.0))
+    throw Error(ExitCode::Usage, "--level-growth", fmt::format("must be in [0, 64], got {}", a.levelGrowth));
+  if (std::isnan(a.alignEdges) || a.alignEdges >= 1.0)
+    throw Error(ExitCode::Usage, "--align-edges", fmt::format("must be in [0, 1) (a fraction of a voxel), got {}", a.alignEdges));
   if (!(a.gradeVoxels > 0.0 && a.gradeVoxels <= 1024.0))
     throw Error(ExitCode::Usage, "--grade", "must be in (0, 1024] fine voxels, got " + std::to_string(a.gradeVoxels));
 }

@@ -227,6 +227,8 @@ void validate(const SystemInputView& in, const AdaptiveLayoutOptions& o) {
     throw std::invalid_argument("buildAdaptiveLayout: maxLevels " + std::to_string(o.maxLevels) + " outside [1, 16]");
   if (o.bandWidth < 1) throw std::invalid_argument("buildAdaptiveLayout: bandWidth must be >= 1");
   if (o.levelWidth < 0) throw std::invalid_argument("buildAdaptiveLayout: levelWidth must be >= 0");
+  if (!(o.levelGrowth >= 0.0 && o.levelGrowth <= 64.0))
+    throw std::invalid_argument("buildAdaptiveLayout: levelGrowth must be in [0, 64]");
   const std::int64_t limit = (std::int64_t(1) << kKeyBits) - (std::int64_t(1) << o.maxLevels) - 2;
   if (in.dims[0] >= limit || in.dims[1] >= limit || in.dims[2] >= limit)
     throw std::invalid_argument("buildAdaptiveLayout: grid too large for 21-bit keys");
@@ -314,7 +316,7 @@ AdaptiveLayout buildAdaptiveLayout(const SystemInputView& in, const AdaptiveLayo
       if (d.maxLevel < l) appendDemand(demand, d, l, extent);
     sortUnique(demand);
     refined[std::size_t(l)] = merged(r, demand);
-    t += std::int64_t(o.levelWidth) << l;
+    t = std::max(t + (std::int64_t(o.levelWidth) << l), std::int64_t(std::ceil(o.levelGrowth * double(t))));
   }
 
   // Leaves, top-down: the top level's unrefined active cells, then the unrefined active children

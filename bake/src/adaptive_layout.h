@@ -20,8 +20,10 @@
 //       or with a cut edge between two Unknown samples (a wall thinner than a voxel); so no leaf of
 //       level >= 1 has a non-Unknown sample or a cut anywhere in its closure;
 //   (b) level l >= 1 is allowed only at more than t_{l-1} fine voxels from every boundary cell,
-//       t_0 = bandWidth, t_l = t_{l-1} + levelWidth 2^l (each level at least levelWidth cells
-//       thick before the next coarser one; 0: as thin as 2:1 balance allows);
+//       t_0 = bandWidth, t_l = max(t_{l-1} + levelWidth 2^l, ceil(levelGrowth t_{l-1})) (each
+//       level at least levelWidth cells thick before the next coarser one; 0: as thin as 2:1
+//       balance allows; levelGrowth 4: cell size ~ sqrt(distance), the mu = 1/2 grading toward
+//       the whole surface, whose hat-function kinks make the field rough as 1/distance);
 //   (c) every fine cell inside a demand box is covered by a leaf of level <= that box's maxLevel;
 //   (d) levels are < maxLevels;
 //   (e) 2:1 vertex balance: two leaves that share a face, an edge or a vertex differ by at most
@@ -88,6 +90,7 @@ struct AdaptiveLayoutOptions {
   int maxLevels = 4;   // 1: every active cell is a level-0 leaf (the uniform bake's cells)
   int bandWidth = 4;   // (a), fine voxels; >= 1
   int levelWidth = 0;  // (b), cells of each level
+  double levelGrowth = 0.0;  // (b), t_l >= levelGrowth t_{l-1}; 0 (or <= 1): not used
   std::vector<LevelDemand> demand;  // (c)
 };
 
@@ -103,8 +106,8 @@ struct AdaptiveLayout {
 // Builds the layout from the voxeliser's classes (dense, LaplaceSystem's flat order) and cuts
 // (input.cuts; their theta and rows are not used here, only which segments are cut). Throws
 // std::invalid_argument for dims <= 1 or a class array of the wrong size, maxLevels outside
-// [1, 16], bandWidth < 1, levelWidth < 0, a demand box with lo > hi or maxLevel < 0, or dims too
-// large for the keys (>= 2^21 - 2^maxLevels).
+// [1, 16], bandWidth < 1, levelWidth < 0, levelGrowth outside [0, 64], a demand box with lo > hi
+// or maxLevel < 0, or dims too large for the keys (>= 2^21 - 2^maxLevels).
 AdaptiveLayout buildAdaptiveLayout(const LaplaceSystemInput& input, const AdaptiveLayoutOptions& options);
 // The same on a class view (sample_blocks.h): with BlockClasses only the cells near surface blocks
 // are scanned for boundary cells (the same set: a boundary cell has a corner in a surface block).

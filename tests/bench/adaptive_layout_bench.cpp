@@ -2,10 +2,11 @@
 // the voxelisation, the layout, the composite system and the multigrid prolongations, with the
 // unknowns per level against the uniform grid's and the seconds of each phase. Built by default,
 // not registered with ctest. Run:
-//   build/bin/cagebake_bench_adaptive [--levels L] [--band B] [--level-width W] [--grade C]
+//   build/bin/cagebake_bench_adaptive [--levels L] [--band B] [--level-width W] [--level-growth G] [--grade C] [--edge-grade C]
 //                                     [--no-mg] CAGE.obj N [N ...] [-- CAGE2.obj N ...]
 // --grade C adds gradedSegmentDemand(c = C fine voxels, mu = 1/2) toward the cage's re-entrant
-// edges (interior dihedral > 210 degrees). Peak RSS is the process's so far (rows in order).
+// edges (interior dihedral > 210 degrees); --edge-grade C the same toward every cage edge.
+// Peak RSS is the process's so far (rows in order).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -51,6 +52,8 @@ double peakRssMb() {
   return double(u.ru_maxrss) / 1024.0;
 }
 
+double gEdgeGrade = 0.0;  // --edge-grade C
+
 void row(const std::string& path, const Cage& cage, int n, const harmonic::AdaptiveLayoutOptions& base, double grade,
          bool mg) {
   auto t = std::chrono::steady_clock::now();
@@ -68,6 +71,15 @@ void row(const std::string& path, const Cage& cage, int n, const harmonic::Adapt
       segments.push_back({std::array<double, 3>{a.x, a.y, a.z}, std::array<double, 3>{b.x, b.y, b.z}});
     }
     o.demand = harmonic::gradedSegmentDemand(segments, grade, 0.5, o.maxLevels);
+  }
+  if (gEdgeGrade > 0.0) {  // every cage edge (AdaptiveBakeOptions::edgeGradeVoxels)
+    std::vector<std::array<std::array<double, 3>, 2>> segments;
+    for (const auto& e : cage.edges) {
+      const Vec3 a = d.toIndex(cage.vertices[e[0]]), b = d.toIndex(cage.vertices[e[1]]);
+      segments.push_back({std::array<double, 3>{a.x, a.y, a.z}, std::array<double, 3>{b.x, b.y, b.z}});
+    }
+    const auto more = harmonic::gradedSegmentDemand(segments, gEdgeGrade, 0.5, o.maxLevels);
+    o.demand.insert(o.demand.end(), more.begin(), more.end());
   }
   const harmonic::AdaptiveLayout layout = harmonic::buildAdaptiveLayout(vox.input(), o);
   const double tLayout = since(t, &cLayout);
@@ -120,7 +132,9 @@ int main(int argc, char** argv) {
     if (a == "--levels") o.maxLevels = std::atoi(next().c_str());
     else if (a == "--band") o.bandWidth = std::atoi(next().c_str());
     else if (a == "--level-width") o.levelWidth = std::atoi(next().c_str());
+    else if (a == "--level-growth") o.levelGrowth = std::atof(next().c_str());
     else if (a == "--grade") grade = std::atof(next().c_str());
+    else if (a == "--edge-grade") gEdgeGrade = std::atof(next().c_str());
     else if (a == "--no-mg") mg = false;
     else if (a == "--") cagePath.clear();
     else if (cagePath.empty()) {

@@ -149,7 +149,81 @@ TEST_F(CliAdaptiveBake, BadLevelsOrBandIsAUsageError) {
               {"must be in [0, 64]"});
   expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--grade", "0"}), 64, "--grade",
               {"must be in (0, 1024]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--band-diagonal", "0.6"}), 64,
+              "--band-diagonal", {"must be in [0, 0.5]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--level-growth", "-1"}), 64,
+              "--level-growth", {"must be in [0, 64]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--edge-grade", "-1"}), 64, "--edge-grade",
+              {"must be in [0, 1024]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--align-edges", "1"}), 64, "--align-edges",
+              {"must be in [0, 1)"});
   EXPECT_FALSE(fileExists(path("x.vdb")));
+}
+
+// --align-edges F shifts the grid (by at most half a voxel per axis) so that the L prism's
+// re-entrant edge x = y = 1 (along z) falls F of a voxel above a sample row in x and y; z, with no
+// re-entrant edge across it, keeps the centred placement. The shifted file verifies.
+TEST_F(CliAdaptiveBake, AlignEdgesShiftsTheGridAcrossReentrantEdges) {
+  const std::string cage = input("l.obj", R"(v 0 0 0
+v 2 0 0
+v 2 1 0
+v 1 1 0
+v 1 2 0
+v 0 2 0
+v 0 0 0.8
+v 2 0 0.8
+v 2 1 0.8
+v 1 1 0.8
+v 1 2 0.8
+v 0 2 0.8
+f 1 3 2
+f 7 8 9
+f 1 4 3
+f 7 9 10
+f 6 4 1
+f 12 7 10
+f 4 6 5
+f 10 11 12
+f 1 2 8
+f 1 8 7
+f 2 3 9
+f 2 9 8
+f 3 4 10
+f 3 10 9
+f 4 5 11
+f 4 11 10
+f 5 6 12
+f 5 12 11
+f 6 1 7
+f 6 7 12
+)");
+  auto origin = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"bake", cage, "-o", path(out), "--resolution", "24", "--levels", "3",
+                                     "--uniform-coverage", "2", "--json", "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exitCode, 0) << r.describe();
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    const double h = j["voxel_size"].get<double>();
+    const nlohmann::json& adaptive = j["solver"]["adaptive"];
+    if (adaptive.contains("origin")) return std::make_pair(adaptive["origin"].get<std::vector<double>>(), h);
+    // Not aligned: makeBakeDomain's placement, centred on the box (0, 0, 0)-(2, 2, 0.8).
+    std::vector<double> o(3);
+    const double centre[3] = {1.0, 1.0, 0.4};
+    for (int a = 0; a < 3; ++a) o[std::size_t(a)] = centre[a] - 0.5 * (j["dims"][a].get<double>() - 1.0) * h;
+    return std::make_pair(o, h);
+  };
+  const auto [plain, h] = origin("plain.vdb", {});
+  const auto [aligned, h2] = origin("aligned.vdb", {"--align-edges", "0.25"});
+  ASSERT_EQ(h, h2);
+  for (int a = 0; a < 2; ++a) {
+    const double g = (1.0 - aligned[std::size_t(a)]) / h;
+    EXPECT_NEAR(g - std::floor(g), 0.25, 1.0 / 64 + 1e-9) << "axis " << a;
+    EXPECT_LE(std::fabs(aligned[std::size_t(a)] - plain[std::size_t(a)]), 0.5 * h + 1e-12) << "axis " << a;
+  }
+  EXPECT_NEAR(aligned[2], plain[2], 1e-12);
+  const RunResult v = run({"verify", path("aligned.vdb"), "--quiet"});
+  EXPECT_EQ(v.exitCode, 0) << v.describe();
 }
 
 // Over --max-memory: exit 69 with the estimate, no file; first the dense voxelisation's check,

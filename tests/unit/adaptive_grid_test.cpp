@@ -8,6 +8,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -474,6 +475,63 @@ TEST(AdaptiveLayout, KeepsTheBandAtLevelZero) {
         }
     EXPECT_EQ(violations, 0) << "band " << band;
   }
+}
+
+// (b) with levelGrowth: every fine cell of a level-l leaf (l >= 1) is more than t_{l-1} fine voxels
+// (Chebyshev, between cells) from every boundary cell, t_0 = band, t_l = ceil(growth t_{l-1});
+// the distances are an exact 26-neighbour BFS over the fine cells, independent of the layout's
+// dilations. Growth must also move the levels outward (fewer coarse leaves than without).
+TEST(AdaptiveLayout, LevelGrowthKeepsEachLevelFartherOut) {
+  const Cage cage = cageOf(testing::lPrismMesh());
+  const BakeDomain d = makeBakeDomain(cage, 64);
+  const CageVoxelization vox = voxelizeCage(cage, d);
+  const auto& in = vox.system;
+  const int cx = in.nx - 1, cy = in.ny - 1, cz = in.nz - 1;
+  auto cell = [&](int x, int y, int z) { return std::size_t(x + std::int64_t(cx) * (y + std::int64_t(cy) * z)); };
+  std::vector<int> dist(std::size_t(cx) * cy * cz, -1);
+  std::vector<std::array<int, 3>> front;
+  for (int z = 0; z < cz; ++z)
+    for (int y = 0; y < cy; ++y)
+      for (int x = 0; x < cx; ++x) {
+        bool unknown = false, other = false;
+        for (int c = 0; c < 8; ++c) {
+          const bool u = in.classes[std::size_t(d.flatIndex(x + (c & 1), y + ((c >> 1) & 1), z + (c >> 2)))] == SampleClass::Unknown;
+          unknown |= u;
+          other |= !u;
+        }
+        if (unknown && other) dist[cell(x, y, z)] = 0, front.push_back({x, y, z});
+      }
+  for (int r = 1; !front.empty(); ++r) {
+    std::vector<std::array<int, 3>> next;
+    for (const auto& p : front)
+      for (int n = 0; n < 27; ++n) {
+        const int x = p[0] + n % 3 - 1, y = p[1] + (n / 3) % 3 - 1, z = p[2] + n / 9 - 1;
+        if (x < 0 || y < 0 || z < 0 || x >= cx || y >= cy || z >= cz || dist[cell(x, y, z)] >= 0) continue;
+        dist[cell(x, y, z)] = r;
+        next.push_back({x, y, z});
+      }
+    front.swap(next);
+  }
+  AdaptiveLayoutOptions plain;
+  plain.maxLevels = 4;
+  plain.bandWidth = 2;
+  AdaptiveLayoutOptions grown = plain;
+  grown.levelGrowth = 4.0;
+  const AdaptiveLayout a = harmonic::buildAdaptiveLayout(in, plain), b = harmonic::buildAdaptiveLayout(in, grown);
+  const int t[4] = {2, 8, 32, 128};
+  std::int64_t violations = 0, coarse = 0;
+  for (int z = 0; z < cz; ++z)
+    for (int y = 0; y < cy; ++y)
+      for (int x = 0; x < cx; ++x) {
+        const int l = harmonic::leafLevelOfFineCell(b, x, y, z);
+        coarse += l >= 2;
+        violations += l >= 1 && dist[cell(x, y, z)] <= t[l - 1];
+      }
+  EXPECT_EQ(violations, 0);
+  EXPECT_GT(coarse, 0) << "no level-2 leaf: the test would not see level 2's threshold";
+  EXPECT_EQ(harmonic::countBalanceViolations(b), 0);
+  EXPECT_LT(b.leaves[2].size() + b.leaves[3].size(), a.leaves[2].size() + a.leaves[3].size());
+  EXPECT_GT(b.leaves[0].size(), a.leaves[0].size() - 1);
 }
 
 // (c) Grading toward a segment: a fine cell whose centre is within c 4^(l+1) fine voxels of the

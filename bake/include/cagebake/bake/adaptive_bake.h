@@ -30,9 +30,26 @@ struct AdaptiveBakeOptions {
   int levels = 4;             // >= 2 (1 is the uniform bake: call bakeHarmonicFile)
   int bandWidth = 4;          // fine voxels of level 0 around every boundary cell, >= 2
   int levelWidth = 0;         // cells of each level >= 1 before the next coarser (adaptive_layout.h (b)), >= 0
+  // Level 0 reaches at least this fraction of the cage's bounding-box diagonal from the surface (a
+  // band of fixed world width: max(bandWidth, ceil(bandDiagonal diagonal / voxel)) fine voxels),
+  // in [0, 0.5]; 0: bandWidth alone. Measured, not the default: its unknowns grow like the volume.
+  double bandDiagonal = 0.0;
+  // Level l >= 1 starts at least levelGrowth times as far from the surface as level l - 1
+  // (adaptive_layout.h (b)); 4 grades the cells like sqrt(distance); 0: not used. In [0, 64].
+  double levelGrowth = 0.0;
+  // In [0, 1): shift the grid by at most half a voxel per axis so that axis-aligned re-entrant
+  // edges fall as close as they can to this fraction of a voxel above a sample row (their error
+  // depends on where they fall between rows; docs/harmonic.md "U prism: why the error is not
+  // monotone in N"). The file's transform holds the shift. < 0: the uniform bake's placement
+  // (centred on the bounding box), also what a bake routed to the uniform bake gets.
+  double alignEdges = -1.0;
   bool grading = true;        // graded demand toward re-entrant edges (cell size ~ r^(1 - mu))
   double gradeVoxels = 4.0;   // c of gradedSegmentDemand: level l at >= c 4^l fine voxels
   double gradeMu = 0.5;
+  // Graded refinement toward *every* cage edge (the hat functions' kinks make the field rough as
+  // 1 / distance there, re-entrant or not): level l only at >= edgeGradeVoxels 4^l fine voxels
+  // from any edge. In [0, 1024]; 0: off.
+  double edgeGradeVoxels = 0.0;
   double reentrantDegrees = 210.0;  // interior dihedral above which an edge is re-entrant
   // The uniform bake's 2x patch at re-entrant edges, in level 0 (adaptive_patch.h; docs/harmonic.md
   // "Adaptive bake: the re-entrant patch"). Its minDihedralDegrees is not read (reentrantDegrees is).
