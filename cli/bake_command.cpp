@@ -3,7 +3,9 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
+#include <string>
 
 #include "cagebake/bake/adaptive_bake.h"
 #include "cagebake/bake/bake_pipeline.h"
@@ -31,6 +33,13 @@ double peakRssBytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return double(usage.ru_maxrss) * 1024.0;  // Linux reports KiB
+}
+
+// A default for a help line: 0.03, 4 (not std::to_string's 0.030000).
+std::string shortNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
 }
 
 int runBake(const BakeOptions& o) {
@@ -150,6 +159,18 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--level-width", options->adaptive.levelWidth,
                   "Adaptive: cells of each coarser level before the next one starts (default " +
                       std::to_string(AdaptiveBakeOptions{}.levelWidth) + ")");
+  sub->add_option("--band-diagonal", options->adaptive.bandDiagonal,
+                  "Adaptive: the finest level reaches at least this fraction of the bounding-box diagonal from the cage "
+                  "(a band of fixed world width; default " + shortNumber(AdaptiveBakeOptions{}.bandDiagonal) + ")");
+  sub->add_option("--edge-grade", options->adaptive.edgeGradeVoxels,
+                  "Adaptive: graded refinement toward every cage edge, level l only at >= C 4^l fine voxels from one "
+                  "(default C = " + shortNumber(AdaptiveBakeOptions{}.edgeGradeVoxels) + ", 0 off)");
+  sub->add_option("--level-growth", options->adaptive.levelGrowth,
+                  "Adaptive: each coarser level starts at least this many times as far from the cage as the last "
+                  "(4: cells ~ sqrt(distance); default " + shortNumber(AdaptiveBakeOptions{}.levelGrowth) + ", 0 off)");
+  sub->add_option("--align-edges", options->adaptive.alignEdges,
+                  "Adaptive: shift the grid by up to half a voxel so that axis-aligned re-entrant edges fall this fraction "
+                  "of a voxel above a sample row, in [0, 1) (default: no shift)");
   sub->add_option("--grade", options->adaptive.gradeVoxels,
                   "Adaptive: graded refinement toward re-entrant edges, level l only at >= C 4^l fine voxels from them (default C = " +
                       std::to_string(int(AdaptiveBakeOptions{}.gradeVoxels)) + ")");
