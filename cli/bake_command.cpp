@@ -60,8 +60,6 @@ int runBake(const BakeOptions& o) {
     throw Error(ExitCode::Usage, "--controls", "control handles are baked uniformly (version 1) only: drop --levels");
   if (!o.controls.empty() && !o.vertices.empty())
     throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
-  if (!o.vertices.empty() && o.levels > 1)
-    throw Error(ExitCode::Usage, "--vertices", "partial bakes are uniform (version 1) only: drop --levels");
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
   checkOutputWritable(o.output, {o.cage});
 

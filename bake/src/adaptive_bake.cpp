@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "adaptive_checks.h"
 #include "adaptive_layout.h"
 #include "adaptive_patch.h"
 #include "band_planner.h"
@@ -21,6 +22,7 @@
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/harmonic_bake.h"
 #include "cagebake/bake/laplace_system.h"
+#include "cagebake/bake/partial_bake.h"
 #include "cagebake/bake/surface_cells.h"
 #include "cagebake/grids/adaptive_bake_file_vdb.h"
 #include "cagebake/grids/atomic_file.h"
@@ -352,34 +354,83 @@ int lanesWithin(const AdaptivePlan& p, const Cage& cage, int requested, double f
   return 0;
 }
 
-// Per-lane running sums for the a-posteriori checks (about the bounding-box centre, as v1).
+// Running sums for the a-posteriori checks (about the bounding-box centre, as v1): each block's
+// sums over its lanes are added in block order, as the uniform bake folds them, so that a merge
+// of partial bakes folds the parts' block sums to the same bits (docs/farm.md "Adaptive parts").
 struct CheckSums {
-  std::vector<std::vector<double>> unity, linear;  // [level][stored], [level][3 stored]
+  std::vector<std::vector<double>> unity, linear;  // [level][stored], [level][3 stored]; empty in a part
 };
 
-// One block's values into the level tables (floats) and the check sums.
-void storeBlock(AdaptivePlan& p, const Cage& cage, int first, int lanes, const double* nodeValues, const double* band,
-                CheckSums& sums) {
-  const std::size_t V = cage.vertexCount();
+// A partial bake's check sums (partial_bake.h): per solved block, the sums at every interior
+// stored node, listed as adaptiveNodeKey in level then stored order.
+struct PartChecks {
+  PartialCheckSums sums;
+  std::vector<std::vector<std::int64_t>> index;  // [level][stored]: position in sums.samples, -1 for a band sample
+};
+
+PartChecks makePartChecks(const AdaptivePlan& p) {
+  PartChecks c;
+  c.index.resize(p.levels.size());
+  for (std::size_t l = 0; l < p.levels.size(); ++l) {
+    c.index[l].assign(p.levels[l].nodes.size(), -1);
+    for (std::size_t s = 0; s < p.levels[l].nodes.size(); ++s) {
+      if (p.sources[l][s].valued >= 0) continue;
+      c.index[l][s] = std::int64_t(c.sums.samples.size());
+      c.sums.samples.push_back(detail::adaptiveNodeKey(int(l), p.levels[l].nodes[s]));
+    }
+  }
+  return c;
+}
+
+// One block's values into the level tables (floats; a part keeps only its range's vertices) and
+// its sums into the check sums (and the part's block sums).
+void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first, int lanes, const double* nodeValues,
+                const double* band, CheckSums& sums, PartChecks* part) {
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
+  PartialCheckSums::Block* block = nullptr;
+  if (part) {
+    part->sums.blocks.emplace_back();
+    block = &part->sums.blocks.back();
+    block->firstVertex = first;
+    block->lanes = lanes;
+    block->unity.assign(part->sums.samples.size(), 0.0);
+    block->linear.assign(3 * part->sums.samples.size(), 0.0);
+  }
+  const bool running = !sums.unity.empty();
   for (std::size_t l = 0; l < p.levels.size(); ++l) {
     AdaptiveBakeLevel& level = p.levels[l];
     const std::size_t n = level.nodes.size();
-    if (level.values.empty()) level.values.assign(V * n, 0.0f);
+    if (level.values.empty()) level.values.assign(std::size_t(range.count()) * n, 0.0f);
     const auto& src = p.sources[l];
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t s = r.begin(); s != r.end(); ++s) {
         const bool fromBand = src[s].valued >= 0;
         const double* w = fromBand ? band + std::size_t(src[s].valued) * std::size_t(lanes)
                                    : nodeValues + std::size_t(src[s].node) * std::size_t(lanes);
+        double unity = 0.0, lx = 0.0, ly = 0.0, lz = 0.0;
         for (int c = 0; c < lanes; ++c) {
-          level.values[std::size_t(first + c) * n + s] = float(w[c]);
+          const int v = first + c;
+          if (v >= range.first && v <= range.last) level.values[std::size_t(v - range.first) * n + s] = float(w[c]);
           if (fromBand) continue;
-          const Vec3 v = cage.vertices[std::size_t(first + c)] - centre;
-          sums.unity[l][s] += w[c];
-          sums.linear[l][3 * s] += w[c] * v.x;
-          sums.linear[l][3 * s + 1] += w[c] * v.y;
-          sums.linear[l][3 * s + 2] += w[c] * v.z;
+          const Vec3 d = cage.vertices[std::size_t(v)] - centre;
+          unity += w[c];
+          lx += w[c] * d.x;
+          ly += w[c] * d.y;
+          lz += w[c] * d.z;
+        }
+        if (fromBand) continue;
+        if (running) {
+          sums.unity[l][s] += unity;
+          sums.linear[l][3 * s] += lx;
+          sums.linear[l][3 * s + 1] += ly;
+          sums.linear[l][3 * s + 2] += lz;
+        }
+        if (block) {
+          const std::size_t i = std::size_t(part->index[l][s]);
+          block->unity[i] = unity;
+          block->linear[3 * i] = lx;
+          block->linear[3 * i + 1] = ly;
+          block->linear[3 * i + 2] = lz;
         }
       }
     });
@@ -389,16 +440,12 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, int first, int lanes, const d
 void finishChecks(const AdaptivePlan& p, const Cage& cage, const CheckSums& sums, HarmonicBakeStats& stats) {
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   double unity = 0.0, linear = 0.0;
-  for (std::size_t l = 0; l < p.levels.size(); ++l) {
-    const double h = p.domain.voxelSize * double(1 << l);
+  for (std::size_t l = 0; l < p.levels.size(); ++l)
     for (std::size_t s = 0; s < p.levels[l].nodes.size(); ++s) {
       if (p.sources[l][s].valued >= 0) continue;
-      const auto& c = p.levels[l].nodes[s];
-      const Vec3 x = p.domain.origin + h * Vec3(c[0], c[1], c[2]) - centre;
-      unity = std::max(unity, std::fabs(sums.unity[l][s] - 1.0));
-      linear = std::max(linear, norm(Vec3(sums.linear[l][3 * s], sums.linear[l][3 * s + 1], sums.linear[l][3 * s + 2]) - x));
+      detail::foldAdaptiveNodeCheck(p.domain.origin, p.domain.voxelSize, int(l), p.levels[l].nodes[s], centre,
+                                    sums.unity[l][s], &sums.linear[l][3 * s], unity, linear);
     }
-  }
   stats.maxUnityError = unity;
   stats.maxLinearError = linear;
 }
@@ -428,8 +475,10 @@ struct SolveResult {
   int mgLevels = 0;
 };
 
-SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOptions& bo, int laneWidth,
-                        HarmonicBakeStats& stats) {
+// The blocks of laneWidth vertices from vertex 0 that hold a vertex of `range` (all of them for
+// a whole bake): a part solves the whole bake's blocks, so its lanes are the whole bake's.
+SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOptions& bo, int laneWidth, VertexRange range,
+                        PartChecks* part, HarmonicBakeStats& stats) {
   SolveResult out;
   harmonic::CompositeMgpcgOptions mo;
   mo.tolerance = bo.tolerance * bo.residualFactor;
@@ -448,12 +497,14 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
   const int vertices = int(cage.vertexCount());
   CheckSums sums;
   for (const auto& l : p.levels) {
+    if (part) break;  // only the merge knows the whole bake's sums
     sums.unity.emplace_back(l.nodes.size(), 0.0);
     sums.linear.emplace_back(3 * l.nodes.size(), 0.0);
   }
   out.reports.resize(std::size_t(vertices));
   for (int first = 0; first < vertices; first += laneWidth) {
     const int lanes = std::min(laneWidth, vertices - first);
+    if (first + lanes - 1 < range.first || first > range.last) continue;
     t0 = Clock::now();
     // Each block's buffers live only as long as they are read, so that the solve's peak (b, x and
     // the solver's workspace) and the band's (node values and the band) do not add up.
@@ -486,7 +537,7 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
       p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
       evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
     }
-    storeBlock(p, cage, first, lanes, nodeValues.data(), band.data(), sums);
+    storeBlock(p, cage, range, first, lanes, nodeValues.data(), band.data(), sums, part);
     stats.secondsBand += secondsSince(t0);
     for (int l = 0; l < lanes; ++l) {
       out.reports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
@@ -498,7 +549,7 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
     if (bo.interrupter && bo.interrupter->wasInterrupted(int(100.0 * (first + lanes) / vertices)))
       throw Cancelled("bake cancelled");
   }
-  finishChecks(p, cage, sums, stats);
+  if (!part) finishChecks(p, cage, sums, stats);
   return out;
 }
 
@@ -531,9 +582,27 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   return j;  // no seconds: the file must be the same bytes on every run (phaseSeconds has them)
 }
 
+// The whole bake a version-2 part belongs to (cagebake.part_bake, partial_bake.h): version 1's
+// identity with format_version 2 and every adaptive option that changes the file.
+std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o, const AdaptiveBakeOptions& a,
+                                 const std::string& edgeRefinement, int lanes) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(
+      partBakeIdentity(o.toolVersion, cageFingerprint(cage), int(cage.vertexCount()), o.resolution, o.tolerance,
+                       o.maxIterations, o.prune, edgeRefinement, lanes, o.allowInexact));
+  j["format_version"] = kBakeFormatVersionAdaptive;
+  const ReentrantPatchOptions& r = a.patchOptions;
+  j["adaptive"] = {{"levels", a.levels},           {"band", a.bandWidth},
+                   {"level_width", a.levelWidth},  {"grading", a.grading},
+                   {"grade_voxels", a.gradeVoxels}, {"grade_mu", a.gradeMu},
+                   {"reentrant_degrees", a.reentrantDegrees}, {"patch", a.patch},
+                   {"patch_radius", r.radius},     {"patch_budget", r.maxFineUnknownsRatio}};
+  return j.dump();
+}
+
 HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                       const HarmonicFileOptions& o, const AdaptiveBakeOptions& a, AdaptivePlan& p,
-                                      const SolveResult& solved, HarmonicFileResult& result) {
+                                      const SolveResult& solved, VertexRange range, const PartChecks* part,
+                                      HarmonicFileResult& result) {
   BakeWriteResult& w = result.write;
   // The uniform writer's checks and metadata (bake_writer.h), with its default residual factor
   // and tinyTheta.
@@ -542,6 +611,12 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   wo.pruneTolerance = o.prune;
   wo.allowInexact = o.allowInexact;
   wo.toolVersion = o.toolVersion;
+  if (part) {  // a part checks its own vertices; the accuracy check is the merge's
+    wo.partial = true;
+    wo.bake.firstVertex = range.first;
+    wo.bake.lastVertex = range.last;
+    wo.partBake = adaptivePartIdentity(cage, o, a, result.edgeRefinement, result.blockLanes);
+  }
   checkBakeSolution(cage, cageName, wo, w);
   if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
   BakeMetadata& meta = w.metadata;
@@ -549,11 +624,12 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   w.signFixes = p.signFixes;
   w.secondsSdf = p.secondsSdf;
   fillBakeMetadata(cage, wo, w);
+  if (part) fillPartialMetadata(meta, w.bake, p.signFixes, range, wo.partBake, part->sums);
   nlohmann::ordered_json stats = nlohmann::ordered_json::parse(meta.statsJson);
   stats["adaptive"] = adaptiveJson(p, a, solved);
   meta.statsJson = stats.dump();
   const auto t0 = Clock::now();
-  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune);
+  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune, std::size_t(range.first), std::size_t(range.last));
   w.secondsWrite = secondsSince(t0);
   return result;
 }
@@ -639,7 +715,12 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   result.estimatedBytes = estimate;
   bake.stats.estimatedBytes = std::size_t(estimate);
   bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;
-  const SolveResult solved = solveBlocks(p, cage, bo, lanes, bake.stats);
+  // A partial bake (docs/farm.md): the whole bake's plan and blocks, only the range's solved.
+  const int V = int(cage.vertexCount());
+  const VertexRange range = o.vertices.empty() ? VertexRange{0, V - 1} : parseVertexRange(o.vertices, V, lanes);
+  std::unique_ptr<PartChecks> part;
+  if (!o.vertices.empty()) part = std::make_unique<PartChecks>(makePartChecks(p));
+  const SolveResult solved = solveBlocks(p, cage, bo, lanes, range, part.get(), bake.stats);
   bake.stats.secondsSystem += solved.secondsSetup;
   bake.vertexReports = solved.reports;
   bake.blocks = solved.blocks;
@@ -649,7 +730,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   result.phaseSeconds = {{"band_plan", p.secondsPlanBand},   {"layout", p.secondsLayout},
                          {"composite", p.secondsComposite}, {"hierarchy", p.secondsHierarchy},
                          {"solver_setup", solved.secondsSetup}};
-  return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, result);
+  return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, range, part.get(), result);
 }
 
 }  // namespace cagebake

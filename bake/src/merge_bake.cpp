@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "adaptive_checks.h"
 #include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/partial_bake.h"
@@ -55,12 +56,27 @@ struct Part {
   std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order (decoded path only)
   openvdb::FloatGrid::Ptr sdf;                   // with vertex 0 only
   std::shared_ptr<BakePartTable> table;          // its part table (copying path only)
+  std::vector<openvdb::GridBase::Ptr> all;       // version 2: every grid, in file order (decoded)
+  bool adaptive() const { return index.metadata.formatVersion == kBakeFormatVersionAdaptive; }
   std::string range() const {
     return fmt::format("cage vertices {}-{}", index.metadata.partFirst, index.metadata.partLast);
   }
 };
 
 [[noreturn]] void bad(const Part& p, const std::string& what) { throw Error(ExitCode::DataError, p.path, p.range() + ": " + what); }
+
+// A version-2 part's grids in file order (adaptive_bake_file_vdb.h): per level its range's
+// weight grids, then (with vertex 0) the level's leaf mask; cage.sdf last (with vertex 0).
+std::vector<std::string> adaptivePartGridNames(const BakeMetadata& m) {
+  const std::size_t V = m.cageVertices.size();
+  std::vector<std::string> names;
+  for (int k = 0; k < m.levels; ++k) {
+    for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) names.push_back(levelGridName(weightGridName(std::size_t(v), V), k));
+    if (m.partFirst == 0) names.push_back(leafMaskGridName(k));
+  }
+  if (m.partFirst == 0) names.push_back(kSignedDistanceGridName);
+  return names;
+}
 
 // The metadata, identity and statistics of one part; the grid table checked against its range.
 Part indexPart(const std::string& path) {
@@ -75,6 +91,14 @@ Part indexPart(const std::string& path) {
   p.stats = nlohmann::json::parse(m.statsJson, nullptr, false);
   if (p.identity.is_discarded() || p.stats.is_discarded()) bad(p, "unreadable part metadata (damaged file)");
   const std::size_t V = m.cageVertices.size();
+  if (p.adaptive()) {  // exactly the grids of its range, in the writer's order
+    const std::vector<std::string> names = adaptivePartGridNames(m);
+    for (std::size_t g = 0; g < names.size(); ++g)
+      if (g >= p.index.grids.size() || p.index.grids[g].name != names[g])
+        bad(p, "has no grid " + names[g] + " where its range's grids are listed (incomplete or damaged part)");
+    if (p.index.grids.size() != names.size()) bad(p, fmt::format("holds {} grids, expected {}", p.index.grids.size(), names.size()));
+    return p;
+  }
   std::size_t expected = std::size_t(m.partLast - m.partFirst + 1) + (m.partFirst == 0 ? 1 : 0);
   for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) {
     const std::string name = weightGridName(std::size_t(v), V);
@@ -95,7 +119,7 @@ std::string foreignKey(const Part& p, const Part& ref) {
       return fmt::format("{} is {} here, {} in {}", it.key(), p.identity.value(it.key(), nlohmann::json()).dump(),
                          it.value().dump(), ref.path);
   if (p.identity.size() != ref.identity.size()) return "its identity has other fields than " + ref.path + "'s";
-  for (const char* k : {"voxels", "refined", "crossings", "cuts", "repaired_segments", "levels"})
+  for (const char* k : {"voxels", "refined", "crossings", "cuts", "repaired_segments", "levels", "adaptive"})
     if (p.stats.value(k, nlohmann::json()) != ref.stats.value(k, nlohmann::json()))
       return fmt::format("its grid's solver figure '{}' differs from {}'s", k, ref.path);
   return "";
@@ -163,6 +187,77 @@ void readGrids(std::vector<Part>& parts) {
   });
   for (const auto& f : failures)
     if (f) std::rethrow_exception(f);
+}
+
+// Version 2: every grid of every part decoded and checksummed in parallel (weight grids: float,
+// their cagebake.vertex and cagebake.level those of their name; leaf masks: mask grids).
+void readAdaptiveGrids(std::vector<Part>& parts) {
+  struct Job {
+    Part* part;
+    std::size_t entry;
+  };
+  std::vector<Job> jobs;
+  std::vector<std::unique_ptr<BakeGridReader>> readers;
+  for (Part& p : parts) {
+    readers.push_back(std::make_unique<BakeGridReader>(p.path, p.index));
+    p.all.assign(p.index.grids.size(), nullptr);
+    for (std::size_t g = 0; g < p.index.grids.size(); ++g) jobs.push_back({&p, g});
+  }
+  std::vector<std::exception_ptr> failures(jobs.size());
+  tbb::enumerable_thread_specific<BakeGridReader::Scratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t j = r.begin(); j != r.end(); ++j) {
+      Part& p = *jobs[j].part;
+      const BakeMetadata& m = p.index.metadata;
+      try {
+        const BakeGridEntry& e = p.index.grids[jobs[j].entry];
+        openvdb::GridBase::Ptr grid = readers[std::size_t(&p - parts.data())]->read(jobs[j].entry, scratch.local());
+        if (auto mask = openvdb::gridPtrCast<openvdb::MaskGrid>(grid)) {
+          if (e.name.rfind("leaves_level_", 0) != 0) bad(p, "grid " + e.name + " is a mask grid");
+          checkGridChecksum(p.path, *mask);
+        } else if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) {
+          checkGridChecksum(p.path, *f);
+          if (e.name != kSignedDistanceGridName) {
+            const auto vm = std::dynamic_pointer_cast<const openvdb::Int64Metadata>((*f)["cagebake.vertex"]);
+            const auto lm = std::dynamic_pointer_cast<const openvdb::Int64Metadata>((*f)["cagebake.level"]);
+            const std::int64_t v = vm ? vm->value() : -1;
+            if (!lm || v < m.partFirst || v > m.partLast ||
+                e.name != levelGridName(weightGridName(std::size_t(v), m.cageVertices.size()), int(lm->value())))
+              bad(p, "grid " + e.name + " is not a weight grid of its range");
+          }
+        } else {
+          bad(p, "grid " + e.name + " is neither a float nor a mask grid");
+        }
+        p.all[jobs[j].entry] = grid;
+      } catch (const Error& e) {  // a damaged grid: name the part's range too
+        const std::string what = e.what();
+        failures[j] = what.rfind(p.range(), 0) == 0 ? std::current_exception()
+                                                    : std::make_exception_ptr(Error(e.code(), p.path, p.range() + ": " + what, e.hint()));
+      } catch (...) {
+        failures[j] = std::current_exception();
+      }
+    }
+  });
+  for (const auto& f : failures)
+    if (f) std::rethrow_exception(f);
+}
+
+// The whole version-2 bake's grids in its writer's order: per level every part's weight grids in
+// vertex order, then the level's leaf mask; cage.sdf last (both from the part with vertex 0).
+openvdb::GridPtrVec adaptiveGrids(const std::vector<Part>& parts) {
+  openvdb::GridPtrVec grids;
+  const Part& first = parts.front();
+  const int levels = first.index.metadata.levels;
+  std::vector<std::size_t> at(parts.size(), 0);  // each part's next grid (its file order is level-major)
+  for (int k = 0; k < levels; ++k) {
+    for (std::size_t q = 0; q < parts.size(); ++q) {
+      const BakeMetadata& m = parts[q].index.metadata;
+      for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) grids.push_back(parts[q].all[at[q]++]);
+    }
+    grids.push_back(first.all[at[0]++]);  // leaves_level_k
+  }
+  grids.push_back(first.all[at[0]++]);  // cage.sdf
+  return grids;
 }
 
 // An Error about part p, with its range in the message (unless it is there already).
@@ -308,7 +403,13 @@ void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout
   const BakeDomain domain = bakeDomainOf(layout);
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   double unityError = 0.0, linearError = 0.0;
-  for (std::size_t i = 0; i < n; ++i) foldSampleCheck(domain, samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
+  if (parts.front().adaptive())  // samples: stored interior nodes (adaptive_checks.h), as the whole bake's order
+    for (std::size_t i = 0; i < n; ++i)
+      detail::foldAdaptiveNodeCheck(domain.origin, domain.voxelSize, detail::adaptiveNodeLevel(samples[i]),
+                                    detail::adaptiveNodeCoords(samples[i]), centre, unity[i], &linear[3 * i], unityError,
+                                    linearError);
+  else
+    for (std::size_t i = 0; i < n; ++i) foldSampleCheck(domain, samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
   bake.stats.maxUnityError = unityError;
   bake.stats.maxLinearError = linearError;
 }
@@ -341,8 +442,12 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   }
   clock.mark(result.phases, "index");
   // Parts with part tables (every part this build writes) are copied; older parts decoded.
-  const bool copy = std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
-  if (copy)
+  // Version 2 parts have no part table (their bake has no table section): decoded.
+  const bool adaptive = parts.front().adaptive();
+  const bool copy = !adaptive && std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
+  if (adaptive)
+    readAdaptiveGrids(parts);
+  else if (copy)
     checkPartTables(parts);
   else
     readGrids(parts);
@@ -387,11 +492,20 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   meta.maxUnityError = bake.stats.maxUnityError;
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, fixes);
+  if (adaptive) {  // the adaptive bake's "adaptive" object, the same in every part (foreignKey)
+    nlohmann::ordered_json stats = nlohmann::ordered_json::parse(meta.statsJson);
+    stats["adaptive"] = nlohmann::ordered_json::parse(first.statsJson).at("adaptive");
+    meta.statsJson = stats.dump();
+  }
   const auto tw = std::chrono::steady_clock::now();
   // As the whole bake's writer (bake_writer.cpp): the table section follows the grids.
   meta.tableVersion = kBakeTableVersion;
   meta.partTableVersion = 0;
-  if (copy) {
+  if (adaptive) {  // as writeAdaptiveBakeFile: no table section
+    meta.tableVersion = 0;
+    writeBakeFile(output, meta, adaptiveGrids(parts));
+    clock.mark(result.phases, "grids");
+  } else if (copy) {
     std::vector<const BakePartTable*> tables;
     for (const Part& p : parts) tables.push_back(p.table.get());
     writeBakeFileCopyingGrids(output, meta, copiedGrids(parts), [&](std::ostream& os, const std::string&) {
@@ -420,7 +534,10 @@ PartialBakeCheck checkPartialBake(const std::string& path) {
   Part& p = parts.front();
   const PartialCheckSums checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
   std::string().swap(p.index.metadata.partChecks);
-  readGrids(parts);
+  if (p.adaptive())
+    readAdaptiveGrids(parts);
+  else
+    readGrids(parts);
   PartialBakeCheck r;
   r.metadata = p.index.metadata;
   r.grids = p.index.grids.size();

@@ -58,7 +58,18 @@ openvdb::MaskGrid::Ptr leafMask(const std::string& name, int k, const AdaptiveBa
 
 openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGridLayout& layout, std::size_t vertexCount,
                                           const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance) {
+  return makeAdaptiveBakeGrids(name, layout, vertexCount, levels, pruneTolerance, 0, vertexCount - 1);
+}
+
+openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGridLayout& layout, std::size_t vertexCount,
+                                          const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance,
+                                          std::size_t firstVertex, std::size_t lastVertex) {
   initializeOpenVdb();
+  if (firstVertex > lastVertex || lastVertex >= vertexCount)
+    internal(name, fmt::format("vertices {}-{} are not a range of 0-{}", firstVertex, lastVertex, vertexCount - 1));
+  // A partial bake (docs/farm.md): its range's weight grids; the leaf masks with vertex 0.
+  const bool whole = firstVertex == 0 && lastVertex + 1 == vertexCount;
+  const std::size_t count = lastVertex - firstVertex + 1;
   if (levels.empty() || levels.size() > std::size_t(kBakeMaxLevels))
     internal(name, fmt::format("{} levels (1 to {} allowed)", levels.size(), kBakeMaxLevels));
   openvdb::GridPtrVec grids;
@@ -67,14 +78,14 @@ openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGri
     const AdaptiveBakeLevel& level = levels[k];
     const int lk = int(k);
     const std::size_t N = level.nodes.size();
-    if (level.values.size() != N * vertexCount)
-      internal(name, fmt::format("level {} has {} values for {} nodes x {} vertices", k, level.values.size(), N, vertexCount));
+    if (level.values.size() != N * count)
+      internal(name, fmt::format("level {} has {} values for {} nodes x {} vertices", k, level.values.size(), N, count));
     const openvdb::MaskGrid::Ptr nodes = nodeMask(name, layout, lk, level);
     // A node is stored when one of its weights is (the reader's rows are the union of the
     // level's weight grids): every node must keep one weight above the prune tolerance.
     std::vector<std::uint8_t> kept(N, 0);
     const auto transform = levelTransform(layout, lk);
-    for (std::size_t v = 0; v < vertexCount; ++v) {
+    for (std::size_t v = firstVertex; v <= lastVertex; ++v) {
       auto grid = openvdb::FloatGrid::create(0.0f);
       grid->setTransform(transform->copy());
       grid->setName(levelGridName(weightGridName(v, vertexCount), lk));
@@ -82,7 +93,7 @@ openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGri
       grid->insertMeta("cagebake.vertex", openvdb::Int64Metadata(std::int64_t(v)));
       tagLevel(*grid, lk);
       auto acc = grid->getAccessor();
-      const float* values = level.values.data() + v * N;
+      const float* values = level.values.data() + (v - firstVertex) * N;
       for (std::size_t n = 0; n < N; ++n) {
         if (!std::isfinite(values[n]))
           internal(name, fmt::format("non-finite weight of cage vertex {} at level {} node {}", v, k, n));
@@ -93,10 +104,11 @@ openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGri
       setGridChecksum(*grid);
       grids.push_back(grid);
     }
-    for (std::size_t n = 0; n < N; ++n)
+    for (std::size_t n = 0; n < N && whole; ++n)  // a part sees only its range's weights
       if (!kept[n])
         internal(name, fmt::format("level {} node ({}, {}, {}) has no weight above the prune tolerance", k,
                                    level.nodes[n][0], level.nodes[n][1], level.nodes[n][2]));
+    if (firstVertex != 0) continue;
     openvdb::MaskGrid::Ptr leaves = leafMask(name, lk, level, *nodes);
     leaves->setTransform(transform->copy());
     leaves->setName(leafMaskGridName(lk));
@@ -110,13 +122,23 @@ openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGri
 
 void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
                            openvdb::FloatGrid::Ptr sdf, double pruneTolerance) {
+  const std::size_t V = meta.cageVertices.size();
+  writeAdaptiveBakeFile(path, std::move(meta), levels, std::move(sdf), pruneTolerance, 0, V - 1);
+}
+
+void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
+                           openvdb::FloatGrid::Ptr sdf, double pruneTolerance, std::size_t firstVertex,
+                           std::size_t lastVertex) {
   initializeOpenVdb();
-  if (!sdf) internal(path, "no cage.sdf grid");
-  if (sdf->transform() != *bakeTransform(meta.layout)) internal(path, "cage.sdf has another transform than level 0");
-  openvdb::GridPtrVec grids = makeAdaptiveBakeGrids(path, meta.layout, meta.cageVertices.size(), levels, pruneTolerance);
-  sdf->setName(kSignedDistanceGridName);
-  setGridChecksum(*sdf);
-  grids.push_back(sdf);
+  openvdb::GridPtrVec grids =
+      makeAdaptiveBakeGrids(path, meta.layout, meta.cageVertices.size(), levels, pruneTolerance, firstVertex, lastVertex);
+  if (firstVertex == 0) {  // a part without vertex 0 has no cage.sdf (docs/farm.md)
+    if (!sdf) internal(path, "no cage.sdf grid");
+    if (sdf->transform() != *bakeTransform(meta.layout)) internal(path, "cage.sdf has another transform than level 0");
+    sdf->setName(kSignedDistanceGridName);
+    setGridChecksum(*sdf);
+    grids.push_back(sdf);
+  }
   meta.formatVersion = kBakeFormatVersionAdaptive;
   meta.pruneTolerance = pruneTolerance;
   meta.levels = int(levels.size());

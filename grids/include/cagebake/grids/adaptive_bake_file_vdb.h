@@ -40,6 +40,15 @@ struct AdaptiveBakeLevel {
 // levels); std::bad_alloc.
 openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGridLayout& layout, std::size_t vertexCount,
                                           const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance);
+// The grids of a partial version-2 bake (docs/farm.md "Adaptive parts"): per level the weight
+// grids of vertices firstVertex..lastVertex only (named and tagged as in the whole bake, so the
+// merge copies them), levels[k].values holding (lastVertex - firstVertex + 1) x nodes values,
+// and "leaves_level_<k>" only when firstVertex is 0. Every node must keep one weight above the
+// prune tolerance only when the range is the whole cage (a part sees only its own). Throws as
+// above, and Error(Internal) for a range that is not one of 0..vertexCount-1.
+openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGridLayout& layout, std::size_t vertexCount,
+                                          const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance,
+                                          std::size_t firstVertex, std::size_t lastVertex);
 
 // Writes a version-2 bake to `path` atomically: meta (its formatVersion, levels, levelSamples and
 // levelLeaves are set here from `levels`; every other field as for version 1, the layout being
@@ -49,5 +58,11 @@ openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGri
 // sdf is null or has another transform, Error(CannotCreate, path) when it cannot be written.
 void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
                            openvdb::FloatGrid::Ptr sdf, double pruneTolerance);
+// The same for a partial bake's range (the grids of makeAdaptiveBakeGrids' range form; cage.sdf
+// only when firstVertex is 0, when sdf may be null otherwise); meta carries the cagebake.part_*
+// fields (partial_bake.h).
+void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
+                           openvdb::FloatGrid::Ptr sdf, double pruneTolerance, std::size_t firstVertex,
+                           std::size_t lastVertex);
 
 }  // namespace cagebake
