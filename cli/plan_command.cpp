@@ -2,6 +2,7 @@
 // `cagebake bake --vertices A-B` per part and the `cagebake merge`, for any farm manager.
 #include <memory>
 
+#include "cagebake/bake/adaptive_bake.h"
 #include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/error.h"
@@ -14,6 +15,11 @@ struct PlanOptions : SolveOptions {
   CommonOptions common;
   std::string cage, output, work = "parts", cagebake = "cagebake", maxMemory;
   int parts = 2;
+  // The adaptive bake's options, as cagebake bake's (bake_command.cpp): --levels >= 2 plans the
+  // version-2 bake's blocks (its plan is built: the bake's setup time).
+  int levels = 1;
+  AdaptiveBakeOptions adaptive;
+  bool noGrading = false, noReentrantPatch = false;
   std::vector<std::string> given;  // the bake options given, forwarded to every part
 };
 
@@ -38,7 +44,13 @@ int runPlan(const PlanOptions& o) {
   checkHarmonicFileOptions(o.output, options);
   if (o.parts < 1) throw Error(ExitCode::Usage, "--parts", "must be >= 1");
   const Cage cage = loadCageAndWarn(o.common, o.cage);
-  const HarmonicFilePlan plan = planHarmonicFile(cage, o.cage, options);
+  AdaptiveBakeOptions adaptive = o.adaptive;
+  adaptive.levels = o.levels;
+  adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
+  adaptive.patch = !o.noReentrantPatch && !o.noEdgeRefinement;
+  if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
+  const HarmonicFilePlan plan =
+      o.levels > 1 ? planAdaptiveFile(cage, o.cage, options, adaptive) : planHarmonicFile(cage, o.cage, options);
   const int V = int(cage.vertexCount()), W = plan.blockLanes, blocks = (V + W - 1) / W;
   nlohmann::json parts = nlohmann::json::array();
   std::vector<std::string> merge = {o.cagebake, "merge"};
@@ -99,6 +111,15 @@ void registerPlan(CLI::App& app, int& exitCode) {
   sub->add_option("--edge-dihedral", o->reentrant.minDihedralDegrees, "As cagebake bake")->each(forward("--edge-dihedral"));
   sub->add_option("--edge-radius", o->reentrant.radius, "As cagebake bake")->each(forward("--edge-radius"));
   sub->add_option("--edge-budget", o->reentrant.maxFineUnknownsRatio, "As cagebake bake")->each(forward("--edge-budget"));
+  sub->add_option("--levels", o->levels, "As cagebake bake (>= 2: the adaptive bake's blocks)")->each(forward("--levels"));
+  sub->add_option("--band", o->adaptive.bandWidth, "As cagebake bake")->each(forward("--band"));
+  sub->add_option("--level-width", o->adaptive.levelWidth, "As cagebake bake")->each(forward("--level-width"));
+  sub->add_option("--grade", o->adaptive.gradeVoxels, "As cagebake bake")->each(forward("--grade"));
+  sub->add_option("--uniform-coverage", o->adaptive.uniformCoverage, "As cagebake bake")->each(forward("--uniform-coverage"));
+  sub->add_flag("--no-grading", o->noGrading, "As cagebake bake")->each([o](const std::string&) { o->given.push_back("--no-grading"); });
+  sub->add_flag("--no-reentrant-patch", o->noReentrantPatch, "As cagebake bake")->each([o](const std::string&) {
+    o->given.push_back("--no-reentrant-patch");
+  });
   sub->add_flag("--allow-inexact", o->allowInexact, "As cagebake bake")->each([o](const std::string&) {
     o->given.push_back("--allow-inexact");
   });

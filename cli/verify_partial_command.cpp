@@ -24,14 +24,16 @@ int runVerifyPartial(const std::string& file, const CommonOptions& common, const
                     {"value", r.maxResidual}, {"threshold", threshold}, {"bound", "max"},
                     {"where", "at cage vertex " + std::to_string(r.worstVertex)}, {"passed", passed}});
   const nlohmann::json document = {
-      {"command", "verify"}, {"file", file}, {"kind", "bake"}, {"partial", true},
+      {"command", "verify"}, {"file", file}, {"kind", "bake"}, {"partial", true}, {"format_version", m.formatVersion},
       {"part_vertices", {m.partFirst, m.partLast}}, {"cage_vertices", m.cageVertices.size()},
       {"part_of", nlohmann::json::parse(m.partBake, nullptr, false)}, {"check_blocks", r.checkBlocks},
       {"not_checked", "partition of unity, weight range and linear precision need every vertex: cagebake merge checks them"},
       {"checks", checks}, {"passed", passed}};
   if (common.json || !o.jsonReport.empty()) emitVerifyJson(common, o, document);
   if (!common.quiet && !common.json)
-    std::cout << file << ": partial bake, cage vertices " << range << " of 0-" << m.cageVertices.size() - 1 << ": "
+    std::cout << file << ": partial bake"
+              << (m.formatVersion == kBakeFormatVersionAdaptive ? " (version 2, " + std::to_string(m.levels) + " levels)" : "")
+              << ", cage vertices " << range << " of 0-" << m.cageVertices.size() - 1 << ": "
               << r.grids << " grids undamaged, max residual " << r.maxResidual << (passed ? " within " : " over ")
               << threshold << "; partition of unity and linear precision are checked by cagebake merge\n";
   if (!passed) {

@@ -28,6 +28,7 @@
 #include "cagebake/grids/atomic_file.h"
 #include "cagebake/grids/byte_size.h"
 #include "cagebake/grids/error.h"
+#include "cagebake/runtime/harmonic_bake_file_vdb.h"
 #include "composite_mgpcg.h"
 #include "composite_prolongation.h"
 #include "composite_system.h"
@@ -629,7 +630,12 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   stats["adaptive"] = adaptiveJson(p, a, solved);
   meta.statsJson = stats.dump();
   const auto t0 = Clock::now();
-  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune, std::size_t(range.first), std::size_t(range.last));
+  BakeTrailerWriter trailer;
+  if (part) {  // its part table: every grid's CRC-32, so that merge copies the bytes (docs/farm.md)
+    meta.partTableVersion = kBakePartTableVersion;
+    trailer = [&meta](std::ostream& os, const std::string& written) { writeAdaptivePartTable(os, written, meta); };
+  }
+  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune, std::size_t(range.first), std::size_t(range.last), trailer);
   w.secondsWrite = secondsSince(t0);
   return result;
 }
@@ -649,21 +655,32 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
     throw Error(ExitCode::Usage, "--grade", "must be in (0, 1024] fine voxels, got " + std::to_string(a.gradeVoxels));
 }
 
-HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
-                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& a) {
-  checkHarmonicFileOptions(output, o);
-  checkAdaptiveBakeOptions(a);
-  checkOutputWritable(output, {cageName});
-  initializeOpenVdb();
+namespace {
+
+HarmonicBakeOptions solveOptionsOf(const HarmonicFileOptions& o) {
   HarmonicBakeOptions bo;
   bo.resolution = o.resolution;
   bo.tolerance = o.tolerance;
   bo.maxIterations = o.maxIterations;
   bo.progress = o.progress;
   bo.interrupter = o.interrupter;
-  HarmonicFileResult result;
-  BakeWriteResult& w = result.write;
-  HarmonicBake& bake = w.bake;
+  return bo;
+}
+
+// The plan, block width and memory estimate of an adaptive bake, before any solve; `uniform`:
+// the layout is (almost) all level 0, so the bake is the uniform one (the plan is then freed).
+struct PreparedAdaptive {
+  AdaptivePlan plan;
+  bool uniform = false;
+  double coverage = 1.0;
+  int lanes = 0;
+  double estimate = 0.0, gridBytes = 0.0;
+  std::string edgeRefinement;
+};
+
+PreparedAdaptive prepareAdaptive(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o,
+                                 const AdaptiveBakeOptions& a, const HarmonicBakeOptions& bo, HarmonicBakeStats& stats) {
+  PreparedAdaptive r;
   const BakeDomain domain = makeBakeDomain(cage, bo.resolution, bo.margin);
   if (!(domain.voxelSize >= kMinBakeVoxelSize))
     throw Error(ExitCode::DataError, cageName,
@@ -679,21 +696,16 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                 "an adaptive bake at resolution " + std::to_string(o.resolution) + " needs about " + formatBytes(early) +
                     " for its voxelisation alone, over the limit of " + formatBytes(limit),
                 "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
-  AdaptivePlan p = planAdaptive(cage, cageName, bo, a, bake.stats);
+  r.plan = planAdaptive(cage, cageName, bo, a, stats);
+  AdaptivePlan& p = r.plan;
+  r.coverage = p.fineCoverage;
   if (p.fineCoverage >= a.uniformCoverage) {
     // Thin cages (the Ogre up to 128 is all level 0): the uniform bake, version 1.
-    const double coverage = p.fineCoverage;
-    {  // free the voxelisation before the uniform bake makes its own
-      AdaptivePlan freed;
-      std::swap(p, freed);
-    }
-    if (o.note)
-      o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
-                         "uniformly (version 1)",
-                         o.resolution, 100.0 * coverage, 100.0 * a.uniformCoverage));
-    return bakeHarmonicFile(cage, cageName, output, o);
+    r.uniform = true;
+    AdaptivePlan freed;  // free the voxelisation before the uniform bake makes its own
+    std::swap(p, freed);
+    return r;
   }
-  bake.domain = p.domain;
   if (p.system.unknownCount == 0 && p.system.dirichlet.empty())
     throw Error(ExitCode::DataError, cageName,
                 fmt::format("no grid sample lies inside the cage at resolution {} (it is thinner than a voxel, {:.3g} "
@@ -701,19 +713,59 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                             domain.resolution, domain.voxelSize),
                 "raise the resolution", {"resolution"});
   const double fixed = planBytes(p) + kProcessBytes;
-  double estimate = 0.0;
-  const int lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, adaptiveGridBytes(p, cage), limit, estimate);
-  if (lanes == 0)
+  r.gridBytes = adaptiveGridBytes(p, cage);
+  r.lanes = lanesWithin(p, cage, harmonicBlockWidth(cage, bo), fixed, r.gridBytes, limit, r.estimate);
+  if (r.lanes == 0)
     throw Error(ExitCode::Resources, cageName,
                 "an adaptive bake at resolution " + std::to_string(o.resolution) + " (" +
                     std::to_string(p.system.unknownCount) + " unknowns over " + std::to_string(a.levels) +
-                    " levels) needs about " + formatBytes(estimate) + " even solving one cage vertex at a time, over the limit of " +
+                    " levels) needs about " + formatBytes(r.estimate) + " even solving one cage vertex at a time, over the limit of " +
                     formatBytes(limit),
                 "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
+  r.edgeRefinement = p.patch ? (a.grading ? "graded, 2x patch" : "2x patch") : (a.grading ? "graded" : "off");
+  return r;
+}
+
+}  // namespace
+
+HarmonicFilePlan planAdaptiveFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o,
+                                  const AdaptiveBakeOptions& a) {
+  checkAdaptiveBakeOptions(a);
+  initializeOpenVdb();
+  HarmonicBakeStats stats;
+  const PreparedAdaptive r = prepareAdaptive(cage, cageName, o, a, solveOptionsOf(o), stats);
+  if (r.uniform) return planHarmonicFile(cage, cageName, o);
+  // gridBytes: the weight grids' (V of them; cage.sdf is in the estimate's plan), scaled to V + 1
+  // grids as planHarmonicFile's (plan_command.cpp divides it by V + 1).
+  const double V = double(cage.vertexCount());
+  return {r.lanes, r.edgeRefinement, r.estimate, r.gridBytes * (V + 1.0) / V};
+}
+
+HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& a) {
+  checkHarmonicFileOptions(output, o);
+  checkAdaptiveBakeOptions(a);
+  checkOutputWritable(output, {cageName});
+  initializeOpenVdb();
+  const HarmonicBakeOptions bo = solveOptionsOf(o);
+  HarmonicFileResult result;
+  BakeWriteResult& w = result.write;
+  HarmonicBake& bake = w.bake;
+  PreparedAdaptive prepared = prepareAdaptive(cage, cageName, o, a, bo, bake.stats);
+  if (prepared.uniform) {
+    if (o.note)
+      o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
+                         "uniformly (version 1)",
+                         o.resolution, 100.0 * prepared.coverage, 100.0 * a.uniformCoverage));
+    return bakeHarmonicFile(cage, cageName, output, o);
+  }
+  AdaptivePlan& p = prepared.plan;
+  const int lanes = prepared.lanes;
+  bake.domain = p.domain;
   result.blockLanes = lanes;
-  result.edgeRefinement = p.patch ? (a.grading ? "graded, 2x patch" : "2x patch") : (a.grading ? "graded" : "off");
-  result.estimatedBytes = estimate;
-  bake.stats.estimatedBytes = std::size_t(estimate);
+  result.edgeRefinement = prepared.edgeRefinement;
+  result.estimatedBytes = prepared.estimate;
+  bake.stats.estimatedBytes = std::size_t(prepared.estimate);
   bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;
   // A partial bake (docs/farm.md): the whole bake's plan and blocks, only the range's solved.
   const int V = int(cage.vertexCount());

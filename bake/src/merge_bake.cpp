@@ -56,7 +56,6 @@ struct Part {
   std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order (decoded path only)
   openvdb::FloatGrid::Ptr sdf;                   // with vertex 0 only
   std::shared_ptr<BakePartTable> table;          // its part table (copying path only)
-  std::vector<openvdb::GridBase::Ptr> all;       // version 2: every grid, in file order (decoded)
   bool adaptive() const { return index.metadata.formatVersion == kBakeFormatVersionAdaptive; }
   std::string range() const {
     return fmt::format("cage vertices {}-{}", index.metadata.partFirst, index.metadata.partLast);
@@ -82,7 +81,18 @@ std::vector<std::string> adaptivePartGridNames(const BakeMetadata& m) {
 Part indexPart(const std::string& path) {
   Part p;
   p.path = path;
-  p.index = readBakeFileIndex(path);
+  try {
+    p.index = readBakeFileIndex(path);
+  } catch (const Error& e) {  // a truncated or damaged grid table: name the range when the metadata has it
+    BakeMetadata m;
+    try {
+      m = readBakeMetadata(path);
+    } catch (const Error&) {
+      throw e;
+    }
+    if (!m.partial) throw;
+    throw Error(e.code(), path, fmt::format("cage vertices {}-{}: {}", m.partFirst, m.partLast, e.what()), e.hint());
+  }
   const BakeMetadata& m = p.index.metadata;
   if (!m.partial)
     throw Error(ExitCode::DataError, path, "not a partial bake (a whole bake, or one without cagebake.part_* metadata)",
@@ -114,6 +124,9 @@ Part indexPart(const std::string& path) {
 
 // The first difference between this part's bake and the reference part's, or "".
 std::string foreignKey(const Part& p, const Part& ref) {
+  const auto version = [](const Part& q) { return q.index.metadata.formatVersion == kBakeFormatVersionAdaptive ? "version-2 (adaptive)" : "version-1 (uniform)"; };
+  if (p.index.metadata.formatVersion != ref.index.metadata.formatVersion)
+    return fmt::format("it is a {} part, {} a {} one (bake both with the same --levels)", version(p), ref.path, version(ref));
   for (auto it = ref.identity.begin(); it != ref.identity.end(); ++it)
     if (!p.identity.contains(it.key()) || p.identity[it.key()] != it.value())
       return fmt::format("{} is {} here, {} in {}", it.key(), p.identity.value(it.key(), nlohmann::json()).dump(),
@@ -189,77 +202,6 @@ void readGrids(std::vector<Part>& parts) {
     if (f) std::rethrow_exception(f);
 }
 
-// Version 2: every grid of every part decoded and checksummed in parallel (weight grids: float,
-// their cagebake.vertex and cagebake.level those of their name; leaf masks: mask grids).
-void readAdaptiveGrids(std::vector<Part>& parts) {
-  struct Job {
-    Part* part;
-    std::size_t entry;
-  };
-  std::vector<Job> jobs;
-  std::vector<std::unique_ptr<BakeGridReader>> readers;
-  for (Part& p : parts) {
-    readers.push_back(std::make_unique<BakeGridReader>(p.path, p.index));
-    p.all.assign(p.index.grids.size(), nullptr);
-    for (std::size_t g = 0; g < p.index.grids.size(); ++g) jobs.push_back({&p, g});
-  }
-  std::vector<std::exception_ptr> failures(jobs.size());
-  tbb::enumerable_thread_specific<BakeGridReader::Scratch> scratch;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t j = r.begin(); j != r.end(); ++j) {
-      Part& p = *jobs[j].part;
-      const BakeMetadata& m = p.index.metadata;
-      try {
-        const BakeGridEntry& e = p.index.grids[jobs[j].entry];
-        openvdb::GridBase::Ptr grid = readers[std::size_t(&p - parts.data())]->read(jobs[j].entry, scratch.local());
-        if (auto mask = openvdb::gridPtrCast<openvdb::MaskGrid>(grid)) {
-          if (e.name.rfind("leaves_level_", 0) != 0) bad(p, "grid " + e.name + " is a mask grid");
-          checkGridChecksum(p.path, *mask);
-        } else if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) {
-          checkGridChecksum(p.path, *f);
-          if (e.name != kSignedDistanceGridName) {
-            const auto vm = std::dynamic_pointer_cast<const openvdb::Int64Metadata>((*f)["cagebake.vertex"]);
-            const auto lm = std::dynamic_pointer_cast<const openvdb::Int64Metadata>((*f)["cagebake.level"]);
-            const std::int64_t v = vm ? vm->value() : -1;
-            if (!lm || v < m.partFirst || v > m.partLast ||
-                e.name != levelGridName(weightGridName(std::size_t(v), m.cageVertices.size()), int(lm->value())))
-              bad(p, "grid " + e.name + " is not a weight grid of its range");
-          }
-        } else {
-          bad(p, "grid " + e.name + " is neither a float nor a mask grid");
-        }
-        p.all[jobs[j].entry] = grid;
-      } catch (const Error& e) {  // a damaged grid: name the part's range too
-        const std::string what = e.what();
-        failures[j] = what.rfind(p.range(), 0) == 0 ? std::current_exception()
-                                                    : std::make_exception_ptr(Error(e.code(), p.path, p.range() + ": " + what, e.hint()));
-      } catch (...) {
-        failures[j] = std::current_exception();
-      }
-    }
-  });
-  for (const auto& f : failures)
-    if (f) std::rethrow_exception(f);
-}
-
-// The whole version-2 bake's grids in its writer's order: per level every part's weight grids in
-// vertex order, then the level's leaf mask; cage.sdf last (both from the part with vertex 0).
-openvdb::GridPtrVec adaptiveGrids(const std::vector<Part>& parts) {
-  openvdb::GridPtrVec grids;
-  const Part& first = parts.front();
-  const int levels = first.index.metadata.levels;
-  std::vector<std::size_t> at(parts.size(), 0);  // each part's next grid (its file order is level-major)
-  for (int k = 0; k < levels; ++k) {
-    for (std::size_t q = 0; q < parts.size(); ++q) {
-      const BakeMetadata& m = parts[q].index.metadata;
-      for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) grids.push_back(parts[q].all[at[q]++]);
-    }
-    grids.push_back(first.all[at[0]++]);  // leaves_level_k
-  }
-  grids.push_back(first.all[at[0]++]);  // cage.sdf
-  return grids;
-}
-
 // An Error about part p, with its range in the message (unless it is there already).
 std::exception_ptr withRange(const Part& p, const Error& e) {
   const std::string what = e.what();
@@ -294,9 +236,12 @@ void checkPartTables(std::vector<Part>& parts) {
     const Part& p = *jobs[j].part;
     const BakeGridEntry& e = p.index.grids[jobs[j].entry];
     if (!intact[j]) bad(p, "grid " + e.name + " fails its checksum (damaged file)");
-    if (e.type != openvdb::FloatGrid::gridType() || !e.instanceParent.empty()) bad(p, "grid " + e.name + " is not a float grid");
+    const bool mask = p.adaptive() && e.name.rfind("leaves_level_", 0) == 0;  // version 2's leaf masks
+    if (e.type != (mask ? openvdb::MaskGrid::gridType() : openvdb::FloatGrid::gridType()) || !e.instanceParent.empty())
+      bad(p, "grid " + e.name + (mask ? " is not a mask grid" : " is not a float grid"));
   }
   Part& first = parts.front();
+  if (first.adaptive()) return;  // no table section to build: cage.sdf is copied as the rest
   const auto sdf = std::find_if(first.index.grids.begin(), first.index.grids.end(),
                                 [](const BakeGridEntry& e) { return e.name == kSignedDistanceGridName; });
   try {
@@ -325,6 +270,25 @@ std::vector<CopiedGrid> copiedGrids(const std::vector<Part>& parts) {
   const Part& first = parts.front();
   for (const BakeGridEntry& e : first.index.grids)
     if (e.name == kSignedDistanceGridName) out.push_back({first.table->bytes() + e.descriptorOffset, e, first.path});
+  return out;
+}
+
+// Version 2 (adaptive_bake_file_vdb.h): per level every part's weight grids in vertex order,
+// then the level's leaf mask; cage.sdf last (both from the part with vertex 0). Each part's own
+// grids are in that order (level-major), so they are taken in turn.
+std::vector<CopiedGrid> copiedAdaptiveGrids(const std::vector<Part>& parts) {
+  std::vector<CopiedGrid> out;
+  std::vector<std::size_t> at(parts.size(), 0);  // each part's next grid
+  const auto take = [&](std::size_t q) {
+    const BakeGridEntry& e = parts[q].index.grids[at[q]++];
+    out.push_back({parts[q].table->bytes() + e.descriptorOffset, e, parts[q].path});
+  };
+  for (int k = 0; k < parts.front().index.metadata.levels; ++k) {
+    for (std::size_t q = 0; q < parts.size(); ++q)
+      for (std::int64_t v = parts[q].index.metadata.partFirst; v <= parts[q].index.metadata.partLast; ++v) take(q);
+    take(0);  // leaves_level_k
+  }
+  take(0);  // cage.sdf
   return out;
 }
 
@@ -442,12 +406,12 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   }
   clock.mark(result.phases, "index");
   // Parts with part tables (every part this build writes) are copied; older parts decoded.
-  // Version 2 parts have no part table (their bake has no table section): decoded.
+  // Version 2 parts always have one (checksums only: decoding damaged bytes is not safe).
   const bool adaptive = parts.front().adaptive();
-  const bool copy = !adaptive && std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
-  if (adaptive)
-    readAdaptiveGrids(parts);
-  else if (copy)
+  const bool copy = std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
+  for (const Part& p : parts)
+    if (adaptive && p.index.metadata.partTableVersion == 0) bad(p, "has no part table (damaged file, or an older build's part)");
+  if (copy)
     checkPartTables(parts);
   else
     readGrids(parts);
@@ -503,7 +467,8 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   meta.partTableVersion = 0;
   if (adaptive) {  // as writeAdaptiveBakeFile: no table section
     meta.tableVersion = 0;
-    writeBakeFile(output, meta, adaptiveGrids(parts));
+    meta.partTableVersion = 0;
+    writeBakeFileCopyingGrids(output, meta, copiedAdaptiveGrids(parts));
     clock.mark(result.phases, "grids");
   } else if (copy) {
     std::vector<const BakePartTable*> tables;
@@ -534,10 +499,12 @@ PartialBakeCheck checkPartialBake(const std::string& path) {
   Part& p = parts.front();
   const PartialCheckSums checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
   std::string().swap(p.index.metadata.partChecks);
-  if (p.adaptive())
-    readAdaptiveGrids(parts);
-  else
+  if (p.adaptive()) {  // every grid's bytes against its part table's CRC-32 (decoding damaged bytes is not safe)
+    if (p.index.metadata.partTableVersion == 0) bad(p, "has no part table (damaged file, or an older build's part)");
+    checkPartTables(parts);
+  } else {
     readGrids(parts);
+  }
   PartialBakeCheck r;
   r.metadata = p.index.metadata;
   r.grids = p.index.grids.size();

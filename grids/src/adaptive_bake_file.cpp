@@ -128,7 +128,7 @@ void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std
 
 void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
                            openvdb::FloatGrid::Ptr sdf, double pruneTolerance, std::size_t firstVertex,
-                           std::size_t lastVertex) {
+                           std::size_t lastVertex, const BakeTrailerWriter& trailer) {
   initializeOpenVdb();
   openvdb::GridPtrVec grids =
       makeAdaptiveBakeGrids(path, meta.layout, meta.cageVertices.size(), levels, pruneTolerance, firstVertex, lastVertex);
@@ -148,7 +148,7 @@ void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std
     meta.levelSamples.push_back(std::int64_t(level.nodes.size()));
     meta.levelLeaves.push_back(std::int64_t(level.leaves.size()));
   }
-  writeBakeFile(path, meta, grids);
+  writeBakeFile(path, meta, grids, trailer);
 }
 
 }  // namespace cagebake

@@ -124,7 +124,9 @@ PartTableView mapPartTable(const std::string& path, const BakeFileIndex& index, 
   const std::int64_t first = get<std::int64_t>(p + 32);
   const std::uint64_t leaves = get<std::uint64_t>(p + 40), values = get<std::uint64_t>(p + 48);
   const BakeMetadata& m = index.metadata;
-  if (G != index.grids.size() || first != m.partFirst || std::int64_t(n) != m.partLast - m.partFirst + 1)
+  // Version 2's part table holds checksums only (no weight values: no table section to build).
+  const std::int64_t weights = m.formatVersion == kBakeFormatVersionAdaptive ? 0 : m.partLast - m.partFirst + 1;
+  if (G != index.grids.size() || first != m.partFirst || std::int64_t(n) != weights)
     damaged(path, "disagrees with the part's grids or range");
   if (leaves > bytes / 72 || values > bytes / 4 || Layout(G, n, leaves, values).bytes != bytes)
     damaged(path, "has sizes that disagree with its length (damaged or truncated)");

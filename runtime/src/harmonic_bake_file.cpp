@@ -817,6 +817,27 @@ GridValues gridValuesOf(const detail::PartTableGrid& t) {
 
 }  // namespace
 
+// The CRC-32 of every grid's bytes as written, read back from the file (in the page cache).
+std::vector<std::uint32_t> writtenGridCrcs(const std::string& written) {
+  const BakeFileIndex index = readBakeFileIndex(written);
+  std::ifstream in(written, std::ios::binary);
+  std::vector<std::uint32_t> crcs(index.grids.size());
+  std::vector<char> buffer;
+  for (std::size_t g = 0; g < index.grids.size(); ++g) {
+    const BakeGridEntry& e = index.grids[g];
+    buffer.resize(std::size_t(e.endOffset - e.descriptorOffset));
+    in.seekg(std::streamoff(e.descriptorOffset));
+    in.read(buffer.data(), std::streamsize(buffer.size()));
+    if (!in) throw Error(ExitCode::CannotCreate, written, "cannot read the part back for its checksums");
+    crcs[g] = detail::crc32Of(buffer.data(), buffer.size());
+  }
+  return crcs;
+}
+
+void writeAdaptivePartTable(std::ostream& os, const std::string& written, const BakeMetadata& meta) {
+  detail::writePartTableSection(os, writtenGridCrcs(written), meta.partFirst, {});
+}
+
 void writeBakePartTable(std::ostream& os, const std::string& written, const BakeMetadata& meta,
                         const openvdb::GridPtrVec& grids) {
   const std::size_t V = meta.cageVertices.size();
@@ -843,20 +864,7 @@ void writeBakePartTable(std::ostream& os, const std::string& written, const Bake
     table[k] = {values[k].block.size(), values[k].voxels, values[k].block.data(),
                 reinterpret_cast<const std::uint64_t*>(values[k].mask.data()), values[k].values};
   }
-  // The CRC-32 of every grid's bytes as written, read back from the file (in the page cache).
-  const BakeFileIndex index = readBakeFileIndex(written);
-  std::ifstream in(written, std::ios::binary);
-  std::vector<std::uint32_t> crcs(index.grids.size());
-  std::vector<char> buffer;
-  for (std::size_t g = 0; g < index.grids.size(); ++g) {
-    const BakeGridEntry& e = index.grids[g];
-    buffer.resize(std::size_t(e.endOffset - e.descriptorOffset));
-    in.seekg(std::streamoff(e.descriptorOffset));
-    in.read(buffer.data(), std::streamsize(buffer.size()));
-    if (!in) throw Error(ExitCode::CannotCreate, written, "cannot read the part back for its checksums");
-    crcs[g] = detail::crc32Of(buffer.data(), buffer.size());
-  }
-  detail::writePartTableSection(os, crcs, first, table);
+  detail::writePartTableSection(os, writtenGridCrcs(written), first, table);
 }
 
 BakePartTable::BakePartTable(const std::string& path, const BakeFileIndex& idx) : index(&idx) {

@@ -59,4 +59,12 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& adaptive);
 HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                     const HarmonicFileOptions& options, const AdaptiveBakeOptions& adaptive);
 
+// What `cagebake plan --levels L` needs (docs/farm.md): the adaptive bake's block width, edge
+// refinement word and memory estimate, from its plan (built, not solved: the bake's setup time
+// and memory), or planHarmonicFile's when the bake would be uniform. A partial bake of this
+// bake (options.vertices, either format) solves exactly these blocks. Throws what
+// bakeAdaptiveFile throws before its solve.
+HarmonicFilePlan planAdaptiveFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& options,
+                                  const AdaptiveBakeOptions& adaptive);
+
 }  // namespace cagebake

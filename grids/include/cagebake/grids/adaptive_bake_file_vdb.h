@@ -61,8 +61,10 @@ void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std
 // The same for a partial bake's range (the grids of makeAdaptiveBakeGrids' range form; cage.sdf
 // only when firstVertex is 0, when sdf may be null otherwise); meta carries the cagebake.part_*
 // fields (partial_bake.h).
+// `trailer` (writeBakeFile's) writes the part table (runtime/harmonic_bake_file_vdb.h
+// writeAdaptivePartTable) when meta.partTableVersion > 0.
 void writeAdaptiveBakeFile(const std::string& path, BakeMetadata meta, const std::vector<AdaptiveBakeLevel>& levels,
                            openvdb::FloatGrid::Ptr sdf, double pruneTolerance, std::size_t firstVertex,
-                           std::size_t lastVertex);
+                           std::size_t lastVertex, const BakeTrailerWriter& trailer = {});
 
 }  // namespace cagebake

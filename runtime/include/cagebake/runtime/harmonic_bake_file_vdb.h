@@ -41,6 +41,11 @@ struct PartTableView;
 // readBakeFileIndex throws for `written`, std::bad_alloc.
 void writeBakePartTable(std::ostream& os, const std::string& written, const BakeMetadata& meta,
                         const openvdb::GridPtrVec& grids);
+// A version-2 part's trailer (docs/farm.md "Adaptive parts"): the same part table with the
+// CRC-32 of every grid of `written` and no weight values (a version-2 bake has no table section,
+// so the merge needs only the checksums to copy the grids' bytes). Throws what readBakeFileIndex
+// throws for `written`, Error(CannotCreate) when it cannot be read back, std::bad_alloc.
+void writeAdaptivePartTable(std::ostream& os, const std::string& written, const BakeMetadata& meta);
 
 // A partial bake (metadata.partTableVersion > 0) mapped whole, its part table checked: footer,
 // sizes against the file, its grid table and its range, every MiB's CRC-32 (in parallel), leaf
