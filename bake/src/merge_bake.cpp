@@ -52,7 +52,7 @@ struct Part {
   BakeFileIndex index;
   nlohmann::json stats;      // its solver_stats
   nlohmann::json identity;   // its cagebake.part_bake
-  PartialCheckSums checks;
+  PartialCheckSums::View checks;  // into index.metadata.partChecks, kept until the fold
   std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order (decoded path only)
   openvdb::FloatGrid::Ptr sdf;                   // with vertex 0 only
   std::shared_ptr<BakePartTable> table;          // its part table (copying path only)
@@ -63,6 +63,22 @@ struct Part {
 };
 
 [[noreturn]] void bad(const Part& p, const std::string& what) { throw Error(ExitCode::DataError, p.path, p.range() + ": " + what); }
+
+// f(0) .. f(n - 1) in parallel; then the exception of the lowest k that threw, if any (so the
+// error reported does not depend on the threads).
+template <class F>
+void forEachPart(std::size_t n, const F& f) {
+  std::vector<std::exception_ptr> failures(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
+    try {
+      f(k);
+    } catch (...) {
+      failures[k] = std::current_exception();
+    }
+  });
+  for (const auto& e : failures)
+    if (e) std::rethrow_exception(e);
+}
 
 // A version-2 part's grids in file order (adaptive_bake_file_vdb.h): per level its range's
 // weight grids, then (with vertex 0) the level's leaf mask; cage.sdf last (with vertex 0).
@@ -345,23 +361,23 @@ HarmonicBake mergedStatistics(const std::vector<Part>& parts, std::int64_t V) {
 // max |sum w - 1| and max |sum w v - x| folded from the blocks' sums in block order, as
 // bakeHarmonic folds them (harmonic_bake.h).
 void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout& layout, HarmonicBake& bake) {
-  const std::vector<std::int64_t>& samples = parts.front().checks.samples;
-  std::map<int, const PartialCheckSums::Block*> blocks;
+  const PartialCheckSums::View& ref = parts.front().checks;
+  std::map<int, const PartialCheckSums::View::Block*> blocks;
   for (const Part& p : parts) {
-    if (p.checks.samples != samples) bad(p, "its interior samples differ from " + parts.front().path + "'s (foreign part)");
-    for (const auto& b : p.checks.blocks) {
-      if (b.unity.size() != samples.size()) bad(p, "check sums of the wrong size (damaged part)");
-      blocks.emplace(b.firstVertex, &b);
-    }
+    if (p.checks.samples != ref.samples || std::memcmp(p.checks.sampleBytes, ref.sampleBytes, 8 * ref.samples) != 0)
+      bad(p, "its interior samples differ from " + parts.front().path + "'s (foreign part)");
+    for (const auto& b : p.checks.blocks) blocks.emplace(b.firstVertex, &b);
   }
+  std::vector<std::int64_t> samples(ref.samples);
+  std::memcpy(samples.data(), ref.sampleBytes, 8 * ref.samples);
   if (blocks.size() != bake.blocks.size()) bad(parts.front(), "the parts' check sums do not cover every block");
   const std::size_t n = samples.size();
   std::vector<double> unity(n, 0.0), linear(3 * n, 0.0);
   for (const auto& [first, b] : blocks)
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t i = r.begin(); i != r.end(); ++i) {
-        unity[i] += b->unity[i];
-        for (int a = 0; a < 3; ++a) linear[3 * i + std::size_t(a)] += b->linear[3 * i + std::size_t(a)];
+        unity[i] += PartialCheckSums::View::at(b->unity, i);
+        for (std::size_t a = 0; a < 3; ++a) linear[3 * i + a] += PartialCheckSums::View::at(b->linear, 3 * i + a);
       }
     });
   const BakeDomain domain = bakeDomainOf(layout);
@@ -389,8 +405,10 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   const auto t0 = std::chrono::steady_clock::now();
   MergeResult result;
   PhaseClock clock;
-  std::vector<Part> parts;
-  for (const std::string& path : paths) parts.push_back(indexPart(path));
+  std::vector<Part> parts(paths.size());
+  // Each part's metadata (its check sums' tens of MB at 256) read in parallel; a failure is
+  // reported for the first failing part in the order given, as a serial loop would.
+  forEachPart(parts.size(), [&](std::size_t k) { parts[k] = indexPart(paths[k]); });
   for (std::size_t k = 1; k < parts.size(); ++k) {
     const std::string diff = foreignKey(parts[k], parts.front());
     if (!diff.empty()) bad(parts[k], "belongs to another bake: " + diff);
@@ -400,10 +418,10 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   const BakeMetadata& first = parts.front().index.metadata;
   const std::int64_t V = std::int64_t(first.cageVertices.size());
   checkCover(parts, V);
-  for (Part& p : parts) {
-    p.checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
-    std::string().swap(p.index.metadata.partChecks);
-  }
+  forEachPart(parts.size(), [&](std::size_t k) {
+    Part& p = parts[k];
+    p.checks = PartialCheckSums::view(p.path, p.index.metadata.partChecks);
+  });
   clock.mark(result.phases, "index");
   // Parts with part tables (every part this build writes) are copied; older parts decoded.
   // Version 2 parts always have one (checksums only: decoding damaged bytes is not safe).
@@ -426,6 +444,10 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     throw Error(ExitCode::DataError, parts.front().path, std::string("partial bake: unreadable solver statistics (") + e.what() + ")");
   }
   foldChecks(parts, cage, first.layout, bake);
+  for (Part& p : parts) {  // the blobs the views read are not needed any more
+    p.checks = {};
+    std::string().swap(p.index.metadata.partChecks);
+  }
   result.secondsRead = secondsSince(t0);
   clock.mark(result.phases, "fold");
 

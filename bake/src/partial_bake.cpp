@@ -121,7 +121,7 @@ std::string PartialCheckSums::encode() const {
   return out;
 }
 
-PartialCheckSums PartialCheckSums::decode(const std::string& path, const std::string& bytes) {
+PartialCheckSums::View PartialCheckSums::view(const std::string& path, const std::string& bytes) {
   const auto bad = [&](const std::string& what) {
     throw Error(ExitCode::DataError, path, "partial bake: cagebake.part_checks " + what + " (damaged file)");
   };
@@ -136,24 +136,39 @@ PartialCheckSums PartialCheckSums::decode(const std::string& path, const std::st
   if (n < 0 || k < 0 || std::uint64_t(n) > body / 8 ||
       std::uint64_t(8 * n) + std::uint64_t(k) * std::uint64_t(16 + 32 * n) != body)
     bad("has inconsistent sizes");
-  PartialCheckSums c;
+  View v;
   const char* p = bytes.data() + 24;
-  c.samples.resize(std::size_t(n));
-  std::memcpy(c.samples.data(), p, std::size_t(8 * n));
+  v.samples = std::size_t(n);
+  v.sampleBytes = p;
   p += 8 * n;
-  c.blocks.resize(std::size_t(k));
-  for (Block& b : c.blocks) {
+  v.blocks.resize(std::size_t(k));
+  for (View::Block& b : v.blocks) {
     std::int64_t head[2];
     std::memcpy(head, p, 16);
-    p += 16;
     b.firstVertex = int(head[0]);
     b.lanes = int(head[1]);
-    b.unity.resize(std::size_t(n));
-    b.linear.resize(std::size_t(3 * n));
-    std::memcpy(b.unity.data(), p, std::size_t(8 * n));
-    p += 8 * n;
-    std::memcpy(b.linear.data(), p, std::size_t(24 * n));
-    p += 24 * n;
+    b.unity = p + 16;
+    b.linear = b.unity + 8 * n;
+    p = b.linear + 24 * n;
+  }
+  return v;
+}
+
+PartialCheckSums PartialCheckSums::decode(const std::string& path, const std::string& bytes) {
+  const View v = view(path, bytes);
+  const std::size_t n = v.samples;
+  PartialCheckSums c;
+  c.samples.resize(n);
+  std::memcpy(c.samples.data(), v.sampleBytes, 8 * n);
+  for (const View::Block& vb : v.blocks) {
+    Block b;
+    b.firstVertex = vb.firstVertex;
+    b.lanes = vb.lanes;
+    b.unity.resize(n);
+    b.linear.resize(3 * n);
+    std::memcpy(b.unity.data(), vb.unity, 8 * n);
+    std::memcpy(b.linear.data(), vb.linear, 24 * n);
+    c.blocks.push_back(std::move(b));
   }
   return c;
 }

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,25 @@ struct PartialCheckSums {
   std::string encode() const;
   // Throws Error(DataError, path, ...) for bytes that are not such a blob or fail the hash.
   static PartialCheckSums decode(const std::string& path, const std::string& bytes);
+
+  // The same blob's arrays in place, not copied (merge: tens of MB per part at 256); valid while
+  // the bytes live. Checked as decode checks them (same throws).
+  struct View {
+    std::size_t samples = 0;             // n
+    const char* sampleBytes = nullptr;   // n int64
+    struct Block {
+      int firstVertex = 0, lanes = 0;
+      const char* unity = nullptr;   // n doubles
+      const char* linear = nullptr;  // 3n doubles
+    };
+    std::vector<Block> blocks;
+    static double at(const char* doubles, std::size_t i) {
+      double v;
+      std::memcpy(&v, doubles + 8 * i, 8);
+      return v;
+    }
+  };
+  static View view(const std::string& path, const std::string& bytes);
 };
 
 // The cagebake.part_* metadata and the part's own statistics (writeHarmonicBake with
