@@ -208,10 +208,10 @@ foreach(mode splits uneven bad)
     LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 180)
 endforeach()
 # Adaptive (version 2) parts: icosphere at 24, 3 levels; 7-14 s each at load 5.
-foreach(mode splits seven plan bad)
+foreach(mode splits seven plan bad farm)
   add_test(NAME farm_merge_v2_${mode} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_merge_adaptive.py ${mode})
   set_tests_properties(farm_merge_v2_${mode} PROPERTIES
-    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>" LABELS farm TIMEOUT 180)
+    ENVIRONMENT "CAGEBAKE_BIN=$<TARGET_FILE:cagebake>" LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 180)
 endforeach()
 add_test(NAME farm_dask_cluster COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_dask_cluster.py)
 set_tests_properties(farm_dask_cluster PROPERTIES

@@ -6,6 +6,9 @@
   test_merge_adaptive.py seven  : 7 balanced parts, and uneven ranges off the block boundaries
   test_merge_adaptive.py plan   : cagebake plan --levels's part lines and merge give the whole bake;
                                   the L prism's 2x re-entrant patch split inside one block
+  test_merge_adaptive.py farm   : python3 -m cagebake.farm bake --levels 3 ... (a local Dask cluster of
+                                  2 thread workers, 2 parts) gives the whole v2 bake (skipped, exit
+                                  77, without Debian's python3-distributed)
   test_merge_adaptive.py bad    : bad v2 merges (missing, overlapping, foreign, v1 mixed with v2,
                                   damaged, a whole bake) exit 65 naming the file and the range, and
                                   write nothing
@@ -131,6 +134,26 @@ def plan(tmp, mode):
     split_and_merge(tmp, lcage, lopts, lwhole, "L prism, patched, uneven", ["0-2", "3-9", "10-11"])
 
 
+def farm(tmp, mode):
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        print("skipped: python3-distributed is not installed")
+        return 77
+    cage = write_cage(tmp, "icosphere")
+    whole, _ = whole_bake(tmp, cage, OPTS)
+    out = os.path.join(tmp, "farm.vdb")
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+    p = subprocess.run([sys.executable, "-m", "cagebake.farm", "bake", cage, "-o", out, "--parts", "2",
+                        *OPTS[:OPTS.index("--threads")], "--workers", "2", "--threads-per-worker", "1",
+                        "--cagebake", os.path.abspath(BIN), "--work", os.path.join(tmp, "work")],
+                       capture_output=True, text=True, env=env)
+    check(p.returncode == 0 and "[2/2 parts done]" in p.stderr and os.path.exists(out) and filecmp.cmp(out, whole, shallow=False),
+          "the Dask farm bake passes --levels and the adaptive options: 2 parts, cmp-identical to the whole v2 bake (%s)"
+          % (p.stderr.strip().splitlines()[-1:] if p.stderr.strip() else p.returncode))
+    check(not os.path.exists(os.path.join(tmp, "work")), "no part is left behind")
+
+
 def bad(tmp, mode):
     cage = write_cage(tmp, "icosphere")
     a, b, c = (os.path.join(tmp, n) for n in ("a.vdb", "b.vdb", "c.vdb"))
@@ -184,7 +207,9 @@ def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else "splits"
     tmp = tempfile.mkdtemp(prefix="cagebake-merge-v2-")
     try:
-        {"splits": splits, "seven": splits, "plan": plan, "bad": bad}[mode](tmp, mode)
+        code = {"splits": splits, "seven": splits, "plan": plan, "bad": bad, "farm": farm}[mode](tmp, mode)
+        if code:
+            return code
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     for f in failures:
