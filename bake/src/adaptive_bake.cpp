@@ -751,6 +751,9 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   HarmonicFileResult result;
   BakeWriteResult& w = result.write;
   HarmonicBake& bake = w.bake;
+  // An A-B range is checked before the plan is paid for (i/n needs the plan's block width).
+  if (!o.vertices.empty() && o.vertices.find('/') == std::string::npos)
+    parseVertexRange(o.vertices, int(cage.vertexCount()), 1);
   PreparedAdaptive prepared = prepareAdaptive(cage, cageName, o, a, bo, bake.stats);
   if (prepared.uniform) {
     if (o.note)
