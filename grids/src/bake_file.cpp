@@ -3,8 +3,11 @@
 
 #include <fmt/format.h>
 #include <openvdb/io/File.h>
+#include <tbb/task_group.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -237,8 +240,48 @@ RawSource readRawMetadata(const std::string& path) {
 // magic, file version, library major and minor, the grid-offsets flag, then 36 ASCII
 // characters). Replacing it with a hash of the rest of the file makes equal bakes bitwise equal
 // and keeps the UUID's purpose: files with the same tag have the same contents.
-void replaceUuidWithContentHash(const std::string& path) {
-  constexpr long kUuidOffset = 21, kUuidLength = 36;
+// The file's content hash: two 64-bit FNV-style chains over every byte after the UUID, in order.
+struct ContentHash {
+  std::uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull * 7919;
+  void add(const unsigned char* buf, std::size_t n) {
+    for (std::size_t k = 0; k < n; ++k) {
+      h1 = (h1 ^ buf[k]) * 1099511628211ull;
+      h2 = (h2 ^ buf[k]) * 0x100000001b3ull + 0x9e3779b97f4a7c15ull;
+    }
+  }
+};
+constexpr long kUuidOffset = 21, kUuidLength = 36;
+constexpr std::uint64_t kHashedFrom = std::uint64_t(kUuidOffset + kUuidLength);
+
+// Adds bytes [at, to) of f to h (to = UINT64_MAX: to the end); false on a short read.
+bool hashFileRange(std::FILE* f, std::uint64_t at, std::uint64_t to, ContentHash& h) {
+  if (std::fseek(f, long(at), SEEK_SET) != 0) return false;
+  unsigned char buf[1 << 16];
+  while (at < to) {
+    const std::size_t want = std::size_t(std::min<std::uint64_t>(sizeof buf, to - at));
+    const std::size_t n = std::fread(buf, 1, want, f);
+    h.add(buf, n);
+    at += n;
+    if (n < want) return to == UINT64_MAX && !std::ferror(f);
+  }
+  return true;
+}
+
+// The hash of [kHashedFrom, to) of `path`, computed beside other work (the merge's table build):
+// the bytes before `to` are final when it starts. ok is false when they could not be read.
+struct PrefixHash {
+  ContentHash hash;
+  std::uint64_t to = kHashedFrom;
+  bool ok = false;
+  void run(const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    ok = f && hashFileRange(f, kHashedFrom, to, hash);
+    if (f) std::fclose(f);
+  }
+};
+
+// `prefix`: the hash of the file's first bytes, already computed (nullptr: none).
+void replaceUuidWithContentHash(const std::string& path, const PrefixHash* prefix = nullptr) {
   std::FILE* f = std::fopen(path.c_str(), "r+b");
   if (!f) throw Error(ExitCode::CannotCreate, path, "cannot reopen the bake to finish it");
   char uuid[kUuidLength];
@@ -251,18 +294,14 @@ void replaceUuidWithContentHash(const std::string& path) {
     std::fclose(f);
     return;
   }
-  std::uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull * 7919;
-  unsigned char buf[1 << 16];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
-    for (std::size_t k = 0; k < n; ++k) {
-      h1 = (h1 ^ buf[k]) * 1099511628211ull;
-      h2 = (h2 ^ buf[k]) * 0x100000001b3ull + 0x9e3779b97f4a7c15ull;
-    }
+  ContentHash hash = prefix && prefix->ok ? prefix->hash : ContentHash{};
+  const std::uint64_t from = prefix && prefix->ok ? prefix->to : kHashedFrom;
+  ok = hashFileRange(f, from, UINT64_MAX, hash);
+  const std::uint64_t h1 = hash.h1, h2 = hash.h2;
   char tag[40];
   std::snprintf(tag, sizeof tag, "%08x-%04x-%04x-%04x-%04x%08x", unsigned(h1 >> 32), unsigned((h1 >> 16) & 0xffff),
                 unsigned(h1 & 0xffff), unsigned(h2 >> 48), unsigned((h2 >> 32) & 0xffff), unsigned(h2 & 0xffffffff));
-  ok = std::fseek(f, kUuidOffset, SEEK_SET) == 0 && std::fwrite(tag, 1, kUuidLength, f) == std::size_t(kUuidLength);
+  ok = ok && std::fseek(f, kUuidOffset, SEEK_SET) == 0 && std::fwrite(tag, 1, kUuidLength, f) == std::size_t(kUuidLength);
   if (std::fclose(f) != 0 || !ok) throw Error(ExitCode::CannotCreate, path, "cannot finish the bake file");
 }
 
@@ -500,6 +539,7 @@ void writeBakeFileCopyingGrids(const std::string& path, const BakeMetadata& m, c
   initializeOpenVdb();
   const openvdb::MetaMap meta = bakeMetaMap(m, bool(trailer));
   AtomicOutput out(path);
+  PrefixHash prefix;
   {
     std::ofstream os(out.temporaryPath(), std::ios::out | std::ios::binary | std::ios::trunc);
     if (!os) throw Error(ExitCode::CannotCreate, path, std::string("cannot write: ") + std::strerror(errno));
@@ -526,14 +566,25 @@ void writeBakeFileCopyingGrids(const std::string& path, const BakeMetadata& m, c
     }
     if (trailer && os) {
       os.flush();
-      trailer(os, out.temporaryPath());
+      // The content hash of the header and the grids (final now) runs beside the trailer (the
+      // merge's table build): the same bytes in the same order, so the same UUID, sooner.
+      prefix.to = std::uint64_t(os.tellp());
+      tbb::task_group hashing;
+      hashing.run([&] { prefix.run(out.temporaryPath()); });
+      try {
+        trailer(os, out.temporaryPath());
+      } catch (...) {
+        hashing.wait();
+        throw;
+      }
+      hashing.wait();
     }
     os.close();
     if (os.fail())
       throw Error(ExitCode::CannotCreate, path,
                   std::string("cannot write the bake (") + (errno ? std::strerror(errno) : "write error") + "): no file written");
   }
-  replaceUuidWithContentHash(out.temporaryPath());
+  replaceUuidWithContentHash(out.temporaryPath(), &prefix);
   out.commit();
 }
 
