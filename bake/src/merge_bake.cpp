@@ -15,7 +15,6 @@
 #include <nlohmann/json.hpp>
 
 #include "adaptive_checks.h"
-#include "cagebake/bake/bake_layout.h"
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/atomic_file.h"
@@ -380,7 +379,7 @@ void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout
         for (std::size_t a = 0; a < 3; ++a) linear[3 * i + a] += PartialCheckSums::View::at(b->linear, 3 * i + a);
       }
     });
-  const BakeDomain domain = bakeDomainOf(layout);
+  const BakeDomain domain{layout};
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   double unityError = 0.0, linearError = 0.0;
   if (parts.front().adaptive())  // samples: stored interior nodes (adaptive_checks.h), as the whole bake's order
