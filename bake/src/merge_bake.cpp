@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "adaptive_checks.h"
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/atomic_file.h"
@@ -50,10 +51,11 @@ struct Part {
   BakeFileIndex index;
   nlohmann::json stats;      // its solver_stats
   nlohmann::json identity;   // its cagebake.part_bake
-  PartialCheckSums checks;
+  PartialCheckSums::View checks;  // into index.metadata.partChecks, kept until the fold
   std::vector<openvdb::FloatGrid::Ptr> weights;  // its range's, in vertex order (decoded path only)
   openvdb::FloatGrid::Ptr sdf;                   // with vertex 0 only
   std::shared_ptr<BakePartTable> table;          // its part table (copying path only)
+  bool adaptive() const { return index.metadata.formatVersion == kBakeFormatVersionAdaptive; }
   std::string range() const {
     return fmt::format("cage vertices {}-{}", index.metadata.partFirst, index.metadata.partLast);
   }
@@ -61,11 +63,51 @@ struct Part {
 
 [[noreturn]] void bad(const Part& p, const std::string& what) { throw Error(ExitCode::DataError, p.path, p.range() + ": " + what); }
 
+// f(0) .. f(n - 1) in parallel; then the exception of the lowest k that threw, if any (so the
+// error reported does not depend on the threads).
+template <class F>
+void forEachPart(std::size_t n, const F& f) {
+  std::vector<std::exception_ptr> failures(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
+    try {
+      f(k);
+    } catch (...) {
+      failures[k] = std::current_exception();
+    }
+  });
+  for (const auto& e : failures)
+    if (e) std::rethrow_exception(e);
+}
+
+// A version-2 part's grids in file order (adaptive_bake_file_vdb.h): per level its range's
+// weight grids, then (with vertex 0) the level's leaf mask; cage.sdf last (with vertex 0).
+std::vector<std::string> adaptivePartGridNames(const BakeMetadata& m) {
+  const std::size_t V = m.cageVertices.size();
+  std::vector<std::string> names;
+  for (int k = 0; k < m.levels; ++k) {
+    for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) names.push_back(levelGridName(weightGridName(std::size_t(v), V), k));
+    if (m.partFirst == 0) names.push_back(leafMaskGridName(k));
+  }
+  if (m.partFirst == 0) names.push_back(kSignedDistanceGridName);
+  return names;
+}
+
 // The metadata, identity and statistics of one part; the grid table checked against its range.
 Part indexPart(const std::string& path) {
   Part p;
   p.path = path;
-  p.index = readBakeFileIndex(path);
+  try {
+    p.index = readBakeFileIndex(path);
+  } catch (const Error& e) {  // a truncated or damaged grid table: name the range when the metadata has it
+    BakeMetadata m;
+    try {
+      m = readBakeMetadata(path);
+    } catch (const Error&) {
+      throw e;
+    }
+    if (!m.partial) throw;
+    throw Error(e.code(), path, fmt::format("cage vertices {}-{}: {}", m.partFirst, m.partLast, e.what()), e.hint());
+  }
   const BakeMetadata& m = p.index.metadata;
   if (!m.partial)
     throw Error(ExitCode::DataError, path, "not a partial bake (a whole bake, or one without cagebake.part_* metadata)",
@@ -74,6 +116,14 @@ Part indexPart(const std::string& path) {
   p.stats = nlohmann::json::parse(m.statsJson, nullptr, false);
   if (p.identity.is_discarded() || p.stats.is_discarded()) bad(p, "unreadable part metadata (damaged file)");
   const std::size_t V = m.cageVertices.size();
+  if (p.adaptive()) {  // exactly the grids of its range, in the writer's order
+    const std::vector<std::string> names = adaptivePartGridNames(m);
+    for (std::size_t g = 0; g < names.size(); ++g)
+      if (g >= p.index.grids.size() || p.index.grids[g].name != names[g])
+        bad(p, "has no grid " + names[g] + " where its range's grids are listed (incomplete or damaged part)");
+    if (p.index.grids.size() != names.size()) bad(p, fmt::format("holds {} grids, expected {}", p.index.grids.size(), names.size()));
+    return p;
+  }
   std::size_t expected = std::size_t(m.partLast - m.partFirst + 1) + (m.partFirst == 0 ? 1 : 0);
   for (std::int64_t v = m.partFirst; v <= m.partLast; ++v) {
     const std::string name = weightGridName(std::size_t(v), V);
@@ -89,12 +139,15 @@ Part indexPart(const std::string& path) {
 
 // The first difference between this part's bake and the reference part's, or "".
 std::string foreignKey(const Part& p, const Part& ref) {
+  const auto version = [](const Part& q) { return q.index.metadata.formatVersion == kBakeFormatVersionAdaptive ? "version-2 (adaptive)" : "version-1 (uniform)"; };
+  if (p.index.metadata.formatVersion != ref.index.metadata.formatVersion)
+    return fmt::format("it is a {} part, {} a {} one (bake both with the same --levels)", version(p), ref.path, version(ref));
   for (auto it = ref.identity.begin(); it != ref.identity.end(); ++it)
     if (!p.identity.contains(it.key()) || p.identity[it.key()] != it.value())
       return fmt::format("{} is {} here, {} in {}", it.key(), p.identity.value(it.key(), nlohmann::json()).dump(),
                          it.value().dump(), ref.path);
   if (p.identity.size() != ref.identity.size()) return "its identity has other fields than " + ref.path + "'s";
-  for (const char* k : {"voxels", "refined", "crossings", "cuts", "repaired_segments", "levels"})
+  for (const char* k : {"voxels", "refined", "crossings", "cuts", "repaired_segments", "levels", "adaptive"})
     if (p.stats.value(k, nlohmann::json()) != ref.stats.value(k, nlohmann::json()))
       return fmt::format("its grid's solver figure '{}' differs from {}'s", k, ref.path);
   return "";
@@ -198,9 +251,12 @@ void checkPartTables(std::vector<Part>& parts) {
     const Part& p = *jobs[j].part;
     const BakeGridEntry& e = p.index.grids[jobs[j].entry];
     if (!intact[j]) bad(p, "grid " + e.name + " fails its checksum (damaged file)");
-    if (e.type != openvdb::FloatGrid::gridType() || !e.instanceParent.empty()) bad(p, "grid " + e.name + " is not a float grid");
+    const bool mask = p.adaptive() && e.name.rfind("leaves_level_", 0) == 0;  // version 2's leaf masks
+    if (e.type != (mask ? openvdb::MaskGrid::gridType() : openvdb::FloatGrid::gridType()) || !e.instanceParent.empty())
+      bad(p, "grid " + e.name + (mask ? " is not a mask grid" : " is not a float grid"));
   }
   Part& first = parts.front();
+  if (first.adaptive()) return;  // no table section to build: cage.sdf is copied as the rest
   const auto sdf = std::find_if(first.index.grids.begin(), first.index.grids.end(),
                                 [](const BakeGridEntry& e) { return e.name == kSignedDistanceGridName; });
   try {
@@ -229,6 +285,25 @@ std::vector<CopiedGrid> copiedGrids(const std::vector<Part>& parts) {
   const Part& first = parts.front();
   for (const BakeGridEntry& e : first.index.grids)
     if (e.name == kSignedDistanceGridName) out.push_back({first.table->bytes() + e.descriptorOffset, e, first.path});
+  return out;
+}
+
+// Version 2 (adaptive_bake_file_vdb.h): per level every part's weight grids in vertex order,
+// then the level's leaf mask; cage.sdf last (both from the part with vertex 0). Each part's own
+// grids are in that order (level-major), so they are taken in turn.
+std::vector<CopiedGrid> copiedAdaptiveGrids(const std::vector<Part>& parts) {
+  std::vector<CopiedGrid> out;
+  std::vector<std::size_t> at(parts.size(), 0);  // each part's next grid
+  const auto take = [&](std::size_t q) {
+    const BakeGridEntry& e = parts[q].index.grids[at[q]++];
+    out.push_back({parts[q].table->bytes() + e.descriptorOffset, e, parts[q].path});
+  };
+  for (int k = 0; k < parts.front().index.metadata.levels; ++k) {
+    for (std::size_t q = 0; q < parts.size(); ++q)
+      for (std::int64_t v = parts[q].index.metadata.partFirst; v <= parts[q].index.metadata.partLast; ++v) take(q);
+    take(0);  // leaves_level_k
+  }
+  take(0);  // cage.sdf
   return out;
 }
 
@@ -285,29 +360,35 @@ HarmonicBake mergedStatistics(const std::vector<Part>& parts, std::int64_t V) {
 // max |sum w - 1| and max |sum w v - x| folded from the blocks' sums in block order, as
 // bakeHarmonic folds them (harmonic_bake.h).
 void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout& layout, HarmonicBake& bake) {
-  const std::vector<std::int64_t>& samples = parts.front().checks.samples;
-  std::map<int, const PartialCheckSums::Block*> blocks;
+  const PartialCheckSums::View& ref = parts.front().checks;
+  std::map<int, const PartialCheckSums::View::Block*> blocks;
   for (const Part& p : parts) {
-    if (p.checks.samples != samples) bad(p, "its interior samples differ from " + parts.front().path + "'s (foreign part)");
-    for (const auto& b : p.checks.blocks) {
-      if (b.unity.size() != samples.size()) bad(p, "check sums of the wrong size (damaged part)");
-      blocks.emplace(b.firstVertex, &b);
-    }
+    if (p.checks.samples != ref.samples || std::memcmp(p.checks.sampleBytes, ref.sampleBytes, 8 * ref.samples) != 0)
+      bad(p, "its interior samples differ from " + parts.front().path + "'s (foreign part)");
+    for (const auto& b : p.checks.blocks) blocks.emplace(b.firstVertex, &b);
   }
+  std::vector<std::int64_t> samples(ref.samples);
+  std::memcpy(samples.data(), ref.sampleBytes, 8 * ref.samples);
   if (blocks.size() != bake.blocks.size()) bad(parts.front(), "the parts' check sums do not cover every block");
   const std::size_t n = samples.size();
   std::vector<double> unity(n, 0.0), linear(3 * n, 0.0);
   for (const auto& [first, b] : blocks)
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t i = r.begin(); i != r.end(); ++i) {
-        unity[i] += b->unity[i];
-        for (int a = 0; a < 3; ++a) linear[3 * i + std::size_t(a)] += b->linear[3 * i + std::size_t(a)];
+        unity[i] += PartialCheckSums::View::at(b->unity, i);
+        for (std::size_t a = 0; a < 3; ++a) linear[3 * i + a] += PartialCheckSums::View::at(b->linear, 3 * i + a);
       }
     });
   const BakeDomain domain{layout};
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   double unityError = 0.0, linearError = 0.0;
-  for (std::size_t i = 0; i < n; ++i) foldSampleCheck(domain, samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
+  if (parts.front().adaptive())  // samples: stored interior nodes (adaptive_checks.h), as the whole bake's order
+    for (std::size_t i = 0; i < n; ++i)
+      detail::foldAdaptiveNodeCheck(domain.origin, domain.voxelSize, detail::adaptiveNodeLevel(samples[i]),
+                                    detail::adaptiveNodeCoords(samples[i]), centre, unity[i], &linear[3 * i], unityError,
+                                    linearError);
+  else
+    for (std::size_t i = 0; i < n; ++i) foldSampleCheck(domain, samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
   bake.stats.maxUnityError = unityError;
   bake.stats.maxLinearError = linearError;
 }
@@ -323,8 +404,10 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   const auto t0 = std::chrono::steady_clock::now();
   MergeResult result;
   PhaseClock clock;
-  std::vector<Part> parts;
-  for (const std::string& path : paths) parts.push_back(indexPart(path));
+  std::vector<Part> parts(paths.size());
+  // Each part's metadata (its check sums' tens of MB at 256) read in parallel; a failure is
+  // reported for the first failing part in the order given, as a serial loop would.
+  forEachPart(parts.size(), [&](std::size_t k) { parts[k] = indexPart(paths[k]); });
   for (std::size_t k = 1; k < parts.size(); ++k) {
     const std::string diff = foreignKey(parts[k], parts.front());
     if (!diff.empty()) bad(parts[k], "belongs to another bake: " + diff);
@@ -334,13 +417,17 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   const BakeMetadata& first = parts.front().index.metadata;
   const std::int64_t V = std::int64_t(first.cageVertices.size());
   checkCover(parts, V);
-  for (Part& p : parts) {
-    p.checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
-    std::string().swap(p.index.metadata.partChecks);
-  }
+  forEachPart(parts.size(), [&](std::size_t k) {
+    Part& p = parts[k];
+    p.checks = PartialCheckSums::view(p.path, p.index.metadata.partChecks);
+  });
   clock.mark(result.phases, "index");
   // Parts with part tables (every part this build writes) are copied; older parts decoded.
+  // Version 2 parts always have one (checksums only: decoding damaged bytes is not safe).
+  const bool adaptive = parts.front().adaptive();
   const bool copy = std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
+  for (const Part& p : parts)
+    if (adaptive && p.index.metadata.partTableVersion == 0) bad(p, "has no part table (damaged file, or an older build's part)");
   if (copy)
     checkPartTables(parts);
   else
@@ -356,6 +443,10 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     throw Error(ExitCode::DataError, parts.front().path, std::string("partial bake: unreadable solver statistics (") + e.what() + ")");
   }
   foldChecks(parts, cage, first.layout, bake);
+  for (Part& p : parts) {  // the blobs the views read are not needed any more
+    p.checks = {};
+    std::string().swap(p.index.metadata.partChecks);
+  }
   result.secondsRead = secondsSince(t0);
   clock.mark(result.phases, "fold");
 
@@ -386,11 +477,21 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   meta.maxUnityError = bake.stats.maxUnityError;
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, fixes);
+  if (adaptive) {  // the adaptive bake's "adaptive" object, the same in every part (foreignKey)
+    nlohmann::ordered_json stats = nlohmann::ordered_json::parse(meta.statsJson);
+    stats["adaptive"] = nlohmann::ordered_json::parse(first.statsJson).at("adaptive");
+    meta.statsJson = stats.dump();
+  }
   const auto tw = std::chrono::steady_clock::now();
   // As the whole bake's writer (bake_writer.cpp): the table section follows the grids.
   meta.tableVersion = kBakeTableVersion;
   meta.partTableVersion = 0;
-  if (copy) {
+  if (adaptive) {  // as writeAdaptiveBakeFile: no table section
+    meta.tableVersion = 0;
+    meta.partTableVersion = 0;
+    writeBakeFileCopyingGrids(output, meta, copiedAdaptiveGrids(parts));
+    clock.mark(result.phases, "grids");
+  } else if (copy) {
     std::vector<const BakePartTable*> tables;
     for (const Part& p : parts) tables.push_back(p.table.get());
     writeBakeFileCopyingGrids(output, meta, copiedGrids(parts), [&](std::ostream& os, const std::string&) {
@@ -419,7 +520,12 @@ PartialBakeCheck checkPartialBake(const std::string& path) {
   Part& p = parts.front();
   const PartialCheckSums checks = PartialCheckSums::decode(p.path, p.index.metadata.partChecks);
   std::string().swap(p.index.metadata.partChecks);
-  readGrids(parts);
+  if (p.adaptive()) {  // every grid's bytes against its part table's CRC-32 (decoding damaged bytes is not safe)
+    if (p.index.metadata.partTableVersion == 0) bad(p, "has no part table (damaged file, or an older build's part)");
+    checkPartTables(parts);
+  } else {
+    readGrids(parts);
+  }
   PartialBakeCheck r;
   r.metadata = p.index.metadata;
   r.grids = p.index.grids.size();
