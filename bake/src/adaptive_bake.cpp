@@ -29,6 +29,7 @@
 #include "composite_mgpcg.h"
 #include "composite_prolongation.h"
 #include "composite_system.h"
+#include "sparse_handles.h"
 #include "sparse_voxelizer.h"
 
 namespace cagebake {
@@ -187,6 +188,10 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
   auto t0 = Clock::now();
   p.vox = voxelizeCageSparse(cage, p.domain, bo.tinyTheta, kSurfaceReach);
+  // Interior control handles (docs/handles.md "Adaptive bakes"): Dirichlet samples as in the
+  // uniform bake; the layout's rule (a) then keeps level 0 within bandWidth of them.
+  if (bo.handles)
+    stats.handleSamples = addHandleSamplesSparse(cage, *bo.handles, p.vox, bo.handlesPath, stats.handleMinValue);
   stats.secondsVoxelize = secondsSince(t0);
   // The layout first (it reads only the classes and cuts): a layout that is (almost) all level 0
   // is baked uniformly instead (bakeAdaptiveFile), before any other part of the plan is paid for.
@@ -210,7 +215,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.system = harmonic::buildCompositeSystem(p.vox.input(), p.layout);
   p.secondsComposite = secondsSince(t0);
   // The uniform bake's unknowns: its inside samples less the tiny-theta rule's (the same rule).
-  p.uniformUnknowns = p.vox.insideSamples - std::int64_t(p.system.promotedSamples.size());
+  p.uniformUnknowns = p.vox.insideSamples - std::int64_t(p.system.promotedSamples.size()) - stats.handleSamples;
   t0 = Clock::now();
   {
     const std::vector<std::int64_t> clipped = surfaceCellCornerSamples(cage, p.domain);
@@ -532,7 +537,8 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
 }
 
 HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
-                                      const HarmonicFileOptions& o, const AdaptiveBakeOptions& a, AdaptivePlan& p,
+                                      const HarmonicFileOptions& o, const HarmonicBakeOptions& bo,
+                                      const AdaptiveBakeOptions& a, AdaptivePlan& p,
                                       const SolveResult& solved, HarmonicFileResult& result) {
   BakeWriteResult& w = result.write;
   // The uniform writer's checks and metadata (bake_writer.h), with its default residual factor
@@ -542,6 +548,7 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
   wo.pruneTolerance = o.prune;
   wo.allowInexact = o.allowInexact;
   wo.toolVersion = o.toolVersion;
+  wo.bake.handles = bo.handles;  // the cagebake.handles metadata (fillBakeMetadata)
   checkBakeSolution(cage, cageName, wo, w);
   if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
   BakeMetadata& meta = w.metadata;
@@ -573,13 +580,28 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
     throw Error(ExitCode::Usage, "--grade", "must be in (0, 1024] fine voxels, got " + std::to_string(a.gradeVoxels));
 }
 
-HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
-                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& a) {
+HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& aIn) {
   checkHarmonicFileOptions(output, o);
-  checkAdaptiveBakeOptions(a);
+  checkAdaptiveBakeOptions(aIn);
   checkOutputWritable(output, {cageName});
   initializeOpenVdb();
+  // Interior control handles (docs/handles.md): the control cage's V + H vertices are solved;
+  // the 2x patch is off, as in the uniform bake (its finer grid knows no handles).
+  std::unique_ptr<ControlCage> controls;
+  AdaptiveBakeOptions a = aIn;
+  if (!o.controls.empty()) {
+    if (!o.vertices.empty())
+      throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
+    controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
+    a.patch = false;
+  }
+  const Cage& cage = controls ? controls->control : cageIn;
   HarmonicBakeOptions bo;
+  if (controls) {
+    bo.handles = &controls->handles;
+    bo.handlesPath = o.controls;
+  }
   bo.resolution = o.resolution;
   bo.tolerance = o.tolerance;
   bo.maxIterations = o.maxIterations;
@@ -615,7 +637,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
       o.note(fmt::format("adaptive layout at resolution {}: level 0 covers {:.0f}% of the cells (>= {:.0f}%): baked "
                          "uniformly (version 1)",
                          o.resolution, 100.0 * coverage, 100.0 * a.uniformCoverage));
-    return bakeHarmonicFile(cage, cageName, output, o);
+    return bakeHarmonicFile(cageIn, cageName, output, o);  // it reads the handles again
   }
   bake.domain = p.domain;
   if (p.system.unknownCount == 0 && p.system.dirichlet.empty())
@@ -636,6 +658,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
                 "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
   result.blockLanes = lanes;
   result.edgeRefinement = p.patch ? (a.grading ? "graded, 2x patch" : "2x patch") : (a.grading ? "graded" : "off");
+  if (controls && aIn.patch) result.edgeRefinement = a.grading ? "graded, no 2x patch (control handles)" : "off (control handles)";
   result.estimatedBytes = estimate;
   bake.stats.estimatedBytes = std::size_t(estimate);
   bake.stats.secondsSystem = p.secondsPlanBand + p.secondsLayout + p.secondsComposite + p.secondsHierarchy;
@@ -649,7 +672,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   result.phaseSeconds = {{"band_plan", p.secondsPlanBand},   {"layout", p.secondsLayout},
                          {"composite", p.secondsComposite}, {"hierarchy", p.secondsHierarchy},
                          {"solver_setup", solved.secondsSetup}};
-  return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, result);
+  return finishAdaptiveFile(cage, cageName, output, o, bo, a, p, solved, result);
 }
 
 }  // namespace cagebake

@@ -121,35 +121,16 @@ void checkHarmonicFileOptions(const std::string& output, const HarmonicFileOptio
   if (!(r.maxFineUnknownsRatio >= 0.0)) throw Error(ExitCode::Usage, "--edge-budget", "must be >= 0");
 }
 
-namespace {
-
-// Interior control handles (docs/handles.md): read and checked against the cage at the bake's
-// voxel size, then the control cage (the cage's vertices, then the handles').
-struct ControlSetup {
-  ControlHandles handles;
-  Cage control;
-};
-
-ControlSetup setUpControls(const Cage& cage, const HarmonicFileOptions& o) {
-  if (!o.vertices.empty())
-    throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
-  ControlSetup s;
-  s.handles = loadControlHandles(o.controls);
-  checkControlHandles(cage, s.handles, makeBakeDomain(cage, o.resolution).voxelSize, o.controls);
-  s.control = makeControlCage(cage, s.handles);
-  return s;
-}
-
-}  // namespace
-
 HarmonicFileResult bakeHarmonicFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
                                     const HarmonicFileOptions& oIn) {
   checkHarmonicFileOptions(output, oIn);
   checkOutputWritable(output, {cageName});
-  std::unique_ptr<ControlSetup> controls;
+  std::unique_ptr<ControlCage> controls;  // interior control handles (docs/handles.md)
   HarmonicFileOptions o = oIn;
   if (!o.controls.empty()) {
-    controls = std::make_unique<ControlSetup>(setUpControls(cageIn, o));
+    if (!o.vertices.empty())
+      throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
+    controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
     o.edgeRefinement = false;  // the patch's finer grid knows no handles
   }
   const Cage& cage = controls ? controls->control : cageIn;

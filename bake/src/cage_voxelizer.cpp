@@ -520,6 +520,7 @@ harmonic::SystemInputView SparseCageVoxelization::input() const {
   v.classes.dims = domain.dims;
   v.classes.blocks = &classes;
   v.cuts = &cuts;
+  v.dirichlet = &dirichlet;
   v.tinyTheta = tinyTheta;
   return v;
 }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include "cagebake/bake/mean_value.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/triangle_geometry.h"
+#include "sparse_handles.h"
 
 namespace cagebake {
 namespace {
@@ -240,10 +242,16 @@ Cage makeControlCage(const Cage& cage, ControlHandles& h) {
   return makeCage(std::move(mesh), "control cage");
 }
 
-std::int64_t addHandleSamples(const Cage& control, const ControlHandles& h, CageVoxelization& vox, const std::string& path,
-                              double& minValue) {
+namespace detail {
+
+// The handle samples of `domain` and their value rows (docs/handles.md "Samples"), for the
+// uniform and the sparse voxelisation alike: isUnknown(flat) says whether a sample is an
+// interior unknown; mark(flat, row) makes it Dirichlet with that boundary-value row.
+std::int64_t addHandleSamplesWith(const Cage& control, const ControlHandles& h, const BakeDomain& domain,
+                                  harmonic::BoundaryValues& boundaryValues, const std::string& path, double& minValue,
+                                  const std::function<bool(std::int64_t)>& isUnknown,
+                                  const std::function<void(std::int64_t, std::int32_t)>& mark) {
   minValue = 0.0;
-  const BakeDomain& domain = vox.domain;
   const std::vector<Segment> segments = segmentsOf(h);
   // Every sample within 1 voxel (infinity norm) of a handle, with its nearest segment and the
   // parameter there; the nearest over all handles (ties: the first segment), deterministic.
@@ -282,16 +290,13 @@ std::int64_t addHandleSamples(const Cage& control, const ControlHandles& h, Cage
   std::vector<std::int32_t> cols;
   std::vector<double> vals;
   for (const auto& [flat, n] : samples) {
-    if (vox.system.classes[std::size_t(flat)] != harmonic::SampleClass::Unknown) {
-      std::int32_t i, j, k;
-      domain.coordinates(flat, i, j, k);
-      bad(path, "handle " + segments[n.segment].name + " is too close to the cage: its grid sample " +
-                    text(domain.toWorld(Vec3(i, j, k))) + " is not inside",
-          "move the handle inward or raise the resolution");
-    }
     std::int32_t i, j, k;
     domain.coordinates(flat, i, j, k);
     const Vec3 s = domain.toWorld(Vec3(i, j, k));
+    if (!isUnknown(flat))
+      bad(path, "handle " + segments[n.segment].name + " is too close to the cage: its grid sample " + text(s) +
+                    " is not inside",
+          "move the handle inward or raise the resolution");
     const Segment& seg = segments[n.segment];
     const Vec3 a = h.vertices[seg.ia], b = h.vertices[seg.ib];
     const Vec3 p = a + n.t * (b - a);
@@ -320,11 +325,59 @@ std::int64_t addHandleSamples(const Cage& control, const ControlHandles& h, Cage
       vals.push_back(n.t);
     }
     for (double x : vals) minValue = std::min(minValue, x);
-    const std::int32_t row = vox.boundaryValues.addRow(cols.data(), vals.data(), int(cols.size()));
-    vox.system.classes[std::size_t(flat)] = harmonic::SampleClass::Dirichlet;
-    vox.system.dirichlet.push_back({flat, row});
+    mark(flat, boundaryValues.addRow(cols.data(), vals.data(), int(cols.size())));
   }
   return std::int64_t(samples.size());
+}
+
+}  // namespace detail
+
+std::int64_t addHandleSamples(const Cage& control, const ControlHandles& h, CageVoxelization& vox, const std::string& path,
+                              double& minValue) {
+  auto& classes = vox.system.classes;
+  return detail::addHandleSamplesWith(
+      control, h, vox.domain, vox.boundaryValues, path, minValue,
+      [&](std::int64_t flat) { return classes[std::size_t(flat)] == harmonic::SampleClass::Unknown; },
+      [&](std::int64_t flat, std::int32_t row) {
+        classes[std::size_t(flat)] = harmonic::SampleClass::Dirichlet;
+        vox.system.dirichlet.push_back({flat, row});
+      });
+}
+
+std::int64_t addHandleSamplesSparse(const Cage& control, const ControlHandles& h, SparseCageVoxelization& vox,
+                                    const std::string& path, double& minValue) {
+  const BakeDomain& d = vox.domain;
+  const auto coordinates = [&](std::int64_t flat, std::int64_t c[3]) {
+    c[0] = flat % d.dims[0];
+    c[1] = (flat / d.dims[0]) % d.dims[1];
+    c[2] = flat / (std::int64_t(d.dims[0]) * d.dims[1]);
+  };
+  std::vector<harmonic::DirichletSample> added;
+  const std::int64_t n = detail::addHandleSamplesWith(
+      control, h, d, vox.boundaryValues, path, minValue,
+      [&](std::int64_t flat) {
+        std::int64_t c[3];
+        coordinates(flat, c);
+        return vox.classes.at(c[0], c[1], c[2]) == harmonic::SampleClass::Unknown;
+      },
+      [&](std::int64_t flat, std::int32_t row) {
+        std::int64_t c[3];
+        coordinates(flat, c);
+        vox.classes.set(c[0], c[1], c[2], harmonic::SampleClass::Dirichlet);
+        added.push_back({flat, row});
+      });
+  vox.dirichlet.insert(vox.dirichlet.end(), added.begin(), added.end());
+  std::sort(vox.dirichlet.begin(), vox.dirichlet.end(),
+            [](const harmonic::DirichletSample& a, const harmonic::DirichletSample& b) { return a.sample < b.sample; });
+  return n;
+}
+
+ControlCage loadControlCage(const Cage& cage, const std::string& handlesPath, int resolution) {
+  ControlCage c;
+  c.handles = loadControlHandles(handlesPath);
+  checkControlHandles(cage, c.handles, makeBakeDomain(cage, resolution).voxelSize, handlesPath);
+  c.control = makeControlCage(cage, c.handles);
+  return c;
 }
 
 }  // namespace cagebake

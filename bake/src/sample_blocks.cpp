@@ -30,6 +30,24 @@ std::int64_t BlockClasses::count(SampleClass c) const {
   return n;
 }
 
+void BlockClasses::set(std::int64_t i, std::int64_t j, std::int64_t k, SampleClass c) {
+  if (i < 0 || j < 0 || k < 0 || i >= dims[0] || j >= dims[1] || k >= dims[2])
+    throw std::out_of_range("BlockClasses::set: sample outside the grid");
+  std::int32_t& t = table[std::size_t(blockIndex(i >> kClassBlockLog2, j >> kClassBlockLog2, k >> kClassBlockLog2))];
+  if (t < 0) {  // a uniform block: store its classes
+    const SampleClass all = SampleClass(-1 - t);
+    const std::int64_t o[3] = {i & ~std::int64_t(kClassBlockSide - 1), j & ~std::int64_t(kClassBlockSide - 1),
+                               k & ~std::int64_t(kClassBlockSide - 1)};
+    t = std::int32_t(stored.size() / kClassBlockVolume);
+    for (int z = 0; z < kClassBlockSide; ++z)
+      for (int y = 0; y < kClassBlockSide; ++y)
+        for (int x = 0; x < kClassBlockSide; ++x)
+          stored.push_back(o[0] + x < dims[0] && o[1] + y < dims[1] && o[2] + z < dims[2] ? all : SampleClass::Outside);
+  }
+  const int m = kClassBlockSide - 1;
+  stored[std::size_t(t) * kClassBlockVolume + std::size_t((i & m) + kClassBlockSide * ((j & m) + kClassBlockSide * (k & m)))] = c;
+}
+
 std::int64_t ClassLookup::count(SampleClass c) const {
   if (blocks) return blocks->count(c);
   const std::int64_t total = std::int64_t(dims[0]) * dims[1] * dims[2];

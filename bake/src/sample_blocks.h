@@ -46,6 +46,9 @@ struct BlockClasses {
   }
   // Samples of each class inside the grid.
   std::int64_t count(SampleClass c) const;
+  // Sets sample (i, j, k)'s class (inside the grid); a uniform block becomes a stored block
+  // first (its 512 classes, Outside past dims). Throws std::out_of_range outside the grid.
+  void set(std::int64_t i, std::int64_t j, std::int64_t k, SampleClass c);
   std::size_t bytes() const { return table.size() * 4 + stored.size(); }
 };
 

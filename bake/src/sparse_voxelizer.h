@@ -23,6 +23,9 @@ struct SparseCageVoxelization {
   harmonic::BlockClasses classes;       // surface blocks: every block within `reach` samples of a triangle
   std::vector<harmonic::Cut> cuts;      // as voxelizeCage's system.cuts, same order
   harmonic::BoundaryValues boundaryValues;
+  // Dirichlet samples the caller added (interior control handles, sparse_handles.h), sorted by
+  // sample; the voxeliser itself makes none (the tiny-theta rule's come with the system).
+  std::vector<harmonic::DirichletSample> dirichlet;
   std::array<AxisCrossings, 3> axes;
   std::int64_t insideSamples = 0;
   double tinyTheta = 1e-3;

@@ -502,7 +502,9 @@ PYBIND11_MODULE(cagebake, m) {
       "Bakes harmonic coordinates and writes the .vdb at path, as 'cagebake bake' (the same options, checks, errors "
       "and bytes). progress(solved, total) is called between blocks; returning False cancels (cagebake.Cancelled, "
       "nothing written). levels >= 2 bakes adaptively (a version-2 file, as 'cagebake bake --levels'; band: fine voxels "
-      "around the cage, as --band; grading=False as --no-grading). Returns a summary dict.";
+      "around the cage, as --band; grading=False as --no-grading). controls: a handle file (JSON points and polylines "
+      "inside the cage, as --controls, docs/handles.md): each handle vertex gets a weight grid after the cage's. "
+      "Returns a summary dict.";
   m.def("bake", [bakeOptions](const std::string& cagePath, const std::string& path, int resolution, double tolerance,
                               int maxIterations, double prune, const py::object& maxMemory, bool allowInexact,
                               bool edgeRefinement, int threads, const py::object& progress, int levels, int band, bool grading,
@@ -511,8 +513,6 @@ PYBIND11_MODULE(cagebake, m) {
     checkHarmonicFileOptions(path, o);
     const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
     o.controls = controls;  // docs/handles.md, as --controls
-    if (!controls.empty() && levels > 1)
-      throw Error(ExitCode::Usage, "--controls", "control handles are baked uniformly (version 1) only: drop --levels");
     checkOutputWritable(path, {cagePath});
     std::optional<Cage> cage;
     MeshReadReport report;  // the reader's warnings (skipped OBJ statements), as the CLI's
@@ -531,17 +531,18 @@ PYBIND11_MODULE(cagebake, m) {
   m.def("bake", [bakeOptions](const Doubles& cageVertices, const Indices& cageTriangles, const std::string& path,
                               int resolution, double tolerance, int maxIterations, double prune, const py::object& maxMemory,
                               bool allowInexact, bool edgeRefinement, int threads, const py::object& progress, int levels,
-                              int band, bool grading) {
+                              int band, bool grading, const std::string& controls) {
     HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
     checkHarmonicFileOptions(path, o);
     const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
+    o.controls = controls;  // docs/handles.md, as --controls
     const Cage cage = cageOf(cageVertices, cageTriangles);
     return python::bakeToFile(cage, "cage", cageWarnings(cage), path, std::move(o), progress, threads, adaptive);
   }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("path"), py::arg("resolution") = 128,
         py::arg("tolerance") = 1e-6, py::arg("max_iterations") = 200, py::arg("prune") = 1e-9,
         py::arg("max_memory") = py::none(), py::arg("allow_inexact") = false, py::arg("edge_refinement") = true,
         py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("levels") = 1,
-        py::arg("band") = AdaptiveBakeOptions{}.bandWidth, py::arg("grading") = true, bakeDoc);
+        py::arg("band") = AdaptiveBakeOptions{}.bandWidth, py::arg("grading") = true, py::arg("controls") = "", bakeDoc);
 
   m.def("load_mesh", [](const std::string& path) {
     MeshReadReport report;

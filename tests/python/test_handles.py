@@ -95,6 +95,10 @@ def points_on_handles():
 
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
 class Handles(unittest.TestCase):
+    RESOLUTION = RESOLUTION  # h = 3 / RESOLUTION
+    EXTRA = []               # more bake options (the adaptive case below)
+    PY_LEVELS = 1
+
     @classmethod
     def setUpClass(cls):
         cls.dir = tempfile.mkdtemp(prefix="cagebake_handles_")
@@ -103,7 +107,8 @@ class Handles(unittest.TestCase):
         cls.handles = os.path.join(cls.dir, "handles.json")
         write_json(cls.handles, {"points": POINTS, "polylines": POLYLINES})
         cls.bake = os.path.join(cls.dir, "box.vdb")
-        r = run("bake", cls.cage, "-o", cls.bake, "--resolution", str(RESOLUTION), "--controls", cls.handles, "--json")
+        r = run("bake", cls.cage, "-o", cls.bake, "--resolution", str(cls.RESOLUTION), "--controls", cls.handles, "--json",
+                *cls.EXTRA)
         cls.summary = json.loads(r.stdout)
         rng = np.random.default_rng(19)
         inner = rng.uniform(0.02, 0.98, size=(4000, 3)) * SIZE
@@ -163,7 +168,7 @@ class Handles(unittest.TestCase):
         # sample (the polyline ends at x = 1.8, its samples reach 1 voxel further) and 0 on the
         # walls: u <= (4/pi)^2 exp(-pi sqrt(2) (x - x0)) by the maximum principle (leading mode;
         # the others decay faster). Measured: 1.6% of |d| at x = 2.6 against that bound's 6.1%.
-        x0 = 1.8 + 1.0 / 16
+        x0 = 1.8 + SIZE[0] / self.RESOLUTION
         far = self.model[:4000, 0] >= 2.6
         ratio = np.linalg.norm(moved[:4000][far] - self.model[:4000][far], axis=1) / np.linalg.norm(d)
         bound = (4 / np.pi) ** 2 * np.exp(-np.pi * np.sqrt(2) * (self.model[:4000][far, 0] - x0))
@@ -193,7 +198,8 @@ class Handles(unittest.TestCase):
         path = os.path.join(self.dir, name + ".json")
         write_json(path, handles_obj)
         out = os.path.join(self.dir, name + ".vdb")
-        r = run("bake", self.cage, "-o", out, "--resolution", str(RESOLUTION), "--controls", path, check=False)
+        r = run("bake", self.cage, "-o", out, "--resolution", str(self.RESOLUTION), "--controls", path, *self.EXTRA,
+                check=False)
         self.assertEqual(r.returncode, 65, r.stderr)
         lines = r.stderr.strip().splitlines()
         self.assertTrue(lines[0].startswith("cagebake: error: %s: " % path), r.stderr)
@@ -209,11 +215,11 @@ class Handles(unittest.TestCase):
         self.bad({"polylines": [[[1.0, 0.5, 0.5], [1.0, 1.5, 0.5]]]}, "crossing", "crosses the cage")
 
     def test_handle_too_close(self):
-        # 1.5 voxels (h = 1/16) from the face y = 0
-        self.bad({"points": [[1.0, 1.5 / 16, 0.5]]}, "close", "voxels of the cage")
+        # 1.5 voxels (h = 3 / RESOLUTION) from the face y = 0
+        self.bad({"points": [[1.0, 1.5 * SIZE[0] / self.RESOLUTION, 0.5]]}, "close", "voxels of the cage")
 
-    def test_levels_and_partial_refuse_controls(self):
-        for extra in (["--levels", "2"], ["--vertices", "0/2"]):
+    def test_partial_refuses_controls(self):
+        for extra in (["--vertices", "0/2"],):
             out = os.path.join(self.dir, "refused.vdb")
             r = run("bake", self.cage, "-o", out, "--resolution", "16", "--controls", self.handles, *extra, check=False)
             self.assertEqual(r.returncode, 64, r.stderr)
@@ -236,8 +242,35 @@ class Handles(unittest.TestCase):
         moved = np.asarray(cagebake.deform(w, posed))
         self.assertLessEqual(np.max(np.linalg.norm(moved - pts - d, axis=1)), 1e-4 * DIAGONAL)
         out = os.path.join(self.dir, "py.vdb")
-        cagebake.bake(self.cage, out, resolution=24, controls=self.handles)
+        cagebake.bake(self.cage, out, resolution=24, controls=self.handles, levels=self.PY_LEVELS)
         self.assertEqual(json.loads(cagebake.open_bake(out).metadata["handles"])["polylines"], [[9, 10, 11]])
+        # the array form takes controls= too, and gives the same bytes as the path form
+        arrays = os.path.join(self.dir, "py_arrays.vdb")
+        with open(self.cage) as f:
+            tris = [[int(i) - 1 for i in line.split()[1:]] for line in f if line.startswith("f ")]
+        cagebake.bake(self.rest, tris, arrays, resolution=24, controls=self.handles, levels=self.PY_LEVELS)
+        with open(out, "rb") as a, open(arrays, "rb") as b:
+            self.assertEqual(a.read(), b.read())
+
+
+class AdaptiveHandles(Handles):
+    """The same checks on an adaptive (version 2) bake at 96 (h = 1/32): the handle samples are
+    level-0 Dirichlet samples, and the layout keeps level 0 within the band around them."""
+    RESOLUTION = 96
+    EXTRA = ["--levels", "4", "--uniform-coverage", "2"]  # 2: never fall back to the uniform bake
+    PY_LEVELS = 4
+
+    def test_bake_is_adaptive_and_refined_around_the_handles(self):
+        self.assertEqual(json.loads(run("info", self.bake, "--json").stdout)["format_version"], 2)
+        a = self.summary["solver"]["adaptive"]
+        self.assertGreater(sum(a["leaves_per_level"][1:]), 0)  # coarse leaves exist: a real adaptive layout
+        self.assertEqual(self.summary["edge_refinement"], "graded, no 2x patch (control handles)")
+        plain = os.path.join(self.dir, "plain.vdb")
+        p = json.loads(run("bake", self.cage, "-o", plain, "--resolution", str(self.RESOLUTION), "--json", *self.EXTRA).stdout)
+        # The handle samples are boundary samples of the layout, so level 0 reaches around them:
+        # more fine leaves than the same bake without handles.
+        self.assertGreater(self.summary["solver"]["voxels"]["dirichlet"], 0)
+        self.assertGreater(a["leaves_per_level"][0], p["solver"]["adaptive"]["leaves_per_level"][0])
 
 
 def l_prism_obj(path):
@@ -257,6 +290,12 @@ def l_prism_obj(path):
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
 class HandlesInANonConvexCage(unittest.TestCase):
     def test_checks_and_pull_around_the_corner(self):
+        self.check_l_prism("32", [])
+
+    def test_checks_and_pull_around_the_corner_adaptive(self):
+        self.check_l_prism("48", ["--levels", "4", "--uniform-coverage", "2", "--no-grading"])  # grading: all level 0 at 48
+
+    def check_l_prism(self, resolution, extra):
         d = tempfile.mkdtemp(prefix="cagebake_handles_l_")
         try:
             cage, bake = os.path.join(d, "l.obj"), os.path.join(d, "l.vdb")
@@ -264,8 +303,10 @@ class HandlesInANonConvexCage(unittest.TestCase):
             line = [[1.5, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 1.5, 0.5]]
             write_json(os.path.join(d, "h.json"), {"polylines": [line]})
             diagonal = float(np.sqrt(2 * 2 + 2 * 2 + 1))
-            s = json.loads(run("bake", cage, "-o", bake, "--resolution", "32", "--controls", os.path.join(d, "h.json"),
-                               "--json").stdout)
+            s = json.loads(run("bake", cage, "-o", bake, "--resolution", resolution, "--controls", os.path.join(d, "h.json"),
+                               "--json", *extra).stdout)
+            if extra:
+                self.assertGreater(sum(s["solver"]["adaptive"]["leaves_per_level"][1:]), 0)
             self.assertLessEqual(s["solver"]["max_unity_error"], 1e-5)
             self.assertLessEqual(s["solver"]["max_linear_error"], 1e-5 * diagonal)
             self.assertTrue(json.loads(run("verify", bake, "--json").stdout)["passed"])

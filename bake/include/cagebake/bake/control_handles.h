@@ -61,6 +61,15 @@ void checkControlHandles(const Cage& cage, const ControlHandles& handles, double
 // handles.cageVertexCount. Throws what makeCage throws (cannot for a valid cage and finite handles).
 Cage makeControlCage(const Cage& cage, ControlHandles& handles);
 
+// What a bake with handles starts from: the handle file read (loadControlHandles), checked
+// against the cage at the bake's voxel size for `resolution` (checkControlHandles) and the
+// control cage made (makeControlCage). Throws what those throw.
+struct ControlCage {
+  ControlHandles handles;
+  Cage control;
+};
+ControlCage loadControlCage(const Cage& cage, const std::string& handlesPath, int resolution);
+
 // Marks the handle samples of a voxelised control cage Dirichlet (docs/handles.md "Samples"):
 // every sample within infinity-norm distance 1 voxel of a handle (the corners of every cell a
 // handle passes through, so trilinear sampling on the handle reads handle samples only). Its
