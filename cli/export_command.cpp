@@ -1,10 +1,11 @@
 // cagebake export WEIGHTS MODEL_MESH -o out.glb|out.gltf [--max-influences K] [--weights-format F]
-//                 [--poses P1 P2 ...] [--fps N]
+//                 [--poses P1 P2 ...] [--controls H1 H2 ...] [--fps N]
 // A bound model as a glTF 2.0 skin: one translation joint per cage vertex (docs/export.md).
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
+#include "cagebake/bake/control_handles.h"
 #include "cagebake/export/gltf_skin.h"
 #include "cagebake/export/skin_influences.h"
 #include "cagebake/export/truncation_cost.h"
@@ -32,6 +33,7 @@ struct ExportOptions {
   CommonOptions common;
   std::string weights, model, output, format = "float", choice = "auto";
   std::vector<std::string> poses;
+  std::vector<std::string> controls;  // posed control handles, one per pose (docs/handles.md)
   int maxInfluences = 4;
   double fps = 24.0;
 };
@@ -105,7 +107,11 @@ int runExport(const ExportOptions& o) {
                 "must be in 1.." + std::to_string(kMaxExportInfluences) + ", got " + std::to_string(o.maxInfluences));
   std::vector<std::string> inputs = {o.weights, o.model};
   inputs.insert(inputs.end(), o.poses.begin(), o.poses.end());
+  inputs.insert(inputs.end(), o.controls.begin(), o.controls.end());
   checkOutputWritable(o.output, inputs);
+  if (!o.controls.empty() && o.controls.size() != o.poses.size())
+    throw Error(ExitCode::Usage, "--controls", "give one posed handle file per posed cage (" + std::to_string(o.poses.size()) +
+                                                   "), got " + std::to_string(o.controls.size()));
   if (isCsvPath(o.weights))
     throw Error(ExitCode::DataError, o.weights, "CSV weights are an export format and cannot be exported again",
                 "bind to a binary weights file (any name not ending in .csv)");
@@ -118,7 +124,9 @@ int runExport(const ExportOptions& o) {
                                                     std::to_string(bound.cageVertices.size()) + " vertices");
   const PolygonMesh model = loadModel(o.common, o.model, bound);
   std::vector<std::vector<Vec3>> poses;
-  for (const std::string& p : o.poses) poses.push_back(loadPosedCage(o.common, p, bound));
+  for (std::size_t k = 0; k < o.poses.size(); ++k)  // with handles: the posed handles after the cage (as deform)
+    poses.push_back(loadPosedCage(o.common, o.poses[k], bound,
+                                  o.controls.empty() ? std::vector<Vec3>{} : loadControlHandles(o.controls[k]).vertices));
 
   // Both limits, and what each costs (limited and quantised, as written) over the given poses or
   // the documented test pose; auto keeps the one with the smaller max error there.
@@ -219,6 +227,9 @@ void registerExport(CLI::App& app, int& exitCode) {
                   "the one with the smaller max error over the poses, or the test pose)")
       ->check(CLI::IsMember({"auto", "fit", "largest", "per-vertex"}));
   sub->add_option("--poses", options->poses, "Posed cages: one animation keyframe each");
+  sub->add_option("--controls", options->controls,
+                  "Posed control handles (the bake's handle file, moved), one per posed cage: their joints' keyframes "
+                  "(docs/handles.md)");
   sub->add_option("--fps", options->fps, "Keyframes per second of the animation (default 24)")->check(finiteNumber(1e-6));
   addCommonOptions(*sub, options->common);
   sub->callback([options, &exitCode] { exitCode = runExport(*options); });

@@ -23,6 +23,7 @@ Registered in CTest as python_handles (label python).
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -91,6 +92,40 @@ def points_on_handles():
             for t in np.linspace(0.0, 1.0, 7):
                 out.append((1 - t) * np.array(a) + t * np.array(b))
     return np.array(out)
+
+
+def glb_skinned_keyframes(path):
+    """The skinned positions of a cagebake .glb at each keyframe of its `poses` animation:
+    x' = sum_j w_j (x + t_j(k) - t_j(rest)) (translation-only joints, inverse binds -t_j(rest))."""
+    with open(path, "rb") as f:
+        data = f.read()
+    (jlen,) = struct.unpack_from("<I", data, 12)
+    doc = json.loads(data[20:20 + jlen])
+    binary = data[20 + jlen + 8:]
+    sizes = {5126: ("<f", 4), 5121: ("<B", 1), 5123: ("<H", 2)}
+    widths = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
+
+    def accessor(i):
+        a = doc["accessors"][i]
+        view = doc["bufferViews"][a["bufferView"]]
+        fmt, size = sizes[a["componentType"]]
+        n, w = a["count"], widths[a["type"]]
+        stride = view.get("byteStride", size * w)
+        start = view.get("byteOffset", 0) + a.get("byteOffset", 0)
+        dtype = {"<f": np.float32, "<B": np.uint8, "<H": np.uint16}[fmt]
+        rows = [np.frombuffer(binary, dtype, w, start + r * stride) for r in range(n)]
+        return np.array(rows, dtype=np.float64)
+
+    prim = doc["meshes"][0]["primitives"][0]["attributes"]
+    x = accessor(prim["POSITION"])
+    sets = sorted(k for k in prim if k.startswith("JOINTS_"))
+    joints = np.hstack([accessor(prim[k]) for k in sets]).astype(int)
+    weights = np.hstack([accessor(prim["WEIGHTS_" + k.split("_")[1]]) for k in sets])
+    skin = doc["skins"][0]["joints"]
+    rest = np.array([doc["nodes"][n]["translation"] for n in skin])
+    channels = {c["target"]["node"]: doc["animations"][0]["samplers"][c["sampler"]] for c in doc["animations"][0]["channels"]}
+    keys = np.stack([accessor(channels[n]["output"]) for n in skin], axis=1)  # frames x joints x 3
+    return [x + np.einsum("pk,pkc->pc", weights, (keys[f] - rest)[joints]) for f in range(keys.shape[0])]
 
 
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
@@ -184,6 +219,58 @@ class Handles(unittest.TestCase):
         r = run("deform", self.weights, self.cage, "-o", os.path.join(self.dir, "x.xyz"), check=False)
         self.assertEqual(r.returncode, 65)
         self.assertIn("--controls", r.stderr)
+
+    def test_export_poses_take_posed_handles(self):
+        # A model past the handles (x >= 2.1), where no weight is below export's -1e-6 (near the
+        # handles the cage weights dip to min_value: a skin cannot hold them, docs/handles.md).
+        model = os.path.join(self.dir, "far.obj")
+        ys, zs = np.linspace(0.2, 0.8, 5), np.linspace(0.2, 0.8, 5)
+        with open(model, "w") as f:
+            for x in (2.1, 2.5, 2.9):
+                for y in ys:
+                    for z in zs:
+                        f.write("v %.17g %.17g %.17g\n" % (x, y, z))
+            for layer in range(3):
+                for j in range(4):
+                    for i in range(4):
+                        a = 1 + 25 * layer + 5 * j + i
+                        f.write("f %d %d %d %d\n" % (a, a + 1, a + 6, a + 5))
+        cbw = os.path.join(self.dir, "far.cbw")
+        run("bind", self.bake, model, "-o", cbw)
+        posed_cage = os.path.join(self.dir, "posed_box.obj")
+        with open(self.cage) as src, open(posed_cage, "w") as dst:
+            for line in src:
+                if line.startswith("v "):
+                    p = np.array([float(t) for t in line.split()[1:]])
+                    line = "v %.17g %.17g %.17g\n" % tuple(p + [0.1 * p[0], 0.0, 0.05 * p[1]])
+                dst.write(line)
+        d = np.array([0.03, 0.04, -0.02])
+        pts = iter((handle_vertices() + d).tolist())
+        posed_handles = os.path.join(self.dir, "posed_far.json")
+        write_json(posed_handles, {"points": [next(pts) for _ in POINTS],
+                                   "polylines": [[next(pts) for _ in line] for line in POLYLINES]})
+        glb = os.path.join(self.dir, "far.glb")
+        r = run("export", cbw, model, "-o", glb, "--max-influences", "12", "--poses", posed_cage, self.cage,
+                "--controls", posed_handles, self.handles, "--json")
+        self.assertEqual(json.loads(r.stdout)["joints"], 12)
+        frames = glb_skinned_keyframes(glb)
+        want = os.path.join(self.dir, "far_deformed.xyz")
+        run("deform", cbw, posed_cage, "--controls", posed_handles, "-o", want)
+        # All 12 weights kept: keyframe 0 is deform's result to float rounding, keyframe 1 (cage
+        # and handles at rest) the model; and the handles' joints do move it.
+        rest = np.loadtxt(model, usecols=(1, 2, 3), comments="f")
+        self.assertLessEqual(np.max(np.abs(frames[0] - read_xyz(want))), 1e-5 * DIAGONAL)
+        self.assertLessEqual(np.max(np.abs(frames[1] - rest)), 1e-5 * DIAGONAL)
+        run("deform", cbw, posed_cage, "--controls", self.handles, "-o", want)
+        self.assertGreater(np.max(np.abs(frames[0] - read_xyz(want))), 1e-4 * np.linalg.norm(d))
+        # posed cages without their handles: refused, naming --controls
+        r = run("export", cbw, model, "-o", os.path.join(self.dir, "x.glb"), "--poses", posed_cage, check=False)
+        self.assertEqual(r.returncode, 65, r.stderr)
+        self.assertIn("--controls", r.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.dir, "x.glb")))
+        r = run("export", cbw, model, "-o", os.path.join(self.dir, "x.glb"), "--poses", posed_cage, "--controls",
+                posed_handles, self.handles, check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
 
     def test_info_lists_the_handles(self):
         info = json.loads(run("info", self.bake, "--json").stdout)
