@@ -56,8 +56,6 @@ int runBake(const BakeOptions& o) {
   if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
   options.vertices = o.vertices;
   options.controls = o.controls;
-  if (!o.controls.empty() && !o.vertices.empty())
-    throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
   if (!o.vertices.empty() && o.levels > 1)
     throw Error(ExitCode::Usage, "--vertices", "partial bakes are uniform (version 1) only: drop --levels");
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");

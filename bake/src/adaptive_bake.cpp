@@ -592,7 +592,8 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageN
   AdaptiveBakeOptions a = aIn;
   if (!o.controls.empty()) {
     if (!o.vertices.empty())
-      throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
+      throw Error(ExitCode::Usage, "--controls",
+                  "adaptive partial bakes (--levels with --vertices) do not take control handles yet: bake whole or uniformly");
     controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
     a.patch = false;
   }

@@ -128,8 +128,6 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cageIn, const std::string& cageN
   std::unique_ptr<ControlCage> controls;  // interior control handles (docs/handles.md)
   HarmonicFileOptions o = oIn;
   if (!o.controls.empty()) {
-    if (!o.vertices.empty())
-      throw Error(ExitCode::Usage, "--controls", "partial bakes (--vertices) do not take control handles yet: bake whole");
     controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
     o.edgeRefinement = false;  // the patch's finer grid knows no handles
   }
@@ -160,7 +158,7 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cageIn, const std::string& cageN
     write.partBake = partBakeIdentity(o.toolVersion, cageFingerprint(cage), int(cage.vertexCount()), o.resolution,
                                       o.tolerance, o.maxIterations, o.prune, edgeRefinementIdentity(plan, o.reentrant),
                                       plan.options.blockLanes,
-                                      o.allowInexact);
+                                      o.allowInexact, controls ? controlHandlesIdentity(controls->handles) : std::string());
   }
   result.write = writeHarmonicBake(cage, cageName, output, write);
   if (!result.write.inexactMessage.empty())

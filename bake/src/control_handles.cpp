@@ -167,6 +167,12 @@ std::string encodeControlHandles(const ControlHandles& h, double minValue) {
   return j.dump();
 }
 
+std::string controlHandlesIdentity(const ControlHandles& h) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(encodeControlHandles(h, 0.0));
+  j.erase("min_value");
+  return j.dump();
+}
+
 ControlHandles decodeControlHandles(const std::string& json, const std::vector<Vec3>& controlVertices, const std::string& path) {
   ControlHandles h;
   try {

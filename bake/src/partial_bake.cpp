@@ -69,7 +69,8 @@ VertexRange parseVertexRange(const std::string& text, int vertices, int blockLan
 
 std::string partBakeIdentity(const std::string& toolVersion, const std::string& cageFingerprint, int vertices,
                              int resolution, double tolerance, int maxIterations, double prune,
-                             const std::string& edgeRefinement, int blockLanes, bool allowInexact) {
+                             const std::string& edgeRefinement, int blockLanes, bool allowInexact,
+                             const std::string& handles) {
   nlohmann::ordered_json j;
   j["format_version"] = 1;
   j["tool_version"] = toolVersion;
@@ -82,6 +83,7 @@ std::string partBakeIdentity(const std::string& toolVersion, const std::string& 
   j["edge_refinement"] = edgeRefinement;
   j["block_lanes"] = blockLanes;
   j["allow_inexact"] = allowInexact;
+  if (!handles.empty()) j["handles"] = handles;  // control handles (controlHandlesIdentity): absent without
   return j.dump();
 }
 

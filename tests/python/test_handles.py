@@ -305,13 +305,32 @@ class Handles(unittest.TestCase):
         # 1.5 voxels (h = 3 / RESOLUTION) from the face y = 0
         self.bad({"points": [[1.0, 1.5 * SIZE[0] / self.RESOLUTION, 0.5]]}, "close", "voxels of the cage")
 
-    def test_partial_refuses_controls(self):
-        for extra in (["--vertices", "0/2"],):
-            out = os.path.join(self.dir, "refused.vdb")
-            r = run("bake", self.cage, "-o", out, "--resolution", "16", "--controls", self.handles, *extra, check=False)
-            self.assertEqual(r.returncode, 64, r.stderr)
-            self.assertTrue(r.stderr.startswith("cagebake: error: --controls: "), r.stderr)
-            self.assertFalse(os.path.exists(out))
+    def test_partial_bakes_merge_to_the_whole_bake(self):
+        # Parts over the control vertices 0..11 (the handle vertices are 8..11): by solver blocks,
+        # and explicit ranges that split the polyline's vertices; merged: the whole bake's bytes.
+        def part(name, vertices, handles=None):
+            out = os.path.join(self.dir, name + ".vdb")
+            run("bake", self.cage, "-o", out, "--resolution", str(self.RESOLUTION), "--controls", handles or self.handles,
+                "--vertices", vertices, *self.EXTRA)
+            return out
+        with open(self.bake, "rb") as f:
+            whole = f.read()
+        for name, ranges in (("blocks", ["0/2", "1/2"]), ("ranges", ["0-9", "10-11"])):
+            parts = [part("%s%d" % (name, k), v) for k, v in enumerate(ranges)]
+            merged = os.path.join(self.dir, name + "_merged.vdb")
+            run("merge", *parts, "-o", merged)
+            with open(merged, "rb") as f:
+                self.assertTrue(f.read() == whole, "merged %s differs from the whole bake" % name)
+        # The same handle vertices as four points: the same control cage (fingerprint) but other
+        # handles, so its part belongs to another bake.
+        points = os.path.join(self.dir, "as_points.json")
+        write_json(points, {"points": handle_vertices().tolist()})
+        other = part("other", "10-11", points)
+        merged = os.path.join(self.dir, "mixed.vdb")
+        r = run("merge", os.path.join(self.dir, "ranges0.vdb"), other, "-o", merged, check=False)
+        self.assertEqual(r.returncode, 65, r.stderr)
+        self.assertIn("belongs to another bake: handles", r.stderr)
+        self.assertFalse(os.path.exists(merged))
 
     @unittest.skipIf(cagebake is None, "the cagebake Python module is not built")
     def test_python_sees_the_handles(self):
@@ -346,6 +365,14 @@ class AdaptiveHandles(Handles):
     RESOLUTION = 96
     EXTRA = ["--levels", "4", "--uniform-coverage", "2"]  # 2: never fall back to the uniform bake
     PY_LEVELS = 4
+
+    def test_partial_bakes_merge_to_the_whole_bake(self):
+        # Adaptive partial bakes are not done (--vertices with --levels: exit 64, docs/farm.md).
+        out = os.path.join(self.dir, "refused.vdb")
+        r = run("bake", self.cage, "-o", out, "--resolution", "16", "--controls", self.handles, "--vertices", "0/2",
+                *self.EXTRA, check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
+        self.assertFalse(os.path.exists(out))
 
     def test_bake_is_adaptive_and_refined_around_the_handles(self):
         self.assertEqual(json.loads(run("info", self.bake, "--json").stdout)["format_version"], 2)

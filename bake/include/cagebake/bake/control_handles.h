@@ -47,6 +47,10 @@ ControlHandles loadControlHandles(const std::string& path);
 // min_weight bound for such bakes). And back, checked against the control cage's vertex count
 // (Error(DataError, path) when inconsistent); the positions are filled from controlVertices.
 std::string encodeControlHandles(const ControlHandles& handles, double minValue);
+// What a partial bake's identity records of the handles (partial_bake.h): which control vertices
+// are points and polylines (their positions are in the control cage's fingerprint), as the
+// metadata JSON without min_value.
+std::string controlHandlesIdentity(const ControlHandles& handles);
 ControlHandles decodeControlHandles(const std::string& json, const std::vector<Vec3>& controlVertices,
                                     const std::string& path);
 

@@ -41,10 +41,12 @@ VertexRange parseVertexRange(const std::string& text, int vertices, int blockLan
 // The identity of the whole bake a part belongs to (cagebake.part_bake): canonical JSON of the
 // tool version, cage fingerprint and vertex count, and every option that changes the file
 // (resolution, tolerance, iteration cap, prune tolerance, effective edge refinement, block
-// width, allow-inexact). Parts of one bake have the same text.
+// width, allow-inexact) and, with control handles, controlHandlesIdentity (control_handles.h;
+// the key is absent without handles). Parts of one bake have the same text.
 std::string partBakeIdentity(const std::string& toolVersion, const std::string& cageFingerprint, int vertices,
                              int resolution, double tolerance, int maxIterations, double prune,
-                             const std::string& edgeRefinement, int blockLanes, bool allowInexact);
+                             const std::string& edgeRefinement, int blockLanes, bool allowInexact,
+                             const std::string& handles = {});
 
 // The check sums of a part's solved blocks at the interior (non-band) valued samples.
 struct PartialCheckSums {
