@@ -87,6 +87,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_executable(cagebake_adaptive_tests
   unit/adaptive_grid_test.cpp
   unit/sparse_input_test.cpp
+  unit/sparse_handles_test.cpp
   unit/adaptive_test_support.cpp
   unit/test_cages.cpp)
 target_include_directories(cagebake_adaptive_tests PRIVATE ${PROJECT_SOURCE_DIR}/bake/src ${CMAKE_CURRENT_SOURCE_DIR}/unit)

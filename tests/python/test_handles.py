@@ -183,6 +183,22 @@ class Handles(unittest.TestCase):
         on = W[4000, 8]
         self.assertGreater(on, 0.999)
 
+    def test_points_in_the_handles_dirichlet_region(self):
+        # Within 1.4 voxels of a handle: cells whose corners are all handle samples (in an adaptive
+        # bake no leaf holds them; bind reads their level-0 samples) and their neighbours.
+        h = SIZE[0] / self.RESOLUTION
+        rng = np.random.default_rng(7)
+        centres = [np.array(POINTS[0])] + [(1 - t) * np.array(a) + t * np.array(b) for line in POLYLINES
+                                          for a, b in zip(line[:-1], line[1:]) for t in rng.random(200)]
+        pts = np.array([c + rng.uniform(-1.4 * h, 1.4 * h, 3) for c in centres for _ in range(3)])
+        path, cbw = os.path.join(self.dir, "near.xyz"), os.path.join(self.dir, "near.cbw")
+        write_xyz(path, pts)
+        run("bind", self.bake, path, "-o", cbw)
+        w = cagebake_weights.read_weights(cbw)
+        W = cagebake_weights.dense_vertex_weights(w)
+        self.assertLessEqual(np.max(np.abs(W.sum(axis=1) - 1.0)), 1e-6)
+        self.assertLessEqual(np.max(np.linalg.norm(W @ self.controls() - pts, axis=1)), 1e-5 * DIAGONAL)
+
     def deform(self, posed_handles, name):
         ph = os.path.join(self.dir, name + ".json")
         pts = iter(posed_handles.tolist())
@@ -360,9 +376,9 @@ class Handles(unittest.TestCase):
 
 
 class AdaptiveHandles(Handles):
-    """The same checks on an adaptive (version 2) bake at 96 (h = 1/32): the handle samples are
+    """The same checks on an adaptive (version 2) bake at 80 (h = 3/80): the handle samples are
     level-0 Dirichlet samples, and the layout keeps level 0 within the band around them."""
-    RESOLUTION = 96
+    RESOLUTION = 80
     EXTRA = ["--levels", "4", "--uniform-coverage", "2"]  # 2: never fall back to the uniform bake
     PY_LEVELS = 4
 
