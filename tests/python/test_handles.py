@@ -366,13 +366,16 @@ class Handles(unittest.TestCase):
         out = os.path.join(self.dir, "py.vdb")
         cagebake.bake(self.cage, out, resolution=24, controls=self.handles, levels=self.PY_LEVELS)
         self.assertEqual(json.loads(cagebake.open_bake(out).metadata["handles"])["polylines"], [[9, 10, 11]])
-        # the array form takes controls= too, and gives the same bytes as the path form
+        # The array form takes controls= too and gives the CLI's bytes: uniform, the path form's at
+        # 24; adaptive, the CLI's bake of this class (at 80 the layout is adaptive either way).
         arrays = os.path.join(self.dir, "py_arrays.vdb")
         with open(self.cage) as f:
             tris = [[int(i) - 1 for i in line.split()[1:]] for line in f if line.startswith("f ")]
-        cagebake.bake(self.rest, tris, arrays, resolution=24, controls=self.handles, levels=self.PY_LEVELS)
-        with open(out, "rb") as a, open(arrays, "rb") as b:
-            self.assertEqual(a.read(), b.read())
+        resolution = 24 if self.PY_LEVELS == 1 else self.RESOLUTION
+        s = cagebake.bake(self.rest, tris, arrays, resolution=resolution, controls=self.handles, levels=self.PY_LEVELS)
+        self.assertEqual(s["format_version"], 1 if self.PY_LEVELS == 1 else 2)
+        with open(out if self.PY_LEVELS == 1 else self.bake, "rb") as a, open(arrays, "rb") as b:
+            self.assertTrue(a.read() == b.read(), "the array form's bake differs from the CLI's")
 
 
 class AdaptiveHandles(Handles):
