@@ -15,6 +15,7 @@ struct PlanOptions : SolveOptions {
   std::string cage, output, work = "parts", cagebake = "cagebake", maxMemory;
   int parts = 2;
   std::vector<std::string> given;  // the bake options given, forwarded to every part
+  std::string controls;            // interior control handles (docs/handles.md), forwarded
 };
 
 // A word for a POSIX shell: unchanged when it is plain, else in single quotes.
@@ -38,8 +39,9 @@ int runPlan(const PlanOptions& o) {
   checkHarmonicFileOptions(o.output, options);
   if (o.parts < 1) throw Error(ExitCode::Usage, "--parts", "must be >= 1");
   const Cage cage = loadCageAndWarn(o.common, o.cage);
+  options.controls = o.controls;
   const HarmonicFilePlan plan = planHarmonicFile(cage, o.cage, options);
-  const int V = int(cage.vertexCount()), W = plan.blockLanes, blocks = (V + W - 1) / W;
+  const int V = plan.controlVertices, W = plan.blockLanes, blocks = (V + W - 1) / W;
   nlohmann::json parts = nlohmann::json::array();
   std::vector<std::string> merge = {o.cagebake, "merge"};
   std::string text;
@@ -99,6 +101,8 @@ void registerPlan(CLI::App& app, int& exitCode) {
   sub->add_option("--edge-dihedral", o->reentrant.minDihedralDegrees, "As cagebake bake")->each(forward("--edge-dihedral"));
   sub->add_option("--edge-radius", o->reentrant.radius, "As cagebake bake")->each(forward("--edge-radius"));
   sub->add_option("--edge-budget", o->reentrant.maxFineUnknownsRatio, "As cagebake bake")->each(forward("--edge-budget"));
+  sub->add_option("--controls", o->controls, "As cagebake bake (the parts range over the V + H control vertices)")
+      ->each(forward("--controls"));
   sub->add_flag("--allow-inexact", o->allowInexact, "As cagebake bake")->each([o](const std::string&) {
     o->given.push_back("--allow-inexact");
   });

@@ -169,10 +169,19 @@ HarmonicFileResult bakeHarmonicFile(const Cage& cageIn, const std::string& cageN
   return result;
 }
 
-HarmonicFilePlan planHarmonicFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o) {
-  const MemoryPlan plan = planMemory(cage, cageName, o);
+HarmonicFilePlan planHarmonicFile(const Cage& cageIn, const std::string& cageName, const HarmonicFileOptions& oIn) {
+  std::unique_ptr<ControlCage> controls;  // as bakeHarmonicFile: the control cage, no patch
+  HarmonicFileOptions o = oIn;
+  if (!o.controls.empty()) {
+    controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
+    o.edgeRefinement = false;
+  }
+  const Cage& cage = controls ? controls->control : cageIn;
+  MemoryPlan plan = planMemory(cage, cageName, o);
+  if (controls) plan.edgeRefinement = "off (control handles)";
   const BakeDomain domain = makeBakeDomain(cage, o.resolution);
-  return {plan.options.blockLanes, plan.edgeRefinement, plan.estimate, double(estimateBakeGridBytes(cage, domain))};
+  return {plan.options.blockLanes, plan.edgeRefinement, plan.estimate, double(estimateBakeGridBytes(cage, domain)),
+          int(cage.vertexCount())};
 }
 
 }  // namespace cagebake

@@ -337,6 +337,17 @@ class Handles(unittest.TestCase):
             run("merge", *parts, "-o", merged)
             with open(merged, "rb") as f:
                 self.assertTrue(f.read() == whole, "merged %s differs from the whole bake" % name)
+        # `plan --controls` forwards the handles and counts the handle vertices into its parts.
+        plan = json.loads(run("plan", self.cage, "--parts", "2", "-o", os.path.join(self.dir, "planned.vdb"), "--work",
+                              os.path.join(self.dir, "planned"), "--resolution", str(self.RESOLUTION), "--controls",
+                              self.handles, "--cagebake", CAGEBAKE, "--json").stdout)
+        self.assertEqual(plan["cage_vertices"], 12)
+        self.assertEqual(plan["parts"][-1]["vertices"][1], 11)
+        os.makedirs(os.path.join(self.dir, "planned"), exist_ok=True)
+        for argv in [p["argv"] for p in plan["parts"]] + [plan["merge"]["argv"]]:
+            run(*argv[1:])
+        with open(os.path.join(self.dir, "planned.vdb"), "rb") as f:
+            self.assertTrue(f.read() == whole, "the planned farm bake differs from the whole bake")
         # The same handle vertices as four points: the same control cage (fingerprint) but other
         # handles, so its part belongs to another bake.
         points = os.path.join(self.dir, "as_points.json")

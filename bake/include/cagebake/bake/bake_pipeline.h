@@ -44,18 +44,21 @@ struct HarmonicFileOptions {
   std::string vertices;
   // Non-empty: interior control handles read from this file (control_handles.h, docs/handles.md).
   // The bake is then of the control cage (V + H weight grids), without the re-entrant patch;
-  // not with `vertices` (Error(Usage, "--controls")).
+  // `vertices` then ranges over the V + H control vertices (uniform bakes; the adaptive bake
+  // refuses both together, Error(Usage, "--controls")). planHarmonicFile plans the same.
   std::string controls;
 };
 
 // The memory plan bakeHarmonicFile makes, without baking (cagebake plan): the block width, the
 // edge refinement, the estimated peak and the part of it that is output grids (one per vertex
-// plus cage.sdf). Throws the Usage and Resources errors of bakeHarmonicFile.
+// plus cage.sdf). Throws the Usage and Resources errors of bakeHarmonicFile, and with
+// options.controls the handle file's (control_handles.h).
 struct HarmonicFilePlan {
   int blockLanes = 0;
   std::string edgeRefinement;
   double estimatedBytes = 0.0;
   double gridBytes = 0.0;
+  int controlVertices = 0;  // the weight grids: V, or V + H with options.controls (docs/handles.md)
 };
 HarmonicFilePlan planHarmonicFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& options);
 
