@@ -21,6 +21,7 @@ struct PlanOptions : SolveOptions {
   AdaptiveBakeOptions adaptive;
   bool noGrading = false, noReentrantPatch = false;
   std::vector<std::string> given;  // the bake options given, forwarded to every part
+  std::string controls;            // interior control handles (docs/handles.md), forwarded
 };
 
 // A word for a POSIX shell: unchanged when it is plain, else in single quotes.
@@ -44,6 +45,7 @@ int runPlan(const PlanOptions& o) {
   checkHarmonicFileOptions(o.output, options);
   if (o.parts < 1) throw Error(ExitCode::Usage, "--parts", "must be >= 1");
   const Cage cage = loadCageAndWarn(o.common, o.cage);
+  options.controls = o.controls;
   AdaptiveBakeOptions adaptive = o.adaptive;
   adaptive.levels = o.levels;
   adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
@@ -51,7 +53,7 @@ int runPlan(const PlanOptions& o) {
   if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
   const HarmonicFilePlan plan =
       o.levels > 1 ? planAdaptiveFile(cage, o.cage, options, adaptive) : planHarmonicFile(cage, o.cage, options);
-  const int V = int(cage.vertexCount()), W = plan.blockLanes, blocks = (V + W - 1) / W;
+  const int V = plan.controlVertices, W = plan.blockLanes, blocks = (V + W - 1) / W;
   nlohmann::json parts = nlohmann::json::array();
   std::vector<std::string> merge = {o.cagebake, "merge"};
   std::string text;
@@ -120,6 +122,8 @@ void registerPlan(CLI::App& app, int& exitCode) {
   sub->add_flag("--no-reentrant-patch", o->noReentrantPatch, "As cagebake bake")->each([o](const std::string&) {
     o->given.push_back("--no-reentrant-patch");
   });
+  sub->add_option("--controls", o->controls, "As cagebake bake (the parts range over the V + H control vertices)")
+      ->each(forward("--controls"));
   sub->add_flag("--allow-inexact", o->allowInexact, "As cagebake bake")->each([o](const std::string&) {
     o->given.push_back("--allow-inexact");
   });

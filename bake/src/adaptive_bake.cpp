@@ -31,6 +31,7 @@
 #include "composite_mgpcg.h"
 #include "composite_prolongation.h"
 #include "composite_system.h"
+#include "sparse_handles.h"
 #include "sparse_voxelizer.h"
 
 namespace cagebake {
@@ -312,6 +313,10 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   if (a.alignEdges >= 0.0) p.domain = alignedDomain(p.domain, edges, a.alignEdges);
   auto t0 = Clock::now();
   p.vox = voxelizeCageSparse(cage, p.domain, bo.tinyTheta, kSurfaceReach);
+  // Interior control handles (docs/handles.md "Adaptive bakes"): Dirichlet samples as in the
+  // uniform bake; the layout's rule (a) then keeps level 0 within the band around them.
+  if (bo.handles)
+    stats.handleSamples = addHandleSamplesSparse(cage, *bo.handles, p.vox, bo.handlesPath, stats.handleMinValue);
   stats.secondsVoxelize = secondsSince(t0);
   // The layout first (it reads only the classes and cuts): a layout that is (almost) all level 0
   // is baked uniformly instead (bakeAdaptiveFile), before any other part of the plan is paid for.
@@ -325,7 +330,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.system = harmonic::buildCompositeSystem(p.vox.input(), p.layout);
   p.secondsComposite = secondsSince(t0);
   // The uniform bake's unknowns: its inside samples less the tiny-theta rule's (the same rule).
-  p.uniformUnknowns = p.vox.insideSamples - std::int64_t(p.system.promotedSamples.size());
+  p.uniformUnknowns = p.vox.insideSamples - std::int64_t(p.system.promotedSamples.size()) - stats.handleSamples;
   planBand(p, cage);
   t0 = Clock::now();
   // A_0 moves into the hierarchy (no copy: 12 bytes per non-zero), which the solver reads.
@@ -699,9 +704,9 @@ std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o,
 }
 
 HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
-                                      const HarmonicFileOptions& o, const AdaptiveBakeOptions& a, AdaptivePlan& p,
-                                      const SolveResult& solved, VertexRange range, const PartChecks* part,
-                                      HarmonicFileResult& result) {
+                                      const HarmonicFileOptions& o, const HarmonicBakeOptions& bo,
+                                      const AdaptiveBakeOptions& a, AdaptivePlan& p, const SolveResult& solved,
+                                      VertexRange range, const PartChecks* part, HarmonicFileResult& result) {
   BakeWriteResult& w = result.write;
   // The uniform writer's checks and metadata (bake_writer.h), with its default residual factor
   // and tinyTheta.
@@ -716,6 +721,7 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
     wo.bake.lastVertex = range.last;
     wo.partBake = adaptivePartIdentity(cage, o, a, result.edgeRefinement, result.blockLanes);
   }
+  wo.bake.handles = bo.handles;  // the cagebake.handles metadata (fillBakeMetadata)
   checkBakeSolution(cage, cageName, wo, w);
   if (!w.inexactMessage.empty()) result.warnings.push_back(w.inexactMessage + " (--allow-inexact: written anyway)");
   BakeMetadata& meta = w.metadata;
@@ -861,6 +867,9 @@ PreparedAdaptive prepareAdaptive(const Cage& cage, const std::string& cageName, 
 HarmonicFilePlan planAdaptiveFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o,
                                   const AdaptiveBakeOptions& a) {
   checkAdaptiveBakeOptions(a);
+  if (!o.controls.empty())
+    throw Error(ExitCode::Usage, "--controls",
+                "adaptive partial bakes (--levels with --vertices) do not take control handles yet: plan whole or uniformly");
   initializeOpenVdb();
   HarmonicBakeStats stats;
   const PreparedAdaptive r = prepareAdaptive(cage, cageName, o, a, harmonicBakeOptionsOf(o), stats);
@@ -868,17 +877,33 @@ HarmonicFilePlan planAdaptiveFile(const Cage& cage, const std::string& cageName,
   // gridBytes: the weight grids' (V of them; cage.sdf is in the estimate's plan), scaled to V + 1
   // grids as planHarmonicFile's (plan_command.cpp divides it by V + 1).
   const double V = double(cage.vertexCount());
-  return {r.lanes, r.edgeRefinement, r.estimate, r.gridBytes * (V + 1.0) / V};
+  return {r.lanes, r.edgeRefinement, r.estimate, r.gridBytes * (V + 1.0) / V, int(cage.vertexCount())};
 }
 
-HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
-                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& a) {
+HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
+                                    const HarmonicFileOptions& o, const AdaptiveBakeOptions& aIn) {
   checkHarmonicFileOptions(output, o);
-  checkAdaptiveBakeOptions(a);
+  checkAdaptiveBakeOptions(aIn);
   checkOutputWritable(output, {cageName});
   initializeOpenVdb();
+  // Interior control handles (docs/handles.md): the control cage's V + H vertices are solved;
+  // the 2x patch is off, as in the uniform bake (its finer grid knows no handles).
+  std::unique_ptr<ControlCage> controls;
+  AdaptiveBakeOptions a = aIn;
+  if (!o.controls.empty()) {
+    if (!o.vertices.empty())
+      throw Error(ExitCode::Usage, "--controls",
+                  "adaptive partial bakes (--levels with --vertices) do not take control handles yet: bake whole or uniformly");
+    controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
+    a.patch = false;
+  }
+  const Cage& cage = controls ? controls->control : cageIn;
   // The uniform bake's solver options (its patch options are not read: the adaptive patch takes o.reentrant).
-  const HarmonicBakeOptions bo = harmonicBakeOptionsOf(o);
+  HarmonicBakeOptions bo = harmonicBakeOptionsOf(o);
+  if (controls) {
+    bo.handles = &controls->handles;
+    bo.handlesPath = o.controls;
+  }
   HarmonicFileResult result;
   BakeWriteResult& w = result.write;
   HarmonicBake& bake = w.bake;
@@ -887,11 +912,15 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
     parseVertexRange(o.vertices, int(cage.vertexCount()), 1);
   PreparedAdaptive prepared = prepareAdaptive(cage, cageName, o, a, bo, bake.stats);
   AdaptivePlan& p = prepared.plan;
-  if (prepared.uniform) return bakeUniformInstead(cage, cageName, output, o, a, p);
+  if (prepared.uniform) {
+    // (the uniform bake reads the handles again, from o.controls)
+    return bakeUniformInstead(cageIn, cageName, output, o, a, p);
+  }
   const int lanes = prepared.lanes;
   bake.domain = p.domain;
   result.blockLanes = lanes;
   result.edgeRefinement = prepared.edgeRefinement;
+  if (controls && aIn.patch) result.edgeRefinement = a.grading ? "graded, no 2x patch (control handles)" : "off (control handles)";
   result.estimatedBytes = prepared.estimate;
   bake.stats.estimatedBytes = std::size_t(prepared.estimate);
   // A partial bake (docs/farm.md): the whole bake's plan and blocks, only the range's solved.
@@ -901,7 +930,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageNam
   if (!o.vertices.empty()) part = std::make_unique<PartChecks>(makePartChecks(p));
   const SolveResult solved = solveBlocks(p, cage, bo, lanes, range, part.get(), bake.stats);
   recordSolve(p, solved, result);
-  return finishAdaptiveFile(cage, cageName, output, o, a, p, solved, range, part.get(), result);
+  return finishAdaptiveFile(cage, cageName, output, o, bo, a, p, solved, range, part.get(), result);
 }
 
 }  // namespace cagebake

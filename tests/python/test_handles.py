@@ -23,6 +23,7 @@ Registered in CTest as python_handles (label python).
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -90,8 +91,46 @@ def points_on_handles():
     return np.array(out)
 
 
+def glb_skinned_keyframes(path):
+    """The skinned positions of a cagebake .glb at each keyframe of its `poses` animation:
+    x' = sum_j w_j (x + t_j(k) - t_j(rest)) (translation-only joints, inverse binds -t_j(rest))."""
+    with open(path, "rb") as f:
+        data = f.read()
+    (jlen,) = struct.unpack_from("<I", data, 12)
+    doc = json.loads(data[20:20 + jlen])
+    binary = data[20 + jlen + 8:]
+    sizes = {5126: ("<f", 4), 5121: ("<B", 1), 5123: ("<H", 2)}
+    widths = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
+
+    def accessor(i):
+        a = doc["accessors"][i]
+        view = doc["bufferViews"][a["bufferView"]]
+        fmt, size = sizes[a["componentType"]]
+        n, w = a["count"], widths[a["type"]]
+        stride = view.get("byteStride", size * w)
+        start = view.get("byteOffset", 0) + a.get("byteOffset", 0)
+        dtype = {"<f": np.float32, "<B": np.uint8, "<H": np.uint16}[fmt]
+        rows = [np.frombuffer(binary, dtype, w, start + r * stride) for r in range(n)]
+        return np.array(rows, dtype=np.float64)
+
+    prim = doc["meshes"][0]["primitives"][0]["attributes"]
+    x = accessor(prim["POSITION"])
+    sets = sorted(k for k in prim if k.startswith("JOINTS_"))
+    joints = np.hstack([accessor(prim[k]) for k in sets]).astype(int)
+    weights = np.hstack([accessor(prim["WEIGHTS_" + k.split("_")[1]]) for k in sets])
+    skin = doc["skins"][0]["joints"]
+    rest = np.array([doc["nodes"][n]["translation"] for n in skin])
+    channels = {c["target"]["node"]: doc["animations"][0]["samplers"][c["sampler"]] for c in doc["animations"][0]["channels"]}
+    keys = np.stack([accessor(channels[n]["output"]) for n in skin], axis=1)  # frames x joints x 3
+    return [x + np.einsum("pk,pkc->pc", weights, (keys[f] - rest)[joints]) for f in range(keys.shape[0])]
+
+
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
 class Handles(unittest.TestCase):
+    RESOLUTION = RESOLUTION  # h = 3 / RESOLUTION
+    EXTRA = []               # more bake options (the adaptive case below)
+    PY_LEVELS = 1
+
     @classmethod
     def setUpClass(cls):
         cls.dir = tempfile.mkdtemp(prefix="cagebake_handles_")
@@ -100,7 +139,8 @@ class Handles(unittest.TestCase):
         cls.handles = os.path.join(cls.dir, "handles.json")
         write_json(cls.handles, {"points": POINTS, "polylines": POLYLINES})
         cls.bake = os.path.join(cls.dir, "box.vdb")
-        r = run("bake", cls.cage, "-o", cls.bake, "--resolution", str(RESOLUTION), "--controls", cls.handles, "--json")
+        r = run("bake", cls.cage, "-o", cls.bake, "--resolution", str(cls.RESOLUTION), "--controls", cls.handles, "--json",
+                *cls.EXTRA)
         cls.summary = json.loads(r.stdout)
         rng = np.random.default_rng(19)
         inner = rng.uniform(0.02, 0.98, size=(4000, 3)) * SIZE
@@ -140,6 +180,22 @@ class Handles(unittest.TestCase):
         on = W[4000, 8]
         self.assertGreater(on, 0.999)
 
+    def test_points_in_the_handles_dirichlet_region(self):
+        # Within 1.4 voxels of a handle: cells whose corners are all handle samples (in an adaptive
+        # bake no leaf holds them; bind reads their level-0 samples) and their neighbours.
+        h = SIZE[0] / self.RESOLUTION
+        rng = np.random.default_rng(7)
+        centres = [np.array(POINTS[0])] + [(1 - t) * np.array(a) + t * np.array(b) for line in POLYLINES
+                                          for a, b in zip(line[:-1], line[1:]) for t in rng.random(200)]
+        pts = np.array([c + rng.uniform(-1.4 * h, 1.4 * h, 3) for c in centres for _ in range(3)])
+        path, cbw = os.path.join(self.dir, "near.xyz"), os.path.join(self.dir, "near.cbw")
+        write_xyz(path, pts)
+        run("bind", self.bake, path, "-o", cbw)
+        w = cagebake_weights.read_weights(cbw)
+        W = cagebake_weights.dense_vertex_weights(w)
+        self.assertLessEqual(np.max(np.abs(W.sum(axis=1) - 1.0)), 1e-6)
+        self.assertLessEqual(np.max(np.linalg.norm(W @ self.controls() - pts, axis=1)), 1e-5 * DIAGONAL)
+
     def deform(self, posed_handles, name):
         ph = os.path.join(self.dir, name + ".json")
         pts = iter(posed_handles.tolist())
@@ -160,7 +216,7 @@ class Handles(unittest.TestCase):
         # sample (the polyline ends at x = 1.8, its samples reach 1 voxel further) and 0 on the
         # walls: u <= (4/pi)^2 exp(-pi sqrt(2) (x - x0)) by the maximum principle (leading mode;
         # the others decay faster). Measured: 1.6% of |d| at x = 2.6 against that bound's 6.1%.
-        x0 = 1.8 + 1.0 / 16
+        x0 = 1.8 + SIZE[0] / self.RESOLUTION
         far = self.model[:4000, 0] >= 2.6
         ratio = np.linalg.norm(moved[:4000][far] - self.model[:4000][far], axis=1) / np.linalg.norm(d)
         bound = (4 / np.pi) ** 2 * np.exp(-np.pi * np.sqrt(2) * (self.model[:4000][far, 0] - x0))
@@ -177,6 +233,58 @@ class Handles(unittest.TestCase):
         self.assertEqual(r.returncode, 65)
         self.assertIn("--controls", r.stderr)
 
+    def test_export_poses_take_posed_handles(self):
+        # A model past the handles (x >= 2.1), where no weight is below export's -1e-6 (near the
+        # handles the cage weights dip to min_value: a skin cannot hold them, docs/handles.md).
+        model = os.path.join(self.dir, "far.obj")
+        ys, zs = np.linspace(0.2, 0.8, 5), np.linspace(0.2, 0.8, 5)
+        with open(model, "w") as f:
+            for x in (2.1, 2.5, 2.9):
+                for y in ys:
+                    for z in zs:
+                        f.write("v %.17g %.17g %.17g\n" % (x, y, z))
+            for layer in range(3):
+                for j in range(4):
+                    for i in range(4):
+                        a = 1 + 25 * layer + 5 * j + i
+                        f.write("f %d %d %d %d\n" % (a, a + 1, a + 6, a + 5))
+        cbw = os.path.join(self.dir, "far.cbw")
+        run("bind", self.bake, model, "-o", cbw)
+        posed_cage = os.path.join(self.dir, "posed_box.obj")
+        with open(self.cage) as src, open(posed_cage, "w") as dst:
+            for line in src:
+                if line.startswith("v "):
+                    p = np.array([float(t) for t in line.split()[1:]])
+                    line = "v %.17g %.17g %.17g\n" % tuple(p + [0.1 * p[0], 0.0, 0.05 * p[1]])
+                dst.write(line)
+        d = np.array([0.03, 0.04, -0.02])
+        pts = iter((handle_vertices() + d).tolist())
+        posed_handles = os.path.join(self.dir, "posed_far.json")
+        write_json(posed_handles, {"points": [next(pts) for _ in POINTS],
+                                   "polylines": [[next(pts) for _ in line] for line in POLYLINES]})
+        glb = os.path.join(self.dir, "far.glb")
+        r = run("export", cbw, model, "-o", glb, "--max-influences", "12", "--poses", posed_cage, self.cage,
+                "--controls", posed_handles, self.handles, "--json")
+        self.assertEqual(json.loads(r.stdout)["joints"], 12)
+        frames = glb_skinned_keyframes(glb)
+        want = os.path.join(self.dir, "far_deformed.xyz")
+        run("deform", cbw, posed_cage, "--controls", posed_handles, "-o", want)
+        # All 12 weights kept: keyframe 0 is deform's result to float rounding, keyframe 1 (cage
+        # and handles at rest) the model; and the handles' joints do move it.
+        rest = np.loadtxt(model, usecols=(1, 2, 3), comments="f")
+        self.assertLessEqual(np.max(np.abs(frames[0] - read_xyz(want))), 1e-5 * DIAGONAL)
+        self.assertLessEqual(np.max(np.abs(frames[1] - rest)), 1e-5 * DIAGONAL)
+        run("deform", cbw, posed_cage, "--controls", self.handles, "-o", want)
+        self.assertGreater(np.max(np.abs(frames[0] - read_xyz(want))), 1e-4 * np.linalg.norm(d))
+        # posed cages without their handles: refused, naming --controls
+        r = run("export", cbw, model, "-o", os.path.join(self.dir, "x.glb"), "--poses", posed_cage, check=False)
+        self.assertEqual(r.returncode, 65, r.stderr)
+        self.assertIn("--controls", r.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.dir, "x.glb")))
+        r = run("export", cbw, model, "-o", os.path.join(self.dir, "x.glb"), "--poses", posed_cage, "--controls",
+                posed_handles, self.handles, check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
+
     def test_info_lists_the_handles(self):
         info = json.loads(run("info", self.bake, "--json").stdout)
         h = info["handles"]
@@ -190,7 +298,8 @@ class Handles(unittest.TestCase):
         path = os.path.join(self.dir, name + ".json")
         write_json(path, handles_obj)
         out = os.path.join(self.dir, name + ".vdb")
-        r = run("bake", self.cage, "-o", out, "--resolution", str(RESOLUTION), "--controls", path, check=False)
+        r = run("bake", self.cage, "-o", out, "--resolution", str(self.RESOLUTION), "--controls", path, *self.EXTRA,
+                check=False)
         self.assertEqual(r.returncode, 65, r.stderr)
         lines = r.stderr.strip().splitlines()
         self.assertTrue(lines[0].startswith("cagebake: error: %s: " % path), r.stderr)
@@ -206,16 +315,46 @@ class Handles(unittest.TestCase):
         self.bad({"polylines": [[[1.0, 0.5, 0.5], [1.0, 1.5, 0.5]]]}, "crossing", "crosses the cage")
 
     def test_handle_too_close(self):
-        # 1.5 voxels (h = 1/16) from the face y = 0
-        self.bad({"points": [[1.0, 1.5 / 16, 0.5]]}, "close", "voxels of the cage")
+        # 1.5 voxels (h = 3 / RESOLUTION) from the face y = 0
+        self.bad({"points": [[1.0, 1.5 * SIZE[0] / self.RESOLUTION, 0.5]]}, "close", "voxels of the cage")
 
-    def test_levels_and_partial_refuse_controls(self):
-        for extra in (["--levels", "2"], ["--vertices", "0/2"]):
-            out = os.path.join(self.dir, "refused.vdb")
-            r = run("bake", self.cage, "-o", out, "--resolution", "16", "--controls", self.handles, *extra, check=False)
-            self.assertEqual(r.returncode, 64, r.stderr)
-            self.assertTrue(r.stderr.startswith("cagebake: error: --controls: "), r.stderr)
-            self.assertFalse(os.path.exists(out))
+    def test_partial_bakes_merge_to_the_whole_bake(self):
+        # Parts over the control vertices 0..11 (the handle vertices are 8..11): by solver blocks,
+        # and explicit ranges that split the polyline's vertices; merged: the whole bake's bytes.
+        def part(name, vertices, handles=None):
+            out = os.path.join(self.dir, name + ".vdb")
+            run("bake", self.cage, "-o", out, "--resolution", str(self.RESOLUTION), "--controls", handles or self.handles,
+                "--vertices", vertices, *self.EXTRA)
+            return out
+        with open(self.bake, "rb") as f:
+            whole = f.read()
+        for name, ranges in (("blocks", ["0/2", "1/2"]), ("ranges", ["0-9", "10-11"])):
+            parts = [part("%s%d" % (name, k), v) for k, v in enumerate(ranges)]
+            merged = os.path.join(self.dir, name + "_merged.vdb")
+            run("merge", *parts, "-o", merged)
+            with open(merged, "rb") as f:
+                self.assertTrue(f.read() == whole, "merged %s differs from the whole bake" % name)
+        # `plan --controls` forwards the handles and counts the handle vertices into its parts.
+        plan = json.loads(run("plan", self.cage, "--parts", "2", "-o", os.path.join(self.dir, "planned.vdb"), "--work",
+                              os.path.join(self.dir, "planned"), "--resolution", str(self.RESOLUTION), "--controls",
+                              self.handles, "--cagebake", CAGEBAKE, "--json").stdout)
+        self.assertEqual(plan["cage_vertices"], 12)
+        self.assertEqual(plan["parts"][-1]["vertices"][1], 11)
+        os.makedirs(os.path.join(self.dir, "planned"), exist_ok=True)
+        for argv in [p["argv"] for p in plan["parts"]] + [plan["merge"]["argv"]]:
+            run(*argv[1:])
+        with open(os.path.join(self.dir, "planned.vdb"), "rb") as f:
+            self.assertTrue(f.read() == whole, "the planned farm bake differs from the whole bake")
+        # The same handle vertices as four points: the same control cage (fingerprint) but other
+        # handles, so its part belongs to another bake.
+        points = os.path.join(self.dir, "as_points.json")
+        write_json(points, {"points": handle_vertices().tolist()})
+        other = part("other", "10-11", points)
+        merged = os.path.join(self.dir, "mixed.vdb")
+        r = run("merge", os.path.join(self.dir, "ranges0.vdb"), other, "-o", merged, check=False)
+        self.assertEqual(r.returncode, 65, r.stderr)
+        self.assertIn("belongs to another bake: handles", r.stderr)
+        self.assertFalse(os.path.exists(merged))
 
     @unittest.skipIf(cagebake is None, "the cagebake Python module is not built")
     def test_python_sees_the_handles(self):
@@ -233,8 +372,46 @@ class Handles(unittest.TestCase):
         moved = np.asarray(cagebake.deform(w, posed))
         self.assertLessEqual(np.max(np.linalg.norm(moved - pts - d, axis=1)), 1e-4 * DIAGONAL)
         out = os.path.join(self.dir, "py.vdb")
-        cagebake.bake(self.cage, out, resolution=24, controls=self.handles)
+        cagebake.bake(self.cage, out, resolution=24, controls=self.handles, levels=self.PY_LEVELS)
         self.assertEqual(json.loads(cagebake.open_bake(out).metadata["handles"])["polylines"], [[9, 10, 11]])
+        # The array form takes controls= too and gives the CLI's bytes: uniform, the path form's at
+        # 24; adaptive, the CLI's bake of this class (at 80 the layout is adaptive either way).
+        arrays = os.path.join(self.dir, "py_arrays.vdb")
+        with open(self.cage) as f:
+            tris = [[int(i) - 1 for i in line.split()[1:]] for line in f if line.startswith("f ")]
+        resolution = 24 if self.PY_LEVELS == 1 else self.RESOLUTION
+        s = cagebake.bake(self.rest, tris, arrays, resolution=resolution, controls=self.handles, levels=self.PY_LEVELS)
+        self.assertEqual(s["format_version"], 1 if self.PY_LEVELS == 1 else 2)
+        with open(out if self.PY_LEVELS == 1 else self.bake, "rb") as a, open(arrays, "rb") as b:
+            self.assertTrue(a.read() == b.read(), "the array form's bake differs from the CLI's")
+
+
+class AdaptiveHandles(Handles):
+    """The same checks on an adaptive (version 2) bake at 80 (h = 3/80): the handle samples are
+    level-0 Dirichlet samples, and the layout keeps level 0 within the band around them."""
+    RESOLUTION = 80
+    EXTRA = ["--levels", "4", "--uniform-coverage", "2"]  # 2: never fall back to the uniform bake
+    PY_LEVELS = 4
+
+    def test_partial_bakes_merge_to_the_whole_bake(self):
+        # Adaptive partial bakes are not done (--vertices with --levels: exit 64, docs/farm.md).
+        out = os.path.join(self.dir, "refused.vdb")
+        r = run("bake", self.cage, "-o", out, "--resolution", "16", "--controls", self.handles, "--vertices", "0/2",
+                *self.EXTRA, check=False)
+        self.assertEqual(r.returncode, 64, r.stderr)
+        self.assertFalse(os.path.exists(out))
+
+    def test_bake_is_adaptive_and_refined_around_the_handles(self):
+        self.assertEqual(json.loads(run("info", self.bake, "--json").stdout)["format_version"], 2)
+        a = self.summary["solver"]["adaptive"]
+        self.assertGreater(sum(a["leaves_per_level"][1:]), 0)  # coarse leaves exist: a real adaptive layout
+        self.assertEqual(self.summary["edge_refinement"], "graded, no 2x patch (control handles)")
+        plain = os.path.join(self.dir, "plain.vdb")
+        p = json.loads(run("bake", self.cage, "-o", plain, "--resolution", str(self.RESOLUTION), "--json", *self.EXTRA).stdout)
+        # The handle samples are boundary samples of the layout, so level 0 reaches around them:
+        # more fine leaves than the same bake without handles.
+        self.assertGreater(self.summary["solver"]["voxels"]["dirichlet"], 0)
+        self.assertGreater(a["leaves_per_level"][0], p["solver"]["adaptive"]["leaves_per_level"][0])
 
 
 def l_prism_obj(path):
@@ -254,6 +431,12 @@ def l_prism_obj(path):
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
 class HandlesInANonConvexCage(unittest.TestCase):
     def test_checks_and_pull_around_the_corner(self):
+        self.check_l_prism("32", [])
+
+    def test_checks_and_pull_around_the_corner_adaptive(self):
+        self.check_l_prism("48", ["--levels", "4", "--uniform-coverage", "2", "--no-grading"])  # grading: all level 0 at 48
+
+    def check_l_prism(self, resolution, extra):
         d = tempfile.mkdtemp(prefix="cagebake_handles_l_")
         try:
             cage, bake = os.path.join(d, "l.obj"), os.path.join(d, "l.vdb")
@@ -261,8 +444,10 @@ class HandlesInANonConvexCage(unittest.TestCase):
             line = [[1.5, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 1.5, 0.5]]
             write_json(os.path.join(d, "h.json"), {"polylines": [line]})
             diagonal = float(np.sqrt(2 * 2 + 2 * 2 + 1))
-            s = json.loads(run("bake", cage, "-o", bake, "--resolution", "32", "--controls", os.path.join(d, "h.json"),
-                               "--json").stdout)
+            s = json.loads(run("bake", cage, "-o", bake, "--resolution", resolution, "--controls", os.path.join(d, "h.json"),
+                               "--json", *extra).stdout)
+            if extra:
+                self.assertGreater(sum(s["solver"]["adaptive"]["leaves_per_level"][1:]), 0)
             self.assertLessEqual(s["solver"]["max_unity_error"], 1e-5)
             self.assertLessEqual(s["solver"]["max_linear_error"], 1e-5 * diagonal)
             self.assertTrue(json.loads(run("verify", bake, "--json").stdout)["passed"])

@@ -47,6 +47,10 @@ ControlHandles loadControlHandles(const std::string& path);
 // min_weight bound for such bakes). And back, checked against the control cage's vertex count
 // (Error(DataError, path) when inconsistent); the positions are filled from controlVertices.
 std::string encodeControlHandles(const ControlHandles& handles, double minValue);
+// What a partial bake's identity records of the handles (partial_bake.h): which control vertices
+// are points and polylines (their positions are in the control cage's fingerprint), as the
+// metadata JSON without min_value.
+std::string controlHandlesIdentity(const ControlHandles& handles);
 ControlHandles decodeControlHandles(const std::string& json, const std::vector<Vec3>& controlVertices,
                                     const std::string& path);
 
@@ -60,6 +64,15 @@ void checkControlHandles(const Cage& cage, const ControlHandles& handles, double
 // The control cage: `cage` with the handle vertices appended (unreferenced). Sets
 // handles.cageVertexCount. Throws what makeCage throws (cannot for a valid cage and finite handles).
 Cage makeControlCage(const Cage& cage, ControlHandles& handles);
+
+// What a bake with handles starts from: the handle file read (loadControlHandles), checked
+// against the cage at the bake's voxel size for `resolution` (checkControlHandles) and the
+// control cage made (makeControlCage). Throws what those throw.
+struct ControlCage {
+  ControlHandles handles;
+  Cage control;
+};
+ControlCage loadControlCage(const Cage& cage, const std::string& handlesPath, int resolution);
 
 // Marks the handle samples of a voxelised control cage Dirichlet (docs/handles.md "Samples"):
 // every sample within infinity-norm distance 1 voxel of a handle (the corners of every cell a
