@@ -17,26 +17,16 @@ import subprocess
 import sys
 import tempfile
 
-BIN = os.environ.get("CAGEBAKE_BIN", "build/bin/cagebake")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from merge_checks import BIN, check, check_bad_merges, failures, run  # noqa: E402
+
 DATA = os.environ.get("CAGEBAKE_DATA", os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data"))
 # The Ogre: 118 cage vertices (8 blocks of 16, the last of 6), re-entrant edges (the refined
 # patch runs); about 1 s per bake at 24.
 CAGE = os.path.join(DATA, "qmvc", "Ogre_Cage.obj")
 OPTS = ["--resolution", "24", "--threads", "2", "--quiet"]
-failures = []
 
 
-def run(*args, expect=0):
-    p = subprocess.run([BIN, *args], capture_output=True, text=True)
-    if p.returncode != expect:
-        failures.append("%s: exit %d, expected %d: %s" % (" ".join(args), p.returncode, expect, p.stderr.strip()))
-    return p
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
 
 
 def splits(tmp, mode):
@@ -110,7 +100,6 @@ def bad(tmp, mode):
         d = bytearray(data)
         d[at] ^= 0x10
         open(path, "wb").write(d)
-    out = os.path.join(tmp, "out.vdb")
     cases = [
         ("missing part", [a], a, "48-117"),
         ("missing first part", [b], b, "0-47"),
@@ -120,12 +109,7 @@ def bad(tmp, mode):
         ("damaged part (a grid's bytes)", [a, damaged], damaged, "48-117"),
         ("damaged part (its part table)", [a, damaged_table], damaged_table, "48-117"),
     ]
-    for name, parts, named, text in cases:
-        p = run("merge", *parts, "-o", out, "--quiet", expect=65)
-        line = p.stderr.strip().splitlines()[0] if p.stderr.strip() else ""
-        check(p.returncode == 65 and named in line and text in line and not os.path.exists(out)
-              and not any(f.startswith(".out.vdb") for f in os.listdir(tmp)),
-              "%s: exit 65 naming %s and '%s', nothing written (%s)" % (name, os.path.basename(named), text, line))
+    check_bad_merges(cases, tmp)
     p = run("bind", a, os.path.join(DATA, "qmvc", "Ogre.obj"), "-o", os.path.join(tmp, "w.cbw"), expect=65)
     check(p.returncode == 65 and "partial bake" in p.stderr, "bind refuses a partial bake (exit 65)")
     for bad_range in ["5-3", "0-118", "x", "8/8", "0/9", "1-2-3", "-1-3"]:

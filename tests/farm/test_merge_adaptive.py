@@ -25,24 +25,13 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "nightly"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import synthetic_cages  # noqa: E402
+from merge_checks import BIN, check, check_bad_merges, failures, run  # noqa: E402
 
-BIN = os.environ.get("CAGEBAKE_BIN", "build/bin/cagebake")
 OPTS = ["--resolution", "24", "--levels", "3", "--uniform-coverage", "2", "--threads", "2", "--quiet"]
-failures = []
 
 
-def run(*args, expect=0):
-    p = subprocess.run([BIN, *args], capture_output=True, text=True)
-    if p.returncode != expect:
-        failures.append("%s: exit %d, expected %d: %s" % (" ".join(args), p.returncode, expect, p.stderr.strip()))
-    return p
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
 
 
 def write_cage(tmp, name):
@@ -177,7 +166,6 @@ def bad(tmp, mode):
         open(path, "wb").write(d)
     truncated = os.path.join(tmp, "truncated.vdb")
     open(truncated, "wb").write(data[:len(data) * 2 // 3])
-    out = os.path.join(tmp, "out.vdb")
     cases = [
         ("missing part", [a], a, "48-161"),
         ("missing first part", [b], b, "0-47"),
@@ -190,12 +178,7 @@ def bad(tmp, mode):
         ("damaged part (its part table)", [a, damaged_table], damaged_table, "48-161"),
         ("truncated part", [a, truncated], truncated, "truncated"),
     ]
-    for name, parts, named, text in cases:
-        p = run("merge", *parts, "-o", out, "--quiet", expect=65)
-        line = p.stderr.strip().splitlines()[0] if p.stderr.strip() else ""
-        check(p.returncode == 65 and named in line and text in line and not os.path.exists(out)
-              and not any(f.startswith(".out.vdb") for f in os.listdir(tmp)),
-              "%s: exit 65 naming %s and '%s', nothing written (%s)" % (name, os.path.basename(named), text, line))
+    check_bad_merges(cases, tmp)
     p = run("verify", damaged, "--quiet", expect=65)
     check(p.returncode == 65 and "48-161" in p.stderr, "verify finds the damaged v2 part (exit 65)")
     for bad_range in ["5-3", "0-162", "11/11", "0/12"]:
