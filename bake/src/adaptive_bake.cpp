@@ -688,11 +688,14 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
 
 // The whole bake a version-2 part belongs to (cagebake.part_bake, partial_bake.h): version 1's
 // identity with format_version 2 and every adaptive option that changes the file.
+// `cage`: the control cage with handles, whose fingerprint and V + H vertices are the identity's,
+// and `handles` its handles (null without: no "handles" key, so such a part keeps its bytes).
 std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o, const AdaptiveBakeOptions& a,
-                                 const std::string& edgeRefinement, int lanes) {
+                                 const std::string& edgeRefinement, int lanes, const ControlHandles* handles) {
   nlohmann::ordered_json j = nlohmann::ordered_json::parse(
       partBakeIdentity(o.toolVersion, cageFingerprint(cage), int(cage.vertexCount()), o.resolution, o.tolerance,
-                       o.maxIterations, o.prune, edgeRefinement, lanes, o.allowInexact));
+                       o.maxIterations, o.prune, edgeRefinement, lanes, o.allowInexact,
+                       handles ? controlHandlesIdentity(*handles) : std::string()));
   j["format_version"] = kBakeFormatVersionAdaptive;
   const ReentrantPatchOptions& r = o.reentrant;  // the grading's and the patch's (one set for both bakes)
   j["adaptive"] = {{"levels", a.levels},           {"band", a.bandWidth},
@@ -719,7 +722,7 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
     wo.partial = true;
     wo.bake.firstVertex = range.first;
     wo.bake.lastVertex = range.last;
-    wo.partBake = adaptivePartIdentity(cage, o, a, result.edgeRefinement, result.blockLanes);
+    wo.partBake = adaptivePartIdentity(cage, o, a, result.edgeRefinement, result.blockLanes, bo.handles);
   }
   wo.bake.handles = bo.handles;  // the cagebake.handles metadata (fillBakeMetadata)
   checkBakeSolution(cage, cageName, wo, w);
@@ -864,20 +867,54 @@ PreparedAdaptive prepareAdaptive(const Cage& cage, const std::string& cageName, 
 
 }  // namespace
 
-HarmonicFilePlan planAdaptiveFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& o,
-                                  const AdaptiveBakeOptions& a) {
-  checkAdaptiveBakeOptions(a);
-  if (!o.controls.empty())
-    throw Error(ExitCode::Usage, "--controls",
-                "adaptive partial bakes (--levels with --vertices) do not take control handles yet: plan whole or uniformly");
+namespace {
+
+// An adaptive bake's (or plan's) cage and options: with interior control handles
+// (docs/handles.md), the control cage's V + H vertices, the solver told the handles, and the 2x
+// patch off, as in the uniform bake (its finer grid knows no handles). Throws what
+// loadControlCage throws.
+struct AdaptiveControls {
+  std::unique_ptr<ControlCage> controls;  // null without handles
+  AdaptiveBakeOptions a;
+  HarmonicBakeOptions bo;  // the uniform bake's solver options (its patch options are not read)
+  const Cage* cage = nullptr;
+  // The edge refinement word with handles when the patch was asked for (else `word`).
+  std::string edgeRefinement(const AdaptiveBakeOptions& asked, const std::string& word) const {
+    if (!controls || !asked.patch) return word;
+    return a.grading ? "graded, no 2x patch (control handles)" : "off (control handles)";
+  }
+};
+
+AdaptiveControls adaptiveControls(const Cage& cageIn, const HarmonicFileOptions& o, const AdaptiveBakeOptions& aIn) {
+  AdaptiveControls c;
+  c.a = aIn;
+  c.bo = harmonicBakeOptionsOf(o);
+  c.cage = &cageIn;
+  if (o.controls.empty()) return c;
+  c.controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
+  c.a.patch = false;
+  c.bo.handles = &c.controls->handles;
+  c.bo.handlesPath = o.controls;
+  c.cage = &c.controls->control;
+  return c;
+}
+
+}  // namespace
+
+HarmonicFilePlan planAdaptiveFile(const Cage& cageIn, const std::string& cageName, const HarmonicFileOptions& o,
+                                  const AdaptiveBakeOptions& aIn) {
+  checkAdaptiveBakeOptions(aIn);
   initializeOpenVdb();
+  const AdaptiveControls c = adaptiveControls(cageIn, o, aIn);  // as bakeAdaptiveFile's: V + H with handles
+  const Cage& cage = *c.cage;
   HarmonicBakeStats stats;
-  const PreparedAdaptive r = prepareAdaptive(cage, cageName, o, a, harmonicBakeOptionsOf(o), stats);
-  if (r.uniform) return planHarmonicFile(cage, cageName, o);
+  const PreparedAdaptive r = prepareAdaptive(cage, cageName, o, c.a, c.bo, stats);
+  if (r.uniform) return planHarmonicFile(cageIn, cageName, o);  // (it reads the handles again)
   // gridBytes: the weight grids' (V of them; cage.sdf is in the estimate's plan), scaled to V + 1
   // grids as planHarmonicFile's (plan_command.cpp divides it by V + 1).
   const double V = double(cage.vertexCount());
-  return {r.lanes, r.edgeRefinement, r.estimate, r.gridBytes * (V + 1.0) / V, int(cage.vertexCount())};
+  return {r.lanes, c.edgeRefinement(aIn, r.edgeRefinement), r.estimate, r.gridBytes * (V + 1.0) / V,
+          int(cage.vertexCount())};
 }
 
 HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
@@ -886,24 +923,12 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageN
   checkAdaptiveBakeOptions(aIn);
   checkOutputWritable(output, {cageName});
   initializeOpenVdb();
-  // Interior control handles (docs/handles.md): the control cage's V + H vertices are solved;
-  // the 2x patch is off, as in the uniform bake (its finer grid knows no handles).
-  std::unique_ptr<ControlCage> controls;
-  AdaptiveBakeOptions a = aIn;
-  if (!o.controls.empty()) {
-    if (!o.vertices.empty())
-      throw Error(ExitCode::Usage, "--controls",
-                  "adaptive partial bakes (--levels with --vertices) do not take control handles yet: bake whole or uniformly");
-    controls = std::make_unique<ControlCage>(loadControlCage(cageIn, o.controls, o.resolution));
-    a.patch = false;
-  }
-  const Cage& cage = controls ? controls->control : cageIn;
-  // The uniform bake's solver options (its patch options are not read: the adaptive patch takes o.reentrant).
-  HarmonicBakeOptions bo = harmonicBakeOptionsOf(o);
-  if (controls) {
-    bo.handles = &controls->handles;
-    bo.handlesPath = o.controls;
-  }
+  // Interior control handles (docs/handles.md): the control cage's V + H vertices are solved, a
+  // part's range is over them; the adaptive patch takes o.reentrant.
+  AdaptiveControls c = adaptiveControls(cageIn, o, aIn);
+  const Cage& cage = *c.cage;
+  const AdaptiveBakeOptions& a = c.a;
+  HarmonicBakeOptions& bo = c.bo;
   HarmonicFileResult result;
   BakeWriteResult& w = result.write;
   HarmonicBake& bake = w.bake;
@@ -919,8 +944,7 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageN
   const int lanes = prepared.lanes;
   bake.domain = p.domain;
   result.blockLanes = lanes;
-  result.edgeRefinement = prepared.edgeRefinement;
-  if (controls && aIn.patch) result.edgeRefinement = a.grading ? "graded, no 2x patch (control handles)" : "off (control handles)";
+  result.edgeRefinement = c.edgeRefinement(aIn, prepared.edgeRefinement);
   result.estimatedBytes = prepared.estimate;
   bake.stats.estimatedBytes = std::size_t(prepared.estimate);
   // A partial bake (docs/farm.md): the whole bake's plan and blocks, only the range's solved.

@@ -12,8 +12,10 @@ A box cage 3 x 1 x 1 baked at resolution 48 (h = 1/16) with a point handle near 
   duct's decay bound (4/pi)^2 exp(-pi sqrt(2) (x - x0)) |d| (measured 1.6% of |d|; docs/handles.md);
 - a non-convex L prism with a polyline around its re-entrant corner: the same checks;
 - a handle outside the cage, crossing it, or within 2 voxels of it: exit 65, one line
-  `cagebake: error: <handles file>: ...`, no output; --levels 2 or --vertices with --controls:
-  exit 64;
+  `cagebake: error: <handles file>: ...`, no output; another count of posed handle files: exit 64;
+- partial bakes over the V + H control vertices (by blocks, and ranges splitting the polyline's
+  vertices; uniform and adaptive) and `plan --controls` merge to the whole bake's bytes; a part
+  with other handles is refused (exit 65);
 - `info` lists the handles; Python's open_bake/bind/deform see V + H control vertices.
 
 Run: CAGEBAKE_BIN=build/bin/cagebake PYTHONPATH=build/python:python /usr/bin/python3 tests/python/test_handles.py
@@ -130,6 +132,9 @@ class Handles(unittest.TestCase):
     RESOLUTION = RESOLUTION  # h = 3 / RESOLUTION
     EXTRA = []               # more bake options (the adaptive case below)
     PY_LEVELS = 1
+    # Partial bakes: by solver blocks, and explicit ranges (the polyline is 9-11); the first
+    # range of "ranges" must be 0-9 (the other-handles part below is 10-11).
+    SPLITS = (("blocks", ["0/2", "1/2"]), ("ranges", ["0-9", "10-11"]))
 
     @classmethod
     def setUpClass(cls):
@@ -328,7 +333,7 @@ class Handles(unittest.TestCase):
             return out
         with open(self.bake, "rb") as f:
             whole = f.read()
-        for name, ranges in (("blocks", ["0/2", "1/2"]), ("ranges", ["0-9", "10-11"])):
+        for name, ranges in self.SPLITS:
             parts = [part("%s%d" % (name, k), v) for k, v in enumerate(ranges)]
             merged = os.path.join(self.dir, name + "_merged.vdb")
             run("merge", *parts, "-o", merged)
@@ -337,8 +342,9 @@ class Handles(unittest.TestCase):
         # `plan --controls` forwards the handles and counts the handle vertices into its parts.
         plan = json.loads(run("plan", self.cage, "--parts", "2", "-o", os.path.join(self.dir, "planned.vdb"), "--work",
                               os.path.join(self.dir, "planned"), "--resolution", str(self.RESOLUTION), "--controls",
-                              self.handles, "--cagebake", CAGEBAKE, "--json").stdout)
+                              self.handles, "--cagebake", CAGEBAKE, "--json", *self.EXTRA).stdout)
         self.assertEqual(plan["cage_vertices"], 12)
+        self.assertEqual(plan["edge_refinement"], self.summary["edge_refinement"])  # the control cage's plan
         self.assertEqual(plan["parts"][-1]["vertices"][1], 11)
         os.makedirs(os.path.join(self.dir, "planned"), exist_ok=True)
         for argv in [p["argv"] for p in plan["parts"]] + [plan["merge"]["argv"]]:
@@ -393,13 +399,9 @@ class AdaptiveHandles(Handles):
     EXTRA = ["--levels", "4", "--uniform-coverage", "2"]  # 2: never fall back to the uniform bake
     PY_LEVELS = 4
 
-    def test_partial_bakes_merge_to_the_whole_bake(self):
-        # Adaptive partial bakes are not done (--vertices with --levels: exit 64, docs/farm.md).
-        out = os.path.join(self.dir, "refused.vdb")
-        r = run("bake", self.cage, "-o", out, "--resolution", "16", "--controls", self.handles, "--vertices", "0/2",
-                *self.EXTRA, check=False)
-        self.assertEqual(r.returncode, 64, r.stderr)
-        self.assertFalse(os.path.exists(out))
+    # Version-2 parts (docs/farm.md) over the control vertices: 2 blocks of 8, and an uneven
+    # 3-part split through the polyline's vertices 9 | 10 | 11 (each part solves block 8-11).
+    SPLITS = (("blocks", ["0/2", "1/2"]), ("ranges", ["0-9", "10-10", "11-11"]))
 
     def test_bake_is_adaptive_and_refined_around_the_handles(self):
         self.assertEqual(json.loads(run("info", self.bake, "--json").stdout)["format_version"], 2)

@@ -74,15 +74,18 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& adaptive);
 // reads it: its minDihedralDegrees picks the edges that adaptive.grading grades toward and
 // adaptive.patch refines around, its radius, overlap and budget are the patch's.
 // result.write.metadata is the file's; result.write.bake.stats.unknowns the composite unknowns;
-// the solver JSON has an "adaptive" object (levels, per-level counts, phase seconds).
+// the solver JSON has an "adaptive" object (levels, per-level counts, phase seconds). With
+// options.controls (interior control handles, docs/handles.md) the control cage's V + H vertices
+// are solved, without the 2x patch, and options.vertices ranges over them (a part's identity
+// records the handles as the uniform part's does); plus what loadControlCage throws.
 HarmonicFileResult bakeAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                     const HarmonicFileOptions& options, const AdaptiveBakeOptions& adaptive);
 
 // What `cagebake plan --levels L` needs (docs/farm.md): the adaptive bake's block width, edge
 // refinement word and memory estimate, from its plan (built, not solved: the bake's setup time
 // and memory), or planHarmonicFile's when the bake would be uniform. A partial bake of this
-// bake (options.vertices, either format) solves exactly these blocks. Throws what
-// bakeAdaptiveFile throws before its solve.
+// bake (options.vertices, either format) solves exactly these blocks; with options.controls the
+// plan is the control cage's (V + H vertices). Throws what bakeAdaptiveFile throws before its solve.
 HarmonicFilePlan planAdaptiveFile(const Cage& cage, const std::string& cageName, const HarmonicFileOptions& options,
                                   const AdaptiveBakeOptions& adaptive);
 
