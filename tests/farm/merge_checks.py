@@ -1,7 +1,9 @@
 """What the merge tests share (test_merge.py for version-1 parts, test_merge_adaptive.py for
 version-2): running the CLI, recording failures, and the bad-merge cases' common assertion."""
 import os
+import shutil
 import subprocess
+import tempfile
 
 BIN = os.environ.get("CAGEBAKE_BIN", "build/bin/cagebake")
 failures = []
@@ -30,3 +32,18 @@ def check_bad_merges(cases, tmp):
         check(p.returncode == 65 and named in line and text in line and not os.path.exists(out)
               and not any(f.startswith(".out.vdb") for f in os.listdir(tmp)),
               "%s: exit 65 naming %s and '%s', nothing written (%s)" % (name, os.path.basename(named), text, line))
+
+
+def run_mode(modes, mode, prefix):
+    """Runs modes[mode](tmp, mode) in a fresh temporary folder, removed after; prints the failures.
+    The exit code: the mode's own if it returns one (77: skipped), else 1 on any failure."""
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    try:
+        code = modes[mode](tmp, mode)
+        if code:
+            return code
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    for f in failures:
+        print("FAILED: " + f)
+    return 1 if failures else 0

@@ -11,14 +11,12 @@ Env: CAGEBAKE_BIN (the cagebake executable), CAGEBAKE_DATA (../shared/data).
 import filecmp
 import json
 import os
-import shutil
 import struct
 import subprocess
 import sys
-import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from merge_checks import BIN, check, check_bad_merges, failures, run  # noqa: E402
+from merge_checks import BIN, check, check_bad_merges, run, run_mode  # noqa: E402
 
 DATA = os.environ.get("CAGEBAKE_DATA", os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data"))
 # The Ogre: 118 cage vertices (8 blocks of 16, the last of 6), re-entrant edges (the refined
@@ -122,14 +120,7 @@ def main():
     if not os.path.exists(CAGE):
         print("skipped: %s is missing" % CAGE)
         return 77
-    tmp = tempfile.mkdtemp(prefix="cagebake-merge-")
-    try:
-        {"splits": splits, "uneven": splits, "bad": bad}[mode](tmp, mode)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    for f in failures:
-        print("FAILED: " + f)
-    return 1 if failures else 0
+    return run_mode({"splits": splits, "uneven": splits, "bad": bad}, mode, "cagebake-merge-")
 
 
 if __name__ == "__main__":

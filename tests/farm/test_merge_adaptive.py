@@ -22,12 +22,11 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "nightly"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import synthetic_cages  # noqa: E402
-from merge_checks import BIN, check, check_bad_merges, failures, run  # noqa: E402
+from merge_checks import BIN, check, check_bad_merges, run, run_mode  # noqa: E402
 
 OPTS = ["--resolution", "24", "--levels", "3", "--uniform-coverage", "2", "--threads", "2", "--quiet"]
 
@@ -188,16 +187,7 @@ def bad(tmp, mode):
 
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else "splits"
-    tmp = tempfile.mkdtemp(prefix="cagebake-merge-v2-")
-    try:
-        code = {"splits": splits, "seven": splits, "plan": plan, "bad": bad, "farm": farm}[mode](tmp, mode)
-        if code:
-            return code
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    for f in failures:
-        print("FAILED: " + f)
-    return 1 if failures else 0
+    return run_mode({"splits": splits, "seven": splits, "plan": plan, "bad": bad, "farm": farm}, mode, "cagebake-merge-v2-")
 
 
 if __name__ == "__main__":
