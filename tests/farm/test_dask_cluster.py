@@ -80,6 +80,17 @@ def comm(pid):
         return ""
 
 
+def running_cagebake(pid):
+    """pid is a cagebake that has not exited. An exited orphan stays a zombie (state Z) until
+    init reaps it, which here (a VM whose pid 1 reaps lazily) was measured to take over 0.6 s:
+    a zombie has ended, so it does not count."""
+    try:
+        stat = open("/proc/%d/stat" % pid).read()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2:].split()[0] != "Z" and comm(pid) == "cagebake"
+
+
 def start_worker(tmp, addr, k, log):
     w = subprocess.Popen(["/usr/bin/dask-worker", addr, "--nthreads", "1", "--no-nanny", "--name", "w%d" % k,
                           "--dashboard-address", ":0", "--local-directory", os.path.join(tmp, "w%d" % k)],
@@ -191,7 +202,7 @@ def main():
         check(p.returncode == 0 and filecmp.cmp(out2, whole48, shallow=False),
               "after the kill the farm bake is still cmp-identical (exit %d: %s)" % (p.returncode, se.strip()[-300:]))
         time.sleep(1.0)
-        alive = [c for c in (orphans if victim else []) if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]
+        alive = [c for c in (orphans if victim else []) if running_cagebake(c)]
         check(not alive, "the killed worker's cagebake did not outlive it")
         check(not os.path.exists(work2) and not leftovers(tmp), "no partial or temporary file is left")
 
@@ -218,7 +229,7 @@ def main():
         check(victim is not None, "a worker was killed by its pid during a nightly entry's cagebake step")
         # 0.3 s: the group's SIGTERM ends it at once; an orphan would run on for its step's seconds.
         time.sleep(0.3)
-        alive = [c for c in stepped if os.path.exists("/proc/%d" % c) and comm(c) == "cagebake"]
+        alive = [c for c in stepped if running_cagebake(c)]
         check(not alive, "the killed worker's nightly cagebake step did not outlive it (no orphan)")
         j3 = json.load(open(os.path.join(dist3, "nightly.json"))) if os.path.exists(os.path.join(dist3, "nightly.json")) else {}
         check(p.returncode == r1.returncode and strip(j3.get("entries", {})) == strip(j1["entries"])
