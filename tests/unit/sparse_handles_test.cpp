@@ -4,12 +4,11 @@
 // leaves within its band around every handle sample; BlockClasses::set stores a uniform block.
 #include <gtest/gtest.h>
 
-#include <cstring>
-
 #include "adaptive_layout.h"
 #include "cagebake/bake/bake_domain.h"
 #include "cagebake/bake/cage_voxelizer.h"
 #include "cagebake/bake/control_handles.h"
+#include "sparse_checks.h"
 #include "sparse_handles.h"
 #include "sparse_voxelizer.h"
 #include "test_cages.h"
@@ -19,7 +18,7 @@ namespace {
 
 using harmonic::SampleClass;
 
-bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+using testing::sameBits;
 
 // A cube [0, 2]^3 (the unit cube scaled) with a point handle and a 3-vertex polyline.
 struct HandleCube {
@@ -64,12 +63,7 @@ TEST(SparseHandles, SamplesRowsAndClassesAreTheDenseBakesBitwise) {
   ASSERT_EQ(a.rowStart, b.rowStart);
   ASSERT_EQ(a.column, b.column);
   for (std::size_t e = 0; e < a.value.size(); ++e) ASSERT_TRUE(sameBits(a.value[e], b.value[e])) << e;
-  std::int64_t mismatches = 0;
-  for (std::int32_t k = 0; k < d.dims[2]; ++k)
-    for (std::int32_t j = 0; j < d.dims[1]; ++j)
-      for (std::int32_t i = 0; i < d.dims[0]; ++i)
-        mismatches += sparse.classes.at(i, j, k) != dense.system.classes[std::size_t(d.flatIndex(i, j, k))];
-  EXPECT_EQ(mismatches, 0);
+  EXPECT_EQ(testing::classMismatches(sparse.classes, dense.system.classes, d), 0);
   EXPECT_EQ(sparse.classes.count(SampleClass::Dirichlet), nd);
 }
 

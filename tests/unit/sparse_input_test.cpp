@@ -4,8 +4,6 @@
 // same classes, cuts, walls, layout, matrix and (restricted to what recipes read) band, bitwise.
 #include <gtest/gtest.h>
 
-#include <cstring>
-
 #include "adaptive_layout.h"
 #include "band_planner.h"
 #include "cagebake/bake/bake_domain.h"
@@ -13,6 +11,7 @@
 #include "cagebake/bake/laplace_system.h"
 #include "cagebake/bake/surface_cells.h"
 #include "composite_system.h"
+#include "sparse_checks.h"
 #include "sparse_voxelizer.h"
 #include "test_cages.h"
 
@@ -21,7 +20,7 @@ namespace {
 
 using harmonic::SampleClass;
 
-bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+using testing::sameBits;
 
 struct Case {
   std::string name;
@@ -48,12 +47,7 @@ TEST(SparseVoxelizer, AgreesWithTheDenseVoxeliserBitwise) {
     const SparseCageVoxelization sparse = voxelizeCageSparse(c.cage, d);
     ASSERT_EQ(dense.repairedSegments, 0);
     EXPECT_EQ(sparse.insideSamples, dense.insideSamples);
-    std::int64_t mismatches = 0;
-    for (std::int32_t k = 0; k < d.dims[2]; ++k)
-      for (std::int32_t j = 0; j < d.dims[1]; ++j)
-        for (std::int32_t i = 0; i < d.dims[0]; ++i)
-          mismatches += sparse.classes.at(i, j, k) != dense.system.classes[std::size_t(d.flatIndex(i, j, k))];
-    EXPECT_EQ(mismatches, 0);
+    EXPECT_EQ(testing::classMismatches(sparse.classes, dense.system.classes, d), 0);
     if (c.resolution >= 48) EXPECT_LT(sparse.classes.surfaceBlocks(), sparse.classes.blockCount());  // not every block stored
     ASSERT_EQ(sparse.cuts.size(), dense.system.cuts.size());
     for (std::size_t n = 0; n < sparse.cuts.size(); ++n) {
