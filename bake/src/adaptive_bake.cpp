@@ -865,10 +865,6 @@ PreparedAdaptive prepareAdaptive(const Cage& cage, const std::string& cageName, 
   return r;
 }
 
-}  // namespace
-
-namespace {
-
 // An adaptive bake's (or plan's) cage and options: with interior control handles
 // (docs/handles.md), the control cage's V + H vertices, the solver told the handles, and the 2x
 // patch off, as in the uniform bake (its finer grid knows no handles). Throws what
