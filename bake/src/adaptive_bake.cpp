@@ -703,6 +703,13 @@ std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o,
                    {"grade_voxels", a.gradeVoxels}, {"grade_mu", a.gradeMu},
                    {"reentrant_degrees", r.minDihedralDegrees}, {"patch", a.patch},
                    {"patch_radius", r.radius},     {"patch_budget", r.maxFineUnknownsRatio}};
+  // The layout options near the cage change the plan too, so parts baked with other values must
+  // not merge; each only when used, as in adaptiveJson, so that other parts keep their bytes.
+  nlohmann::ordered_json& layout = j["adaptive"];
+  if (a.bandDiagonal > 0.0) layout["band_diagonal"] = a.bandDiagonal;
+  if (a.levelGrowth > 0.0) layout["level_growth"] = a.levelGrowth;
+  if (a.edgeGradeVoxels > 0.0) layout["edge_grade_voxels"] = a.edgeGradeVoxels;
+  if (a.alignEdges >= 0.0) layout["align_edges"] = a.alignEdges;
   return j.dump();
 }
 

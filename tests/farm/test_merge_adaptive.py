@@ -150,6 +150,8 @@ def bad(tmp, mode):
     run("bake", cage, "--vertices", "40-60", "-o", c, *OPTS)
     foreign = os.path.join(tmp, "foreign.vdb")  # another band: another bake
     run("bake", cage, "--vertices", "48-161", "-o", foreign, *OPTS, "--band", "5")
+    graded = os.path.join(tmp, "graded.vdb")  # a layout option near the cage: another plan
+    run("bake", cage, "--vertices", "48-161", "-o", graded, *OPTS, "--edge-grade", "2.5")
     uniform = os.path.join(tmp, "uniform.vdb")  # the version-1 bake's part
     run("bake", cage, "--vertices", "48-161", "-o", uniform, *[o for o in OPTS if o not in ("--levels", "3")])
     whole = os.path.join(tmp, "whole.vdb")
@@ -170,6 +172,7 @@ def bad(tmp, mode):
         ("missing first part", [b], b, "0-47"),
         ("overlapping parts", [a, b, c], c, "40-60"),
         ("foreign part (other band)", [a, foreign], foreign, "48-161"),
+        ("foreign part (other --edge-grade)", [a, graded], graded, "48-161"),
         ("v1 part mixed with v2", [a, uniform], uniform, "48-161: belongs to another bake: it is a version-1"),
         ("a whole bake given as a part", [a, whole], whole, "not a partial bake"),
         ("damaged part (a grid's values)", [a, damaged], damaged, "48-161"),
