@@ -393,17 +393,8 @@ void foldChecks(std::vector<Part>& parts, const Cage& cage, const BakeGridLayout
   bake.stats.maxLinearError = linearError;
 }
 
-}  // namespace
-
-MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::string& output) {
-  initializeOpenVdb();
-  if (paths.empty()) throw Error(ExitCode::Usage, "merge", "no parts given");
-  if (output.size() < 5 || output.substr(output.size() - 4) != ".vdb")
-    throw Error(ExitCode::Usage, output, "a bake is written as OpenVDB: the output must end in .vdb");
-  checkOutputWritable(output, paths);
-  const auto t0 = std::chrono::steady_clock::now();
-  MergeResult result;
-  PhaseClock clock;
+// Every part's metadata, checked to belong to one bake and to cover its vertices, in range order.
+std::vector<Part> indexParts(const std::vector<std::string>& paths) {
   std::vector<Part> parts(paths.size());
   // Each part's metadata (its check sums' tens of MB at 256) read in parallel; a failure is
   // reported for the first failing part in the order given, as a serial loop would.
@@ -414,16 +405,18 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   }
   std::stable_sort(parts.begin(), parts.end(),
                    [](const Part& a, const Part& b) { return a.index.metadata.partFirst < b.index.metadata.partFirst; });
-  const BakeMetadata& first = parts.front().index.metadata;
-  const std::int64_t V = std::int64_t(first.cageVertices.size());
-  checkCover(parts, V);
+  checkCover(parts, std::int64_t(parts.front().index.metadata.cageVertices.size()));
   forEachPart(parts.size(), [&](std::size_t k) {
     Part& p = parts[k];
     p.checks = PartialCheckSums::view(p.path, p.index.metadata.partChecks);
   });
-  clock.mark(result.phases, "index");
-  // Parts with part tables (every part this build writes) are copied; older parts decoded.
-  // Version 2 parts always have one (checksums only: decoding damaged bytes is not safe).
+  return parts;
+}
+
+// Checks every part's grids. Parts with part tables (every part this build writes) are checked
+// against their CRCs and later copied; older parts are decoded. Version 2 parts always have
+// one (checksums only: decoding damaged bytes is not safe). Returns whether the grids are copied.
+bool checkPartGrids(std::vector<Part>& parts) {
   const bool adaptive = parts.front().adaptive();
   const bool copy = std::all_of(parts.begin(), parts.end(), [](const Part& p) { return p.index.metadata.partTableVersion > 0; });
   for (const Part& p : parts)
@@ -432,13 +425,15 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     checkPartTables(parts);
   else
     readGrids(parts);
-  clock.mark(result.phases, "check");
+  return copy;
+}
 
-  result.cageVertices = int(V);
-  const Cage cage = makeCage(TriangleMesh{first.cageVertices, first.cageTriangles}, parts.front().path);
+// The whole bake's solver statistics and folded check sums; frees the parts' check-sum blobs.
+HarmonicBake foldParts(std::vector<Part>& parts, const Cage& cage) {
+  const BakeMetadata& first = parts.front().index.metadata;
   HarmonicBake bake;
   try {
-    bake = mergedStatistics(parts, V);
+    bake = mergedStatistics(parts, std::int64_t(first.cageVertices.size()));
   } catch (const nlohmann::json::exception& e) {
     throw Error(ExitCode::DataError, parts.front().path, std::string("partial bake: unreadable solver statistics (") + e.what() + ")");
   }
@@ -447,21 +442,26 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     p.checks = {};
     std::string().swap(p.index.metadata.partChecks);
   }
-  result.secondsRead = secondsSince(t0);
-  clock.mark(result.phases, "fold");
+  return bake;
+}
 
-  // The whole bake's accuracy check (bake_writer.cpp), on the folded figures.
-  const double unityAllowed = first.tolerance, linearAllowed = 10.0 * first.tolerance;
+// The whole bake's accuracy check (bake_writer.cpp), on the folded figures.
+void checkMergedAccuracy(const std::vector<Part>& parts, const Cage& cage, const HarmonicBake& bake, MergeResult& result) {
+  const double tolerance = parts.front().index.metadata.tolerance;
+  const double unityAllowed = tolerance, linearAllowed = 10.0 * tolerance;
   const double linearRelative = cage.diagonal > 0.0 ? bake.stats.maxLinearError / cage.diagonal : 0.0;
-  if (!(bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed)) {
-    const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
-                                            "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
-                                            bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
-    if (!parts.front().identity.value("allow_inexact", false))
-      throw Error(ExitCode::CheckFailed, parts.front().path, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
-    result.warnings.push_back(message + " (--allow-inexact: written anyway)");
-  }
+  if (bake.stats.maxUnityError <= unityAllowed && linearRelative <= linearAllowed) return;
+  const std::string message = fmt::format("the weights miss their accuracy check: max |sum w - 1| = {:.3g} (allowed "
+                                          "{:.3g}), max |sum w v - x| = {:.3g} x diagonal (allowed {:.3g})",
+                                          bake.stats.maxUnityError, unityAllowed, linearRelative, linearAllowed);
+  if (!parts.front().identity.value("allow_inexact", false))
+    throw Error(ExitCode::CheckFailed, parts.front().path, message, "lower --tolerance (e.g. 1e-7), or pass --allow-inexact");
+  result.warnings.push_back(message + " (--allow-inexact: written anyway)");
+}
 
+// The whole bake's metadata: the first part's, less the part keys, with the merged figures.
+BakeMetadata mergedMetadata(const std::vector<Part>& parts, const HarmonicBake& bake) {
+  const BakeMetadata& first = parts.front().index.metadata;
   SignFixes fixes;
   const auto& f = parts.front().stats.at("sdf_sign_fixes");
   fixes.madeInside = f.at("made_inside");
@@ -477,18 +477,21 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
   meta.maxUnityError = bake.stats.maxUnityError;
   meta.maxLinearError = bake.stats.maxLinearError;
   meta.statsJson = solverStatsJson(bake, fixes);
-  if (adaptive) {  // the adaptive bake's "adaptive" object, the same in every part (foreignKey)
+  if (parts.front().adaptive()) {  // the adaptive bake's "adaptive" object, the same in every part (foreignKey)
     nlohmann::ordered_json stats = nlohmann::ordered_json::parse(meta.statsJson);
     stats["adaptive"] = nlohmann::ordered_json::parse(first.statsJson).at("adaptive");
     meta.statsJson = stats.dump();
   }
-  const auto tw = std::chrono::steady_clock::now();
-  // As the whole bake's writer (bake_writer.cpp): the table section follows the grids.
-  meta.tableVersion = kBakeTableVersion;
+  // As the whole bake's writer (bake_writer.cpp): the table section follows the grids;
+  // as writeAdaptiveBakeFile, an adaptive bake has none.
+  meta.tableVersion = parts.front().adaptive() ? 0 : kBakeTableVersion;
   meta.partTableVersion = 0;
-  if (adaptive) {  // as writeAdaptiveBakeFile: no table section
-    meta.tableVersion = 0;
-    meta.partTableVersion = 0;
+  return meta;
+}
+
+void writeMerged(const std::string& output, const BakeMetadata& meta, const std::vector<Part>& parts, bool copy,
+                 PhaseClock& clock, MergeResult& result) {
+  if (parts.front().adaptive()) {
     writeBakeFileCopyingGrids(output, meta, copiedAdaptiveGrids(parts));
     clock.mark(result.phases, "grids");
   } else if (copy) {
@@ -502,12 +505,39 @@ MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::
     clock.mark(result.phases, "seal");
   } else {
     openvdb::GridPtrVec grids;
-    grids.reserve(std::size_t(V) + 1);
+    grids.reserve(meta.cageVertices.size() + 1);
     for (const Part& p : parts)
       for (const auto& g : p.weights) grids.push_back(g);
     grids.push_back(parts.front().sdf);
     writeBakeFile(output, meta, grids, [&](std::ostream& os, const std::string&) { writeBakeTable(os, meta, grids); });
   }
+}
+
+}  // namespace
+
+MergeResult mergePartialBakes(const std::vector<std::string>& paths, const std::string& output) {
+  initializeOpenVdb();
+  if (paths.empty()) throw Error(ExitCode::Usage, "merge", "no parts given");
+  if (output.size() < 5 || output.substr(output.size() - 4) != ".vdb")
+    throw Error(ExitCode::Usage, output, "a bake is written as OpenVDB: the output must end in .vdb");
+  checkOutputWritable(output, paths);
+  const auto t0 = std::chrono::steady_clock::now();
+  MergeResult result;
+  PhaseClock clock;
+  std::vector<Part> parts = indexParts(paths);
+  clock.mark(result.phases, "index");
+  const bool copy = checkPartGrids(parts);
+  clock.mark(result.phases, "check");
+  const BakeMetadata& first = parts.front().index.metadata;
+  result.cageVertices = int(first.cageVertices.size());
+  const Cage cage = makeCage(TriangleMesh{first.cageVertices, first.cageTriangles}, parts.front().path);
+  const HarmonicBake bake = foldParts(parts, cage);
+  result.secondsRead = secondsSince(t0);
+  clock.mark(result.phases, "fold");
+  checkMergedAccuracy(parts, cage, bake, result);
+  BakeMetadata meta = mergedMetadata(parts, bake);
+  const auto tw = std::chrono::steady_clock::now();
+  writeMerged(output, meta, parts, copy, clock, result);
   result.secondsWrite = secondsSince(tw);
   result.metadata = std::move(meta);
   return result;

@@ -140,98 +140,131 @@ struct RawSource {
   }
 };
 
+// Reads a file front to back with every length checked against the file's size, so that a
+// damaged or hostile length is refused before anything is allocated for it.
+class BoundedReader {
+ public:
+  explicit BoundedReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
+    if (!in_) throw Error(ExitCode::NoInput, path, "cannot open the file");
+    in_.seekg(0, std::ios::end);
+    size_ = std::uint64_t(in_.tellg());
+    in_.seekg(0);
+  }
+  std::uint64_t size() const { return size_; }
+  std::uint64_t at() const { return at_; }
+  void read(void* out, std::uint64_t n, const char* what) {
+    if (n > size_ - at_) bad(path_, std::string("truncated OpenVDB file (in the ") + what + ")");
+    in_.read(static_cast<char*>(out), std::streamsize(n));
+    if (!in_) bad(path_, std::string("read error in the ") + what);
+    at_ += n;
+  }
+  std::string readString(std::uint64_t n, const char* what) {
+    if (n > size_ - at_) bad(path_, std::string("truncated OpenVDB file (in the ") + what + ")");
+    std::string text(std::size_t(n), '\0');
+    read(text.data(), n, what);
+    return text;
+  }
+  void seek(std::uint64_t to) {
+    in_.seekg(std::streamoff(to));
+    at_ = to;
+  }
+
+ private:
+  const std::string& path_;
+  std::ifstream in_;
+  std::uint64_t size_ = 0, at_ = 0;
+};
+
+// The header up to the metadata; returns whether the file has grid offsets.
+bool readFileHeader(const std::string& path, BoundedReader& r) {
+  std::int64_t magic = 0;
+  std::uint32_t version = 0, major = 0, minor = 0;
+  char offsets = 0;
+  r.read(&magic, 8, "header");
+  if (magic != 0x56444220) bad(path, "not an OpenVDB file (bad magic number)");
+  r.read(&version, 4, "header");
+  // 220 and 221 have one more header byte (a compression flag) before the UUID; cagebake has
+  // only ever written 224 (OpenVDB 10), so those are not parsed.
+  if (version < 222 || version > 224) bad(path, fmt::format("OpenVDB file format {} is not supported (222 to 224 are)", version));
+  r.read(&major, 4, "header");
+  r.read(&minor, 4, "header");
+  r.read(&offsets, 1, "header");
+  r.readString(36, "header");  // the file's UUID
+  return offsets != 0;
+}
+
+void readMetadataEntries(const std::string& path, BoundedReader& r, RawSource& raw) {
+  std::int32_t count = 0;
+  r.read(&count, 4, "metadata");
+  if (count < 0 || count > 100000) bad(path, fmt::format("damaged OpenVDB file: {} metadata entries", count));
+  for (std::int32_t k = 0; k < count; ++k) {
+    std::uint32_t n = 0;
+    r.read(&n, 4, "metadata");
+    std::string name = r.readString(n, "metadata");
+    r.read(&n, 4, "metadata");
+    std::string type = r.readString(n, "metadata");
+    std::int32_t bytes = 0;
+    r.read(&bytes, 4, "metadata");
+    if (bytes < 0) bad(path, "damaged OpenVDB file: negative metadata size");
+    raw.entries[name] = {type, r.readString(std::uint64_t(bytes), "metadata")};
+  }
+}
+
+// One grid descriptor (unique name, type, instance parent, then its grid, block and end
+// offsets); the next descriptor starts at the end offset.
+BakeGridEntry readGridDescriptor(const std::string& path, BoundedReader& r, std::int32_t g) {
+  BakeGridEntry entry;
+  entry.descriptorOffset = r.at();
+  std::string fields[3];
+  for (std::string& text : fields) {  // name, type, instance parent (all versions read here)
+    std::uint32_t n = 0;
+    r.read(&n, 4, "grid table");
+    if (n > 4096) bad(path, fmt::format("damaged OpenVDB file: grid {} has a name or type of {} bytes", g, n));
+    text = r.readString(n, "grid table");
+  }
+  const std::string gridName = detail::quoteLine(fields[0]);
+  std::int64_t gridPos = 0, blockPos = 0, endPos = 0;
+  r.read(&gridPos, 8, "grid table");
+  r.read(&blockPos, 8, "grid table");
+  r.read(&endPos, 8, "grid table");
+  if (endPos > std::int64_t(r.size()))
+    bad(path, fmt::format("truncated OpenVDB file: grid {} ends at byte {}, the file has {}", gridName, endPos, r.size()));
+  if (!(std::int64_t(entry.descriptorOffset) <= gridPos && gridPos <= blockPos && blockPos <= endPos))
+    bad(path, "damaged OpenVDB file: inconsistent offsets of grid " + gridName);
+  entry.name = std::move(fields[0]);
+  entry.type = std::move(fields[1]);
+  entry.instanceParent = std::move(fields[2]);
+  entry.gridOffset = std::uint64_t(gridPos);
+  entry.endOffset = std::uint64_t(endPos);
+  return entry;
+}
+
+// The grid table (files with grid offsets, as cagebake writes them): each descriptor is
+// followed by its grid. Checked here so that a truncated file is refused before OpenVDB reads
+// garbage lengths from it.
+void readGridTable(const std::string& path, BoundedReader& r, RawSource& raw) {
+  std::int32_t grids = 0;
+  r.read(&grids, 4, "grid table");
+  if (grids < 0 || grids > 10000000) bad(path, fmt::format("damaged OpenVDB file: {} grids", grids));
+  raw.grids.reserve(std::size_t(std::min(grids, 100000)));
+  for (std::int32_t g = 0; g < grids; ++g) {
+    raw.grids.push_back(readGridDescriptor(path, r, g));
+    r.seek(raw.grids.back().endOffset);
+  }
+}
+
 // The file header and file-level metadata of an OpenVDB file (format 222..224), parsed
 // strictly with every length checked against the file: the metadata of a damaged or hostile
 // file is refused before OpenVDB itself reads anything.
 RawSource readRawMetadata(const std::string& path) {
   checkInputFile(path);  // missing, unreadable or a directory (which opens, then fails on the first read): 66
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ExitCode::NoInput, path, "cannot open the file");
-  in.seekg(0, std::ios::end);
-  const std::uint64_t size = std::uint64_t(in.tellg());
-  in.seekg(0);
-  if (size == 0) bad(path, "empty file: not an OpenVDB bake");
-  std::uint64_t at = 0;
-  const auto read = [&](void* out, std::uint64_t n, const char* what) {
-    if (n > size - at) bad(path, std::string("truncated OpenVDB file (in the ") + what + ")");
-    in.read(static_cast<char*>(out), std::streamsize(n));
-    if (!in) bad(path, std::string("read error in the ") + what);
-    at += n;
-  };
-  const auto readString = [&](std::uint64_t n, const char* what) {
-    if (n > size - at) bad(path, std::string("truncated OpenVDB file (in the ") + what + ")");
-    std::string text(std::size_t(n), '\0');
-    read(text.data(), n, what);
-    return text;
-  };
-  std::int64_t magic = 0;
-  std::uint32_t version = 0, major = 0, minor = 0;
-  char offsets = 0;
-  read(&magic, 8, "header");
-  if (magic != 0x56444220) bad(path, "not an OpenVDB file (bad magic number)");
-  read(&version, 4, "header");
-  // 220 and 221 have one more header byte (a compression flag) before the UUID; cagebake has
-  // only ever written 224 (OpenVDB 10), so those are not parsed.
-  if (version < 222 || version > 224) bad(path, fmt::format("OpenVDB file format {} is not supported (222 to 224 are)", version));
-  read(&major, 4, "header");
-  read(&minor, 4, "header");
-  read(&offsets, 1, "header");
-  readString(36, "header");  // the file's UUID
-  std::int32_t count = 0;
-  read(&count, 4, "metadata");
+  BoundedReader r(path);
+  if (r.size() == 0) bad(path, "empty file: not an OpenVDB bake");
   RawSource raw;
-  raw.fileBytes = size;
-  raw.gridOffsets = offsets != 0;
-  if (count < 0 || count > 100000) bad(path, fmt::format("damaged OpenVDB file: {} metadata entries", count));
-  for (std::int32_t k = 0; k < count; ++k) {
-    std::uint32_t n = 0;
-    read(&n, 4, "metadata");
-    std::string name = readString(n, "metadata");
-    read(&n, 4, "metadata");
-    std::string type = readString(n, "metadata");
-    std::int32_t bytes = 0;
-    read(&bytes, 4, "metadata");
-    if (bytes < 0) bad(path, "damaged OpenVDB file: negative metadata size");
-    raw.entries[name] = {type, readString(std::uint64_t(bytes), "metadata")};
-  }
-  // The grid table (files with grid offsets, as cagebake writes them): each grid descriptor
-  // (unique name, type, instance parent, then its grid, block and end offsets) is followed by
-  // the grid, and the next descriptor starts at the end offset. Checked here so that a
-  // truncated file is refused before OpenVDB reads garbage lengths from it.
-  if (offsets) {
-    std::int32_t grids = 0;
-    read(&grids, 4, "grid table");
-    if (grids < 0 || grids > 10000000) bad(path, fmt::format("damaged OpenVDB file: {} grids", grids));
-    raw.grids.reserve(std::size_t(std::min(grids, 100000)));
-    for (std::int32_t g = 0; g < grids; ++g) {
-      BakeGridEntry entry;
-      entry.descriptorOffset = at;
-      std::string fields[3];
-      for (std::string& text : fields) {  // name, type, instance parent (all versions read here)
-        std::uint32_t n = 0;
-        read(&n, 4, "grid table");
-        if (n > 4096) bad(path, fmt::format("damaged OpenVDB file: grid {} has a name or type of {} bytes", g, n));
-        text = readString(n, "grid table");
-      }
-      const std::string gridName = detail::quoteLine(fields[0]);
-      std::int64_t gridPos = 0, blockPos = 0, endPos = 0;
-      read(&gridPos, 8, "grid table");
-      read(&blockPos, 8, "grid table");
-      read(&endPos, 8, "grid table");
-      if (endPos > std::int64_t(size))
-        bad(path, fmt::format("truncated OpenVDB file: grid {} ends at byte {}, the file has {}", gridName, endPos, size));
-      if (!(std::int64_t(at) <= gridPos && gridPos <= blockPos && blockPos <= endPos))
-        bad(path, "damaged OpenVDB file: inconsistent offsets of grid " + gridName);
-      entry.name = std::move(fields[0]);
-      entry.type = std::move(fields[1]);
-      entry.instanceParent = std::move(fields[2]);
-      entry.gridOffset = std::uint64_t(gridPos);
-      entry.endOffset = std::uint64_t(endPos);
-      raw.grids.push_back(std::move(entry));
-      in.seekg(std::streamoff(endPos));
-      at = std::uint64_t(endPos);
-    }
-  }
+  raw.fileBytes = r.size();
+  raw.gridOffsets = readFileHeader(path, r);
+  readMetadataEntries(path, r, raw);
+  if (raw.gridOffsets) readGridTable(path, r, raw);
   return raw;
 }
 
@@ -607,9 +640,7 @@ void parseLevels(const std::string& path, const Source& meta, BakeMetadata& m) {
 }
 
 template <class Source>
-BakeMetadata parseWith(const std::string& path, const Source& meta) {
-  if (!meta.has(key("format"))) bad(path, "an OpenVDB file without cagebake metadata (not a cagebake bake)");
-  BakeMetadata m;
+void parseFormat(const std::string& path, const Source& meta, BakeMetadata& m) {
   if (meta.template get<std::string>(path, "format") != kBakeFormatName)
     bad(path, "bake metadata 'cagebake.format' is not '" + std::string(kBakeFormatName) + "'");
   m.formatVersion = meta.template get<std::int32_t>(path, "format_version");
@@ -619,6 +650,11 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.toolVersion = meta.template get<std::string>(path, "tool_version");
   m.method = meta.template get<std::string>(path, "method");
   if (m.method != "harmonic") bad(path, "bake method '" + m.method + "' (expected 'harmonic')");
+}
+
+// The cage as stored (vertices, triangles), checked against its fingerprint.
+template <class Source>
+void parseCage(const std::string& path, const Source& meta, BakeMetadata& m) {
   const std::int64_t nv = meta.template get<std::int64_t>(path, "cage_vertex_count");
   const std::int64_t nt = meta.template get<std::int64_t>(path, "cage_triangle_count");
   if (nv < 4 || nt < 4 || nv > (std::int64_t(1) << 26) || nt > (std::int64_t(1) << 27))
@@ -637,6 +673,10 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.cageFingerprint = meta.template get<std::string>(path, "cage_fingerprint");
   if (cageFingerprint(m.cageVertices, m.cageTriangles) != m.cageFingerprint)
     bad(path, "bake metadata: the stored cage does not match its fingerprint (damaged file)");
+}
+
+template <class Source>
+void parseGridLayout(const std::string& path, const Source& meta, BakeMetadata& m) {
   m.layout.resolution = meta.template get<std::int32_t>(path, "resolution");
   m.layout.margin = meta.template get<std::int32_t>(path, "margin");
   m.layout.voxelSize = meta.template get<double>(path, "voxel_size");
@@ -647,6 +687,10 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   if (!(m.layout.voxelSize > 0) || !std::isfinite(m.layout.voxelSize) || !std::isfinite(o[0] + o[1] + o[2]) ||
       d[0] < 1 || d[1] < 1 || d[2] < 1 || d[0] > 65536 || d[1] > 65536 || d[2] > 65536)
     bad(path, "bake metadata: bad grid layout (voxel size, origin or dims)");
+}
+
+template <class Source>
+void parseSolverFigures(const std::string& path, const Source& meta, BakeMetadata& m) {
   m.tolerance = meta.template get<double>(path, "tolerance");
   m.residualTarget = meta.template get<double>(path, "residual_target");
   m.tinyTheta = meta.template get<double>(path, "tiny_theta");
@@ -657,7 +701,12 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
   m.maxLinearError = meta.template get<double>(path, "max_linear_error");
   m.statsJson = meta.template get<std::string>(path, "solver_stats");
   if (meta.has(key("handles"))) m.handlesJson = meta.template get<std::string>(path, "handles");
-  if (m.formatVersion == kBakeFormatVersionAdaptive) parseLevels(path, meta, m);
+}
+
+// A partial bake's range and identity (docs/farm.md), and the table sections' versions.
+template <class Source>
+void parsePartAndTables(const std::string& path, const Source& meta, BakeMetadata& m) {
+  const std::int64_t nv = std::int64_t(m.cageVertices.size());
   if (meta.has(key("part_bake"))) {  // a partial bake (docs/farm.md)
     m.partial = true;
     m.partFirst = meta.template get<std::int64_t>(path, "part_first_vertex");
@@ -679,6 +728,18 @@ BakeMetadata parseWith(const std::string& path, const Source& meta) {
       bad(path, fmt::format("bake metadata 'cagebake.table' is {} (this build reads table section {})", m.tableVersion,
                             kBakeTableVersion));
   }
+}
+
+template <class Source>
+BakeMetadata parseWith(const std::string& path, const Source& meta) {
+  if (!meta.has(key("format"))) bad(path, "an OpenVDB file without cagebake metadata (not a cagebake bake)");
+  BakeMetadata m;
+  parseFormat(path, meta, m);
+  parseCage(path, meta, m);
+  parseGridLayout(path, meta, m);
+  parseSolverFigures(path, meta, m);
+  if (m.formatVersion == kBakeFormatVersionAdaptive) parseLevels(path, meta, m);
+  parsePartAndTables(path, meta, m);
   return m;
 }
 
