@@ -23,6 +23,7 @@ add_library(cagebake_bake
   src/reentrant_patch.cpp
   src/adaptive_patch.cpp
   src/harmonic_bake.cpp
+  src/uniform_bake_plan.cpp
   src/adaptive_layout.cpp
   src/octree_nodes.cpp
   src/composite_system.cpp

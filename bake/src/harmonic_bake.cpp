@@ -15,17 +15,13 @@
 #include "cagebake/bake/laplace_system.h"
 #include "cagebake/bake/surface_cells.h"
 #include "parallel_buffer.h"
+#include "uniform_bake_plan.h"
 
 namespace cagebake {
 namespace {
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// The interrupter's safe points: between phases and blocks, never inside a solve.
-void checkInterrupted(const HarmonicBakeOptions& options, int percent) {
-  if (options.interrupter && options.interrupter->wasInterrupted(percent)) throw Cancelled("bake cancelled");
 }
 
 // About the bounding-box centre: with the origin far away (a cage of size 1e-3 at 1e4) the
@@ -50,6 +46,162 @@ double cageArea(const Cage& cage) {
 int harmonicBlockWidth(const Cage& cage, const HarmonicBakeOptions& options) {
   return harmonic::Mgpcg::kernelWidthAtMost(std::max(1, std::min(options.blockLanes, int(cage.vertexCount()))));
 }
+
+namespace {
+
+// The block loop of bakeHarmonic: one lane-vector solve per block of vertices against the plan,
+// then its band values, its check sums and its columns for the sink.
+class BlockLoop {
+ public:
+  // The bake-grid vectors (b, x) of one block.
+  static double solveVectorBytes(double unknowns, int lanes) { return 2.0 * unknowns * lanes * 8; }
+  // The block's values at the valued samples, the sink's column and the running check sums
+  // (not the partial bake's per-block sums, 4 more doubles per valued sample).
+  static double valuedBufferBytes(double valued, int lanes) { return valued * lanes * 8 + valued * 8 + valued * 32; }
+
+  BlockLoop(const Cage& cage, const HarmonicBakeOptions& options, const detail::UniformBakePlan& plan, HarmonicBake& bake)
+      : cage_(cage), options_(options), plan_(plan), bake_(bake), laneWidth_(harmonicBlockWidth(cage, options)),
+        valuedCount_(bake.valued.size()), centre_(0.5 * (cage.boundsMin + cage.boundsMax)) {
+    // The solve's buffers, first touched in parallel (parallel_buffer.h).
+    const auto t0 = std::chrono::steady_clock::now();
+    workspace_ = plan.solver().makeWorkspace(laneWidth_);
+    detail::parallelAssign(b_, std::size_t(plan.system().unknownCount) * laneWidth_, 0.0);
+    detail::parallelAssign(x_, b_.size(), 0.0);
+    detail::parallelAssign(values_, valuedCount_ * std::size_t(laneWidth_), 0.0);
+    detail::parallelAssign(column_, valuedCount_, 0.0);
+    // Running sums for the a-posteriori checks: sum_i w_i and sum_i w_i v_i per interior sample,
+    // about the bounding-box centre (linear precision is translation invariant; in absolute
+    // coordinates a cage at 1e6 would show ~1e6 x |sum w - 1|, ~1e-3, instead of its ~1e-8).
+    detail::parallelAssign(unity_, valuedCount_, 0.0);
+    detail::parallelAssign(linear_, 3 * valuedCount_, 0.0);
+    bake.vertexReports.resize(cage.vertexCount());
+    bake.stats.secondsBuffers = secondsSince(t0);
+    if (options.blockSums) {  // the block's partial check sums
+      detail::parallelAssign(blockUnity_, valuedCount_, 0.0);
+      detail::parallelAssign(blockLinear_, 3 * valuedCount_, 0.0);
+    }
+  }
+
+  // A partial bake solves the whole-bake blocks that hold a vertex of [firstVertex, lastVertex]
+  // (harmonic_bake.h) and gives the sink only the vertices of that range.
+  void run(int firstVertex, int lastVertex, const std::function<void(int, const double*, const HarmonicBake&)>& sink) {
+    const int vertices = int(cage_.vertexCount());
+    for (int first = firstVertex / laneWidth_ * laneWidth_; first <= lastVertex; first += laneWidth_) {
+      const int lanes = std::min(laneWidth_, vertices - first);
+      const harmonic::SolveReport report = solveBlock(first, lanes);
+      addCheckSums(first, lanes);
+      for (int l = 0; l < lanes; ++l) {
+        if (first + l < firstVertex || first + l > lastVertex) continue;  // solved for its block only
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount_, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i) column_[i] = values_[i * std::size_t(lanes) + std::size_t(l)];
+        });
+        sink(first + l, column_.data(), bake_);
+      }
+      const int done = std::min(first + lanes, lastVertex + 1) - firstVertex, total = lastVertex + 1 - firstVertex;
+      if (options_.progress) options_.progress(done, total, report.iterations);
+      detail::checkBakeInterrupted(options_, int(100.0 * done / total));
+    }
+  }
+
+  // The bake's max |sum w - 1| and linear-precision error over the interior valued samples.
+  void foldChecks() {
+    double unityError = 0.0, linearError = 0.0;
+    for (std::size_t i = 0; i < valuedCount_; ++i) {
+      if (bake_.valued.kind[i] == harmonic::ValuedKind::Band) continue;
+      foldSampleCheck(bake_.domain, bake_.valued.samples[i], centre_, unity_[i], &linear_[3 * i], unityError, linearError);
+    }
+    bake_.stats.maxUnityError = unityError;
+    bake_.stats.maxLinearError = linearError;
+  }
+
+ private:
+  // Solves block [first, first + lanes), refines it, evaluates its band values into values_
+  // and records its reports.
+  harmonic::SolveReport solveBlock(int first, int lanes) {
+    detail::BlockRefinement* refinement = plan_.refinement();
+    auto t0 = std::chrono::steady_clock::now();
+    plan_.system().assembleRhs(plan_.boundaryValues(), first, lanes, b_.data());
+    // The last, narrower block gets a workspace of its own (zero-padded to a compiled width,
+    // with padded copies of b and x); the full one goes first so the two never coexist (the
+    // memory estimate counts one workspace at the padded width, and the copies).
+    if (lanes != laneWidth_) workspace_.reset();
+    else if (!workspace_) workspace_ = plan_.solver().makeWorkspace(laneWidth_);  // freed for the last refinement
+    // With a refinement, this solve only gives its ring values and the final coarse solve's
+    // starting point, so it stops earlier (docs/harmonic.md "Re-entrant edges").
+    harmonic::SolveControl control;
+    if (refinement) control.toleranceScale = refinement->coarseToleranceScale();
+    harmonic::SolveReport report = lanes == laneWidth_ ? plan_.solver().solve(b_.data(), x_.data(), *workspace_, control)
+                                                       : plan_.solver().solve(b_.data(), x_.data(), lanes, control);
+    const double blockSeconds = secondsSince(t0);
+    bake_.stats.secondsSolve += blockSeconds;
+    if (refinement) {
+      t0 = std::chrono::steady_clock::now();
+      // The refinement's solves have workspaces of their own: this one is idle until the next
+      // block, so it is freed now and made again then (peak: one of them at a time, not both).
+      workspace_.reset();
+      harmonic::SolveReport refined = refinement->improve(first, lanes, x_.data(), values_.data());
+      // The final solution's report, with the bake-grid iterations of both coarse solves.
+      for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
+      refined.iterations += report.iterations;
+      report = std::move(refined);
+      bake_.stats.secondsRefine += secondsSince(t0);
+    }
+    t0 = std::chrono::steady_clock::now();
+    bake_.valued.evaluate(plan_.system(), plan_.boundaryValues(), first, lanes, x_.data(), values_.data());
+    bake_.stats.secondsBand += secondsSince(t0);
+    for (int l = 0; l < lanes; ++l) {
+      bake_.vertexReports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
+      bake_.stats.maxResidual = std::max(bake_.stats.maxResidual, report.lanes[std::size_t(l)].residual);
+    }
+    bake_.blocks.push_back({first, lanes, report.iterations, blockSeconds});
+    bake_.stats.maxIterations = std::max(bake_.stats.maxIterations, report.iterations);
+    return report;
+  }
+
+  // The check sums: the block's own (from 0, in lane order), then added to the bake's in block
+  // order, so that partial bakes merged block by block give the same bits (harmonic_bake.h).
+  void addCheckSums(int first, int lanes) {
+    std::vector<Vec3> laneVertex(static_cast<std::size_t>(lanes));
+    for (int l = 0; l < lanes; ++l) laneVertex[std::size_t(l)] = cage_.vertices[std::size_t(first + l)] - centre_;
+    const bool keepBlock = bool(options_.blockSums);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount_, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        double u = 0.0, lx = 0.0, ly = 0.0, lz = 0.0;
+        for (int l = 0; l < lanes; ++l) {
+          const double w = values_[i * std::size_t(lanes) + std::size_t(l)];
+          const Vec3& v = laneVertex[std::size_t(l)];
+          u += w;
+          lx += w * v.x;
+          ly += w * v.y;
+          lz += w * v.z;
+        }
+        if (keepBlock) {
+          blockUnity_[i] = u;
+          blockLinear_[3 * i] = lx;
+          blockLinear_[3 * i + 1] = ly;
+          blockLinear_[3 * i + 2] = lz;
+        }
+        unity_[i] += u;
+        linear_[3 * i] += lx;
+        linear_[3 * i + 1] += ly;
+        linear_[3 * i + 2] += lz;
+      }
+    });
+    if (keepBlock) options_.blockSums(bake_.blocks.back(), blockUnity_.data(), blockLinear_.data(), bake_);
+  }
+
+  const Cage& cage_;
+  const HarmonicBakeOptions& options_;
+  const detail::UniformBakePlan& plan_;
+  HarmonicBake& bake_;
+  const int laneWidth_;
+  const std::size_t valuedCount_;
+  const Vec3 centre_;
+  harmonic::Mgpcg::WorkspacePtr workspace_;
+  detail::Buffer<double> b_, x_, values_, column_, unity_, linear_, blockUnity_, blockLinear_;
+};
+
+}  // namespace
 
 namespace {
 
@@ -101,7 +253,7 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   const double valued = unknowns + 3.0 * surface;
   const int lanes = harmonicBlockWidth(cage, options);
   double bytes = double(estimateVoxelizationBytes(cage, domain));
-  bytes += samples * 5 + unknowns * (8 + 24 + 8 + 8) + surface * 3 * 2 * 12;             // the system
+  bytes += detail::UniformBakePlan::systemBytes(samples, unknowns, surface);
   // The last block, when narrower, gets its own workspace (after the full one is freed); each
   // runs at its compiled width, with padded copies of b and x when that is not its own width
   // (both in estimateBytes).
@@ -109,22 +261,11 @@ std::size_t estimateHarmonicBakeBytes(const Cage& cage, const BakeDomain& domain
   const int last = vertices % lanes == 0 ? lanes : vertices % lanes;
   bytes += double(std::max(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes),
                            harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), last)));  // hierarchy + workspace
-  bytes += 2.0 * unknowns * lanes * 8;                                                      // b, x
-  bytes += samples * 7 + valued * 40;                                                     // band plan, clipped cells
-  bytes += valued * lanes * 8 + valued * 8 + valued * 32;                                 // block values, sink, checks
-  if (options.refineReentrant && !reentrantEdges(cage, options.reentrant.minDihedralDegrees).empty()) {
-    // The refined patch (reentrant_patch.h), at most: the coarse system again with its inputs,
-    // hierarchy, per-solve workspace and vectors (the outer solve); the fine patch, whose unknowns
-    // the budget caps at maxFineUnknownsRatio x the coarse ones, as much per unknown; the fine
-    // voxelisation (8 x the samples, 4 x the crossings) with its distance and cut masks.
-    const double solve = samples * 6 + unknowns * 48 + surface * 3 * 2 * 36 +
-                         double(harmonic::Mgpcg::estimateBytes(std::int64_t(unknowns), lanes)) + 2.0 * unknowns * lanes * 8;
-    BakeDomain fine = domain;
-    fine.voxelSize *= 0.5;
-    for (auto& d : fine.dims) d = 2 * d - 1;
-    bytes += solve * (1.0 + options.reentrant.maxFineUnknownsRatio) + double(estimateVoxelizationBytes(cage, fine)) +
-             double(fine.sampleCount()) * 11;
-  }
+  bytes += BlockLoop::solveVectorBytes(unknowns, lanes);                                    // b, x
+  bytes += detail::UniformBakePlan::valuedPlanBytes(samples, valued);
+  bytes += BlockLoop::valuedBufferBytes(valued, lanes);                                   // block values, sink, checks
+  if (options.refineReentrant && !reentrantEdges(cage, options.reentrant.minDihedralDegrees).empty())
+    bytes += detail::UniformBakePlan::refinementBytes(cage, domain, options, samples, unknowns, surface, lanes);
   return std::size_t(bytes);
 }
 
@@ -165,181 +306,14 @@ HarmonicBake bakeHarmonic(const Cage& cage, const HarmonicBakeOptions& options,
   bake.domain = makeBakeDomain(cage, options.resolution, options.margin);
   bake.stats.estimatedBytes = estimateHarmonicBakeBytes(cage, bake.domain, options);
   bake.stats.samples = bake.domain.sampleCount();
-
-  auto t0 = std::chrono::steady_clock::now();
-  CageVoxelization vox = voxelizeCage(cage, bake.domain, options.tinyTheta);
-  bake.stats.insideSamples = vox.insideSamples;
-  bake.stats.repairedSegments = vox.repairedSegments;
-  bake.stats.crossings = vox.boundaryValues.rows();
-  if (options.handles)
-    bake.stats.handleSamples = addHandleSamples(cage, *options.handles, vox, options.handlesPath, bake.stats.handleMinValue);
-  bake.stats.secondsVoxelize = secondsSince(t0);
-  checkInterrupted(options, 0);
-
-  t0 = std::chrono::steady_clock::now();
-  const harmonic::LaplaceSystem system = harmonic::buildLaplaceSystem(vox.system);
-  harmonic::MgpcgOptions mg;
-  mg.tolerance = options.tolerance * options.residualFactor;
-  mg.maxIterations = options.maxIterations;
-  const harmonic::Mgpcg solver(system, mg);
-  {
-    const std::vector<std::uint8_t> clipped = surfaceCellCorners(cage, bake.domain);
-    const std::vector<harmonic::WallCut> walls = wallCuts(vox, cage);
-    bake.valued = harmonic::planValuedSamples(system, vox.system.cuts, 2, &clipped, &walls);
-  }
-  // The refined patch around re-entrant edges (reentrant_patch.h). It only improves the
-  // accuracy, so a patch that cannot be built (memory) leaves the plain solution.
-  std::unique_ptr<ReentrantPatch> patch;
-  if (options.refineReentrant && !options.handles) {
-    const auto tr = std::chrono::steady_clock::now();
-    try {
-      patch = std::make_unique<ReentrantPatch>(cage, bake.domain, vox.system, system, vox.boundaryValues, bake.valued, mg,
-                                               options.reentrant);
-      bake.stats.refinedUnknowns = patch->fineUnknowns();
-      bake.stats.refinedSamples = patch->innerCount();
-      bake.stats.refinementOverBudget = patch->overBudget();
-      if (patch->empty()) patch.reset();
-    } catch (const std::exception& e) {  // bad_alloc, or a patch system that fails its checks
-      patch.reset();
-      bake.stats.refinedUnknowns = bake.stats.refinedSamples = 0;
-      bake.stats.refinementError = e.what();
-    }
-    bake.stats.secondsRefine += secondsSince(tr);
-  }
-  std::vector<harmonic::Cut>().swap(vox.system.cuts);
-  std::vector<harmonic::SampleClass>().swap(vox.system.classes);
-  for (auto& ax : vox.axes) {
-    std::vector<AxisCrossing>().swap(ax.crossings);
-    std::vector<std::int64_t>().swap(ax.lineStart);
-  }
-  bake.stats.unknowns = system.unknownCount;
-  bake.stats.dirichletSamples = std::int64_t(system.dirichlet.size());
-  bake.stats.bandSamples = bake.valued.bandSamples;
-  bake.stats.unresolvedBand = bake.valued.unresolvedBand;
-  bake.stats.averagedBand = bake.valued.averagedBand;
-  bake.stats.thinGhostBand = bake.valued.thinGhostBand;
-  bake.stats.wallBand = bake.valued.wallBand;
-  bake.stats.planeBand = bake.valued.planeBand;
-  bake.stats.cuts = system.cutCount;
-  bake.stats.levels = solver.levelCount();
-  bake.stats.secondsSystem = secondsSince(t0);
-  checkInterrupted(options, 0);
-
+  const detail::UniformBakePlan plan(cage, options, bake);
   const int vertices = int(cage.vertexCount());
-  const int laneWidth = harmonicBlockWidth(cage, options);
-  const std::size_t valuedCount = bake.valued.size();
-  // The solve's buffers, first touched in parallel (parallel_buffer.h).
-  t0 = std::chrono::steady_clock::now();
-  auto workspace = solver.makeWorkspace(laneWidth);
-  detail::Buffer<double> b, x, values, column, unity, linear;
-  detail::parallelAssign(b, std::size_t(system.unknownCount) * laneWidth, 0.0);
-  detail::parallelAssign(x, b.size(), 0.0);
-  detail::parallelAssign(values, valuedCount * std::size_t(laneWidth), 0.0);
-  detail::parallelAssign(column, valuedCount, 0.0);
-  // Running sums for the a-posteriori checks: sum_i w_i and sum_i w_i v_i per interior sample,
-  // about the bounding-box centre (linear precision is translation invariant; in absolute
-  // coordinates a cage at 1e6 would show ~1e6 x |sum w - 1|, ~1e-3, instead of its ~1e-8).
-  const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
-  detail::parallelAssign(unity, valuedCount, 0.0);
-  detail::parallelAssign(linear, 3 * valuedCount, 0.0);
-  bake.vertexReports.resize(std::size_t(vertices));
-  bake.stats.secondsBuffers = secondsSince(t0);
-
-  // A partial bake solves the whole-bake blocks that hold a vertex of its range (harmonic_bake.h).
   const int lastVertex = options.lastVertex < 0 ? vertices - 1 : std::min(options.lastVertex, vertices - 1);
   const int firstVertex = std::max(0, options.firstVertex);
   if (firstVertex > lastVertex) throw std::invalid_argument("empty vertex range");
-  detail::Buffer<double> blockUnity, blockLinear;  // the block's partial check sums (blockSums)
-  if (options.blockSums) {
-    detail::parallelAssign(blockUnity, valuedCount, 0.0);
-    detail::parallelAssign(blockLinear, 3 * valuedCount, 0.0);
-  }
-  for (int first = firstVertex / laneWidth * laneWidth; first <= lastVertex; first += laneWidth) {
-    const int lanes = std::min(laneWidth, vertices - first);
-    t0 = std::chrono::steady_clock::now();
-    system.assembleRhs(vox.boundaryValues, first, lanes, b.data());
-    // The last, narrower block gets a workspace of its own (zero-padded to a compiled width,
-    // with padded copies of b and x); the full one goes first so the two never coexist (the
-    // memory estimate counts one workspace at the padded width, and the copies).
-    if (lanes != laneWidth) workspace.reset();
-    else if (!workspace) workspace = solver.makeWorkspace(laneWidth);  // freed for the last patch
-    // With a patch, this solve only gives the patch's ring values and the final coarse solve's
-    // starting point, so it stops kRingResidualScale earlier (docs/harmonic.md "Re-entrant edges").
-    harmonic::SolveControl control;
-    if (patch) control.toleranceScale = ReentrantPatch::kRingResidualScale;
-    harmonic::SolveReport report = lanes == laneWidth ? solver.solve(b.data(), x.data(), *workspace, control)
-                                                      : solver.solve(b.data(), x.data(), lanes, control);
-    const double blockSeconds = secondsSince(t0);
-    bake.stats.secondsSolve += blockSeconds;
-    if (patch) {
-      t0 = std::chrono::steady_clock::now();
-      // The patch's solves have workspaces of their own: this one is idle until the next block,
-      // so it is freed now and made again then (peak: one of them at a time, not both).
-      workspace.reset();
-      harmonic::SolveReport refined = patch->improve(first, lanes, x.data(), values.data());
-      // The final solution's report, with the bake-grid iterations of both coarse solves.
-      for (int l = 0; l < lanes; ++l) refined.lanes[std::size_t(l)].iterations += report.lanes[std::size_t(l)].iterations;
-      refined.iterations += report.iterations;
-      report = std::move(refined);
-      bake.stats.secondsRefine += secondsSince(t0);
-    }
-    t0 = std::chrono::steady_clock::now();
-    bake.valued.evaluate(system, vox.boundaryValues, first, lanes, x.data(), values.data());
-    bake.stats.secondsBand += secondsSince(t0);
-    for (int l = 0; l < lanes; ++l) {
-      bake.vertexReports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
-      bake.stats.maxResidual = std::max(bake.stats.maxResidual, report.lanes[std::size_t(l)].residual);
-    }
-    bake.blocks.push_back({first, lanes, report.iterations, blockSeconds});
-    bake.stats.maxIterations = std::max(bake.stats.maxIterations, report.iterations);
-    // The check sums: the block's own (from 0, in lane order), then added to the bake's in block
-    // order, so that partial bakes merged block by block give the same bits (harmonic_bake.h).
-    std::vector<Vec3> laneVertex(static_cast<std::size_t>(lanes));
-    for (int l = 0; l < lanes; ++l) laneVertex[std::size_t(l)] = cage.vertices[std::size_t(first + l)] - centre;
-    const bool keepBlock = bool(options.blockSums);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-        double u = 0.0, lx = 0.0, ly = 0.0, lz = 0.0;
-        for (int l = 0; l < lanes; ++l) {
-          const double w = values[i * std::size_t(lanes) + std::size_t(l)];
-          const Vec3& v = laneVertex[std::size_t(l)];
-          u += w;
-          lx += w * v.x;
-          ly += w * v.y;
-          lz += w * v.z;
-        }
-        if (keepBlock) {
-          blockUnity[i] = u;
-          blockLinear[3 * i] = lx;
-          blockLinear[3 * i + 1] = ly;
-          blockLinear[3 * i + 2] = lz;
-        }
-        unity[i] += u;
-        linear[3 * i] += lx;
-        linear[3 * i + 1] += ly;
-        linear[3 * i + 2] += lz;
-      }
-    });
-    if (keepBlock) options.blockSums(bake.blocks.back(), blockUnity.data(), blockLinear.data(), bake);
-    for (int l = 0; l < lanes; ++l) {
-      if (first + l < firstVertex || first + l > lastVertex) continue;  // solved for its block only
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, valuedCount, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) column[i] = values[i * std::size_t(lanes) + std::size_t(l)];
-      });
-      sink(first + l, column.data(), bake);
-    }
-    const int done = std::min(first + lanes, lastVertex + 1) - firstVertex, total = lastVertex + 1 - firstVertex;
-    if (options.progress) options.progress(done, total, report.iterations);
-    checkInterrupted(options, int(100.0 * done / total));
-  }
-
-  double unityError = 0.0, linearError = 0.0;
-  for (std::size_t i = 0; i < valuedCount; ++i) {
-    if (bake.valued.kind[i] == harmonic::ValuedKind::Band) continue;
-    foldSampleCheck(bake.domain, bake.valued.samples[i], centre, unity[i], &linear[3 * i], unityError, linearError);
-  }
-  bake.stats.maxUnityError = unityError;
-  bake.stats.maxLinearError = linearError;
+  BlockLoop loop(cage, options, plan, bake);
+  loop.run(firstVertex, lastVertex, sink);
+  loop.foldChecks();
   return bake;
 }
 
