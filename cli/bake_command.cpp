@@ -162,6 +162,9 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--level-growth", options->adaptive.levelGrowth,
                   "Adaptive: each coarser level starts at least this many times as far from the cage as the last "
                   "(4: cells ~ sqrt(distance); default " + shortNumber(AdaptiveBakeOptions{}.levelGrowth) + ", 0 off)");
+  sub->add_option("--thin-cells", options->adaptive.thinCells,
+                  "Adaptive: a coarser level only where the cage is at least this many of its cells thick along each axis "
+                  "(default " + std::to_string(AdaptiveBakeOptions{}.thinCells) + ", 0 off)");
   sub->add_option("--align-edges", options->adaptive.alignEdges,
                   "Adaptive: shift the grid by up to half a voxel so that axis-aligned re-entrant edges fall this fraction "
                   "of a voxel above a sample row, in [0, 1) (default: no shift)");

@@ -248,6 +248,7 @@ harmonic::AdaptiveLayoutOptions layoutOptions(const Cage& cage, const std::vecto
   lo.bandWidth = bandVoxels(cage, d, a);
   lo.levelWidth = a.levelWidth;
   lo.levelGrowth = a.levelGrowth;
+  lo.thinCells = a.thinCells;
   lo.demand = reentrantDemand(edges, d, a);
   {
     const std::vector<harmonic::LevelDemand> e = edgeDemand(cage, d, a);
@@ -661,6 +662,7 @@ nlohmann::ordered_json adaptiveJson(const AdaptivePlan& p, const AdaptiveBakeOpt
   if (a.bandDiagonal > 0.0) j["band_diagonal"] = a.bandDiagonal, j["band_voxels"] = p.bandVoxels;
   if (a.levelGrowth > 0.0) j["level_growth"] = a.levelGrowth;
   if (a.edgeGradeVoxels > 0.0) j["edge_grade_voxels"] = a.edgeGradeVoxels;
+  if (a.thinCells > 0) j["thin_cells"] = a.thinCells;
   if (a.alignEdges >= 0.0)
     j["align_edges"] = a.alignEdges, j["origin"] = {p.domain.origin.x, p.domain.origin.y, p.domain.origin.z};
   j["grading"] = a.grading;
@@ -709,6 +711,7 @@ std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o,
   if (a.bandDiagonal > 0.0) layout["band_diagonal"] = a.bandDiagonal;
   if (a.levelGrowth > 0.0) layout["level_growth"] = a.levelGrowth;
   if (a.edgeGradeVoxels > 0.0) layout["edge_grade_voxels"] = a.edgeGradeVoxels;
+  if (a.thinCells > 0) layout["thin_cells"] = a.thinCells;
   if (a.alignEdges >= 0.0) layout["align_edges"] = a.alignEdges;
   return j.dump();
 }
@@ -821,6 +824,8 @@ void checkAdaptiveBakeOptions(const AdaptiveBakeOptions& a) {
     throw Error(ExitCode::Usage, "--edge-grade", fmt::format("must be in [0, 1024] fine voxels, got {}", a.edgeGradeVoxels));
   if (!(a.levelGrowth >= 0.0 && a.levelGrowth <= 64.0))
     throw Error(ExitCode::Usage, "--level-growth", fmt::format("must be in [0, 64], got {}", a.levelGrowth));
+  if (a.thinCells < 0 || a.thinCells > 64)
+    throw Error(ExitCode::Usage, "--thin-cells", "must be in [0, 64] cells, got " + std::to_string(a.thinCells));
   if (std::isnan(a.alignEdges) || a.alignEdges >= 1.0)
     throw Error(ExitCode::Usage, "--align-edges", fmt::format("must be in [0, 1) (a fraction of a voxel), got {}", a.alignEdges));
   if (!(a.gradeVoxels > 0.0 && a.gradeVoxels <= 1024.0))

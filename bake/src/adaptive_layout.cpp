@@ -229,6 +229,7 @@ void validate(const SystemInputView& in, const AdaptiveLayoutOptions& o) {
   if (o.levelWidth < 0) throw std::invalid_argument("buildAdaptiveLayout: levelWidth must be >= 0");
   if (!(o.levelGrowth >= 0.0 && o.levelGrowth <= 64.0))
     throw std::invalid_argument("buildAdaptiveLayout: levelGrowth must be in [0, 64]");
+  if (o.thinCells < 0 || o.thinCells > 64) throw std::invalid_argument("buildAdaptiveLayout: thinCells must be in [0, 64]");
   const std::int64_t limit = (std::int64_t(1) << kKeyBits) - (std::int64_t(1) << o.maxLevels) - 2;
   if (in.dims[0] >= limit || in.dims[1] >= limit || in.dims[2] >= limit)
     throw std::invalid_argument("buildAdaptiveLayout: grid too large for 21-bit keys");
@@ -238,7 +239,64 @@ void validate(const SystemInputView& in, const AdaptiveLayoutOptions& o) {
         throw std::invalid_argument("buildAdaptiveLayout: demand box with lo > hi or a negative maxLevel");
 }
 
+// Rule (f)'s chords: per axis, the boundary keys re-packed with that axis as the fastest
+// coordinate and sorted, so that each line along the axis is a contiguous run of keys; two
+// consecutive boundary cells of a line more than one cell apart bound a run of non-boundary cells,
+// all active (the interior) or all inactive (the exterior; an active cell never shares a face with
+// an inactive one unless one of them is a boundary cell), which the cell after the first tells.
+std::vector<AxisChord> chordsOf(const Keys& boundary, const ClassView& cv, std::int64_t maxLength) {
+  std::vector<AxisChord> out;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    Keys line;
+    line.reserve(boundary.size());
+    for (std::uint64_t k : boundary) {
+      const std::int64_t p[3] = {keyX(k), keyY(k), keyZ(k)};
+      line.push_back(packKey(p[axis], p[a1], p[a2]));
+    }
+    tbb::parallel_sort(line.begin(), line.end());
+    for (std::size_t n = 0; n + 1 < line.size(); ++n) {
+      const std::uint64_t a = line[n], b = line[n + 1];
+      if ((a >> kKeyBits) != (b >> kKeyBits)) continue;  // another line
+      const std::int64_t gap = std::int64_t(keyX(b)) - keyX(a) - 1;
+      if (gap < 1 || gap >= maxLength) continue;
+      std::int64_t p[3];
+      p[axis] = keyX(a) + 1, p[a1] = keyY(a), p[a2] = keyZ(a);
+      const std::uint64_t start = packKey(p[0], p[1], p[2]);
+      if (!fineCellActive(cv, start)) continue;  // a run across the exterior
+      out.push_back({start, std::int32_t(gap), std::int8_t(axis)});
+    }
+  }
+  return out;
+}
+
+// thin_l of rule (f) for l in [1, levels): the level-l cells holding a fine cell of a chord
+// shorter than thinCells 2^l (each chord crosses at most thinCells + 1 of them).
+std::vector<Keys> thinCellsPerLevel(const Keys& boundary, const ClassView& cv, int thinCells, int levels) {
+  std::vector<Keys> thin(static_cast<std::size_t>(levels));
+  if (thinCells <= 0 || levels < 2) return thin;
+  for (const AxisChord& c : chordsOf(boundary, cv, std::int64_t(thinCells) << (levels - 1))) {
+    const std::int64_t p[3] = {keyX(c.start), keyY(c.start), keyZ(c.start)};
+    for (int l = 1; l < levels; ++l) {
+      if (c.length >= (std::int64_t(thinCells) << l)) continue;
+      std::int64_t q[3] = {p[0] >> l, p[1] >> l, p[2] >> l};
+      const std::int64_t last = (p[c.axis] + c.length - 1) >> l;
+      for (std::int64_t v = p[c.axis] >> l; v <= last; ++v) {
+        q[c.axis] = v;
+        thin[std::size_t(l)].push_back(packKey(q[0], q[1], q[2]));
+      }
+    }
+  }
+  for (Keys& t : thin) sortUnique(t);
+  return thin;
+}
+
 }  // namespace
+
+std::vector<AxisChord> interiorChords(const SystemInputView& in, std::int64_t maxLength) {
+  const ClassView cv{in.classes, in.dims};
+  return chordsOf(boundaryCells(in, cv), cv, maxLength);
+}
 
 std::int64_t SparseCells::find(std::int64_t x, std::int64_t y, std::int64_t z) const {
   if (keys.empty() || x < 0 || y < 0 || z < 0 || x >= extent[0] || y >= extent[1] || z >= extent[2]) return -1;
@@ -305,6 +363,7 @@ AdaptiveLayout buildAdaptiveLayout(const SystemInputView& in, const AdaptiveLayo
 
   // Refined sets, bottom-up (refined[l] for l >= 1).
   std::vector<Keys> refined(static_cast<std::size_t>(levels));
+  const std::vector<Keys> thin = thinCellsPerLevel(boundary, cv, o.thinCells, levels);
   std::int64_t t = o.bandWidth;
   for (int l = 1; l < levels; ++l) {
     const auto extent = levelExtent(layout.dims, l);
@@ -315,7 +374,7 @@ AdaptiveLayout buildAdaptiveLayout(const SystemInputView& in, const AdaptiveLayo
     for (const LevelDemand& d : o.demand)
       if (d.maxLevel < l) appendDemand(demand, d, l, extent);
     sortUnique(demand);
-    refined[std::size_t(l)] = merged(r, demand);
+    refined[std::size_t(l)] = merged(merged(r, demand), thin[std::size_t(l)]);
     t = std::max(t + (std::int64_t(o.levelWidth) << l), std::int64_t(std::ceil(o.levelGrowth * double(t))));
   }
 

@@ -27,12 +27,18 @@
 //   (c) every fine cell inside a demand box is covered by a leaf of level <= that box's maxLevel;
 //   (d) levels are < maxLevels;
 //   (e) 2:1 vertex balance: two leaves that share a face, an edge or a vertex differ by at most
-//       one level.
+//       one level;
+//   (f) with thinCells K > 0, level l >= 1 only where the cage is at least K level-l cells thick:
+//       every fine cell of a level-l leaf lies on axis *chords* (the runs of non-boundary active
+//       fine cells between two boundary cells along x, along y and along z) of at least K 2^l
+//       fine cells each. A chord is at most sqrt(3) x the true thickness of a slanted slab, so
+//       the rule is exact for axis-aligned parts and weaker, not stronger, for slanted ones.
 // (b) is applied to whole cells: a level-l cell is refined when any fine cell of it is within
 // t_{l-1} (per axis, exactly); (e) refines every cell that touches a refined finer cell, which is
 // sufficient for balance and close to, not provably, the fewest extra refinements.
 // Construction is bottom-up over the refined sets R_l (level-l cells that must not be leaves):
-//   R_l = dilate_{ceil(t_{l-1} / 2^l)}(S >> l) u parents(dilate_1(R_{l-1})) u demand_l,
+//   R_l = dilate_{ceil(t_{l-1} / 2^l)}(S >> l) u parents(dilate_1(R_{l-1})) u demand_l u thin_l,
+// (thin_l: the level-l cells holding a fine cell of a chord shorter than K 2^l),
 // (S the boundary cells, dilation in level-l cells, Chebyshev), then leaves_l = the active,
 // unrefined children of R_{l+1} (all unrefined active cells at the top level). The second term is
 // what makes the result 2:1 balanced: a level-l cell touching a refined level-(l-1) cell is refined.
@@ -92,6 +98,7 @@ struct AdaptiveLayoutOptions {
   int levelWidth = 0;  // (b), cells of each level
   double levelGrowth = 0.0;  // (b), t_l >= levelGrowth t_{l-1}; 0 (or <= 1): not used
   std::vector<LevelDemand> demand;  // (c)
+  int thinCells = 0;  // (f), level-l cells across the thinnest chord; 0: not used; in [0, 64]
 };
 
 struct AdaptiveLayout {
@@ -106,7 +113,7 @@ struct AdaptiveLayout {
 // Builds the layout from the voxeliser's classes (dense, LaplaceSystem's flat order) and cuts
 // (input.cuts; their theta and rows are not used here, only which segments are cut). Throws
 // std::invalid_argument for dims <= 1 or a class array of the wrong size, maxLevels outside
-// [1, 16], bandWidth < 1, levelWidth < 0, levelGrowth outside [0, 64], a demand box with lo > hi
+// [1, 16], bandWidth < 1, levelWidth < 0, levelGrowth or thinCells outside [0, 64], a demand box with lo > hi
 // or maxLevel < 0, or dims too large for the keys (>= 2^21 - 2^maxLevels).
 AdaptiveLayout buildAdaptiveLayout(const LaplaceSystemInput& input, const AdaptiveLayoutOptions& options);
 // The same on a class view (sample_blocks.h): with BlockClasses only the cells near surface blocks
@@ -120,6 +127,17 @@ AdaptiveLayout buildAdaptiveLayout(const SystemInputView& input, const AdaptiveL
 // std::invalid_argument for c <= 0 or mu outside [0, 1).
 std::vector<LevelDemand> gradedSegmentDemand(const std::vector<std::array<std::array<double, 3>, 2>>& segments,
                                              double c, double mu, int maxLevels);
+
+// The axis chords of rule (f): runs of `length` fine cells starting at fine cell `start` along
+// `axis`, each between two boundary cells and made of active, non-boundary cells (the cage's
+// interior; runs across the exterior are left out), for every run shorter than maxLength, in
+// (axis, key) order. For tests and the layout; cost ~ the boundary cells.
+struct AxisChord {
+  std::uint64_t start = 0;  // packKey of the run's first fine cell
+  std::int32_t length = 0;  // fine cells
+  std::int8_t axis = 0;
+};
+std::vector<AxisChord> interiorChords(const SystemInputView& input, std::int64_t maxLength);
 
 // Number of leaf pairs that touch (share a face, edge or vertex) and differ by more than one
 // level; 0 for every layout buildAdaptiveLayout makes. For tests; cost ~ the leaves' surfaces.

@@ -112,6 +112,8 @@ def main():
         h, dims = js["voxel_size"], np.array(js["dims"])
         centre = 0.5 * (Vn.min(0) + Vn.max(0))
         origin = centre - 0.5 * (dims - 1) * h
+        if "origin" in js["solver"].get("adaptive", {}):  # --align-edges shifts the grid
+            origin = np.array(js["solver"]["adaptive"]["origin"], dtype=float)
         C, T = corners(Q, origin, h)
         # Corners too close to the cage for the FEM's 4x4x4 stencil (or outside) are dropped.
         flat = C.reshape(-1, 3)

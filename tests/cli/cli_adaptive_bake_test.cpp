@@ -157,6 +157,10 @@ TEST_F(CliAdaptiveBake, BadLevelsOrBandIsAUsageError) {
               {"must be in [0, 1024]"});
   expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--align-edges", "1"}), 64, "--align-edges",
               {"must be in [0, 1)"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--thin-cells", "-1"}), 64, "--thin-cells",
+              {"must be in [0, 64]"});
+  expectError(run({"bake", cubeCage(), "-o", path("x.vdb"), "--levels", "3", "--thin-cells", "65"}), 64, "--thin-cells",
+              {"must be in [0, 64]"});
   EXPECT_FALSE(fileExists(path("x.vdb")));
 }
 

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "adaptive_layout.h"
@@ -532,6 +533,103 @@ TEST(AdaptiveLayout, LevelGrowthKeepsEachLevelFartherOut) {
   EXPECT_EQ(harmonic::countBalanceViolations(b), 0);
   EXPECT_LT(b.leaves[2].size() + b.leaves[3].size(), a.leaves[2].size() + a.leaves[3].size());
   EXPECT_GT(b.leaves[0].size(), a.leaves[0].size() - 1);
+}
+
+// Rule (f), thinCells K: every fine cell of a level-l leaf (l >= 1) lies on axis chords of at least
+// K 2^l fine cells along x, y and z, the chords computed here by scanning every line of fine cells
+// for runs of active non-boundary cells (independent of interiorChords); without the rule the
+// same layout has coarse leaves in the T prism's thin fin (so the test sees the rule), and a cube,
+// thick everywhere, gets exactly the same leaves with and without it.
+TEST(AdaptiveLayout, ThinCellsKeepsCoarseLevelsOutOfThinParts) {
+  const int K = 4;
+  const auto chordViolations = [&](const AdaptiveLayout& layout, const harmonic::LaplaceSystemInput& in) {
+    const std::int64_t cx = in.nx - 1, cy = in.ny - 1, cz = in.nz - 1;
+    const auto cellOf = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return x + cx * (y + cy * z); };
+    std::vector<std::int8_t> kind(std::size_t(cx * cy * cz));  // 0 inactive, 1 interior, 2 boundary
+    for (std::int64_t z = 0; z < cz; ++z)
+      for (std::int64_t y = 0; y < cy; ++y)
+        for (std::int64_t x = 0; x < cx; ++x) {
+          bool unknown = false, other = false;
+          for (int c = 0; c < 8; ++c) {
+            const std::int64_t s = (x + (c & 1)) + in.nx * ((y + ((c >> 1) & 1)) + in.ny * (z + (c >> 2)));
+            const bool u = in.classes[std::size_t(s)] == SampleClass::Unknown;
+            unknown |= u;
+            other |= !u;
+          }
+          kind[std::size_t(cellOf(x, y, z))] = std::int8_t(unknown ? (other ? 2 : 1) : 0);
+        }
+    std::vector<std::int64_t> shortest(kind.size(), std::numeric_limits<std::int64_t>::max());
+    const std::int64_t extent[3] = {cx, cy, cz};
+    for (int axis = 0; axis < 3; ++axis) {
+      const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+      for (std::int64_t v = 0; v < extent[a2]; ++v)
+        for (std::int64_t u = 0; u < extent[a1]; ++u)
+          for (std::int64_t t = 0; t < extent[axis];) {
+            std::int64_t p[3];
+            p[axis] = t, p[a1] = u, p[a2] = v;
+            if (kind[std::size_t(cellOf(p[0], p[1], p[2]))] != 1) {
+              ++t;
+              continue;
+            }
+            std::int64_t e = t;
+            for (; e < extent[axis]; ++e) {
+              p[axis] = e;
+              if (kind[std::size_t(cellOf(p[0], p[1], p[2]))] != 1) break;
+            }
+            for (std::int64_t w = t; w < e; ++w) {
+              p[axis] = w;
+              auto& s = shortest[std::size_t(cellOf(p[0], p[1], p[2]))];
+              s = std::min(s, e - t);
+            }
+            t = e;
+          }
+    }
+    std::int64_t violations = 0, coarseCells = 0;
+    for (std::int64_t z = 0; z < cz; ++z)
+      for (std::int64_t y = 0; y < cy; ++y)
+        for (std::int64_t x = 0; x < cx; ++x) {
+          const int l = harmonic::leafLevelOfFineCell(layout, x, y, z);
+          if (l < 1) continue;
+          ++coarseCells;
+          violations += shortest[std::size_t(cellOf(x, y, z))] < (std::int64_t(K) << l);
+        }
+    return std::make_pair(violations, coarseCells);
+  };
+  AdaptiveLayoutOptions plain;
+  plain.maxLevels = 4;
+  plain.bandWidth = 2;
+  AdaptiveLayoutOptions thin = plain;
+  thin.thinCells = K;
+  // A T prism: a base 2 x 0.9 and a fin 0.5 wide and 1.1 high, 2 deep (fin ~16 fine voxels at 64).
+  const Cage t = cageOf(testing::extrudePolygon({{0, 0}, {2, 0}, {2, 0.9}, {1.25, 0.9}, {1.25, 2}, {0.75, 2}, {0.75, 0.9}, {0, 0.9}}, 2.0));
+  const CageVoxelization tv = voxelizeCage(t, makeBakeDomain(t, 64));
+  const AdaptiveLayout a = harmonic::buildAdaptiveLayout(tv.system, plain), b = harmonic::buildAdaptiveLayout(tv.system, thin);
+  const auto [before, coarseBefore] = chordViolations(a, tv.system);
+  const auto [after, coarseAfter] = chordViolations(b, tv.system);
+  EXPECT_GT(before, 0) << "no coarse cell in a thin part without the rule: the test would not see it";
+  EXPECT_EQ(after, 0);
+  EXPECT_GT(coarseAfter, 0) << "the rule left no coarse leaf at all";
+  EXPECT_LE(coarseAfter, coarseBefore);
+  EXPECT_GT(b.leafCount(), a.leafCount()) << "the rule must split the thin parts' coarse leaves";
+  EXPECT_EQ(harmonic::countBalanceViolations(b), 0);
+  // Both tile the same active cells.
+  const auto covered = [](const AdaptiveLayout& l) {
+    std::int64_t n = 0;
+    for (int v = 0; v < l.levels(); ++v) n += l.leaves[std::size_t(v)].size() << (3 * v);
+    return n;
+  };
+  EXPECT_EQ(covered(a), covered(b));
+  // The chords the layout used are the scan's: every returned chord is interior and bounded.
+  for (const harmonic::AxisChord& c : harmonic::interiorChords(harmonic::SystemInputView::of(tv.system), 64))
+    EXPECT_TRUE(c.length >= 1 && c.length < 64 && c.axis >= 0 && c.axis < 3);
+  // A cube at 64 is thick everywhere: the same leaves.
+  const Cage cube = cageOf(testing::cubeMesh());
+  const CageVoxelization cv = voxelizeCage(cube, makeBakeDomain(cube, 64));
+  const AdaptiveLayout c0 = harmonic::buildAdaptiveLayout(cv.system, plain), c1 = harmonic::buildAdaptiveLayout(cv.system, thin);
+  for (int l = 0; l < plain.maxLevels; ++l) EXPECT_EQ(c0.leaves[std::size_t(l)].keys, c1.leaves[std::size_t(l)].keys) << "level " << l;
+  std::printf("thin cells %d: T prism leaves %lld -> %lld, fine cells in coarse leaves %lld -> %lld, %lld of them in thin parts before\n",
+              K, static_cast<long long>(a.leafCount()), static_cast<long long>(b.leafCount()), static_cast<long long>(coarseBefore),
+              static_cast<long long>(coarseAfter), static_cast<long long>(before));
 }
 
 // (c) Grading toward a segment: a fine cell whose centre is within c 4^(l+1) fine voxels of the

@@ -49,6 +49,11 @@ struct AdaptiveBakeOptions {
   // 1 / distance there, re-entrant or not): level l only at >= edgeGradeVoxels 4^l fine voxels
   // from any edge. In [0, 1024]; 0: off.
   double edgeGradeVoxels = 0.0;
+  // Level l >= 1 only where the cage is at least thinCells level-l cells thick along each axis
+  // (adaptive_layout.h (f): its interior chords between boundary cells are >= thinCells 2^l fine
+  // voxels). In [0, 64]; 0: off (measured on the prisms, docs/harmonic.md "U prism: the slot":
+  // no layout rule changes their error, which is level 0's).
+  int thinCells = 0;
   // The uniform bake's 2x patch at re-entrant edges, in level 0 (adaptive_patch.h; docs/harmonic.md
   // "Adaptive bake: the re-entrant patch").
   bool patch = true;
