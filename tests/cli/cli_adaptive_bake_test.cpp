@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "cagebake/grids/weights_file.h"
 #include "cli_fixtures.h"
@@ -227,6 +229,34 @@ f 6 7 12
   }
   EXPECT_NEAR(aligned[2], plain[2], 1e-12);
   const RunResult v = run({"verify", path("aligned.vdb"), "--quiet"});
+  EXPECT_EQ(v.exitCode, 0) << v.describe();
+}
+
+// --thin-cells K reaches the layout (adaptive_layout.h rule (f)): the unit cube at 40 is ~37 fine
+// cells thick along every axis, so K = 10 (level 2 only on chords >= 40) leaves no level-2 leaf,
+// while K = 3 (>= 12) keeps exactly the layout without the rule; the JSON records K only when used.
+TEST_F(CliAdaptiveBake, ThinCellsKeepsCoarseLevelsOutOfThinParts) {
+  auto leaves = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"bake", cubeCage(), "-o", path(out), "--resolution", "40", "--levels", "3",
+                                     "--uniform-coverage", "2", "--json", "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exitCode, 0) << r.describe();
+    const nlohmann::json a = nlohmann::json::parse(r.out)["solver"]["adaptive"];
+    return std::make_pair(a["leaves_per_level"].get<std::vector<std::int64_t>>(), a.value("thin_cells", -1));
+  };
+  const auto [plain, k0] = leaves("plain.vdb", {});
+  const auto [thick, k3] = leaves("k3.vdb", {"--thin-cells", "3"});
+  const auto [thin, k10] = leaves("k10.vdb", {"--thin-cells", "10"});
+  ASSERT_EQ(plain.size(), 3u);
+  EXPECT_GT(plain[2], 0) << "no level-2 leaf without the rule: the test would not see it";
+  EXPECT_EQ(thick, plain);
+  EXPECT_EQ(thin[2], 0);
+  EXPECT_GT(thin[0] + thin[1], plain[0] + plain[1]);
+  EXPECT_EQ(k0, -1);
+  EXPECT_EQ(k3, 3);
+  EXPECT_EQ(k10, 10);
+  const RunResult v = run({"verify", path("k10.vdb"), "--quiet"});
   EXPECT_EQ(v.exitCode, 0) << v.describe();
 }
 
