@@ -46,3 +46,9 @@ fi
 if [[ $step == all || $step == l256 ]]; then
   acc --cages l_prism --resolutions 256 --variant "al75e25=$base $grade --align-edges 0.75"
 fi
+# The U prism at 256, aligned, without the edge grading (with it: over 5 GB). Peaks at 4.7 GiB; on
+# a shared machine run the bake under tests/bench/rss_capped.sh 4800 first (as measured), then
+# this step binds and scores it.
+if [[ $step == all || $step == u256 ]]; then
+  acc --cages u_prism --resolutions 256 --variant "al75=$base --align-edges 0.75"
+fi
