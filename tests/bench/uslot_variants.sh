@@ -52,3 +52,11 @@ fi
 if [[ $step == all || $step == u256 ]]; then
   acc --cages u_prism --resolutions 256 --variant "al75=$base --align-edges 0.75"
 fi
+# The L prism with the 2x patch off and at radius 12 (the combination).
+if [[ $step == all || $step == lpatch ]]; then
+  acc --cages l_prism --resolutions 128 \
+    --variant "al75e25np=$base $grade --align-edges 0.75 --no-reentrant-patch" \
+    --variant "al75e25r12=$base $grade --align-edges 0.75 --edge-radius 12"
+  acc --cages l_prism --resolutions 64,96,192,256 \
+    --variant "al75e25np=$base $grade --align-edges 0.75 --no-reentrant-patch"
+fi
