@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "cagebake/bake/bake_domain.h"
 #include "cagebake/bake/reentrant_patch.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
@@ -71,7 +72,7 @@ using cagebake::parseBytes;
 
 // The solver options `bake` takes and `plan` forwards to every part (docs/cli.md).
 struct SolveOptions {
-  int resolution = 128;
+  int resolution = kDefaultResolution;  // bake_domain.h
   double tolerance = 1e-6;
   int maxIterations = 200;
   double prune = 1e-9;

@@ -45,6 +45,9 @@ struct BakeDomain : BakeGridLayout {
 
 constexpr int kMinResolution = 4;
 constexpr int kMaxResolution = 4096;
+// `cagebake bake`'s and cagebake.bake's --resolution when none is given (docs/cli.md "bake"): the
+// one place it is set (HarmonicFileOptions, the CLI's SolveOptions, the Python defaults read it).
+constexpr int kDefaultResolution = 128;
 constexpr int kDefaultMargin = 4;  // >= 2 band samples + 1 for trilinear cells + 1 spare
 
 // Throws std::invalid_argument for a resolution outside [kMinResolution, kMaxResolution].

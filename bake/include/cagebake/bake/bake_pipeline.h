@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "cagebake/bake/bake_domain.h"
 #include "cagebake/bake/bake_writer.h"
 #include "cagebake/bake/interrupter.h"
 #include "cagebake/bake/reentrant_patch.h"
@@ -25,7 +26,7 @@ namespace cagebake {
 
 // What `cagebake bake` takes (docs/cli.md "bake"); the defaults are its defaults.
 struct HarmonicFileOptions {
-  int resolution = 128;        // [kMinResolution, kMaxResolution]
+  int resolution = kDefaultResolution;  // [kMinResolution, kMaxResolution] (bake_domain.h)
   double tolerance = 1e-6;     // (0, 1)
   int maxIterations = 200;     // >= 1
   double prune = 1e-9;         // [0, 1e-3)

@@ -30,7 +30,7 @@ struct BakeBlock {
 };
 
 struct HarmonicBakeOptions {
-  int resolution = 128;
+  int resolution = kDefaultResolution;
   int margin = kDefaultMargin;
   // Per-lane stop (docs/harmonic.md "Stopping"): ||D^-1 r||_inf <= residualFactor * tolerance *
   // ||D^-1 b||_inf. tolerance is the accuracy asked of the weights; residualFactor converts it
