@@ -2,6 +2,7 @@
 add_executable(cagebake
   main.cpp
   bake_command.cpp
+  adaptive_options.cpp
   cli_support.cpp
   bind_command.cpp
   deform_command.cpp

@@ -3,7 +3,6 @@
 #include <sys/stat.h>
 
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -13,6 +12,7 @@
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/mesh_io.h"
+#include "adaptive_options.h"
 #include "cli_support.h"
 
 namespace cagebake::cli {
@@ -21,10 +21,7 @@ namespace {
 struct BakeOptions : SolveOptions {
   CommonOptions common;
   std::string cage, output, maxMemory;
-  int levels = 1;  // 1: the uniform bake (unchanged); >= 2: adaptive, version 2 (adaptive_bake.h)
-  AdaptiveBakeOptions adaptive;  // --band, --level-width, --grade, --uniform-coverage (its levels: `levels`)
-  bool noGrading = false;
-  bool noReentrantPatch = false;
+  AdaptiveCliOptions adaptive;  // --levels (1: the uniform bake; default adaptive) and the layout (adaptive_options.h)
   std::string vertices;  // a partial bake (docs/farm.md)
   std::string controls;  // interior control handles (docs/handles.md)
 };
@@ -35,13 +32,6 @@ double peakRssBytes() {
   return double(usage.ru_maxrss) * 1024.0;  // Linux reports KiB
 }
 
-// A default for a help line: 0.03, 4 (not std::to_string's 0.030000).
-std::string shortNumber(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
-
 int runBake(const BakeOptions& o) {
   const auto threads = limitThreads(o.common);
   Stopwatch clock;
@@ -50,12 +40,7 @@ int runBake(const BakeOptions& o) {
   HarmonicFileOptions options = harmonicFileOptionsOf(o);
   options.toolVersion = CAGEBAKE_VERSION;
   checkHarmonicFileOptions(o.output, options);
-  AdaptiveBakeOptions adaptive = o.adaptive;
-  adaptive.levels = o.levels;
-  adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
-  adaptive.patch = !o.noReentrantPatch && !o.noEdgeRefinement;
-  if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
-  if (o.levels > 1) checkAdaptiveBakeOptions(adaptive);
+  const AdaptiveBakeOptions adaptive = adaptiveBakeOptionsOf(o.adaptive, o.noEdgeRefinement);
   options.vertices = o.vertices;
   options.controls = o.controls;
   options.maxMemoryBytes = o.maxMemory.empty() ? defaultMemoryLimit() : parseBytes(o.maxMemory, "--max-memory");
@@ -71,7 +56,7 @@ int runBake(const BakeOptions& o) {
       progress.counter()->store(std::size_t(done));
       progress.detail()->store(iterations);
     };
-    baked = o.levels > 1 ? bakeAdaptiveFile(cage, o.cage, o.output, options, adaptive)
+    baked = adaptive.levels > 1 ? bakeAdaptiveFile(cage, o.cage, o.output, options, adaptive)
                          : bakeHarmonicFile(cage, o.cage, o.output, options);
     progress.finish();
   }
@@ -129,7 +114,8 @@ void registerBake(CLI::App& app, int& exitCode) {
   CLI::App* sub = app.add_subcommand("bake", "Harmonic coordinates of a cage on a sparse grid, written as one .vdb");
   sub->add_option("cage", options->cage, "Closed, outward-oriented cage mesh")->required();
   sub->add_option("-o,--output", options->output, "Bake file (.vdb)")->required();
-  sub->add_option("--resolution", options->resolution, "Voxels along the cage's longest bounding-box side (default 128)");
+  sub->add_option("--resolution", options->resolution, "Voxels along the cage's longest bounding-box side, at the finest level (default " +
+                      std::to_string(kDefaultResolution) + ")");
   sub->add_option("--tolerance", options->tolerance,
                   "Accuracy asked of the weights; the solver stops each vertex at 1e-3 x this relative residual (default 1e-6)");
   sub->add_option("--max-iterations", options->maxIterations, "CG iteration cap per block of vertices (default 200)");
@@ -146,35 +132,7 @@ void registerBake(CLI::App& app, int& exitCode) {
   sub->add_option("--edge-budget", options->reentrant.maxFineUnknownsRatio,
                   "Skip the 2x patch when its unknowns would exceed this many times the grid's (default " +
                       std::to_string(int(ReentrantPatchOptions{}.maxFineUnknownsRatio)) + ")");
-  sub->add_option("--levels", options->levels,
-                  "Grid levels: 1 (default) the uniform bake; >= 2 an adaptive bake (version-2 file, in progress)");
-  sub->add_option("--band", options->adaptive.bandWidth, "Adaptive: fine voxels of the finest level around the cage (default " +
-                      std::to_string(AdaptiveBakeOptions{}.bandWidth) + ")");
-  sub->add_option("--level-width", options->adaptive.levelWidth,
-                  "Adaptive: cells of each coarser level before the next one starts (default " +
-                      std::to_string(AdaptiveBakeOptions{}.levelWidth) + ")");
-  sub->add_option("--band-diagonal", options->adaptive.bandDiagonal,
-                  "Adaptive: the finest level reaches at least this fraction of the bounding-box diagonal from the cage "
-                  "(a band of fixed world width; default " + shortNumber(AdaptiveBakeOptions{}.bandDiagonal) + ")");
-  sub->add_option("--edge-grade", options->adaptive.edgeGradeVoxels,
-                  "Adaptive: graded refinement toward every cage edge, level l only at >= C 4^l fine voxels from one "
-                  "(default C = " + shortNumber(AdaptiveBakeOptions{}.edgeGradeVoxels) + ", 0 off)");
-  sub->add_option("--level-growth", options->adaptive.levelGrowth,
-                  "Adaptive: each coarser level starts at least this many times as far from the cage as the last "
-                  "(4: cells ~ sqrt(distance); default " + shortNumber(AdaptiveBakeOptions{}.levelGrowth) + ", 0 off)");
-  sub->add_option("--align-edges", options->adaptive.alignEdges,
-                  "Adaptive: shift the grid by up to half a voxel so that axis-aligned re-entrant edges fall this fraction "
-                  "of a voxel above a sample row, in [0, 1) (default: no shift)");
-  sub->add_option("--grade", options->adaptive.gradeVoxels,
-                  "Adaptive: graded refinement toward re-entrant edges, level l only at >= C 4^l fine voxels from them (default C = " +
-                      std::to_string(int(AdaptiveBakeOptions{}.gradeVoxels)) + ")");
-  sub->add_option("--uniform-coverage", options->adaptive.uniformCoverage,
-                  "Adaptive: bake uniformly (version 1) when the finest level would cover at least this share of the cage's cells "
-                  "(thin cages; default 0.9, above 1 never)");
-  sub->add_flag("--no-grading", options->noGrading,
-                "Adaptive: no graded refinement toward re-entrant edges (--no-edge-refinement also turns it off)");
-  sub->add_flag("--no-reentrant-patch", options->noReentrantPatch,
-                "Adaptive: no 2x patch around re-entrant edges in the finest level (--no-edge-refinement also turns it off)");
+  addAdaptiveOptions(*sub, options->adaptive);
   sub->add_option("--vertices", options->vertices,
                   "A partial bake of cage vertices A-B (0-based, both included) or of part i/n (0-based, balanced "
                   "by solver blocks), for cagebake merge (docs/farm.md)");

@@ -6,6 +6,7 @@
 #include "cagebake/bake/bake_pipeline.h"
 #include "cagebake/bake/partial_bake.h"
 #include "cagebake/grids/error.h"
+#include "adaptive_options.h"
 #include "cli_support.h"
 
 namespace cagebake::cli {
@@ -15,11 +16,9 @@ struct PlanOptions : SolveOptions {
   CommonOptions common;
   std::string cage, output, work = "parts", cagebake = "cagebake", maxMemory;
   int parts = 2;
-  // The adaptive bake's options, as cagebake bake's (bake_command.cpp): --levels >= 2 plans the
-  // version-2 bake's blocks (its plan is built: the bake's setup time).
-  int levels = 1;
-  AdaptiveBakeOptions adaptive;
-  bool noGrading = false, noReentrantPatch = false;
+  // The adaptive bake's options, as cagebake bake's (adaptive_options.h): --levels >= 2 (the
+  // default) plans the version-2 bake's blocks (its plan is built: the bake's setup time).
+  AdaptiveCliOptions adaptive;
   std::vector<std::string> given;  // the bake options given, forwarded to every part
   std::string controls;            // interior control handles (docs/handles.md), forwarded
 };
@@ -46,13 +45,9 @@ int runPlan(const PlanOptions& o) {
   if (o.parts < 1) throw Error(ExitCode::Usage, "--parts", "must be >= 1");
   const Cage cage = loadCageAndWarn(o.common, o.cage);
   options.controls = o.controls;
-  AdaptiveBakeOptions adaptive = o.adaptive;
-  adaptive.levels = o.levels;
-  adaptive.grading = !o.noGrading && !o.noEdgeRefinement;
-  adaptive.patch = !o.noReentrantPatch && !o.noEdgeRefinement;
-  if (o.levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(o.levels));
+  const AdaptiveBakeOptions adaptive = adaptiveBakeOptionsOf(o.adaptive, o.noEdgeRefinement);
   const HarmonicFilePlan plan =
-      o.levels > 1 ? planAdaptiveFile(cage, o.cage, options, adaptive) : planHarmonicFile(cage, o.cage, options);
+      adaptive.levels > 1 ? planAdaptiveFile(cage, o.cage, options, adaptive) : planHarmonicFile(cage, o.cage, options);
   const int V = plan.controlVertices, W = plan.blockLanes, blocks = (V + W - 1) / W;
   nlohmann::json parts = nlohmann::json::array();
   std::vector<std::string> merge = {o.cagebake, "merge"};
@@ -113,14 +108,10 @@ void registerPlan(CLI::App& app, int& exitCode) {
   sub->add_option("--edge-dihedral", o->reentrant.minDihedralDegrees, "As cagebake bake")->each(forward("--edge-dihedral"));
   sub->add_option("--edge-radius", o->reentrant.radius, "As cagebake bake")->each(forward("--edge-radius"));
   sub->add_option("--edge-budget", o->reentrant.maxFineUnknownsRatio, "As cagebake bake")->each(forward("--edge-budget"));
-  sub->add_option("--levels", o->levels, "As cagebake bake (>= 2: the adaptive bake's blocks)")->each(forward("--levels"));
-  sub->add_option("--band", o->adaptive.bandWidth, "As cagebake bake")->each(forward("--band"));
-  sub->add_option("--level-width", o->adaptive.levelWidth, "As cagebake bake")->each(forward("--level-width"));
-  sub->add_option("--grade", o->adaptive.gradeVoxels, "As cagebake bake")->each(forward("--grade"));
-  sub->add_option("--uniform-coverage", o->adaptive.uniformCoverage, "As cagebake bake")->each(forward("--uniform-coverage"));
-  sub->add_flag("--no-grading", o->noGrading, "As cagebake bake")->each([o](const std::string&) { o->given.push_back("--no-grading"); });
-  sub->add_flag("--no-reentrant-patch", o->noReentrantPatch, "As cagebake bake")->each([o](const std::string&) {
-    o->given.push_back("--no-reentrant-patch");
+  // Every adaptive option given (the layout's included: the adaptive part identity records them,
+  // so merge refuses parts baked without them).
+  addAdaptiveOptions(*sub, o->adaptive, [o](const std::vector<std::string>& words) {
+    o->given.insert(o->given.end(), words.begin(), words.end());
   });
   sub->add_option("--controls", o->controls, "As cagebake bake (the parts range over the V + H control vertices)")
       ->each(forward("--controls"));

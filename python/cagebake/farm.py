@@ -24,11 +24,13 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.dirname(os.path.dirname(HERE))  # the source tree, when run from it
 # cagebake bake's options a farm bake passes through (to cagebake plan, which forwards them to
-# every part): the uniform bake's, and the adaptive bake's (--levels >= 2: version-2 parts).
+# every part): the uniform bake's, and the adaptive bake's (--levels >= 2, the default:
+# version-2 parts; the layout's options are in the parts' identity, so each must reach every part).
 BAKE_OPTIONS = [("--resolution", 1), ("--tolerance", 1), ("--max-iterations", 1), ("--prune", 1),
                 ("--max-memory", 1), ("--no-edge-refinement", 0), ("--allow-inexact", 0),
                 ("--edge-dihedral", 1), ("--edge-radius", 1), ("--edge-budget", 1),
                 ("--levels", 1), ("--band", 1), ("--level-width", 1), ("--grade", 1), ("--uniform-coverage", 1),
+                ("--band-diagonal", 1), ("--edge-grade", 1), ("--level-growth", 1), ("--align-edges", 1),
                 ("--no-grading", 0), ("--no-reentrant-patch", 0)]
 
 

@@ -501,17 +501,19 @@ PYBIND11_MODULE(cagebake, m) {
   const char* bakeDoc =
       "Bakes harmonic coordinates and writes the .vdb at path, as 'cagebake bake' (the same options, checks, errors "
       "and bytes). progress(solved, total) is called between blocks; returning False cancels (cagebake.Cancelled, "
-      "nothing written). levels >= 2 bakes adaptively (a version-2 file, as 'cagebake bake --levels'; band: fine voxels "
-      "around the cage, as --band; grading=False as --no-grading). controls: a handle file (JSON points and polylines "
+      "nothing written). levels >= 2 (the default, as the CLI's) bakes adaptively (a version-2 file, as 'cagebake "
+      "bake --levels', with the CLI's layout defaults; a cage its finest level nearly covers is baked uniformly, as the "
+      "CLI does); levels=1 is the uniform bake (version 1). band: fine voxels around the cage, as --band; "
+      "grading=False as --no-grading; edge_grade and level_growth as --edge-grade and --level-growth. controls: a handle file (JSON points and polylines "
       "inside the cage, as --controls, docs/handles.md): each handle vertex gets a weight grid after the cage's. "
       "Returns a summary dict.";
   m.def("bake", [bakeOptions](const std::string& cagePath, const std::string& path, int resolution, double tolerance,
                               int maxIterations, double prune, const py::object& maxMemory, bool allowInexact,
                               bool edgeRefinement, int threads, const py::object& progress, int levels, int band, bool grading,
-                              const std::string& controls) {
+                              const std::string& controls, double edgeGrade, double levelGrowth) {
     HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
     checkHarmonicFileOptions(path, o);
-    const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
+    const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement, edgeGrade, levelGrowth);
     o.controls = controls;  // docs/handles.md, as --controls
     checkOutputWritable(path, {cagePath});
     std::optional<Cage> cage;
@@ -523,26 +525,31 @@ PYBIND11_MODULE(cagebake, m) {
     std::vector<std::string> warnings = report.warnings;
     for (const std::string& w : cageWarnings(*cage)) warnings.push_back(w);
     return python::bakeToFile(*cage, cagePath, std::move(warnings), path, std::move(o), progress, threads, adaptive);
-  }, py::arg("cage"), py::arg("path"), py::arg("resolution") = 128, py::arg("tolerance") = 1e-6,
+  }, py::arg("cage"), py::arg("path"), py::arg("resolution") = kDefaultResolution, py::arg("tolerance") = 1e-6,
         py::arg("max_iterations") = 200, py::arg("prune") = 1e-9, py::arg("max_memory") = py::none(),
         py::arg("allow_inexact") = false, py::arg("edge_refinement") = true, py::arg("threads") = 0,
-        py::arg("progress") = py::none(), py::arg("levels") = 1, py::arg("band") = AdaptiveBakeOptions{}.bandWidth,
-        py::arg("grading") = true, py::arg("controls") = "", bakeDoc);
+        py::arg("progress") = py::none(), py::arg("levels") = AdaptiveBakeOptions{}.levels, py::arg("band") = AdaptiveBakeOptions{}.bandWidth,
+        py::arg("grading") = true, py::arg("controls") = "",
+        py::arg("edge_grade") = AdaptiveBakeOptions{}.edgeGradeVoxels,
+        py::arg("level_growth") = AdaptiveBakeOptions{}.levelGrowth, bakeDoc);
   m.def("bake", [bakeOptions](const Doubles& cageVertices, const Indices& cageTriangles, const std::string& path,
                               int resolution, double tolerance, int maxIterations, double prune, const py::object& maxMemory,
                               bool allowInexact, bool edgeRefinement, int threads, const py::object& progress, int levels,
-                              int band, bool grading, const std::string& controls) {
+                              int band, bool grading, const std::string& controls, double edgeGrade,
+                              double levelGrowth) {
     HarmonicFileOptions o = bakeOptions(resolution, tolerance, maxIterations, prune, maxMemory, allowInexact, edgeRefinement);
     checkHarmonicFileOptions(path, o);
-    const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement);
+    const AdaptiveBakeOptions adaptive = python::adaptiveOptions(levels, band, grading, edgeRefinement, edgeGrade, levelGrowth);
     o.controls = controls;  // docs/handles.md, as --controls
     const Cage cage = cageOf(cageVertices, cageTriangles);
     return python::bakeToFile(cage, "cage", cageWarnings(cage), path, std::move(o), progress, threads, adaptive);
-  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("path"), py::arg("resolution") = 128,
+  }, py::arg("cage_vertices"), py::arg("cage_triangles"), py::arg("path"), py::arg("resolution") = kDefaultResolution,
         py::arg("tolerance") = 1e-6, py::arg("max_iterations") = 200, py::arg("prune") = 1e-9,
         py::arg("max_memory") = py::none(), py::arg("allow_inexact") = false, py::arg("edge_refinement") = true,
-        py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("levels") = 1,
-        py::arg("band") = AdaptiveBakeOptions{}.bandWidth, py::arg("grading") = true, py::arg("controls") = "", bakeDoc);
+        py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("levels") = AdaptiveBakeOptions{}.levels,
+        py::arg("band") = AdaptiveBakeOptions{}.bandWidth, py::arg("grading") = true, py::arg("controls") = "",
+        py::arg("edge_grade") = AdaptiveBakeOptions{}.edgeGradeVoxels,
+        py::arg("level_growth") = AdaptiveBakeOptions{}.levelGrowth, bakeDoc);
 
   m.def("load_mesh", [](const std::string& path) {
     MeshReadReport report;

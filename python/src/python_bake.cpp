@@ -98,10 +98,13 @@ py::dict summary(const std::string& path, const HarmonicFileResult& r, std::vect
 
 }  // namespace
 
-AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edgeRefinement) {
-  AdaptiveBakeOptions a;  // as cli/bake_command.cpp
+AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edgeRefinement, double edgeGrade,
+                                    double levelGrowth) {
+  AdaptiveBakeOptions a;  // the CLI's defaults and mapping (cli/adaptive_options.cpp)
   a.levels = levels;
   a.bandWidth = band;
+  a.edgeGradeVoxels = edgeGrade;
+  a.levelGrowth = levelGrowth;
   a.grading = grading && edgeRefinement;
   a.patch = edgeRefinement;  // as the CLI's --no-edge-refinement: no grading, no 2x patch
   if (levels < 1) throw Error(ExitCode::Usage, "--levels", "must be in [1, 16], got " + std::to_string(levels));

@@ -34,9 +34,11 @@ pybind11::dict bakeToFile(const Cage& cage, const std::string& cageName, std::ve
                           const std::string& path, HarmonicFileOptions options, const pybind11::object& progress,
                           int threads, const AdaptiveBakeOptions& adaptive);
 
-// The adaptive options of cagebake.bake(levels=, band=, grading=) as `cagebake bake --levels
-// --band [--no-grading]` makes them (grading is off without edge refinement too). Throws
-// Error(Usage) as the CLI does (ValueError in Python).
-AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edgeRefinement);
+// The adaptive options of cagebake.bake(levels=, band=, grading=, edge_grade=, level_growth=) as
+// `cagebake bake --levels --band [--no-grading] --edge-grade --level-growth` makes them (grading
+// is off without edge refinement too; the rest are AdaptiveBakeOptions' defaults, the CLI's).
+// Throws Error(Usage) as the CLI does (ValueError in Python).
+AdaptiveBakeOptions adaptiveOptions(int levels, int band, bool grading, bool edgeRefinement, double edgeGrade,
+                                    double levelGrowth);
 
 }  // namespace cagebake::python

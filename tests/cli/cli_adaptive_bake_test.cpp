@@ -52,7 +52,7 @@ class CliAdaptiveBake : public CliTest {
 };
 
 TEST_F(CliAdaptiveBake, OpensWithLevelsAndBindsWithTheBakesGuarantees) {
-  const std::string file = bake("a3.vdb", {"--levels", "3"});
+  const std::string file = bake("a3.vdb", kCubeThreeLevels);
   const RunResult info = run({"info", file, "--json"});
   ASSERT_EQ(info.exitCode, 0) << info.describe();
   const nlohmann::json j = nlohmann::json::parse(info.out);
@@ -96,8 +96,8 @@ TEST_F(CliAdaptiveBake, OpensWithLevelsAndBindsWithTheBakesGuarantees) {
 // uniform bake's own error at the coarse spacing; the bound is the measured difference with a
 // 2x margin (docs/harmonic.md "Adaptive bake").
 TEST_F(CliAdaptiveBake, AgreesWithTheUniformBake) {
-  const std::string adaptive = bake("a3.vdb", {"--levels", "3"});
-  const std::string uniform = bake("u.vdb", {});
+  const std::string adaptive = bake("a3.vdb", kCubeThreeLevels);
+  const std::string uniform = bake("u.vdb", {"--levels", "1"});
   const std::vector<Point> pts = points(0.0125, 400);
   const auto wa = bind(adaptive, pts, "a"), wu = bind(uniform, pts, "u");
   double worst = 0.0;
@@ -108,11 +108,14 @@ TEST_F(CliAdaptiveBake, AgreesWithTheUniformBake) {
 }
 
 TEST_F(CliAdaptiveBake, SameFileForAnyThreadCount) {
-  const std::string one = bake("t1.vdb", {"--levels", "3", "--threads", "1"});
-  const std::string two = bake("t2.vdb", {"--levels", "3", "--threads", "2"});
+  const std::string one = bake("t1.vdb", withArgs(kCubeThreeLevels, {"--threads", "1"}));
+  const std::string two = bake("t2.vdb", withArgs(kCubeThreeLevels, {"--threads", "2"}));
   EXPECT_TRUE(readFile(one) == readFile(two)) << "the files differ";
 }
 
+// --levels 1 is the uniform bake (version 1). The default bake is adaptive, but the cube at 40
+// with the default layout is level 0 over > 90% of its cells, so it is baked uniformly: the same
+// bytes (bitwise against today's uniform bake: scripts/bitwise_regression.sh with --levels 1).
 TEST_F(CliAdaptiveBake, LevelsOneIsTheUniformBake) {
   const std::string plain = bake("plain.vdb", {});
   const std::string one = bake("one.vdb", {"--levels", "1"});
@@ -230,7 +233,8 @@ f 6 7 12
 // then (after the plan) the solver's and the buffers' (the cube at 40 needs ~88 MiB in all).
 TEST_F(CliAdaptiveBake, OverTheMemoryLimitIsRefused) {
   const std::string out = path("m.vdb");
-  const std::vector<std::string> base = {"bake", cubeCage(), "-o", out, "--resolution", "40", "--levels", "3", "--max-memory"};
+  const std::vector<std::string> base =
+      withArgs(withArgs({"bake", cubeCage(), "-o", out, "--resolution", "40"}, kCubeThreeLevels), {"--max-memory"});
   std::vector<std::string> a = base, b = base;
   a.push_back("20M");
   b.push_back("60M");

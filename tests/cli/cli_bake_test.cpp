@@ -66,8 +66,9 @@ TEST_F(CliBake, OpensInOpenVdbsOwnTool) {
     EXPECT_NE(text.find(name), std::string::npos) << name << " missing in:\n" << text.substr(0, 2000);
 }
 
+// The uniform bake's memory plan (--levels 1; the adaptive bake's refusals: CliAdaptiveBake).
 TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
-  const RunResult r = run({"bake", cubeCage(), "-o", path("big.vdb"), "--resolution", "1024", "--max-memory", "64M"});
+  const RunResult r = run({"bake", cubeCage(), "-o", path("big.vdb"), "--resolution", "1024", "--max-memory", "64M", "--levels", "1"});
   expectError(r, 69, "cube.obj", {"resolution 1024", "needs about", "even solving one cage vertex at a time", "over the limit of 64.0 MiB"});
   // The hint names the highest resolution that fits the same limit: it bakes, one more does not.
   const std::string::size_type at = r.err.find("hint: resolution ");
@@ -75,12 +76,14 @@ TEST_F(CliBake, RefusesABakeThatWouldNotFitInMemory) {
   const int fits = std::atoi(r.err.c_str() + at + std::strlen("hint: resolution "));
   ASSERT_GT(fits, 16);
   ASSERT_LT(fits, 1024);
-  EXPECT_EQ(run({"bake", cubeCage(), "-o", path("fits.vdb"), "--resolution", std::to_string(fits), "--max-memory", "64M", "--quiet"}).exitCode, 0);
-  const RunResult over = run({"bake", cubeCage(), "-o", path("over.vdb"), "--resolution", std::to_string(fits + 1), "--max-memory", "64M"});
+  EXPECT_EQ(run({"bake", cubeCage(), "-o", path("fits.vdb"), "--resolution", std::to_string(fits), "--max-memory", "64M", "--levels", "1",
+                 "--quiet"}).exitCode, 0);
+  const RunResult over =
+      run({"bake", cubeCage(), "-o", path("over.vdb"), "--resolution", std::to_string(fits + 1), "--max-memory", "64M", "--levels", "1"});
   expectError(over, 69, "cube.obj", {"needs about"});
   EXPECT_NE(over.err.find("hint: resolution " + std::to_string(fits) + " fits"), std::string::npos) << over.err;
   EXPECT_NE(over.err.find("or raise the memory limit (--resolution, --max-memory)"), std::string::npos) << over.err;
-  const RunResult tiny = run({"bake", cubeCage(), "-o", path("tiny.vdb"), "--max-memory", "1K"});
+  const RunResult tiny = run({"bake", cubeCage(), "-o", path("tiny.vdb"), "--max-memory", "1K", "--levels", "1"});
   expectError(tiny, 69, "cube.obj", {"needs about"});
   EXPECT_NE(tiny.err.find("hint: raise the memory limit: not even resolution 4 fits (--resolution, --max-memory)"), std::string::npos) << tiny.err;
 }

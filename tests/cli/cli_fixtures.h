@@ -42,6 +42,19 @@ std::string xyzText(const std::vector<Point>& points);
 // max_i |a_i - b_i| over all coordinates; +inf when the sizes differ.
 double maxDifference(const std::vector<Point>& a, const std::vector<Point>& b);
 
+// `cagebake bake` options for a three-level adaptive bake of the unit cube at 40 (voxel 0.025):
+// --levels 3 with the layout the adaptive default replaced (no grading toward every edge, no
+// level growth). With the default layout (--edge-grade 2.5 --level-growth 4) level 2 starts 40
+// fine voxels from every cage edge, the faces' diagonals included: measured, the cube has no
+// level-2 leaf at 40, 64, 80 or 96, and at 40 its 64 level-1 leaves are baked uniformly (level 0
+// covers > 90%). The tests of the version-2 file need all three levels, in about a second.
+inline const std::vector<std::string> kCubeThreeLevels = {"--levels", "3", "--edge-grade", "0", "--level-growth", "0"};
+// a followed by b.
+inline std::vector<std::string> withArgs(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
 class CliTest : public ::testing::Test {
  protected:
   // Writes `contents` to <dir>/<name>; returns the full path.

@@ -15,9 +15,10 @@ namespace {
 class CliVerifyAdaptive : public CliVerifyBake {
  protected:
   // The unit cube at 40 with 3 levels: a 4-voxel fine band around a coarse core (levels 1 and
-  // 2 both store nodes; ~1 s). Written with explicit --levels whatever the default is.
+  // 2 both store nodes; ~1 s). Explicit --levels and layout (kCubeThreeLevels), whatever the
+  // default bake is.
   std::string adaptiveCube(const std::string& name = "cube3") {
-    return bake(name, 40, unitCube(), {"--levels", "3"});
+    return bake(name, 40, unitCube(), kCubeThreeLevels);
   }
   static std::map<std::string, nlohmann::json> checksByKey(const nlohmann::json& j) {
     std::map<std::string, nlohmann::json> out;
@@ -138,7 +139,8 @@ TEST_F(CliVerifyAdaptive, ModelAndGoldenReadTheLevels) {
 // cage is one, uniform or adaptive.
 TEST_F(CliVerifyAdaptive, TetrahedronIsCheckedAgainstBarycentricCoordinates) {
   for (const std::string levels : {"1", "3"}) {
-    const std::string b = bake("tet" + levels, 40, tetrahedron(), {"--levels", levels});
+    // --uniform-coverage 2: a version-2 file even where level 0 covers the small tetrahedron.
+    const std::string b = bake("tet" + levels, 40, tetrahedron(), {"--levels", levels, "--uniform-coverage", "2"});
     const RunResult r = run({"verify", b, "--json"});
     ASSERT_EQ(r.exitCode, 0) << r.describe();
     const auto checks = checksByKey(nlohmann::json::parse(r.out));

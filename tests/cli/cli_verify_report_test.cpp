@@ -75,7 +75,7 @@ TEST_F(CliVerifyReport, WritesIndexWithChecksFiguresAndPictures) {
 // its samples by level; the mid-plane pictures show the levels inside, every level present on
 // the middle planes (the cube's core is coarse), and the legend names each level.
 TEST_F(CliVerifyReport, AdaptiveReportShowsTheLevels) {
-  const std::string b = bake("cube3", 40, unitCube(), {"--levels", "3"}), dir = path("report");
+  const std::string b = bake("cube3", 40, unitCube(), kCubeThreeLevels), dir = path("report");
   ASSERT_EQ(run({"verify", b, "--report", dir, "--quiet"}).exitCode, 0);
   const std::string html = readFile(dir + "/index.html");
   const std::vector<std::string> images = imageSources(html);

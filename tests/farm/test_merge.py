@@ -22,7 +22,9 @@ DATA = os.environ.get("CAGEBAKE_DATA", os.path.join(os.path.dirname(__file__), "
 # The Ogre: 118 cage vertices (8 blocks of 16, the last of 6), re-entrant edges (the refined
 # patch runs); about 1 s per bake at 24.
 CAGE = os.path.join(DATA, "qmvc", "Ogre_Cage.obj")
-OPTS = ["--resolution", "24", "--threads", "2", "--quiet"]
+# --levels 1: these are the uniform (version-1) bake's parts, whatever the default bake is
+# (test_merge_adaptive.py has the version-2 parts').
+OPTS = ["--resolution", "24", "--levels", "1", "--threads", "2", "--quiet"]
 
 
 
@@ -68,7 +70,7 @@ def splits(tmp, mode):
     if mode == "uneven":  # cagebake plan's command lines, run as a farm manager would (no shell)
         work = os.path.join(tmp, "plan parts")  # a space: the argv arrays need no quoting
         j = json.loads(run("plan", CAGE, "--parts", "3", "-o", os.path.join(tmp, "planned.vdb"), "--work", work,
-                           "--cagebake", BIN, "--resolution", "24", "--json").stdout)
+                           "--cagebake", BIN, "--resolution", "24", "--levels", "1", "--json").stdout)
         subprocess.run(j["setup"]["argv"], check=True)
         for part in j["parts"]:
             subprocess.run(part["argv"] + ["--quiet"], check=True)
@@ -85,7 +87,7 @@ def bad(tmp, mode):
     run("bake", CAGE, "--vertices", "48-117", "-o", b, *opts)
     run("bake", CAGE, "--vertices", "40-60", "-o", c, *opts)
     foreign = os.path.join(tmp, "foreign.vdb")
-    run("bake", CAGE, "--vertices", "48-117", "-o", foreign, "--resolution", "20", "--threads", "2", "--quiet")
+    run("bake", CAGE, "--vertices", "48-117", "-o", foreign, "--resolution", "20", "--levels", "1", "--threads", "2", "--quiet")
     whole = os.path.join(tmp, "whole.vdb")
     run("bake", CAGE, "-o", whole, *opts)
     # The part ends with its part table (docs/farm.md "Part table"), whose footer gives its start.

@@ -4,16 +4,19 @@
   test_merge_adaptive.py splits : v2 splits into 1, 2 and 3 parts (i/n, balanced by blocks) merge
                                   cmp-identical to the whole v2 bake; info and verify accept a v2 part
   test_merge_adaptive.py seven  : 7 balanced parts, and uneven ranges off the block boundaries
-  test_merge_adaptive.py plan   : cagebake plan --levels's part lines and merge give the whole bake;
+  test_merge_adaptive.py plan   : cagebake plan --levels's part lines and merge give the whole bake,
+                                  also with the layout options near the cage (forwarded to every part);
                                   the L prism's 2x re-entrant patch split inside one block
-  test_merge_adaptive.py farm   : python3 -m cagebake.farm bake --levels 3 ... (a local Dask cluster of
+  test_merge_adaptive.py farm   : python3 -m cagebake.farm bake --levels 3 --edge-grade 3 ... (a local Dask cluster of
                                   2 thread workers, 2 parts) gives the whole v2 bake (skipped, exit
                                   77, without Debian's python3-distributed)
   test_merge_adaptive.py bad    : bad v2 merges (missing, overlapping, foreign, v1 mixed with v2,
                                   damaged, a whole bake) exit 65 naming the file and the range, and
                                   write nothing
 The cage is the nightly suite's icosphere (162 vertices: 11 blocks of 16), baked at 24 with 3
-levels and --uniform-coverage 2 (never uniform), so level 1 holds leaves; about 1 s per bake.
+levels, --uniform-coverage 2 (never uniform) and the layout the default replaced (--edge-grade 0
+--level-growth 0: with the default's, level 1 starts 10 voxels from every cage edge and the
+icosphere at 24 has no level-1 leaf), so level 1 holds leaves; about 1 s per bake.
 Env: CAGEBAKE_BIN (the cagebake executable).
 """
 import filecmp
@@ -28,7 +31,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import synthetic_cages  # noqa: E402
 from merge_checks import BIN, check, check_bad_merges, run, run_mode  # noqa: E402
 
-OPTS = ["--resolution", "24", "--levels", "3", "--uniform-coverage", "2", "--threads", "2", "--quiet"]
+BASE = ["--resolution", "24", "--levels", "3", "--uniform-coverage", "2"]
+OLD_LAYOUT = ["--edge-grade", "0", "--level-growth", "0"]
+RUN = ["--threads", "2", "--quiet"]
+OPTS = BASE + OLD_LAYOUT + RUN
 
 
 
@@ -113,6 +119,25 @@ def plan(tmp, mode):
           "cagebake plan --levels's 3 part lines and merge give the whole v2 bake, with memory per part")
     shutil.rmtree(work, ignore_errors=True)
     cleanup(whole, os.path.join(tmp, "planned.vdb"))
+    # The layout options near the cage (in the adaptive part identity: a part baked without them
+    # is another bake's): plan forwards each one given to every part line, and the merge is the
+    # whole bake with them. Values other than the defaults, so that each one changes the plan.
+    layout = ["--band-diagonal", "0.1", "--level-growth", "3", "--edge-grade", "3", "--align-edges", "0.25"]
+    lwhole, _ = whole_bake(tmp, cage, BASE + layout + RUN, "layout_whole.vdb")
+    planned = os.path.join(tmp, "layout_planned.vdb")
+    j = json.loads(run("plan", cage, "--parts", "2", "-o", planned, "--work", work, "--cagebake", BIN, *BASE, *layout,
+                       "--json").stdout or "{}")
+    argvs = [p["argv"] for p in j.get("parts", [])]
+    check(len(argvs) == 2 and all(all(o in a for o in layout[0::2]) for a in argvs),
+          "plan forwards --band-diagonal, --level-growth, --edge-grade and --align-edges to every part line")
+    subprocess.run(j["setup"]["argv"], check=True)
+    for part in j["parts"]:
+        subprocess.run(part["argv"] + ["--quiet", "--threads", "2"], check=True)
+    subprocess.run(j["merge"]["argv"] + ["--quiet"], check=True)
+    check(filecmp.cmp(planned, lwhole, shallow=False), "the plan's parts with the layout options merge cmp-identical "
+          "to the whole bake with them")
+    shutil.rmtree(work, ignore_errors=True)
+    cleanup(lwhole, planned)
     # The L prism at 32: 12 vertices in 2 blocks of 8 (the patch's memory), the 2x re-entrant patch on.
     lcage = write_cage(tmp, "l_prism")
     lopts = ["--resolution", "32", "--levels", "3", "--uniform-coverage", "2", "--threads", "2", "--quiet"]
@@ -129,15 +154,17 @@ def farm(tmp, mode):
         print("skipped: python3-distributed is not installed")
         return 77
     cage = write_cage(tmp, "icosphere")
-    whole, _ = whole_bake(tmp, cage, OPTS)
+    layout = ["--edge-grade", "3", "--level-growth", "3"]  # not the defaults: the driver must pass them on
+    whole, _ = whole_bake(tmp, cage, BASE + layout + RUN)
     out = os.path.join(tmp, "farm.vdb")
     env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
     p = subprocess.run([sys.executable, "-m", "cagebake.farm", "bake", cage, "-o", out, "--parts", "2",
-                        *OPTS[:OPTS.index("--threads")], "--workers", "2", "--threads-per-worker", "1",
+                        *BASE, *layout, "--workers", "2", "--threads-per-worker", "1",
                         "--cagebake", os.path.abspath(BIN), "--work", os.path.join(tmp, "work")],
                        capture_output=True, text=True, env=env)
     check(p.returncode == 0 and "[2/2 parts done]" in p.stderr and os.path.exists(out) and filecmp.cmp(out, whole, shallow=False),
-          "the Dask farm bake passes --levels and the adaptive options: 2 parts, cmp-identical to the whole v2 bake (%s)"
+          "the Dask farm bake passes --levels and the adaptive options (--edge-grade, --level-growth included): 2 parts, "
+          "cmp-identical to the whole v2 bake (%s)"
           % (p.stderr.strip().splitlines()[-1:] if p.stderr.strip() else p.returncode))
     check(not os.path.exists(os.path.join(tmp, "work")), "no part is left behind")
 
@@ -150,10 +177,10 @@ def bad(tmp, mode):
     run("bake", cage, "--vertices", "40-60", "-o", c, *OPTS)
     foreign = os.path.join(tmp, "foreign.vdb")  # another band: another bake
     run("bake", cage, "--vertices", "48-161", "-o", foreign, *OPTS, "--band", "5")
-    graded = os.path.join(tmp, "graded.vdb")  # a layout option near the cage: another plan
-    run("bake", cage, "--vertices", "48-161", "-o", graded, *OPTS, "--edge-grade", "2.5")
+    graded = os.path.join(tmp, "graded.vdb")  # a layout option near the cage (not the default 2.5): another plan
+    run("bake", cage, "--vertices", "48-161", "-o", graded, *BASE, "--edge-grade", "3", "--level-growth", "0", *RUN)
     uniform = os.path.join(tmp, "uniform.vdb")  # the version-1 bake's part
-    run("bake", cage, "--vertices", "48-161", "-o", uniform, *[o for o in OPTS if o not in ("--levels", "3")])
+    run("bake", cage, "--vertices", "48-161", "-o", uniform, "--resolution", "24", "--levels", "1", *RUN)
     whole = os.path.join(tmp, "whole.vdb")
     run("bake", cage, "-o", whole, *OPTS)
     data = bytes(open(b, "rb").read())

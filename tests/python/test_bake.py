@@ -95,7 +95,10 @@ class Bake(unittest.TestCase):
         summary = cagebake.bake(self.vertices, self.triangles, narrow, resolution=28, tolerance=1e-7, prune=1e-6,
                                 edge_refinement=False, max_memory="61M")
         self.assertTrue(filecmp.cmp(narrow, narrow_cli, shallow=False))
-        self.assertEqual([n for n in summary["notes"]], [l for l in r.stdout.splitlines() if l.startswith("memory:")])
+        # The notes are the CLI's lines: the memory plan's, and the default (adaptive) bake's routing
+        # of the small bar to the uniform bake ("adaptive layout at resolution 28: ... baked uniformly").
+        self.assertEqual([n for n in summary["notes"]],
+                         [l for l in r.stdout.splitlines() if l.startswith(("memory:", "adaptive layout"))])
 
     def test_progress_is_called_between_blocks(self):
         calls = []
@@ -179,16 +182,23 @@ class Bake(unittest.TestCase):
             cagebake.bake(self.vertices, self.triangles[:-1], self.path("e.vdb"))
 
 
-# The unit cube, 12 outward triangles: at resolution 40 with 3 levels its core is coarse (levels 1
-# and 2 store nodes), so the adaptive bake has real level interfaces.
+# The unit cube, 12 outward triangles: at resolution 40 with 3 levels and the layout the default
+# replaced (--edge-grade 0 --level-growth 0: tests/cli/cli_fixtures.h kCubeThreeLevels says why)
+# its core is coarse (levels 1 and 2 store nodes), so the adaptive bake has real level interfaces.
 CUBE_VERTICES = np.array([[x, y, z] for z in (0.0, 1.0) for y in (0.0, 1.0) for x in (0.0, 1.0)])
 CUBE_TRIANGLES = np.array([[0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 5], [0, 5, 4],
                            [2, 6, 7], [2, 7, 3], [0, 4, 6], [0, 6, 2], [1, 3, 7], [1, 7, 5]])
 
 
+THREE_LEVELS = ["--levels", 3, "--edge-grade", 0, "--level-growth", 0]
+THREE_LEVELS_KW = {"levels": 3, "edge_grade": 0, "level_growth": 0}
+
+
 class AdaptiveBake(unittest.TestCase):
-    """cagebake.bake(levels=, band=, grading=) as `cagebake bake --levels --band [--no-grading]`
-    (explicit levels, whatever the default bake is), and open_bake / bind on the version-2 file."""
+    """cagebake.bake(levels=, band=, grading=, edge_grade=, level_growth=) as `cagebake bake
+    --levels --band [--no-grading] --edge-grade --level-growth` (explicit levels and layout,
+    whatever the default bake is), the default as the CLI's, and open_bake / bind on the
+    version-2 file."""
 
     @classmethod
     def setUpClass(cls):
@@ -198,7 +208,7 @@ class AdaptiveBake(unittest.TestCase):
         cls.cube = os.path.join(cls.dir, "cube.obj")
         cagebake.save_mesh(cls.cube, CUBE_VERTICES, CUBE_TRIANGLES)
         cls.cli_bake = os.path.join(cls.dir, "cli_l3.vdb")
-        run("bake", cls.cube, "-o", cls.cli_bake, "--resolution", 40, "--levels", 3, "--quiet")
+        run("bake", cls.cube, "-o", cls.cli_bake, "--resolution", 40, *THREE_LEVELS, "--quiet")
 
     @classmethod
     def tearDownClass(cls):
@@ -209,18 +219,18 @@ class AdaptiveBake(unittest.TestCase):
 
     def test_adaptive_bake_is_byte_identical_to_the_cli(self):
         out = self.path("py_l3.vdb")
-        summary = cagebake.bake(self.cube, out, resolution=40, levels=3)
+        summary = cagebake.bake(self.cube, out, resolution=40, **THREE_LEVELS_KW)
         self.assertTrue(filecmp.cmp(out, self.cli_bake, shallow=False), "levels=3 differs from cagebake bake --levels 3")
         self.assertEqual(summary["format_version"], 2)
         self.assertEqual(summary["levels"], 3)
         arrays = self.path("py_l3_arrays.vdb")
-        cagebake.bake(CUBE_VERTICES, CUBE_TRIANGLES, arrays, resolution=40, levels=3, threads=1)
+        cagebake.bake(CUBE_VERTICES, CUBE_TRIANGLES, arrays, resolution=40, threads=1, **THREE_LEVELS_KW)
         self.assertTrue(filecmp.cmp(arrays, self.cli_bake, shallow=False), "the bake from arrays differs")
         # band and grading as --band and --no-grading.
         cli_out = self.path("cli_b6.vdb")
-        run("bake", self.cube, "-o", cli_out, "--resolution", 40, "--levels", 3, "--band", 6, "--no-grading", "--quiet")
+        run("bake", self.cube, "-o", cli_out, "--resolution", 40, *THREE_LEVELS, "--band", 6, "--no-grading", "--quiet")
         mine = self.path("py_b6.vdb")
-        cagebake.bake(self.cube, mine, resolution=40, levels=3, band=6, grading=False)
+        cagebake.bake(self.cube, mine, resolution=40, band=6, grading=False, **THREE_LEVELS_KW)
         self.assertTrue(filecmp.cmp(mine, cli_out, shallow=False), "band=6, grading=False differs from the CLI")
         self.assertFalse(filecmp.cmp(mine, self.cli_bake, shallow=False), "band and grading changed nothing")
         # levels=1 is the uniform bake, byte for byte the CLI's.
@@ -228,6 +238,19 @@ class AdaptiveBake(unittest.TestCase):
         run("bake", self.cube, "-o", uniform_cli, "--resolution", 24, "--levels", 1, "--quiet")
         self.assertEqual(cagebake.bake(self.cube, uniform, resolution=24, levels=1)["format_version"], 1)
         self.assertTrue(filecmp.cmp(uniform, uniform_cli, shallow=False))
+
+    def test_default_bake_is_the_clis_adaptive_bake(self):
+        # No options: the adaptive default (levels, --edge-grade, --level-growth) in both. The cube
+        # at 64 is the smallest power of two where level 0 covers < 90% of its cells (97% at 48,
+        # 93% at 56), so the default bake is adaptive there (a version-2 file); ~3 s per bake.
+        cli_out, mine = self.path("cli_default.vdb"), self.path("py_default.vdb")
+        run("bake", self.cube, "-o", cli_out, "--resolution", 64, "--quiet")
+        summary = cagebake.bake(self.cube, mine, resolution=64)
+        self.assertTrue(filecmp.cmp(mine, cli_out, shallow=False), "the default bake differs from the CLI's")
+        self.assertEqual(summary["format_version"], 2)
+        info = __import__("json").loads(run("info", cli_out, "--json").stdout)
+        self.assertEqual(summary["levels"], info["levels"])
+        self.assertGreaterEqual(info["level_samples"][1]["leaf_cells"], 1)
 
     def test_bad_levels_or_band_are_the_cli_errors(self):
         for args, kwargs in ((["--levels", 0], {"levels": 0}), (["--levels", 3, "--band", 1], {"levels": 3, "band": 1})):

@@ -130,8 +130,9 @@ def glb_skinned_keyframes(path):
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
 class Handles(unittest.TestCase):
     RESOLUTION = RESOLUTION  # h = 3 / RESOLUTION
-    EXTRA = []               # more bake options (the adaptive case below)
+    EXTRA = ["--levels", "1"]  # more bake options: the uniform bake here, whatever the default is (adaptive below)
     PY_LEVELS = 1
+    PY_LAYOUT = {}             # cagebake.bake's layout options, as EXTRA's
     # Partial bakes: by solver blocks, and explicit ranges (the polyline is 9-11); the first
     # range of "ranges" must be 0-9 (the other-handles part below is 10-11).
     SPLITS = (("blocks", ["0/2", "1/2"]), ("ranges", ["0-9", "10-11"]))
@@ -378,7 +379,7 @@ class Handles(unittest.TestCase):
         moved = np.asarray(cagebake.deform(w, posed))
         self.assertLessEqual(np.max(np.linalg.norm(moved - pts - d, axis=1)), 1e-4 * DIAGONAL)
         out = os.path.join(self.dir, "py.vdb")
-        cagebake.bake(self.cage, out, resolution=24, controls=self.handles, levels=self.PY_LEVELS)
+        cagebake.bake(self.cage, out, resolution=24, controls=self.handles, levels=self.PY_LEVELS, **self.PY_LAYOUT)
         self.assertEqual(json.loads(cagebake.open_bake(out).metadata["handles"])["polylines"], [[9, 10, 11]])
         # The array form takes controls= too and gives the CLI's bytes: uniform, the path form's at
         # 24; adaptive, the CLI's bake of this class (at 80 the layout is adaptive either way).
@@ -386,7 +387,8 @@ class Handles(unittest.TestCase):
         with open(self.cage) as f:
             tris = [[int(i) - 1 for i in line.split()[1:]] for line in f if line.startswith("f ")]
         resolution = 24 if self.PY_LEVELS == 1 else self.RESOLUTION
-        s = cagebake.bake(self.rest, tris, arrays, resolution=resolution, controls=self.handles, levels=self.PY_LEVELS)
+        s = cagebake.bake(self.rest, tris, arrays, resolution=resolution, controls=self.handles, levels=self.PY_LEVELS,
+                          **self.PY_LAYOUT)
         self.assertEqual(s["format_version"], 1 if self.PY_LEVELS == 1 else 2)
         with open(out if self.PY_LEVELS == 1 else self.bake, "rb") as a, open(arrays, "rb") as b:
             self.assertTrue(a.read() == b.read(), "the array form's bake differs from the CLI's")
@@ -396,8 +398,12 @@ class AdaptiveHandles(Handles):
     """The same checks on an adaptive (version 2) bake at 80 (h = 3/80): the handle samples are
     level-0 Dirichlet samples, and the layout keeps level 0 within the band around them."""
     RESOLUTION = 80
-    EXTRA = ["--levels", "4", "--uniform-coverage", "2"]  # 2: never fall back to the uniform bake
+    # --uniform-coverage 2: never fall back to the uniform bake. The layout the default replaced
+    # (--edge-grade 0 --level-growth 0): with the default's, level 1 starts 10 voxels from every
+    # cage edge and the box at 80 has no coarse leaf around its handles.
+    EXTRA = ["--levels", "4", "--uniform-coverage", "2", "--edge-grade", "0", "--level-growth", "0"]
     PY_LEVELS = 4
+    PY_LAYOUT = {"edge_grade": 0, "level_growth": 0}
 
     # Version-2 parts (docs/farm.md) over the control vertices: 2 blocks of 8, and an uneven
     # 3-part split through the polyline's vertices 9 | 10 | 11 (each part solves block 8-11).
@@ -433,10 +439,12 @@ def l_prism_obj(path):
 @unittest.skipUnless(CAGEBAKE, "CAGEBAKE_BIN is not set")
 class HandlesInANonConvexCage(unittest.TestCase):
     def test_checks_and_pull_around_the_corner(self):
-        self.check_l_prism("32", [])
+        self.check_l_prism("32", ["--levels", "1"])
 
     def test_checks_and_pull_around_the_corner_adaptive(self):
-        self.check_l_prism("48", ["--levels", "4", "--uniform-coverage", "2", "--no-grading"])  # grading: all level 0 at 48
+        # grading (re-entrant or every edge): all level 0 at 48
+        self.check_l_prism("48", ["--levels", "4", "--uniform-coverage", "2", "--no-grading", "--edge-grade", "0",
+                                  "--level-growth", "0"])
 
     def check_l_prism(self, resolution, extra):
         d = tempfile.mkdtemp(prefix="cagebake_handles_l_")
@@ -448,7 +456,7 @@ class HandlesInANonConvexCage(unittest.TestCase):
             diagonal = float(np.sqrt(2 * 2 + 2 * 2 + 1))
             s = json.loads(run("bake", cage, "-o", bake, "--resolution", resolution, "--controls", os.path.join(d, "h.json"),
                                "--json", *extra).stdout)
-            if extra:
+            if extra[:2] != ["--levels", "1"]:  # the adaptive case: a real layout
                 self.assertGreater(sum(s["solver"]["adaptive"]["leaves_per_level"][1:]), 0)
             self.assertLessEqual(s["solver"]["max_unity_error"], 1e-5)
             self.assertLessEqual(s["solver"]["max_linear_error"], 1e-5 * diagonal)

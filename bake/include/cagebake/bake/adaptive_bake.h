@@ -22,11 +22,14 @@
 
 namespace cagebake {
 
-// Defaults measured by accuracy per unknown on L and U prisms against an independent FEM
-// (docs/harmonic.md "Adaptive bake: accuracy and defaults"): wider bands, level widths or c buy
-// the median, not the max, which near re-entrant edges is the plain grid's at N.
+// The defaults are `cagebake bake`'s and cagebake.bake's (the one place they are set; docs/cli.md
+// "bake"), measured by accuracy per unknown on the L and U prisms against an independent FEM and
+// by unknowns on the qmvc cages (docs/harmonic.md "Adaptive bake: accuracy near the cage" and
+// "Adaptive bake: the default"): edgeGradeVoxels 2.5 with levelGrowth 4 meets the L prism's
+// convergence bars; wider bands or level widths buy the median, not the max.
 struct AdaptiveBakeOptions {
-  int levels = 4;             // >= 2 (1 is the uniform bake: call bakeHarmonicFile)
+  // >= 2 (1 is the uniform bake: call bakeHarmonicFile). The CLI's --levels default.
+  int levels = 4;
   int bandWidth = 4;          // fine voxels of level 0 around every boundary cell, >= 2
   int levelWidth = 0;         // cells of each level >= 1 before the next coarser (adaptive_layout.h (b)), >= 0
   // Level 0 reaches at least this fraction of the cage's bounding-box diagonal from the surface (a
@@ -35,7 +38,7 @@ struct AdaptiveBakeOptions {
   double bandDiagonal = 0.0;
   // Level l >= 1 starts at least levelGrowth times as far from the surface as level l - 1
   // (adaptive_layout.h (b)); 4 grades the cells like sqrt(distance); 0: not used. In [0, 64].
-  double levelGrowth = 0.0;
+  double levelGrowth = 4.0;
   // In [0, 1): shift the grid by at most half a voxel per axis so that axis-aligned re-entrant
   // edges fall as close as they can to this fraction of a voxel above a sample row (their error
   // depends on where they fall between rows; docs/harmonic.md "U prism: why the error is not
@@ -48,7 +51,7 @@ struct AdaptiveBakeOptions {
   // Graded refinement toward *every* cage edge (the hat functions' kinks make the field rough as
   // 1 / distance there, re-entrant or not): level l only at >= edgeGradeVoxels 4^l fine voxels
   // from any edge. In [0, 1024]; 0: off.
-  double edgeGradeVoxels = 0.0;
+  double edgeGradeVoxels = 2.5;
   // The uniform bake's 2x patch at re-entrant edges, in level 0 (adaptive_patch.h; docs/harmonic.md
   // "Adaptive bake: the re-entrant patch").
   bool patch = true;
