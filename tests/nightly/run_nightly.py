@@ -81,7 +81,8 @@ def synthetic(out):
     """Synthetic cages written at run time: (name, cage, model, pose, bake options)."""
     sys.path.insert(0, HERE)
     import synthetic_cages
-    entries = [(*e, []) for e in synthetic_cages.write_all(os.path.join(out, "synthetic"))]
+    # The uniform bake (--levels 1, whatever the default is), as the manifest's first rows.
+    entries = [(*e, ["--levels", "1"]) for e in synthetic_cages.write_all(os.path.join(out, "synthetic"))]
     entries += [("%s_L%d" % (e[0], SYNTHETIC_ADAPTIVE[e[0]]), *e[1:4], ["--levels", str(SYNTHETIC_ADAPTIVE[e[0]])])
                 for e in entries if e[0] in SYNTHETIC_ADAPTIVE]
     return entries
