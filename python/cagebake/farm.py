@@ -30,7 +30,7 @@ BAKE_OPTIONS = [("--resolution", 1), ("--tolerance", 1), ("--max-iterations", 1)
                 ("--max-memory", 1), ("--no-edge-refinement", 0), ("--allow-inexact", 0),
                 ("--edge-dihedral", 1), ("--edge-radius", 1), ("--edge-budget", 1),
                 ("--levels", 1), ("--band", 1), ("--level-width", 1), ("--grade", 1), ("--uniform-coverage", 1),
-                ("--band-diagonal", 1), ("--edge-grade", 1), ("--level-growth", 1), ("--align-edges", 1),
+                ("--band-diagonal", 1), ("--edge-grade", 1), ("--level-growth", 1), ("--thin-cells", 1), ("--align-edges", 1),
                 ("--no-grading", 0), ("--no-reentrant-patch", 0)]
 
 
