@@ -27,7 +27,7 @@ add_library(cagebake_mesh_io
 target_link_libraries(cagebake_mesh_io PUBLIC cagebake_grids PRIVATE OpenMeshCore)
 
 # cagebake_bake_file: the bake .vdb format (OpenVDB), shared by the baker and the runtime.
-add_library(cagebake_bake_file src/bake_file.cpp src/bake_grid_reader.cpp src/adaptive_bake_file.cpp)
+add_library(cagebake_bake_file src/bake_file.cpp src/bake_grid_reader.cpp src/bake_grid_spool.cpp src/adaptive_bake_file.cpp)
 target_link_libraries(cagebake_bake_file PUBLIC cagebake_grids OpenVDB::openvdb TBB::tbb PRIVATE fmt::fmt)
 
 # Installed as cagebake::grids, cagebake::mesh_io, cagebake::bake_file (one header tree).

@@ -354,9 +354,10 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
 // The plan's own arrays are held to the end; then three phases follow, each with its own peak,
 // and the estimate is the largest (docs/harmonic.md "Adaptive bake: memory"):
 //   solve: the solver (CompositeMgpcg::estimateBytes: its levels, setup or workspace), a block's
-//          b and x, the stored floats of the earlier blocks;
-//   band:  the solver's levels, the block's x and node values, the band's x and out;
-//   write: the stored floats and the output grids (the solver and the block buffers are gone).
+//          b and x, the check sums;
+//   band:  the solver's levels, the block's x and node values, the band's x and out, then the
+//          block's floats and grids of one level (built and spooled to disk at once);
+//   write: the file assembled from the spool (copy buffers; the grids are on disk).
 // The voxelisation is freed before the solve (and guarded by its own early check).
 template <class... V>
 double arrayBytes(const V&... v) {
@@ -386,7 +387,7 @@ double planBytes(const AdaptivePlan& p) {
   return bytes + double(p.sdf ? p.sdf->memUsage() : 0);
 }
 
-// The output grids (writeAdaptiveBakeFile holds them all): per weight grid and level, OpenVDB
+// The output grids (all of them; the writer holds one block's of one level): per weight grid and level, OpenVDB
 // leaves (8^3 floats and masks, ~2.2 KB) over the 8^3 blocks holding stored nodes (counted), and
 // the internal nodes any grid allocates (estimateBakeGridBytes' figures) (cage.sdf is in planBytes).
 double adaptiveGridBytes(const AdaptivePlan& p, const Cage& cage) {
@@ -411,22 +412,26 @@ struct PhaseBytes {
   double peak() const { return std::max({solve, band, write}); }
 };
 
-// What each phase adds to the plan at a block width of `lanes`.
+// What each phase adds to the plan at a block width of `lanes`. The weight grids are built and
+// spooled block by block (storeBlock, AdaptiveBakeWriter): what the bake holds of them is the
+// check sums and the writer's flags (32 + 1 bytes per stored node), and while a block stores,
+// one level's floats and grids of its `lanes` vertices (`grids` / V per vertex at most).
 PhaseBytes phaseBytes(const AdaptivePlan& p, int lanes, std::size_t vertices, double grids) {
-  std::size_t stored = 0;
-  for (const auto& l : p.levels) stored += l.nodes.size();
+  std::size_t stored = 0, widest = 0;
+  for (const auto& l : p.levels) stored += l.nodes.size(), widest = std::max(widest, l.nodes.size());
   const double L = double(lanes), n = double(p.system.unknownCount);
-  const double out = double(stored) * (double(vertices) * 4 + 32);  // stored floats, check sums
+  const double out = double(stored) * 33;  // check sums, the writer's kept flags
+  const double store = L * (double(widest) * 4 + grids / double(std::max<std::size_t>(vertices, 1)));
   const auto shapes = harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, lanes);
   PhaseBytes b;
   b.solve = double(shapes) + n * L * 16 + out;  // b, x
   b.band = double(harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, 0)) + n * L * 8 +
-           double(p.system.nodes.size()) * L * 8 + double(p.valued.size()) * (L * 16) + out;
+           double(p.system.nodes.size()) * L * 8 + double(p.valued.size()) * (L * 16) + out + store;
   // The patch's two solvers and vectors live through the solve and the refinement after the band.
   const double patch = p.patch ? double(p.patch->solveBytes(lanes)) : 0.0;
   b.solve += patch;
   b.band += patch;
-  b.write = out + grids;
+  b.write = out + 4.0 * 1024 * 1024;  // the spool's and the file's copy buffers
   return b;
 }
 
@@ -468,10 +473,11 @@ PartChecks makePartChecks(const AdaptivePlan& p) {
   return c;
 }
 
-// One block's values into the level tables (floats; a part keeps only its range's vertices) and
-// its sums into the check sums (and the part's block sums).
+// One block's values, level by level, as floats into the writer (which builds and spools their
+// grids at once, so only one block's values and grids are ever held; a part keeps only its
+// range's vertices), and its sums into the check sums (and the part's block sums).
 void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first, int lanes, const double* nodeValues,
-                const double* band, CheckSums& sums, PartChecks* part) {
+                const double* band, CheckSums& sums, PartChecks* part, AdaptiveBakeWriter& writer) {
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   PartialCheckSums::Block* block = nullptr;
   if (part) {
@@ -483,10 +489,12 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first,
     block->linear.assign(3 * part->sums.samples.size(), 0.0);
   }
   const bool running = !sums.unity.empty();
+  const int lo = std::max(first, range.first), hi = std::min(first + lanes - 1, range.last);
+  std::vector<float> values;
   for (std::size_t l = 0; l < p.levels.size(); ++l) {
-    AdaptiveBakeLevel& level = p.levels[l];
+    const AdaptiveBakeLevel& level = p.levels[l];
     const std::size_t n = level.nodes.size();
-    if (level.values.empty()) level.values.assign(std::size_t(range.count()) * n, 0.0f);
+    values.assign(std::size_t(hi - lo + 1) * n, 0.0f);
     const auto& src = p.sources[l];
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t s = r.begin(); s != r.end(); ++s) {
@@ -496,7 +504,7 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first,
         double unity = 0.0, lx = 0.0, ly = 0.0, lz = 0.0;
         for (int c = 0; c < lanes; ++c) {
           const int v = first + c;
-          if (v >= range.first && v <= range.last) level.values[std::size_t(v - range.first) * n + s] = float(w[c]);
+          if (v >= lo && v <= hi) values[std::size_t(v - lo) * n + s] = float(w[c]);
           if (fromBand) continue;
           const Vec3 d = cage.vertices[std::size_t(v)] - centre;
           unity += w[c];
@@ -520,6 +528,7 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first,
         }
       }
     });
+    writer.addWeights(int(l), std::size_t(lo), std::size_t(hi - lo + 1), values.data());
   }
 }
 
@@ -558,6 +567,7 @@ struct SolveResult {
   std::vector<BakeBlock> blocks;
   int maxIterations = 0;
   double maxResidual = 0.0, secondsSetup = 0.0;
+  double secondsStore = 0.0;  // the blocks' grids, built and spooled (AdaptiveBakeWriter::addWeights)
   int mgLevels = 0;
 };
 
@@ -566,10 +576,10 @@ struct SolveResult {
 // Each buffer lives only as long as it is read, so that the solve's peak (b, x and the solver's
 // workspace) and the band's (node values and the band) do not add up. Returns the block's
 // report (with the patch: its second solve's, iterations summed with the first's) and adds the
-// phases' seconds to stats; *blockSeconds: the solve's and the refinement's.
+// phases' seconds to stats; *blockSeconds: the solve's and the refinement's; *storeSeconds: += its grids' (storeBlock).
 harmonic::SolveReport solveBlock(AdaptivePlan& p, const Cage& cage, const harmonic::CompositeMgpcg& solver, VertexRange range,
-                                 int first, int lanes, CheckSums& sums, PartChecks* part, HarmonicBakeStats& stats,
-                                 double* blockSeconds) {
+                                 int first, int lanes, CheckSums& sums, PartChecks* part, AdaptiveBakeWriter& writer,
+                                 HarmonicBakeStats& stats, double* blockSeconds, double* storeSeconds) {
   auto t0 = Clock::now();
   std::vector<double> b(std::size_t(p.system.unknownCount) * std::size_t(lanes)), x(b.size());
   p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
@@ -600,15 +610,18 @@ harmonic::SolveReport solveBlock(AdaptivePlan& p, const Cage& cage, const harmon
     p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
     evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
   }
-  storeBlock(p, cage, range, first, lanes, nodeValues.data(), band.data(), sums, part);
+  std::vector<double>().swap(bandX);
   stats.secondsBand += secondsSince(t0);
+  t0 = Clock::now();
+  storeBlock(p, cage, range, first, lanes, nodeValues.data(), band.data(), sums, part, writer);
+  *storeSeconds += secondsSince(t0);
   return report;
 }
 
 // The blocks of laneWidth vertices from vertex 0 that hold a vertex of `range` (all of them for
 // a whole bake): a part solves the whole bake's blocks, so its lanes are the whole bake's.
 SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOptions& bo, int laneWidth, VertexRange range,
-                        PartChecks* part, HarmonicBakeStats& stats) {
+                        PartChecks* part, AdaptiveBakeWriter& writer, HarmonicBakeStats& stats) {
   SolveResult out;
   harmonic::CompositeMgpcgOptions mo;
   mo.tolerance = bo.tolerance * bo.residualFactor;
@@ -636,7 +649,7 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
     const int lanes = std::min(laneWidth, vertices - first);
     if (first + lanes - 1 < range.first || first > range.last) continue;
     double blockSeconds = 0.0;
-    const harmonic::SolveReport report = solveBlock(p, cage, solver, range, first, lanes, sums, part, stats, &blockSeconds);
+    const harmonic::SolveReport report = solveBlock(p, cage, solver, range, first, lanes, sums, part, writer, stats, &blockSeconds, &out.secondsStore);
     for (int l = 0; l < lanes; ++l) {
       out.reports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
       out.maxResidual = std::max(out.maxResidual, report.lanes[std::size_t(l)].residual);
@@ -716,7 +729,8 @@ std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o,
 HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                       const HarmonicFileOptions& o, const HarmonicBakeOptions& bo,
                                       const AdaptiveBakeOptions& a, AdaptivePlan& p, const SolveResult& solved,
-                                      VertexRange range, const PartChecks* part, HarmonicFileResult& result) {
+                                      VertexRange range, const PartChecks* part, AdaptiveBakeWriter& writer,
+                                      HarmonicFileResult& result) {
   BakeWriteResult& w = result.write;
   // The uniform writer's checks and metadata (bake_writer.h), with its default residual factor
   // and tinyTheta.
@@ -749,8 +763,8 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
     meta.partTableVersion = kBakePartTableVersion;
     trailer = [&meta](std::ostream& os, const std::string& written) { writeAdaptivePartTable(os, written, meta); };
   }
-  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune, std::size_t(range.first), std::size_t(range.last), trailer);
-  w.secondsWrite = secondsSince(t0);
+  writer.write(meta, p.sdf, trailer);  // the spooled grids (written block by block, solveBlocks)
+  w.secondsWrite = secondsSince(t0) + solved.secondsStore;
   return result;
 }
 
@@ -955,9 +969,12 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageN
   const VertexRange range = o.vertices.empty() ? VertexRange{0, V - 1} : parseVertexRange(o.vertices, V, lanes);
   std::unique_ptr<PartChecks> part;
   if (!o.vertices.empty()) part = std::make_unique<PartChecks>(makePartChecks(p));
-  const SolveResult solved = solveBlocks(p, cage, bo, lanes, range, part.get(), bake.stats);
+  // Checks the levels' nodes and leaves and spools the leaf masks; the blocks' grids follow.
+  AdaptiveBakeWriter writer(output, p.domain, std::size_t(V), p.levels, o.prune, std::size_t(range.first),
+                            std::size_t(range.last));
+  const SolveResult solved = solveBlocks(p, cage, bo, lanes, range, part.get(), writer, bake.stats);
   recordSolve(p, solved, result);
-  return finishAdaptiveFile(cage, cageName, output, o, bo, a, p, solved, range, part.get(), result);
+  return finishAdaptiveFile(cage, cageName, output, o, bo, a, p, solved, range, part.get(), writer, result);
 }
 
 }  // namespace cagebake

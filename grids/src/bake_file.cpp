@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "cagebake/grids/atomic_file.h"
+#include "cagebake/grids/bake_grid_spool.h"
 #include "cagebake/grids/cage.h"
 #include "cagebake/grids/error.h"
 #include "cagebake/grids/input_file.h"
@@ -531,6 +532,37 @@ void writeBakeFile(const std::string& path, const BakeMetadata& m, const openvdb
   } catch (const openvdb::Exception& e) {
     throw Error(ExitCode::CannotCreate, path, std::string("cannot write the bake: ") + e.what());
   }
+  out.commit();
+}
+
+void writeBakeFileFromSpool(const std::string& path, const BakeMetadata& m, BakeGridSpool& spool,
+                            const BakeTrailerWriter& trailer) {
+  initializeOpenVdb();
+  const openvdb::MetaMap meta = bakeMetaMap(m, bool(trailer));
+  AtomicOutput out(path);
+  {
+    std::vector<char> buffer(std::size_t(1) << 20);
+    std::ofstream os;
+    os.rdbuf()->pubsetbuf(buffer.data(), std::streamsize(buffer.size()));
+    os.open(out.temporaryPath(), std::ios::out | std::ios::binary | std::ios::trunc);
+    if (!os) throw Error(ExitCode::CannotCreate, path, std::string("cannot write: ") + std::strerror(errno));
+    errno = 0;
+    // Archive::write's header, metadata and grid count, then the spooled grids in file order.
+    HeaderWriter().header(os);
+    meta.writeMeta(os);
+    const std::int32_t count = spool.gridCount();
+    os.write(reinterpret_cast<const char*>(&count), sizeof count);
+    spool.copyTo(os);
+    if (trailer && os) {
+      os.flush();  // the trailer may read the grids back
+      trailer(os, out.temporaryPath());
+    }
+    os.close();
+    if (os.fail())
+      throw Error(ExitCode::CannotCreate, path,
+                  std::string("cannot write the bake (") + (errno ? std::strerror(errno) : "write error") + "): no file written");
+  }
+  replaceUuidWithContentHash(out.temporaryPath());
   out.commit();
 }
 

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,54 @@ openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGri
 openvdb::GridPtrVec makeAdaptiveBakeGrids(const std::string& name, const BakeGridLayout& layout, std::size_t vertexCount,
                                           const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance,
                                           std::size_t firstVertex, std::size_t lastVertex);
+
+class BakeGridSpool;  // bake_grid_spool.h
+
+// Writes a version-2 bake grid by grid: the leaf masks are built and checked (as
+// makeAdaptiveBakeGrids checks them) when it is made, each weight grid when addWeights is given
+// its values, and every grid is spooled to disk beside `path` at once (bake_grid_spool.h), so
+// the caller may free the values and no grid stays in memory: a bake's blocks can be written as
+// they are solved. write() assembles the file: the same bytes as writeAdaptiveBakeFile for the
+// same values. `levels` (nodes and leaves; values not read) must outlive the writer.
+// Memory: the levels' node masks while it is made, one byte per stored node, and the grids of
+// one addWeights call. Disk: about the file's size beside it until write() returns.
+// The file's grids, in order (the sections of the spool; a new per-vertex grid kind is one more
+// section): per level k the weight grids of vertices firstVertex..lastVertex, then
+// leaves_level_k (only when firstVertex is 0), then cage.sdf (likewise).
+class AdaptiveBakeWriter {
+ public:
+  // Throws Error(Internal, path) for a range that is not one of 0..vertexCount-1, more than
+  // kBakeMaxLevels levels, a node off the layout or listed twice, a leaf corner that is not a
+  // stored node; Error(CannotCreate, path) when the spool cannot be created; std::bad_alloc.
+  AdaptiveBakeWriter(const std::string& path, const BakeGridLayout& layout, std::size_t vertexCount,
+                     const std::vector<AdaptiveBakeLevel>& levels, double pruneTolerance, std::size_t firstVertex,
+                     std::size_t lastVertex);
+  ~AdaptiveBakeWriter();
+  // The weight grids of vertices [first, first + count) at `level`, from `values` (count x the
+  // level's nodes, vertex-major, in levels[level].nodes order), built in parallel (TBB; the
+  // bytes do not depend on the thread count). Each level's vertices must come in order, from
+  // firstVertex with no gap. Throws Error(Internal, path) for a non-finite value or vertices out
+  // of order, Error(CannotCreate, path) on a spool write error.
+  void addWeights(int level, std::size_t first, std::size_t count, const float* values);
+  // Writes the file atomically, as writeAdaptiveBakeFile below. Throws Error(Internal, path)
+  // when a level misses vertices, a node of a whole bake kept no weight above the prune
+  // tolerance, sdf is null (with vertex 0) or has another transform; Error(CannotCreate, path).
+  void write(BakeMetadata meta, openvdb::FloatGrid::Ptr sdf, const BakeTrailerWriter& trailer = {});
+  std::uint64_t spooledBytes() const;
+
+ private:
+  static int weightSection(int level) { return 2 * level; }
+  static int leafSection(int level) { return 2 * level + 1; }
+  std::string path_;
+  BakeGridLayout layout_;
+  std::size_t vertexCount_;
+  const std::vector<AdaptiveBakeLevel>& levels_;
+  double prune_;
+  std::size_t first_, last_;
+  std::unique_ptr<BakeGridSpool> spool_;
+  std::vector<std::size_t> next_;                 // per level: the next vertex addWeights expects
+  std::vector<std::vector<std::uint8_t>> kept_;  // per level and stored node: a weight >= prune
+};
 
 // Writes a version-2 bake to `path` atomically: meta (its formatVersion, levels, levelSamples and
 // levelLeaves are set here from `levels`; every other field as for version 1, the layout being

@@ -134,6 +134,13 @@ struct CopiedGrid {
 void writeBakeFileCopyingGrids(const std::string& path, const BakeMetadata& meta, const std::vector<CopiedGrid>& grids,
                                const BakeTrailerWriter& trailer = {});
 
+class BakeGridSpool;  // bake_grid_spool.h
+// writeBakeFile for grids spooled to disk as they were built (bake_grid_spool.h): the same file
+// writeBakeFile writes for those grids in the spool's order, without holding them. Throws
+// Error(CannotCreate, path, ...) when it cannot be written (nothing is left behind).
+void writeBakeFileFromSpool(const std::string& path, const BakeMetadata& meta, BakeGridSpool& spool,
+                            const BakeTrailerWriter& trailer = {});
+
 // readBakeMetadata plus the grid table it checks on the way (one pass over the header, no grid
 // read). Throws what readBakeMetadata throws, and Error(DataError) for a file without grid
 // offsets (cagebake always writes them).
