@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 
@@ -303,10 +304,48 @@ void fillPlanStats(const AdaptivePlan& p, HarmonicBakeStats& stats) {
   stats.planeBand = p.valued.planeBand;
 }
 
+// The estimate from the layout, before the composite system (the plan's largest part) exists: a
+// lower bound of the estimate after the plan at one lane (lanesWithin), so that a bake it
+// refuses would be refused anyway, only before ~600 bytes per unknown are allocated. Per leaf
+// cell of any level: >= 0.75 unknowns (measured 0.834-0.863 on the qmvc cages at 128 and 256)
+// of >= kLayoutPlanBytes each (the plan and one lane's solve: measured 830-840 per unknown at
+// one lane). Measured: 0.67-0.77 of the one-lane estimate on the qmvc cages at 128 and 256
+// (docs/harmonic.md "Adaptive bake: memory and scale"). The voxelisation (held meanwhile) is
+// left out: the one-lane estimate has none, and it has its own check (refuseBeforeVoxelizing).
+constexpr double kUnknownsPerLeaf = 0.75, kLayoutPlanBytes = 600.0;
+
+std::int64_t layoutLeaves(const harmonic::AdaptiveLayout& layout) {
+  std::int64_t n = 0;
+  for (const auto& c : layout.leaves) n += std::int64_t(c.size());
+  return n;
+}
+
+double layoutEstimate(const AdaptivePlan& p) {
+  return kProcessBytes + kUnknownsPerLeaf * double(layoutLeaves(p.layout)) * kLayoutPlanBytes;
+}
+
+// Refuses (exit 69) a bake whose layout estimate is over `limit`, saying which resolution would
+// fit: the unknowns grow about like the surface, N^2.
+void refuseBeforeComposite(const AdaptivePlan& p, const std::string& cageName, int levels, double limit) {
+  const double estimate = layoutEstimate(p);
+  if (estimate <= limit) return;
+  const int N = p.domain.resolution;
+  const int fits = std::max(16, int(std::floor(N * std::sqrt(limit / estimate) / 16.0)) * 16);
+  throw Error(ExitCode::Resources, cageName,
+              fmt::format("an adaptive bake at resolution {} (about {:.1f} M unknowns over {} levels, from its layout) needs "
+                          "at least {} even solving one cage vertex at a time, over the limit of {}; about resolution {} "
+                          "would fit",
+                          N, kUnknownsPerLeaf * double(layoutLeaves(p.layout)) / 1e6, levels, formatBytes(estimate),
+                          formatBytes(limit), fits),
+              "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
+}
+
 // r: the re-entrant edges (r.minDihedralDegrees), which the grading and the patch both read, and
 // the patch's radius, overlap and budget: the uniform bake's options (HarmonicFileOptions::reentrant).
+// limit: the memory limit, checked from the layout before the composite system is built.
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
-                          const AdaptiveBakeOptions& a, const ReentrantPatchOptions& r, HarmonicBakeStats& stats) {
+                          const AdaptiveBakeOptions& a, const ReentrantPatchOptions& r, double limit,
+                          HarmonicBakeStats& stats) {
   AdaptivePlan p;
   const std::vector<Segment> edges = reentrantEdges(cage, r.minDihedralDegrees);
   p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
@@ -326,6 +365,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.secondsLayout = secondsSince(t0);
   p.fineCoverage = fineCoverage(p.layout);
   if (p.fineCoverage >= a.uniformCoverage) return p;
+  refuseBeforeComposite(p, cageName, a.levels, limit);
   t0 = Clock::now();
   p.system = harmonic::buildCompositeSystem(p.vox.input(), p.layout);
   p.secondsComposite = secondsSince(t0);
@@ -860,7 +900,7 @@ PreparedAdaptive prepareAdaptive(const Cage& cage, const std::string& cageName, 
   const BakeDomain domain = makeBakeDomain(cage, bo.resolution, bo.margin);
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
   refuseBeforeVoxelizing(cage, cageName, domain, limit);
-  r.plan = planAdaptive(cage, cageName, bo, a, o.reentrant, stats);
+  r.plan = planAdaptive(cage, cageName, bo, a, o.reentrant, limit, stats);
   AdaptivePlan& p = r.plan;
   if (p.fineCoverage >= a.uniformCoverage) {
     r.uniform = true;

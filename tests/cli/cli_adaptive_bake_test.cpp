@@ -239,5 +239,34 @@ TEST_F(CliAdaptiveBake, OverTheMemoryLimitIsRefused) {
   EXPECT_FALSE(fileExists(out));
 }
 
+// The estimate from the layout refuses a bake before its composite system is allocated: the
+// cube at 128 (3 levels) needs ~286 MiB by its layout, ~426 MiB by the plan's estimate, and
+// its plan alone does not fit in a 400 MB address space. At --max-memory 200M it is refused by
+// the layout (exit 69, with a resolution that would fit) inside that address space; at 300M the
+// layout passes and the plan runs out of it (so the refusal above came before the plan).
+TEST_F(CliAdaptiveBake, OverTheLimitByItsLayoutIsRefusedBeforeThePlan) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "ASan reserves terabytes of address space";
+#endif
+  const std::string out = path("m.vdb"), cage = cubeCage();
+  auto bake = [&](const char* limit) {
+    return run({"bake", cage, "-o", out, "--resolution", "128", "--levels", "3", "--threads", "2", "--max-memory", limit},
+               {}, {RLIMIT_AS, rlim_t(400) << 20});
+  };
+  const RunResult refused = bake("200M");
+  expectError(refused, 69, cage,
+              {"from its layout", "even solving one cage vertex at a time, over the limit of 200.0 MiB", "would fit"});
+  EXPECT_FALSE(fileExists(out));
+  // The resolution it names is smaller (a multiple of 16: the unknowns grow like N^2).
+  const std::size_t at = refused.err.find("about resolution ");
+  ASSERT_NE(at, std::string::npos) << refused.err;
+  const int fits = std::stoi(refused.err.substr(at + 17));
+  EXPECT_TRUE(fits >= 16 && fits < 128 && fits % 16 == 0) << refused.err;
+  const RunResult planned = bake("300M");
+  EXPECT_EQ(planned.exitCode, 69) << planned.describe();
+  EXPECT_EQ(splitLines(planned.err).front(), "cagebake: error: out of memory") << planned.err;
+  EXPECT_FALSE(fileExists(out));
+}
+
 }  // namespace
 }  // namespace cagebake_cli_test
