@@ -340,6 +340,17 @@ void refuseBeforeComposite(const AdaptivePlan& p, const std::string& cageName, i
               "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
 }
 
+// What the solve, the band, the store and the write do not read once the plan is made: the
+// layout's leaves (in p.levels now), the node table's per-level corners and corner levels (the
+// stored tables and the prolongations were built from them). ~25 bytes per node.
+void freeAfterPlan(AdaptivePlan& p) {
+  for (auto& c : p.layout.leaves) c = harmonic::SparseCells{};
+  harmonic::OctreeNodes& o = p.system.nodes;
+  std::vector<harmonic::SparseCells>().swap(o.corners);
+  std::vector<std::vector<std::int32_t>>().swap(o.cornerNode);
+  std::vector<std::uint16_t>().swap(o.cornerLevels);
+}
+
 // r: the re-entrant edges (r.minDihedralDegrees), which the grading and the patch both read, and
 // the patch's radius, overlap and budget: the uniform bake's options (HarmonicFileOptions::reentrant).
 // limit: the memory limit, checked from the layout before the composite system is built.
@@ -387,6 +398,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   std::vector<harmonic::StoredNode>().swap(p.system.stored);  // now in p.levels / p.sources
   mapValuedToNodes(p);
   fillPlanStats(p, stats);
+  freeAfterPlan(p);
   return p;
 }
 
