@@ -979,11 +979,10 @@ HarmonicFilePlan planAdaptiveFile(const Cage& cageIn, const std::string& cageNam
   HarmonicBakeStats stats;
   const PreparedAdaptive r = prepareAdaptive(cage, cageName, o, c.a, c.bo, stats);
   if (r.uniform) return planHarmonicFile(cageIn, cageName, o);  // (it reads the handles again)
-  // gridBytes: the weight grids' (V of them; cage.sdf is in the estimate's plan), scaled to V + 1
-  // grids as planHarmonicFile's (plan_command.cpp divides it by V + 1).
-  const double V = double(cage.vertexCount());
-  return {r.lanes, c.edgeRefinement(aIn, r.edgeRefinement), r.estimate, r.gridBytes * (V + 1.0) / V,
-          int(cage.vertexCount())};
+  // gridBytes: the weight grids the estimate holds, which a part's own range shrinks
+  // (plan_command.cpp): none, since they are streamed block by block (AdaptiveBakeWriter), so a
+  // part needs the whole bake's estimate.
+  return {r.lanes, c.edgeRefinement(aIn, r.edgeRefinement), r.estimate, 0.0, int(cage.vertexCount())};
 }
 
 HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
