@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 
@@ -304,10 +305,59 @@ void fillPlanStats(const AdaptivePlan& p, HarmonicBakeStats& stats) {
   stats.planeBand = p.valued.planeBand;
 }
 
+// The estimate from the layout, before the composite system (the plan's largest part) exists: a
+// lower bound of the estimate after the plan at one lane (lanesWithin), so that a bake it
+// refuses would be refused anyway, only before ~600 bytes per unknown are allocated. Per leaf
+// cell of any level: >= 0.75 unknowns (measured 0.834-0.863 on the qmvc cages at 128 and 256)
+// of >= kLayoutPlanBytes each (the plan and one lane's solve: measured 830-840 per unknown at
+// one lane). Measured: 0.67-0.77 of the one-lane estimate on the qmvc cages at 128 and 256
+// (docs/harmonic.md "Adaptive bake: memory and scale"). The voxelisation (held meanwhile) is
+// left out: the one-lane estimate has none, and it has its own check (refuseBeforeVoxelizing).
+constexpr double kUnknownsPerLeaf = 0.75, kLayoutPlanBytes = 600.0;
+
+std::int64_t layoutLeaves(const harmonic::AdaptiveLayout& layout) {
+  std::int64_t n = 0;
+  for (const auto& c : layout.leaves) n += std::int64_t(c.size());
+  return n;
+}
+
+double layoutEstimate(const AdaptivePlan& p) {
+  return kProcessBytes + kUnknownsPerLeaf * double(layoutLeaves(p.layout)) * kLayoutPlanBytes;
+}
+
+// Refuses (exit 69) a bake whose layout estimate is over `limit`, saying which resolution would
+// fit: the unknowns grow about like the surface, N^2.
+void refuseBeforeComposite(const AdaptivePlan& p, const std::string& cageName, int levels, double limit) {
+  const double estimate = layoutEstimate(p);
+  if (estimate <= limit) return;
+  const int N = p.domain.resolution;
+  const int fits = std::max(16, int(std::floor(N * std::sqrt(limit / estimate) / 16.0)) * 16);
+  throw Error(ExitCode::Resources, cageName,
+              fmt::format("an adaptive bake at resolution {} (about {:.1f} M unknowns over {} levels, from its layout) needs "
+                          "at least {} even solving one cage vertex at a time, over the limit of {}; about resolution {} "
+                          "would fit",
+                          N, kUnknownsPerLeaf * double(layoutLeaves(p.layout)) / 1e6, levels, formatBytes(estimate),
+                          formatBytes(limit), fits),
+              "lower the resolution or raise the memory limit", {"resolution", "max-memory"});
+}
+
+// What the solve, the band, the store and the write do not read once the plan is made: the
+// layout's leaves (in p.levels now), the node table's per-level corners and corner levels (the
+// stored tables and the prolongations were built from them). ~25 bytes per node.
+void freeAfterPlan(AdaptivePlan& p) {
+  for (auto& c : p.layout.leaves) c = harmonic::SparseCells{};
+  harmonic::OctreeNodes& o = p.system.nodes;
+  std::vector<harmonic::SparseCells>().swap(o.corners);
+  std::vector<std::vector<std::int32_t>>().swap(o.cornerNode);
+  std::vector<std::uint16_t>().swap(o.cornerLevels);
+}
+
 // r: the re-entrant edges (r.minDihedralDegrees), which the grading and the patch both read, and
 // the patch's radius, overlap and budget: the uniform bake's options (HarmonicFileOptions::reentrant).
+// limit: the memory limit, checked from the layout before the composite system is built.
 AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const HarmonicBakeOptions& bo,
-                          const AdaptiveBakeOptions& a, const ReentrantPatchOptions& r, HarmonicBakeStats& stats) {
+                          const AdaptiveBakeOptions& a, const ReentrantPatchOptions& r, double limit,
+                          HarmonicBakeStats& stats) {
   AdaptivePlan p;
   const std::vector<Segment> edges = reentrantEdges(cage, r.minDihedralDegrees);
   p.domain = makeBakeDomain(cage, bo.resolution, bo.margin);
@@ -327,6 +377,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   p.secondsLayout = secondsSince(t0);
   p.fineCoverage = fineCoverage(p.layout);
   if (p.fineCoverage >= a.uniformCoverage) return p;
+  refuseBeforeComposite(p, cageName, a.levels, limit);
   t0 = Clock::now();
   p.system = harmonic::buildCompositeSystem(p.vox.input(), p.layout);
   p.secondsComposite = secondsSince(t0);
@@ -348,6 +399,7 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
   std::vector<harmonic::StoredNode>().swap(p.system.stored);  // now in p.levels / p.sources
   mapValuedToNodes(p);
   fillPlanStats(p, stats);
+  freeAfterPlan(p);
   return p;
 }
 
@@ -355,9 +407,10 @@ AdaptivePlan planAdaptive(const Cage& cage, const std::string& cageName, const H
 // The plan's own arrays are held to the end; then three phases follow, each with its own peak,
 // and the estimate is the largest (docs/harmonic.md "Adaptive bake: memory"):
 //   solve: the solver (CompositeMgpcg::estimateBytes: its levels, setup or workspace), a block's
-//          b and x, the stored floats of the earlier blocks;
-//   band:  the solver's levels, the block's x and node values, the band's x and out;
-//   write: the stored floats and the output grids (the solver and the block buffers are gone).
+//          b and x, the check sums;
+//   band:  the solver's levels, the block's x and node values, the band's x and out, then the
+//          block's floats and grids of one level (built and spooled to disk at once);
+//   write: the file assembled from the spool (copy buffers; the grids are on disk).
 // The voxelisation is freed before the solve (and guarded by its own early check).
 template <class... V>
 double arrayBytes(const V&... v) {
@@ -387,7 +440,7 @@ double planBytes(const AdaptivePlan& p) {
   return bytes + double(p.sdf ? p.sdf->memUsage() : 0);
 }
 
-// The output grids (writeAdaptiveBakeFile holds them all): per weight grid and level, OpenVDB
+// The output grids (all of them; the writer holds one block's of one level): per weight grid and level, OpenVDB
 // leaves (8^3 floats and masks, ~2.2 KB) over the 8^3 blocks holding stored nodes (counted), and
 // the internal nodes any grid allocates (estimateBakeGridBytes' figures) (cage.sdf is in planBytes).
 double adaptiveGridBytes(const AdaptivePlan& p, const Cage& cage) {
@@ -412,22 +465,26 @@ struct PhaseBytes {
   double peak() const { return std::max({solve, band, write}); }
 };
 
-// What each phase adds to the plan at a block width of `lanes`.
+// What each phase adds to the plan at a block width of `lanes`. The weight grids are built and
+// spooled block by block (storeBlock, AdaptiveBakeWriter): what the bake holds of them is the
+// check sums and the writer's flags (32 + 1 bytes per stored node), and while a block stores,
+// one level's floats and grids of its `lanes` vertices (`grids` / V per vertex at most).
 PhaseBytes phaseBytes(const AdaptivePlan& p, int lanes, std::size_t vertices, double grids) {
-  std::size_t stored = 0;
-  for (const auto& l : p.levels) stored += l.nodes.size();
+  std::size_t stored = 0, widest = 0;
+  for (const auto& l : p.levels) stored += l.nodes.size(), widest = std::max(widest, l.nodes.size());
   const double L = double(lanes), n = double(p.system.unknownCount);
-  const double out = double(stored) * (double(vertices) * 4 + 32);  // stored floats, check sums
+  const double out = double(stored) * 33;  // check sums, the writer's kept flags
+  const double store = L * (double(widest) * 4 + grids / double(std::max<std::size_t>(vertices, 1)));
   const auto shapes = harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, lanes);
   PhaseBytes b;
   b.solve = double(shapes) + n * L * 16 + out;  // b, x
   b.band = double(harmonic::CompositeMgpcg::estimateBytes(p.hierarchy, 0)) + n * L * 8 +
-           double(p.system.nodes.size()) * L * 8 + double(p.valued.size()) * (L * 16) + out;
+           double(p.system.nodes.size()) * L * 8 + double(p.valued.size()) * (L * 16) + out + store;
   // The patch's two solvers and vectors live through the solve and the refinement after the band.
   const double patch = p.patch ? double(p.patch->solveBytes(lanes)) : 0.0;
   b.solve += patch;
   b.band += patch;
-  b.write = out + grids;
+  b.write = out + 4.0 * 1024 * 1024;  // the spool's and the file's copy buffers
   return b;
 }
 
@@ -469,10 +526,11 @@ PartChecks makePartChecks(const AdaptivePlan& p) {
   return c;
 }
 
-// One block's values into the level tables (floats; a part keeps only its range's vertices) and
-// its sums into the check sums (and the part's block sums).
+// One block's values, level by level, as floats into the writer (which builds and spools their
+// grids at once, so only one block's values and grids are ever held; a part keeps only its
+// range's vertices), and its sums into the check sums (and the part's block sums).
 void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first, int lanes, const double* nodeValues,
-                const double* band, CheckSums& sums, PartChecks* part) {
+                const double* band, CheckSums& sums, PartChecks* part, AdaptiveBakeWriter& writer) {
   const Vec3 centre = 0.5 * (cage.boundsMin + cage.boundsMax);
   PartialCheckSums::Block* block = nullptr;
   if (part) {
@@ -484,10 +542,12 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first,
     block->linear.assign(3 * part->sums.samples.size(), 0.0);
   }
   const bool running = !sums.unity.empty();
+  const int lo = std::max(first, range.first), hi = std::min(first + lanes - 1, range.last);
+  std::vector<float> values;
   for (std::size_t l = 0; l < p.levels.size(); ++l) {
-    AdaptiveBakeLevel& level = p.levels[l];
+    const AdaptiveBakeLevel& level = p.levels[l];
     const std::size_t n = level.nodes.size();
-    if (level.values.empty()) level.values.assign(std::size_t(range.count()) * n, 0.0f);
+    values.assign(std::size_t(hi - lo + 1) * n, 0.0f);
     const auto& src = p.sources[l];
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t s = r.begin(); s != r.end(); ++s) {
@@ -497,7 +557,7 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first,
         double unity = 0.0, lx = 0.0, ly = 0.0, lz = 0.0;
         for (int c = 0; c < lanes; ++c) {
           const int v = first + c;
-          if (v >= range.first && v <= range.last) level.values[std::size_t(v - range.first) * n + s] = float(w[c]);
+          if (v >= lo && v <= hi) values[std::size_t(v - lo) * n + s] = float(w[c]);
           if (fromBand) continue;
           const Vec3 d = cage.vertices[std::size_t(v)] - centre;
           unity += w[c];
@@ -521,6 +581,7 @@ void storeBlock(AdaptivePlan& p, const Cage& cage, VertexRange range, int first,
         }
       }
     });
+    writer.addWeights(int(l), std::size_t(lo), std::size_t(hi - lo + 1), values.data());
   }
 }
 
@@ -559,6 +620,7 @@ struct SolveResult {
   std::vector<BakeBlock> blocks;
   int maxIterations = 0;
   double maxResidual = 0.0, secondsSetup = 0.0;
+  double secondsStore = 0.0;  // the blocks' grids, built and spooled (AdaptiveBakeWriter::addWeights)
   int mgLevels = 0;
 };
 
@@ -567,10 +629,10 @@ struct SolveResult {
 // Each buffer lives only as long as it is read, so that the solve's peak (b, x and the solver's
 // workspace) and the band's (node values and the band) do not add up. Returns the block's
 // report (with the patch: its second solve's, iterations summed with the first's) and adds the
-// phases' seconds to stats; *blockSeconds: the solve's and the refinement's.
+// phases' seconds to stats; *blockSeconds: the solve's and the refinement's; *storeSeconds: += its grids' (storeBlock).
 harmonic::SolveReport solveBlock(AdaptivePlan& p, const Cage& cage, const harmonic::CompositeMgpcg& solver, VertexRange range,
-                                 int first, int lanes, CheckSums& sums, PartChecks* part, HarmonicBakeStats& stats,
-                                 double* blockSeconds) {
+                                 int first, int lanes, CheckSums& sums, PartChecks* part, AdaptiveBakeWriter& writer,
+                                 HarmonicBakeStats& stats, double* blockSeconds, double* storeSeconds) {
   auto t0 = Clock::now();
   std::vector<double> b(std::size_t(p.system.unknownCount) * std::size_t(lanes)), x(b.size());
   p.system.assembleRhs(p.vox.boundaryValues, first, lanes, b.data());
@@ -601,15 +663,18 @@ harmonic::SolveReport solveBlock(AdaptivePlan& p, const Cage& cage, const harmon
     p.system.expand(x.data(), lanes, p.vox.boundaryValues, first, nodeValues.data());
     evaluateBand(p, nodeValues.data(), first, lanes, bandX, band);
   }
-  storeBlock(p, cage, range, first, lanes, nodeValues.data(), band.data(), sums, part);
+  std::vector<double>().swap(bandX);
   stats.secondsBand += secondsSince(t0);
+  t0 = Clock::now();
+  storeBlock(p, cage, range, first, lanes, nodeValues.data(), band.data(), sums, part, writer);
+  *storeSeconds += secondsSince(t0);
   return report;
 }
 
 // The blocks of laneWidth vertices from vertex 0 that hold a vertex of `range` (all of them for
 // a whole bake): a part solves the whole bake's blocks, so its lanes are the whole bake's.
 SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOptions& bo, int laneWidth, VertexRange range,
-                        PartChecks* part, HarmonicBakeStats& stats) {
+                        PartChecks* part, AdaptiveBakeWriter& writer, HarmonicBakeStats& stats) {
   SolveResult out;
   harmonic::CompositeMgpcgOptions mo;
   mo.tolerance = bo.tolerance * bo.residualFactor;
@@ -637,7 +702,7 @@ SolveResult solveBlocks(AdaptivePlan& p, const Cage& cage, const HarmonicBakeOpt
     const int lanes = std::min(laneWidth, vertices - first);
     if (first + lanes - 1 < range.first || first > range.last) continue;
     double blockSeconds = 0.0;
-    const harmonic::SolveReport report = solveBlock(p, cage, solver, range, first, lanes, sums, part, stats, &blockSeconds);
+    const harmonic::SolveReport report = solveBlock(p, cage, solver, range, first, lanes, sums, part, writer, stats, &blockSeconds, &out.secondsStore);
     for (int l = 0; l < lanes; ++l) {
       out.reports[std::size_t(first + l)] = report.lanes[std::size_t(l)];
       out.maxResidual = std::max(out.maxResidual, report.lanes[std::size_t(l)].residual);
@@ -719,7 +784,8 @@ std::string adaptivePartIdentity(const Cage& cage, const HarmonicFileOptions& o,
 HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageName, const std::string& output,
                                       const HarmonicFileOptions& o, const HarmonicBakeOptions& bo,
                                       const AdaptiveBakeOptions& a, AdaptivePlan& p, const SolveResult& solved,
-                                      VertexRange range, const PartChecks* part, HarmonicFileResult& result) {
+                                      VertexRange range, const PartChecks* part, AdaptiveBakeWriter& writer,
+                                      HarmonicFileResult& result) {
   BakeWriteResult& w = result.write;
   // The uniform writer's checks and metadata (bake_writer.h), with its default residual factor
   // and tinyTheta.
@@ -752,8 +818,8 @@ HarmonicFileResult finishAdaptiveFile(const Cage& cage, const std::string& cageN
     meta.partTableVersion = kBakePartTableVersion;
     trailer = [&meta](std::ostream& os, const std::string& written) { writeAdaptivePartTable(os, written, meta); };
   }
-  writeAdaptiveBakeFile(output, meta, p.levels, p.sdf, o.prune, std::size_t(range.first), std::size_t(range.last), trailer);
-  w.secondsWrite = secondsSince(t0);
+  writer.write(meta, p.sdf, trailer);  // the spooled grids (written block by block, solveBlocks)
+  w.secondsWrite = secondsSince(t0) + solved.secondsStore;
   return result;
 }
 
@@ -851,7 +917,7 @@ PreparedAdaptive prepareAdaptive(const Cage& cage, const std::string& cageName, 
   const BakeDomain domain = makeBakeDomain(cage, bo.resolution, bo.margin);
   const double limit = double(o.maxMemoryBytes ? o.maxMemoryBytes : defaultMemoryLimit());
   refuseBeforeVoxelizing(cage, cageName, domain, limit);
-  r.plan = planAdaptive(cage, cageName, bo, a, o.reentrant, stats);
+  r.plan = planAdaptive(cage, cageName, bo, a, o.reentrant, limit, stats);
   AdaptivePlan& p = r.plan;
   if (p.fineCoverage >= a.uniformCoverage) {
     r.uniform = true;
@@ -918,11 +984,10 @@ HarmonicFilePlan planAdaptiveFile(const Cage& cageIn, const std::string& cageNam
   HarmonicBakeStats stats;
   const PreparedAdaptive r = prepareAdaptive(cage, cageName, o, c.a, c.bo, stats);
   if (r.uniform) return planHarmonicFile(cageIn, cageName, o);  // (it reads the handles again)
-  // gridBytes: the weight grids' (V of them; cage.sdf is in the estimate's plan), scaled to V + 1
-  // grids as planHarmonicFile's (plan_command.cpp divides it by V + 1).
-  const double V = double(cage.vertexCount());
-  return {r.lanes, c.edgeRefinement(aIn, r.edgeRefinement), r.estimate, r.gridBytes * (V + 1.0) / V,
-          int(cage.vertexCount())};
+  // gridBytes: the weight grids the estimate holds, which a part's own range shrinks
+  // (plan_command.cpp): none, since they are streamed block by block (AdaptiveBakeWriter), so a
+  // part needs the whole bake's estimate.
+  return {r.lanes, c.edgeRefinement(aIn, r.edgeRefinement), r.estimate, 0.0, int(cage.vertexCount())};
 }
 
 HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageName, const std::string& output,
@@ -960,9 +1025,12 @@ HarmonicFileResult bakeAdaptiveFile(const Cage& cageIn, const std::string& cageN
   const VertexRange range = o.vertices.empty() ? VertexRange{0, V - 1} : parseVertexRange(o.vertices, V, lanes);
   std::unique_ptr<PartChecks> part;
   if (!o.vertices.empty()) part = std::make_unique<PartChecks>(makePartChecks(p));
-  const SolveResult solved = solveBlocks(p, cage, bo, lanes, range, part.get(), bake.stats);
+  // Checks the levels' nodes and leaves and spools the leaf masks; the blocks' grids follow.
+  AdaptiveBakeWriter writer(output, p.domain, std::size_t(V), p.levels, o.prune, std::size_t(range.first),
+                            std::size_t(range.last));
+  const SolveResult solved = solveBlocks(p, cage, bo, lanes, range, part.get(), writer, bake.stats);
   recordSolve(p, solved, result);
-  return finishAdaptiveFile(cage, cageName, output, o, bo, a, p, solved, range, part.get(), result);
+  return finishAdaptiveFile(cage, cageName, output, o, bo, a, p, solved, range, part.get(), writer, result);
 }
 
 }  // namespace cagebake
