@@ -235,13 +235,15 @@ f 6 7 12
   EXPECT_EQ(v.exitCode, 0) << v.describe();
 }
 
-// --thin-cells K reaches the layout (adaptive_layout.h rule (f)): the unit cube at 40 is ~37 fine
+// --thin-cells K reaches the layout (adaptive_layout.h rule (f)); the layout without the edge
+// grading (kCubeThreeLevels), which has a level 2 at 40: the unit cube at 40 is ~37 fine
 // cells thick along every axis, so K = 10 (level 2 only on chords >= 40) leaves no level-2 leaf,
 // while K = 3 (>= 12) keeps exactly the layout without the rule; the JSON records K only when used.
 TEST_F(CliAdaptiveBake, ThinCellsKeepsCoarseLevelsOutOfThinParts) {
   auto leaves = [&](const std::string& out, std::vector<std::string> extra) {
-    std::vector<std::string> args = {"bake", cubeCage(), "-o", path(out), "--resolution", "40", "--levels", "3",
-                                     "--uniform-coverage", "2", "--json", "--quiet"};
+    std::vector<std::string> args = withArgs({"bake", cubeCage(), "-o", path(out), "--resolution", "40",
+                                              "--uniform-coverage", "2", "--json", "--quiet"},
+                                             kCubeThreeLevels);
     args.insert(args.end(), extra.begin(), extra.end());
     const RunResult r = run(args);
     EXPECT_EQ(r.exitCode, 0) << r.describe();
@@ -278,7 +280,7 @@ TEST_F(CliAdaptiveBake, OverTheMemoryLimitIsRefused) {
 }
 
 // The estimate from the layout refuses a bake before its composite system is allocated: the
-// cube at 128 (3 levels) needs ~286 MiB by its layout, ~426 MiB by the plan's estimate, and
+// cube at 128 (3 levels, without the edge grading) needs ~286 MiB by its layout, ~426 MiB by the plan's estimate, and
 // its plan alone does not fit in a 400 MB address space. At --max-memory 200M it is refused by
 // the layout (exit 69, with a resolution that would fit) inside that address space; at 300M the
 // layout passes and the plan runs out of it (so the refusal above came before the plan).
@@ -288,7 +290,8 @@ TEST_F(CliAdaptiveBake, OverTheLimitByItsLayoutIsRefusedBeforeThePlan) {
 #endif
   const std::string out = path("m.vdb"), cage = cubeCage();
   auto bake = [&](const char* limit) {
-    return run({"bake", cage, "-o", out, "--resolution", "128", "--levels", "3", "--threads", "2", "--max-memory", limit},
+    return run(withArgs({"bake", cage, "-o", out, "--resolution", "128", "--threads", "2", "--max-memory", limit},
+                        kCubeThreeLevels),
                {}, {RLIMIT_AS, rlim_t(400) << 20});
   };
   const RunResult refused = bake("200M");
