@@ -297,12 +297,7 @@ void fillPlanStats(const AdaptivePlan& p, HarmonicBakeStats& stats) {
   stats.unknowns = p.system.unknownCount;
   stats.dirichletSamples = std::int64_t(p.system.dirichlet.size());
   stats.cuts = p.system.cutCount;
-  stats.bandSamples = p.valued.bandSamples;
-  stats.unresolvedBand = p.valued.unresolvedBand;
-  stats.averagedBand = p.valued.averagedBand;
-  stats.thinGhostBand = p.valued.thinGhostBand;
-  stats.wallBand = p.valued.wallBand;
-  stats.planeBand = p.valued.planeBand;
+  recordBandCounts(p.valued, stats);
 }
 
 // The estimate from the layout, before the composite system (the plan's largest part) exists: a

@@ -60,12 +60,7 @@ UniformBakePlan::UniformBakePlan(const Cage& cage, const HarmonicBakeOptions& op
   HarmonicBakeStats& s = bake.stats;
   s.unknowns = system_.unknownCount;
   s.dirichletSamples = std::int64_t(system_.dirichlet.size());
-  s.bandSamples = bake.valued.bandSamples;
-  s.unresolvedBand = bake.valued.unresolvedBand;
-  s.averagedBand = bake.valued.averagedBand;
-  s.thinGhostBand = bake.valued.thinGhostBand;
-  s.wallBand = bake.valued.wallBand;
-  s.planeBand = bake.valued.planeBand;
+  recordBandCounts(bake.valued, s);
   s.cuts = system_.cutCount;
   s.levels = solver_->levelCount();
   s.secondsSystem = secondsSince(t0);

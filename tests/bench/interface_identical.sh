@@ -8,15 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 other="$1"; this="${2:-build/bin/cagebake}"; out="${3:-/tmp/cagebake_interface_identical}"; extra="${4:-}"
 mkdir -p "$out"
-/usr/bin/python3 - "$out" <<'PY'
-import os, sys
-sys.path.insert(0, "tests/bench"); sys.path.insert(0, "tests/nightly")
-from adaptive_accuracy import CAGES
-from synthetic_cages import extrude, write_obj
-for name, (poly, thick) in CAGES.items():
-    V, F = extrude(poly, thick)
-    write_obj(os.path.join(sys.argv[1], name + ".obj"), V, F)
-PY
+/usr/bin/python3 tests/bench/write_prism_cages.py "$out"
 diffs=0
 for c in "$out/l_prism.obj" "$out/u_prism.obj" ../shared/data/qmvc/Ogre_Cage.obj ../shared/data/qmvc/ManHead_Cage.obj; do
   b=$(basename "$c" .obj)

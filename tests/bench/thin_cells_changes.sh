@@ -8,15 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 k="${1:-3}"; n="${2:-48}"; exe="${3:-build/bin/cagebake}"; out="${4:-/tmp/cagebake_thin_cells}"
 mkdir -p "$out"
-/usr/bin/python3 - "$out" <<'PY'
-import os, sys
-sys.path.insert(0, "tests/bench"); sys.path.insert(0, "tests/nightly")
-from adaptive_accuracy import CAGES
-from synthetic_cages import extrude, write_obj
-for name, (poly, thick) in CAGES.items():
-    V, F = extrude(poly, thick)
-    write_obj(os.path.join(sys.argv[1], name + ".obj"), V, F)
-PY
+/usr/bin/python3 tests/bench/write_prism_cages.py "$out"
 layout() { /usr/bin/python3 -c 'import json,sys; a=json.load(open(sys.argv[1]))["solver"]["adaptive"]; print(a["leaves_per_level"], a["composite_unknowns"])' "$1"; }
 changed=0
 for c in "$out/l_prism.obj" "$out/u_prism.obj" ../shared/data/qmvc/Ogre_Cage.obj ../shared/data/qmvc/ManHead_Cage.obj; do

@@ -111,6 +111,17 @@ inline void foldSampleCheck(const BakeDomain& domain, std::int64_t sample, const
   linearError = std::max(linearError, norm(Vec3(linear[0], linear[1], linear[2]) - p));
 }
 
+// The band planner's counts (band samples and how each pass resolved them) into `stats`; the
+// uniform and the adaptive bake report the same keys.
+inline void recordBandCounts(const harmonic::ValuedSamples& valued, HarmonicBakeStats& stats) {
+  stats.bandSamples = valued.bandSamples;
+  stats.unresolvedBand = valued.unresolvedBand;
+  stats.averagedBand = valued.averagedBand;
+  stats.thinGhostBand = valued.thinGhostBand;
+  stats.wallBand = valued.wallBand;
+  stats.planeBand = valued.planeBand;
+}
+
 struct HarmonicBake {
   BakeDomain domain;
   harmonic::ValuedSamples valued;                 // the samples every vertex has a value at
