@@ -184,6 +184,50 @@ void appendDemand(Keys& out, const LevelDemand& d, int level, const std::array<s
       for (std::int64_t x = lo[0]; x <= hi[0]; ++x) out.push_back(packKey(x, y, z));
 }
 
+// The cells of level `level` inside the demand boxes whose maxLevel is below it, sorted and
+// unique: appendDemand's keys after sortUnique. The boxes along a cage's edges overlap many
+// times over (every edge of the Ogre at 128: ~0.6 s of keys to sort), so they are marked in a
+// bit mask of the level's extent when that is small (level >= 1: extent / 2^level per axis;
+// at most kDemandMaskBits bits), and only the marked cells become keys.
+constexpr std::int64_t kDemandMaskBits = std::int64_t(1) << 28;  // 32 MiB
+
+Keys demandCells(const std::vector<LevelDemand>& demand, int level, const std::array<std::int32_t, 3>& extent) {
+  Keys keys;
+  const std::int64_t nx = extent[0], ny = extent[1], nz = extent[2];
+  const std::int64_t words = (nx + 63) / 64;
+  if (words * 64 * ny * nz > kDemandMaskBits) {
+    for (const LevelDemand& d : demand)
+      if (d.maxLevel < level) appendDemand(keys, d, level, extent);
+    sortUnique(keys);
+    return keys;
+  }
+  std::vector<std::uint64_t> mask;  // row (y, z): words [(y + ny z) words, +words)
+  for (const LevelDemand& d : demand) {
+    if (d.maxLevel >= level) continue;
+    std::int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max<std::int64_t>(0, std::int64_t(d.lo[std::size_t(a)]) >> level);
+      hi[a] = std::min<std::int64_t>(extent[std::size_t(a)] - 1, std::int64_t(d.hi[std::size_t(a)]) >> level);
+    }
+    if (lo[0] > hi[0] || lo[1] > hi[1] || lo[2] > hi[2]) continue;
+    if (mask.empty()) mask.assign(std::size_t(words * ny * nz), 0);
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        std::uint64_t* row = mask.data() + (y + ny * z) * words;
+        for (std::int64_t x = lo[0]; x <= hi[0]; ++x) row[x >> 6] |= std::uint64_t(1) << (x & 63);
+      }
+  }
+  if (mask.empty()) return keys;
+  return collectBySlab(std::int32_t(nz), [&](std::int32_t z, Keys& out) {
+    for (std::int64_t y = 0; y < ny; ++y) {
+      const std::uint64_t* row = mask.data() + (y + ny * z) * words;
+      for (std::int64_t w = 0; w < words; ++w)
+        for (std::uint64_t bits = row[w]; bits != 0; bits &= bits - 1)
+          out.push_back(packKey(64 * w + __builtin_ctzll(bits), y, z));
+    }
+  });
+}
+
 Keys merged(const Keys& a, const Keys& b) {
   Keys out;
   out.reserve(a.size() + b.size());
@@ -370,10 +414,7 @@ AdaptiveLayout buildAdaptiveLayout(const SystemInputView& in, const AdaptiveLayo
     const std::int64_t cell = std::int64_t(1) << l;
     Keys r = dilate(coarsen(boundary, l), std::int32_t((t + cell - 1) / cell), extent);
     if (l >= 2) r = merged(r, parentsOfDilated(refined[std::size_t(l) - 1], extent));
-    Keys demand;
-    for (const LevelDemand& d : o.demand)
-      if (d.maxLevel < l) appendDemand(demand, d, l, extent);
-    sortUnique(demand);
+    const Keys demand = demandCells(o.demand, l, extent);
     refined[std::size_t(l)] = merged(merged(r, demand), thin[std::size_t(l)]);
     t = std::max(t + (std::int64_t(o.levelWidth) << l), std::int64_t(std::ceil(o.levelGrowth * double(t))));
   }
