@@ -45,8 +45,8 @@ struct HarmonicFileOptions {
   std::string vertices;
   // Non-empty: interior control handles read from this file (control_handles.h, docs/handles.md).
   // The bake is then of the control cage (V + H weight grids), without the re-entrant patch;
-  // `vertices` then ranges over the V + H control vertices (uniform bakes; the adaptive bake
-  // refuses both together, Error(Usage, "--controls")). planHarmonicFile plans the same.
+  // `vertices` then ranges over the V + H control vertices (uniform and adaptive bakes alike).
+  // planHarmonicFile plans the same.
   std::string controls;
 };
 
