@@ -277,9 +277,10 @@ void planBand(AdaptivePlan& p, const Cage& cage) {
   p.secondsPlanBand = secondsSince(t0);
   t0 = Clock::now();
   const auto& classes = p.vox.classes;
+  const SampleIndex index = p.domain.index();
   const auto inside = [&](std::int64_t s) {
-    const std::int64_t nx = p.domain.dims[0], ny = p.domain.dims[1];
-    return classes.at(s % nx, (s / nx) % ny, s / (nx * ny)) != harmonic::SampleClass::Outside;
+    const auto c = index.ijk(s);
+    return classes.at(c[0], c[1], c[2]) != harmonic::SampleClass::Outside;
   };
   p.sdf = makeCageSignedDistanceBand(cage, p.domain, near, inside, p.signFixes);
   p.secondsSdf = secondsSince(t0);

@@ -104,7 +104,7 @@ Keys boundaryCells(const SystemInputView& in, const ClassView& cv) {
   const std::int64_t sampleCount = nx * ny * nz;
   for (const Cut& cut : *in.cuts) {
     if (cut.sample < 0 || cut.sample >= sampleCount || cut.direction < 0 || cut.direction >= kDirections) continue;
-    const std::int64_t x = cut.sample % nx, y = (cut.sample / nx) % ny, z = cut.sample / (nx * ny);
+    const auto [x, y, z] = SampleIndex(nx, ny, nz).ijk(cut.sample);
     const int axis = cut.direction >> 1;
     std::array<std::int64_t, 3> p{x, y, z};
     std::array<std::int64_t, 3> q = p;

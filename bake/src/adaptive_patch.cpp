@@ -54,10 +54,11 @@ AdaptivePatch::AdaptivePatch(const Cage& cage, const BakeDomain& domain, const s
     : unknownCount_(system.unknownCount), nodeCount_(std::int32_t(system.nodes.size())) {
   if (segments.empty()) return;
   const auto& classes = vox.classes;
-  const std::int64_t nx = domain.dims[0], ny = domain.dims[1];
+  const SampleIndex index = domain.index();
   // Budget, as the uniform patch's, against the composite unknowns.
   estimatedFineUnknowns_ = 8 * countSamplesNear(domain, segments, options.radius, [&](std::int64_t s) {
-                             return classes.at(s % nx, (s / nx) % ny, s / (nx * ny)) == harmonic::SampleClass::Unknown;
+                             const auto c = index.ijk(s);
+                             return classes.at(c[0], c[1], c[2]) == harmonic::SampleClass::Unknown;
                            });
   if (double(estimatedFineUnknowns_) > options.maxFineUnknownsRatio * double(system.unknownCount)) {
     overBudget_ = true;
@@ -71,7 +72,7 @@ AdaptivePatch::AdaptivePatch(const Cage& cage, const BakeDomain& domain, const s
   // Ring corners: a composite node inside the cage (its expanded value), else the band's value.
   // The patch's cells must be level-0 leaves for the corners' trilinear value to be the field's.
   ring_.build(grid, domain.dims, [&](std::int64_t s) -> std::int32_t {
-    const std::int64_t i = s % nx, j = (s / nx) % ny, k = s / (nx * ny);
+    const auto [i, j, k] = index.ijk(s);
     const std::int32_t n = system.nodes.find(i, j, k);
     if (n >= 0 && system.kind[std::size_t(n)] != harmonic::NodeKind::Outside) return n;
     const std::int32_t v = valuedIndexOf(valued, s);
@@ -106,7 +107,7 @@ AdaptivePatch::AdaptivePatch(const Cage& cage, const BakeDomain& domain, const s
     if (harmonic::leafLevelOfFineCell(layout, p[0], p[1], p[2]) != 0) continue;  // only level-0 neighbourhoods
     inner_.push_back(u);
     innerFine_.push_back(f);
-    innerDirichlet.push_back({p[0] + nx * (p[1] + ny * std::int64_t(p[2])), innerValues_.addRow(nullptr, nullptr, 0)});
+    innerDirichlet.push_back({index.flat(p[0], p[1], p[2]), innerValues_.addRow(nullptr, nullptr, 0)});
     setClass(outerClasses, p[0], p[1], p[2], harmonic::SampleClass::Dirichlet);
   }
   if (inner_.empty()) return;

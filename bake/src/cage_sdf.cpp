@@ -47,12 +47,13 @@ openvdb::FloatGrid::Ptr meshToLevelSet(const Cage& cage, const BakeGridLayout& l
 // band's inside tiles, negative, count as had).
 void makeInteriorNegative(const Cage& cage, const BakeGridLayout& layout, const harmonic::ValuedSamples& valued,
                           openvdb::FloatGrid& sdf, SignFixes& fixes, bool narrowBand) {
-  const std::int64_t nx = layout.dims[0], ny = layout.dims[1];
+  const SampleIndex index = layout.index();
   auto acc = sdf.getAccessor();
   for (std::size_t i = 0; i < valued.size(); ++i) {
     if (valued.kind[i] == harmonic::ValuedKind::Band) continue;
     const std::int64_t s = valued.samples[i];
-    const openvdb::Coord c(int(s % nx), int((s / nx) % ny), int(s / (nx * ny)));
+    const auto ijk = index.ijk(s);
+    const openvdb::Coord c{int(ijk[0]), int(ijk[1]), int(ijk[2])};
     float value;
     const bool on = acc.probeValue(c, value);
     if ((on || narrowBand) && value < 0.0f) continue;

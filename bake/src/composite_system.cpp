@@ -17,8 +17,8 @@ namespace {
 constexpr std::int32_t kRowBlock = 2048;
 
 std::string sampleName(std::int64_t s, std::int32_t nx, std::int32_t ny) {
-  const std::int64_t x = s % nx, y = (s / nx) % ny, z = s / (std::int64_t(nx) * ny);
-  return std::to_string(s) + " (" + std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) + ")";
+  const auto c = SampleIndex(nx, ny, 1).ijk(s);
+  return std::to_string(s) + " (" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
 }
 
 // LaplaceSystem's level-0 boundary rules, kept sparse: cut validation, the tiny-theta promotion,
@@ -160,8 +160,8 @@ void checkCutsCovered(const CompositeSystem& sys, const LevelZeroBoundary& bnd) 
   const auto& d = sys.dims;
   for (const auto& e : bnd.effective) {
     const std::int64_t s = e.first / 6;
-    const std::int64_t x = s % d[0], y = (s / d[0]) % d[1], z = s / (std::int64_t(d[0]) * d[1]);
-    const std::int32_t v = sys.nodes.find(x, y, z);
+    const auto c = SampleIndex(d).ijk(s);
+    const std::int32_t v = sys.nodes.find(c[0], c[1], c[2]);
     if (v < 0 || sys.kind[std::size_t(v)] != NodeKind::Free || !(sys.nodes.cornerLevels[std::size_t(v)] & 1u))
       throw std::invalid_argument("buildCompositeSystem: the cut at sample " + sampleName(s, d[0], d[1]) +
                                   " is not on a level-0 node of the layout");
@@ -180,8 +180,8 @@ struct NodeCuts {
     std::int32_t v = 0;
     for (std::size_t e = 0; e < bnd.effective.size(); ++e) {
       const std::int64_t sample = bnd.effective[e].first / 6;
-      const std::int64_t x = sample % d[0], y = (sample / d[0]) % d[1], z = sample / (std::int64_t(d[0]) * d[1]);
-      const std::uint64_t key = packKey(x, y, z);
+      const auto c = SampleIndex(d).ijk(sample);
+      const std::uint64_t key = packKey(c[0], c[1], c[2]);
       while (v < sys.nodes.size() && sys.nodes.nodes.keys[std::size_t(v)] < key) ++v;
       if (v == sys.nodes.size() || sys.nodes.nodes.keys[std::size_t(v)] != key) continue;  // checkCutsCovered refuses it
       mask[std::size_t(v)] |= std::uint8_t(1u << (bnd.effective[e].first % 6));

@@ -16,14 +16,14 @@ namespace {
 
 std::string sampleName(std::int64_t s, std::int32_t nx, std::int32_t ny) {
   if (nx <= 0 || ny <= 0) return std::to_string(s);
-  const std::int64_t x = s % nx, y = (s / nx) % ny, z = s / (std::int64_t(nx) * ny);
-  return std::to_string(s) + " (" + std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) + ")";
+  const auto c = SampleIndex(nx, ny, 1).ijk(s);
+  return std::to_string(s) + " (" + std::to_string(c[0]) + ", " + std::to_string(c[1]) + ", " + std::to_string(c[2]) + ")";
 }
 
 // Neighbour sample of s in direction d, or -1 beyond the grid.
 inline std::int64_t neighbourSample(std::int64_t s, int d, std::int32_t nx, std::int32_t ny, std::int32_t nz) {
   const std::int64_t sxy = std::int64_t(nx) * ny;
-  const std::int64_t x = s % nx, y = (s / nx) % ny, z = s / sxy;
+  const auto [x, y, z] = SampleIndex(nx, ny, nz).ijk(s);
   switch (d) {
     case 0: return x > 0 ? s - 1 : -1;
     case 1: return x + 1 < nx ? s + 1 : -1;
@@ -260,10 +260,10 @@ void LaplaceSystem::multiply(const double* x, double* y, int lanes) const {
 }
 
 void LaplaceSystem::coordinates(std::int32_t i, std::int32_t& x, std::int32_t& y, std::int32_t& z) const {
-  const std::int64_t s = sampleOfUnknown[i];
-  x = static_cast<std::int32_t>(s % nx);
-  y = static_cast<std::int32_t>((s / nx) % ny);
-  z = static_cast<std::int32_t>(s / (std::int64_t(nx) * ny));
+  const auto c = index().ijk(sampleOfUnknown[i]);
+  x = static_cast<std::int32_t>(c[0]);
+  y = static_cast<std::int32_t>(c[1]);
+  z = static_cast<std::int32_t>(c[2]);
 }
 
 }  // namespace cagebake::harmonic

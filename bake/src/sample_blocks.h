@@ -66,8 +66,8 @@ struct ClassLookup {
   // s: a flat sample index inside the grid.
   SampleClass of(std::int64_t s) const {
     if (!blocks) return dense[std::size_t(s)];
-    const std::int64_t i = s % dims[0], j = (s / dims[0]) % dims[1], k = s / (std::int64_t(dims[0]) * dims[1]);
-    return blocks->at(i, j, k);
+    const auto c = SampleIndex(dims).ijk(s);
+    return blocks->at(c[0], c[1], c[2]);
   }
   std::int64_t count(SampleClass c) const;
 };

@@ -395,11 +395,11 @@ openvdb::FloatGrid::Ptr makeWeightGrid(const BakeGridLayout& layout, std::size_t
   grid->setGridClass(openvdb::GRID_UNKNOWN);
   grid->insertMeta(key("vertex"), openvdb::Int64Metadata(std::int64_t(vertex)));
   auto acc = grid->getAccessor();
-  const std::int64_t nx = layout.dims[0], nxy = std::int64_t(layout.dims[0]) * layout.dims[1];
+  const SampleIndex index = layout.index();
   for (std::size_t k = 0; k < count; ++k) {
     if (!(std::fabs(values[k]) >= pruneTolerance)) continue;
-    const std::int64_t s = samples[k];
-    acc.setValue(openvdb::Coord(int(s % nx), int((s / nx) % layout.dims[1]), int(s / nxy)), float(values[k]));
+    const auto c = index.ijk(samples[k]);
+    acc.setValue(openvdb::Coord(int(c[0]), int(c[1]), int(c[2])), float(values[k]));
   }
   setGridChecksum(*grid);
   return grid;

@@ -31,9 +31,8 @@ double squaredDistance(const std::array<std::int32_t, 3>& c, const Vec3& u) {
 }  // namespace
 
 std::array<std::int32_t, 3> BakeSamples::coordinates(std::int64_t row) const {
-  const std::int64_t s = rowSample[std::size_t(row)];
-  const std::int64_t nx = layout.dims[0], ny = layout.dims[1];
-  return {std::int32_t(s % nx), std::int32_t((s / nx) % ny), std::int32_t(s / (nx * ny))};
+  const auto c = layout.index().ijk(rowSample[std::size_t(row)]);
+  return {std::int32_t(c[0]), std::int32_t(c[1]), std::int32_t(c[2])};
 }
 
 void BakeSamples::buildBoundary() {

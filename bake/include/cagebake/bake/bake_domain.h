@@ -29,14 +29,13 @@ constexpr double kMinBakeVoxelSize = 1.5e-5;
 // BakeDomain is written as its layout by slicing (`meta.layout = domain`) and made from a file's
 // layout as `BakeDomain{layout}`, exactly.
 struct BakeDomain : BakeGridLayout {
-  std::int64_t sampleCount() const { return std::int64_t(dims[0]) * dims[1] * dims[2]; }
-  std::int64_t flatIndex(std::int32_t i, std::int32_t j, std::int32_t k) const {
-    return i + std::int64_t(dims[0]) * (j + std::int64_t(dims[1]) * k);
-  }
+  std::int64_t sampleCount() const { return index().count(); }
+  std::int64_t flatIndex(std::int32_t i, std::int32_t j, std::int32_t k) const { return index().flat(i, j, k); }
   void coordinates(std::int64_t s, std::int32_t& i, std::int32_t& j, std::int32_t& k) const {
-    i = std::int32_t(s % dims[0]);
-    j = std::int32_t((s / dims[0]) % dims[1]);
-    k = std::int32_t(s / (std::int64_t(dims[0]) * dims[1]));
+    const auto c = index().ijk(s);
+    i = std::int32_t(c[0]);
+    j = std::int32_t(c[1]);
+    k = std::int32_t(c[2]);
   }
   // Index-space position (in voxels, samples at integers) of a world point, and back.
   Vec3 toIndex(const Vec3& world) const { return (1.0 / voxelSize) * (world - origin); }

@@ -42,6 +42,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "cagebake/grids/sample_index.h"
+
 namespace cagebake::harmonic {
 
 enum class SampleClass : std::uint8_t { Outside = 0, Unknown = 1, Dirichlet = 2 };
@@ -86,6 +88,7 @@ struct BoundaryValues {
 
 struct LaplaceSystemInput {
   std::int32_t nx = 0, ny = 0, nz = 0;
+  SampleIndex index() const { return {nx, ny, nz}; }
   std::vector<SampleClass> classes;       // nx*ny*nz, indexed by flat sample index
   std::vector<Cut> cuts;                  // #cuts, any order
   std::vector<DirichletSample> dirichlet; // one per Dirichlet sample, any order
@@ -94,6 +97,7 @@ struct LaplaceSystemInput {
 
 struct LaplaceSystem {
   std::int32_t nx = 0, ny = 0, nz = 0;
+  SampleIndex index() const { return {nx, ny, nz}; }
   std::int32_t unknownCount = 0;  // #U
 
   // Unknowns are numbered in increasing sample order (deterministic).

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 
+#include "cagebake/grids/sample_index.h"
 #include "cagebake/grids/vec3.h"
 
 namespace cagebake {
@@ -17,6 +18,7 @@ struct BakeGridLayout {
   double voxelSize = 0.0;
   Vec3 origin;
   std::array<std::int32_t, 3> dims{};
+  SampleIndex index() const { return SampleIndex(dims); }
 };
 
 }  // namespace cagebake

@@ -113,9 +113,8 @@ struct BakeGridTable {
     return rowOfSample[std::size_t(flatIndex(i, j, k))];
   }
   std::array<std::int32_t, 3> coordinates(std::int64_t sample) const {
-    const auto& d = metadata.layout.dims;
-    return {std::int32_t(sample % d[0]), std::int32_t((sample / d[0]) % d[1]),
-            std::int32_t(sample / (std::int64_t(d[0]) * d[1]))};
+    const auto c = metadata.layout.index().ijk(sample);
+    return {std::int32_t(c[0]), std::int32_t(c[1]), std::int32_t(c[2])};
   }
   Vec3 position(std::int64_t sample) const {
     const auto c = coordinates(sample);
